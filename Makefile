@@ -1,0 +1,33 @@
+# Two commands do all set-up on a fresh machine: `make demo` and `make test`.
+PYTHON ?= python3
+VENV   ?= .venv
+PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.installed
+SUDO   := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
+
+.PHONY: demo test bench osmesa clean
+
+$(STAMP): pyproject.toml
+	@$(PYTHON) -c 'import sys; sys.exit(sys.version_info < (3, 11))' || \
+	  { echo "error: PYTHON=$(PYTHON) is older than 3.11; run e.g. make PYTHON=python3.13"; exit 1; }
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install -q --upgrade pip
+	$(PY) -m pip install -q -e '.[test,chart]'
+	touch $@
+
+# Debian's libosmesa6: Mesa's real fixed-function pipeline, for the conformance tests
+osmesa:
+	@/sbin/ldconfig -p | grep -q 'libOSMesa\.so' || \
+	  { $(SUDO) apt-get update -qq && $(SUDO) DEBIAN_FRONTEND=noninteractive apt-get install -y -qq libosmesa6; }
+
+demo: $(STAMP)
+	$(PY) -m gl_lighting demo
+
+test: $(STAMP) osmesa
+	$(PY) -m pytest -q
+
+bench: $(STAMP) osmesa
+	$(PY) tests/bench/bench_reference.py
+
+clean:
+	rm -rf $(VENV) build

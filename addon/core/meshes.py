@@ -1,0 +1,193 @@
+"""Meshes as GL would draw them: positions, per-vertex normals, triangles in drawing order.
+
+The generated shapes follow GLUT's parametrisation (freeglut's glutSolidSphere and
+glutSolidTorus), so "a 20×16 sphere" means the same vertices and normals as in the Red Book.
+Triangles are counter-clockwise seen from outside, and each quad of a strip is split as a
+GL_TRIANGLE_STRIP would split it, so the last vertex of each triangle (GL's provoking vertex
+for flat shading) is the one a strip would use.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .state import GLStateError, check_number, check_vector
+
+
+@dataclass
+class Mesh:
+    positions: np.ndarray  # (N,3)
+    normals: np.ndarray  # (N,3)
+    triangles: np.ndarray  # (T,3) int
+    colors: np.ndarray | None = None  # (N,4) current colour per vertex (glColor), for ColorMaterial
+
+
+def _grid_triangles(rows: int, cols: int, wrap_cols: bool, index) -> np.ndarray:
+    """Triangles of a (rows+1)×cols vertex grid, two per cell, strip order, CCW when row i+1
+    lies 'after' row i and column j+1 lies counter-clockwise of column j."""
+    tris = []
+    ncols = cols if wrap_cols else cols - 1
+    for i in range(rows):
+        for j in range(ncols):
+            a, b = index(i, j), index(i, (j + 1) % cols)
+            c, d = index(i + 1, j), index(i + 1, (j + 1) % cols)
+            tris.append((a, c, b))
+            tris.append((b, c, d))
+    return np.array(tris, dtype=np.int64)
+
+
+def sphere(radius: float, slices: int, stacks: int) -> Mesh:
+    """glutSolidSphere: poles on ±z, `slices` around z, `stacks` from +z to −z."""
+    theta = -2 * math.pi * np.arange(slices) / slices  # freeglut walks the slices clockwise
+    phi = math.pi * np.arange(1, stacks) / stacks
+    ring = np.stack([np.outer(np.sin(phi), np.cos(theta)), np.outer(np.sin(phi), np.sin(theta)),
+                     np.outer(np.cos(phi), np.ones(slices))], axis=-1).reshape(-1, 3)
+    unit = np.vstack([[0, 0, 1], ring, [0, 0, -1]]).astype(float)
+    top, bottom = 0, len(unit) - 1
+
+    def at(i, j):  # ring i of stacks-1 rings
+        return 1 + i * slices + j
+
+    tris = []
+    for j in range(slices):  # clockwise slices seen from +z: CCW outward is (top, j+1, j)
+        tris.append((top, at(0, (j + 1) % slices), at(0, j)))
+    body = _grid_triangles(stacks - 2, slices, True, lambda i, j: at(i, j))
+    body = body[:, [0, 2, 1]]  # the clockwise slice order flips the grid's winding
+    tris = np.vstack([np.array(tris), body.reshape(-1, 3)]) if len(body) else np.array(tris)
+    last = stacks - 2
+    bottom_tris = [(at(last, j), at(last, (j + 1) % slices), bottom) for j in range(slices)]
+    tris = np.vstack([tris, np.array(bottom_tris)]).astype(np.int64)
+    return Mesh(unit * radius, unit.copy(), tris)
+
+
+def torus(inner: float, outer: float, sides: int, rings: int) -> Mesh:
+    """glutSolidTorus: tube radius `inner`, centre-line radius `outer`, around the z axis."""
+    psi = 2 * math.pi * np.arange(rings) / rings
+    phi = -2 * math.pi * np.arange(sides) / sides
+    cpsi, spsi = np.cos(psi)[:, None], np.sin(psi)[:, None]
+    cphi, sphi = np.cos(phi)[None, :], np.sin(phi)[None, :]
+    normals = np.stack([cpsi * cphi, spsi * cphi, np.broadcast_to(sphi, (rings, sides))], axis=-1)
+    r = outer + inner * cphi
+    positions = np.stack([cpsi * r, spsi * r, np.broadcast_to(inner * sphi, (rings, sides))], axis=-1)
+    tris = _grid_triangles(rings, sides, True, lambda i, j: (i % rings) * sides + j)
+    tris = tris[:, [0, 2, 1]]  # phi runs clockwise about the tube
+    return Mesh(positions.reshape(-1, 3), normals.reshape(-1, 3), tris)
+
+
+def cube(size: float) -> Mesh:
+    """glutSolidCube: an axis-aligned cube centred at the origin, flat normals per face."""
+    h = size / 2
+    positions, normals, tris = [], [], []
+    for axis in range(3):
+        for sign in (1.0, -1.0):
+            n = np.zeros(3)
+            n[axis] = sign
+            u = np.zeros(3)
+            u[(axis + 1) % 3] = 1.0
+            v = np.cross(n, u)
+            base = len(positions)
+            for du, dv in ((-1, -1), (1, -1), (1, 1), (-1, 1)):
+                positions.append(h * (n + du * u + dv * v))
+                normals.append(n)
+            tris += [(base, base + 1, base + 2), (base, base + 2, base + 3)]
+    return Mesh(np.array(positions), np.array(normals), np.array(tris, dtype=np.int64))
+
+
+def plane(width: float, height: float, nx: int, ny: int) -> Mesh:
+    """A subdivided rectangle in z = 0 centred at the origin, normal +z (a tessellated floor)."""
+    xs = np.linspace(-width / 2, width / 2, nx + 1)
+    ys = np.linspace(-height / 2, height / 2, ny + 1)
+    gx, gy = np.meshgrid(xs, ys)  # row i = y index
+    positions = np.stack([gx, gy, np.zeros_like(gx)], axis=-1).reshape(-1, 3)
+    normals = np.tile([0.0, 0.0, 1.0], (len(positions), 1))
+    tris = _grid_triangles(ny, nx + 1, False, lambda i, j: i * (nx + 1) + j)
+    tris = tris[:, [0, 2, 1]]  # rows run along +y: (a, b, c) must be CCW seen from +z
+    return Mesh(positions, normals, tris)
+
+
+# --- scene-file mesh specs ----------------------------------------------------------------------
+
+def _positive(path, value):
+    value = check_number(path, value)
+    if value <= 0:
+        raise GLStateError(path, value, "must be > 0")
+    return value
+
+
+def _count(path, value, lo):
+    if isinstance(value, bool) or not isinstance(value, int) or value < lo:
+        raise GLStateError(path, value, f"must be a whole number >= {lo}")
+    return value
+
+
+def _keys(path, spec, required, optional=()):
+    if not isinstance(spec, dict):
+        raise GLStateError(path, spec, "must be an object")
+    for k in spec:
+        if k not in required and k not in optional:
+            raise GLStateError(f"{path}.{k}", spec[k], "unknown key; allowed: " + ", ".join(list(required) + list(optional)))
+    for k in required:
+        if k not in spec:
+            raise GLStateError(f"{path}.{k}", None, "is required")
+
+
+def mesh_from_spec(path: str, spec) -> Mesh:
+    if not isinstance(spec, dict) or len(spec) != 1:
+        raise GLStateError(path, spec, "must be an object with one key: sphere, torus, cube, plane or inline")
+    (kind, arg), = spec.items()
+    p = f"{path}.{kind}"
+    if kind == "sphere":
+        _keys(p, arg, ("radius", "slices", "stacks"))
+        return sphere(_positive(f"{p}.radius", arg["radius"]), _count(f"{p}.slices", arg["slices"], 3),
+                      _count(f"{p}.stacks", arg["stacks"], 2))
+    if kind == "torus":
+        _keys(p, arg, ("inner", "outer", "sides", "rings"))
+        return torus(_positive(f"{p}.inner", arg["inner"]), _positive(f"{p}.outer", arg["outer"]),
+                     _count(f"{p}.sides", arg["sides"], 3), _count(f"{p}.rings", arg["rings"], 3))
+    if kind == "cube":
+        _keys(p, arg, ("size",))
+        return cube(_positive(f"{p}.size", arg["size"]))
+    if kind == "plane":
+        _keys(p, arg, ("size", "divisions"))
+        w, h = check_vector(f"{p}.size", arg["size"], 2)
+        if w <= 0 or h <= 0:
+            raise GLStateError(f"{p}.size", arg["size"], "must be two numbers > 0")
+        d = arg["divisions"]
+        if not isinstance(d, list) or len(d) != 2:
+            raise GLStateError(f"{p}.divisions", d, "must be [nx, ny]")
+        return plane(w, h, _count(f"{p}.divisions[0]", d[0], 1), _count(f"{p}.divisions[1]", d[1], 1))
+    if kind == "inline":
+        return _inline(p, arg)
+    raise GLStateError(path, kind, "unknown mesh; allowed: sphere, torus, cube, plane, inline")
+
+
+def _inline(p, arg) -> Mesh:
+    _keys(p, arg, ("positions", "normals", "triangles"), ("colors",))
+    pos = [check_vector(f"{p}.positions[{i}]", v, 3) for i, v in enumerate(_list(f"{p}.positions", arg["positions"]))]
+    nrm = [check_vector(f"{p}.normals[{i}]", v, 3) for i, v in enumerate(_list(f"{p}.normals", arg["normals"]))]
+    if len(nrm) != len(pos):
+        raise GLStateError(f"{p}.normals", f"{len(nrm)} normals", f"must have one normal per position ({len(pos)})")
+    tris = []
+    for i, t in enumerate(_list(f"{p}.triangles", arg["triangles"])):
+        if not isinstance(t, list) or len(t) != 3 or not all(isinstance(k, int) and not isinstance(k, bool) for k in t):
+            raise GLStateError(f"{p}.triangles[{i}]", t, "must be 3 vertex indices")
+        for k in t:
+            if not 0 <= k < len(pos):
+                raise GLStateError(f"{p}.triangles[{i}]", t, f"indices must be in [0, {len(pos) - 1}]")
+        tris.append(t)
+    colors = None
+    if "colors" in arg:
+        cols = [check_vector(f"{p}.colors[{i}]", v, 4) for i, v in enumerate(_list(f"{p}.colors", arg["colors"]))]
+        if len(cols) != len(pos):
+            raise GLStateError(f"{p}.colors", f"{len(cols)} colours", f"must have one colour per position ({len(pos)})")
+        colors = np.array(cols, dtype=float).reshape(-1, 4)
+    return Mesh(np.array(pos, dtype=float).reshape(-1, 3), np.array(nrm, dtype=float).reshape(-1, 3),
+                np.array(tris, dtype=np.int64).reshape(-1, 3), colors)
+
+
+def _list(path, value):
+    if not isinstance(value, list):
+        raise GLStateError(path, value, "must be a list")
+    return value

@@ -1,0 +1,135 @@
+"""Render a scene with the reference: light every vertex as GL does, rasterise, shade.
+
+Methods:
+- "smooth": per-vertex lighting, colours interpolated (GL_SMOOTH; what real GL shows);
+- "flat": the provoking (last) vertex's colour over each triangle (GL_FLAT);
+- "pixel": eye-space position and normal interpolated and lit per pixel. Not what GL does:
+  a labelled deviation, for comparison with per-pixel node setups.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import evaluate as ev
+from .raster import Fragments, interpolate, provoking, rasterize
+from .scene import Scene, SceneObject
+
+METHODS = ("smooth", "flat", "pixel")
+
+
+@dataclass
+class LitObject:
+    eye_pos: np.ndarray  # (N,3)
+    eye_normal: np.ndarray  # (N,3) after the normal mode
+    clip: np.ndarray  # (N,4)
+    tris: np.ndarray  # (T,3)
+    colors: np.ndarray | None  # (N,4) glColor per vertex, for ColorMaterial
+    front: tuple[np.ndarray, np.ndarray]  # clamped (primary, secondary) per vertex
+    back: tuple[np.ndarray, np.ndarray]  # the colours back faces show
+
+
+@dataclass
+class Image:
+    rgba: np.ndarray  # (H,W,4) float32, row 0 = top
+    coverage: np.ndarray  # (H,W) bool
+    object_id: np.ndarray  # (H,W) int, -1 where nothing was drawn
+
+
+def eye_lights(scene: Scene) -> list[ev.EyeLight]:
+    if not scene.lighting:
+        return []
+    return [ev.eye_light(sl.light, scene.light_modelview(sl)) for sl in scene.lights if sl.light.enabled]
+
+
+def materials(scene: Scene, obj: SceneObject, colors) -> tuple[ev.FaceMaterial, ev.FaceMaterial]:
+    pair = scene.material_pair(obj.material)
+    cm = scene.color_material
+    return ev.face_material(pair.front, "front", cm, colors), ev.face_material(pair.back, "back", cm, colors)
+
+
+def object_colors(obj: SceneObject, mesh) -> np.ndarray:
+    if mesh.colors is not None:
+        return mesh.colors
+    return np.tile(np.array(obj.color, dtype=float), (len(mesh.positions), 1))
+
+
+def light_object(scene: Scene, obj: SceneObject, lights: list[ev.EyeLight]) -> LitObject:
+    mesh = obj.mesh()
+    mv = scene.object_modelview(obj)
+    pos = ev.eye_positions(mesh.positions, mv)
+    normal = ev.eye_normals(mesh.normals, mv, scene.normal_mode)
+    homo = np.hstack([mesh.positions, np.ones((len(mesh.positions), 1))])
+    clip = homo @ (scene.projection_matrix() @ mv).T
+    colors = object_colors(obj, mesh)
+    if not scene.lighting:  # unlit: the current colour, as GL does with GL_LIGHTING off
+        c = (ev.clamp(colors), np.zeros_like(colors))
+        return LitObject(pos, normal, clip, mesh.triangles, colors, c, c)
+    front_mat, back_mat = materials(scene, obj, colors)
+    front = tuple(map(ev.clamp, ev.light_vertices(pos, normal, lights, scene.light_model, front_mat)))
+    if scene.light_model.two_side:
+        back = tuple(map(ev.clamp, ev.light_vertices(pos, -normal, lights, scene.light_model, back_mat)))
+    else:
+        back = front  # one-sided lighting: back faces show the front colour
+    return LitObject(pos, normal, clip, mesh.triangles, colors, front, back)
+
+
+def color_sum(primary: np.ndarray, secondary: np.ndarray) -> np.ndarray:
+    """§3.9: RGB of the secondary colour is added, alpha is the primary's; the framebuffer
+    holds [0, 1] (fixed-point colour buffers clamp)."""
+    out = primary.copy()
+    out[..., :3] = np.clip(primary[..., :3] + secondary[..., :3], 0.0, 1.0)
+    return out
+
+
+def render(scene: Scene, method: str | None = None) -> Image:
+    method = method or scene.shade_model
+    if method not in METHODS:
+        raise ValueError(f"method = {method!r}: must be one of {', '.join(METHODS)}")
+    lights = eye_lights(scene)
+    lit = [light_object(scene, obj, lights) for obj in scene.objects]
+    w, h = scene.viewport
+    offsets = np.cumsum([0] + [len(o.eye_pos) for o in lit])
+    tris = np.vstack([o.tris + off for o, off in zip(lit, offsets)]) if lit else np.zeros((0, 3), np.int64)
+    tri_obj = np.concatenate([np.full(len(o.tris), i) for i, o in enumerate(lit)]) if lit else np.zeros(0, int)
+    clip = np.vstack([o.clip for o in lit]) if lit else np.zeros((0, 4))
+    frags = rasterize(clip, tris, w, h)
+
+    rgba = np.broadcast_to(np.array(scene.clear_color, dtype=np.float64), (h * w, 4)).copy()
+    if method == "pixel" and scene.lighting:
+        values = _shade_per_pixel(scene, lit, tris, tri_obj, frags, lights)
+    else:
+        stacked = {name: np.vstack([getattr(o, face)[k] for o in lit]) if lit else np.zeros((0, 4))
+                   for name, face, k in (("fp", "front", 0), ("fs", "front", 1), ("bp", "back", 0), ("bs", "back", 1))}
+        pick = provoking if method == "flat" else interpolate
+        front = frags.front[:, None]
+        prim = np.where(front, pick(frags, tris, stacked["fp"]), pick(frags, tris, stacked["bp"]))
+        sec = np.where(front, pick(frags, tris, stacked["fs"]), pick(frags, tris, stacked["bs"]))
+        values = color_sum(prim, sec)
+    rgba[frags.pixel] = values
+    object_id = np.full(h * w, -1)
+    object_id[frags.pixel] = tri_obj[frags.tri]
+    return Image(rgba.reshape(h, w, 4).astype(np.float32), frags.coverage(), object_id.reshape(h, w))
+
+
+def _shade_per_pixel(scene, lit, tris, tri_obj, frags: Fragments, lights) -> np.ndarray:
+    pos = interpolate(frags, tris, np.vstack([o.eye_pos for o in lit]))
+    normal = interpolate(frags, tris, np.vstack([o.eye_normal for o in lit]))
+    if scene.normal_mode == "normalize":
+        normal = ev._normalise(normal)
+    colors = interpolate(frags, tris, np.vstack([o.colors for o in lit]))
+    out = np.zeros((len(frags.pixel), 4))
+    obj_of = tri_obj[frags.tri]
+    two_side = scene.light_model.two_side
+    for i, obj in enumerate(scene.objects):
+        for front in (True, False):
+            sel = (obj_of == i) & (frags.front == front)
+            if not sel.any():
+                continue
+            front_mat, back_mat = materials(scene, obj, colors[sel])
+            use_back = two_side and not front
+            mat, n = (back_mat, -normal[sel]) if use_back else (front_mat, normal[sel])
+            prim, sec = ev.light_vertices(pos[sel], n, lights, scene.light_model, mat)
+            out[sel] = color_sum(ev.clamp(prim), ev.clamp(sec))
+    return out

@@ -1,0 +1,225 @@
+"""Scene files: one legacy GL frame as JSON (docs/scene-format.md, docs/scene.schema.json).
+
+Loading validates everything and refuses unknown keys; saving writes every field explicitly,
+so load → save → load gives an equal Scene.
+"""
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from . import state as st
+from .meshes import Mesh, mesh_from_spec
+from .state import GLStateError
+from .transforms import projection_matrix, steps_matrix
+
+FORMAT = "gl-lighting-scene"
+VERSION = 1
+PLACEMENTS = ("eye", "world")
+
+
+@dataclass
+class SceneLight:
+    """A light plus where glLight(GL_POSITION / GL_SPOT_DIRECTION) was called: `eye` is an
+    identity modelview (the light moves with the viewpoint), `world` is right after the viewing
+    transform (stationary), and `transform` adds modelling steps after that base (moved)."""
+
+    light: st.Light
+    specified_in: str = "world"
+    transform: list = field(default_factory=list)
+
+
+@dataclass
+class SceneObject:
+    name: str
+    mesh_spec: dict
+    material: str = "default"
+    transform: list = field(default_factory=list)
+    color: st.Color = (1.0, 1.0, 1.0, 1.0)
+
+    def mesh(self) -> Mesh:
+        return mesh_from_spec(f"objects[{self.name}].mesh", self.mesh_spec)
+
+
+@dataclass
+class Scene:
+    viewport: tuple[int, int] = (256, 256)
+    projection: dict = field(default_factory=lambda: {"ortho": [-1.5, 1.5, -1.5, 1.5, -10.0, 10.0]})
+    view: list = field(default_factory=list)
+    clear_color: st.Color = (0.0, 0.0, 0.0, 0.0)
+    lighting: bool = True
+    light_model: st.LightModel = field(default_factory=st.LightModel)
+    shade_model: str = "smooth"
+    normal_mode: str = "none"
+    color_material: st.ColorMaterial = field(default_factory=st.ColorMaterial)
+    beyond_gl: bool = False
+    lights: list[SceneLight] = field(default_factory=list)
+    materials: dict[str, st.MaterialPair] = field(default_factory=dict)
+    objects: list[SceneObject] = field(default_factory=list)
+    description: str = ""
+
+    # --- derived matrices ---
+    def projection_matrix(self) -> np.ndarray:
+        w, h = self.viewport
+        return projection_matrix("projection", self.projection, w / h)
+
+    def view_matrix(self) -> np.ndarray:
+        return steps_matrix("view", self.view)
+
+    def light_modelview(self, sl: SceneLight) -> np.ndarray:
+        base = np.eye(4) if sl.specified_in == "eye" else self.view_matrix()
+        return base @ steps_matrix("light.transform", sl.transform)
+
+    def object_modelview(self, obj: SceneObject) -> np.ndarray:
+        return self.view_matrix() @ steps_matrix(f"objects[{obj.name}].transform", obj.transform)
+
+    def material_pair(self, name: str) -> st.MaterialPair:
+        return self.materials.get(name, st.MaterialPair())
+
+    def gl_state(self) -> st.GLState:
+        return st.GLState(tuple(sl.light for sl in self.lights), self.light_model, self.shade_model,
+                          self.normal_mode, self.color_material, self.lighting, self.beyond_gl)
+
+
+_TOP_KEYS = ("format", "version", "description", "viewport", "projection", "view", "clear_color", "lighting",
+             "light_model", "shade_model", "normal_mode", "color_material", "beyond_gl", "lights", "materials",
+             "objects")
+
+
+def scene_from_dict(data: dict) -> Scene:
+    if not isinstance(data, dict):
+        raise GLStateError("scene", data, "must be a JSON object")
+    st._unknown_keys("", data, _TOP_KEYS)
+    if data.get("format") != FORMAT:
+        raise GLStateError("format", data.get("format"), f"must be {FORMAT!r}")
+    if data.get("version") != VERSION:
+        raise GLStateError("version", data.get("version"), f"must be {VERSION}")
+    s = Scene()
+    if "description" in data:
+        if not isinstance(data["description"], str):
+            raise GLStateError("description", data["description"], "must be a string")
+        s.description = data["description"]
+    if "viewport" in data:
+        vp = data["viewport"]
+        if (not isinstance(vp, list) or len(vp) != 2
+                or not all(isinstance(v, int) and not isinstance(v, bool) and 1 <= v <= 16384 for v in vp)):
+            raise GLStateError("viewport", vp, "must be [width, height], whole numbers in [1, 16384]")
+        s.viewport = (vp[0], vp[1])
+    if "projection" in data:
+        s.projection = data["projection"]
+    s.projection_matrix()  # validates
+    if "view" in data:
+        s.view = data["view"]
+    s.view_matrix()
+    if "clear_color" in data:
+        s.clear_color = st.check_vector("clear_color", data["clear_color"], 4)
+    for key in ("lighting", "beyond_gl"):
+        if key in data:
+            setattr(s, key, st.check_bool(key, data[key]))
+    if "light_model" in data:
+        s.light_model = st.light_model_from_dict("light_model", data["light_model"])
+    if "shade_model" in data:
+        s.shade_model = st.check_choice("shade_model", data["shade_model"], st.SHADE_MODELS)
+    if "normal_mode" in data:
+        s.normal_mode = st.check_choice("normal_mode", data["normal_mode"], st.NORMAL_MODES)
+    if "color_material" in data:
+        s.color_material = st.color_material_from_dict("color_material", data["color_material"])
+    s.lights = _lights(data.get("lights", []), s.beyond_gl)
+    st.check_lights("lights", [sl.light for sl in s.lights], s.beyond_gl)
+    for sl in s.lights:
+        s.light_modelview(sl)
+    s.materials = _materials(data.get("materials", {}))
+    s.objects = _objects(data.get("objects", []), s.materials)
+    return s
+
+
+def _lights(items, beyond_gl) -> list[SceneLight]:
+    if not isinstance(items, list):
+        raise GLStateError("lights", items, "must be a list")
+    out = []
+    for i, item in enumerate(items):
+        path = f"lights[{i}]"
+        item = st._require_dict(path, item)
+        gl = {k: v for k, v in item.items() if k not in ("specified_in", "transform")}
+        light = st.light_from_dict(path, gl, i, beyond_gl)
+        where = st.check_choice(f"{path}.specified_in", item.get("specified_in", "world"), PLACEMENTS)
+        transform = item.get("transform", [])
+        steps_matrix(f"{path}.transform", transform)
+        out.append(SceneLight(light, where, transform))
+    return out
+
+
+def _materials(items) -> dict[str, st.MaterialPair]:
+    if not isinstance(items, dict):
+        raise GLStateError("materials", items, "must be an object of name: {front, back}")
+    return {name: st.material_pair_from_dict(f"materials.{name}", m) for name, m in items.items()}
+
+
+_OBJECT_KEYS = ("name", "mesh", "material", "transform", "color")
+
+
+def _objects(items, materials) -> list[SceneObject]:
+    if not isinstance(items, list):
+        raise GLStateError("objects", items, "must be a list")
+    out, names = [], set()
+    for i, item in enumerate(items):
+        path = f"objects[{i}]"
+        item = st._require_dict(path, item)
+        st._unknown_keys(path, item, _OBJECT_KEYS)
+        name = item.get("name", f"object{i}")
+        if not isinstance(name, str) or not name or name in names:
+            raise GLStateError(f"{path}.name", name, "must be a unique non-empty string")
+        names.add(name)
+        if "mesh" not in item:
+            raise GLStateError(f"{path}.mesh", None, "is required")
+        mesh_from_spec(f"{path}.mesh", item["mesh"])
+        material = item.get("material", "default")
+        if material != "default" and material not in materials:
+            raise GLStateError(f"{path}.material", material,
+                               "must name an entry of materials (or 'default', GL's initial material)")
+        transform = item.get("transform", [])
+        steps_matrix(f"{path}.transform", transform)
+        color = st.check_vector(f"{path}.color", item.get("color", [1.0, 1.0, 1.0, 1.0]), 4)
+        out.append(SceneObject(name, item["mesh"], material, transform, color))
+    return out
+
+
+def scene_to_dict(s: Scene) -> dict:
+    cm = s.color_material
+    return {
+        "format": FORMAT,
+        "version": VERSION,
+        "description": s.description,
+        "viewport": list(s.viewport),
+        "projection": s.projection,
+        "view": s.view,
+        "clear_color": list(s.clear_color),
+        "lighting": s.lighting,
+        "light_model": st.light_model_to_dict(s.light_model),
+        "shade_model": s.shade_model,
+        "normal_mode": s.normal_mode,
+        "color_material": {"face": cm.face, "mode": cm.mode} if cm.enabled else None,
+        "beyond_gl": s.beyond_gl,
+        "lights": [dict(st.light_to_dict(sl.light), specified_in=sl.specified_in, transform=sl.transform)
+                   for sl in s.lights],
+        "materials": {name: {"front": st.material_to_dict(m.front), "back": st.material_to_dict(m.back)}
+                      for name, m in s.materials.items()},
+        "objects": [{"name": o.name, "mesh": o.mesh_spec, "material": o.material, "transform": o.transform,
+                     "color": list(o.color)} for o in s.objects],
+    }
+
+
+def load(path: str | Path) -> Scene:
+    path = Path(path)
+    try:
+        data = json.loads(path.read_text())
+    except json.JSONDecodeError as e:
+        raise GLStateError(str(path), f"line {e.lineno} column {e.colno}", f"is not valid JSON: {e.msg}") from None
+    return scene_from_dict(data)
+
+
+def save(s: Scene, path: str | Path) -> None:
+    Path(path).write_text(json.dumps(scene_to_dict(s), indent=2) + "\n")
