@@ -106,60 +106,109 @@ def face_material(material: Material, face: str, color_material: ColorMaterial,
     return FaceMaterial(alpha=alpha, shininess=material.shininess, **chans)
 
 
+CHUNK = 4096  # vertices per pass: with every light at once the temporaries still fit in cache
+
+
+@dataclass
+class _LightBatch:
+    """All lights as arrays over a light axis, so one numpy call serves every light.
+    A directional light is a 'position' of its unit direction with positional = 0 (so VP is that
+    direction everywhere and d = 1); no spot is cos_cutoff = -inf with exponent 0 (spot = 1);
+    no attenuation is k = (1, 0, 0)."""
+
+    xyz: np.ndarray  # (L,3,1): w-divided eye position, or the unit direction
+    positional: np.ndarray  # (L,1,1) 1.0 or 0.0
+    k: np.ndarray  # (3,L,1)
+    spot_direction: np.ndarray  # (L,3,1)
+    cos_cutoff: np.ndarray  # (L,1)
+    spot_exponent: np.ndarray  # (L,1)
+    spot_rows: np.ndarray  # indices of the lights with a cone
+    colours: np.ndarray  # (3 terms, 3 RGB, L)
+
+    @classmethod
+    def of(cls, lights: list[EyeLight]) -> "_LightBatch":
+        xyz = [light.position[:3] / light.position[3] if not light.directional else _normalise(light.position[:3])
+               for light in lights]
+        spot = [light.spot_cutoff != 180.0 for light in lights]
+        k = [light.attenuation if not light.directional else (1.0, 0.0, 0.0) for light in lights]
+        return cls(np.array(xyz).reshape(-1, 3, 1), np.array([[[0.0 if l.directional else 1.0]] for l in lights]),
+                   np.array(k).T.reshape(3, -1, 1), np.array([l.spot_direction for l in lights]).reshape(-1, 3, 1),
+                   np.array([[l.cos_cutoff if sp else -np.inf] for l, sp in zip(lights, spot)]),
+                   np.array([[l.spot_exponent if sp else 0.0] for l, sp in zip(lights, spot)]),
+                   np.flatnonzero(spot),
+                   np.array([[l.ambient, l.diffuse, l.specular] for l in lights]).transpose(1, 2, 0))
+
+
 def light_vertices(pos: np.ndarray, normal: np.ndarray, lights: list[EyeLight], model: LightModel,
                    mat: FaceMaterial) -> tuple[np.ndarray, np.ndarray]:
     """Unclamped (primary, secondary) RGBA per vertex for one face. Under GL_SINGLE_COLOR the
-    specular terms go into the primary colour and the secondary is (0,0,0,alpha 0)."""
+    specular terms go into the primary colour and the secondary is (0,0,0,0)."""
     n_vert = len(pos)
-    prim = np.broadcast_to(mat.emission + mat.ambient * np.array(model.ambient[:3]), (n_vert, 3)).copy()
-    spec = np.zeros((n_vert, 3))
-    to_eye = _normalise(-pos) if model.local_viewer else None
-    for light in lights:
-        vp, att = _light_vector(pos, light)
-        spot = _spot(vp, light)
-        factor = None if spot is None and np.isscalar(att) else att * (1.0 if spot is None else spot)
-        ndl = np.maximum(np.einsum("ij,ij->i", normal, vp) if vp.ndim == 2 else normal @ vp, 0.0)
-        half = _normalise(vp + (to_eye if to_eye is not None else np.array([0.0, 0.0, 1.0])))
-        ndh = np.maximum(np.einsum("ij,ij->i", normal, half) if half.ndim == 2 else normal @ half, 0.0)
-        # f_i of eq. 2.2, and 0⁰ = 1 (§2.1.1) through numpy's power
-        specular_coef = np.where(ndl > 0.0, np.power(ndh, mat.shininess), 0.0)
-        amb = mat.ambient * light.ambient
-        dif = mat.diffuse * light.diffuse
-        lit = amb + ndl[:, None] * dif
-        s = specular_coef[:, None] * (mat.specular * light.specular)
-        if factor is not None:
-            factor = np.broadcast_to(factor, (n_vert,))[:, None]
-            lit, s = factor * lit, factor * s
-        prim += lit
-        spec += s
+    sums = np.zeros((3, 3, n_vert))  # (ambient, diffuse, specular) light sums, RGB, per vertex
+    if lights:
+        batch = _LightBatch.of(lights)
+        for lo in range(0, n_vert, CHUNK):
+            hi = min(lo + CHUNK, n_vert)
+            sums[:, :, lo:hi] = _light_sums(np.ascontiguousarray(pos[lo:hi].T, dtype=float),
+                                            np.ascontiguousarray(normal[lo:hi].T, dtype=float), batch,
+                                            model.local_viewer, mat.shininess)
+    amb, dif, spe = (sums[i].T for i in range(3))
+    prim = mat.emission + mat.ambient * np.array(model.ambient[:3]) + mat.ambient * amb + mat.diffuse * dif
+    spec = mat.specular * spe
     alpha = np.broadcast_to(np.asarray(mat.alpha, dtype=float), (n_vert,))[:, None]
     if model.color_control == "separate_specular":
         return np.hstack([prim, alpha]), np.hstack([spec, np.zeros((n_vert, 1))])
     return np.hstack([prim + spec, alpha]), np.zeros((n_vert, 4))
 
 
-def _light_vector(pos: np.ndarray, light: EyeLight):
-    """VP̂ (unit vector from the vertex to the light) and the distance attenuation."""
-    if light.directional:
-        return _normalise(light.position[:3]), 1.0
-    vp = light.position[:3] / light.position[3] - pos
-    d2 = np.einsum("ij,ij->i", vp, vp)
+def _light_sums(pos: np.ndarray, normal: np.ndarray, b: _LightBatch, local_viewer: bool,
+                shininess: float) -> np.ndarray:
+    """Σ over lights of att·spot·{a_l, (n⊙VP̂)·d_l, f·(n⊙ĥ)^s·s_l}, before the material
+    multiplies them. pos and normal are (3, n); per-light arrays are (L, n).
+
+    The half vector is never built: with unit VP̂ and e (the eye direction),
+    n·ĥ = (n·VP̂ + n·e) / ‖VP̂ + e‖ and ‖VP̂ + e‖² = ‖VP̂‖² + 2 VP̂·e + ‖e‖², where each ‖·‖² is 1,
+    or 0 for the zero vectors of the zero-length policy."""
+    vp = b.xyz - b.positional * pos[None]  # (L,3,n): unnormalised vertex-to-light vectors
+    d2 = vp[:, 0] ** 2 + vp[:, 1] ** 2 + vp[:, 2] ** 2
     d = np.sqrt(d2)
-    vp = np.divide(vp, d[:, None], out=np.zeros_like(vp), where=d[:, None] > 0)
-    k0, k1, k2 = light.attenuation
-    if (k0, k1, k2) == (1.0, 0.0, 0.0):
-        return vp, 1.0
-    denom = k0 + k1 * d + k2 * d2
-    att = np.divide(1.0, denom, out=np.zeros_like(denom), where=denom > 0)
-    return vp, att
+    inv_d = (d > 0) / np.maximum(d, 1e-300)  # 0 at the light itself: the zero-vector policy
+    denom = b.k[0] + b.k[1] * d + b.k[2] * d2
+    factor = (denom > 0) / np.maximum(denom, 1e-300)  # attenuation; 0 where the denominator is 0
+    if len(b.spot_rows):
+        r = b.spot_rows
+        s = b.spot_direction[r]
+        cos_spot = np.maximum(-(s[:, 0] * vp[r, 0] + s[:, 1] * vp[r, 1] + s[:, 2] * vp[r, 2]) * inv_d[r], 0.0)
+        # eq. 2.5 for directional lights too (GL has no exemption for w = 0); 0⁰ = 1 (§2.1.1)
+        factor[r] *= _power(cos_spot, b.spot_exponent[r]) * (cos_spot >= b.cos_cutoff[r])
+    n_vp = (vp[:, 0] * normal[0] + vp[:, 1] * normal[1] + vp[:, 2] * normal[2]) * inv_d
+    if local_viewer:
+        eye = _normalise_columns(-pos)
+        n_e = eye[0] * normal[0] + eye[1] * normal[1] + eye[2] * normal[2]
+        e_len2 = (eye[0] != 0) | (eye[1] != 0) | (eye[2] != 0)
+        vp_e = (vp[:, 0] * eye[0] + vp[:, 1] * eye[1] + vp[:, 2] * eye[2]) * inv_d
+    else:
+        n_e, e_len2, vp_e = normal[2], 1.0, vp[:, 2] * inv_d
+    h_len2 = (inv_d > 0) + 2.0 * vp_e + e_len2
+    # a half vector shorter than 1e-12 counts as zero: n·h would be all rounding error
+    ndh = np.maximum(n_vp + n_e, 0.0) * ((h_len2 > 1e-24) / np.sqrt(np.maximum(h_len2, 1e-24)))
+    ndl = np.maximum(n_vp, 0.0)
+    coef = _power(ndh, np.float64(shininess)) * (ndl > 0.0)  # f_i of eq. 2.2
+    return np.stack([b.colours[0] @ factor, b.colours[1] @ (factor * ndl), b.colours[2] @ (factor * coef)])
 
 
-def _spot(vp: np.ndarray, light: EyeLight):
-    """Eq. 2.5; it applies to directional lights too (GL has no exemption for w = 0)."""
-    if light.spot_cutoff == 180.0:
-        return None
-    cos_spot = np.maximum(-(vp @ light.spot_direction), 0.0)
-    return np.where(cos_spot >= light.cos_cutoff, np.power(cos_spot, light.spot_exponent), 0.0)
+def _power(base: np.ndarray, exponent: np.ndarray) -> np.ndarray:
+    """base ≥ 0 to the exponent, with 0⁰ = 1 (§2.1.1). Bases below 10^(-300/exponent) are raised
+    to that floor, so results stay ≥ 1e-300: pow of 0 or results in the denormal range run
+    10 to 40 times slower, and an error of 1e-300 is no error at all."""
+    with np.errstate(divide="ignore"):
+        floor = np.where(exponent > 0, 10.0 ** (-300.0 / np.maximum(exponent, 1e-300)), 0.0)
+    return np.power(np.maximum(base, floor), exponent)
+
+
+def _normalise_columns(v: np.ndarray) -> np.ndarray:
+    length = np.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+    return np.divide(v, length, out=np.zeros_like(v), where=length > 0)
 
 
 def clamp(colors: np.ndarray) -> np.ndarray:
