@@ -50,6 +50,9 @@ def main(argv=None) -> int:
 def _render(scene_path: Path, method, out: Path) -> int:
     from .core import imageio, render, scene
 
+    if out.suffix not in (".png", ".npy"):
+        print(f"error: --out {out}: the file must end in .png or .npy", file=sys.stderr)
+        return 2
     t0 = time.perf_counter()
     s = scene.load(scene_path)
     image = render.render(s, method)
