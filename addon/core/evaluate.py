@@ -111,90 +111,131 @@ CHUNK = 4096  # vertices per pass: with every light at once the temporaries stil
 
 @dataclass
 class _LightBatch:
-    """All lights as arrays over a light axis, so one numpy call serves every light.
-    A directional light is a 'position' of its unit direction with positional = 0 (so VP is that
-    direction everywhere and d = 1); no spot is cos_cutoff = -inf with exponent 0 (spot = 1);
-    no attenuation is k = (1, 0, 0)."""
+    """Lights as arrays over a light axis, so one numpy call serves several lights: positional
+    lights (L,...) and directional ones, whose VP̂ and spot factor are the same at every vertex
+    and so are computed once here, as Mesa does. No spot is cos_cutoff = -inf with exponent 0
+    (spot = 1); no attenuation is k = (1, 0, 0)."""
 
-    xyz: np.ndarray  # (L,3,1): w-divided eye position, or the unit direction
-    positional: np.ndarray  # (L,1,1) 1.0 or 0.0
+    xyz: np.ndarray  # (L,3,1) w-divided eye positions of the positional lights
     k: np.ndarray  # (3,L,1)
     spot_direction: np.ndarray  # (L,3,1)
     cos_cutoff: np.ndarray  # (L,1)
     spot_exponent: np.ndarray  # (L,1)
-    spot_rows: np.ndarray  # indices of the lights with a cone
+    spot_rows: np.ndarray  # which positional lights have a cone
     colours: np.ndarray  # (3 terms, 3 RGB, L)
+    dir_vp: np.ndarray  # (D,3) VP̂ of the directional lights
+    dir_spot: np.ndarray  # (D,1) their constant spot factor
+    dir_colours: np.ndarray  # (3, 3, D)
 
     @classmethod
     def of(cls, lights: list[EyeLight]) -> "_LightBatch":
-        xyz = [light.position[:3] / light.position[3] if not light.directional else _normalise(light.position[:3])
-               for light in lights]
-        spot = [light.spot_cutoff != 180.0 for light in lights]
-        k = [light.attenuation if not light.directional else (1.0, 0.0, 0.0) for light in lights]
-        return cls(np.array(xyz).reshape(-1, 3, 1), np.array([[[0.0 if l.directional else 1.0]] for l in lights]),
-                   np.array(k).T.reshape(3, -1, 1), np.array([l.spot_direction for l in lights]).reshape(-1, 3, 1),
-                   np.array([[l.cos_cutoff if sp else -np.inf] for l, sp in zip(lights, spot)]),
-                   np.array([[l.spot_exponent if sp else 0.0] for l, sp in zip(lights, spot)]),
-                   np.flatnonzero(spot),
-                   np.array([[l.ambient, l.diffuse, l.specular] for l in lights]).transpose(1, 2, 0))
+        pos = [l for l in lights if not l.directional]
+        dirs = [l for l in lights if l.directional]
+        cone = [l.spot_cutoff != 180.0 for l in pos]
+        dir_vp = np.array([_normalise(l.position[:3]) for l in dirs]).reshape(-1, 3)
+        dir_spot = [_spot_factor(-(l.spot_direction @ vp), l) for l, vp in zip(dirs, dir_vp)]
+        return cls(np.array([l.position[:3] / l.position[3] for l in pos]).reshape(-1, 3, 1),
+                   np.array([l.attenuation for l in pos]).reshape(-1, 3).T.reshape(3, -1, 1),
+                   np.array([l.spot_direction for l in pos]).reshape(-1, 3, 1),
+                   np.array([[l.cos_cutoff if c else -np.inf] for l, c in zip(pos, cone)]).reshape(-1, 1),
+                   np.array([[l.spot_exponent if c else 0.0] for l, c in zip(pos, cone)]).reshape(-1, 1),
+                   np.flatnonzero(cone), _colours(pos), dir_vp, np.array(dir_spot).reshape(-1, 1), _colours(dirs))
+
+
+def _colours(lights) -> np.ndarray:
+    return np.array([[l.ambient, l.diffuse, l.specular] for l in lights]).reshape(-1, 3, 3).transpose(1, 2, 0)
+
+
+def _spot_factor(cos_axis: float, light: EyeLight) -> float:
+    """Eq. 2.5 for one direction; 0⁰ = 1 (§2.1.1)."""
+    if light.spot_cutoff == 180.0:
+        return 1.0
+    cos_spot = max(cos_axis, 0.0)
+    return cos_spot ** light.spot_exponent if cos_spot >= light.cos_cutoff else 0.0
 
 
 def light_vertices(pos: np.ndarray, normal: np.ndarray, lights: list[EyeLight], model: LightModel,
                    mat: FaceMaterial) -> tuple[np.ndarray, np.ndarray]:
-    """Unclamped (primary, secondary) RGBA per vertex for one face. Under GL_SINGLE_COLOR the
-    specular terms go into the primary colour and the secondary is (0,0,0,0)."""
+    """Unclamped (primary, secondary) RGBA per vertex (N,4) for one face. Under GL_SINGLE_COLOR
+    the specular terms go into the primary colour and the secondary is (0,0,0,0)."""
     n_vert = len(pos)
-    sums = np.zeros((3, 3, n_vert))  # (ambient, diffuse, specular) light sums, RGB, per vertex
-    if lights:
-        batch = _LightBatch.of(lights)
-        for lo in range(0, n_vert, CHUNK):
-            hi = min(lo + CHUNK, n_vert)
-            sums[:, :, lo:hi] = _light_sums(np.ascontiguousarray(pos[lo:hi].T, dtype=float),
-                                            np.ascontiguousarray(normal[lo:hi].T, dtype=float), batch,
-                                            model.local_viewer, mat.shininess)
-    amb, dif, spe = (sums[i].T for i in range(3))
-    prim = mat.emission + mat.ambient * np.array(model.ambient[:3]) + mat.ambient * amb + mat.diffuse * dif
-    spec = mat.specular * spe
-    alpha = np.broadcast_to(np.asarray(mat.alpha, dtype=float), (n_vert,))[:, None]
-    if model.color_control == "separate_specular":
-        return np.hstack([prim, alpha]), np.hstack([spec, np.zeros((n_vert, 1))])
-    return np.hstack([prim + spec, alpha]), np.zeros((n_vert, 4))
+    separate = model.color_control == "separate_specular"
+    out = np.zeros((2, 4, n_vert))  # channels first: every row the loop writes is contiguous
+    pos_t, normal_t = np.ascontiguousarray(np.asarray(pos, float).T), np.ascontiguousarray(np.asarray(normal, float).T)
+    batch = _LightBatch.of(lights) if lights else None
+    scene_ambient = np.array(model.ambient[:3])
+    for lo in range(0, n_vert, CHUNK):
+        hi = min(lo + CHUNK, n_vert)
+        a, d, s, e = (_chunk_of(c, lo, hi) for c in (mat.ambient, mat.diffuse, mat.specular, mat.emission))
+        prim = e + a * scene_ambient[:, None]
+        if batch is not None:
+            amb, dif, spe = _light_sums(pos_t[:, lo:hi], normal_t[:, lo:hi], batch, model.local_viewer, mat.shininess)
+            prim = prim + a * amb + d * dif
+            if separate:
+                out[1, :3, lo:hi] = s * spe
+            else:
+                prim += s * spe
+        out[0, :3, lo:hi] = prim
+    out[0, 3] = mat.alpha
+    return out[0].T, out[1].T
+
+
+def _chunk_of(colour: np.ndarray, lo: int, hi: int) -> np.ndarray:
+    """A material colour as (3, 1) for a constant, or (3, n) where it varies per vertex."""
+    return colour[:, None] if colour.ndim == 1 else colour[lo:hi].T
 
 
 def _light_sums(pos: np.ndarray, normal: np.ndarray, b: _LightBatch, local_viewer: bool,
                 shininess: float) -> np.ndarray:
     """Σ over lights of att·spot·{a_l, (n⊙VP̂)·d_l, f·(n⊙ĥ)^s·s_l}, before the material
-    multiplies them. pos and normal are (3, n); per-light arrays are (L, n).
-
-    The half vector is never built: with unit VP̂ and e (the eye direction),
-    n·ĥ = (n·VP̂ + n·e) / ‖VP̂ + e‖ and ‖VP̂ + e‖² = ‖VP̂‖² + 2 VP̂·e + ‖e‖², where each ‖·‖² is 1,
-    or 0 for the zero vectors of the zero-length policy."""
-    vp = b.xyz - b.positional * pos[None]  # (L,3,n): unnormalised vertex-to-light vectors
-    d2 = vp[:, 0] ** 2 + vp[:, 1] ** 2 + vp[:, 2] ** 2
-    d = np.sqrt(d2)
-    inv_d = (d > 0) / np.maximum(d, 1e-300)  # 0 at the light itself: the zero-vector policy
-    denom = b.k[0] + b.k[1] * d + b.k[2] * d2
-    factor = (denom > 0) / np.maximum(denom, 1e-300)  # attenuation; 0 where the denominator is 0
-    if len(b.spot_rows):
-        r = b.spot_rows
-        s = b.spot_direction[r]
-        cos_spot = np.maximum(-(s[:, 0] * vp[r, 0] + s[:, 1] * vp[r, 1] + s[:, 2] * vp[r, 2]) * inv_d[r], 0.0)
-        # eq. 2.5 for directional lights too (GL has no exemption for w = 0); 0⁰ = 1 (§2.1.1)
-        factor[r] *= _power(cos_spot, b.spot_exponent[r]) * (cos_spot >= b.cos_cutoff[r])
-    n_vp = (vp[:, 0] * normal[0] + vp[:, 1] * normal[1] + vp[:, 2] * normal[2]) * inv_d
+    multiplies them: (3 terms, 3 RGB, n). pos and normal are (3, n); per-light arrays (L, n)."""
     if local_viewer:
         eye = _normalise_columns(-pos)
         n_e = eye[0] * normal[0] + eye[1] * normal[1] + eye[2] * normal[2]
         e_len2 = (eye[0] != 0) | (eye[1] != 0) | (eye[2] != 0)
-        vp_e = (vp[:, 0] * eye[0] + vp[:, 1] * eye[1] + vp[:, 2] * eye[2]) * inv_d
     else:
-        n_e, e_len2, vp_e = normal[2], 1.0, vp[:, 2] * inv_d
-    h_len2 = (inv_d > 0) + 2.0 * vp_e + e_len2
+        eye, n_e, e_len2 = None, normal[2], 1.0
+    sums = np.zeros((3, 3, pos.shape[1]))
+    if len(b.dir_vp):
+        vp_e = b.dir_vp[:, 2:] if eye is None else b.dir_vp @ eye
+        vp_len2 = np.any(b.dir_vp != 0, axis=1, keepdims=True)
+        _add_terms(sums, b.dir_vp @ normal, vp_e, vp_len2, b.dir_spot, n_e, e_len2, shininess, b.dir_colours)
+    if len(b.xyz):
+        vp = b.xyz - pos[None]  # (L,3,n): unnormalised vertex-to-light vectors
+        d2 = vp[:, 0] ** 2 + vp[:, 1] ** 2 + vp[:, 2] ** 2
+        d = np.sqrt(d2)
+        inv_d = (d > 0) / np.maximum(d, 1e-300)  # 0 at the light itself: the zero-vector policy
+        denom = b.k[0] + b.k[1] * d + b.k[2] * d2
+        factor = (denom > 0) / np.maximum(denom, 1e-300)  # attenuation; 0 where the denominator is 0
+        if len(b.spot_rows):
+            r = b.spot_rows
+            s = b.spot_direction[r]
+            cos_spot = np.maximum(-(s[:, 0] * vp[r, 0] + s[:, 1] * vp[r, 1] + s[:, 2] * vp[r, 2]) * inv_d[r], 0.0)
+            factor[r] *= _power(cos_spot, b.spot_exponent[r]) * (cos_spot >= b.cos_cutoff[r])  # eq. 2.5
+        n_vp = (vp[:, 0] * normal[0] + vp[:, 1] * normal[1] + vp[:, 2] * normal[2]) * inv_d
+        if eye is None:
+            vp_e = vp[:, 2] * inv_d
+        else:
+            vp_e = (vp[:, 0] * eye[0] + vp[:, 1] * eye[1] + vp[:, 2] * eye[2]) * inv_d
+        _add_terms(sums, n_vp, vp_e, inv_d > 0, factor, n_e, e_len2, shininess, b.colours)
+    return sums
+
+
+def _add_terms(sums, n_vp, vp_e, vp_len2, factor, n_e, e_len2, shininess: float, colours: np.ndarray) -> None:
+    """Adds to sums the weighted colour sums of a group of lights, from n·VP̂ and VP̂·e per light and vertex.
+
+    The half vector is never built: with unit VP̂ and e (the eye direction),
+    n·ĥ = (n·VP̂ + n·e) / ‖VP̂ + e‖ and ‖VP̂ + e‖² = ‖VP̂‖² + 2 VP̂·e + ‖e‖², where each ‖·‖² is 1,
+    or 0 for the zero vectors of the zero-length policy."""
+    h_len2 = vp_len2 + 2.0 * vp_e + e_len2
     # a half vector shorter than 1e-12 counts as zero: n·h would be all rounding error
     ndh = np.maximum(n_vp + n_e, 0.0) * ((h_len2 > 1e-24) / np.sqrt(np.maximum(h_len2, 1e-24)))
     ndl = np.maximum(n_vp, 0.0)
-    coef = _power(ndh, np.float64(shininess)) * (ndl > 0.0)  # f_i of eq. 2.2
-    return np.stack([b.colours[0] @ factor, b.colours[1] @ (factor * ndl), b.colours[2] @ (factor * coef)])
+    lit = ndl > 0.0  # f_i of eq. 2.2
+    coef = lit * 1.0 if shininess == 0.0 else _power(ndh, np.float64(shininess)) * lit  # 0⁰ = 1
+    sums[0] += colours[0] @ factor  # (3,1) when the factor is constant per light, as for directional lights
+    sums[1] += colours[1] @ (factor * ndl)
+    sums[2] += colours[2] @ (factor * coef)
 
 
 def _power(base: np.ndarray, exponent: np.ndarray) -> np.ndarray:
