@@ -24,7 +24,7 @@ demo: $(STAMP)
 	$(PY) -m gl_lighting demo
 
 test: $(STAMP) osmesa
-	$(PY) -m pytest -q
+	GL_LIGHTING_REQUIRE_MESA=1 $(PY) -m pytest -q
 
 bench: $(STAMP) osmesa
 	$(PY) tests/bench/bench_reference.py

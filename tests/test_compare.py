@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from addon.core.compare import Stats, compare, interior_mask
+from gl_lighting.core.compare import Stats, compare, interior_mask
 
 
 def images():

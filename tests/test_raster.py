@@ -4,8 +4,8 @@
 import numpy as np
 import pytest
 
-import addon.core.raster as raster
-from addon.core.raster import interpolate, provoking, rasterize
+import gl_lighting.core.raster as raster
+from gl_lighting.core.raster import interpolate, provoking, rasterize
 
 
 def ortho(ndc):

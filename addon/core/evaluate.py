@@ -37,8 +37,10 @@ class EyeLight:
 
     @property
     def cos_cutoff(self) -> float:
-        # cos(90°) is 0 exactly; float64 cos would give 6e-17 and lose the boundary point
-        return 0.0 if self.spot_cutoff == 90.0 else math.cos(math.radians(self.spot_cutoff))
+        """cos of the cutoff, less 1e-12: a point exactly on the cone is inside (eq. 2.5's ≥),
+        and float64 rounding of its cosine (say 0.7071067811865475 against cos 45° =
+        0.7071067811865476) must not put it outside. cos 90° is taken as 0 exactly."""
+        return (0.0 if self.spot_cutoff == 90.0 else math.cos(math.radians(self.spot_cutoff))) - 1e-12
 
 
 def eye_light(light: Light, modelview: np.ndarray) -> EyeLight:
@@ -157,7 +159,7 @@ def _spot_factor(cos_axis: float, light: EyeLight) -> float:
 def light_vertices(pos: np.ndarray, normal: np.ndarray, lights: list[EyeLight], model: LightModel,
                    mat: FaceMaterial) -> tuple[np.ndarray, np.ndarray]:
     """Unclamped (primary, secondary) RGBA per vertex (N,4) for one face. Under GL_SINGLE_COLOR
-    the specular terms go into the primary colour and the secondary is (0,0,0,0)."""
+    the specular terms go into the primary colour and the secondary is (0,0,0,1)."""
     n_vert = len(pos)
     separate = model.color_control == "separate_specular"
     out = np.zeros((2, 4, n_vert))  # channels first: every row the loop writes is contiguous
@@ -177,6 +179,7 @@ def light_vertices(pos: np.ndarray, normal: np.ndarray, lights: list[EyeLight], 
                 prim += s * spe
         out[0, :3, lo:hi] = prim
     out[0, 3] = mat.alpha
+    out[1, 3] = 1.0  # c_sec's alpha is 1 (§2.14.1); it never reaches a pixel (the colour sum adds RGB)
     return out[0].T, out[1].T
 
 
