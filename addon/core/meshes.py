@@ -26,16 +26,14 @@ class Mesh:
 
 def _grid_triangles(rows: int, cols: int, wrap_cols: bool, index) -> np.ndarray:
     """Triangles of a (rows+1)×cols vertex grid, two per cell, strip order, CCW when row i+1
-    lies 'after' row i and column j+1 lies counter-clockwise of column j."""
-    tris = []
+    lies 'after' row i and column j+1 lies counter-clockwise of column j. `index(i, j)` maps
+    grid coordinates (arrays) to vertex numbers."""
     ncols = cols if wrap_cols else cols - 1
-    for i in range(rows):
-        for j in range(ncols):
-            a, b = index(i, j), index(i, (j + 1) % cols)
-            c, d = index(i + 1, j), index(i + 1, (j + 1) % cols)
-            tris.append((a, c, b))
-            tris.append((b, c, d))
-    return np.array(tris, dtype=np.int64)
+    i, j = np.meshgrid(np.arange(rows), np.arange(ncols), indexing="ij")
+    a, b = index(i, j), index(i, (j + 1) % cols)
+    c, d = index(i + 1, j), index(i + 1, (j + 1) % cols)
+    cells = np.stack([np.stack([a, c, b], -1), np.stack([b, c, d], -1)], axis=2)  # (rows, ncols, 2, 3)
+    return cells.reshape(-1, 3).astype(np.int64)
 
 
 def sphere(radius: float, slices: int, stacks: int) -> Mesh:
@@ -50,15 +48,13 @@ def sphere(radius: float, slices: int, stacks: int) -> Mesh:
     def at(i, j):  # ring i of stacks-1 rings
         return 1 + i * slices + j
 
-    tris = []
-    for j in range(slices):  # clockwise slices seen from +z: CCW outward is (top, j+1, j)
-        tris.append((top, at(0, (j + 1) % slices), at(0, j)))
-    body = _grid_triangles(stacks - 2, slices, True, lambda i, j: at(i, j))
-    body = body[:, [0, 2, 1]]  # the clockwise slice order flips the grid's winding
-    tris = np.vstack([np.array(tris), body.reshape(-1, 3)]) if len(body) else np.array(tris)
-    last = stacks - 2
-    bottom_tris = [(at(last, j), at(last, (j + 1) % slices), bottom) for j in range(slices)]
-    tris = np.vstack([tris, np.array(bottom_tris)]).astype(np.int64)
+    j = np.arange(slices)
+    nxt = (j + 1) % slices
+    # clockwise slices seen from +z: CCW outward is (top, j+1, j) at the top, (j, j+1, bottom) below
+    top_fan = np.stack([np.full(slices, top), at(0, nxt), at(0, j)], axis=1)
+    body = _grid_triangles(stacks - 2, slices, True, at)[:, [0, 2, 1]]  # clockwise slices flip the grid
+    bottom_fan = np.stack([at(stacks - 2, j), at(stacks - 2, nxt), np.full(slices, bottom)], axis=1)
+    tris = np.vstack([top_fan, body, bottom_fan]).astype(np.int64)
     return Mesh(unit * radius, unit.copy(), tris)
 
 

@@ -222,9 +222,11 @@ def rasterize(clip: np.ndarray, tris: np.ndarray, width: int, height: int) -> Fr
 
 def interpolate(frags: Fragments, tris: np.ndarray, values: np.ndarray) -> np.ndarray:
     """(N, C) per-vertex values -> (K, C) per fragment, perspective-correct."""
-    tris = np.asarray(tris, dtype=np.int64).reshape(-1, 3)
+    corners = np.asarray(tris, dtype=np.int64).reshape(-1, 3)[frags.tri]
     values = np.asarray(values, dtype=np.float64)
-    return np.einsum("kj,kjc->kc", frags.bary, values[tris[frags.tri]])
+    b = frags.bary
+    # three gathers and products: several times faster than einsum over a (K, 3, C) gather
+    return b[:, 0:1] * values[corners[:, 0]] + b[:, 1:2] * values[corners[:, 1]] + b[:, 2:3] * values[corners[:, 2]]
 
 
 def provoking(frags: Fragments, tris: np.ndarray, values: np.ndarray) -> np.ndarray:

@@ -100,17 +100,25 @@ def render(scene: Scene, method: str | None = None) -> Image:
     if method == "pixel" and scene.lighting:
         values = _shade_per_pixel(scene, lit, tris, tri_obj, frags, lights)
     else:
-        stacked = {name: np.vstack([getattr(o, face)[k] for o in lit]) if lit else np.zeros((0, 4))
-                   for name, face, k in (("fp", "front", 0), ("fs", "front", 1), ("bp", "back", 0), ("bs", "back", 1))}
-        pick = provoking if method == "flat" else interpolate
-        front = frags.front[:, None]
-        prim = np.where(front, pick(frags, tris, stacked["fp"]), pick(frags, tris, stacked["bp"]))
-        sec = np.where(front, pick(frags, tris, stacked["fs"]), pick(frags, tris, stacked["bs"]))
-        values = color_sum(prim, sec)
+        values = _shade_per_vertex(lit, tris, frags, provoking if method == "flat" else interpolate)
     rgba[frags.pixel] = values
     object_id = np.full(h * w, -1)
     object_id[frags.pixel] = tri_obj[frags.tri]
     return Image(rgba.reshape(h, w, 4).astype(np.float32), frags.coverage(), object_id.reshape(h, w))
+
+
+def _shade_per_vertex(lit, tris, frags: Fragments, pick) -> np.ndarray:
+    """Front and back (primary, secondary) colours, interpolated or provoked in one pass."""
+    if not lit:
+        return np.zeros((0, 4))
+    two_faces = any(o.back is not o.front for o in lit)
+    columns = [np.vstack([np.hstack(o.front) for o in lit])]
+    if two_faces:
+        columns.append(np.vstack([np.hstack(o.back) for o in lit]))
+    values = pick(frags, tris, np.hstack(columns))  # (K, 8) or (K, 16)
+    if two_faces:
+        values = np.where(frags.front[:, None], values[:, :8], values[:, 8:])
+    return color_sum(values[:, :4], values[:, 4:8])
 
 
 def _shade_per_pixel(scene, lit, tris, tri_obj, frags: Fragments, lights) -> np.ndarray:

@@ -1,0 +1,51 @@
+"""Generated meshes: GLUT's counts and parametrisation, outward CCW winding, unit normals."""
+import math
+
+import numpy as np
+import pytest
+
+from gl_lighting.core import meshes
+
+
+def geometric_normals(mesh):
+    p = mesh.positions[mesh.triangles]
+    return np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+
+
+@pytest.mark.parametrize("mesh", [meshes.sphere(1.0, 20, 16), meshes.sphere(2.0, 5, 2), meshes.torus(0.275, 0.85, 8, 15),
+                                  meshes.cube(1.0), meshes.plane(2, 3, 4, 5)], ids=["sphere", "sphere-2-stacks", "torus",
+                                                                                     "cube", "plane"])
+def test_counter_clockwise_seen_from_outside(mesh):
+    g = geometric_normals(mesh)
+    n = mesh.normals[mesh.triangles].sum(axis=1)
+    assert np.all(np.einsum("ij,ij->i", g, n) > 0)
+    assert np.allclose(np.linalg.norm(mesh.normals, axis=1), 1)
+
+
+def test_glut_sphere_20_by_16():
+    m = meshes.sphere(1.0, 20, 16)
+    # two poles and 15 rings of 20; fans of 20 at each pole and 14 bands of 20 quads
+    assert len(m.positions) == 2 + 15 * 20
+    assert len(m.triangles) == 20 + 14 * 20 * 2 + 20
+    assert np.allclose(m.positions[0], [0, 0, 1]) and np.allclose(m.positions[-1], [0, 0, -1])
+    # ring 1 sits at polar angle pi/16; freeglut walks the slices clockwise: slice 1 is at -18°
+    r = math.sin(math.pi / 16)
+    assert np.allclose(m.positions[2], [r * math.cos(-math.pi / 10), r * math.sin(-math.pi / 10), math.cos(math.pi / 16)])
+    assert np.allclose(m.normals, m.positions)
+
+
+def test_glut_torus():
+    m = meshes.torus(0.275, 0.85, 8, 15)
+    assert len(m.positions) == 8 * 15 and len(m.triangles) == 2 * 8 * 15
+    # side 0 of every ring lies on the outer equator: distance outer + inner from the axis
+    assert np.allclose(np.hypot(m.positions[::8, 0], m.positions[::8, 1]), 0.85 + 0.275)
+    assert np.allclose(m.positions[:, 2].max(), 0.275 * math.sin(math.radians(360 / 8 * 2)))
+
+
+def test_plane_and_cube():
+    p = meshes.plane(2, 4, 2, 1)
+    assert len(p.positions) == 6 and len(p.triangles) == 4
+    assert np.allclose(p.positions.min(0), [-1, -2, 0]) and np.allclose(p.positions.max(0), [1, 2, 0])
+    c = meshes.cube(2)
+    assert len(c.positions) == 24 and len(c.triangles) == 12
+    assert np.allclose(np.abs(c.positions), 1)
