@@ -22,8 +22,21 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--out", type=Path, required=True, help="OUT.png (8-bit) or OUT.npy (float32 H×W×4, row 0 = top)")
     v = sub.add_parser("validate", help="check scene files against GL's rules")
     v.add_argument("scenes", type=Path, nargs="+")
+    c = sub.add_parser("check", help="render a scene in Blender (bpy) and compare it with the reference")
+    c.add_argument("scene", type=Path)
+    c.add_argument("--engine", choices=["cycles"], default="cycles", help="Blender's render engine (CPU)")
+    c.add_argument("--method", choices=["smooth", "flat", "pixel"], default=None,
+                   help="default: the scene's shade_model; pixel = per-pixel lighting, a labelled deviation "
+                        "from GL (the only method the Blender layer compiles so far)")
+    c.add_argument("--size", default=None, help="WIDTHxHEIGHT to render instead of the scene's viewport")
+    c.add_argument("--out", type=Path, required=True, help="directory for report.json, side_by_side.png, blender.exr")
+    c.add_argument("--tolerance", type=float, default=None, help="max error in 1/255 on interior pixels "
+                                                                 "(default: 0.5 for Cycles)")
+    c.add_argument("--normal-source", choices=["gl", "blender"], default="gl",
+                   help="gl = the scene's normals (exact); blender = Blender's interpolated unit Normal")
+    c.add_argument("--allow-no-lights", action="store_true", help="check a lit scene without any enabled light")
     d = sub.add_parser("demo", help="render the bundled default scene")
-    d.add_argument("--out", type=Path, default=Path("build/demo/redbook-5-2-sphere.png"))
+    d.add_argument("--out", type=Path, default=Path("build/demo"), help="directory for the report and images")
     return p
 
 
@@ -36,8 +49,12 @@ def main(argv=None) -> int:
             return _render(args.scene, args.method, args.out)
         if args.command == "validate":
             return _validate(args.scenes)
+        if args.command == "check":
+            from . import checker
+
+            return checker.main(args)
         if args.command == "demo":
-            return _render(DEFAULT_SCENE, None, args.out)
+            return _demo(args.out)
     except GLStateError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
@@ -77,3 +94,18 @@ def _validate(paths) -> int:
             bad += 1
             print(f"error  {path}: {e}")
     return 1 if bad else 0
+
+
+def _demo(out: Path) -> int:
+    """The main job on the bundled default scene: the checker if bpy is here, else the reference."""
+    try:
+        import bpy  # noqa: F401
+    except ImportError:
+        print("bpy is not installed: rendering the reference only (pip install bpy for the Blender check)")
+        return _render(DEFAULT_SCENE, None, out / (DEFAULT_SCENE.stem + ".png"))
+    from . import checker
+
+    result = checker.check(DEFAULT_SCENE, out, method="pixel")
+    print(result.summary())
+    print(f"report: {out / 'report.json'}\nside by side (Blender | reference | difference): {out / 'side_by_side.png'}")
+    return 0 if result.ok else 1

@@ -62,6 +62,11 @@ def test_missing_file_and_bad_suffix(tmp_path):
 def test_validate_and_demo(tmp_path):
     r = run("validate", *sorted((ROOT / "presets" / "scenes").glob("*.json")))
     assert r.returncode == 0 and r.stdout.count("ok") >= 10
-    r = run("demo", "--out", tmp_path / "demo.png")
-    assert r.returncode == 0 and str(tmp_path / "demo.png") in r.stdout
-    assert (tmp_path / "demo.png").stat().st_size > 1000
+    r = run("demo", "--out", tmp_path / "demo")
+    assert r.returncode == 0, r.stderr
+    try:
+        import bpy  # noqa: F401
+    except ImportError:  # the reference alone
+        assert (tmp_path / "demo" / "redbook-5-2-sphere.png").stat().st_size > 1000
+    else:  # the checker: a report and the side-by-side
+        assert "report: " in r.stdout and (tmp_path / "demo" / "side_by_side.png").stat().st_size > 1000

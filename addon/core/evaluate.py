@@ -108,7 +108,7 @@ def face_material(material: Material, face: str, color_material: ColorMaterial,
     return FaceMaterial(alpha=alpha, shininess=material.shininess, **chans)
 
 
-CHUNK = 4096  # vertices per pass: with every light at once the temporaries still fit in cache
+CHUNK = 8192  # vertices per pass: the (lights × chunk) temporaries stay in cache
 
 
 @dataclass

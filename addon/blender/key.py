@@ -1,0 +1,111 @@
+"""The state key: the STRUCTURE of a GL lighting setup as booleans and enums, nothing numeric.
+
+One node group is compiled per key and shared by every material with that key; numbers
+(colours, exponents, attenuation factors, positions, directions) are never part of it, so
+editing them never rebuilds a tree. The fields follow Mesa's ffvertex_prog.c state key and
+are canonicalised as gl4es's fpe_ReleventState does: disabled lights are dropped, and a field
+that cannot change the result is reset to its default (lighting off keeps only the method;
+attenuation is meaningless for directional lights; the back shininess only matters two-sided;
+with no light at all only the emission, ambient and two-sidedness remain).
+
+bpy-free, so it is testable and usable (reports) without Blender.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+from dataclasses import asdict, dataclass, replace
+
+from ..core import state as st
+
+METHODS = ("pixel",)
+NORMAL_SOURCES = ("gl", "blender")
+
+
+@dataclass(frozen=True, order=True)
+class LightKey:
+    index: int
+    directional: bool = False  # GL_POSITION w = 0
+    spot: bool = False  # GL_SPOT_CUTOFF != 180
+    attenuated: bool = False  # (k0, k1, k2) != (1, 0, 0); positional lights only
+
+    def code(self) -> str:
+        return f"L{self.index}" + ("d" if self.directional else "p") + ("s" if self.spot else "") + \
+            ("a" if self.attenuated else "")
+
+
+@dataclass(frozen=True)
+class StateKey:
+    method: str = "pixel"
+    lighting: bool = True
+    lights: tuple[LightKey, ...] = ()
+    local_viewer: bool = False
+    two_side: bool = False
+    separate_specular: bool = False
+    front_shininess_zero: bool = False
+    back_shininess_zero: bool = False
+    normal_mode: str = "none"
+    normal_source: str = "gl"  # gl = the scene's normals (mesh attribute); blender = Blender's Normal
+
+    def __post_init__(self):
+        st.check_choice("method", self.method, METHODS)
+        st.check_choice("normal_mode", self.normal_mode, st.NORMAL_MODES)
+        st.check_choice("normal_source", self.normal_source, NORMAL_SOURCES)
+
+    def canonical(self) -> "StateKey":
+        if not self.lighting:
+            return StateKey(method=self.method, lighting=False)
+        lights = tuple(sorted(replace(l, attenuated=l.attenuated and not l.directional) for l in self.lights))
+        k = replace(self, lights=lights, back_shininess_zero=self.back_shininess_zero and self.two_side)
+        if not lights:  # e + a_cm·a_cs only: no normal, no viewer, no specular
+            k = replace(k, local_viewer=False, separate_specular=False, front_shininess_zero=False,
+                        back_shininess_zero=False, normal_mode="none", normal_source="gl")
+        return k
+
+    def to_json(self) -> str:
+        """The canonical text stored on the node group (custom property gl_state_key)."""
+        d = asdict(self.canonical())
+        d["lights"] = [asdict(l) for l in self.canonical().lights]
+        return json.dumps(d, sort_keys=True, separators=(",", ":"))
+
+    @classmethod
+    def from_json(cls, text: str) -> "StateKey":
+        d = json.loads(text)
+        d["lights"] = tuple(LightKey(**l) for l in d["lights"])
+        return cls(**d)
+
+    @property
+    def needs_back(self) -> bool:
+        return self.lighting and self.two_side
+
+    def name(self) -> str:
+        """A readable node-group name, e.g. 'GL pixel none L0d L1psa lv 2s sep s0f'."""
+        k = self.canonical()
+        if not k.lighting:
+            return f"GL {k.method} unlit"
+        parts = ["GL", k.method, k.normal_mode]
+        if k.normal_source != "gl":
+            parts.append(f"N:{k.normal_source}")
+        parts += [l.code() for l in k.lights] or ["nolight"]
+        parts += [flag for flag, on in (("lv", k.local_viewer), ("2s", k.two_side), ("sep", k.separate_specular),
+                                        ("s0f", k.front_shininess_zero), ("s0b", k.back_shininess_zero)) if on]
+        name = " ".join(parts)
+        if len(name) > 60:  # Blender's ID names are short; the full key is on the group anyway
+            name = name[:50].rstrip() + " #" + hashlib.sha1(self.to_json().encode()).hexdigest()[:8]
+        return name
+
+    def rig_part(self) -> tuple:
+        """What the scene's light rig must provide: the lights and the kind of viewer."""
+        k = self.canonical()
+        return (k.lights, k.local_viewer) if k.lighting else ((), False)
+
+
+def from_gl(state: st.GLState, pair: st.MaterialPair, method: str = "pixel",
+            normal_source: str = "gl") -> StateKey:
+    """The key of one material under a core GLState (what the importer's scene will compile to)."""
+    lights = tuple(LightKey(l.index, l.directional, l.spot, l.attenuated) for l in state.enabled_lights)
+    return StateKey(method=method, lighting=state.lighting, lights=lights,
+                    local_viewer=state.light_model.local_viewer, two_side=state.light_model.two_side,
+                    separate_specular=state.light_model.color_control == "separate_specular",
+                    front_shininess_zero=pair.front.shininess == 0.0, back_shininess_zero=pair.back.shininess == 0.0,
+                    normal_mode=state.normal_mode, normal_source=normal_source).canonical()

@@ -1,0 +1,187 @@
+"""Build a Blender scene from a gl_lighting Scene (addon/core/scene.py); docs/blender-mapping.md.
+
+- Meshes: the GL vertices and triangles in drawing order (one Blender vertex per GL vertex, so
+  winding and attributes map one to one), smooth shaded, with custom normals = the scene's
+  normals for display, and the exact GL normals as attributes for the lighting trees.
+- Objects: their modelling transform (Blender world = GL world when the view is rigid).
+- Materials: GL material values as custom properties, compiled by compiler.compile_scene.
+- Lights: Blender light objects (SUN / POINT / SPOT for display, energy 0: they light nothing
+  in Blender) carrying the GL parameters; a light specified in eye space is parented to the
+  camera, so it rides with it as in the Red Book's Example 5-7.
+- Camera: the GL projection and viewport exactly (mapping.camera_params).
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import bpy
+import numpy as np
+from mathutils import Matrix
+
+from ..core import render as core_render
+from ..core.scene import Scene
+from . import compiler, mapping, props
+from .mapping import UnsupportedError
+
+BLACK_WORLD = "GL black"
+
+
+@dataclass
+class ImportResult:
+    scene: object
+    camera: object
+    objects: list = field(default_factory=list)  # Blender objects, in the GL scene's object order
+    lights: list = field(default_factory=list)
+    materials: dict = field(default_factory=dict)  # GL material name -> Blender material
+    placement: mapping.Placement | None = None
+    camera_params: mapping.CameraParams | None = None
+    compile: compiler.CompileResult | None = None
+    seconds: dict = field(default_factory=dict)
+
+
+def check_supported(s: Scene) -> None:
+    """Refuse what this slice cannot reproduce, with the field and the reason."""
+    if s.color_material.enabled:
+        raise UnsupportedError("color_material", {"face": s.color_material.face, "mode": s.color_material.mode},
+                               "GL_COLOR_MATERIAL is not supported by the Blender layer yet (unsupported)")
+    for i, obj in enumerate(s.objects):
+        mesh = obj.mesh()
+        t = mesh.triangles
+        if len(t):
+            bad = (t[:, 0] == t[:, 1]) | (t[:, 1] == t[:, 2]) | (t[:, 0] == t[:, 2])
+            if bad.any():
+                k = int(np.flatnonzero(bad)[0])
+                raise UnsupportedError(f"objects[{i}].mesh.triangles[{k}]", [int(v) for v in t[k]],
+                                       "a triangle repeating a vertex cannot be a Blender face (unsupported geometry)")
+
+
+def black_world():
+    world = bpy.data.worlds.get(BLACK_WORLD) or bpy.data.worlds.new(BLACK_WORLD)
+    bg = next((n for n in world.node_tree.nodes if n.bl_idname == "ShaderNodeBackground"), None)
+    if bg is not None:  # a new world's Background is 0.05 grey, not black
+        bg.inputs["Color"].default_value = (0.0, 0.0, 0.0, 1.0)
+        bg.inputs["Strength"].default_value = 0.0
+    world.color = (0.0, 0.0, 0.0)
+    return world
+
+
+def make_camera(scene, s: Scene, pl: mapping.Placement, name: str = "GL camera"):
+    cp = mapping.camera_params(s)
+    data = bpy.data.cameras.new(name)
+    data.type = "ORTHO" if cp.ortho else "PERSP"
+    data.sensor_fit = "HORIZONTAL"
+    data.sensor_width = cp.sensor_width
+    data.lens = cp.lens
+    if cp.ortho:
+        data.ortho_scale = cp.ortho_scale
+    data.shift_x, data.shift_y = cp.shift_x, cp.shift_y
+    data.clip_start, data.clip_end = cp.clip_start, cp.clip_end
+    obj = bpy.data.objects.new(name, data)
+    scene.collection.objects.link(obj)
+    obj.matrix_world = Matrix(pl.camera_matrix(cp.eye_offset).tolist())
+    props.write_camera(obj, cp.eye_offset)
+    scene.camera = obj
+    r = scene.render
+    r.resolution_x, r.resolution_y = cp.resolution
+    r.resolution_percentage = 100
+    r.pixel_aspect_x, r.pixel_aspect_y = cp.pixel_aspect
+    return obj, cp
+
+
+def make_light(scene, s: Scene, pl: mapping.Placement, sl, camera):
+    light = sl.light
+    lp = mapping.light_placement(s, pl, sl)
+    kind = "SUN" if lp.directional else ("SPOT" if light.spot else "POINT")
+    data = bpy.data.lights.new(f"GL_LIGHT{light.index}", kind)
+    data.energy = 0.0  # GL lights light nothing in Blender: the lighting groups do the work
+    data.color = tuple(min(max(c, 0.0), 1.0) for c in light.diffuse[:3])
+    if kind == "SPOT":
+        data.spot_size = math.radians(min(max(2 * light.spot_cutoff, 1.0), 180.0))
+        data.spot_blend = 0.0
+        data.show_cone = True
+    if hasattr(data, "shadow_soft_size"):
+        data.shadow_soft_size = 0.0
+    obj = bpy.data.objects.new(f"GL_LIGHT{light.index}", data)
+    scene.collection.objects.link(obj)
+    obj.visible_camera = False
+    world = Matrix(lp.matrix_world.tolist())
+    if sl.specified_in == "eye" and not sl.transform:
+        obj.parent = camera  # moves with the viewpoint, as a light set under an identity modelview does
+        obj.matrix_parent_inverse = Matrix.Identity(4)
+        obj.matrix_basis = camera.matrix_world.inverted() @ world
+    else:
+        obj.matrix_world = world
+    props.write_light(obj, light, lp.directional, lp.spot_direction_local)
+    return obj
+
+
+def _set_matrix(obj, m: np.ndarray) -> None:
+    """matrix_world = m exactly; shear (not loc/rot/scale) goes into a parent inverse matrix."""
+    target = Matrix(m.tolist())
+    obj.matrix_world = target
+    got = np.array(obj.matrix_world)
+    if np.abs(got - m).max() > 1e-9 * max(1.0, np.abs(m).max()):
+        obj.matrix_basis = Matrix.Identity(4)
+        empty = bpy.data.objects.new(f"{obj.name} shear", None)
+        for coll in obj.users_collection:
+            coll.objects.link(empty)
+        obj.parent = empty
+        obj.matrix_parent_inverse = target
+
+
+def make_mesh(name: str, s: Scene, obj, matrix_world: np.ndarray):
+    mesh = obj.mesh()
+    me = bpy.data.meshes.new(name)
+    me.from_pydata(mesh.positions.tolist(), [], mesh.triangles.tolist())
+    n = len(mesh.positions)
+    if len(me.vertices) != n or len(me.polygons) != len(mesh.triangles):
+        raise UnsupportedError(f"objects[{obj.name}].mesh", f"{len(mesh.triangles)} triangles",
+                               "Blender did not keep every vertex and triangle (unsupported geometry)")
+    normals = np.asarray(mesh.normals, dtype=float)
+    for attr_name, values in ((props.ATTR_NORMAL, normals),
+                              (props.ATTR_NORMAL_UNIT, mapping.unit_normal_weights(normals, matrix_world))):
+        a = me.attributes.new(attr_name, "FLOAT_VECTOR", "POINT")
+        a.data.foreach_set("vector", values.astype(np.float32).ravel())
+    colors = core_render.object_colors(obj, mesh)
+    a = me.attributes.new(props.ATTR_COLOR, "FLOAT_COLOR", "POINT")
+    a.data.foreach_set("color", np.asarray(colors, dtype=np.float32).ravel())
+    me.shade_smooth()
+    length = np.linalg.norm(normals, axis=1, keepdims=True)
+    if np.all(length > 0):  # custom normals, for display and other renderers
+        me.normals_split_custom_set_from_vertices((normals / length).tolist())
+    return me
+
+
+def build_scene(s: Scene, scene=None, *, method: str = "pixel", normal_source: str = "gl",
+                compile: bool = True) -> ImportResult:
+    """Populate `scene` (default: the context scene, expected empty) from the GL scene."""
+    scene = scene or bpy.context.scene
+    t0 = time.perf_counter()
+    check_supported(s)
+    pl = mapping.placement(s)
+    props.write_scene(scene, s)
+    scene.world = black_world()
+    camera, cp = make_camera(scene, s, pl)
+    res = ImportResult(scene, camera, placement=pl, camera_params=cp)
+    for sl in s.lights:
+        res.lights.append(make_light(scene, s, pl, sl, camera))
+    for name in dict.fromkeys(o.material for o in s.objects):
+        mat = bpy.data.materials.new(name if name != "default" else "GL default")
+        props.write_material(mat, s.material_pair(name))
+        res.materials[name] = mat
+    for obj in s.objects:
+        m = mapping.object_matrix(s, pl, obj)
+        me = make_mesh(obj.name, s, obj, m)
+        me.materials.append(res.materials[obj.material])
+        bobj = bpy.data.objects.new(obj.name, me)
+        scene.collection.objects.link(bobj)
+        _set_matrix(bobj, m)
+        bobj[props.GL_TAG] = "object"
+        res.objects.append(bobj)
+    res.seconds["build"] = time.perf_counter() - t0
+    if compile:
+        res.compile = compiler.compile_scene(scene, method=method, normal_source=normal_source)
+        res.seconds["compile"] = res.compile.seconds
+    return res

@@ -1,0 +1,73 @@
+"""Scene dicts and a render-and-compare helper shared by the Blender tests."""
+import copy
+
+import numpy as np
+import pytest
+
+from gl_lighting.core import compare, render, scene as sc
+
+BPY_MISSING = ("bpy (Blender as a Python module) is not importable; install the bpy wheel "
+               "(pip install bpy) to run tests/blender")
+
+
+
+def require_bpy():
+    """bpy, or skip the calling test module (at import) with the reason and the import error."""
+    try:
+        import bpy
+    except ImportError as e:  # not installed, or installed but unable to load (missing system libraries)
+        pytest.skip(f"{BPY_MISSING} ({type(e).__name__}: {e})", allow_module_level=True)
+    return bpy
+
+
+QUAD = {"inline": {"positions": [[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]],
+                   "normals": [[0, 0, 1]] * 4, "triangles": [[0, 1, 2], [0, 2, 3]]}}
+
+# two lights of every kind the key distinguishes, colours kept below saturation
+BASE = {
+    "format": "gl-lighting-scene", "version": 1, "viewport": [96, 96],
+    "projection": {"perspective": [40.0, None, 1.0, 20.0]},
+    "view": [{"look_at": {"eye": [1.0, 2.0, 5.0], "center": [0.0, 0.0, 0.0], "up": [0.0, 1.0, 0.0]}}],
+    "light_model": {"ambient": [0.1, 0.1, 0.1, 1.0]},
+    "lights": [
+        {"index": 0, "position": [1.0, 2.0, 3.0, 0.0], "ambient": [0.05, 0.05, 0.05, 1.0],
+         "diffuse": [0.2, 0.18, 0.15, 1.0], "specular": [0.15, 0.15, 0.15, 1.0]},
+        {"index": 1, "position": [-2.0, 1.0, 2.0, 1.0], "diffuse": [0.3, 0.15, 0.12, 1.0],
+         "specular": [0.15, 0.15, 0.25, 1.0], "spot_direction": [2.0, -1.0, -2.0], "spot_cutoff": 40.0,
+         "spot_exponent": 3.0, "linear_attenuation": 0.2, "quadratic_attenuation": 0.05},
+    ],
+    "materials": {"m": {"front": {"diffuse": [0.7, 0.6, 0.5, 1.0], "specular": [0.6, 0.6, 0.6, 1.0],
+                                  "shininess": 30.0, "emission": [0.05, 0.0, 0.0, 1.0]},
+                        "back": {"diffuse": [0.2, 0.7, 0.2, 1.0], "specular": [0.5, 0.5, 0.5, 1.0],
+                                 "shininess": 5.0}}},
+    "objects": [{"name": "ball", "mesh": {"sphere": {"radius": 1.0, "slices": 12, "stacks": 8}},
+                 "material": "m", "transform": [{"rotate": [30.0, 1.0, 1.0, 0.0]}, {"scale": [1.5, 0.6, 1.0]}]}],
+}
+
+
+def scene_dict(**changes):
+    d = copy.deepcopy(BASE)
+    d.update(copy.deepcopy(changes))
+    return d
+
+
+def build_and_render(d, size=None):
+    """Import, compile and render in Blender; the reference per-pixel render; interior stats."""
+    import bpy
+
+    from gl_lighting.blender import render_exact, scene_import
+
+    s = sc.scene_from_dict(d)
+    if size:
+        s.viewport = size
+    built = scene_import.build_scene(s)
+    blender = render_exact.render(bpy.context.scene)
+    ref = render.render(s, "pixel")
+    mask = compare.interior_mask(ref.coverage & blender.coverage)
+    return built, blender, ref, mask, compare.compare(blender.rgba, ref.rgba, mask)
+
+
+def lit_fraction(ref, mask):
+    """Share of compared pixels strictly inside (0, 1) in every channel: the test is not all clamped."""
+    rgb = ref.rgba[..., :3][mask]
+    return float(np.mean(np.all((rgb > 0) & (rgb < 1), axis=1)))

@@ -1,0 +1,16 @@
+"""Tests of the Blender layer, run with Blender as a Python module (the bpy wheel).
+
+Every module here starts with `bpy = require_bpy()` (blender_helpers.py): when `import bpy`
+fails, for whatever reason, the whole folder is skipped, saying why. The autouse
+fixture gives each test an empty file, as MolecularNodes' suite resets between tests.
+"""
+import pytest
+
+
+@pytest.fixture(autouse=True)
+def empty_blend():
+    import bpy
+
+    bpy.ops.wm.read_homefile(use_empty=True)
+    yield bpy
+    bpy.ops.wm.read_homefile(use_empty=True)

@@ -1,0 +1,88 @@
+"""`python -m gl_lighting check`: the one-line summary, the exit codes and the clear errors."""
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from blender_helpers import QUAD, require_bpy, scene_dict
+
+bpy = require_bpy()
+
+from gl_lighting import cli  # noqa: E402
+from gl_lighting.blender import mapping, render_exact, scene_import  # noqa: E402
+from gl_lighting.core import scene as sc  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[2]
+SPHERE = ROOT / "presets" / "scenes" / "redbook-5-2-sphere.json"
+
+
+def write(tmp_path, d, name="scene.json"):
+    p = tmp_path / name
+    p.write_text(json.dumps(d))
+    return p
+
+
+def test_cli_check_end_to_end(tmp_path):
+    out = tmp_path / "out"
+    p = subprocess.run([sys.executable, "-m", "gl_lighting", "check", str(SPHERE), "--method", "pixel", "--size", "64x64",
+                        "--out", str(out)], capture_output=True, text=True, cwd=tmp_path)
+    assert p.returncode == 0, p.stderr
+    lines = p.stdout.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("ok   redbook-5-2-sphere.json cycles pixel 64x64: max ")
+    report = json.loads((out / "report.json").read_text())
+    assert report["ok"] and report["overall"]["max_error_255"] <= 0.5
+    assert set(report["seconds"]) >= {"build", "compile", "render", "reference", "compare"}
+    assert report["compile"]["groups"]["GL pixel none L0d"]["nodes"] == 27
+    assert (out / "side_by_side.png").stat().st_size > 0 and (out / "blender.exr").exists()
+
+
+def test_beyond_tolerance_exits_1(tmp_path, capsys):
+    rc = cli.main(["check", str(SPHERE), "--method", "pixel", "--size", "48x48", "--normal-source", "blender", "--out", str(tmp_path)])
+    assert rc == 1 and capsys.readouterr().out.startswith("FAIL ")
+
+
+@pytest.mark.parametrize("change, message", [
+    (dict(lights=[]), "no enabled GL light"),
+    (dict(color_material={"face": "front", "mode": "diffuse"}), "GL_COLOR_MATERIAL is not supported"),
+    (dict(projection={"matrix": [[1, 0.5, 0, 0], [0, 1, 0, 0], [0, 0, -1, 0], [0, 0, 0, 1]]}),
+     "neither a glFrustum nor a glOrtho matrix"),
+    (dict(projection={"ortho": [1, -1, -1, 1, -1, 1]}), "mirrors the image"),
+    (dict(objects=[{"name": "bad", "mesh": {"inline": dict(QUAD["inline"], triangles=[[0, 1, 1]])}}]),
+     "unsupported geometry"),
+    (dict(objects=[]), "draws nothing"),
+])
+def test_clear_errors_exit_2(tmp_path, capsys, change, message):
+    rc = cli.main(["check", str(write(tmp_path, scene_dict(**change))), "--method", "pixel", "--out", str(tmp_path / "o")])
+    err = capsys.readouterr().err
+    assert rc == 2 and message in err, err
+
+
+def test_per_pixel_is_never_the_silent_default(tmp_path, capsys):
+    # the preset says GL_SMOOTH; the Blender layer only compiles per-pixel, so it must be asked for
+    assert cli.main(["check", str(SPHERE), "--size", "32x32", "--out", str(tmp_path)]) == 2
+    assert "--method smooth: the Blender layer compiles only the per-pixel method" in capsys.readouterr().err
+
+
+def test_bad_size(tmp_path, capsys):
+    assert cli.main(["check", str(SPHERE), "--size", "64by64", "--out", str(tmp_path)]) == 2
+    assert "--size 64by64: must be WIDTHxHEIGHT" in capsys.readouterr().err
+
+
+def test_no_camera_is_a_clear_error():
+    with pytest.raises(render_exact.RenderError, match="no camera"):
+        render_exact.render(bpy.context.scene)
+
+
+def test_frustum_recovered_from_a_matrix():
+    s = sc.scene_from_dict(scene_dict(projection={"frustum": [-0.3, 0.5, -0.2, 0.4, 1.0, 20.0]}))
+    f = mapping.frustum_of(s.projection_matrix())
+    assert (f.ortho, f.left, f.right, f.bottom, f.top) == (False, pytest.approx(-0.3), pytest.approx(0.5),
+                                                           pytest.approx(-0.2), pytest.approx(0.4))
+    assert (f.near, f.far) == (pytest.approx(1.0), pytest.approx(20.0))
+    m = scene_dict(projection={"matrix": s.projection_matrix().tolist()})
+    built = scene_import.build_scene(sc.scene_from_dict(m))
+    cam = built.camera.data
+    assert cam.type == "PERSP" and cam.sensor_fit == "HORIZONTAL"
+    assert cam.shift_x == pytest.approx(0.1 / 0.8) and cam.clip_start == pytest.approx(1.0)
