@@ -20,7 +20,6 @@ instead of a skip.
 from __future__ import annotations
 
 import collections
-import os
 import pathlib
 
 import numpy as np
@@ -51,15 +50,6 @@ STATS = {
     "cases": set(),                          # cases whose unclamped per-vertex check ran
 }
 
-
-@pytest.fixture(scope="session")
-def gl():
-    try:
-        return mesa_gl.context()
-    except mesa_gl.MesaUnavailable as e:
-        if os.environ.get("GL_LIGHTING_REQUIRE_MESA") == "1":
-            pytest.fail(f"Mesa is required here (GL_LIGHTING_REQUIRE_MESA=1): {e}")
-        pytest.skip(f"Mesa conformance tests need OSMesa: {e}")
 
 
 _SCENES: dict[str, sc.Scene] = {}

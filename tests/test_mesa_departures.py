@@ -16,7 +16,6 @@ and s = (1,1,1): c_sec is then just att · spot · f · (n⊙ĥ)^shininess.
 from __future__ import annotations
 
 import math
-import os
 
 import numpy as np
 import pytest
@@ -26,15 +25,6 @@ from gl_lighting.core import scene as sc
 
 ROOT3 = math.sqrt(3.0)
 
-
-@pytest.fixture(scope="session")
-def gl():
-    try:
-        return mesa_gl.context()
-    except mesa_gl.MesaUnavailable as e:
-        if os.environ.get("GL_LIGHTING_REQUIRE_MESA") == "1":
-            pytest.fail(f"Mesa is required here (GL_LIGHTING_REQUIRE_MESA=1): {e}")
-        pytest.skip(f"Mesa departure tests need OSMesa: {e}")
 
 
 SPEC_ONLY = {"ambient": [0, 0, 0, 1], "diffuse": [0, 0, 0, 1], "specular": [1, 1, 1, 1], "emission": [0, 0, 0, 1],
