@@ -2,6 +2,7 @@
 reference at the same size, compare on interior pixels, write a report and a side-by-side.
 
     python -m gl_lighting check SCENE.json [--engine cycles] [--method pixel] [--size WxH] --out DIR
+    python -m gl_lighting check FILE.blend --method pixel --out DIR   # GL state read back: DIR/scene.json
 
 DIR/report.json holds the overall and per-object errors in 8-bit units (max, mean, p99, PSNR),
 timings per stage, node counts and state keys; DIR/side_by_side.png shows Blender | reference |
@@ -75,11 +76,16 @@ class CheckResult:
         r, o = self.report, self.report["overall"]
         groups = ", ".join(f"{name} ({g['nodes']} nodes)" for name, g in r["compile"]["groups"].items())
         t = r["seconds"]
-        return (f"{'ok  ' if self.ok else 'FAIL'} {Path(r['scene']).name} {r['engine']} {r['method']} "
+        blend = ""
+        if "blend_file" in r:
+            b = r["blend_file"]
+            blend = (f"; the .blend itself: max {b['max_error_255']:.4f}/255 over {b['pixels']} interior pixels"
+                     + (f" ({len(b['warnings'])} warning(s))" if b["warnings"] else ""))
+        return (f"{'ok  ' if self.ok else 'FAIL'} {Path(r.get('source', r['scene'])).name} {r['engine']} {r['method']} "
                 f"{r['size'][0]}x{r['size'][1]}: max {o['max_error_255']:.4f}/255 (tolerance {r['tolerance_255']}), "
                 f"mean {o['mean_error_255']:.5f}, p99 {o['p99_error_255']:.4f}, {o['pixels']} interior pixels; "
                 f"{groups}; build {t['build']:.3f} s, compile {t['compile']:.3f} s, render {t['render']:.3f} s, "
-                f"reference {t['reference']:.3f} s")
+                f"reference {t['reference']:.3f} s{blend}")
 
 
 def check(scene_path, out_dir, engine: str = "cycles", method: str | None = None, size=None,
@@ -164,15 +170,83 @@ def check(scene_path, out_dir, engine: str = "cycles", method: str | None = None
     return CheckResult(report, ok)
 
 
+def check_blend(blend_path, out_dir, engine: str = "cycles", method: str | None = None, size=None,
+                tolerance: float | None = None, allow_no_lights: bool = False) -> CheckResult:
+    """Check a .blend authored in the panels: read its GL state back (scene_export) into
+    DIR/scene.json and check that like a scene file (a fresh import, compile, render, compare);
+    then render the .blend itself, as saved, and compare it with the same reference
+    (report["blend_file"]). Both must be within tolerance."""
+    blend_path = Path(blend_path)
+    if not blend_path.is_file():
+        raise FileNotFoundError(2, "no such file", str(blend_path))
+    try:
+        import bpy
+    except ImportError as e:
+        raise CheckError(f"the check needs Blender's Python module: pip install bpy ({e})") from None
+    from .blender import compiler, props, render_exact, scene_export
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    t = time.perf_counter()
+    with render_exact._quiet():  # Blender logs "Read blend: ..." on stdout
+        bpy.ops.wm.open_mainfile(filepath=str(blend_path), load_ui=False)
+    scene = bpy.context.scene
+    if size is not None:
+        scene.render.resolution_x, scene.render.resolution_y = size
+        scene.render.resolution_percentage = 100
+    exported = scene_export.export_scene(scene)
+    scene_json = out / "scene.json"
+    core_scene.save(exported.scene, scene_json)
+    export_seconds = time.perf_counter() - t
+    s = core_scene.load(scene_json)  # what was written is a valid scene file
+    method = method or s.shade_model
+    if method != "pixel":
+        raise CheckError(f"--method {method}: the Blender layer compiles only the per-pixel method so far; "
+                         "per-pixel lighting is a labelled deviation from GL's per-vertex look, so ask for it "
+                         "with --method pixel")
+    if not s.objects:
+        raise CheckError(f"{blend_path}: objects: no object with a GL material (Apply GL lighting first)"
+                         + (f"; {'; '.join(exported.warnings)}" if exported.warnings else ""))
+
+    # the .blend as saved: its own trees (brought up to date if its structure changed), rendered
+    comp = compiler.compile_scene(scene, method=props.scene_method(scene))
+    rendered = render_exact.render(scene, str(out / "blend_file.exr"), engine=engine, keep=True)
+    ref = core_render.render(s, method)
+    covered = ref.coverage & rendered.coverage
+    mask = compare.interior_mask(covered)
+    tol = TOLERANCE_255.get(engine, 0.5) if tolerance is None else tolerance
+    blend_stats = _stats(rendered.rgba, ref.rgba, mask)
+    blend_report = dict(blend_stats, path=str(blend_path), scene=scene.name, warnings=exported.warnings,
+                        rewired_on_load=comp.rewired, render_seconds=rendered.seconds, export_seconds=export_seconds,
+                        coverage={"blender": int(rendered.coverage.sum()), "reference": int(ref.coverage.sum()),
+                                  "differ": int((rendered.coverage != ref.coverage).sum())},
+                        ok=blend_stats["max_error_255"] <= tol and blend_stats["pixels"] > 0)
+
+    result = check(scene_json, out, engine=engine, method=method, tolerance=tolerance,
+                   allow_no_lights=allow_no_lights, reset=True)
+    result.report["source"] = str(blend_path)
+    result.report["blend_file"] = blend_report
+    result.ok = result.ok and blend_report["ok"]
+    result.report["ok"] = result.ok
+    (out / "report.json").write_text(json.dumps(result.report, indent=2) + "\n")
+    return result
+
+
 def main(args) -> int:
     """The `check` command (args from cli.py)."""
     import sys
 
     try:
         size = parse_size(args.size) if args.size else None
-        result = check(args.scene, args.out, engine=args.engine, method=args.method, size=size,
-                       tolerance=args.tolerance, normal_source=args.normal_source,
-                       allow_no_lights=args.allow_no_lights)
+        if Path(args.scene).suffix.lower() == ".blend":
+            if args.normal_source != "gl":
+                raise CheckError("--normal-source: a .blend is checked with the normals its trees use (gl)")
+            result = check_blend(args.scene, args.out, engine=args.engine, method=args.method, size=size,
+                                 tolerance=args.tolerance, allow_no_lights=args.allow_no_lights)
+        else:
+            result = check(args.scene, args.out, engine=args.engine, method=args.method, size=size,
+                           tolerance=args.tolerance, normal_source=args.normal_source,
+                           allow_no_lights=args.allow_no_lights)
     except (CheckError, GLStateError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

@@ -32,7 +32,7 @@ from dataclasses import dataclass, field
 
 import bpy
 
-from . import props
+from . import props, stash
 from .key import LightKey, StateKey
 from .nodes import Builder, count_nodes
 
@@ -42,6 +42,7 @@ EMISSION_NODE = "GL emission"
 OUTPUT_NODE = "GL output"
 KEY_PROP = "gl_state_key"
 RIG_PROP = "gl_rig_key"
+MATERIAL_NODES = (MATERIAL_NODE, RIG_NODE, EMISSION_NODE, OUTPUT_NODE)  # the add-on's nodes in a material
 
 
 # --- drivers ------------------------------------------------------------------------------------
@@ -462,10 +463,18 @@ def ensure_rig(scene, lights, local_viewer: bool) -> tuple[object, bool]:
 # --- materials ----------------------------------------------------------------------------------
 
 def wire_material(mat, group, rig, key: StateKey) -> None:
-    """Rebuild the material's tree: rig → lighting group → Emission (strength 1) → output."""
+    """Rebuild the add-on's part of the material's tree: rig → lighting group → Emission
+    (strength 1) → output. The user's own nodes are never deleted: the first time, they are
+    kept unlinked in a frame (stash.py, given back by Remove); later rebuilds replace only the
+    add-on's nodes (custom property gl_lighting = "node") and their drivers, and restore links
+    the user made between those and their own nodes."""
     tree = mat.node_tree
-    tree.animation_data_clear()
-    tree.nodes.clear()
+    if KEY_PROP in mat and stash.STASH_PROP not in mat:  # wired before nodes were tagged: those are ours
+        for name in MATERIAL_NODES:
+            if name in tree.nodes and props.GL_TAG not in tree.nodes[name]:
+                tree.nodes[name][props.GL_TAG] = stash.NODE_TAG
+    stash.stash(mat, reserved_names=MATERIAL_NODES)
+    kept = stash.remove_gl_nodes(mat)
     b = Builder(tree)
     node = b.node("ShaderNodeGroup", MATERIAL_NODE, group.name, node_tree=group)
     if key.lighting:
@@ -485,7 +494,12 @@ def wire_material(mat, group, rig, key: StateKey) -> None:
     b.link(node.outputs["Color"], emission.inputs["Color"])
     out = b.node("ShaderNodeOutputMaterial", OUTPUT_NODE, target="ALL")
     b.link(emission.outputs[0], out.inputs["Surface"])
-    b.layout()
+    out.is_active_output = True  # over any Material Output of the user's
+    for n in b.created:
+        n[props.GL_TAG] = stash.NODE_TAG
+    bounds = stash.user_bounds(tree)  # the add-on's nodes go above the user's, which never move
+    b.layout(nodes=b.created, origin=(0.0, 0.0) if bounds is None else (bounds[0], bounds[1] + 400.0))
+    stash.relink(mat, kept)
     if hasattr(mat, "cycles") and hasattr(mat.cycles, "emission_sampling"):
         mat.cycles.emission_sampling = "NONE"  # a display colour, not a light source: nothing to sample
     mat[KEY_PROP] = key.to_json()
@@ -494,7 +508,10 @@ def wire_material(mat, group, rig, key: StateKey) -> None:
 def _wired(mat, group, rig) -> bool:
     nodes = mat.node_tree.nodes
     node = nodes.get(MATERIAL_NODE)
-    if node is None or node.node_tree != group:
+    if node is None or node.node_tree != group or node.get(props.GL_TAG) != stash.NODE_TAG:
+        return False
+    out = nodes.get(OUTPUT_NODE)
+    if out is None or not out.is_active_output:
         return False
     if rig is not None:
         rn = nodes.get(RIG_NODE)
@@ -534,6 +551,17 @@ def scene_materials(scene) -> list:
                 seen.add(m.name)
                 out.append(m)
     return out
+
+
+def unwire_material(mat) -> list[str]:
+    """Undo wire_material: the add-on's nodes and drivers go, the user's nodes come back as they
+    were (stash.restore), the material is no longer compiled. Returns recorded nodes that the
+    user deleted meanwhile. The GL values (gl_front_* ...) stay unless the caller removes them."""
+    missing = stash.restore(mat)
+    for name in (KEY_PROP, props.GL_TAG):
+        if name in mat:
+            del mat[name]
+    return missing
 
 
 def compile_scene(scene, method: str = "pixel", normal_source: str = "gl") -> CompileResult:

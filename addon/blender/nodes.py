@@ -30,6 +30,7 @@ class Builder:
         self._group_in = None
         self._group_out = None
         self.frames = []
+        self.created = []  # nodes made by node(), in order
 
     # --- nodes and links ------------------------------------------------------------------
     def node(self, idname: str, name: str | None = None, label: str | None = None, **props):
@@ -42,6 +43,7 @@ class Builder:
             setattr(node, key, value)
         if self._frame is not None:
             node.parent = self._frame
+        self.created.append(node)
         return node
 
     def link(self, src, dst: NodeSocket) -> None:
@@ -155,15 +157,19 @@ class Builder:
         finally:
             self._frame, self._prefix = outer, outer_prefix
 
-    def layout(self) -> None:
+    def layout(self, nodes=None, origin=(0.0, 0.0)) -> None:
         """Left to right by link depth (the group input first, the output last); each frame is a
         horizontal band of its own, stacked top to bottom in creation order, so frames never
-        overlap and data flows rightwards inside and across them."""
-        nodes = [n for n in self.tree.nodes if n.bl_idname != "NodeFrame"]
+        overlap and data flows rightwards inside and across them. `nodes` restricts the layout
+        to those nodes (default: the whole tree); `origin` is the top-left corner."""
+        source = self.tree.nodes if nodes is None else nodes
+        nodes = [n for n in source if n.bl_idname != "NodeFrame"]
         gin, gout = self._group_in, self._group_out
         depth = {n.name: 0 for n in nodes}
         incoming = {n.name: [] for n in nodes}
         for link in self.tree.links:
+            if link.to_node.name not in incoming or link.from_node.name not in depth:
+                continue
             if gin is None or link.from_node.name != gin.name:
                 incoming[link.to_node.name].append(link.from_node.name)
         for _ in range(len(nodes)):  # longest path; trees here are DAGs
@@ -179,8 +185,9 @@ class Builder:
         for n in nodes:
             if n in (gin, gout):
                 continue
-            bands[n.parent.name if n.parent else ""].append(n)
-        y0, last = 0.0, max(depth.values(), default=0)
+            bands.setdefault(n.parent.name if n.parent else "", []).append(n)
+        x0, y0 = origin
+        last = max(depth.values(), default=0)
         for members in bands.values():
             if not members:
                 continue
@@ -188,13 +195,13 @@ class Builder:
             for n in members:  # creation order
                 col = depth[n.name]
                 y = columns.get(col, y0)
-                _set_location(n, (col * self.x_step, y))
+                _set_location(n, (x0 + col * self.x_step, y))
                 columns[col] = y - _height(n) - self.y_gap
             y0 = min(columns.values()) - 3 * self.y_gap
         if gin is not None:
-            _set_location(gin, (-self.x_step, 0.0))
+            _set_location(gin, (x0 - self.x_step, origin[1]))
         if gout is not None:
-            _set_location(gout, ((last + 1) * self.x_step, 0.0))
+            _set_location(gout, (x0 + (last + 1) * self.x_step, origin[1]))
 
 
 def _height(node) -> float:

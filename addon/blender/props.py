@@ -4,8 +4,10 @@ Why ID properties and not a bpy.props PropertyGroup: the generated trees read ev
 through drivers, and a .blend must render identically without the add-on. In Blender 5.0,
 properties defined with bpy.props live outside the ID-property storage (`obj["x"]` no longer
 reaches them), so a driver could read them only while the add-on is registered. ID custom
-properties are saved with the file, are readable by drivers with simple expressions, and show
-up in the Custom Properties panels (with the ranges set here) until proper UI panels exist.
+properties are saved with the file and are readable by drivers with simple expressions. The
+panels edit them through bpy.props whose get=/set= read and write these ID properties (rna.py:
+one source of truth, with GL's hard limits); the Custom Properties panels show them raw, with
+the ranges set here.
 
 Where things live:
 - GL lights: on the Blender light object (`gl_index`, colours, spot, attenuation, ...). Its
@@ -16,7 +18,8 @@ Where things live:
 
 Numbers may change at any time (drivers pick them up); the STRUCTURAL fields (those the state
 key reads: enabled, directional, spot cutoff = 180, attenuated, shininess = 0, the light model's
-flags, the normal mode) need a recompile (compiler.compile_scene) when they change.
+flags, the normal mode) need a recompile (compiler.compile_scene) when they change; with the
+add-on registered, live.py does it.
 """
 from __future__ import annotations
 
@@ -26,7 +29,7 @@ from ..core import state as st
 
 classes = ()  # nothing to register: the data model is ID properties (see above)
 
-GL_TAG = "gl_lighting"  # value stored under this key on every ID the add-on manages
+GL_TAG = "gl_managed"  # what the add-on made an ID or node for; not "gl_lighting", the scene's GL_LIGHTING flag
 
 # name: (default, description, soft_min, soft_max); arrays are RGBA or XYZ
 LIGHT_PROPS = {
@@ -61,6 +64,8 @@ SCENE_PROPS = {
     "gl_color_control": ("single", "GL_LIGHT_MODEL_COLOR_CONTROL: 'single' or 'separate_specular'", None, None),
     "gl_normal_mode": ("none", "'none', 'rescale' (GL_RESCALE_NORMAL) or 'normalize' (GL_NORMALIZE)", None, None),
     "gl_shade_model": ("smooth", "glShadeModel: 'smooth' or 'flat' (the per-pixel method ignores it)", None, None),
+    "gl_clear_color": ((0.0, 0.0, 0.0, 0.0), "glClearColor (the reference's background; renders are transparent)",
+                       None, None),
 }
 
 CAMERA_PROPS = {
@@ -71,10 +76,22 @@ CAMERA_PROPS = {
 ATTR_NORMAL = "gl_normal"            # POINT FLOAT_VECTOR: the GL normals as given (object space)
 ATTR_NORMAL_UNIT = "gl_normal_unit"  # POINT FLOAT_VECTOR: n / |n M^-1| (GL_NORMALIZE's per-vertex step)
 ATTR_COLOR = "gl_color"              # POINT FLOAT_COLOR: the current colour (glColor) per vertex
+# on the mesh: where its GL normals came from. "scene" = a scene file's normals, one Blender
+# vertex per GL vertex (the importer); "blender" = Blender's own corner normals, written by
+# Apply (adopt.py) as CORNER attributes, refreshed by every Apply and removed by Remove
+MESH_NORMALS_PROP = "gl_normals"
 
 
-def _store(idblock, props: dict, name: str, value) -> None:
-    default, description, lo, hi = props[name]
+# GL's hard upper limits that an ID property's UI data can hold (the cutoff's rule, [0, 90] or
+# exactly 180, cannot be an interval: the RNA layer (rna.py) and read_light() enforce it)
+HARD_MAX = {"gl_spot_exponent": 128.0, "gl_front_shininess": 128.0, "gl_back_shininess": 128.0,
+            "gl_spot_cutoff": 180.0}
+
+
+def _store(idblock, props: dict, name: str, value, default=None) -> None:
+    """Write one GL value with its UI data (description, GL's range, the default to reset to)."""
+    declared, description, lo, hi = props[name]
+    default = declared if default is None else default
     if isinstance(default, tuple):
         value = [float(v) for v in value]
     elif isinstance(default, bool):
@@ -92,6 +109,8 @@ def _store(idblock, props: dict, name: str, value) -> None:
             kw["soft_min"] = kw["min"] = lo
         if hi is not None:
             kw["soft_max"] = hi
+        if name in HARD_MAX:
+            kw["max"] = HARD_MAX[name]
         if isinstance(default, tuple):
             kw["subtype"] = "COLOR" if len(default) == 4 else "XYZ"
     elif isinstance(default, int) and not isinstance(default, bool):
@@ -121,6 +140,24 @@ def is_gl_light(obj) -> bool:
     return obj.get(GL_TAG) == "light"
 
 
+def light_defaults(index: int) -> dict:
+    """GL's initial values of GL_LIGHT<index> as ID property values (GL 2.1 Table 2.10): only
+    LIGHT0 has a white diffuse and specular colour; the others start black."""
+    light = st.Light.default(index)
+    return {"gl_index": index, "gl_enabled": True, "gl_ambient": light.ambient, "gl_diffuse": light.diffuse,
+            "gl_specular": light.specular, "gl_directional": light.directional,
+            "gl_spot_direction": light.spot_direction, "gl_spot_exponent": light.spot_exponent,
+            "gl_spot_cutoff": light.spot_cutoff, "gl_constant_attenuation": light.constant_attenuation,
+            "gl_linear_attenuation": light.linear_attenuation,
+            "gl_quadratic_attenuation": light.quadratic_attenuation}
+
+
+def write_light_value(obj, name: str, value) -> None:
+    """One light value, with the UI data's default for the light's own index."""
+    index = int(obj.get("gl_index", 0)) if name != "gl_index" else int(value)
+    _store(obj, LIGHT_PROPS, name, value, default=light_defaults(max(index, 0)).get(name))
+
+
 def write_light(obj, light: st.Light, directional: bool, spot_direction_local) -> None:
     """Store a GL light's parameters on a Blender object (its transform is set by the caller)."""
     obj[GL_TAG] = "light"
@@ -131,8 +168,18 @@ def write_light(obj, light: st.Light, directional: bool, spot_direction_local) -
         "gl_spot_cutoff": light.spot_cutoff, "gl_constant_attenuation": light.constant_attenuation,
         "gl_linear_attenuation": light.linear_attenuation, "gl_quadratic_attenuation": light.quadratic_attenuation,
     }
+    defaults = light_defaults(light.index)
     for name, value in values.items():
-        _store(obj, LIGHT_PROPS, name, value)
+        _store(obj, LIGHT_PROPS, name, value, default=defaults[name])
+
+
+def read_light_value(obj, name: str):
+    """One light value as stored, or GL's initial value for the light's index when absent."""
+    if name in obj:
+        return _read(obj, LIGHT_PROPS, name)
+    index = max(int(obj.get("gl_index", 0)), 0)
+    value = light_defaults(index)[name]
+    return tuple(float(v) for v in value) if isinstance(value, tuple) else value
 
 
 @dataclass(frozen=True)
@@ -186,6 +233,22 @@ def write_material(mat, pair: st.MaterialPair) -> None:
         _store(mat, MATERIAL_PROPS, f"gl_{face}_shininess", m.shininess)
 
 
+def read_material_value(mat, name: str):
+    return _read(mat, MATERIAL_PROPS, name)
+
+
+def write_material_value(mat, name: str, value) -> None:
+    _store(mat, MATERIAL_PROPS, name, value)
+
+
+def ensure_material(mat) -> None:
+    """Make `mat` a GL material, writing GL's initial material (glMaterial defaults) for every
+    value it does not hold yet; values already there are kept."""
+    mat[GL_TAG] = "material"
+    for name in MATERIAL_PROPS:
+        _store(mat, MATERIAL_PROPS, name, _read(mat, MATERIAL_PROPS, name))
+
+
 def material_shininess(mat, face: str) -> float:
     value = _read(mat, MATERIAL_PROPS, f"gl_{face}_shininess")
     return st.check_range(f"materials[{mat.name!r}].gl_{face}_shininess", value, 0, 128)
@@ -199,7 +262,8 @@ def write_scene(scene, gl_scene) -> None:
     lm = gl_scene.light_model
     values = {"gl_lighting": gl_scene.lighting, "gl_ambient": lm.ambient, "gl_local_viewer": lm.local_viewer,
               "gl_two_side": lm.two_side, "gl_color_control": lm.color_control,
-              "gl_normal_mode": gl_scene.normal_mode, "gl_shade_model": gl_scene.shade_model}
+              "gl_normal_mode": gl_scene.normal_mode, "gl_shade_model": gl_scene.shade_model,
+              "gl_clear_color": gl_scene.clear_color}
     for name, value in values.items():
         _store(scene, SCENE_PROPS, name, value)
 
@@ -219,6 +283,26 @@ def read_scene(scene) -> SceneSettings:
     st.check_choice("scene.gl_normal_mode", r["gl_normal_mode"], st.NORMAL_MODES)
     return SceneSettings(r["gl_lighting"], r["gl_local_viewer"], r["gl_two_side"],
                          r["gl_color_control"] == "separate_specular", r["gl_normal_mode"])
+
+
+def read_scene_value(scene, name: str):
+    return _read(scene, SCENE_PROPS, name)
+
+
+def write_scene_value(scene, name: str, value) -> None:
+    _store(scene, SCENE_PROPS, name, value)
+
+
+def ensure_scene(scene) -> None:
+    """Every scene value the rig's drivers read, at GL's initial state unless already set."""
+    for name in SCENE_PROPS:
+        if name not in scene:
+            _store(scene, SCENE_PROPS, name, _read(scene, SCENE_PROPS, name))
+
+
+def scene_method(scene) -> str:
+    """How the scene is compiled (scene["gl_method"]); only the per-pixel method exists so far."""
+    return str(scene.get("gl_method", "pixel"))
 
 
 def write_camera(obj, eye_offset: float) -> None:

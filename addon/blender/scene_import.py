@@ -147,6 +147,7 @@ def make_mesh(name: str, s: Scene, obj, matrix_world: np.ndarray):
     colors = core_render.object_colors(obj, mesh)
     a = me.attributes.new(props.ATTR_COLOR, "FLOAT_COLOR", "POINT")
     a.data.foreach_set("color", np.asarray(colors, dtype=np.float32).ravel())
+    me[props.MESH_NORMALS_PROP] = "scene"
     me.shade_smooth()
     length = np.linalg.norm(normals, axis=1, keepdims=True)
     if np.all(length > 0):  # custom normals, for display and other renderers
@@ -169,6 +170,7 @@ def build_scene(s: Scene, scene=None, *, method: str = "pixel", normal_source: s
         res.lights.append(make_light(scene, s, pl, sl, camera))
     for name in dict.fromkeys(o.material for o in s.objects):
         mat = bpy.data.materials.new(name if name != "default" else "GL default")
+        mat.node_tree.nodes.clear()  # a new material's Principled BSDF is ours, not a user's: nothing to keep
         props.write_material(mat, s.material_pair(name))
         res.materials[name] = mat
     for obj in s.objects:

@@ -71,3 +71,21 @@ def lit_fraction(ref, mask):
     """Share of compared pixels strictly inside (0, 1) in every channel: the test is not all clamped."""
     rgb = ref.rgba[..., :3][mask]
     return float(np.mean(np.all((rgb > 0) & (rgb < 1), axis=1)))
+
+
+def tree_snapshot(tree):
+    """A node tree as comparable data: nodes (type, parent, location), links (with sockets and
+    mute state), the active Material Output, drivers (path, expression, variables)."""
+    nodes = {n.name: (n.bl_idname, n.parent.name if n.parent else None,
+                      tuple(round(v, 3) for v in n.location_absolute), n.label) for n in tree.nodes}
+    links = [(l.from_node.name, l.from_socket.identifier, l.to_node.name, l.to_socket.identifier, l.is_muted)
+             for l in tree.links]
+    active = [n.name for n in tree.nodes if n.bl_idname == "ShaderNodeOutputMaterial" and n.is_active_output]
+    drivers = []
+    if tree.animation_data:
+        for fc in tree.animation_data.drivers:
+            d = fc.driver
+            drivers.append((fc.data_path, fc.array_index, d.expression,
+                            tuple((v.name, v.type, v.targets[0].id.name if v.targets[0].id else None,
+                                   v.targets[0].data_path, v.targets[0].transform_type) for v in d.variables)))
+    return {"nodes": nodes, "links": sorted(links), "active_output": active, "drivers": sorted(drivers)}

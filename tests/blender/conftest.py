@@ -14,3 +14,13 @@ def empty_blend():
     bpy.ops.wm.read_homefile(use_empty=True)
     yield bpy
     bpy.ops.wm.read_homefile(use_empty=True)
+
+
+@pytest.fixture(scope="module")
+def addon():
+    """The add-on registered for a whole test module (RNA properties, operators, panels, handlers)."""
+    import gl_lighting
+
+    gl_lighting.register()
+    yield gl_lighting
+    gl_lighting.unregister()

@@ -1,0 +1,187 @@
+"""Apply and Remove: GL state → nodes on chosen materials, and back.
+
+Apply (apply()) validates everything it is about to use first (the scene's light model, every
+GL light, every chosen material), so bad input is refused with the field, the value and GL's
+rule before anything is written. Then it makes the materials GL materials (GL's initial
+material for values they do not hold yet), writes the mesh attributes the trees read
+(Blender's own corner normals as `gl_normal`, unless the mesh came from a scene file with its
+own normals), and compiles the scene (compiler.compile_scene). Applying twice gives the same
+trees: the compiler reuses groups by key and rewires nothing whose key and wiring are current.
+
+Remove (remove()) restores the materials (stash.py) and removes what Apply generated: mesh
+attributes, and lighting groups / rigs nobody uses any more.
+"""
+from __future__ import annotations
+
+import math
+
+import bpy
+import numpy as np
+
+from ..core import state as st
+from . import compiler, mapping, props
+
+COLOR_GENERATED = "gl_color_generated"
+
+
+class ApplyError(st.GLStateError):
+    pass
+
+
+def objects_using(scene, mats) -> list:
+    names = {m.name for m in mats}
+    return [o for o in scene.objects
+            if any(s.material is not None and s.material.name in names for s in getattr(o, "material_slots", ()))]
+
+
+def _as_list(value):
+    try:
+        return list(value)
+    except TypeError:
+        return value
+
+
+def _check_material_values(mat) -> None:
+    path = f"materials[{mat.name!r}]"
+    for name, (default, _, _, _) in props.MATERIAL_PROPS.items():
+        if name not in mat:
+            continue
+        if isinstance(default, tuple):
+            st.check_vector(f"{path}.{name}", _as_list(mat[name]), 4)
+        else:
+            st.check_range(f"{path}.{name}", mat[name], 0, 128)
+
+
+def validate(scene, mats) -> None:
+    """Everything Apply will read, checked before anything is written (GLStateError)."""
+    props.read_scene(scene)
+    for name in ("gl_ambient", "gl_clear_color"):
+        if name in scene:
+            st.check_vector(f"scene.{name}", _as_list(scene[name]), 4)
+    props.scene_lights(scene)
+    method = props.scene_method(scene)
+    if method != "pixel":
+        raise ApplyError("scene.gl_method", method, "only the per-pixel method is compiled so far ('pixel'); "
+                                                     "per-vertex (GL_SMOOTH) and flat (GL_FLAT) are a later task")
+    for m in mats:
+        _check_material_values(m)
+    for o in objects_using(scene, mats):
+        if o.type != "MESH":
+            raise ApplyError(f"objects[{o.name!r}].type", o.type, "GL lighting needs mesh normals: only mesh "
+                                                                     "objects can use a GL material")
+        if o.mode == "EDIT":
+            raise ApplyError(f"objects[{o.name!r}].mode", "EDIT", "leave Edit Mode first (mesh attributes cannot "
+                                                                   "be written while the mesh is being edited)")
+
+
+def ensure_mesh_attributes(obj) -> None:
+    """The attributes the lighting trees read. A mesh imported from a scene file keeps its GL
+    normals; any other mesh gets Blender's corner normals (what Blender would send to GL per
+    vertex) as CORNER attributes, and a white current colour if it has none."""
+    me = obj.data
+    if me.get(props.MESH_NORMALS_PROP) != "scene":
+        n = np.empty(len(me.loops) * 3, dtype=np.float32)
+        me.corner_normals.foreach_get("vector", n)
+        n = n.reshape(-1, 3).astype(np.float64)
+        unit = mapping.unit_normal_weights(n, np.array(obj.matrix_world, dtype=np.float64))
+        for name, values in ((props.ATTR_NORMAL, n), (props.ATTR_NORMAL_UNIT, unit)):
+            old = me.attributes.get(name)
+            if old is not None:
+                me.attributes.remove(old)
+            a = me.attributes.new(name, "FLOAT_VECTOR", "CORNER")
+            a.data.foreach_set("vector", values.astype(np.float32).ravel())
+        me[props.MESH_NORMALS_PROP] = "blender"
+    if me.attributes.get(props.ATTR_COLOR) is None:
+        a = me.attributes.new(props.ATTR_COLOR, "FLOAT_COLOR", "POINT")
+        a.data.foreach_set("color", np.ones(len(me.vertices) * 4, dtype=np.float32))
+        me[COLOR_GENERATED] = True
+
+
+def remove_mesh_attributes(obj) -> None:
+    me = obj.data
+    if me.get(props.MESH_NORMALS_PROP) == "blender":
+        for name in (props.ATTR_NORMAL, props.ATTR_NORMAL_UNIT):
+            a = me.attributes.get(name)
+            if a is not None:
+                me.attributes.remove(a)
+        del me[props.MESH_NORMALS_PROP]
+    if me.get(COLOR_GENERATED):
+        a = me.attributes.get(props.ATTR_COLOR)
+        if a is not None:
+            me.attributes.remove(a)
+        del me[COLOR_GENERATED]
+
+
+def apply(scene, mats) -> compiler.CompileResult:
+    """GL state → nodes on `mats` (and brings the scene's other GL materials up to date)."""
+    mats = list(dict.fromkeys(mats))
+    validate(scene, mats)
+    props.ensure_scene(scene)
+    for m in mats:
+        props.ensure_material(m)
+    for o in objects_using(scene, compiler.scene_materials(scene)):
+        ensure_mesh_attributes(o)
+    return compiler.compile_scene(scene, method=props.scene_method(scene))
+
+
+def remove(scene, mats, keep_values: bool = True) -> list[str]:
+    """Restore `mats`; returns notes (user nodes deleted meanwhile, which cannot come back)."""
+    notes = []
+    for m in mats:
+        if not props.is_gl_material(m) and compiler.KEY_PROP not in m:
+            continue
+        missing = compiler.unwire_material(m)
+        if missing:
+            notes.append(f"materials[{m.name!r}]: nodes deleted since Apply: {', '.join(missing)}")
+        if not keep_values:
+            for name in props.MATERIAL_PROPS:
+                if name in m:
+                    del m[name]
+    still_gl = {m.name for m in compiler.scene_materials(scene)}
+    for o in objects_using(scene, mats):
+        if o.type == "MESH" and not any(s.material is not None and s.material.name in still_gl
+                                        for s in o.material_slots):
+            remove_mesh_attributes(o)
+    for g in list(bpy.data.node_groups):
+        if g.get(props.GL_TAG) in ("lighting", "rig") and g.users == 0:
+            bpy.data.node_groups.remove(g)
+    return notes
+
+
+def target_materials(context, scope: str) -> tuple[list, list]:
+    """(materials, mesh objects without any material) for an operator scope:
+    ACTIVE = the active object's active material, SELECTED = every material of the selected
+    objects (and the active one), SCENE = every material on the scene's objects."""
+    if scope == "ACTIVE":
+        obj = context.object
+        mat = getattr(context, "material", None) or (obj.active_material if obj else None)
+        bare = [obj] if obj is not None and obj.type == "MESH" and not obj.material_slots else []
+        return ([mat] if mat is not None else []), bare
+    if scope == "SELECTED":
+        objs = list(context.selected_objects)
+        if context.object is not None and context.object not in objs:
+            objs.append(context.object)
+    else:
+        objs = list(context.scene.objects)
+    mats, bare = [], []
+    for o in objs:
+        slots = [s.material for s in getattr(o, "material_slots", ()) if s.material is not None]
+        if not slots and o.type == "MESH":
+            bare.append(o)
+        for m in slots:
+            if m not in mats:
+                mats.append(m)
+    return mats, bare
+
+
+def new_material_for(obj):
+    """A GL material for a mesh that has none (GL draws everything with the current material)."""
+    mat = bpy.data.materials.new(f"GL {obj.name}")
+    mat.node_tree.nodes.clear()  # ours, not a user's: nothing to keep
+    obj.data.materials.append(mat)
+    return mat
+
+
+def spot_size_for(cutoff: float) -> float:
+    """The Blender spot's cone angle showing a GL cutoff: 2 × cutoff (Blender's range is [1°, 180°])."""
+    return math.radians(min(max(2.0 * cutoff, 1.0), 180.0))

@@ -1,0 +1,147 @@
+"""Live updates: a structural change recompiles the scene's GL materials; numbers never do.
+
+Two ways in, one action:
+- the RNA setters (rna.py) call structure_changed() when an edit changes the structure (a
+  light turned into a spot, shininess to or from 0, a light-model flag, ...);
+- a depsgraph_update_post handler catches edits made elsewhere (the Custom Properties panel,
+  drivers' targets, a script that tags the ID): when an updated ID is a GL light, a GL
+  material or the scene, it compares the scene's structural signature with the last one it
+  compiled and recompiles only when it differs. The signature is a few booleans per light
+  and material, so the handler stays cheap on every update (moving a light costs a signature,
+  never a rebuild). It also keeps the Blender light's display (type, spot_size = 2 × cutoff,
+  colour) in step with the GL values.
+
+A recompile is compiler.compile_scene: the key cache means a group is built only for a key that
+is new, and only materials whose key changed are rewired. A guard makes it never recursive
+(the compile's own updates come back through the handler and are ignored). An invalid state
+(e.g. a cutoff of 95 typed into the Custom Properties panel) is not compiled: the message, in
+GL's words, is kept in `errors` and shown by the panels.
+
+Python that writes ID properties directly (obj["gl_spot_cutoff"] = 30) does not tag the
+depsgraph; call refresh(scene) afterwards, or use the RNA properties (obj.gl_light.spot_cutoff).
+"""
+from __future__ import annotations
+
+import bpy
+from bpy.app.handlers import persistent
+
+from ..core.state import GLStateError
+from . import compiler, props
+
+errors: dict[str, str] = {}  # scene name -> the last compile error
+_signatures: dict[str, tuple] = {}  # scene name -> the structure last compiled
+_busy = False
+stats = {"compiles": 0, "skipped": 0}  # for tests and the status line
+
+
+def signature(scene) -> tuple:
+    """Everything the state keys of the scene's GL materials depend on."""
+    try:
+        s = props.read_scene(scene)
+        lights = tuple((l.obj.name, l.index, l.enabled, l.directional, l.spot, l.attenuated)
+                       for l in props.scene_lights(scene))
+        mats = tuple((m.name, props.material_shininess(m, "front") == 0.0, props.material_shininess(m, "back") == 0.0)
+                     for m in compiler.scene_materials(scene))
+    except GLStateError as e:
+        return ("invalid", str(e))
+    camera = scene.camera.name if scene.camera else None
+    return (s, props.scene_method(scene), camera, lights, mats)
+
+
+def _enabled(scene) -> bool:
+    settings = getattr(scene, "gl_state", None)
+    return settings is None or settings.live_update
+
+
+def refresh(scene, force: bool = False):
+    """Recompile `scene` if its structure changed since the last compile (or always, with
+    force). Returns the CompileResult, or None when nothing was done."""
+    global _busy
+    if _busy or not _enabled(scene):
+        return None
+    if not compiler.scene_materials(scene):
+        return None
+    sig = signature(scene)
+    if not force and _signatures.get(scene.name) == sig:
+        stats["skipped"] += 1
+        return None
+    _busy = True
+    try:
+        res = compiler.compile_scene(scene, method=props.scene_method(scene))
+        errors.pop(scene.name, None)
+        stats["compiles"] += 1
+        return res
+    except GLStateError as e:
+        errors[scene.name] = str(e)
+        return None
+    finally:
+        _signatures[scene.name] = sig
+        _busy = False
+
+
+def mark_compiled(scene) -> None:
+    """The scene was just compiled by someone else (Apply): remember its structure."""
+    _signatures[scene.name] = signature(scene)
+    errors.pop(scene.name, None)
+
+
+def scenes_of(idblock) -> list:
+    if isinstance(idblock, bpy.types.Scene):
+        return [idblock]
+    if isinstance(idblock, bpy.types.Object):
+        return list(idblock.users_scene)
+    if isinstance(idblock, bpy.types.Material):
+        return [s for s in bpy.data.scenes if idblock in compiler.scene_materials(s)]
+    return []
+
+
+def structure_changed(idblock) -> None:
+    """A setter changed the structure of `idblock`: recompile the scenes it is part of."""
+    for scene in scenes_of(idblock):
+        refresh(scene)
+
+
+@persistent
+def on_depsgraph_update(scene, depsgraph):
+    global _busy
+    if _busy:
+        return
+    relevant = False
+    for update in depsgraph.updates:
+        idb = getattr(update.id, "original", update.id)
+        if isinstance(idb, bpy.types.Object) and props.is_gl_light(idb):
+            relevant = True
+            from .rna import sync_light_display
+
+            _busy = True
+            try:
+                sync_light_display(idb)
+            finally:
+                _busy = False
+        elif isinstance(idb, (bpy.types.Scene, bpy.types.Material)):
+            relevant = True
+    if relevant:
+        refresh(scene)
+
+
+@persistent
+def on_load_post(*_args):
+    errors.clear()
+    _signatures.clear()
+
+
+def register():
+    bpy.app.handlers.depsgraph_update_post.append(on_depsgraph_update)
+    bpy.app.handlers.load_post.append(on_load_post)
+
+
+def unregister():
+    for handlers, fn in ((bpy.app.handlers.load_post, on_load_post),
+                         (bpy.app.handlers.depsgraph_update_post, on_depsgraph_update)):
+        while fn in handlers:
+            handlers.remove(fn)
+    errors.clear()
+    _signatures.clear()
+
+
+classes = ()

@@ -1,0 +1,407 @@
+"""RNA properties for the UI, with GL's hard limits, stored in the ID custom properties.
+
+The GL data model stays what props.py declares: plain ID properties on light objects,
+materials and the scene, read by drivers, so a saved .blend renders without the add-on. This
+module puts bpy.props in front of them for the panels: every property has get= and set= that
+read and write the ID property, so there is one source of truth and nothing to synchronise.
+
+    obj.gl_light.spot_cutoff = 30        # writes obj["gl_spot_cutoff"] = 30.0
+    mat.gl_material.front_shininess      # reads mat["gl_front_shininess"]
+    scene.gl_state.two_side = True       # writes scene["gl_two_side"], recompiles
+
+GL's rules hold in the UI (the setters clamp, as Blender's own hard limits do, so nothing
+invalid can be entered): shininess and spot exponent in [0, 128]; the spot cutoff is a
+'Spotlight' toggle (off = GL's 180) plus a cone cutoff in [0, 90], so the one value in (90, 180)
+cannot be made; attenuation factors >= 0; the light index >= 0, with 0–7 GL's own and more
+flagged in the panels as beyond GL_MAX_LIGHTS. Values absent from an ID take GL's initial
+state, including LIGHT0's white diffuse/specular against black for the other lights.
+
+Structure (what the state key reads: enable, index, directional, spot on/off, attenuated or
+not, shininess 0 or not, the light-model flags, the normal mode) triggers a recompile of the
+scene's GL materials when it changes (live.structure_changed); numbers never do, drivers carry
+them. UI-only state (the remembered cone of a spot turned off, 'same as front', live updates)
+lives in the property groups' own storage and is never read by a render.
+"""
+from __future__ import annotations
+
+import math
+
+import bpy
+from bpy.props import BoolProperty, EnumProperty, FloatProperty, FloatVectorProperty, IntProperty, PointerProperty
+
+from ..core import state as st
+from . import adopt, props
+from .registration import register_classes, unregister_classes
+
+MAX_INDEX = 255  # the UI's bound; GL's own lights are 0..7, the rest are flagged beyond GL
+DEFAULT_CONE = 45.0
+
+
+def _clamp(value, lo=None, hi=None):
+    value = float(value)
+    if not math.isfinite(value):
+        value = 0.0 if lo is None else lo
+    if lo is not None:
+        value = max(value, lo)
+    if hi is not None:
+        value = min(value, hi)
+    return value
+
+
+def _live():
+    from . import live
+
+    return live
+
+
+# --- lights -----------------------------------------------------------------------------------
+
+def light_structure(obj) -> tuple:
+    r = {n: props.read_light_value(obj, n) for n in ("gl_index", "gl_enabled", "gl_directional", "gl_spot_cutoff",
+                                                     "gl_constant_attenuation", "gl_linear_attenuation",
+                                                     "gl_quadratic_attenuation")}
+    attenuated = (r["gl_constant_attenuation"], r["gl_linear_attenuation"], r["gl_quadratic_attenuation"]) != \
+        (1.0, 0.0, 0.0)
+    return r["gl_index"], r["gl_enabled"], r["gl_directional"], r["gl_spot_cutoff"] != 180.0, attenuated
+
+
+def sync_light_display(obj) -> None:
+    """What the viewport shows for a GL light: SUN for directional, SPOT with a cone of
+    2 × cutoff, else POINT; the diffuse colour. Energy stays 0 (GL lights light nothing in
+    Blender: the trees do). Only writes what differs, so it never loops with the handlers."""
+    data = getattr(obj, "data", None)
+    if obj.type != "LIGHT" or data is None or not props.is_gl_light(obj):
+        return
+    directional = props.read_light_value(obj, "gl_directional")
+    cutoff = props.read_light_value(obj, "gl_spot_cutoff")
+    kind = "SUN" if directional else ("SPOT" if cutoff != 180.0 else "POINT")
+    if data.type != kind:
+        data.type = kind
+        data = obj.data
+    if kind == "SPOT" and 0.0 <= cutoff <= 90.0:
+        size = adopt.spot_size_for(cutoff)
+        if abs(data.spot_size - size) > 1e-7:
+            data.spot_size = size
+    colour = tuple(min(max(c, 0.0), 1.0) for c in props.read_light_value(obj, "gl_diffuse")[:3])
+    if any(abs(a - b) > 1e-7 for a, b in zip(data.color, colour)):
+        data.color = colour
+
+
+def _write_light(self, name, value, structural=False, display=False):
+    obj = self.id_data
+    before = light_structure(obj) if structural else None
+    props.write_light_value(obj, name, value)
+    if display:
+        sync_light_display(obj)
+    if structural and light_structure(obj) != before:
+        _live().structure_changed(obj)
+
+
+def _light_float(name, lo=None, hi=None, structural=False, display=False):
+    def get(self):
+        return float(props.read_light_value(self.id_data, name))
+
+    def set(self, value):
+        _write_light(self, name, _clamp(value, lo, hi), structural, display)
+    return get, set
+
+
+def _light_vector(name, size, display=False):
+    def get(self):
+        return tuple(props.read_light_value(self.id_data, name))[:size]
+
+    def set(self, value):
+        v = [_clamp(x) for x in value]
+        _write_light(self, name, v, display=display)
+    return get, set
+
+
+def _get_index(self):
+    return int(props.read_light_value(self.id_data, "gl_index"))
+
+
+def _set_index(self, value):
+    _write_light(self, "gl_index", int(min(max(int(value), 0), MAX_INDEX)), structural=True)
+
+
+def _get_enabled(self):
+    return bool(props.read_light_value(self.id_data, "gl_enabled"))
+
+
+def _set_enabled(self, value):
+    _write_light(self, "gl_enabled", bool(value), structural=True)
+
+
+def _get_type(self):
+    return 1 if props.read_light_value(self.id_data, "gl_directional") else 0
+
+
+def _set_type(self, value):
+    _write_light(self, "gl_directional", int(value) == 1, structural=True, display=True)
+
+
+def _get_spot(self):
+    return props.read_light_value(self.id_data, "gl_spot_cutoff") != 180.0
+
+
+def _set_spot(self, value):
+    obj = self.id_data
+    current = props.read_light_value(obj, "gl_spot_cutoff")
+    if bool(value) == (current != 180.0):
+        return
+    if value:
+        cone = self.cone_memory if self.cone_remembered else DEFAULT_CONE
+        _write_light(self, "gl_spot_cutoff", cone, structural=True, display=True)
+    else:
+        self.cone_memory, self.cone_remembered = current, True
+        _write_light(self, "gl_spot_cutoff", 180.0, structural=True, display=True)
+
+
+def _get_cutoff(self):
+    c = props.read_light_value(self.id_data, "gl_spot_cutoff")
+    if c == 180.0:  # no cone: show the one that comes back when the spot is turned on
+        return self.cone_memory if self.cone_remembered else DEFAULT_CONE
+    return min(max(c, 0.0), 90.0)
+
+
+def _set_cutoff(self, value):
+    value = _clamp(value, 0.0, 90.0)
+    if props.read_light_value(self.id_data, "gl_spot_cutoff") == 180.0:
+        self.cone_memory, self.cone_remembered = value, True  # the spot is off: remembered for later
+        return
+    _write_light(self, "gl_spot_cutoff", value, display=True)
+
+
+class GLLightSettings(bpy.types.PropertyGroup):
+    """GL_LIGHT<i> state of a light object (stored in its custom properties gl_*)"""
+
+    index: IntProperty(name="Index", description="GL_LIGHT<i>: GL has lights 0–7 (GL_MAX_LIGHTS = 8); higher "
+                                                  "numbers are beyond GL", min=0, max=MAX_INDEX, soft_max=7,
+                       get=_get_index, set=_set_index)
+    enabled: BoolProperty(name="Enabled", description="glEnable(GL_LIGHT<i>)", get=_get_enabled, set=_set_enabled)
+    ambient: FloatVectorProperty(name="Ambient", description="GL_AMBIENT", size=4, subtype="COLOR",
+                                 soft_min=0.0, soft_max=1.0, get=_light_vector("gl_ambient", 4)[0],
+                                 set=_light_vector("gl_ambient", 4)[1])
+    diffuse: FloatVectorProperty(name="Diffuse", description="GL_DIFFUSE (GL's initial value: white for LIGHT0, "
+                                                             "black for the others)", size=4, subtype="COLOR",
+                                 soft_min=0.0, soft_max=1.0, get=_light_vector("gl_diffuse", 4)[0],
+                                 set=_light_vector("gl_diffuse", 4, display=True)[1])
+    specular: FloatVectorProperty(name="Specular", description="GL_SPECULAR (GL's initial value: white for LIGHT0, "
+                                                               "black for the others)", size=4, subtype="COLOR",
+                                  soft_min=0.0, soft_max=1.0, get=_light_vector("gl_specular", 4)[0],
+                                  set=_light_vector("gl_specular", 4)[1])
+    light_type: EnumProperty(name="Type", description="GL_POSITION's w", items=(
+        ("POSITIONAL", "Positional", "w = 1: the light sits at the object's location", "LIGHT_POINT", 0),
+        ("DIRECTIONAL", "Directional", "w = 0: infinitely far along the object's +Z axis, shining along −Z",
+         "LIGHT_SUN", 1)), get=_get_type, set=_set_type)
+    spot: BoolProperty(name="Spotlight", description="A cone (GL_SPOT_CUTOFF in [0, 90]); off = GL's 180, no cone",
+                       get=_get_spot, set=_set_spot)
+    spot_cutoff: FloatProperty(name="Cutoff", description="GL_SPOT_CUTOFF: the cone's half angle, [0, 90] degrees",
+                               min=0.0, max=90.0, precision=3, get=_get_cutoff, set=_set_cutoff)
+    spot_exponent: FloatProperty(name="Exponent", description="GL_SPOT_EXPONENT, [0, 128]", min=0.0, max=128.0,
+                                 get=_light_float("gl_spot_exponent", 0.0, 128.0)[0],
+                                 set=_light_float("gl_spot_exponent", 0.0, 128.0)[1])
+    spot_direction: FloatVectorProperty(name="Direction", description="GL_SPOT_DIRECTION in the object's local "
+                                                                      "frame (default −Z)", size=3, subtype="XYZ",
+                                        get=_light_vector("gl_spot_direction", 3)[0],
+                                        set=_light_vector("gl_spot_direction", 3)[1])
+    constant_attenuation: FloatProperty(name="Constant", description="GL_CONSTANT_ATTENUATION k0 >= 0", min=0.0,
+                                        soft_max=10.0, get=_light_float("gl_constant_attenuation", 0.0)[0],
+                                        set=_light_float("gl_constant_attenuation", 0.0, structural=True)[1])
+    linear_attenuation: FloatProperty(name="Linear", description="GL_LINEAR_ATTENUATION k1 >= 0", min=0.0,
+                                      soft_max=10.0, get=_light_float("gl_linear_attenuation", 0.0)[0],
+                                      set=_light_float("gl_linear_attenuation", 0.0, structural=True)[1])
+    quadratic_attenuation: FloatProperty(name="Quadratic", description="GL_QUADRATIC_ATTENUATION k2 >= 0", min=0.0,
+                                         soft_max=10.0, get=_light_float("gl_quadratic_attenuation", 0.0)[0],
+                                         set=_light_float("gl_quadratic_attenuation", 0.0, structural=True)[1])
+    # UI state only (this group's own storage; never read by a render)
+    cone_memory: FloatProperty(name="Remembered cutoff", min=0.0, max=90.0, default=DEFAULT_CONE,
+                               options={"HIDDEN"})
+    cone_remembered: BoolProperty(default=False, options={"HIDDEN"})
+
+    @property
+    def is_gl(self) -> bool:
+        return props.is_gl_light(self.id_data)
+
+    @property
+    def beyond_gl(self) -> bool:
+        return self.index >= st.MAX_GL_LIGHTS
+
+
+# --- materials --------------------------------------------------------------------------------
+
+def material_structure(mat) -> tuple:
+    return tuple(props.read_material_value(mat, f"gl_{f}_shininess") == 0.0 for f in props.FACES)
+
+
+def _write_material(self, face, channel, value):
+    mat = self.id_data
+    before = material_structure(mat)
+    faces = ("front", "back") if face == "front" and self.back_same_as_front else (face,)
+    for f in faces:
+        props.write_material_value(mat, f"gl_{f}_{channel}", value)
+    if material_structure(mat) != before:
+        _live().structure_changed(mat)
+
+
+def _material_prop(face, channel):
+    name = f"gl_{face}_{channel}"
+    if channel == "shininess":
+        def get(self):
+            return float(props.read_material_value(self.id_data, name))
+
+        def set(self, value):
+            _write_material(self, face, channel, _clamp(value, 0.0, 128.0))
+        return FloatProperty(name="Shininess", description=f"glMaterial({face}, GL_SHININESS), [0, 128]",
+                             min=0.0, max=128.0, get=get, set=set)
+
+    def get(self):
+        return tuple(props.read_material_value(self.id_data, name))
+
+    def set(self, value):
+        _write_material(self, face, channel, [_clamp(v) for v in value])
+    return FloatVectorProperty(name=channel.capitalize(), description=f"glMaterial({face}, GL_{channel.upper()})",
+                               size=4, subtype="COLOR", soft_min=0.0, soft_max=1.0, get=get, set=set)
+
+
+def _same_as_front_update(self, context):
+    if self.back_same_as_front:
+        mat = self.id_data
+        before = material_structure(mat)
+        for ch in props.MATERIAL_CHANNELS + ("shininess",):
+            props.write_material_value(mat, f"gl_back_{ch}", props.read_material_value(mat, f"gl_front_{ch}"))
+        if material_structure(mat) != before:
+            _live().structure_changed(mat)
+
+
+_material_annotations = {f"{face}_{ch}": _material_prop(face, ch)
+                         for face in props.FACES for ch in props.MATERIAL_CHANNELS + ("shininess",)}
+_material_annotations["back_same_as_front"] = BoolProperty(
+    name="Same as Front", description="glMaterial(GL_FRONT_AND_BACK, ...): editing the front sets the back too",
+    default=False, update=_same_as_front_update)
+
+GLMaterialSettings = type("GLMaterialSettings", (bpy.types.PropertyGroup,), {
+    "__doc__": "glMaterial state of a material (stored in its custom properties gl_front_* / gl_back_*)",
+    "__annotations__": _material_annotations,
+    "is_gl": property(lambda self: props.is_gl_material(self.id_data)),
+})
+
+
+# --- the scene --------------------------------------------------------------------------------
+
+def scene_structure(scene) -> tuple:
+    return tuple(props.read_scene_value(scene, n) for n in ("gl_lighting", "gl_local_viewer", "gl_two_side",
+                                                            "gl_color_control", "gl_normal_mode")) + \
+        (props.scene_method(scene),)
+
+
+def _write_scene(self, name, value, structural=True):
+    scene = self.id_data
+    before = scene_structure(scene) if structural else None
+    props.write_scene_value(scene, name, value)
+    if structural and scene_structure(scene) != before:
+        _live().structure_changed(scene)
+
+
+def _scene_bool(name):
+    def get(self):
+        return bool(props.read_scene_value(self.id_data, name))
+
+    def set(self, value):
+        _write_scene(self, name, bool(value))
+    return get, set
+
+
+def _scene_colour(name):
+    def get(self):
+        return tuple(props.read_scene_value(self.id_data, name))
+
+    def set(self, value):
+        _write_scene(self, name, [_clamp(v) for v in value], structural=False)
+    return get, set
+
+
+def _scene_enum(name, values):
+    def get(self):
+        v = props.read_scene_value(self.id_data, name)
+        return values.index(v) if v in values else 0
+
+    def set(self, value):
+        _write_scene(self, name, values[int(value)])
+    return get, set
+
+
+def _get_separate(self):
+    return props.read_scene_value(self.id_data, "gl_color_control") == "separate_specular"
+
+
+def _set_separate(self, value):
+    _write_scene(self, "gl_color_control", "separate_specular" if value else "single")
+
+
+def _get_method(self):
+    return 0  # the per-pixel method is the only one compiled so far
+
+
+def _set_method(self, value):
+    scene = self.id_data
+    if scene.get("gl_method") != "pixel":
+        scene["gl_method"] = "pixel"
+
+
+class GLSceneSettings(bpy.types.PropertyGroup):
+    """Global GL state of a scene (stored in its custom properties gl_*)"""
+
+    lighting: BoolProperty(name="GL_LIGHTING", description="glEnable(GL_LIGHTING); off, objects show their "
+                                                           "current colour", get=_scene_bool("gl_lighting")[0],
+                           set=_scene_bool("gl_lighting")[1])
+    ambient: FloatVectorProperty(name="Global Ambient", description="GL_LIGHT_MODEL_AMBIENT", size=4,
+                                 subtype="COLOR", soft_min=0.0, soft_max=1.0, get=_scene_colour("gl_ambient")[0],
+                                 set=_scene_colour("gl_ambient")[1])
+    local_viewer: BoolProperty(name="Local Viewer", description="GL_LIGHT_MODEL_LOCAL_VIEWER: the eye at the "
+                                                                "camera, not infinitely far along +Z",
+                               get=_scene_bool("gl_local_viewer")[0], set=_scene_bool("gl_local_viewer")[1])
+    two_side: BoolProperty(name="Two-Sided", description="GL_LIGHT_MODEL_TWO_SIDE: back faces use the back "
+                                                         "material and −n", get=_scene_bool("gl_two_side")[0],
+                           set=_scene_bool("gl_two_side")[1])
+    separate_specular: BoolProperty(name="Separate Specular", description="GL_LIGHT_MODEL_COLOR_CONTROL = "
+                                    "GL_SEPARATE_SPECULAR_COLOR", get=_get_separate, set=_set_separate)
+    normal_mode: EnumProperty(name="Normals", description="What GL does to normals after the modelview", items=(
+        ("NONE", "As Given", "Neither GL_NORMALIZE nor GL_RESCALE_NORMAL", 0),
+        ("RESCALE", "GL_RESCALE_NORMAL", "Rescale by the modelview's uniform scale", 1),
+        ("NORMALIZE", "GL_NORMALIZE", "Normalise every eye normal", 2)),
+        get=_scene_enum("gl_normal_mode", st.NORMAL_MODES)[0], set=_scene_enum("gl_normal_mode", st.NORMAL_MODES)[1])
+    shade_model: EnumProperty(name="Shade Model", description="glShadeModel: GL state, saved with the scene; the "
+                                                              "per-pixel method does not use it", items=(
+        ("SMOOTH", "GL_SMOOTH", "Gouraud: light per vertex, interpolate colours", 0),
+        ("FLAT", "GL_FLAT", "The provoking vertex's colour over each triangle", 1)),
+        get=_scene_enum("gl_shade_model", st.SHADE_MODELS)[0], set=_scene_enum("gl_shade_model", st.SHADE_MODELS)[1])
+    method: EnumProperty(name="Method", description="How the trees light the scene", items=(
+        ("PIXEL", "Per-Pixel", "Lights every pixel: a deviation from GL, which lights per vertex", 0),),
+        get=_get_method, set=_set_method)
+    clear_color: FloatVectorProperty(name="Clear Colour", description="glClearColor (renders are transparent; "
+                                                                      "the reference shows it)", size=4,
+                                     subtype="COLOR", soft_min=0.0, soft_max=1.0,
+                                     get=_scene_colour("gl_clear_color")[0], set=_scene_colour("gl_clear_color")[1])
+    # UI state only
+    live_update: BoolProperty(name="Live Updates", description="Recompile GL materials when the state's structure "
+                                                               "changes (numbers never need it)", default=True)
+
+
+classes = (GLLightSettings, GLMaterialSettings, GLSceneSettings)
+
+POINTERS = ((bpy.types.Object, "gl_light", GLLightSettings), (bpy.types.Material, "gl_material", GLMaterialSettings),
+            (bpy.types.Scene, "gl_state", GLSceneSettings))
+
+
+def register():
+    register_classes(classes)
+    for owner, attr, cls in POINTERS:
+        setattr(owner, attr, PointerProperty(type=cls, name="GL", description=cls.__doc__))
+
+
+def unregister():
+    for owner, attr, _ in reversed(POINTERS):
+        if hasattr(owner, attr):
+            delattr(owner, attr)
+    unregister_classes(classes)

@@ -1,0 +1,277 @@
+"""Read GL state back from a Blender scene: Blender → a gl_lighting Scene (addon/core/scene.py).
+
+The inverse of scene_import, for scenes authored in the panels as well as imported ones:
+
+- Camera → viewport, projection and view. The projection is Blender's own viewplane
+  (BKE_camera_params_compute_viewplane: sensor fit, lens, shifts, pixel aspect, clipping) as
+  glFrustum / glOrtho parameters; the view is the inverse of the GL eye's frame (the camera,
+  scale removed, moved forward by its `gl_eye_offset`), written as a matrix step.
+- Meshes → inline meshes, triangulated in GL order: Blender's loop triangles (the ones Cycles
+  renders; faces keep their winding, so a counter-clockwise face is a GL front face). A mesh
+  that came from a scene file (mesh["gl_normals"] = "scene") keeps one GL vertex per Blender
+  vertex and its exact GL normals (attribute gl_normal); any other mesh gets one GL vertex per
+  distinct (vertex, corner normal) pair, with Blender's corner normals, which is what Apply
+  gave its trees. An object with several GL materials becomes one scene object per material.
+  The modelling transform is the object's world matrix.
+- GL light objects → lights with their placement: a light parented to the scene camera is
+  specified in eye space (it rides with the eye, as the Red Book's Example 5-7); any other in
+  world space. Position = the world location (w = 1) or the object's +Z axis (w = 0); spot
+  direction = the object's rotation of gl_spot_direction.
+- GL materials → materials (front and back); the scene's light model, GL_LIGHTING, the normal
+  mode, the shade model and the clear colour from the scene's custom properties.
+
+What cannot be exported is refused with the field and the reason (no camera, a mirrored
+camera, a GL material on a non-mesh); what is left out (objects without a GL material,
+hidden objects) is listed in ExportResult.warnings.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import bpy
+import numpy as np
+
+from ..core import state as st
+from ..core.scene import Scene, SceneLight, SceneObject
+from . import props
+from .mapping import UnsupportedError
+
+
+@dataclass
+class ExportResult:
+    scene: Scene
+    warnings: list = field(default_factory=list)
+    objects: dict = field(default_factory=dict)  # scene object name -> (Blender object name, material name)
+    materials: dict = field(default_factory=dict)  # scene material name -> Blender material name
+
+
+def _m(matrix) -> np.ndarray:
+    return np.array([list(row) for row in matrix], dtype=np.float64)
+
+
+def _rotation(m3: np.ndarray) -> np.ndarray:
+    """The nearest rotation (polar decomposition): scale and float32 round-off removed, so the
+    view is rigid to float64 precision."""
+    u, _, vt = np.linalg.svd(m3)
+    r = u @ vt
+    if np.linalg.det(r) < 0:
+        raise UnsupportedError("camera.matrix_world", "mirrored", "a mirrored camera has no GL view (unsupported)")
+    return r
+
+
+def eye_matrix(scene) -> np.ndarray:
+    """World-from-eye of the GL eye: the camera without scale, moved forward by gl_eye_offset."""
+    cam = scene.camera
+    m = _m(cam.matrix_world)
+    out = np.eye(4)
+    out[:3, :3] = _rotation(m[:3, :3])
+    out[:3, 3] = m[:3, 3]
+    offset = float(cam.get("gl_eye_offset", 0.0)) if cam.data.type == "ORTHO" else 0.0
+    back = np.eye(4)
+    back[2, 3] = -offset
+    return out @ back
+
+
+def projection(scene) -> tuple[tuple[int, int], dict]:
+    """(viewport, projection) from the camera, following BKE_camera_params_compute_viewplane."""
+    cam = scene.camera.data
+    r = scene.render
+    w = max(1, round(r.resolution_x * r.resolution_percentage / 100))
+    h = max(1, round(r.resolution_y * r.resolution_percentage / 100))
+    xasp, yasp = float(r.pixel_aspect_x), float(r.pixel_aspect_y)
+    ycor = yasp / xasp
+    fit = cam.sensor_fit
+    sensor = float(cam.sensor_height) if fit == "VERTICAL" else float(cam.sensor_width)
+    if fit == "AUTO":
+        fit = "HORIZONTAL" if xasp * w >= yasp * h else "VERTICAL"
+    viewfac = w if fit == "HORIZONTAL" else ycor * h
+    ortho = cam.type == "ORTHO"
+    if cam.type not in ("ORTHO", "PERSP"):
+        raise UnsupportedError("camera.type", cam.type, "GL projections are perspective or orthographic "
+                                                        "(panoramic cameras are unsupported)")
+    near, far = float(cam.clip_start), float(cam.clip_end)
+    pixsize = (float(cam.ortho_scale) if ortho else sensor * near / float(cam.lens)) / viewfac
+    dx, dy = float(cam.shift_x) * viewfac, float(cam.shift_y) * viewfac
+    left, right = (-0.5 * w + dx) * pixsize, (0.5 * w + dx) * pixsize
+    bottom, top = (-0.5 * ycor * h + dy) * pixsize, (0.5 * ycor * h + dy) * pixsize
+    if ortho:
+        offset = float(scene.camera.get("gl_eye_offset", 0.0))
+        return (w, h), {"ortho": [left, right, bottom, top, near - offset, far - offset]}
+    return (w, h), {"frustum": [left, right, bottom, top, near, far]}
+
+
+def _light(scene, obj, world_from_eye: np.ndarray) -> SceneLight:
+    r = {name: props.read_light_value(obj, name) for name in props.LIGHT_PROPS}
+    path = f"objects[{obj.name!r}]"
+    st.check_cutoff(f"{path}.gl_spot_cutoff", r["gl_spot_cutoff"])
+    st.check_range(f"{path}.gl_spot_exponent", r["gl_spot_exponent"], 0, 128)
+    m = _m(obj.matrix_world)
+    rot = _rotation(m[:3, :3]) if abs(np.linalg.det(m[:3, :3])) > 0 else np.eye(3)
+    d = np.array(r["gl_spot_direction"], dtype=np.float64)
+    length = np.linalg.norm(d)
+    spot = rot @ (d / length) if length > 0 else np.zeros(3)
+    if r["gl_directional"]:
+        pos = np.append(rot[:, 2], 0.0)
+    else:
+        pos = np.append(m[:3, 3], 1.0)
+    where = "world"
+    if scene.camera is not None and obj.parent == scene.camera:
+        where = "eye"  # GL_POSITION set under an identity modelview: it rides with the eye
+        eye_from_world = np.linalg.inv(world_from_eye)
+        pos = eye_from_world @ pos
+        spot = eye_from_world[:3, :3] @ spot
+    light = st.Light(index=r["gl_index"], enabled=r["gl_enabled"], ambient=r["gl_ambient"], diffuse=r["gl_diffuse"],
+                     specular=r["gl_specular"], position=tuple(float(v) for v in pos),
+                     spot_direction=tuple(float(v) for v in spot), spot_exponent=r["gl_spot_exponent"],
+                     spot_cutoff=r["gl_spot_cutoff"], constant_attenuation=r["gl_constant_attenuation"],
+                     linear_attenuation=r["gl_linear_attenuation"],
+                     quadratic_attenuation=r["gl_quadratic_attenuation"])
+    for k in ("constant_attenuation", "linear_attenuation", "quadratic_attenuation"):
+        st.check_attenuation(f"{path}.gl_{k}", getattr(light, k))
+    return SceneLight(light, where, [])
+
+
+def _material_pair(mat) -> st.MaterialPair:
+    faces = []
+    for face in props.FACES:
+        values = {ch: props.read_material_value(mat, f"gl_{face}_{ch}") for ch in props.MATERIAL_CHANNELS}
+        path = f"materials[{mat.name!r}].gl_{face}"
+        for ch, v in values.items():
+            st.check_vector(f"{path}_{ch}", list(v), 4)
+        values["shininess"] = props.material_shininess(mat, face)
+        faces.append(st.Material(**values))
+    return st.MaterialPair(*faces)
+
+
+def _vectors(collection, attr: str, n: int, width: int) -> np.ndarray:
+    out = np.empty(n * width, dtype=np.float32)
+    collection.foreach_get(attr, out)
+    return out.reshape(n, width).astype(np.float64)
+
+
+def _mesh_parts(obj, depsgraph) -> list[tuple[int, dict]]:
+    """[(material slot index, inline mesh spec)] of an object, triangulated in GL order."""
+    me_orig = obj.data
+    exact = me_orig.get(props.MESH_NORMALS_PROP) == "scene"
+    ev = obj.evaluated_get(depsgraph)
+    me = ev.to_mesh()
+    try:
+        me.calc_loop_triangles()
+        nt = len(me.loop_triangles)
+        tri_v = np.empty(nt * 3, dtype=np.int64)
+        me.loop_triangles.foreach_get("vertices", tri_v)
+        tri_l = np.empty(nt * 3, dtype=np.int64)
+        me.loop_triangles.foreach_get("loops", tri_l)
+        mat_index = np.empty(nt, dtype=np.int64)
+        me.loop_triangles.foreach_get("material_index", mat_index)
+        tri_v, tri_l = tri_v.reshape(-1, 3), tri_l.reshape(-1, 3)
+        pos = _vectors(me.vertices, "co", len(me.vertices), 3)
+        colour_attr = me.attributes.get(props.ATTR_COLOR)
+        colours = None
+        if colour_attr is not None and colour_attr.domain == "POINT":
+            colours = _vectors(colour_attr.data, "color", len(me.vertices), 4)
+        normal_attr = me.attributes.get(props.ATTR_NORMAL)
+        if exact and normal_attr is not None and normal_attr.domain == "POINT":
+            normals = _vectors(normal_attr.data, "vector", len(me.vertices), 3)
+            vert_of = None
+        else:
+            corner = _vectors(me.corner_normals, "vector", len(me.loops), 3)
+            loop_vert = np.empty(len(me.loops), dtype=np.int64)
+            me.loops.foreach_get("vertex_index", loop_vert)
+            # one GL vertex per distinct (vertex, normal), in order of first use by the triangles
+            keys = np.concatenate([loop_vert[:, None].astype(np.float64), corner], axis=1)[tri_l.ravel()]
+            _, first, inverse = np.unique(keys, axis=0, return_index=True, return_inverse=True)
+            order = np.argsort(first)
+            rank = np.empty_like(order)
+            rank[order] = np.arange(len(order))
+            gl_index = rank[inverse.ravel()]
+            corners = tri_l.ravel()[first[order]]
+            vert_of = loop_vert[corners]
+            normals = corner[corners]
+            pos = pos[vert_of]
+            if colours is not None:
+                colours = colours[vert_of]
+            tri_v = gl_index.reshape(-1, 3)
+        parts = []
+        for slot in sorted(set(mat_index.tolist())):
+            tris = tri_v[mat_index == slot]
+            used = np.unique(tris)
+            remap = np.full(len(pos), -1, dtype=np.int64)
+            remap[used] = np.arange(len(used))
+            spec = {"positions": pos[used].tolist(), "normals": normals[used].tolist(),
+                    "triangles": remap[tris].tolist()}
+            if colours is not None:
+                spec["colors"] = colours[used].tolist()
+            parts.append((slot, spec))
+        return parts
+    finally:
+        ev.to_mesh_clear()
+
+
+def export_scene(scene=None, depsgraph=None) -> ExportResult:
+    scene = scene or bpy.context.scene
+    if scene.camera is None or scene.camera.type != "CAMERA":
+        raise UnsupportedError("scene.camera", None if scene.camera is None else scene.camera.name,
+                               "a GL frame needs a camera (the projection and the view come from it)")
+    depsgraph = depsgraph or bpy.context.evaluated_depsgraph_get()
+    viewport, proj = projection(scene)
+    world_from_eye = eye_matrix(scene)
+    s = Scene(viewport=viewport, projection=proj, view=[{"matrix": np.linalg.inv(world_from_eye).tolist()}])
+    settings = props.read_scene(scene)
+    s.lighting = settings.lighting
+    s.light_model = st.LightModel(ambient=props.read_scene_value(scene, "gl_ambient"),
+                                  local_viewer=settings.local_viewer, two_side=settings.two_side,
+                                  color_control="separate_specular" if settings.separate_specular else "single")
+    s.normal_mode = settings.normal_mode
+    s.shade_model = st.check_choice("scene.gl_shade_model", props.read_scene_value(scene, "gl_shade_model"),
+                                    st.SHADE_MODELS)
+    s.clear_color = props.read_scene_value(scene, "gl_clear_color")
+    res = ExportResult(s)
+    s.lights = [_light(scene, l.obj, world_from_eye) for l in props.scene_lights(scene)]
+    s.beyond_gl = any(sl.light.index >= st.MAX_GL_LIGHTS for sl in s.lights) or len(s.lights) > st.MAX_GL_LIGHTS
+    s.lights.sort(key=lambda sl: sl.light.index)
+    names = {}
+    for obj in scene.objects:
+        slots = [sl.material for sl in getattr(obj, "material_slots", ())]
+        gl_slots = [i for i, m in enumerate(slots) if props.is_gl_material(m)]
+        if not gl_slots:
+            if obj.type == "MESH":
+                res.warnings.append(f"objects[{obj.name!r}]: no GL material, left out")
+            continue
+        if obj.type != "MESH":
+            raise UnsupportedError(f"objects[{obj.name!r}].type", obj.type, "GL lighting needs mesh normals: only "
+                                                                               "mesh objects can be exported")
+        if obj.hide_render or not obj.visible_get():
+            res.warnings.append(f"objects[{obj.name!r}]: hidden, left out")
+            continue
+        matrix = _m(obj.matrix_world)
+        for slot, spec in _mesh_parts(obj, depsgraph):
+            mat = slots[slot] if slot < len(slots) else None
+            if not props.is_gl_material(mat):
+                res.warnings.append(f"objects[{obj.name!r}]: faces with material slot {slot} have no GL material, "
+                                    "left out")
+                continue
+            name = "default" if mat.name == "GL default" else mat.name
+            if name not in s.materials:
+                s.materials[name] = _material_pair(mat)
+                res.materials[name] = mat.name
+                names[mat.name] = name
+            oname = obj.name if len(gl_slots) == 1 else f"{obj.name}.{mat.name}"
+            colour = (1.0, 1.0, 1.0, 1.0)
+            cols = spec.get("colors")
+            if cols is not None and np.all(np.asarray(cols) == np.asarray(cols)[0]):
+                colour = tuple(float(c) for c in cols[0])
+                del spec["colors"]
+            s.objects.append(SceneObject(oname, {"inline": spec}, name, [{"matrix": matrix.tolist()}], colour))
+            res.objects[oname] = (obj.name, mat.name)
+    s.description = f"exported from Blender scene {scene.name!r}"
+    return res
+
+
+def export_to_dict(scene=None) -> dict:
+    from ..core.scene import scene_from_dict, scene_to_dict
+
+    d = scene_to_dict(export_scene(scene).scene)
+    scene_from_dict(d)  # everything exported is a valid scene file
+    return d
+

@@ -1,0 +1,286 @@
+"""Properties-editor panels: the GL light (Light tab), the GL material (Material tab) and the
+scene's GL state (Scene tab). Blender's conventions: use_property_split, sub-panels, header
+toggles for on/off state (GL_LIGHTING, glEnable(GL_LIGHT<i>), the spotlight)."""
+from __future__ import annotations
+
+import bpy
+
+from .. import props
+from ..registration import register_classes, unregister_classes
+from . import status
+
+# --- Light tab ----------------------------------------------------------------------------------
+
+
+class _LightTab:
+    bl_space_type = "PROPERTIES"
+    bl_region_type = "WINDOW"
+    bl_context = "data"
+
+    @classmethod
+    def poll(cls, context):
+        obj = context.object
+        return obj is not None and obj.type == "LIGHT" and getattr(context, "light", None) is not None
+
+
+class _GLLightSub(_LightTab):
+    bl_parent_id = "DATA_PT_gl_light"
+
+    @classmethod
+    def poll(cls, context):
+        return super().poll(context) and props.is_gl_light(context.object)
+
+
+def _split(layout):
+    layout.use_property_split = True
+    layout.use_property_decorate = False
+    return layout
+
+
+class DATA_PT_gl_light(_LightTab, bpy.types.Panel):
+    bl_label = "GL Light"
+
+    def draw_header(self, context):
+        obj = context.object
+        if props.is_gl_light(obj):
+            self.layout.prop(obj.gl_light, "enabled", text="")
+
+    def draw(self, context):
+        layout = self.layout
+        obj = context.object
+        if not props.is_gl_light(obj):
+            layout.label(text="Not a GL light: its Blender settings do not reach GL materials")
+            layout.operator("gl_lighting.light_make", icon="LIGHT")
+            return
+        gl = obj.gl_light
+        _split(layout)
+        col = layout.column()
+        col.active = gl.enabled
+        col.prop(gl, "index")
+        if status.beyond_gl(gl.index):
+            row = col.row()
+            row.alert = True
+            row.label(text=status.BEYOND_GL, icon="ERROR")
+        others = [o.name for o in status.lights_by_index(context.scene).get(gl.index, []) if o != obj]
+        if others:
+            row = col.row()
+            row.alert = True
+            row.label(text=f"GL_LIGHT{gl.index} is also {', '.join(others)}: each index may appear once",
+                      icon="ERROR")
+        col.row().prop(gl, "light_type", expand=True)
+        if gl.light_type == "DIRECTIONAL":
+            col.label(text="Shines along the object's −Z (GL_POSITION w = 0)", icon="INFO")
+        error = status.scene_error(context.scene)
+        if error:
+            row = layout.row()
+            row.alert = True
+            row.label(text=error, icon="ERROR")
+        layout.operator("gl_lighting.light_reset", icon="LOOP_BACK")
+
+
+class DATA_PT_gl_light_colors(_GLLightSub, bpy.types.Panel):
+    bl_label = "Colours"
+
+    def draw(self, context):
+        gl = context.object.gl_light
+        col = _split(self.layout).column()
+        col.active = gl.enabled
+        for name in ("ambient", "diffuse", "specular"):
+            col.prop(gl, name)
+
+
+class DATA_PT_gl_light_spot(_GLLightSub, bpy.types.Panel):
+    bl_label = "Spotlight"
+
+    def draw_header(self, context):
+        self.layout.prop(context.object.gl_light, "spot", text="")
+
+    def draw(self, context):
+        gl = context.object.gl_light
+        col = _split(self.layout).column()
+        col.active = gl.enabled and gl.spot
+        col.prop(gl, "spot_cutoff")
+        col.prop(gl, "spot_exponent")
+        col.prop(gl, "spot_direction")
+        if not gl.spot:
+            col.label(text="Off: GL_SPOT_CUTOFF = 180 (no cone)", icon="INFO")
+
+
+class DATA_PT_gl_light_attenuation(_GLLightSub, bpy.types.Panel):
+    bl_label = "Attenuation"
+    bl_options = {"DEFAULT_CLOSED"}
+
+    def draw(self, context):
+        gl = context.object.gl_light
+        col = _split(self.layout).column()
+        col.active = gl.enabled and gl.light_type == "POSITIONAL"
+        col.prop(gl, "constant_attenuation")
+        col.prop(gl, "linear_attenuation")
+        col.prop(gl, "quadratic_attenuation")
+        if gl.light_type == "DIRECTIONAL":
+            col.label(text="GL ignores attenuation for directional lights", icon="INFO")
+
+
+# --- Material tab -------------------------------------------------------------------------------
+
+
+class _MaterialTab:
+    bl_space_type = "PROPERTIES"
+    bl_region_type = "WINDOW"
+    bl_context = "material"
+
+    @classmethod
+    def poll(cls, context):
+        return getattr(context, "material", None) is not None
+
+
+class _GLMaterialSub(_MaterialTab):
+    bl_parent_id = "MATERIAL_PT_gl_material"
+
+    @classmethod
+    def poll(cls, context):
+        return super().poll(context) and props.is_gl_material(context.material)
+
+
+def _material_face(layout, gm, face):
+    for ch in props.MATERIAL_CHANNELS:
+        layout.prop(gm, f"{face}_{ch}")
+    layout.prop(gm, f"{face}_shininess")
+
+
+class MATERIAL_PT_gl_material(_MaterialTab, bpy.types.Panel):
+    bl_label = "GL Material"
+
+    def draw(self, context):
+        layout = self.layout
+        mat = context.material
+        if not props.is_gl_material(mat):
+            layout.label(text="Not a GL material")
+            op = layout.operator("gl_lighting.apply", text="Apply GL Lighting", icon="NODE_MATERIAL")
+            op.scope = "ACTIVE"
+            return
+        st = status.material_status(context.scene, mat)
+        col = layout.column(align=True)
+        if st.error:
+            row = col.row()
+            row.alert = True
+            row.label(text=st.error, icon="ERROR")
+        else:
+            col.label(text=f"State key: {st.group_name}", icon="NODETREE")
+            if st.stale:
+                row = col.row()
+                row.alert = True
+                row.label(text="The tree is not compiled for this state: Apply", icon="ERROR")
+        row = layout.row(align=True)
+        op = row.operator("gl_lighting.apply", text="Apply", icon="FILE_REFRESH")
+        op.scope = "ACTIVE"
+        op = row.operator("gl_lighting.remove", text="Remove", icon="X")
+        op.scope = "ACTIVE"
+
+
+class MATERIAL_PT_gl_front(_GLMaterialSub, bpy.types.Panel):
+    bl_label = "Front"
+
+    def draw(self, context):
+        _material_face(_split(self.layout).column(), context.material.gl_material, "front")
+
+
+class MATERIAL_PT_gl_back(_GLMaterialSub, bpy.types.Panel):
+    bl_label = "Back"
+    bl_options = {"DEFAULT_CLOSED"}
+
+    def draw(self, context):
+        gm = context.material.gl_material
+        layout = _split(self.layout)
+        layout.prop(gm, "back_same_as_front")
+        col = layout.column()
+        col.active = not gm.back_same_as_front
+        _material_face(col, gm, "back")
+        if not props.read_scene_value(context.scene, "gl_two_side"):
+            layout.label(text="Used only with Two-Sided lighting (Scene tab)", icon="INFO")
+
+
+# --- Scene tab ----------------------------------------------------------------------------------
+
+
+class _SceneTab:
+    bl_space_type = "PROPERTIES"
+    bl_region_type = "WINDOW"
+    bl_context = "scene"
+
+    @classmethod
+    def poll(cls, context):
+        return context.scene is not None
+
+
+class SCENE_PT_gl_lighting(_SceneTab, bpy.types.Panel):
+    bl_label = "GL Lighting"
+
+    def draw_header(self, context):
+        self.layout.prop(context.scene.gl_state, "lighting", text="")
+
+    def draw(self, context):
+        scene = context.scene
+        gs = scene.gl_state
+        layout = _split(self.layout)
+        col = layout.column()
+        col.prop(gs, "method")
+        note = col.row()
+        note.alert = True
+        note.label(text=status.PER_PIXEL_NOTE, icon="ERROR")
+        row = col.row(align=True)
+        row.enabled = False  # a later task: shown, never silently substituted
+        row.operator("gl_lighting.method_unavailable", text="Per-Vertex (GL_SMOOTH)").method = "smooth"
+        row.operator("gl_lighting.method_unavailable", text="Flat (GL_FLAT)").method = "flat"
+        col.label(text=status.LATER_NOTE, icon="INFO")
+        col.separator()
+        col.prop(gs, "shade_model")
+        col.prop(gs, "normal_mode")
+        error = status.scene_error(scene)
+        if error:
+            row = layout.row()
+            row.alert = True
+            row.label(text=error, icon="ERROR")
+        row = layout.row(align=True)
+        row.operator("gl_lighting.apply", text="Apply to Scene", icon="NODE_MATERIAL").scope = "SCENE"
+        row.operator("gl_lighting.remove", text="Remove", icon="X").scope = "SCENE"
+        layout.prop(gs, "live_update")
+
+
+class SCENE_PT_gl_light_model(_SceneTab, bpy.types.Panel):
+    bl_label = "Light Model"
+    bl_parent_id = "SCENE_PT_gl_lighting"
+
+    def draw(self, context):
+        gs = context.scene.gl_state
+        col = _split(self.layout).column()
+        col.active = gs.lighting
+        col.prop(gs, "ambient")
+        col.prop(gs, "local_viewer")
+        col.prop(gs, "two_side")
+        col.prop(gs, "separate_specular")
+
+
+class SCENE_PT_gl_render(_SceneTab, bpy.types.Panel):
+    bl_label = "Exact Render"
+    bl_parent_id = "SCENE_PT_gl_lighting"
+    bl_options = {"DEFAULT_CLOSED"}
+
+    def draw(self, context):
+        layout = _split(self.layout)
+        layout.prop(context.scene.gl_state, "clear_color")
+        layout.operator("gl_lighting.setup_exact_render", icon="RENDER_STILL")
+        layout.label(text="Cycles CPU, 1 sample, 32-bit EXR, Standard view, black world", icon="INFO")
+
+
+classes = (DATA_PT_gl_light, DATA_PT_gl_light_colors, DATA_PT_gl_light_spot, DATA_PT_gl_light_attenuation,
+           MATERIAL_PT_gl_material, MATERIAL_PT_gl_front, MATERIAL_PT_gl_back,
+           SCENE_PT_gl_lighting, SCENE_PT_gl_light_model, SCENE_PT_gl_render)
+
+
+def register():
+    register_classes(classes)
+
+
+def unregister():
+    unregister_classes(classes)

@@ -1,0 +1,75 @@
+"""What the panels report: GL lights by index, the state keys, errors in GL's words. Never raises."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ...core import state as st
+from ...core.state import GLStateError
+from .. import compiler, live, props
+from ..key import StateKey
+
+
+def lights_by_index(scene) -> dict[int, list]:
+    out: dict[int, list] = {}
+    for o in scene.objects:
+        if props.is_gl_light(o):
+            out.setdefault(int(o.get("gl_index", 0)), []).append(o)
+    return out
+
+
+def duplicate_indices(scene) -> dict[int, list]:
+    return {i: objs for i, objs in lights_by_index(scene).items() if len(objs) > 1}
+
+
+def scene_error(scene) -> str | None:
+    """The first reason the scene's GL state cannot compile, in GL's words, or None."""
+    try:
+        props.read_scene(scene)
+        props.scene_lights(scene)
+        for m in compiler.scene_materials(scene):
+            for face in props.FACES:
+                props.material_shininess(m, face)
+    except GLStateError as e:
+        return str(e)
+    return live.errors.get(scene.name)
+
+
+@dataclass
+class MaterialStatus:
+    key: StateKey | None  # what the material compiles to now
+    compiled: StateKey | None  # what its tree was compiled with
+    error: str | None
+
+    @property
+    def stale(self) -> bool:
+        return self.key is not None and self.compiled != self.key
+
+    @property
+    def group_name(self) -> str:
+        return self.key.name() if self.key is not None else "—"
+
+
+def material_status(scene, mat) -> MaterialStatus:
+    compiled = None
+    text = mat.get(compiler.KEY_PROP)
+    if text:
+        try:
+            compiled = StateKey.from_json(text)
+        except (ValueError, TypeError, KeyError):
+            compiled = None
+    try:
+        settings = props.read_scene(scene)
+        lights = [l for l in props.scene_lights(scene) if l.enabled] if settings.lighting else []
+        key = compiler.material_key(mat, settings, lights, props.scene_method(scene), "gl")
+    except GLStateError as e:
+        return MaterialStatus(None, compiled, str(e))
+    return MaterialStatus(key, compiled, None)
+
+
+def beyond_gl(index: int) -> bool:
+    return index >= st.MAX_GL_LIGHTS
+
+
+BEYOND_GL = f"beyond GL: GL has GL_LIGHT0–{st.MAX_GL_LIGHTS - 1} (GL_MAX_LIGHTS = {st.MAX_GL_LIGHTS})"
+PER_PIXEL_NOTE = "Per-pixel lighting is a deviation from GL, which lights per vertex"
+LATER_NOTE = "Per-vertex (GL_SMOOTH) and flat (GL_FLAT) are a later task"

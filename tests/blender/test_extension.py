@@ -1,0 +1,81 @@
+"""The extension builds and validates with the bpy wheel's own blender_ext.py, and installs and
+enables from the zip (bpy.ops.extensions.package_install_files) in a throw-away user directory
+(BLENDER_USER_RESOURCES), where it runs as bl_ext.user_default.gl_lighting: relative imports,
+registration, the panels and an operator, and a clean disable."""
+import os
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+import pytest
+
+from blender_helpers import require_bpy
+
+bpy = require_bpy()
+
+ROOT = Path(__file__).resolve().parents[2]
+SCRIPTS = Path(bpy.utils.system_resource("SCRIPTS"))  # <bpy>/5.0/scripts
+BLENDER_EXT = SCRIPTS / "addons_core" / "bl_pkg" / "cli" / "blender_ext.py"
+TAGS = SCRIPTS / "modules" / "_bpy_internal" / "extensions" / "tags.py"
+
+if not BLENDER_EXT.exists():
+    pytest.skip(f"{BLENDER_EXT} is not in this bpy build", allow_module_level=True)
+
+
+@pytest.fixture(scope="module")
+def built_zip(tmp_path_factory):
+    out = tmp_path_factory.mktemp("dist")
+    p = subprocess.run([sys.executable, str(BLENDER_EXT), "build", "--source-dir", str(ROOT), "--output-dir", str(out)],
+                       capture_output=True, text=True)
+    assert p.returncode == 0, p.stdout + p.stderr
+    zips = list(out.glob("*.zip"))
+    assert len(zips) == 1, p.stdout
+    return zips[0]
+
+
+def test_build_and_validate(built_zip):
+    p = subprocess.run([sys.executable, str(BLENDER_EXT), "validate", str(built_zip), "--valid-tags", str(TAGS)],
+                       capture_output=True, text=True)
+    assert p.returncode == 0 and "Success" in p.stdout, p.stdout + p.stderr
+    names = zipfile.ZipFile(built_zip).namelist()
+    assert "blender_manifest.toml" in names and "__init__.py" in names
+    assert "addon/blender/ui/properties.py" in names and "addon/core/state.py" in names
+    assert not any(n.startswith(("tests/", "docs/", ".git")) or "__pycache__" in n or ".egg-info" in n
+                   for n in names), names
+
+
+INSTALL = r"""
+import sys
+import bpy
+zip_path = sys.argv[-1]
+assert bpy.ops.extensions.package_install_files(filepath=zip_path, repo="user_default",
+                                                enable_on_install=True) == {"FINISHED"}
+module = "bl_ext.user_default.gl_lighting"
+assert module in bpy.context.preferences.addons, list(bpy.context.preferences.addons.keys())
+for name in ("GL_LIGHTING_OT_apply", "GL_LIGHTING_OT_remove", "GL_LIGHTING_OT_setup_exact_render",
+             "DATA_PT_gl_light", "MATERIAL_PT_gl_material", "SCENE_PT_gl_lighting", "VIEW3D_PT_gl_lights"):
+    assert hasattr(bpy.types, name), name
+bpy.ops.wm.read_homefile(use_empty=True)
+bpy.ops.gl_lighting.light_add(index=0, directional=True)
+bpy.ops.mesh.primitive_uv_sphere_add()
+bpy.ops.gl_lighting.apply(scope="SELECTED")
+mat = bpy.context.object.active_material
+assert mat.node_tree.nodes["GL lighting"].node_tree.name == "GL pixel none L0d s0f", mat.node_tree.nodes[0].name
+bpy.context.object.active_material.gl_material.front_shininess = 20.0  # live recompile in the extension
+assert mat.node_tree.nodes["GL lighting"].node_tree.name == "GL pixel none L0d"
+bpy.ops.preferences.addon_disable(module=module)
+assert not hasattr(bpy.types, "GL_LIGHTING_OT_apply") and not hasattr(bpy.types.Scene, "gl_state")
+print("INSTALLED-AND-RAN")
+"""
+
+
+def test_install_enable_run_disable(built_zip, tmp_path):
+    script = tmp_path / "install.py"
+    script.write_text(INSTALL)
+    env = dict(os.environ, BLENDER_USER_RESOURCES=str(tmp_path / "user"))
+    env.pop("PYTHONPATH", None)
+    p = subprocess.run([sys.executable, str(script), str(built_zip)], capture_output=True, text=True, env=env,
+                       cwd=tmp_path, timeout=300)
+    assert p.returncode == 0 and "INSTALLED-AND-RAN" in p.stdout, p.stdout[-3000:] + p.stderr[-3000:]
+    assert (tmp_path / "user" / "extensions" / "user_default" / "gl_lighting" / "blender_manifest.toml").exists()

@@ -1,0 +1,171 @@
+"""Live updates: a number never rebuilds a tree (drivers carry it); a structural change recompiles
+the affected materials by itself (RNA setters, and a depsgraph handler for edits made elsewhere),
+once, never recursively; animated lights render right on every frame, headless."""
+import math
+
+import numpy as np
+import pytest
+
+from blender_helpers import require_bpy, scene_dict
+
+bpy = require_bpy()
+
+from gl_lighting.blender import compiler, live, mapping, render_exact, scene_import  # noqa: E402
+from gl_lighting.core import compare, render, scene as sc  # noqa: E402
+
+
+@pytest.fixture(autouse=True)
+def registered(addon):
+    yield addon
+
+
+def imported(**changes):
+    built = scene_import.build_scene(sc.scene_from_dict(scene_dict(**changes)))
+    live.refresh(built.scene)  # what the operators do: the structure just compiled is recorded
+    return built
+
+
+def group_of(mat):
+    return mat.node_tree.nodes[compiler.MATERIAL_NODE].node_tree
+
+
+def state(built):
+    mat = built.materials["m"]
+    g = group_of(mat)
+    return g.as_pointer(), g.name, [n.name for n in g.nodes], len(bpy.data.node_groups), \
+        mat.node_tree.nodes[compiler.MATERIAL_NODE].as_pointer()
+
+
+def light(i):
+    return bpy.data.objects[f"GL_LIGHT{i}"]
+
+
+def test_numbers_never_rebuild():
+    built = imported()
+    before, compiles = state(built), live.stats["compiles"]
+    a = render_exact.render(built.scene).rgba
+    l0, l1, mat = light(0), light(1), built.materials["m"]
+    l0.gl_light.diffuse = (0.05, 0.6, 0.05, 1.0)
+    l1.gl_light.spot_cutoff = 30.0  # still a spot
+    l1.gl_light.spot_exponent = 10.0
+    l1.gl_light.quadratic_attenuation = 0.2  # still attenuated
+    mat.gl_material.front_shininess = 12.0  # still not 0
+    mat.gl_material.front_specular = (0.1, 0.1, 0.1, 1.0)
+    built.scene.gl_state.ambient = (0.3, 0.0, 0.0, 1.0)
+    l1.location.x += 0.5
+    built.camera.location.z += 0.3
+    for _ in range(3):
+        bpy.context.view_layer.update()  # the handler sees every edit
+    assert state(built) == before and live.stats["compiles"] == compiles
+    b = render_exact.render(built.scene).rgba
+    assert np.abs(b - a).max() > 0.05  # ...and the drivers carried all of it into the render
+
+
+@pytest.mark.parametrize("edit, group", [
+    (lambda b: setattr(light(1).gl_light, "spot", False), "GL pixel none L0d L1pa"),
+    (lambda b: setattr(light(1).gl_light, "light_type", "DIRECTIONAL"), "GL pixel none L0d L1ds"),
+    (lambda b: setattr(light(0).gl_light, "enabled", False), "GL pixel none L1psa"),
+    (lambda b: setattr(light(1).gl_light, "index", 5), "GL pixel none L0d L5psa"),
+    (lambda b: (setattr(light(1).gl_light, "linear_attenuation", 0.0),
+                setattr(light(1).gl_light, "quadratic_attenuation", 0.0)), "GL pixel none L0d L1ps"),
+    (lambda b: setattr(b.materials["m"].gl_material, "front_shininess", 0.0), "GL pixel none L0d L1psa s0f"),
+    (lambda b: setattr(b.scene.gl_state, "two_side", True), "GL pixel none L0d L1psa 2s"),
+    (lambda b: setattr(b.scene.gl_state, "local_viewer", True), "GL pixel none L0d L1psa lv"),
+    (lambda b: setattr(b.scene.gl_state, "separate_specular", True), "GL pixel none L0d L1psa sep"),
+    (lambda b: setattr(b.scene.gl_state, "normal_mode", "RESCALE"), "GL pixel rescale L0d L1psa"),
+    (lambda b: setattr(b.scene.gl_state, "lighting", False), "GL pixel unlit"),
+], ids=["spot off", "directional", "disable", "index", "unattenuated", "shininess 0", "two-sided",
+        "local viewer", "separate specular", "rescale", "lighting off"])
+def test_structural_change_recompiles_by_itself(edit, group):
+    built = imported()
+    assert group_of(built.materials["m"]).name == "GL pixel none L0d L1psa"
+    compiles = live.stats["compiles"]
+    edit(built)
+    assert group_of(built.materials["m"]).name == group
+    assert live.stats["compiles"] == compiles + 1
+    for _ in range(3):  # the compile's own updates come back through the handler: ignored
+        bpy.context.view_layer.update()
+    assert live.stats["compiles"] == compiles + 1
+
+
+def test_recompile_matches_the_reference():
+    d = scene_dict(viewport=[64, 64])
+    built = imported(viewport=[64, 64])
+    light(1).gl_light.spot = False
+    built.scene.gl_state.two_side = True
+    d["lights"][1]["spot_cutoff"] = 180.0
+    d["light_model"]["two_side"] = True
+    blender = render_exact.render(built.scene).rgba
+    ref = render.render(sc.scene_from_dict(d), "pixel")
+    mask = compare.interior_mask(ref.coverage & (blender[..., 3] > 0))
+    assert mask.sum() > 300 and compare.compare(blender, ref.rgba, mask).max_error_255 < 0.02
+
+
+def test_handler_catches_edits_made_outside_the_panels():
+    built = imported()
+    l1 = light(1)
+    l1["gl_spot_cutoff"] = 180.0  # the Custom Properties panel tags the ID; a script must tag it itself
+    l1.update_tag()
+    bpy.context.view_layer.update()
+    assert group_of(built.materials["m"]).name == "GL pixel none L0d L1pa"
+    assert l1.data.type == "POINT"  # the viewport display follows
+    l1["gl_spot_cutoff"] = 25.0
+    l1.update_tag()
+    bpy.context.view_layer.update()
+    assert l1.data.type == "SPOT" and l1.data.spot_size == pytest.approx(math.radians(50.0))
+
+
+def test_invalid_state_is_reported_not_compiled():
+    built = imported()
+    before = state(built)
+    l1 = light(1)
+    l1["gl_spot_cutoff"] = 95.0
+    l1.update_tag()
+    bpy.context.view_layer.update()
+    assert state(built) == before
+    assert "gl_spot_cutoff = 95: must be in [0, 90] or exactly 180 (GL_INVALID_VALUE)" in \
+        live.errors[built.scene.name]
+    l1.gl_light.spot_cutoff = 40.0  # the panel can only set a valid value, which clears the error
+    l1.update_tag()
+    bpy.context.view_layer.update()
+    assert built.scene.name not in live.errors
+
+
+def test_live_updates_can_be_turned_off():
+    built = imported()
+    built.scene.gl_state.live_update = False
+    light(1).gl_light.spot = False
+    assert group_of(built.materials["m"]).name == "GL pixel none L0d L1psa"  # stale until Apply
+    bpy.ops.gl_lighting.apply(scope="SCENE")
+    assert group_of(built.materials["m"]).name == "GL pixel none L0d L1pa"
+
+
+def test_animated_light_renders_right_on_every_frame():
+    """Keyframe LIGHT1's location and rotation (position and spot direction) over two frames;
+    render frames 1 and 2 headless and compare each with the reference of its own GL scene."""
+    a = scene_dict(viewport=[72, 72])
+    b = scene_dict(viewport=[72, 72])
+    b["lights"][1]["position"] = [1.5, 1.5, 2.5, 1.0]
+    b["lights"][1]["spot_direction"] = [-1.0, -1.2, -2.0]
+    sa, sb = sc.scene_from_dict(a), sc.scene_from_dict(b)
+    built = imported(viewport=[72, 72])
+    obj = light(1)
+    from mathutils import Matrix
+
+    for frame, s in ((1, sa), (2, sb)):
+        lp = mapping.light_placement(s, mapping.placement(s), s.lights[1])
+        obj.matrix_world = Matrix(lp.matrix_world.tolist())
+        obj.keyframe_insert("location", frame=frame)
+        obj.keyframe_insert("rotation_euler", frame=frame)
+    scene = built.scene
+    errors = []
+    for frame, s in ((2, sb), (1, sa), (2, sb)):  # out of order too: nothing depends on the history
+        scene.frame_set(frame)
+        blender = render_exact.render(scene).rgba
+        ref = render.render(s, "pixel")
+        mask = compare.interior_mask(ref.coverage & (blender[..., 3] > 0))
+        errors.append(compare.compare(blender, ref.rgba, mask).max_error_255)
+        assert mask.sum() > 300
+    other = render.render(sa, "pixel").rgba
+    assert np.abs(other - render.render(sb, "pixel").rgba).max() > 0.05  # the two frames differ
+    assert max(errors) < 0.02, errors
