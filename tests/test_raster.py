@@ -262,3 +262,83 @@ def test_screen_filling_quad_at_512():
     quad = ortho([[-1, -1], [1, -1], [1, 1], [-1, 1]])
     fr = rasterize(quad, [[0, 1, 2], [0, 2, 3]], 512, 512)
     assert (fr.pixel == np.arange(512 * 512)).all()
+
+
+def brute_force(clip, tris, width, height):
+    """Per-sample reference for triangles inside the near and far planes: every pixel centre
+    of a triangle's box against its three edges, defined as the rasteriser defines them, then
+    GL_LESS with the earlier triangle winning equal depths.  -> {pixel: (tri, depth)}."""
+    v = np.asarray(clip, float)[np.asarray(tris)]
+    inv_w = 1.0 / v[..., 3]
+    wx = (v[..., 0] * inv_w + 1.0) * 0.5 * width
+    wy = (v[..., 1] * inv_w + 1.0) * 0.5 * height
+    wz = (v[..., 2] * inv_w + 1.0) * 0.5
+    cx, cy = np.meshgrid(np.arange(width) + 0.5, np.arange(height) + 0.5)
+    best = {}
+    for t in range(len(v)):
+        edges = []
+        for i in range(3):
+            a = (wx[t, (i + 1) % 3], wy[t, (i + 1) % 3])
+            b = (wx[t, (i + 2) % 3], wy[t, (i + 2) % 3])
+            (x0, y0), (x1, y1) = sorted([a, b])                 # from the lexicographically smaller
+            edges.append((x0, y0, x1 - x0, y1 - y0, -1.0 if b < a else 1.0))
+        x0, y0, dx, dy, flip = edges[0]
+        area2 = flip * (dx * (wy[t, 0] - y0) - dy * (wx[t, 0] - x0))
+        if not np.isfinite(area2) or area2 == 0:
+            continue
+        inside = (cx >= np.ceil(wx[t].min() - 0.5)) & (cx - 0.5 <= np.floor(wx[t].max() - 0.5)) \
+            & (cy >= np.ceil(wy[t].min() - 0.5)) & (cy - 0.5 <= np.floor(wy[t].max() - 0.5))
+        coef = []
+        for x0, y0, dx, dy, flip in edges:
+            sgn = flip * np.sign(area2)
+            A, B, C = -sgn * dy, sgn * dx, sgn * (dy * x0 - dx * y0)
+            e = A * cx + (B * cy + C)
+            inside &= (e > 0) | ((e == 0) & ((A > 0) | ((A == 0) & (B < 0))))
+            coef.append((A, B, C))
+        dz1, dz2 = (wz[t, 1] - wz[t, 0]) / abs(area2), (wz[t, 2] - wz[t, 0]) / abs(area2)
+        gx, gy = dz1 * coef[1][0] + dz2 * coef[2][0], dz1 * coef[1][1] + dz2 * coef[2][1]
+        g0 = wz[t, 0] + (dz1 * coef[1][2] + dz2 * coef[2][2])
+        depth = np.maximum((g0 + gy * cy) + gx * cx, 0.0)
+        for r, c in zip(*np.nonzero(inside)):
+            pixel = (height - 1 - r) * width + c
+            if depth[r, c] < best.get(pixel, (None, 1.0))[1]:
+                best[pixel] = (t, depth[r, c])
+    return best
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_spans_take_exactly_the_samples_a_per_sample_edge_test_takes(seed):
+    # Vertices on the half-pixel grid (edges through pixel centres, horizontal, vertical and
+    # diagonal ones), or nudged off it by ~1e-9, or nearly horizontal, with perspective w and
+    # equal depths: the exact span ends must agree with the brute-force test everywhere.
+    rng = np.random.default_rng(seed)
+    width, height, n = 23, 17, 40
+    win = rng.integers(-6, 2 * max(width, height) + 6, size=(3 * n, 2)) / 2.0
+    win[: n] += rng.choice([0, 1e-9, -1e-9], size=(n, 2))
+    win[n: 2 * n: 3, 1] = win[n + 1: 2 * n + 1: 3, 1] + rng.normal(size=len(win[n: 2 * n: 3])) * 1e-7
+    ndc_z = rng.choice([0.0, 0.25, -0.5], size=3 * n) if seed % 2 else rng.uniform(-1, 1, 3 * n)
+    w = rng.uniform(0.5, 2.0, 3 * n) if seed % 3 == 0 else np.ones(3 * n)
+    clip = np.c_[2 * win[:, 0] / width - 1, 2 * win[:, 1] / height - 1, ndc_z, np.ones(3 * n)] * w[:, None]
+    tris = np.arange(3 * n).reshape(-1, 3)
+    fr = rasterize(clip, tris, width, height)
+    ref = brute_force(clip, tris, width, height)
+    assert list(fr.pixel) == sorted(ref)
+    assert [int(t) for t in fr.tri] == [ref[p][0] for p in sorted(ref)]
+    assert (fr.depth == [ref[p][1] for p in sorted(ref)]).all()
+
+
+def test_bands_and_overdraw_do_not_change_the_result(monkeypatch):
+    # Forty overlapping screen-sized quads, half of them at equal depths: with tiny chunks
+    # every band is one row and the samples behind the buffer get dropped on the way.
+    rng = np.random.default_rng(3)
+    quad = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1.0]])
+    z = np.r_[rng.choice([0.1, 0.3, -0.2], size=20), rng.uniform(-0.9, 0.9, 20)]
+    clip = np.concatenate([np.c_[quad * rng.uniform(0.5, 1.5), np.full(4, zz), np.ones(4)] for zz in z])
+    tris = np.concatenate([[[4 * i, 4 * i + 1, 4 * i + 2], [4 * i, 4 * i + 2, 4 * i + 3]] for i in range(40)])
+    ref = rasterize(clip, tris, 32, 24)
+    monkeypatch.setattr(raster, "CHUNK", 16)
+    got = rasterize(clip, tris, 32, 24)
+    for name in ("pixel", "tri", "bary", "front", "depth"):
+        assert np.array_equal(getattr(ref, name), getattr(got, name)), name
+    brute = brute_force(clip, tris, 32, 24)
+    assert [int(t) for t in ref.tri] == [brute[p][0] for p in sorted(brute)]

@@ -1,9 +1,10 @@
 """A reference triangle rasteriser that follows OpenGL 2.1's rules (§2.11-2.12, §3.5-3.6).
 
 Viewport (0, 0, width, height), depth range [0, 1], samples at pixel centres, GL_LESS
-depth test against a buffer cleared to 1.0, no face culling.  Everything is vectorised
-over (triangle, pixel) candidate pairs; only the few triangles crossing the near/far
-planes go through a Python loop (for clipping).
+depth test against a buffer cleared to 1.0, no face culling.  Everything is vectorised:
+over triangles, then over (triangle, row) items, whose exact spans of covered samples are
+computed from the edge equations, then over the samples of those spans.  Only the few
+triangles crossing the near/far planes go through a Python loop (for clipping).
 """
 from __future__ import annotations
 
@@ -11,10 +12,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-# Candidate (triangle, pixel) pairs evaluated at once.  Bounds the temporaries to ~100 MB
-# whatever the triangle sizes (memory then grows only with the surviving fragments), and
-# keeps them closer to cache: 1M is faster than 4M.
-CHUNK = 1 << 20
+# About this many samples are processed at once (a band of rows of the image, see below).
+# Small enough for the temporaries to stay in cache: numpy is several times faster on 32k-
+# element arrays than on 1M-element ones, for a little more Python overhead.
+CHUNK = 1 << 15
 
 # Homogeneous clip planes: near (z >= -w), far (z <= w) and w > 0.  The last is implied by
 # the first two except at w = z = 0, where the perspective divide would blow up.
@@ -72,151 +73,259 @@ def _clip_triangle(v: np.ndarray) -> list[np.ndarray]:
 
 
 def _primitives(clip: np.ndarray, tris: np.ndarray):
-    """Cull and clip.  Returns (M,3,4) clip coords, (M,) source triangle ids, and for the
-    clipped pieces - which come last, after the `n_simple` untouched triangles - their
-    (3,3) barycentrics w.r.t. the source triangle."""
-    v = clip[tris]
-    # (Explicit per-vertex ops: numpy's reductions over length-3 axes are slow.)
-    def all3(m):
-        return m[:, 0] & m[:, 1] & m[:, 2]
-    x, y, w = v[..., 0], v[..., 1], v[..., 3]
-    dropped = all3(x > w) | all3(x < -w) | all3(y > w) | all3(y < -w)
-    inside = _plane_distances(v) >= 0                           # (T, vertex, plane)
-    for plane in range(3):
-        dropped |= all3(~inside[..., plane])
-    simple = ~dropped & all3(inside[..., 0] & inside[..., 1] & inside[..., 2])
-    verts, src, maps = [v[simple]], [np.flatnonzero(simple)], [np.zeros((0, 3, 3))]
-    for t in np.flatnonzero(~dropped & ~simple):
-        pieces = _clip_triangle(v[t])
-        if pieces:
-            pieces = np.stack(pieces)
-            verts.append(pieces[..., :4])
-            maps.append(pieces[..., 4:])
-            src.append(np.full(len(pieces), t))
-    return np.concatenate(verts), np.concatenate(src).astype(np.int64), np.concatenate(maps), \
-        int(simple.sum())
+    """Cull and clip.  Returns the vertices (the given clip coords, then those made by
+    clipping), the (M,3) vertex indices and (M,) source triangle ids of the primitives in
+    source order (clipped pieces where their triangle was), for each primitive the index of
+    its (3,3) barycentrics w.r.t. the source triangle in `maps` (-1: unclipped), and maps."""
+    # Outcodes per vertex: x > w, x < -w, y > w, y < -w, then outside near, far and w > 0.
+    x, y, w = clip[:, 0], clip[:, 1], clip[:, 3]
+    code = np.zeros(len(clip), np.uint8)
+    for bit, out in enumerate([x > w, x < -w, y > w, y < -w, *(~(_plane_distances(clip) >= 0)).T]):
+        code |= out.astype(np.uint8) << bit
+    c = code[tris]
+    dropped = (c[:, 0] & c[:, 1] & c[:, 2]) != 0                # all outside one plane
+    simple = ~dropped & ((c[:, 0] | c[:, 1] | c[:, 2]) < 16)    # inside near, far and w > 0
+    src = np.flatnonzero(simple)
+    prims = tris if len(src) == len(tris) else tris.take(src, 0)
+    verts, piece, maps = clip, np.full(len(src), -1), np.zeros((0, 3, 3))
+    pieces = [(t, p) for t in np.flatnonzero(~dropped & ~simple) for p in _clip_triangle(clip[tris[t]])]
+    if pieces:
+        p = np.stack([p for _, p in pieces])                    # (P, 3, 7)
+        verts = np.concatenate([clip, p[..., :4].reshape(-1, 4)])
+        prims = np.concatenate([prims, len(clip) + np.arange(3 * len(p)).reshape(-1, 3)])
+        src = np.concatenate([src, [t for t, _ in pieces]])
+        piece = np.concatenate([piece, np.arange(len(p))])
+        maps = p[..., 4:]
+        order = np.argsort(src, kind="stable")
+        prims, src, piece = prims[order], src[order], piece[order]
+    return verts, prims, src, piece, maps
 
 
 def _groups(sizes: np.ndarray, limit: int):
     """Split consecutive units into runs of at most ~limit total size (plus one unit)."""
+    if sizes.sum() <= limit:
+        return [(0, len(sizes))] if len(sizes) else []
     starts = np.cumsum(sizes) - sizes
     cuts = np.flatnonzero(np.diff(starts // limit)) + 1
     bounds = np.concatenate([[0], cuts, [len(sizes)]])
     return zip(bounds[:-1], bounds[1:])
 
 
-def _offsets(counts: np.ndarray) -> np.ndarray:
-    """0-based position of every item within its unit, for units of the given sizes."""
-    return np.arange(int(counts.sum())) - np.repeat(np.cumsum(counts) - counts, counts)
+# A span end read off an edge's root is trusted when the root is at least this far (in
+# pixels) from a rounding step.  The root is computed to within ~5e-16 (|slope| * height +
+# |offset|) pixels of where the edge test flips: edges where that could exceed 5e-8 are
+# always settled exactly.
+_TRUST = 1e-6
+_SAFE = 1e8
 
 
 def rasterize(clip: np.ndarray, tris: np.ndarray, width: int, height: int) -> Fragments:
     clip = np.asarray(clip, dtype=np.float64).reshape(-1, 4)
     tris = np.asarray(tris, dtype=np.int64).reshape(-1, 3)
-    v, src, maps, n_simple = _primitives(clip, tris)
+    verts, prims, src, piece, maps = _primitives(clip, tris)
 
-    inv_w = 1.0 / v[..., 3]
-    wx = (v[..., 0] * inv_w + 1.0) * 0.5 * width
-    wy = (v[..., 1] * inv_w + 1.0) * 0.5 * height
-    wz = (v[..., 2] * inv_w + 1.0) * 0.5
+    # Window coordinates per vertex, then per corner.  (Everything per triangle is kept as
+    # 1-D arrays, one per corner or edge: numpy is much slower on the columns of (M, 3).)
+    with np.errstate(divide="ignore", invalid="ignore"):         # unused vertices may have w = 0
+        inv_w = 1.0 / verts[:, 3]
+        per_vertex = [(verts[:, 0] * inv_w + 1.0) * 0.5 * width, (verts[:, 1] * inv_w + 1.0) * 0.5 * height,
+                      (verts[:, 2] * inv_w + 1.0) * 0.5, inv_w]
+    corners = [prims[:, k].copy() for k in range(3)]
+    wx, wy, wz, iw = ([a.take(c) for c in corners] for a in per_vertex)
 
     # Edge i is opposite vertex i.  Its coefficients are computed from the lexicographically
     # smaller endpoint, so an edge shared by two triangles gets bit-identical coefficients up
     # to sign, and samples on it are classified exactly oppositely (no cracks, no double hits).
-    ax, ay, bx, by = wx[:, [1, 2, 0]], wy[:, [1, 2, 0]], wx[:, [2, 0, 1]], wy[:, [2, 0, 1]]
-    swap = (ax > bx) | ((ax == bx) & (ay > by))
-    x0, y0 = np.where(swap, bx, ax), np.where(swap, by, ay)
-    dx, dy = np.where(swap, ax, bx) - x0, np.where(swap, ay, by) - y0
-    flip = np.where(swap, -1.0, 1.0)
-    area2 = flip[:, 0] * (dx[:, 0] * (wy[:, 0] - y0[:, 0]) - dy[:, 0] * (wx[:, 0] - x0[:, 0]))
-    ok = np.isfinite(area2) & (area2 != 0)                      # degenerate: no fragments
-    sgn = flip * np.sign(area2)[:, None]
     # E_i(p) = A p.x + (B p.y + C), positive inside whatever the winding.
-    A, B, C = -sgn * dy, sgn * dx, sgn * (dy * x0 - dx * y0)
+    A, B, C = [], [], []
+    for i in range(3):
+        ax, ay, bx, by = wx[(i + 1) % 3], wy[(i + 1) % 3], wx[(i + 2) % 3], wy[(i + 2) % 3]
+        swap = (ax > bx) | ((ax == bx) & (ay > by))
+        x0, y0 = np.where(swap, bx, ax), np.where(swap, by, ay)
+        dx, dy = np.where(swap, ax, bx) - x0, np.where(swap, ay, by) - y0
+        flip = np.where(swap, -1.0, 1.0)
+        if i == 0:
+            area2 = flip * (dx * (wy[0] - y0) - dy * (wx[0] - x0))
+        sgn = flip * np.sign(area2)
+        A.append(-sgn * dy)
+        B.append(sgn * dx)
+        C.append(sgn * (dy * x0 - dx * y0))
+    ok = np.isfinite(area2) & (area2 != 0)                      # degenerate: no fragments
     # Samples exactly on an edge count when the inward normal (A, B) points right, or
     # straight down: i.e. sample at p + (eps, -eps^2).  Neighbours across an edge have
     # opposite normals, so exactly one of them takes the sample (shared vertices included).
-    tie = (A > 0) | ((A == 0) & (B < 0))
+    tie = [(a > 0) | ((a == 0) & (b < 0)) for a, b in zip(A, B)]
     # Depth is linear in window space (GL 2.1 eq. 3.7): z = Gx p.x + Gy p.y + G0.  Written
     # relative to z0 so a constant-depth triangle gives exactly z0 everywhere (exact ties).
     with np.errstate(divide="ignore", invalid="ignore"):
-        dz = (wz[:, 1:] - wz[:, :1]) / np.abs(area2)[:, None]
-        Gx, Gy = (dz * A[:, 1:]).sum(1), (dz * B[:, 1:]).sum(1)
-        G0 = wz[:, 0] + (dz * C[:, 1:]).sum(1)
-    A, B, C, tie = A.T.copy(), B.T.copy(), C.T.copy(), tie.T.copy()   # (3, M) rows
-    absB, absC = np.abs(B), np.abs(C)
+        dz1, dz2 = (wz[1] - wz[0]) / np.abs(area2), (wz[2] - wz[0]) / np.abs(area2)
+        Gx, Gy, G0 = dz1 * A[1] + dz2 * A[2], dz1 * B[1] + dz2 * B[2], wz[0] + (dz1 * C[1] + dz2 * C[2])
 
-    # Pixel-centre bounding boxes clamped to the viewport (all the x/y clipping needed).
-    c0 = np.clip(np.ceil(wx.min(1) - 0.5), 0, width)
-    c1 = np.clip(np.floor(wx.max(1) - 0.5), -1, width - 1)
-    r0 = np.clip(np.ceil(wy.min(1) - 0.5), 0, height)
-    r1 = np.clip(np.floor(wy.max(1) - 0.5), -1, height - 1)
-    nrow = np.where(ok & (c1 >= c0), np.maximum(r1 - r0 + 1, 0), 0).astype(np.int64)
+    # Pixel-centre bounding boxes clamped to the viewport (all the x/y clipping needed);
+    # columns [c0, c1), rows [r0, r1].
+    def lowest(v):
+        return np.minimum(np.minimum(v[0], v[1]), v[2])
 
-    zbuf = np.ones(width * height)                              # glClearDepth(1.0)
-    parts = []
-    for ta, tb in _groups(nrow, CHUNK // 8):
-        # One item per (triangle, row), ...
-        tr = np.repeat(np.arange(ta, tb), nrow[ta:tb])
-        row = r0[tr] + _offsets(nrow[ta:tb])
-        y = row + 0.5
-        # ... spanning the columns the edges allow, widened by a bound on the rounding error
-        # so no sample is lost; the exact edge test below has the final word.
-        lo, hi = c0[tr], c1[tr]
-        a, bc, tie_r = [], [], []
-        for i in range(3):
-            a.append(A[i][tr])
-            bc.append(B[i][tr] * y + C[i][tr])
-            tie_r.append(tie[i][tr])
+    def highest(v):
+        return np.maximum(np.maximum(v[0], v[1]), v[2])
+    c0 = np.clip(np.ceil(lowest(wx) - 0.5), 0, width)
+    c1 = np.clip(np.floor(highest(wx) - 0.5), -1, width - 1) + 1
+    r0 = np.clip(np.ceil(lowest(wy) - 0.5), 0, height)
+    r1 = np.clip(np.floor(highest(wy) - 0.5), -1, height - 1)
+    nrow = np.where(ok & (c1 > c0), np.maximum(r1 - r0 + 1, 0), 0).astype(np.intp)
+
+    # Row spans: exactly the samples that testing E_i at every pixel centre of the box would
+    # take.  Along a row E is monotone, rounding included.  Where A > 0 the edge starts the
+    # span at T, the first column with E >= 0 (the tie rule); where A < 0 it ends it at T,
+    # the first with E <= 0; A = 0 keeps or empties the row.  With s = +1 on tie edges and
+    # -1 on the others, T is the first column where F = s E = |A| (col + .5) + s (B y + C)
+    # >= 0 (exactly: rounding is symmetric), and s T = rint(-(B y + C) / |A|) except close
+    # to the rounding steps, where F itself settles it.  So, with v = max(s T, clamp) per
+    # side, the span is [v_left, -v_right).  One side has one edge ("lone"), the other two:
+    # slots 0, and 1 and 2.
+    s = [np.where(t, 1.0, -1.0) for t in tie]
+    total = s[0] + s[1] + s[2]
+    lone = np.where(s[0] != total, 0, np.where(s[1] != total, 1, 2))
+    m = np.arange(len(prims))
+    flat = np.concatenate([j * len(m) + m for j in (lone, np.where(lone == 0, 1, 0), np.where(lone == 2, 1, 2))])
+    SA, SB, SC, s = (np.concatenate(v).take(flat) for v in (A, B, C, s))       # slot j of t at j M + t
+    with np.errstate(divide="ignore", invalid="ignore"):
+        hP, hQ = SB / -np.abs(SA), SC / -np.abs(SA)
+    unsafe = ~(np.abs(hP) * (height + 1) + np.abs(hQ) < _SAFE)
+    hP[unsafe], hQ[unsafe] = 0.0, 2.0 ** 40 + 0.5                # a step: always settled
+    hP, hQ = hP.reshape(3, -1), hQ.reshape(3, -1)
+    clamp_lone, clamp_pair = np.where(s[:len(m)] > 0, c0, -c1), np.where(s[:len(m)] > 0, -c1, c0)
+
+    def spans(ids, first, count):
+        """The (triangle, row) items for `count` rows from row `first` of primitives `ids`:
+        triangle, y = row + .5, and the exact span [lo, lo + n) of columns."""
+        tr = np.repeat(ids, count)
+        y = np.repeat(first + 0.5 - (np.cumsum(count) - count), count)
+        y += np.arange(len(tr))
+        r = hP.take(tr, 1)                                      # (3 slots, items)
+        r *= y
+        r += hQ.take(tr, 1)
+        h = np.rint(r)
+        # Near a rounding step settle T with F itself.
+        r -= h
+        odd = np.flatnonzero(np.abs(r, out=r) > 0.5 - _TRUST)
+        if len(odd):
+            i = odd % len(tr)
+            ti = tr[i]
+            f = odd // len(tr) * len(m) + ti
+            fa, sg = np.abs(SA[f]), s[f]
+            fbc = sg * (SB[f] * y[i] + SC[f])
             with np.errstate(divide="ignore", invalid="ignore"):
-                xb = -bc[i] / a[i]
-                # Rounding in xb and in E is ~1e-16 (|A x| + |B y| + |C|) / |A|; allow 1e7x.
-                slack = 1e-9 * ((absB[i][tr] * y + absC[i][tr]) / np.abs(a[i]) + width + 2)
-                lo = np.where(a[i] > 0, np.maximum(lo, np.ceil(xb - slack - 0.5)), lo)
-                hi = np.where(a[i] < 0, np.minimum(hi, np.floor(xb + slack - 0.5)), hi)
-        ncol = np.maximum(hi - lo + 1, 0).astype(np.int64)
-        base = (height - 1 - row.astype(np.int64)) * width + lo.astype(np.int64)
-        z_row = G0[tr] + Gy[tr] * y
+                g = np.ceil(-fbc / fa - 0.5)                    # within 1 of T
+                g = g - (fa * (g - 0.5) + fbc >= 0) + (fa * (g + 0.5) + fbc < 0)
+            g[fa == 0] = np.where(fbc >= 0, -np.inf, np.inf)[fa == 0]
+            h.ravel()[odd] = sg * np.clip(g, c0[ti] - 1, c1[ti] + 1)
+        v_lone = np.maximum(clamp_lone[tr], h[0], out=h[0])
+        v_pair = np.maximum(clamp_pair[tr], h[1], out=h[1])
+        np.maximum(v_pair, h[2], out=v_pair)
+        lo = np.maximum(v_lone, v_pair)                         # v_right = -end < 0 <= start
+        v_lone += v_pair
+        n = np.maximum(-v_lone, 0).astype(np.intp)
+        return tr, y, lo, n
 
-        for ra, rb in _groups(ncol, CHUNK):
-            n = ncol[ra:rb]
-            k = _offsets(n)
-            px = np.repeat(lo[ra:rb] + 0.5, n) + k
-            covered = np.ones(len(k), dtype=bool)
-            edges = []
-            for i in range(3):
-                ei = np.repeat(a[i][ra:rb], n) * px + np.repeat(bc[i][ra:rb], n)
-                covered &= (ei > 0) | ((ei == 0) & np.repeat(tie_r[i][ra:rb], n))
-                edges.append(ei)
-            c = np.flatnonzero(covered)
-            t = np.repeat(tr[ra:rb], n)[c]
-            px = px[c]
-            depth = np.maximum(np.repeat(z_row[ra:rb], n)[c] + Gx[t] * px, 0.0)
-            pix = np.repeat(base[ra:rb], n)[c] + k[c]
-            # GL_LESS against the buffer; losers seen so far are dropped now to bound memory.
+    def samples(tr, y, lo, n, top):
+        """Band pixel index (band of rows below `top`), depth and row item of every sample in
+        these spans."""
+        start = np.cumsum(n) - n
+        rowid = np.repeat(np.arange(len(n)), n)
+        k = np.arange(len(rowid))
+        px = (lo + 0.5 - start)[rowid]                          # col + .5, exactly
+        px += k
+        pix = ((top - y) * width + lo - start).astype(np.intp)[rowid]
+        pix += k
+        z_row = Gy[tr] * y
+        z_row += G0[tr]
+        depth = Gx[tr][rowid]
+        depth *= px
+        depth += z_row[rowid]
+        return pix, np.maximum(depth, 0.0, out=depth), rowid
+
+    def band(ids, b0, b1):
+        """GL_LESS (against a buffer cleared to 1.0, glClearDepth) for rows b0..b1-1 of
+        primitives ids: the fragments of these rows, in pixel order."""
+        first = np.maximum(r0[ids], b0)
+        count = (np.minimum(r_last[ids], b1 - 1) - first + 1).astype(np.intp)
+        tr, y, lo, n = spans(ids, first, count)
+        zbuf = np.ones((b1 - b0) * width)
+        # Samples are kept for the tie break below; if too many pile up, those already
+        # behind the buffer are dropped.
+        parts, kept = [], 0
+        for ra, rb in _groups(n, CHUNK):
+            pix, depth, rowid = samples(tr[ra:rb], y[ra:rb], lo[ra:rb], n[ra:rb], b1 - 0.5)
             np.minimum.at(zbuf, pix, depth)
-            keep = (depth < 1.0) & (depth == zbuf[pix])
-            parts.append((pix[keep], depth[keep], t[keep]) + tuple(ei[c[keep]] for ei in edges))
-    if not parts:
-        parts = [(np.zeros(0, np.int64), np.zeros(0), np.zeros(0, np.int64)) + (np.zeros(0),) * 3]
-    pix, depth, t, e0, e1, e2 = (np.concatenate(p) for p in zip(*parts))
-    # Depth ties go to the earlier triangle, as in-order drawing with GL_LESS does.
-    win = depth == zbuf[pix]
-    first = np.full(width * height, len(tris))
-    np.minimum.at(first, pix[win], src[t[win]])
-    win &= src[t] == first[pix]
-    # One fragment per pixel, in pixel order.
-    slot = np.full(width * height, -1)
-    slot[pix[win]] = np.flatnonzero(win)
-    sel = slot[slot >= 0]
-    pix, depth, t = pix[sel], depth[sel], t[sel]
+            parts.append((pix, depth, rowid, tr[ra:rb]))
+            kept += len(pix)
+            if kept > 64 * CHUNK:
+                parts = [(p[k], d[k], i[k], tt) for p, d, i, tt in parts for k in [np.flatnonzero(d == zbuf[p])]]
+                kept = sum(len(p[0]) for p in parts)
 
-    # Perspective correction: weight the window-space barycentrics by 1/w and renormalise;
-    # clipped pieces then map theirs (linear in clip space) onto the source triangle.
-    bary = np.stack([e0[sel], e1[sel], e2[sel]], axis=1) * inv_w[t]
-    bary /= bary.sum(1, keepdims=True)
-    clipped = np.flatnonzero(t >= n_simple)
-    bary[clipped] = np.einsum("ki,kij->kj", bary[clipped], maps[t[clipped] - n_simple])
+        # Of the samples at a pixel's final depth the first primitive's wins: primitives
+        # are in source order, so that is the earlier triangle, as in-order drawing keeps.
+        # (Plain stores do unless two samples of a pixel tie, which is rare.)
+        def at_final_depth():
+            for p, d, i, tt in parts:
+                k = np.flatnonzero(d == zbuf[p])
+                yield p[k], tt[i[k]]
+        winner = np.full(len(zbuf), -1, np.intp)
+        n_final = 0
+        for p, tt in at_final_depth():
+            winner[p] = tt
+            n_final += len(p)
+        if np.count_nonzero(winner >= 0) < n_final:             # some equal depths
+            winner[:] = len(prims)
+            for p, tt in at_final_depth():
+                np.minimum.at(winner, p, tt)
+        pix = np.flatnonzero(zbuf < 1.0)
+        return pix + (height - b1) * width, zbuf[pix], winner[pix]
+
+    # The image goes in bands of rows, top first, small enough (about CHUNK samples) for a
+    # band's samples and depth buffer to stay in cache; the depth test of a band is over
+    # once its primitives are done.  Each primitive goes to the bands its rows cross, in
+    # primitive order (a stable sort by band).
+    rows = max(1, min(height, CHUNK * height // max(int((nrow * (c1 - c0)).sum()) // 2, 1)))
+    r_last = r0 + nrow - 1
+    b_first = (height - 1 - r_last.astype(np.intp)) // rows
+    n_bands = np.where(nrow > 0, (height - 1 - r0.astype(np.intp)) // rows - b_first + 1, 0)
+    pair = np.repeat(m, n_bands)
+    key = b_first[pair] + np.arange(len(pair)) - np.repeat(np.cumsum(n_bands) - n_bands, n_bands)
+    order = np.argsort(key.astype(np.int16 if height // rows < 1 << 15 else np.intp), kind="stable")
+    pair, ends = pair[order], np.searchsorted(key[order], np.arange(-(-height // rows)), "right")
+    fragments = [band(pair[a:b], max(height - (k + 1) * rows, 0), height - k * rows)
+                 for k, (a, b) in enumerate(zip(np.r_[0, ends[:-1]], ends)) if b > a]
+    pix, depth, t = (np.concatenate(f) for f in zip(*fragments)) if fragments else \
+        (np.zeros(0, np.intp), np.zeros(0), np.zeros(0, np.intp))
+
+    # Edge values at the samples (as the edge test evaluates them), weighted by 1/w and
+    # renormalised: perspective correction.  Clipped pieces then map theirs (linear in clip
+    # space) onto the source triangle.
+    bary = np.empty((3, len(t)))                                # returned transposed
+    for ka in range(0, len(t), CHUNK):
+        tk, pk = t[ka:ka + CHUNK], pix[ka:ka + CHUNK]
+        row = pk // width
+        px, y = (pk - row * width) + 0.5, (height - 0.5) - row
+        b = []
+        for i in range(3):
+            e = B[i][tk]
+            e *= y
+            e += C[i][tk]
+            a = A[i][tk]
+            e += np.multiply(a, px, out=a)
+            e *= iw[i][tk]
+            b.append(e)
+        total = b[0] + b[1]
+        total += b[2]
+        np.divide(1.0, total, out=total)
+        for i in range(3):
+            np.multiply(b[i], total, out=bary[i, ka:ka + CHUNK])
+    bary = bary.T
+    if len(maps):
+        clipped = np.flatnonzero(piece[t] >= 0)
+        bary[clipped] = np.einsum("ki,kij->kj", bary[clipped], maps[piece[t[clipped]]])
     return Fragments(pix, src[t], bary, area2[t] > 0, depth, width, height)
 
 
