@@ -5,7 +5,7 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 SUDO   := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: demo test bench osmesa clean
+.PHONY: demo test bench extension osmesa clean
 
 $(STAMP): pyproject.toml
 	@$(PYTHON) -c 'import sys; sys.exit(sys.version_info < (3, 11))' || \
@@ -29,5 +29,12 @@ test: $(STAMP) osmesa
 bench: $(STAMP) osmesa
 	$(PY) tests/bench/bench_reference.py
 
+# the extension zip, built by Blender's own tool from the bpy wheel: dist/gl_lighting-<version>.zip
+extension: $(STAMP)
+	mkdir -p dist
+	$(PY) -c 'import bpy, pathlib, subprocess, sys; \
+	  tool = pathlib.Path(bpy.utils.system_resource("SCRIPTS")) / "addons_core/bl_pkg/cli/blender_ext.py"; \
+	  sys.exit(subprocess.call([sys.executable, str(tool), "build", "--source-dir", ".", "--output-dir", "dist"]))'
+
 clean:
-	rm -rf $(VENV) build
+	rm -rf $(VENV) build dist
