@@ -29,7 +29,8 @@ def test_cli_check_end_to_end(tmp_path):
     p = subprocess.run([sys.executable, "-m", "gl_lighting", "check", str(SPHERE), "--method", "pixel", "--size", "64x64",
                         "--out", str(out)], capture_output=True, text=True, cwd=tmp_path)
     assert p.returncode == 0, p.stderr
-    lines = p.stdout.strip().splitlines()
+    # the summary is the last line; bpy 5.3 may log a colour-management line before it
+    lines = [line for line in p.stdout.strip().splitlines() if "color_management" not in line]
     assert len(lines) == 1 and lines[0].startswith("ok   redbook-5-2-sphere.json cycles pixel 64x64: max ")
     report = json.loads((out / "report.json").read_text())
     assert report["ok"] and report["overall"]["max_error_255"] <= 0.5
