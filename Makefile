@@ -15,16 +15,18 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install -q -e '.[test,chart,blender]'
 	touch $@
 
-# Debian's libosmesa6: Mesa's real fixed-function pipeline, for the conformance tests
+# Debian's libosmesa6: Mesa's real fixed-function pipeline, for the conformance tests;
+# Mesa's EGL (llvmpipe), on which Blender's EEVEE runs without a GPU
 osmesa:
-	@/sbin/ldconfig -p | grep -q 'libOSMesa\.so' || \
-	  { $(SUDO) apt-get update -qq && $(SUDO) DEBIAN_FRONTEND=noninteractive apt-get install -y -qq libosmesa6; }
+	@{ /sbin/ldconfig -p | grep -q 'libOSMesa\.so' && /sbin/ldconfig -p | grep -q 'libEGL_mesa\.so'; } || \
+	  { $(SUDO) apt-get update -qq && $(SUDO) DEBIAN_FRONTEND=noninteractive \
+	    apt-get install -y -qq libosmesa6 libegl1 libegl-mesa0 libgl1-mesa-dri; }
 
 demo: $(STAMP)
 	$(PY) -m gl_lighting demo
 
 test: $(STAMP) osmesa
-	GL_LIGHTING_REQUIRE_MESA=1 $(PY) -m pytest -q
+	GL_LIGHTING_REQUIRE_MESA=1 GL_LIGHTING_REQUIRE_EEVEE=1 $(PY) -m pytest -q
 
 bench: $(STAMP) osmesa
 	$(PY) tests/bench/bench_reference.py

@@ -1,7 +1,7 @@
 """The parity checker: build a GL scene in Blender, compile it, render it exactly, render the
 reference at the same size, compare on interior pixels, write a report and a side-by-side.
 
-    python -m gl_lighting check SCENE.json [--engine cycles] [--method pixel] [--size WxH] --out DIR
+    python -m gl_lighting check SCENE.json [--engine cycles|eevee] [--method pixel] [--size WxH] --out DIR
     python -m gl_lighting check FILE.blend --method pixel --out DIR   # GL state read back: DIR/scene.json
 
 DIR/report.json holds the overall and per-object errors in 8-bit units (max, mean, p99, PSNR),
@@ -23,7 +23,9 @@ import numpy as np
 from .core import compare, imageio, render as core_render, scene as core_scene
 from .core.state import GLStateError
 
-TOLERANCE_255 = {"cycles": 0.5}  # max error on interior pixels, per-pixel method
+# max error on interior pixels, per-pixel method: Cycles is the exact oracle (float32, samples
+# moved onto pixel centres); EEVEE is visual parity (its film stores half floats, 2^-11 relative)
+TOLERANCE_255 = {"cycles": 0.5, "eevee": 1.0}
 HEAT_FLOOR_255 = 1e-4  # the heatmap is log-scaled from this error (black) to the tolerance (white)
 
 
@@ -90,7 +92,9 @@ class CheckResult:
 
 def check(scene_path, out_dir, engine: str = "cycles", method: str | None = None, size=None,
           tolerance: float | None = None, normal_source: str = "gl", allow_no_lights: bool = False,
-          reset: bool = True) -> CheckResult:
+          reset: bool = True, build: str = "specialised") -> CheckResult:
+    """build="uber": compile the all-features baseline group instead of the specialised one
+    (compiler.compile_scene; the benchmark's comparison)."""
     seconds = {}
     t = time.perf_counter()
     s = core_scene.load(scene_path)
@@ -103,7 +107,7 @@ def check(scene_path, out_dir, engine: str = "cycles", method: str | None = None
                          "per-pixel lighting is a labelled deviation from GL's per-vertex look, so ask for it "
                          "with --method pixel")
     if engine not in TOLERANCE_255:
-        raise CheckError(f"--engine {engine}: not supported yet (supported: {', '.join(TOLERANCE_255)})")
+        raise CheckError(f"--engine {engine}: not supported (supported: {', '.join(TOLERANCE_255)})")
     tolerance = TOLERANCE_255[engine] if tolerance is None else tolerance
     if s.lighting and not s.gl_state().enabled_lights and not allow_no_lights:
         raise CheckError(f"{scene_path}: lights: no enabled GL light, so no lighting to check (the image is "
@@ -118,6 +122,7 @@ def check(scene_path, out_dir, engine: str = "cycles", method: str | None = None
         raise CheckError(f"the check needs Blender's Python module: pip install bpy ({e})") from None
     from .blender import compiler, render_exact, scene_import
     seconds["import_bpy"] = time.perf_counter() - t
+    render_exact.require_engine(engine)  # before any work: a Blender without EGL aborts in EEVEE
     if reset:
         bpy.ops.wm.read_homefile(use_empty=True)
 
@@ -125,7 +130,7 @@ def check(scene_path, out_dir, engine: str = "cycles", method: str | None = None
     out.mkdir(parents=True, exist_ok=True)
     built = scene_import.build_scene(s, method=method, normal_source=normal_source, compile=False)
     seconds["build"] = built.seconds["build"]
-    comp = compiler.compile_scene(built.scene, method=method, normal_source=normal_source)
+    comp = compiler.compile_scene(built.scene, method=method, normal_source=normal_source, build=build)
     seconds["compile"] = comp.seconds
     rendered = render_exact.render(built.scene, str(out / "blender.exr"), engine=engine, keep=True)
     seconds["render"], seconds["read"] = rendered.seconds, rendered.read_seconds
@@ -139,7 +144,7 @@ def check(scene_path, out_dir, engine: str = "cycles", method: str | None = None
     mask = compare.interior_mask(covered)
     report = {
         "scene": str(scene_path), "engine": engine, "method": method, "size": list(s.viewport),
-        "normal_source": normal_source, "tolerance_255": tolerance,
+        "normal_source": normal_source, "build": build, "tolerance_255": tolerance,
         "overall": _stats(rendered.rgba, ref.rgba, mask),
         "coverage": {"blender": int(rendered.coverage.sum()), "reference": int(ref.coverage.sum()),
                      "differ": int((rendered.coverage != ref.coverage).sum()), "interior": int(mask.sum())},
@@ -177,6 +182,8 @@ def check_blend(blend_path, out_dir, engine: str = "cycles", method: str | None 
     then render the .blend itself, as saved, and compare it with the same reference
     (report["blend_file"]). Both must be within tolerance."""
     blend_path = Path(blend_path)
+    if engine not in TOLERANCE_255:
+        raise CheckError(f"--engine {engine}: not supported (supported: {', '.join(TOLERANCE_255)})")
     if not blend_path.is_file():
         raise FileNotFoundError(2, "no such file", str(blend_path))
     try:
@@ -185,6 +192,7 @@ def check_blend(blend_path, out_dir, engine: str = "cycles", method: str | None 
         raise CheckError(f"the check needs Blender's Python module: pip install bpy ({e})") from None
     from .blender import compiler, props, render_exact, scene_export
 
+    render_exact.require_engine(engine)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     t = time.perf_counter()
@@ -214,7 +222,7 @@ def check_blend(blend_path, out_dir, engine: str = "cycles", method: str | None 
     ref = core_render.render(s, method)
     covered = ref.coverage & rendered.coverage
     mask = compare.interior_mask(covered)
-    tol = TOLERANCE_255.get(engine, 0.5) if tolerance is None else tolerance
+    tol = TOLERANCE_255[engine] if tolerance is None else tolerance
     blend_stats = _stats(rendered.rgba, ref.rgba, mask)
     blend_report = dict(blend_stats, path=str(blend_path), scene=scene.name, warnings=exported.warnings,
                         rewired_on_load=comp.rewired, render_seconds=rendered.seconds, export_seconds=export_seconds,

@@ -25,14 +25,16 @@ def _parser() -> argparse.ArgumentParser:
     c = sub.add_parser("check", help="render a scene in Blender (bpy) and compare it with the reference")
     c.add_argument("scene", type=Path, help="a scene file (.json), or a .blend authored with the add-on's panels "
                                             "(its GL state is read back into OUT/scene.json and checked)")
-    c.add_argument("--engine", choices=["cycles"], default="cycles", help="Blender's render engine (CPU)")
+    c.add_argument("--engine", choices=["cycles", "eevee"], default="cycles",
+                   help="Blender's render engine: cycles = the exact oracle (CPU); eevee = visual parity "
+                        "(half-float film; on a machine without a GPU it runs on Mesa llvmpipe)")
     c.add_argument("--method", choices=["smooth", "flat", "pixel"], default=None,
                    help="default: the scene's shade_model; pixel = per-pixel lighting, a labelled deviation "
                         "from GL (the only method the Blender layer compiles so far)")
     c.add_argument("--size", default=None, help="WIDTHxHEIGHT to render instead of the scene's viewport")
     c.add_argument("--out", type=Path, required=True, help="directory for report.json, side_by_side.png, blender.exr")
     c.add_argument("--tolerance", type=float, default=None, help="max error in 1/255 on interior pixels "
-                                                                 "(default: 0.5 for Cycles)")
+                                                                 "(default: 0.5 for Cycles, 1 for EEVEE)")
     c.add_argument("--normal-source", choices=["gl", "blender"], default="gl",
                    help="gl = the scene's normals (exact); blender = Blender's interpolated unit Normal")
     c.add_argument("--allow-no-lights", action="store_true", help="check a lit scene without any enabled light")

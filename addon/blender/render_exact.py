@@ -11,6 +11,18 @@ pixel centre within ~1e-6 px (errors then ~0.002/255);
 an Emission shader of strength 1 seen by a camera ray returns its colour exactly; EXR stores
 scene-linear floats whatever the view transform (Standard/None/dither 0 are set anyway so that
 PNG previews are deterministic); film_transparent makes alpha the coverage.
+
+EEVEE (engine="eevee", Blender's BLENDER_EEVEE) is the second engine, for visual parity: one
+TAA sample (taa_render_samples = 1), no ray tracing (the 5.0 name for screen-space
+reflections/refraction), no fast GI (what replaced ambient occlusion), no shadows, no volumetric
+shadows, no motion blur, no depth of field, no overscan; bloom no longer exists as an EEVEE
+setting in 5.0 (it is a compositor Glare node, and compositing is off). Older names
+(use_bloom, use_gtao, use_ssr, ...) are switched off too where a Blender has them. EEVEE's film
+stores HALF floats, rounded towards zero (relative error < 2^-10, at most 0.125/255 below 1;
+0.123 -> 0.1229858), and clamps negative values to 0, so its parity tolerance is 1/255.
+Measured with calibrate(): its single sample lands exactly on the pixel centre (offset 0
+within 4e-6 px), so render() applies no shift for EEVEE (SAMPLES_CENTRED;
+tests/blender/test_eevee.py measures it again).
 """
 from __future__ import annotations
 
@@ -24,17 +36,82 @@ from dataclasses import dataclass
 import bpy
 import numpy as np
 
-ENGINES = {"cycles": "CYCLES"}
+ENGINES = {"cycles": "CYCLES", "eevee": "BLENDER_EEVEE"}
+# engines whose single sample was measured to sit exactly on the pixel centre: no calibration
+# render and no camera shift (calibrate("eevee") measured (0, 0) within 4e-6 px, Blender 5.0.1)
+SAMPLES_CENTRED = {"eevee"}
 
 
 class RenderError(RuntimeError):
     pass
 
 
-def configure(scene, engine: str = "cycles") -> None:
+_EGL: dict = {}
+
+
+def egl_status() -> tuple[bool, str]:
+    """(usable, detail): can an EGL display be initialised here (Mesa surfaceless, an EGL
+    device, or the default display)? Blender without a GPU renders EEVEE through EGL (Mesa
+    llvmpipe on a CPU); when EGL is missing it does not raise but ABORTS the process (epoxy:
+    "Couldn't find current GLX or EGL context"), so EEVEE renders are refused up front instead.
+    Checked once per process with ctypes; the display is left initialised (Blender may share it)."""
+    if _EGL:
+        return _EGL["ok"], _EGL["detail"]
+    import ctypes
+    import ctypes.util
+
+    ok, detail = False, ""
+    try:
+        lib = ctypes.CDLL(ctypes.util.find_library("EGL") or "libEGL.so.1")
+        lib.eglInitialize.argtypes = [ctypes.c_void_p, ctypes.POINTER(ctypes.c_int), ctypes.POINTER(ctypes.c_int)]
+        lib.eglQueryString.restype = ctypes.c_char_p
+        lib.eglQueryString.argtypes = [ctypes.c_void_p, ctypes.c_int]
+        lib.eglGetError.restype = ctypes.c_int
+        tried = []
+        displays = []
+        if hasattr(lib, "eglGetPlatformDisplay"):
+            lib.eglGetPlatformDisplay.restype = ctypes.c_void_p
+            lib.eglGetPlatformDisplay.argtypes = [ctypes.c_uint, ctypes.c_void_p, ctypes.c_void_p]
+            displays += [("Mesa surfaceless", lambda: lib.eglGetPlatformDisplay(0x31DD, None, None)),
+                         ("EGL device", lambda: lib.eglGetPlatformDisplay(0x313F, None, None))]
+        lib.eglGetDisplay.restype = ctypes.c_void_p
+        lib.eglGetDisplay.argtypes = [ctypes.c_void_p]
+        displays.append(("default display", lambda: lib.eglGetDisplay(None)))
+        for name, get in displays:
+            d = get()
+            major, minor = ctypes.c_int(), ctypes.c_int()
+            if d and lib.eglInitialize(d, ctypes.byref(major), ctypes.byref(minor)):
+                vendor = (lib.eglQueryString(d, 0x3053) or b"?").decode(errors="replace")  # EGL_VENDOR
+                ok, detail = True, f"EGL {major.value}.{minor.value} ({name}, {vendor})"
+                break
+            tried.append(f"{name}: EGL error {lib.eglGetError():#x}")
+        if not ok:
+            detail = "no EGL display could be initialised (" + "; ".join(tried) + ")"
+    except (OSError, AttributeError) as e:
+        detail = f"libEGL could not be loaded ({e})"
+    _EGL.update(ok=ok, detail=detail)
+    return ok, detail
+
+
+def require_engine(engine: str) -> None:
+    """RenderError unless `engine` is known and can start here (EEVEE needs EGL, see egl_status)."""
     if engine not in ENGINES:
-        raise RenderError(f"--engine {engine}: not supported yet (supported: {', '.join(ENGINES)})")
-    scene.render.engine = ENGINES[engine]
+        raise RenderError(f"--engine {engine}: not supported (supported: {', '.join(ENGINES)})")
+    if engine == "eevee":
+        ok, detail = egl_status()
+        if not ok:
+            raise RenderError(f"--engine eevee: EEVEE needs an OpenGL context through EGL and {detail}; "
+                              "install Mesa's EGL (e.g. libegl-mesa0) or use --engine cycles")
+
+
+def _set_if_present(owner, **values) -> None:
+    """Settings that older or newer Blenders may not have (EEVEE's were renamed in 4.2)."""
+    for name, value in values.items():
+        if hasattr(owner, name):
+            setattr(owner, name, value)
+
+
+def _configure_cycles(scene) -> None:
     c = scene.cycles
     c.device = "CPU"
     c.samples = 1
@@ -48,11 +125,35 @@ def configure(scene, engine: str = "cycles") -> None:
     c.sample_clamp_indirect = 0.0
     if hasattr(c, "film_exposure"):
         c.film_exposure = 1.0
+
+
+def _configure_eevee(scene) -> None:
+    e = scene.eevee
+    e.taa_render_samples = 1  # one sample per pixel, at its centre (no jitter on the first sample)
+    # 5.0 names: ray tracing = screen-space reflections/refraction, fast GI = the horizon scan
+    # that replaced ambient occlusion; clamps 0 = off
+    _set_if_present(e, use_raytracing=False, use_fast_gi=False, use_shadows=False, use_volumetric_shadows=False,
+                    use_overscan=False, use_bokeh_jittered=False, use_shadow_jitter_viewport=False,
+                    clamp_surface_direct=0.0, clamp_surface_indirect=0.0)
+    # the same switches before 4.2 (EEVEE Legacy), where a Blender still has them
+    _set_if_present(e, use_bloom=False, use_gtao=False, use_ssr=False, use_ssr_refraction=False,
+                    use_motion_blur=False, use_volumetric_lights=False, use_soft_shadows=False)
+
+
+def configure(scene, engine: str = "cycles") -> None:
+    if engine not in ENGINES:
+        raise RenderError(f"--engine {engine}: not supported (supported: {', '.join(ENGINES)})")
+    scene.render.engine = ENGINES[engine]
+    if engine == "cycles":
+        _configure_cycles(scene)
+    else:
+        _configure_eevee(scene)
     r = scene.render
-    r.filter_size = 0.01
+    r.filter_size = 0.01  # Cycles' box width; EEVEE's film filter radius (no neighbour weights)
     r.film_transparent = True
     r.use_compositing = False
     r.use_sequencer = False
+    r.use_motion_blur = False
     r.dither_intensity = 0.0
     r.resolution_percentage = 100
     s = r.image_settings
@@ -70,12 +171,16 @@ def configure(scene, engine: str = "cycles") -> None:
 _OFFSETS: dict = {}
 
 
-def calibrate(engine: str = "cycles") -> tuple[float, float]:
-    """Where the sample of pixel (i, j) lands, minus the pixel centre, in pixels (x right, y up),
-    measured on a throw-away scene; cached per engine for the process."""
-    if engine in _OFFSETS:
-        return _OFFSETS[engine]
-    n = 16
+CALIBRATION_SIZE = 16
+FINE_GAIN = 256.0
+
+
+def _calibration_pass(engine: str, coarse: tuple[float, float], gain: float) -> tuple[float, float]:
+    """One render of a plane filling an orthographic view exactly (n×n pixels of 1/n world
+    units), emitting per axis 1 + gain·(fract(u − coarse) − 1/2), u = position·n: 1 at a pixel
+    centre, so the mean of (value − 1)/gain + coarse is the sample offset in pixels. Positive
+    values around 1 survive EEVEE's clamp and keep its half floats fine (2^-11 / gain px)."""
+    n = CALIBRATION_SIZE
     scene = bpy.data.scenes.new("gl_lighting calibration")
     cam_data = bpy.data.cameras.new("gl_lighting calibration")
     cam_data.type, cam_data.ortho_scale, cam_data.sensor_fit = "ORTHO", 1.0, "HORIZONTAL"
@@ -87,9 +192,24 @@ def calibrate(engine: str = "cycles") -> tuple[float, float]:
     mat = bpy.data.materials.new("gl_lighting calibration")
     nt = mat.node_tree
     nt.nodes.clear()
-    geo, em, out = (nt.nodes.new(t) for t in ("ShaderNodeNewGeometry", "ShaderNodeEmission",
-                                              "ShaderNodeOutputMaterial"))
-    nt.links.new(geo.outputs["Position"], em.inputs["Color"])
+    geo, sep, comb, em, out = (nt.nodes.new(t) for t in (
+        "ShaderNodeNewGeometry", "ShaderNodeSeparateXYZ", "ShaderNodeCombineXYZ", "ShaderNodeEmission",
+        "ShaderNodeOutputMaterial"))
+    nt.links.new(geo.outputs["Position"], sep.inputs[0])
+    for axis in range(2):
+        u = nt.nodes.new("ShaderNodeMath")
+        u.operation = "MULTIPLY_ADD"  # position·n − coarse offset
+        nt.links.new(sep.outputs[axis], u.inputs[0])
+        u.inputs[1].default_value, u.inputs[2].default_value = float(n), -coarse[axis]
+        frac = nt.nodes.new("ShaderNodeMath")
+        frac.operation = "FRACT"
+        nt.links.new(u.outputs[0], frac.inputs[0])
+        v = nt.nodes.new("ShaderNodeMath")
+        v.operation = "MULTIPLY_ADD"  # 1 + gain·(fract − 1/2)
+        nt.links.new(frac.outputs[0], v.inputs[0])
+        v.inputs[1].default_value, v.inputs[2].default_value = gain, 1.0 - gain / 2.0
+        nt.links.new(v.outputs[0], comb.inputs[axis])
+    nt.links.new(comb.outputs[0], em.inputs["Color"])
     nt.links.new(em.outputs[0], out.inputs["Surface"])
     me.materials.append(mat)
     for o in (cam, plane):
@@ -109,11 +229,27 @@ def calibrate(engine: str = "cycles") -> tuple[float, float]:
         for block, coll in ((plane, bpy.data.objects), (cam, bpy.data.objects), (me, bpy.data.meshes),
                             (mat, bpy.data.materials), (cam_data, bpy.data.cameras), (scene, bpy.data.scenes)):
             coll.remove(block)
-    centres = (np.arange(n) + 0.5) / n - 0.5  # world units = pixels / n
-    ox = float(np.mean(rgba[:, :, 0] - centres[None, :]) * n)
-    oy = float(np.mean(rgba[:, :, 1] - centres[::-1, None]) * n)
-    _OFFSETS[engine] = (ox, oy)
-    return ox, oy
+    return tuple(float(np.mean(rgba[:, :, k].astype(np.float64) - 1.0) / gain + coarse[k]) for k in range(2))
+
+
+def calibrate(engine: str = "cycles") -> tuple[float, float]:
+    """Where the sample of pixel (i, j) lands, minus the pixel centre, in pixels (x right, y up),
+    measured on a throw-away scene; cached per engine for the process. A coarse pass (gain 1,
+    any offset within ±1/2 px) and a fine pass around it (gain 256, ±1/256 px): EEVEE's half
+    floats limit the first to ~5e-4 px, the second to ~4e-6 px."""
+    if engine in _OFFSETS:
+        return _OFFSETS[engine]
+    require_engine(engine)
+    coarse = _calibration_pass(engine, (0.0, 0.0), 1.0)
+    fine = _calibration_pass(engine, coarse, FINE_GAIN)
+    ok = all(abs(f - c) < 0.5 / FINE_GAIN for f, c in zip(fine, coarse))
+    _OFFSETS[engine] = fine if ok else coarse
+    return _OFFSETS[engine]
+
+
+def sample_offset(engine: str) -> tuple[float, float]:
+    """The offset render() corrects: measured once per process, or 0 for SAMPLES_CENTRED."""
+    return (0.0, 0.0) if engine in SAMPLES_CENTRED else calibrate(engine)
 
 
 def _shift_correction(scene, offset) -> tuple[float, float]:
@@ -174,14 +310,16 @@ def read_exr(path: str) -> np.ndarray:
 
 def render(scene, path: str | None = None, engine: str = "cycles", keep: bool = False,
            centre_samples: bool = True, quiet: bool = True) -> Rendered:
-    """Render the scene's camera view to an EXR and read it back. With centre_samples the
-    camera is shifted by the sampler's measured offset for the duration of the render (and
-    restored), so that samples sit on pixel centres as GL's do."""
+    """Render the scene's camera view to an EXR and read it back (engine "cycles" or "eevee").
+    With centre_samples the camera is shifted by the sampler's measured offset for the
+    duration of the render (and restored), so that samples sit on pixel centres as GL's do;
+    EEVEE's already do (SAMPLES_CENTRED)."""
     if scene.camera is None:
         raise RenderError("the scene has no camera: import a GL scene or set scene.camera")
     if scene.camera.type != "CAMERA":
         raise RenderError(f"scene.camera {scene.camera.name!r} is not a camera object")
-    offset = calibrate(engine) if centre_samples else (0.0, 0.0)
+    require_engine(engine)
+    offset = sample_offset(engine) if centre_samples else (0.0, 0.0)
     configure(scene, engine)
     own = path is None
     if own:
@@ -190,14 +328,16 @@ def render(scene, path: str | None = None, engine: str = "cycles", keep: bool = 
     scene.render.filepath = path
     t0 = time.perf_counter()
     cam = scene.camera.data
-    shift = cam.shift_x, cam.shift_y
+    shift, dof = (cam.shift_x, cam.shift_y), cam.dof.use_dof
     dx, dy = _shift_correction(scene, offset)
     try:
         cam.shift_x, cam.shift_y = shift[0] + dx, shift[1] + dy
+        cam.dof.use_dof = False  # GL has no depth of field: one sharp ray/sample per pixel
         with _quiet(quiet):
             bpy.ops.render.render(write_still=True, scene=scene.name)
     finally:
         cam.shift_x, cam.shift_y = shift
+        cam.dof.use_dof = dof
     t1 = time.perf_counter()
     rgba = read_exr(path)
     t2 = time.perf_counter()

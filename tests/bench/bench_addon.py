@@ -1,0 +1,407 @@
+"""Speed of the Blender add-on against its aims, measured side by side in one run.
+
+    /tmp/venv311/bin/python tests/bench/bench_addon.py [--repeats N] [--skip-eevee]
+
+Prints ratios; asserts nothing about time (docs/benchmarks.md, "## Blender add-on", holds the
+numbers of a run and the aims).
+
+(a) The specialised lighting group against the uber group (compile_scene(build="uber"): every
+    feature on, the same image), for 1 directional light and for 8 mixed lights: node count
+    (aim: specialised single-light <= 1/3 of uber's) and EEVEE compile time (aim <= 1/2).
+    Cold compile, measured fairly. Two caches would hide a compile: Mesa's on-disk shader
+    cache ($XDG_CACHE_HOME/mesa_shader_cache: llvmpipe keeps the machine code of every GLSL
+    program it compiled, keyed by its source, so a second process "compiles" in ms) and
+    Blender's own ($XDG_CACHE_HOME/blender); inside a process Blender also reuses a compiled
+    pass for identical code. So: one process with an empty XDG_CACHE_HOME renders a plain
+    Emission material and fills a TEMPLATE cache with EEVEE's pipeline shaders (~12 s cold, the
+    same for every tree, and not what is compared). Each measurement is then a fresh process
+    whose XDG_CACHE_HOME is a fresh copy of that template: it renders the plain material (warm
+    pipeline) 4 times, then, for each build in turn (order alternated between runs), compiles
+    the GL material and renders it 4 times: compile time = first render - median of the 3 warm
+    renders of the same shaders (which give the same image as the first: no placeholder was
+    used). The GL shaders are in no cache. Wall and CPU (all threads) time are both printed;
+    the warm renders' jitter (+-0.2 s) is why several runs are taken.
+(b) Cycles render time at 1920x1080 with 8 lights: the GL material / a plain Emission material
+    (constant colour, strength 1), the same scene and settings (render_exact.configure: 1
+    sample, no bounces, emission sampling off on both), median of several renders, alternated,
+    after a warm-up each; bpy.ops.render.render without writing a file (aim <= 1.3). The same
+    for 1 directional light, and the uber group's time, for comparison.
+(c) The checker on the default scene as a whole process:
+    `python -m gl_lighting check presets/scenes/redbook-5-2-sphere.json --method pixel --out DIR`,
+    wall time (median of 3) and its stages from DIR/report.json (aim <= 5 s).
+(d) EEVEE parity on every preset at 96 px wide (max error in 1/255, tolerance 1) and the EEVEE
+    check of the default scene as a process, cold (fresh XDG_CACHE_HOME) and warm.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+BUILDS = ("specialised", "uber")
+PRESETS = ROOT / "presets" / "scenes"
+SPHERE = PRESETS / "redbook-5-2-sphere.json"
+
+# 8 lights of every kind the key distinguishes: d, p, psa, ds, pa, d, ps a(linear), d
+MIXED_LIGHTS = [
+    {"index": 0, "position": [1.0, 1.0, 1.0, 0.0], "diffuse": [0.15, 0.12, 0.1, 1.0],
+     "specular": [0.1, 0.1, 0.1, 1.0]},
+    {"index": 1, "position": [2.0, 1.0, 3.0, 1.0], "diffuse": [0.12, 0.1, 0.1, 1.0],
+     "specular": [0.1, 0.1, 0.1, 1.0]},
+    {"index": 2, "position": [-2.0, 2.0, 1.0, 1.0], "spot_direction": [2.0, -2.0, -1.0], "spot_cutoff": 45.0,
+     "spot_exponent": 2.0, "constant_attenuation": 1.5, "linear_attenuation": 0.5, "quadratic_attenuation": 0.2,
+     "diffuse": [0.3, 0.2, 0.1, 1.0], "specular": [0.2, 0.2, 0.2, 1.0]},
+    {"index": 3, "position": [0.0, 0.0, 1.0, 0.0], "spot_direction": [0.0, 0.0, -1.0], "spot_cutoff": 60.0,
+     "spot_exponent": 10.0, "diffuse": [0.1, 0.1, 0.15, 1.0], "specular": [0.1, 0.1, 0.1, 1.0]},
+    {"index": 4, "position": [0.0, 3.0, 0.0, 1.0], "quadratic_attenuation": 0.1, "diffuse": [0.1, 0.15, 0.1, 1.0],
+     "specular": [0.1, 0.1, 0.1, 1.0]},
+    {"index": 5, "position": [-1.0, 0.0, 1.0, 0.0], "diffuse": [0.1, 0.1, 0.1, 1.0],
+     "specular": [0.05, 0.05, 0.05, 1.0]},
+    {"index": 6, "position": [1.0, -2.0, 2.0, 1.0], "spot_direction": [-1.0, 2.0, -2.0], "spot_cutoff": 30.0,
+     "linear_attenuation": 0.3, "diffuse": [0.2, 0.1, 0.2, 1.0], "specular": [0.1, 0.1, 0.1, 1.0]},
+    {"index": 7, "position": [0.0, -1.0, 1.0, 0.0], "diffuse": [0.08, 0.08, 0.08, 1.0],
+     "specular": [0.05, 0.05, 0.05, 1.0]},
+]
+
+
+def scene_dict(lights: str, size=(96, 96)) -> dict:
+    """A sphere in front of a backdrop plane that fills the frame (every pixel runs the material)."""
+    sphere = json.loads(SPHERE.read_text())
+    w, h = size
+    return {
+        "format": "gl-lighting-scene", "version": 1, "viewport": [w, h],
+        "projection": {"perspective": [40.0, None, 1.0, 30.0]},
+        "view": [{"look_at": {"eye": [0.0, 0.0, 6.0], "center": [0.0, 0.0, 0.0], "up": [0.0, 1.0, 0.0]}}],
+        "light_model": {"ambient": [0.2, 0.2, 0.2, 1.0]},
+        "lights": sphere["lights"] if lights == "1d" else MIXED_LIGHTS,
+        "materials": {"m": {"front": {"diffuse": [0.7, 0.6, 0.5, 1.0], "specular": [0.6, 0.6, 0.6, 1.0],
+                                      "shininess": 30.0}}},
+        "objects": [
+            {"name": "ball", "mesh": {"sphere": {"radius": 1.5, "slices": 32, "stacks": 24}}, "material": "m"},
+            {"name": "backdrop", "mesh": {"plane": {"size": [30.0, 20.0], "divisions": [4, 4]}}, "material": "m",
+             "transform": [{"translate": [0.0, 0.0, -4.0]}]},
+        ],
+    }
+
+
+# --- (a) worker: one cold EEVEE compile in a fresh process -------------------------------------
+
+WARM_RENDERS = 3
+
+
+def worker_compile(lights: str, order: list[str]) -> dict:
+    """In a fresh process with an empty cache: EEVEE's start and pipeline on a plain Emission
+    material, then each build in `order` compiled and rendered cold, then warm."""
+    import resource
+
+    import bpy
+    import numpy as np
+
+    from gl_lighting.blender import compiler, render_exact, scene_import
+    from gl_lighting.core import scene as sc
+
+    t_start = time.perf_counter()
+    bpy.ops.wm.read_homefile(use_empty=True)
+    s = sc.scene_from_dict(scene_dict(lights))
+    built = scene_import.build_scene(s, compile=False)
+    scene = built.scene
+    plain = bpy.data.materials.new("plain emission")
+    nt = plain.node_tree
+    nt.nodes.clear()
+    em, out = nt.nodes.new("ShaderNodeEmission"), nt.nodes.new("ShaderNodeOutputMaterial")
+    em.inputs["Color"].default_value = (0.5, 0.4, 0.3, 1.0)
+    nt.links.new(em.outputs[0], out.inputs["Surface"])
+    gl_mats = [o.material_slots[0].material for o in built.objects]
+
+    def use(mats):
+        for o, m in zip(built.objects, mats):
+            o.material_slots[0].material = m
+
+    def cpu():
+        r = resource.getrusage(resource.RUSAGE_SELF)
+        return r.ru_utime + r.ru_stime
+
+    def rnd():
+        c = cpu()
+        r = render_exact.render(scene, engine="eevee")
+        return r.seconds, cpu() - c, r.rgba
+
+    use([plain] * len(built.objects))
+    pipeline_first = rnd()[0]  # EEVEE's start, its pipeline shaders, the world, the Emission surface
+    plain_warm = statistics.median(rnd()[0] for _ in range(WARM_RENDERS))
+    res = {"lights": lights, "order": order, "pipeline_first_render": pipeline_first, "plain_warm_render": plain_warm}
+    for build in order:
+        use(gl_mats)
+        comp = compiler.compile_scene(scene, build=build)
+        first, first_cpu, first_img = rnd()
+        warm = [rnd() for _ in range(WARM_RENDERS)]
+        second, second_cpu = statistics.median(w[0] for w in warm), statistics.median(w[1] for w in warm)
+        name, group = next(iter(comp.groups.items()))
+        res[build] = {"group": name, "nodes": group["nodes"], "gl_first_render": first, "gl_warm_render": second,
+                      "compile": first - second, "compile_cpu": first_cpu - second_cpu,
+                      # the first render used the real shader, not a placeholder
+                      "first_render_identical": all(np.array_equal(first_img, w[2]) for w in warm)}
+        use([plain] * len(built.objects))
+        rnd()  # back to the plain material, so the next build starts from the same state
+    res["process_seconds"] = time.perf_counter() - t_start
+    return res
+
+
+def worker_pipeline() -> dict:
+    """Fill the (fresh) cache with EEVEE's pipeline shaders: the plain Emission scene only."""
+    import bpy
+
+    from gl_lighting.blender import render_exact, scene_import
+    from gl_lighting.core import scene as sc
+
+    bpy.ops.wm.read_homefile(use_empty=True)
+    built = scene_import.build_scene(sc.scene_from_dict(scene_dict("1d")), compile=False)
+    plain = bpy.data.materials.new("plain emission")
+    nt = plain.node_tree
+    nt.nodes.clear()
+    em, out = nt.nodes.new("ShaderNodeEmission"), nt.nodes.new("ShaderNodeOutputMaterial")
+    em.inputs["Color"].default_value = (0.5, 0.4, 0.3, 1.0)
+    nt.links.new(em.outputs[0], out.inputs["Surface"])
+    for o in built.objects:
+        o.material_slots[0].material = plain
+    return {"pipeline_cold_render": render_exact.render(built.scene, engine="eevee").seconds}
+
+
+def _worker(args: list[str], cache: str) -> dict:
+    env = dict(os.environ, XDG_CACHE_HOME=cache)
+    p = subprocess.run([sys.executable, __file__, "--worker", *args], capture_output=True, text=True, env=env, cwd=ROOT)
+    if p.returncode != 0:
+        raise RuntimeError(f"worker {args} failed ({p.returncode}): {p.stderr[-2000:]}")
+    return json.loads(p.stdout.strip().splitlines()[-1])
+
+
+def cold_compile(lights: str, order: list[str], template: str) -> dict:
+    """One measurement in a fresh process whose cache is a fresh copy of `template` (EEVEE's
+    pipeline shaders only): the GL materials' shaders are in no cache."""
+    with tempfile.TemporaryDirectory(prefix="gl_bench_cache_") as cache:
+        shutil.copytree(template, cache, dirs_exist_ok=True)
+        return _worker([lights, ",".join(order)], cache)
+
+
+def bench_nodes_and_compile(repeats: int, eevee: bool) -> dict:
+    import bpy
+
+    from gl_lighting.blender import compiler, nodes
+    from gl_lighting.blender.key import LightKey, StateKey
+
+    bpy.ops.wm.read_homefile(use_empty=True)
+    keys = {"1d": StateKey(lights=(LightKey(0, directional=True),)),
+            "8 mixed": StateKey(lights=(LightKey(0, True), LightKey(1), LightKey(2, False, True, True),
+                                        LightKey(3, True, True), LightKey(4, False, False, True), LightKey(5, True),
+                                        LightKey(6, False, True, True), LightKey(7, True)))}
+    uber = sum(nodes.count_nodes(compiler.build_uber_group()).values())
+    res = {"nodes": {}, "compile": {}}
+    print("(a) specialised vs uber lighting group")
+    for name, key in keys.items():
+        n = sum(nodes.count_nodes(compiler.build_lighting_group(key)).values())
+        res["nodes"][name] = {"key": key.name(), "specialised": n, "uber": uber}
+        print(f"    nodes, {name:8s} ({key.name()}): specialised {n}, uber {uber}: ratio {n / uber:.3f}"
+              + ("  (aim <= 1/3)" if name == "1d" else ""))
+    if not eevee:
+        return res
+    with tempfile.TemporaryDirectory(prefix="gl_bench_template_") as template:
+        pipeline_cold = _worker(["pipeline", "-"], template)["pipeline_cold_render"]
+        res["pipeline_cold_render"] = pipeline_cold
+        print(f"    EEVEE's own pipeline shaders, cold: first render {pipeline_cold:.2f} s (the same for both builds; "
+              "kept in a template cache)")
+        print(f"    EEVEE cold material compile: {repeats} run(s) per light set, each a fresh process with a fresh "
+              "copy of the template cache, both builds per run (order alternated):")
+        for lights in ("1d", "8"):
+            runs = [cold_compile(lights, ["specialised", "uber"] if r % 2 == 0 else ["uber", "specialised"], template)
+                    for r in range(repeats)]
+            res["compile"][lights] = _report_compile(lights, runs)
+    return res
+
+
+def _report_compile(lights: str, runs: list[dict]) -> dict:
+    med = {b: {k: statistics.median(run[b][k] for run in runs)
+               for k in ("compile", "compile_cpu", "gl_first_render", "gl_warm_render")} for b in BUILDS}
+    identical = all(run[b]["first_render_identical"] for run in runs for b in BUILDS)
+    sp, ub = med["specialised"], med["uber"]
+    label = "1 directional" if lights == "1d" else "8 mixed"
+    print(f"    {label:13s}: compile specialised {sp['compile']:.2f} s, uber {ub['compile']:.2f} s: "
+          f"ratio {sp['compile'] / ub['compile']:.3f}" + ("  (aim <= 1/2)" if lights == "1d" else ""))
+    print("                   per run: specialised " + ", ".join(f"{run['specialised']['compile']:.2f}" for run in runs)
+          + "; uber " + ", ".join(f"{run['uber']['compile']:.2f}" for run in runs) + " s")
+    print(f"                   CPU time: specialised {sp['compile_cpu']:.2f} s, uber {ub['compile_cpu']:.2f} s: "
+          f"ratio {sp['compile_cpu'] / ub['compile_cpu']:.3f}")
+    print(f"                   first GL render {sp['gl_first_render']:.2f} / {ub['gl_first_render']:.2f} s, "
+          f"warm {sp['gl_warm_render']:.2f} / {ub['gl_warm_render']:.2f} s; "
+          f"first renders identical to the warm ones: {identical}")
+    return {"median": med, "runs": runs, "first_render_identical": identical}
+
+
+# --- (b) Cycles 1080p: GL material vs plain Emission ------------------------------------------
+
+def bench_cycles_1080p(runs: int) -> dict:
+    import bpy
+
+    from gl_lighting.blender import compiler, render_exact, scene_import
+    from gl_lighting.core import scene as sc
+
+    print(f"(b) Cycles 1920x1080 (sphere + backdrop: every pixel shaded), median of {runs} renders, alternated:")
+    out = {}
+    for lights in ("8", "1d"):
+        bpy.ops.wm.read_homefile(use_empty=True)
+        s = sc.scene_from_dict(scene_dict(lights, size=(1920, 1080)))
+        built = scene_import.build_scene(s)
+        scene = built.scene
+        render_exact.configure(scene, "cycles")
+        plain = bpy.data.materials.new("plain emission")
+        nt = plain.node_tree
+        nt.nodes.clear()
+        em, out_node = nt.nodes.new("ShaderNodeEmission"), nt.nodes.new("ShaderNodeOutputMaterial")
+        em.inputs["Color"].default_value = (0.5, 0.4, 0.3, 1.0)
+        em.inputs["Strength"].default_value = 1.0
+        nt.links.new(em.outputs[0], out_node.inputs["Surface"])
+        plain.cycles.emission_sampling = "NONE"  # as on the GL materials
+        gl = built.objects[0].material_slots[0].material
+
+        def use(mode):
+            for o in built.objects:
+                o.material_slots[0].material = plain if mode == "plain" else gl
+            if mode != "plain":
+                compiler.compile_scene(scene, build=mode)  # rewires only when the build changes
+
+        def rnd():
+            with render_exact._quiet():
+                bpy.ops.render.render(write_still=False, scene=scene.name)
+
+        modes = ("specialised", "plain", "uber")
+        nodes_of = {}
+        for mode in modes:  # warm-up: shader compile, kernels, attributes
+            use(mode)
+            if mode != "plain":
+                g = gl.node_tree.nodes["GL lighting"].node_tree
+                nodes_of[mode] = (g.name, len([n for n in g.nodes if n.bl_idname != "NodeFrame"]))
+            rnd()
+        times = {m: [] for m in modes}
+        for _ in range(runs):
+            for mode in modes:
+                use(mode)
+                t = time.perf_counter()
+                rnd()
+                times[mode].append(time.perf_counter() - t)
+        med = {k: statistics.median(v) for k, v in times.items()}
+        ratio = med["specialised"] / med["plain"]
+        label = "8 lights" if lights == "8" else "1 directional light"
+        print(f"    {label}: GL material ({nodes_of['specialised'][0]}, {nodes_of['specialised'][1]} nodes) "
+              f"{med['specialised']:.3f} s, plain Emission {med['plain']:.3f} s: ratio {ratio:.2f}"
+              + ("  (aim <= 1.3)" if lights == "8" else ""))
+        print(f"        uber group ({nodes_of['uber'][1]} nodes) {med['uber']:.3f} s: ratio to plain "
+              f"{med['uber'] / med['plain']:.2f}; per run: GL " + ", ".join(f"{t:.2f}" for t in times["specialised"])
+              + "; plain " + ", ".join(f"{t:.2f}" for t in times["plain"]))
+        out[lights] = {"median": med, "runs": times, "ratio": ratio, "groups": nodes_of}
+    return out
+
+
+# --- (c) the checker as a process ------------------------------------------------------------
+
+def check_process(args: list[str], env=None) -> tuple[float, dict, str]:
+    with tempfile.TemporaryDirectory(prefix="gl_bench_check_") as out:
+        t = time.perf_counter()
+        p = subprocess.run([sys.executable, "-m", "gl_lighting", "check", *args, "--out", out], capture_output=True,
+                           text=True, cwd=ROOT, env=env)
+        wall = time.perf_counter() - t
+        if p.returncode != 0:
+            raise RuntimeError(f"check {' '.join(args)} exited {p.returncode}: {p.stderr[-2000:]}")
+        report = json.loads((Path(out) / "report.json").read_text())
+    return wall, report, p.stdout.strip()
+
+
+def bench_checker(runs: int = 3) -> dict:
+    args = [str(SPHERE.relative_to(ROOT)), "--method", "pixel"]
+    results = [check_process(args) for _ in range(runs)]
+    walls = [w for w, _, _ in results]
+    i = walls.index(statistics.median(walls))
+    wall, report, line = results[i]
+    stages = report["seconds"]
+    other = wall - sum(stages.values())
+    print(f"(c) python -m gl_lighting check {' '.join(args)} --out DIR  ({report['size'][0]}x{report['size'][1]}, "
+          f"median of {runs}): {wall:.2f} s  (aim <= 5 s)")
+    print("    " + ", ".join(f"{k} {v:.3f}" for k, v in stages.items())
+          + f", python start + imports + exit {other:.3f} s")
+    print(f"    {line}")
+    return {"wall": wall, "walls": walls, "stages": stages, "other": other, "summary": line}
+
+
+# --- (d) EEVEE parity on the presets, and the EEVEE check cold and warm ------------------------
+
+def bench_eevee_presets() -> dict:
+    import bpy  # noqa: F401
+
+    from gl_lighting import checker
+
+    print("(d) EEVEE per pixel on the presets, 96 px wide (tolerance 1/255)")
+    rows = {}
+    with tempfile.TemporaryDirectory(prefix="gl_bench_eevee_") as out:
+        for p in sorted(PRESETS.glob("*.json")):
+            w, h = json.loads(p.read_text()).get("viewport", [256, 256])
+            size = (96, round(96 * h / w))
+            r = checker.check(p, Path(out) / p.stem, engine="eevee", method="pixel", size=size)
+            o = r.report["overall"]
+            rows[p.stem] = {"max": o["max_error_255"], "mean": o["mean_error_255"], "ok": r.ok,
+                            "render": r.report["seconds"]["render"], "size": list(size)}
+            print(f"    {p.stem:34s} max {o['max_error_255']:.4f}  mean {o['mean_error_255']:.4f}  "
+                  f"render {r.report['seconds']['render']:.2f} s  {'ok' if r.ok else 'FAIL'}")
+    args = [str(SPHERE.relative_to(ROOT)), "--engine", "eevee", "--method", "pixel", "--size", "96x96"]
+    with tempfile.TemporaryDirectory(prefix="gl_bench_cache_") as cache:
+        env = dict(os.environ, XDG_CACHE_HOME=cache)
+        cold, cold_report, _ = check_process(args, env)
+        warm, warm_report, _ = check_process(args, env)
+    print(f"    python -m gl_lighting check {' '.join(args)} --out DIR: cold cache {cold:.2f} s "
+          f"(render {cold_report['seconds']['render']:.2f} s), warm {warm:.2f} s "
+          f"(render {warm_report['seconds']['render']:.2f} s)")
+    return {"presets": rows, "process_cold": cold, "process_warm": warm,
+            "render_cold": cold_report["seconds"]["render"], "render_warm": warm_report["seconds"]["render"]}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--repeats", type=int, default=6, help="cold EEVEE processes per light set (a)")
+    ap.add_argument("--runs", type=int, default=5, help="Cycles renders per material (b)")
+    ap.add_argument("--skip-eevee", action="store_true", help="leave out the EEVEE parts of (a) and (d)")
+    ap.add_argument("--json", type=Path, default=None, help="also write every number to this file")
+    ap.add_argument("--worker", nargs=2, metavar=("LIGHTS", "ORDER"), help=argparse.SUPPRESS)
+    args = ap.parse_args(argv)
+    if args.worker:
+        lights, order = args.worker
+        print(json.dumps(worker_pipeline() if lights == "pipeline" else worker_compile(lights, order.split(","))))
+        return 0
+    import bpy
+
+    from gl_lighting.blender import render_exact
+
+    eevee = not args.skip_eevee
+    if eevee:
+        ok, detail = render_exact.egl_status()
+        if not ok:
+            print(f"EEVEE cannot start here ({detail}): its parts are left out")
+            eevee = False
+    print(f"Blender {bpy.app.version_string}, {os.cpu_count()} CPU(s)")
+    results = {"blender": bpy.app.version_string, "cpus": os.cpu_count()}
+    results["a"] = bench_nodes_and_compile(args.repeats, eevee)
+    results["b"] = bench_cycles_1080p(args.runs)
+    results["c"] = bench_checker()
+    if eevee:
+        results["d"] = bench_eevee_presets()
+    if args.json:
+        args.json.write_text(json.dumps(results, indent=2) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
