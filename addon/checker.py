@@ -241,28 +241,44 @@ def check_blend(blend_path, out_dir, engine: str = "cycles", method: str | None 
 
 
 def main(args) -> int:
-    """The `check` command (args from cli.py)."""
+    """The `check` command (args from cli.py): one scene into --out, or several, each into
+    --out/<scene name>/ with a progress line per scene and a closing count."""
     import sys
 
+    scenes = list(args.scene)
+    several = len(scenes) > 1
+    if several and len({Path(p).stem for p in scenes}) < len(scenes):
+        print("error: check: two scenes share a file name, so their reports would overwrite each other",
+              file=sys.stderr)
+        return 2
+    codes = []
+    for i, path in enumerate(scenes, 1):
+        out = Path(args.out) / Path(path).stem if several else Path(args.out)
+        code, line = _check_one(args, path, out)
+        prefix = f"[{i}/{len(scenes)}] " if several else ""
+        print(prefix + line, file=sys.stderr if code == 2 else sys.stdout, flush=True)
+        codes.append(code)
+    if several:
+        print(f"{codes.count(0)} within tolerance, {codes.count(1)} beyond, {codes.count(2)} could not run")
+    return max(codes)
+
+
+def _check_one(args, path, out) -> tuple[int, str]:
     try:
         size = parse_size(args.size) if args.size else None
-        if Path(args.scene).suffix.lower() == ".blend":
+        if Path(path).suffix.lower() == ".blend":
             if args.normal_source != "gl":
                 raise CheckError("--normal-source: a .blend is checked with the normals its trees use (gl)")
-            result = check_blend(args.scene, args.out, engine=args.engine, method=args.method, size=size,
+            result = check_blend(path, out, engine=args.engine, method=args.method, size=size,
                                  tolerance=args.tolerance, allow_no_lights=args.allow_no_lights)
         else:
-            result = check(args.scene, args.out, engine=args.engine, method=args.method, size=size,
+            result = check(path, out, engine=args.engine, method=args.method, size=size,
                            tolerance=args.tolerance, normal_source=args.normal_source,
                            allow_no_lights=args.allow_no_lights)
     except (CheckError, GLStateError) as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
+        return 2, f"error: {e}"
     except FileNotFoundError as e:
-        print(f"error: {e.filename}: no such file", file=sys.stderr)
-        return 2
+        return 2, f"error: {e.filename}: no such file"
     except RuntimeError as e:  # render_exact.RenderError and Blender's own failures
-        print(f"error: {e}", file=sys.stderr)
-        return 2
-    print(result.summary())
-    return 0 if result.ok else 1
+        return 2, f"error: {e}"
+    return (0 if result.ok else 1), result.summary()

@@ -23,7 +23,7 @@ def _parser() -> argparse.ArgumentParser:
     v = sub.add_parser("validate", help="check scene files against GL's rules")
     v.add_argument("scenes", type=Path, nargs="+")
     c = sub.add_parser("check", help="render a scene in Blender (bpy) and compare it with the reference")
-    c.add_argument("scene", type=Path, help="a scene file (.json), or a .blend authored with the add-on's panels "
+    c.add_argument("scene", type=Path, nargs="+", help="scene files (.json), or .blend files authored with the add-on's panels "
                                             "(its GL state is read back into OUT/scene.json and checked)")
     c.add_argument("--engine", choices=["cycles", "eevee"], default="cycles",
                    help="Blender's render engine: cycles = the exact oracle (CPU); eevee = visual parity "

@@ -87,3 +87,23 @@ def test_frustum_recovered_from_a_matrix():
     cam = built.camera.data
     assert cam.type == "PERSP" and cam.sensor_fit == "HORIZONTAL"
     assert cam.shift_x == pytest.approx(0.1 / 0.8) and cam.clip_start == pytest.approx(1.0)
+
+
+def test_several_scenes_show_progress_and_a_count(tmp_path, capsys):
+    presets = sorted(SPHERE.parent.glob("redbook-5-6-movelight-spin0*.json"))[:2]
+    rc = cli.main(["check", *map(str, presets), "--method", "pixel", "--size", "32x32", "--out", str(tmp_path)])
+    out = capsys.readouterr().out.strip().splitlines()
+    out = [line for line in out if "color_management" not in line]
+    assert rc == 0
+    assert out[0].startswith(f"[1/2] ok   {presets[0].name}") and out[1].startswith(f"[2/2] ok   {presets[1].name}")
+    assert out[-1] == "2 within tolerance, 0 beyond, 0 could not run"
+    for p in presets:
+        assert (tmp_path / p.stem / "report.json").exists()
+
+
+def test_one_bad_scene_among_several_is_reported_and_the_rest_run(tmp_path, capsys):
+    bad = write(tmp_path, scene_dict(objects=[]), "empty.json")
+    rc = cli.main(["check", str(bad), str(SPHERE), "--method", "pixel", "--size", "32x32", "--out", str(tmp_path / "o")])
+    captured = capsys.readouterr()
+    assert rc == 2 and "[1/2] error:" in captured.err and "draws nothing" in captured.err
+    assert "1 within tolerance, 0 beyond, 1 could not run" in captured.out
