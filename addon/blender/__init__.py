@@ -15,17 +15,12 @@ def _modules():
 
 
 def register():
-    done = []
-    try:
-        for module in _modules():
-            module.register()
-            done.append(module)
-    except Exception:
-        for module in reversed(done):
-            module.unregister()
-        raise
+    from .registration import register_modules
+
+    register_modules(_modules())
 
 
 def unregister():
-    for module in reversed(_modules()):
-        module.unregister()
+    from .registration import unregister_modules
+
+    unregister_modules(_modules())

@@ -375,6 +375,33 @@ def _light_key(l: props.LightData) -> LightKey:
     return LightKey(l.index, l.directional, l.spot, l.attenuated and not l.directional)
 
 
+def _driven_nodes(b: Builder):
+    """A rig's three kinds of driven node: an RGB from a colour property, a value and an XYZ from
+    simple-expression drivers (a value without an expression holds a constant)."""
+
+    def rgb(name, idblock, prop):
+        node = b.node("ShaderNodeRGB", name, name)
+        for k in range(3):
+            drive(node.outputs[0], "default_value", k, "v", {"v": _prop_var(idblock, f'["{prop}"][{k}]')})
+        return node
+
+    def value(name, expression=None, variables=None, constant=0.0):
+        node = b.node("ShaderNodeValue", name, name)
+        if expression is None:
+            node.outputs[0].default_value = constant
+        else:
+            drive(node.outputs[0], "default_value", None, expression, variables)
+        return node
+
+    def vector(name, expressions, variables):
+        node = b.combine(name=name, label=name)
+        for k, expr in enumerate(expressions):
+            drive(node.inputs[k], "default_value", None, expr, variables)
+        return node
+
+    return rgb, value, vector
+
+
 def build_rig(tree, scene, lights: list[props.LightData], local_viewer: bool) -> None:
     """(Re)fill `tree` with the scene's rig. Drivers read world transforms (TRANSFORMS variables,
     so they follow parents and constraints) and custom properties."""
@@ -386,22 +413,7 @@ def build_rig(tree, scene, lights: list[props.LightData], local_viewer: bool) ->
     for name, kind in rig_sockets(keys, local_viewer):
         b.add_output(name, kind)
 
-    def rgb(name, idblock, prop):
-        node = b.node("ShaderNodeRGB", name, name)
-        for k in range(3):
-            drive(node.outputs[0], "default_value", k, "v", {"v": _prop_var(idblock, f'["{prop}"][{k}]')})
-        return node
-
-    def value(name, expression, variables):
-        node = b.node("ShaderNodeValue", name, name)
-        drive(node.outputs[0], "default_value", None, expression, variables)
-        return node
-
-    def vector(name, expressions, variables):
-        node = b.combine(name=name, label=name)
-        for k, expr in enumerate(expressions):
-            drive(node.inputs[k], "default_value", None, expr, variables)
-        return node
+    rgb, value, vector = _driven_nodes(b)
 
     with b.frame("GL_LIGHT_MODEL", "model "):
         b.group_output("Scene ambient", rgb("ambient", scene, "gl_ambient"))
@@ -645,25 +657,7 @@ def build_uber_rig(tree, scene, lights: list[props.LightData], settings: props.S
     for name in names:
         b.add_output(name, kinds[name])
 
-    def rgb(name, idblock, prop):
-        node = b.node("ShaderNodeRGB", name, name)
-        for k in range(3):
-            drive(node.outputs[0], "default_value", k, "v", {"v": _prop_var(idblock, f'["{prop}"][{k}]')})
-        return node
-
-    def value(name, expression=None, variables=None, constant=0.0):
-        node = b.node("ShaderNodeValue", name, name)
-        if expression is None:
-            node.outputs[0].default_value = constant
-        else:
-            drive(node.outputs[0], "default_value", None, expression, variables)
-        return node
-
-    def vector(name, expressions, variables):
-        node = b.combine(name=name, label=name)
-        for k, expr in enumerate(expressions):
-            drive(node.inputs[k], "default_value", None, expr, variables)
-        return node
+    rgb, value, vector = _driven_nodes(b)
 
     with b.frame("GL_LIGHT_MODEL", "model "):
         b.group_output("Scene ambient", rgb("ambient", scene, "gl_ambient"))

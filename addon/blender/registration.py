@@ -1,4 +1,5 @@
-"""Registering a module's `classes`: all or nothing, errors never swallowed."""
+"""Registering classes and modules: all or nothing, in order, undone in reverse; errors are never
+swallowed."""
 import bpy
 
 
@@ -18,3 +19,21 @@ def unregister_classes(classes) -> None:
     for cls in reversed(classes):
         if cls.is_registered:
             bpy.utils.unregister_class(cls)
+
+
+def register_modules(modules) -> None:
+    """Each module's register(); if one fails, the ones already registered are undone."""
+    done = []
+    try:
+        for module in modules:
+            module.register()
+            done.append(module)
+    except Exception:
+        for module in reversed(done):
+            module.unregister()
+        raise
+
+
+def unregister_modules(modules) -> None:
+    for module in reversed(modules):
+        module.unregister()
