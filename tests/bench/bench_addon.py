@@ -72,6 +72,19 @@ MIXED_LIGHTS = [
 ]
 
 
+
+def plain_emission_material():
+    """The baseline: one Emission node into the output, nothing else."""
+    import bpy
+
+    plain = bpy.data.materials.new("plain emission")
+    nt = plain.node_tree
+    nt.nodes.clear()
+    em, out = nt.nodes.new("ShaderNodeEmission"), nt.nodes.new("ShaderNodeOutputMaterial")
+    em.inputs["Color"].default_value = (0.5, 0.4, 0.3, 1.0)
+    nt.links.new(em.outputs[0], out.inputs["Surface"])
+    return plain
+
 def scene_dict(lights: str, size=(96, 96)) -> dict:
     """A sphere in front of a backdrop plane that fills the frame (every pixel runs the material)."""
     sphere = json.loads(SPHERE.read_text())
@@ -113,12 +126,7 @@ def worker_compile(lights: str, order: list[str]) -> dict:
     s = sc.scene_from_dict(scene_dict(lights))
     built = scene_import.build_scene(s, compile=False)
     scene = built.scene
-    plain = bpy.data.materials.new("plain emission")
-    nt = plain.node_tree
-    nt.nodes.clear()
-    em, out = nt.nodes.new("ShaderNodeEmission"), nt.nodes.new("ShaderNodeOutputMaterial")
-    em.inputs["Color"].default_value = (0.5, 0.4, 0.3, 1.0)
-    nt.links.new(em.outputs[0], out.inputs["Surface"])
+    plain = plain_emission_material()
     gl_mats = [o.material_slots[0].material for o in built.objects]
 
     def use(mats):
@@ -164,12 +172,7 @@ def worker_pipeline() -> dict:
 
     bpy.ops.wm.read_homefile(use_empty=True)
     built = scene_import.build_scene(sc.scene_from_dict(scene_dict("1d")), compile=False)
-    plain = bpy.data.materials.new("plain emission")
-    nt = plain.node_tree
-    nt.nodes.clear()
-    em, out = nt.nodes.new("ShaderNodeEmission"), nt.nodes.new("ShaderNodeOutputMaterial")
-    em.inputs["Color"].default_value = (0.5, 0.4, 0.3, 1.0)
-    nt.links.new(em.outputs[0], out.inputs["Surface"])
+    plain = plain_emission_material()
     for o in built.objects:
         o.material_slots[0].material = plain
     return {"pipeline_cold_render": render_exact.render(built.scene, engine="eevee").seconds}
