@@ -163,7 +163,7 @@ def light_vertices(pos: np.ndarray, normal: np.ndarray, lights: list[EyeLight], 
     n_vert = len(pos)
     separate = model.color_control == "separate_specular"
     out = np.zeros((2, 4, n_vert))  # channels first: every row the loop writes is contiguous
-    pos_t, normal_t = np.ascontiguousarray(np.asarray(pos, float).T), np.ascontiguousarray(np.asarray(normal, float).T)
+    pos, normal = np.asarray(pos, dtype=float), np.asarray(normal, dtype=float)
     batch = _LightBatch.of(lights) if lights else None
     scene_ambient = np.array(model.ambient[:3])
     for lo in range(0, n_vert, CHUNK):
@@ -171,7 +171,9 @@ def light_vertices(pos: np.ndarray, normal: np.ndarray, lights: list[EyeLight], 
         a, d, s, e = (_chunk_of(c, lo, hi) for c in (mat.ambient, mat.diffuse, mat.specular, mat.emission))
         prim = e + a * scene_ambient[:, None]
         if batch is not None:
-            amb, dif, spe = _light_sums(pos_t[:, lo:hi], normal_t[:, lo:hi], batch, model.local_viewer, mat.shininess)
+            # a chunk's transpose stays in cache; transposing whole arrays up front costs more
+            amb, dif, spe = _light_sums(np.ascontiguousarray(pos[lo:hi].T), np.ascontiguousarray(normal[lo:hi].T),
+                                        batch, model.local_viewer, mat.shininess)
             prim = prim + a * amb + d * dif
             if separate:
                 out[1, :3, lo:hi] = s * spe
