@@ -167,15 +167,10 @@ def group_inputs(key: StateKey) -> list[tuple[str, str]]:
 
 # --- the lighting group -----------------------------------------------------------------------
 
-def build_lighting_group(key: StateKey):
-    key = key.canonical()
-    tree = bpy.data.node_groups.new(key.name(), "ShaderNodeTree")
-    tree[KEY_PROP] = key.to_json()
-    tree[props.GL_TAG] = "lighting"
-    tree.description = f"GL 2.1 fixed-function lighting, per pixel, for the state key {key.to_json()}"
-    b = Builder(tree)
+def _add_group_sockets(b: Builder, inputs) -> None:
+    """The group's inputs, in panels per light and material face, and its one colour output."""
     panels = {}
-    for name, kind in group_inputs(key):
+    for name, kind in inputs:
         first = name.split(" ")[0]  # Front / Back / Scene / Eye / L<i>
         if first in ("Front", "Back"):
             section = f"{first} material"
@@ -188,6 +183,16 @@ def build_lighting_group(key: StateKey):
         default = (0.0, 0.0, 0.0, 1.0) if kind == "NodeSocketColor" else None
         b.add_input(name, kind, default=default, panel=panels[section])
     b.add_output("Color", "NodeSocketColor", "the clamped GL colour (primary + secondary)")
+
+
+def build_lighting_group(key: StateKey):
+    key = key.canonical()
+    tree = bpy.data.node_groups.new(key.name(), "ShaderNodeTree")
+    tree[KEY_PROP] = key.to_json()
+    tree[props.GL_TAG] = "lighting"
+    tree.description = f"GL 2.1 fixed-function lighting, per pixel, for the state key {key.to_json()}"
+    b = Builder(tree)
+    _add_group_sockets(b, group_inputs(key))
     inp = b.group_input
 
     if not key.lighting:  # GL_LIGHTING off: the current colour
@@ -526,16 +531,7 @@ def build_uber_group(method: str = "pixel"):
     tree[props.GL_TAG] = "lighting"
     tree.description = "GL 2.1 fixed-function lighting, per pixel, every feature on (the uber baseline)"
     b = Builder(tree)
-    panels = {}
-    for name, kind in uber_group_inputs():
-        first = name.split(" ")[0]
-        section = (f"{first} material" if first in ("Front", "Back") else
-                   f"GL_LIGHT{first[1:]}" if first[0] == "L" and first[1:].isdigit() else "Scene")
-        if section not in panels:
-            panels[section] = b.panel(section)
-        default = (0.0, 0.0, 0.0, 1.0) if kind == "NodeSocketColor" else None
-        b.add_input(name, kind, default=default, panel=panels[section])
-    b.add_output("Color", "NodeSocketColor", "the clamped GL colour (primary + secondary)")
+    _add_group_sockets(b, uber_group_inputs())
     inp = b.group_input
 
     with b.frame("GL_SURFACE", "surface "):
