@@ -148,6 +148,8 @@ def material_sockets(key: StateKey) -> list[tuple[str, str, str]]:
     channels = ["emission", "ambient"] + (["diffuse", "specular"] if key.lighting and key.lights else [])
     for face in _faces(key) if key.lighting else ():
         for ch in channels:
+            if key.tracks(face, ch):  # GL_COLOR_MATERIAL: the gl_color attribute, not the material
+                continue
             out.append((f"{face.capitalize()} {ch}", "NodeSocketColor", f"gl_{face}_{ch}"))
         if uses_pow(key):
             out.append((f"{face.capitalize()} shininess", "NodeSocketFloat", f"gl_{face}_shininess"))
@@ -252,13 +254,23 @@ def build_lighting_group(key: StateKey):
             sign = b.math("MULTIPLY_ADD", back, -2.0, 1.0, name="normal sign", label="1 − 2·back")
             n = b.scale(n, sign, name="face normal", label="±n")
         mat = {}
-        for name, kind, prop in material_sockets(key):
-            face, ch = prop.split("_")[1:]
-            if face == "back":
-                continue
-            front = inp(name)
+        colour_node = []
+
+        def current_colour():  # glColor, interpolated per pixel: the mesh's colour attribute
+            if not colour_node:
+                colour_node.append(b.node("ShaderNodeAttribute", "glColor", f"glColor ({props.ATTR_COLOR})",
+                                          attribute_type="GEOMETRY", attribute_name=props.ATTR_COLOR))
+            return colour_node[0].outputs["Color"]
+
+        def channel(face: str, ch: str):
+            return current_colour() if key.tracks(face, ch) else inp(f"{face.capitalize()} {ch}")
+
+        channels = ["emission", "ambient"] + (["diffuse", "specular"] if has_lights else [])
+        channels += ["shininess"] if uses_pow(key) else []
+        for ch in channels:
+            front = channel("front", ch)
             if key.two_side:
-                other = inp(name.replace("Front", "Back"))
+                other = channel("back", ch)
                 dt = "FLOAT" if ch == "shininess" else "RGBA"
                 mat[ch] = b.mix(dt, front, other, back, name=f"{ch} of face", label=f"{ch} (front/back)")
             else:
@@ -806,7 +818,10 @@ def material_key(mat, settings: props.SceneSettings, lights, method: str, normal
                     two_side=settings.two_side, separate_specular=settings.separate_specular,
                     front_shininess_zero=props.material_shininess(mat, "front") == 0.0,
                     back_shininess_zero=props.material_shininess(mat, "back") == 0.0,
-                    normal_mode=settings.normal_mode, normal_source=normal_source).canonical()
+                    normal_mode=settings.normal_mode, normal_source=normal_source,
+                    color_material_face=settings.color_material.face if settings.color_material.enabled else "",
+                    color_material_mode=settings.color_material.mode if settings.color_material.enabled else "",
+                    ).canonical()
 
 
 def scene_materials(scene) -> list:
@@ -845,6 +860,8 @@ def compile_scene(scene, method: str = "pixel", normal_source: str = "gl",
         raise ValueError("the uber build reads the scene's normals (normal_source 'gl') only")
     t0 = time.perf_counter()
     settings = props.read_scene(scene)
+    if build == "uber" and settings.lighting and settings.color_material.enabled:
+        raise ValueError("the uber build has no GL_COLOR_MATERIAL: compile with build='specialised'")
     lights = [l for l in props.scene_lights(scene) if l.enabled] if settings.lighting else []
     res = CompileResult()
     mats = scene_materials(scene)

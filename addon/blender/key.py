@@ -34,6 +34,10 @@ class LightKey:
             ("a" if self.attenuated else "")
 
 
+_CM_FACE = {"front": "f", "back": "b", "front_and_back": "fb"}
+_CM_MODE = {"emission": "e", "ambient": "a", "diffuse": "d", "specular": "s", "ambient_and_diffuse": "ad"}
+
+
 @dataclass(frozen=True)
 class StateKey:
     method: str = "pixel"
@@ -46,17 +50,53 @@ class StateKey:
     back_shininess_zero: bool = False
     normal_mode: str = "none"
     normal_source: str = "gl"  # gl = the scene's normals (mesh attribute); blender = Blender's Normal
+    # glColorMaterial(face, mode) while GL_COLOR_MATERIAL is enabled; "" = disabled
+    color_material_face: str = ""
+    color_material_mode: str = ""
 
     def __post_init__(self):
         st.check_choice("method", self.method, METHODS)
         st.check_choice("normal_mode", self.normal_mode, st.NORMAL_MODES)
         st.check_choice("normal_source", self.normal_source, NORMAL_SOURCES)
+        if self.color_material_face or self.color_material_mode:
+            st.check_choice("color_material_face", self.color_material_face, st.FACES)
+            st.check_choice("color_material_mode", self.color_material_mode, st.COLOR_MATERIAL_MODES)
+
+    @property
+    def color_material(self) -> st.ColorMaterial:
+        if not self.color_material_face:
+            return st.ColorMaterial()
+        return st.ColorMaterial(True, self.color_material_face, self.color_material_mode)
+
+    def tracks(self, face: str, channel: str) -> bool:
+        """Does the current colour (glColor) replace this face's material channel?"""
+        return self.lighting and self.color_material.tracks(face, channel)
+
+    def _canonical_color_material(self) -> tuple[str, str]:
+        """Only what can change the image: one-sided lighting shows the front material only
+        (so GL_BACK tracks nothing and GL_FRONT_AND_BACK is GL_FRONT); with no light only the
+        emission and ambient channels are used."""
+        face, mode = self.color_material_face, self.color_material_mode
+        if not face:
+            return "", ""
+        if not self.two_side:
+            if face == "back":
+                return "", ""
+            face = "front"
+        if not self.lights:
+            if mode in ("diffuse", "specular"):
+                return "", ""
+            if mode == "ambient_and_diffuse":
+                mode = "ambient"
+        return face, mode
 
     def canonical(self) -> "StateKey":
         if not self.lighting:
             return StateKey(method=self.method, lighting=False)
         lights = tuple(sorted(replace(l, attenuated=l.attenuated and not l.directional) for l in self.lights))
         k = replace(self, lights=lights, back_shininess_zero=self.back_shininess_zero and self.two_side)
+        face, mode = k._canonical_color_material()
+        k = replace(k, color_material_face=face, color_material_mode=mode)
         if not lights:  # e + a_cm·a_cs only: no normal, no viewer, no specular
             k = replace(k, local_viewer=False, separate_specular=False, front_shininess_zero=False,
                         back_shininess_zero=False, normal_mode="none", normal_source="gl")
@@ -66,6 +106,8 @@ class StateKey:
         """The canonical text stored on the node group (custom property gl_state_key)."""
         d = asdict(self.canonical())
         d["lights"] = [asdict(l) for l in self.canonical().lights]
+        if not d["color_material_face"]:  # disabled: the text of a key without colour material
+            del d["color_material_face"], d["color_material_mode"]
         return json.dumps(d, sort_keys=True, separators=(",", ":"))
 
     @classmethod
@@ -89,6 +131,8 @@ class StateKey:
         parts += [l.code() for l in k.lights] or ["nolight"]
         parts += [flag for flag, on in (("lv", k.local_viewer), ("2s", k.two_side), ("sep", k.separate_specular),
                                         ("s0f", k.front_shininess_zero), ("s0b", k.back_shininess_zero)) if on]
+        if k.color_material_face:
+            parts.append("cm:" + _CM_FACE[k.color_material_face] + ":" + _CM_MODE[k.color_material_mode])
         name = " ".join(parts)
         if len(name) > 60:  # Blender's ID names are short; the full key is on the group anyway
             name = name[:50].rstrip() + " #" + hashlib.sha1(self.to_json().encode()).hexdigest()[:8]
@@ -108,4 +152,7 @@ def from_gl(state: st.GLState, pair: st.MaterialPair, method: str = "pixel",
                     local_viewer=state.light_model.local_viewer, two_side=state.light_model.two_side,
                     separate_specular=state.light_model.color_control == "separate_specular",
                     front_shininess_zero=pair.front.shininess == 0.0, back_shininess_zero=pair.back.shininess == 0.0,
-                    normal_mode=state.normal_mode, normal_source=normal_source).canonical()
+                    normal_mode=state.normal_mode, normal_source=normal_source,
+                    color_material_face=state.color_material.face if state.color_material.enabled else "",
+                    color_material_mode=state.color_material.mode if state.color_material.enabled else "",
+                    ).canonical()

@@ -64,6 +64,12 @@ SCENE_PROPS = {
     "gl_color_control": ("single", "GL_LIGHT_MODEL_COLOR_CONTROL: 'single' or 'separate_specular'", None, None),
     "gl_normal_mode": ("none", "'none', 'rescale' (GL_RESCALE_NORMAL) or 'normalize' (GL_NORMALIZE)", None, None),
     "gl_shade_model": ("smooth", "glShadeModel: 'smooth' or 'flat' (the per-pixel method ignores it)", None, None),
+    "gl_color_material": (False, "glEnable(GL_COLOR_MATERIAL): the current colour (the mesh's gl_color attribute) "
+                          "replaces the tracked material colours", None, None),
+    "gl_color_material_face": ("front_and_back", "glColorMaterial face: 'front', 'back' or 'front_and_back'",
+                               None, None),
+    "gl_color_material_mode": ("ambient_and_diffuse", "glColorMaterial mode: 'emission', 'ambient', 'diffuse', "
+                               "'specular' or 'ambient_and_diffuse'", None, None),
     "gl_clear_color": ((0.0, 0.0, 0.0, 0.0), "glClearColor (the reference's background; renders are transparent)",
                        None, None),
 }
@@ -75,7 +81,8 @@ CAMERA_PROPS = {
 # mesh attributes written by the importer and read by the trees
 ATTR_NORMAL = "gl_normal"            # POINT FLOAT_VECTOR: the GL normals as given (object space)
 ATTR_NORMAL_UNIT = "gl_normal_unit"  # POINT FLOAT_VECTOR: n / |n M^-1| (GL_NORMALIZE's per-vertex step)
-ATTR_COLOR = "gl_color"              # POINT FLOAT_COLOR: the current colour (glColor) per vertex
+ATTR_COLOR = "gl_color"              # POINT (or CORNER) FLOAT_COLOR: the current colour (glColor) per vertex,
+#                                      read by unlit trees and by GL_COLOR_MATERIAL's tracked channels
 # on the mesh: where its GL normals came from. "scene" = a scene file's normals, one Blender
 # vertex per GL vertex (the importer); "blender" = Blender's own corner normals, written by
 # Apply (adopt.py) as CORNER attributes, refreshed by every Apply and removed by Remove
@@ -263,7 +270,9 @@ def write_scene(scene, gl_scene) -> None:
     values = {"gl_lighting": gl_scene.lighting, "gl_ambient": lm.ambient, "gl_local_viewer": lm.local_viewer,
               "gl_two_side": lm.two_side, "gl_color_control": lm.color_control,
               "gl_normal_mode": gl_scene.normal_mode, "gl_shade_model": gl_scene.shade_model,
-              "gl_clear_color": gl_scene.clear_color}
+              "gl_clear_color": gl_scene.clear_color, "gl_color_material": gl_scene.color_material.enabled,
+              "gl_color_material_face": gl_scene.color_material.face,
+              "gl_color_material_mode": gl_scene.color_material.mode}
     for name, value in values.items():
         _store(scene, SCENE_PROPS, name, value)
 
@@ -275,14 +284,18 @@ class SceneSettings:
     two_side: bool
     separate_specular: bool
     normal_mode: str
+    color_material: st.ColorMaterial = st.ColorMaterial()
 
 
 def read_scene(scene) -> SceneSettings:
     r = {name: _read(scene, SCENE_PROPS, name) for name in SCENE_PROPS}
     st.check_choice("scene.gl_color_control", r["gl_color_control"], st.COLOR_CONTROLS)
     st.check_choice("scene.gl_normal_mode", r["gl_normal_mode"], st.NORMAL_MODES)
+    st.check_choice("scene.gl_color_material_face", r["gl_color_material_face"], st.FACES)
+    st.check_choice("scene.gl_color_material_mode", r["gl_color_material_mode"], st.COLOR_MATERIAL_MODES)
+    cm = st.ColorMaterial(r["gl_color_material"], r["gl_color_material_face"], r["gl_color_material_mode"])
     return SceneSettings(r["gl_lighting"], r["gl_local_viewer"], r["gl_two_side"],
-                         r["gl_color_control"] == "separate_specular", r["gl_normal_mode"])
+                         r["gl_color_control"] == "separate_specular", r["gl_normal_mode"], cm)
 
 
 def read_scene_value(scene, name: str):

@@ -291,7 +291,9 @@ GLMaterialSettings = type("GLMaterialSettings", (bpy.types.PropertyGroup,), {
 
 def scene_structure(scene) -> tuple:
     return tuple(props.read_scene_value(scene, n) for n in ("gl_lighting", "gl_local_viewer", "gl_two_side",
-                                                            "gl_color_control", "gl_normal_mode")) + \
+                                                            "gl_color_control", "gl_normal_mode",
+                                                            "gl_color_material", "gl_color_material_face",
+                                                            "gl_color_material_mode")) + \
         (props.scene_method(scene),)
 
 

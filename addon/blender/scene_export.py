@@ -223,6 +223,7 @@ def export_scene(scene=None, depsgraph=None) -> ExportResult:
                                   local_viewer=settings.local_viewer, two_side=settings.two_side,
                                   color_control="separate_specular" if settings.separate_specular else "single")
     s.normal_mode = settings.normal_mode
+    s.color_material = settings.color_material
     s.shade_model = st.check_choice("scene.gl_shade_model", props.read_scene_value(scene, "gl_shade_model"),
                                     st.SHADE_MODELS)
     s.clear_color = props.read_scene_value(scene, "gl_clear_color")

@@ -43,9 +43,6 @@ class ImportResult:
 
 def check_supported(s: Scene) -> None:
     """Refuse what this slice cannot reproduce, with the field and the reason."""
-    if s.color_material.enabled:
-        raise UnsupportedError("color_material", {"face": s.color_material.face, "mode": s.color_material.mode},
-                               "GL_COLOR_MATERIAL is not supported by the Blender layer yet (unsupported)")
     for i, obj in enumerate(s.objects):
         mesh = obj.mesh()
         t = mesh.triangles

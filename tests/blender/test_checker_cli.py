@@ -46,7 +46,6 @@ def test_beyond_tolerance_exits_1(tmp_path, capsys):
 
 @pytest.mark.parametrize("change, message", [
     (dict(lights=[]), "no enabled GL light"),
-    (dict(color_material={"face": "front", "mode": "diffuse"}), "GL_COLOR_MATERIAL is not supported"),
     (dict(projection={"matrix": [[1, 0.5, 0, 0], [0, 1, 0, 0], [0, 0, -1, 0], [0, 0, 0, 1]]}),
      "neither a glFrustum nor a glOrtho matrix"),
     (dict(projection={"ortho": [1, -1, -1, 1, -1, 1]}), "mirrors the image"),
