@@ -53,8 +53,9 @@ def eye_light(light: Light, modelview: np.ndarray) -> EyeLight:
                     (light.constant_attenuation, light.linear_attenuation, light.quadratic_attenuation))
 
 
-def _normalise(v: np.ndarray) -> np.ndarray:
-    length = np.linalg.norm(v, axis=-1, keepdims=True)
+def _normalise(v: np.ndarray, axis: int = -1) -> np.ndarray:
+    """Unit vectors along `axis`; a zero vector stays zero (the reference's zero-length policy)."""
+    length = np.linalg.norm(v, axis=axis, keepdims=True)
     return np.divide(v, length, out=np.zeros_like(v), where=length > 0)
 
 
@@ -195,7 +196,7 @@ def _light_sums(pos: np.ndarray, normal: np.ndarray, b: _LightBatch, local_viewe
     """Σ over lights of att·spot·{a_l, (n⊙VP̂)·d_l, f·(n⊙ĥ)^s·s_l}, before the material
     multiplies them: (3 terms, 3 RGB, n). pos and normal are (3, n); per-light arrays (L, n)."""
     if local_viewer:
-        eye = _normalise_columns(-pos)
+        eye = _normalise(-pos, axis=0)
         n_e = eye[0] * normal[0] + eye[1] * normal[1] + eye[2] * normal[2]
         e_len2 = (eye[0] != 0) | (eye[1] != 0) | (eye[2] != 0)
     else:
@@ -250,11 +251,6 @@ def _power(base: np.ndarray, exponent: np.ndarray) -> np.ndarray:
     with np.errstate(divide="ignore"):
         floor = np.where(exponent > 0, 10.0 ** (-300.0 / np.maximum(exponent, 1e-300)), 0.0)
     return np.power(np.maximum(base, floor), exponent)
-
-
-def _normalise_columns(v: np.ndarray) -> np.ndarray:
-    length = np.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
-    return np.divide(v, length, out=np.zeros_like(v), where=length > 0)
 
 
 def clamp(colors: np.ndarray) -> np.ndarray:
