@@ -24,14 +24,8 @@ Editing a number (a colour, an exponent, moving a light or the camera) therefore
 nothing; changing structure (a light becomes directional, shininess becomes 0, ...) changes
 the key, and compile_scene() then builds (or finds) the right group.
 
-compile_scene(..., build="uber") is the baseline the specialisation is measured against
-(tests/bench/bench_addon.py): ONE group with every feature on, shared by every lit material:
-all 8 lights positional + spot + attenuated, local viewer, two-sided, separate specular,
-GL_RESCALE_NORMAL and GL_NORMALIZE, as an "uber shader" does with uniforms. Its rig
-(`GL scene <scene> uber`) feeds it values for which it computes the same image: a directional
-light is w = 0 (VP = L − w·P) with attenuation (1, 0, 0); no cone is cutoff cos −1 with
-exponent 0 (pow(x, 0) = 1); an unused slot has black colours; the light-model and normal-mode
-flags are 0/1 factors of exact mixes (factor 0 or 1 selects one side exactly in Cycles).
+compile_scene(..., build="uber") compiles the all-features baseline instead (uber.py).
+The per-vertex and flat methods compute the same equation in geometry nodes (vertex.py).
 """
 from __future__ import annotations
 
@@ -41,8 +35,12 @@ from dataclasses import dataclass, field
 
 import bpy
 
-from . import props, stash
+from . import equation, props, stash
+from .drivers import COS_CUTOFF, LEN_D, ROT_ROWS, driven_nodes, drive, prop_var, quat_vars, transform_var
+from .equation import group_inputs, light_sockets, material_sockets, rig_sockets, uses_pow  # noqa: F401
 from .key import LightKey, StateKey
+from .uber import (BUILD_PROP, ensure_uber_group, ensure_uber_rig, uber_group_inputs,  # noqa: F401
+                   uber_material_sockets, build_uber_group)
 from .nodes import Builder, count_nodes
 
 MATERIAL_NODE = "GL lighting"
@@ -53,140 +51,6 @@ KEY_PROP = "gl_state_key"
 RIG_PROP = "gl_rig_key"
 MATERIAL_NODES = (MATERIAL_NODE, RIG_NODE, EMISSION_NODE, OUTPUT_NODE)  # the add-on's nodes in a material
 
-
-# --- drivers ------------------------------------------------------------------------------------
-
-def _prop_var(idblock, path: str):
-    return ("SINGLE_PROP", idblock, path)
-
-
-def _transform_var(obj, channel: str):
-    return ("TRANSFORMS", obj, channel)
-
-
-def drive(owner, prop: str, index, expression: str, variables: dict) -> None:
-    """A driver with a simple expression (evaluated without Python, so a saved file renders
-    identically without the add-on and with scripts disabled)."""
-    fcurve = owner.driver_add(prop) if index is None else owner.driver_add(prop, index)
-    d = fcurve.driver
-    d.type = "SCRIPTED"
-    for name, (kind, idblock, what) in variables.items():
-        v = d.variables.new()
-        v.name, v.type = name, kind
-        t = v.targets[0]
-        if kind == "SINGLE_PROP":
-            t.id_type = idblock.id_type
-            t.id = idblock
-            t.data_path = what
-        else:
-            t.id = idblock
-            t.transform_type = what
-            t.transform_space = "WORLD_SPACE"
-            t.rotation_mode = "QUATERNION"
-    d.expression = expression
-    if not d.is_simple_expression:
-        raise RuntimeError(f"driver {expression!r} is not a simple expression")
-
-
-def _quat_vars(obj) -> dict:
-    return {q: _transform_var(obj, f"ROT_{q.upper()}") for q in ("w", "x", "y", "z")}
-
-
-# R(q) · (dx, dy, dz), q = (w, x, y, z) unit: one row of the rotation matrix per component
-_ROT_ROWS = (
-    ("(1 - 2*(y*y + z*z))", "2*(x*y - w*z)", "2*(x*z + w*y)"),
-    ("2*(x*y + w*z)", "(1 - 2*(x*x + z*z))", "2*(y*z - w*x)"),
-    ("2*(x*z - w*y)", "2*(y*z + w*x)", "(1 - 2*(x*x + y*y))"),
-)
-_LEN_D = "max(sqrt(dx*dx + dy*dy + dz*dz), 1e-30)"
-_COS_CUTOFF = "(0 if c == 90 else cos(radians(c)))"  # cos 90° exactly 0, as the reference
-
-
-# --- socket names shared by the rig (outputs) and the lighting groups (inputs) -------------------
-
-def light_sockets(lk: LightKey) -> list[tuple[str, str]]:
-    p = f"L{lk.index} "
-    out = [(p + "ambient", "NodeSocketColor"), (p + "diffuse", "NodeSocketColor"),
-           (p + "specular", "NodeSocketColor")]
-    if lk.directional:
-        out.append((p + "direction", "NodeSocketVector"))  # VP̂, unit, towards the light
-        if lk.spot:
-            out.append((p + "spot factor", "NodeSocketFloat"))
-    else:
-        out.append((p + "position", "NodeSocketVector"))
-        if lk.spot:
-            out += [(p + "spot direction", "NodeSocketVector"), (p + "spot exponent", "NodeSocketFloat"),
-                    (p + "spot cos cutoff", "NodeSocketFloat")]
-        if lk.attenuated:
-            out += [(p + "k0", "NodeSocketFloat"), (p + "k1", "NodeSocketFloat"), (p + "k2", "NodeSocketFloat")]
-    return out
-
-
-def rig_sockets(lights: tuple[LightKey, ...], local_viewer: bool) -> list[tuple[str, str]]:
-    out = [("Scene ambient", "NodeSocketColor"),
-           ("Eye position" if local_viewer else "Eye axis", "NodeSocketVector")]
-    for lk in lights:
-        out += light_sockets(lk)
-    return out
-
-
-def _faces(key: StateKey) -> tuple[str, ...]:
-    return ("front", "back") if key.needs_back else ("front",)
-
-
-def uses_pow(key: StateKey) -> bool:
-    """A half vector and pow are needed unless every face in use has shininess 0."""
-    if not key.lighting or not key.lights:
-        return False
-    zero = {"front": key.front_shininess_zero, "back": key.back_shininess_zero}
-    return not all(zero[f] for f in _faces(key))
-
-
-def material_sockets(key: StateKey) -> list[tuple[str, str, str]]:
-    """(socket name, socket type, material property) for the material inputs the key uses."""
-    out = []
-    channels = ["emission", "ambient"] + (["diffuse", "specular"] if key.lighting and key.lights else [])
-    for face in _faces(key) if key.lighting else ():
-        for ch in channels:
-            if key.tracks(face, ch):  # GL_COLOR_MATERIAL: the gl_color attribute, not the material
-                continue
-            out.append((f"{face.capitalize()} {ch}", "NodeSocketColor", f"gl_{face}_{ch}"))
-        if uses_pow(key):
-            out.append((f"{face.capitalize()} shininess", "NodeSocketFloat", f"gl_{face}_shininess"))
-    return out
-
-
-def group_inputs(key: StateKey) -> list[tuple[str, str]]:
-    if not key.lighting:
-        return []
-    out = [(name, kind) for name, kind, _ in material_sockets(key)] + [("Scene ambient", "NodeSocketColor")]
-    if uses_pow(key):
-        out.append(("Eye position" if key.local_viewer else "Eye axis", "NodeSocketVector"))
-    for lk in key.lights:
-        out += light_sockets(lk)
-    return out
-
-
-# --- the lighting group -----------------------------------------------------------------------
-
-def _add_group_sockets(b: Builder, inputs) -> None:
-    """The group's inputs, in panels per light and material face, and its one colour output."""
-    panels = {}
-    for name, kind in inputs:
-        first = name.split(" ")[0]  # Front / Back / Scene / Eye / L<i>
-        if first in ("Front", "Back"):
-            section = f"{first} material"
-        elif first[0] == "L" and first[1:].isdigit():
-            section = f"GL_LIGHT{first[1:]}"
-        else:
-            section = "Scene"
-        if section not in panels:
-            panels[section] = b.panel(section)
-        default = (0.0, 0.0, 0.0, 1.0) if kind == "NodeSocketColor" else None
-        b.add_input(name, kind, default=default, panel=panels[section])
-    b.add_output("Color", "NodeSocketColor", "the clamped GL colour (primary + secondary)")
-
-
 def build_lighting_group(key: StateKey):
     key = key.canonical()
     tree = bpy.data.node_groups.new(key.name(), "ShaderNodeTree")
@@ -194,7 +58,7 @@ def build_lighting_group(key: StateKey):
     tree[props.GL_TAG] = "lighting"
     tree.description = f"GL 2.1 fixed-function lighting, per pixel, for the state key {key.to_json()}"
     b = Builder(tree)
-    _add_group_sockets(b, group_inputs(key))
+    equation.add_group_sockets(b, group_inputs(key))
     inp = b.group_input
 
     if not key.lighting:  # GL_LIGHTING off: the current colour
@@ -206,7 +70,6 @@ def build_lighting_group(key: StateKey):
         return tree
 
     has_lights = bool(key.lights)
-    faces = _faces(key)
     with b.frame("GL_SURFACE", "surface "):
         geo_node = []
 
@@ -286,79 +149,9 @@ def build_lighting_group(key: StateKey):
         else:
             eye = inp("Eye axis")
 
-    sums = {"a": None, "d": None, "s": None}
-
-    def accumulate(term: str, colour, weight, label: str):
-        prev = sums[term]
-        if weight is None:
-            sums[term] = colour if prev is None else b.vmath("ADD", colour, prev, name=f"sum {term}", label=label)
-        elif prev is None:
-            sums[term] = b.scale(colour, weight, name=f"sum {term}", label=label)
-        else:
-            sums[term] = b.vmath("MULTIPLY_ADD", colour, weight, prev, name=f"sum {term}", label=label)
-
-    for lk in key.lights:
-        i = lk.index
-        with b.frame(f"GL_LIGHT{i}", f"L{i} "):
-            li = lambda what: inp(f"L{i} {what}")  # noqa: E731
-            factors = []
-            if lk.directional:
-                vp = li("direction")
-                if lk.spot:
-                    factors.append(li("spot factor"))
-            else:
-                to_light = b.vmath("SUBTRACT", li("position"), pos, name="VP", label="VP")
-                vp = b.vmath("NORMALIZE", to_light, name="VP unit", label="VP̂")
-                if lk.attenuated:
-                    d = b.vmath("LENGTH", to_light, name="d", label="d = |VP|")
-                    t = b.math("MULTIPLY_ADD", li("k2"), d, li("k1"), name="k2 d + k1")
-                    den = b.math("MULTIPLY_ADD", t, d, li("k0"), name="k0 + k1 d + k2 d2", label="k0 + k1·d + k2·d²")
-                    factors.append(b.math("DIVIDE", 1.0, den, name="attenuation", label="att"))
-                if lk.spot:
-                    sd = b.vmath("DOT_PRODUCT", vp, li("spot direction"), name="spot dot", label="VP̂·ŝ")
-                    cos = b.math("MULTIPLY", sd, -1.0, clamp=True, name="spot cos", label="max(−VP̂·ŝ, 0)")
-                    pw = b.math("POWER", cos, li("spot exponent"), name="spot pow", label="cos^exponent")
-                    outside = b.math("GREATER_THAN", li("spot cos cutoff"), cos, name="spot outside",
-                                     label="cos < cos cutoff")
-                    factors.append(b.mix("FLOAT", pw, 0.0, outside, name="spot", label="spot"))
-            weight = factors[0] if factors else None
-            if len(factors) == 2:
-                weight = b.math("MULTIPLY", factors[0], factors[1], name="att spot", label="att·spot")
-            ndl_raw = b.vmath("DOT_PRODUCT", n, vp, name="n.VP", label="n·VP̂")
-            ndl = b.math("MAXIMUM", ndl_raw, 0.0, name="n.VP+", label="max(n·VP̂, 0)")
-            lit = b.math("GREATER_THAN", ndl_raw, 0.0, name="f", label="f (n·VP̂ > 0)")
-            if uses_pow(key):
-                h = b.vmath("NORMALIZE", b.vmath("ADD", vp, eye, name="h", label="VP̂ + ê"), name="h unit", label="ĥ")
-                ndh = b.math("MAXIMUM", b.vmath("DOT_PRODUCT", n, h, name="n.h", label="n·ĥ"), 0.0,
-                             name="n.h+", label="max(n·ĥ, 0)")
-                pw = b.math("POWER", ndh, mat["shininess"], name="n.h^s", label="(n·ĥ)^shininess")
-                coef = b.math("MULTIPLY", pw, lit, name="spec coef", label="f·(n·ĥ)^s")
-            else:
-                coef = lit  # shininess 0: 0⁰ = 1, the coefficient is f alone (Mesa's emit_degenerate_lit)
-            wd = ndl if weight is None else b.math("MULTIPLY", weight, ndl, name="w n.VP")
-            wc = coef if weight is None else b.math("MULTIPLY", weight, coef, name="w coef")
-            accumulate("a", li("ambient"), weight, "Σ att·spot·a_l")
-            accumulate("d", li("diffuse"), wd, "Σ att·spot·(n·VP̂)·d_l")
-            accumulate("s", li("specular"), wc, "Σ att·spot·f·(n·ĥ)^s·s_l")
-
-    with b.frame("GL_SUM", "sum "):
-        ambient = inp("Scene ambient")
-        if sums["a"] is not None:
-            ambient = b.vmath("ADD", ambient, sums["a"], name="ambient", label="a_cs + Σ a_l")
-        prim = b.vmath("MULTIPLY_ADD", mat["ambient"], ambient, mat["emission"], name="e + a", label="e + a·(…)")
-        secondary = None
-        if has_lights:
-            prim = b.vmath("MULTIPLY_ADD", mat["diffuse"], sums["d"], prim, name="+ d", label="+ d_cm·Σ")
-            if key.separate_specular:
-                secondary = b.vmath("MULTIPLY", mat["specular"], sums["s"], name="secondary", label="s_cm·Σ")
-            else:
-                prim = b.vmath("MULTIPLY_ADD", mat["specular"], sums["s"], prim, name="+ s", label="+ s_cm·Σ")
-        colour = b.clamp01(prim, name="primary", label="primary clamped")
-        if secondary is not None:
-            secondary = b.clamp01(secondary, name="secondary clamped", label="secondary clamped")
-            colour = b.clamp01(b.vmath("ADD", colour, secondary, name="colour sum", label="colour sum"),
-                               name="final", label="sum clamped")
-        b.group_output("Color", colour)
+    sums = equation.emit_lights(b, key, n, pos, eye, mat, inp)
+    colour, _ = equation.emit_colours(b, key, sums, mat, inp, add=True)
+    b.group_output("Color", colour)
     b.layout()
     return tree
 
@@ -392,33 +185,6 @@ def _light_key(l: props.LightData) -> LightKey:
     return LightKey(l.index, l.directional, l.spot, l.attenuated and not l.directional)
 
 
-def _driven_nodes(b: Builder):
-    """A rig's three kinds of driven node: an RGB from a colour property, a value and an XYZ from
-    simple-expression drivers (a value without an expression holds a constant)."""
-
-    def rgb(name, idblock, prop):
-        node = b.node("ShaderNodeRGB", name, name)
-        for k in range(3):
-            drive(node.outputs[0], "default_value", k, "v", {"v": _prop_var(idblock, f'["{prop}"][{k}]')})
-        return node
-
-    def value(name, expression=None, variables=None, constant=0.0):
-        node = b.node("ShaderNodeValue", name, name)
-        if expression is None:
-            node.outputs[0].default_value = constant
-        else:
-            drive(node.outputs[0], "default_value", None, expression, variables)
-        return node
-
-    def vector(name, expressions, variables):
-        node = b.combine(name=name, label=name)
-        for k, expr in enumerate(expressions):
-            drive(node.inputs[k], "default_value", None, expr, variables)
-        return node
-
-    return rgb, value, vector
-
-
 def build_rig(tree, scene, lights: list[props.LightData], local_viewer: bool) -> None:
     """(Re)fill `tree` with the scene's rig. Drivers read world transforms (TRANSFORMS variables,
     so they follow parents and constraints) and custom properties."""
@@ -430,7 +196,7 @@ def build_rig(tree, scene, lights: list[props.LightData], local_viewer: bool) ->
     for name, kind in rig_sockets(keys, local_viewer):
         b.add_output(name, kind)
 
-    rgb, value, vector = _driven_nodes(b)
+    rgb, value, vector = driven_nodes(b)
 
     with b.frame("GL_LIGHT_MODEL", "model "):
         b.group_output("Scene ambient", rgb("ambient", scene, "gl_ambient"))
@@ -438,7 +204,7 @@ def build_rig(tree, scene, lights: list[props.LightData], local_viewer: bool) ->
         if local_viewer:
             offset = b.node("ShaderNodeValue", "eye offset", "eye offset")
             if cam is not None and "gl_eye_offset" in cam:
-                drive(offset.outputs[0], "default_value", None, "v", {"v": _prop_var(cam, '["gl_eye_offset"]')})
+                drive(offset.outputs[0], "default_value", None, "v", {"v": prop_var(cam, '["gl_eye_offset"]')})
             else:
                 offset.outputs[0].default_value = 0.0
             eye = b.transform(b.combine(0.0, 0.0, offset, name="eye in camera"), "POINT", "CAMERA", "WORLD",
@@ -452,34 +218,34 @@ def build_rig(tree, scene, lights: list[props.LightData], local_viewer: bool) ->
         with b.frame(f"GL_LIGHT{l.index}", p):
             for ch in ("ambient", "diffuse", "specular"):
                 b.group_output(p + ch, rgb(ch, o, f"gl_{ch}"))
-            q = _quat_vars(o)
+            q = quat_vars(o)
             if lk.directional:  # VP̂ = the object's +Z axis: a constant per light, on the CPU
-                b.group_output(p + "direction", vector("direction", [row[2] for row in _ROT_ROWS], q))
+                b.group_output(p + "direction", vector("direction", [row[2] for row in ROT_ROWS], q))
                 if lk.spot:  # −ŝ·VP̂ = −d̂_z in the light's own frame: a constant too
-                    cos = f"max(-dz/{_LEN_D}, 0)"
-                    variables = {"dx": _prop_var(o, '["gl_spot_direction"][0]'),
-                                 "dy": _prop_var(o, '["gl_spot_direction"][1]'),
-                                 "dz": _prop_var(o, '["gl_spot_direction"][2]'),
-                                 "e": _prop_var(o, '["gl_spot_exponent"]'), "c": _prop_var(o, '["gl_spot_cutoff"]')}
+                    cos = f"max(-dz/{LEN_D}, 0)"
+                    variables = {"dx": prop_var(o, '["gl_spot_direction"][0]'),
+                                 "dy": prop_var(o, '["gl_spot_direction"][1]'),
+                                 "dz": prop_var(o, '["gl_spot_direction"][2]'),
+                                 "e": prop_var(o, '["gl_spot_exponent"]'), "c": prop_var(o, '["gl_spot_cutoff"]')}
                     b.group_output(p + "spot factor", value(
-                        "spot factor", f"pow({cos}, max(e, 0)) if {cos} >= {_COS_CUTOFF} else 0", variables))
+                        "spot factor", f"pow({cos}, max(e, 0)) if {cos} >= {COS_CUTOFF} else 0", variables))
             else:
-                loc = {a: _transform_var(o, f"LOC_{a.upper()}") for a in "xyz"}
+                loc = {a: transform_var(o, f"LOC_{a.upper()}") for a in "xyz"}
                 b.group_output(p + "position", vector("position", ["x", "y", "z"], loc))
                 if lk.spot:
-                    variables = dict(q, dx=_prop_var(o, '["gl_spot_direction"][0]'),
-                                     dy=_prop_var(o, '["gl_spot_direction"][1]'),
-                                     dz=_prop_var(o, '["gl_spot_direction"][2]'))
-                    exprs = [f"({r[0]}*dx + {r[1]}*dy + {r[2]}*dz)/{_LEN_D}" for r in _ROT_ROWS]
+                    variables = dict(q, dx=prop_var(o, '["gl_spot_direction"][0]'),
+                                     dy=prop_var(o, '["gl_spot_direction"][1]'),
+                                     dz=prop_var(o, '["gl_spot_direction"][2]'))
+                    exprs = [f"({r[0]}*dx + {r[1]}*dy + {r[2]}*dz)/{LEN_D}" for r in ROT_ROWS]
                     b.group_output(p + "spot direction", vector("spot direction", exprs, variables))
                     b.group_output(p + "spot exponent",  # never negative: no 0 to a negative power
-                                   value("spot exponent", "max(e, 0)", {"e": _prop_var(o, '["gl_spot_exponent"]')}))
+                                   value("spot exponent", "max(e, 0)", {"e": prop_var(o, '["gl_spot_exponent"]')}))
                     b.group_output(p + "spot cos cutoff",
-                                   value("spot cos cutoff", _COS_CUTOFF, {"c": _prop_var(o, '["gl_spot_cutoff"]')}))
+                                   value("spot cos cutoff", COS_CUTOFF, {"c": prop_var(o, '["gl_spot_cutoff"]')}))
                 if lk.attenuated:
                     for k, which in enumerate(("constant", "linear", "quadratic")):
                         b.group_output(p + f"k{k}", value(f"k{k}", "v", {
-                            "v": _prop_var(o, f'["gl_{which}_attenuation"]')}))
+                            "v": prop_var(o, f'["gl_{which}_attenuation"]')}))
     b.layout()
 
 
@@ -494,247 +260,6 @@ def ensure_rig(scene, lights, local_viewer: bool) -> tuple[object, bool]:
         rig[props.GL_TAG] = "rig"
         rig["gl_scene"] = scene.name
     build_rig(rig, scene, lights, local_viewer)
-    rig[RIG_PROP] = text
-    return rig, True
-
-
-# --- the uber build (the baseline) ---------------------------------------------------------------
-
-BUILD_PROP = "gl_build"  # on the uber group and rig: the uber build's description (JSON)
-UBER_LIGHTS = 8  # GL_MAX_LIGHTS
-UBER_FLAGS = ("Local viewer", "Two-sided", "Separate specular", "Rescale normal", "Normalize")
-
-
-def uber_light_sockets(i: int) -> list[tuple[str, str]]:
-    """A positional + spot + attenuated light's sockets, and w (0 = directional: position is VP̂)."""
-    out = light_sockets(LightKey(i, directional=False, spot=True, attenuated=True))
-    return out[:4] + [(f"L{i} w", "NodeSocketFloat")] + out[4:]
-
-
-def uber_material_sockets() -> list[tuple[str, str, str]]:
-    out = []
-    for face in ("front", "back"):
-        for ch in ("emission", "ambient", "diffuse", "specular"):
-            out.append((f"{face.capitalize()} {ch}", "NodeSocketColor", f"gl_{face}_{ch}"))
-        out.append((f"{face.capitalize()} shininess", "NodeSocketFloat", f"gl_{face}_shininess"))
-    return out
-
-
-def uber_group_inputs() -> list[tuple[str, str]]:
-    out = [(name, kind) for name, kind, _ in uber_material_sockets()]
-    out += [("Scene ambient", "NodeSocketColor"), ("Eye axis", "NodeSocketVector"),
-            ("Eye position", "NodeSocketVector")]
-    out += [(flag, "NodeSocketFloat") for flag in UBER_FLAGS]
-    for i in range(UBER_LIGHTS):
-        out += uber_light_sockets(i)
-    return out
-
-
-def _uber_build_text(method: str) -> str:
-    return json.dumps({"build": "uber", "method": method, "lights": UBER_LIGHTS, "normal_source": "gl"},
-                      sort_keys=True, separators=(",", ":"))
-
-
-def build_uber_group(method: str = "pixel"):
-    """GL 2.1's lighting with every feature on; the same image as the specialised group of any
-    lit key, given the uber rig's values (module docstring)."""
-    tree = bpy.data.node_groups.new(f"GL {method} uber", "ShaderNodeTree")
-    tree[BUILD_PROP] = _uber_build_text(method)
-    tree[props.GL_TAG] = "lighting"
-    tree.description = "GL 2.1 fixed-function lighting, per pixel, every feature on (the uber baseline)"
-    b = Builder(tree)
-    _add_group_sockets(b, uber_group_inputs())
-    inp = b.group_input
-
-    with b.frame("GL_SURFACE", "surface "):
-        geo = b.node("ShaderNodeNewGeometry", "geometry", "Geometry")
-        cols = [b.transform(e, "VECTOR", "WORLD", "OBJECT", name=f"M^-1 e{i}", label=f"column {i} of M⁻¹")
-                for i, e in enumerate(((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0)))]
-
-        def times_m_inv(attr_name: str, tag: str):
-            attr = b.node("ShaderNodeAttribute", f"normal attribute {tag}", f"n ({attr_name})",
-                          attribute_type="GEOMETRY", attribute_name=attr_name)
-            return b.combine(*(b.vmath("DOT_PRODUCT", c, attr.outputs["Vector"], name=f"n.c{i} {tag}")
-                               for i, c in enumerate(cols)), name=f"n M^-1 {tag}", label="n·M⁻¹ (world)").outputs[0]
-
-        n = times_m_inv(props.ATTR_NORMAL, "as given")
-        z = [b.separate(c, name=f"c{i} xyz")[2] for i, c in enumerate(cols)]
-        row = b.vmath("LENGTH", b.combine(*z, name="row 3", label="row 3 of M⁻¹"), name="|row 3|")
-        f = b.math("DIVIDE", 1.0, row, name="rescale factor", label="1/|row 3 of M⁻¹|")
-        n = b.mix("VECTOR", n, b.scale(n, f, name="rescaled", label="GL_RESCALE_NORMAL"), inp("Rescale normal"),
-                  name="rescale?", label="rescale on/off")
-        normalized = b.vmath("NORMALIZE", times_m_inv(props.ATTR_NORMAL_UNIT, "unit"), name="normalized",
-                             label="GL_NORMALIZE")
-        n = b.mix("VECTOR", n, normalized, inp("Normalize"), name="normalize?", label="normalize on/off")
-        det = b.vmath("DOT_PRODUCT", cols[0], b.vmath("CROSS_PRODUCT", cols[1], cols[2], name="c1 x c2"),
-                      name="det M^-1", label="det M⁻¹")
-        mirrored = b.math("LESS_THAN", det, 0.0, name="mirrored", label="det < 0")
-        back = b.math("ABSOLUTE", b.math("SUBTRACT", geo.outputs["Backfacing"], mirrored, name="xor"),
-                      name="back face", label="back face (GL)")
-        back = b.math("MULTIPLY", back, inp("Two-sided"), name="back", label="back material? (two-sided)")
-        sign = b.math("MULTIPLY_ADD", back, -2.0, 1.0, name="normal sign", label="1 − 2·back")
-        n = b.scale(n, sign, name="face normal", label="±n")
-        mat = {}
-        for name, kind, prop in uber_material_sockets():
-            face, ch = prop.split("_")[1:]
-            if face == "front":
-                dt = "FLOAT" if ch == "shininess" else "RGBA"
-                mat[ch] = b.mix(dt, inp(name), inp(name.replace("Front", "Back")), back, name=f"{ch} of face",
-                                label=f"{ch} (front/back)")
-        pos = geo.outputs["Position"]
-
-    with b.frame("GL_VIEWER", "viewer "):
-        local = b.vmath("NORMALIZE", b.vmath("SUBTRACT", inp("Eye position"), pos, name="to eye"),
-                        name="e local", label="ê (local viewer)")
-        eye = b.mix("VECTOR", inp("Eye axis"), local, inp("Local viewer"), name="e", label="ê")
-
-    sums = {}
-    for i in range(UBER_LIGHTS):
-        with b.frame(f"GL_LIGHT{i}", f"L{i} "):
-            li = lambda what: inp(f"L{i} {what}")  # noqa: E731
-            to_light = b.vmath("SUBTRACT", li("position"), b.scale(pos, li("w"), name="w P", label="w·P"),
-                               name="VP", label="VP = L − w·P")
-            vp = b.vmath("NORMALIZE", to_light, name="VP unit", label="VP̂")
-            d = b.vmath("LENGTH", to_light, name="d", label="d = |VP|")
-            t = b.math("MULTIPLY_ADD", li("k2"), d, li("k1"), name="k2 d + k1")
-            den = b.math("MULTIPLY_ADD", t, d, li("k0"), name="k0 + k1 d + k2 d2", label="k0 + k1·d + k2·d²")
-            att = b.math("DIVIDE", 1.0, den, name="attenuation", label="att")
-            sd = b.vmath("DOT_PRODUCT", vp, li("spot direction"), name="spot dot", label="VP̂·ŝ")
-            cos = b.math("MULTIPLY", sd, -1.0, clamp=True, name="spot cos", label="max(−VP̂·ŝ, 0)")
-            pw = b.math("POWER", cos, li("spot exponent"), name="spot pow", label="cos^exponent")
-            outside = b.math("GREATER_THAN", li("spot cos cutoff"), cos, name="spot outside",
-                             label="cos < cos cutoff")
-            spot = b.mix("FLOAT", pw, 0.0, outside, name="spot", label="spot")
-            weight = b.math("MULTIPLY", att, spot, name="att spot", label="att·spot")
-            ndl_raw = b.vmath("DOT_PRODUCT", n, vp, name="n.VP", label="n·VP̂")
-            ndl = b.math("MAXIMUM", ndl_raw, 0.0, name="n.VP+", label="max(n·VP̂, 0)")
-            lit = b.math("GREATER_THAN", ndl_raw, 0.0, name="f", label="f (n·VP̂ > 0)")
-            h = b.vmath("NORMALIZE", b.vmath("ADD", vp, eye, name="h", label="VP̂ + ê"), name="h unit", label="ĥ")
-            ndh = b.math("MAXIMUM", b.vmath("DOT_PRODUCT", n, h, name="n.h", label="n·ĥ"), 0.0,
-                         name="n.h+", label="max(n·ĥ, 0)")
-            coef = b.math("MULTIPLY", b.math("POWER", ndh, mat["shininess"], name="n.h^s", label="(n·ĥ)^shininess"),
-                          lit, name="spec coef", label="f·(n·ĥ)^s")
-            wd = b.math("MULTIPLY", weight, ndl, name="w n.VP")
-            wc = b.math("MULTIPLY", weight, coef, name="w coef")
-            for term, colour, w, label in (("a", li("ambient"), weight, "Σ att·spot·a_l"),
-                                           ("d", li("diffuse"), wd, "Σ att·spot·(n·VP̂)·d_l"),
-                                           ("s", li("specular"), wc, "Σ att·spot·f·(n·ĥ)^s·s_l")):
-                prev = sums.get(term)
-                sums[term] = (b.scale(colour, w, name=f"sum {term}", label=label) if prev is None else
-                              b.vmath("MULTIPLY_ADD", colour, w, prev, name=f"sum {term}", label=label))
-
-    with b.frame("GL_SUM", "sum "):
-        ambient = b.vmath("ADD", inp("Scene ambient"), sums["a"], name="ambient", label="a_cs + Σ a_l")
-        prim = b.vmath("MULTIPLY_ADD", mat["ambient"], ambient, mat["emission"], name="e + a", label="e + a·(…)")
-        prim = b.vmath("MULTIPLY_ADD", mat["diffuse"], sums["d"], prim, name="+ d", label="+ d_cm·Σ")
-        spec = b.vmath("MULTIPLY", mat["specular"], sums["s"], name="specular", label="s_cm·Σ")
-        single = b.math("SUBTRACT", 1.0, inp("Separate specular"), name="single", label="1 − separate")
-        prim = b.vmath("MULTIPLY_ADD", spec, b.combine(single, single, single, name="single xyz"), prim,
-                       name="+ s", label="+ (1 − separate)·s")
-        secondary = b.scale(spec, inp("Separate specular"), name="secondary", label="separate·s")
-        colour = b.clamp01(b.vmath("ADD", b.clamp01(prim, name="primary", label="primary clamped"),
-                                   b.clamp01(secondary, name="secondary clamped", label="secondary clamped"),
-                                   name="colour sum", label="colour sum"), name="final", label="sum clamped")
-        b.group_output("Color", colour)
-    b.layout()
-    return tree
-
-
-def ensure_uber_group(method: str = "pixel") -> tuple[object, bool]:
-    text = _uber_build_text(method)
-    g = next((g for g in bpy.data.node_groups if g.get(BUILD_PROP) == text and g.get(props.GL_TAG) == "lighting"),
-             None)
-    return (g, False) if g is not None else (build_uber_group(method), True)
-
-
-def _uber_rig_text(scene, lights, settings: props.SceneSettings) -> str:
-    return json.dumps({"build": "uber", "scene": scene.name, "camera": scene.camera.name if scene.camera else None,
-                       "flags": [settings.local_viewer, settings.two_side, settings.separate_specular,
-                                 settings.normal_mode],
-                       "lights": [[l.obj.name, l.index, l.directional] for l in lights]}, sort_keys=True)
-
-
-def build_uber_rig(tree, scene, lights: list[props.LightData], settings: props.SceneSettings) -> None:
-    """The uber group's values: every light slot filled, structure turned into numbers."""
-    tree.animation_data_clear()
-    tree.nodes.clear()
-    tree.interface.clear()
-    b = Builder(tree)
-    names = [name for name, _ in uber_group_inputs() if not name.startswith(("Front ", "Back "))]
-    kinds = dict(uber_group_inputs())
-    for name in names:
-        b.add_output(name, kinds[name])
-
-    rgb, value, vector = _driven_nodes(b)
-
-    with b.frame("GL_LIGHT_MODEL", "model "):
-        b.group_output("Scene ambient", rgb("ambient", scene, "gl_ambient"))
-        cam = scene.camera
-        offset = b.node("ShaderNodeValue", "eye offset", "eye offset")
-        if cam is not None and "gl_eye_offset" in cam:
-            drive(offset.outputs[0], "default_value", None, "v", {"v": _prop_var(cam, '["gl_eye_offset"]')})
-        else:
-            offset.outputs[0].default_value = 0.0
-        b.group_output("Eye position", b.transform(b.combine(0.0, 0.0, offset, name="eye in camera"), "POINT",
-                                                   "CAMERA", "WORLD", name="eye", label="GL eye (world)"))
-        b.group_output("Eye axis", b.transform((0.0, 0.0, -1.0), "VECTOR", "CAMERA", "WORLD", name="eye axis",
-                                               label="eye +Z (world)"))
-        for flag, on in zip(UBER_FLAGS, (settings.local_viewer, settings.two_side, settings.separate_specular,
-                                         settings.normal_mode == "rescale", settings.normal_mode == "normalize")):
-            b.group_output(flag, value(flag, constant=1.0 if on else 0.0))
-    by_index = {l.index: l for l in lights}
-    for i in range(UBER_LIGHTS):
-        p, l = f"L{i} ", by_index.get(i)
-        with b.frame(f"GL_LIGHT{i}", p):
-            if l is None:  # an unused slot: black, so it adds exactly 0
-                black = b.node("ShaderNodeRGB", "black", "unused: black")
-                black.outputs[0].default_value = (0.0, 0.0, 0.0, 1.0)
-                for ch in ("ambient", "diffuse", "specular"):
-                    b.group_output(p + ch, black)
-                b.group_output(p + "position", (0.0, 0.0, 0.0))
-                b.group_output(p + "spot direction", (0.0, 0.0, -1.0))
-                for name, v in (("w", 1.0), ("spot exponent", 0.0), ("spot cos cutoff", -1.0), ("k0", 1.0),
-                                ("k1", 0.0), ("k2", 0.0)):
-                    b.group_output(p + name, value(name, constant=v))
-                continue
-            o = l.obj
-            for ch in ("ambient", "diffuse", "specular"):
-                b.group_output(p + ch, rgb(ch, o, f"gl_{ch}"))
-            q = _quat_vars(o)
-            if l.directional:  # VP̂ = the object's +Z axis, w = 0; GL ignores attenuation: (1, 0, 0)
-                b.group_output(p + "position", vector("direction", [row[2] for row in _ROT_ROWS], q))
-                b.group_output(p + "w", value("w", constant=0.0))
-                for k, v in enumerate((1.0, 0.0, 0.0)):
-                    b.group_output(p + f"k{k}", value(f"k{k}", constant=v))
-            else:
-                loc = {a: _transform_var(o, f"LOC_{a.upper()}") for a in "xyz"}
-                b.group_output(p + "position", vector("position", ["x", "y", "z"], loc))
-                b.group_output(p + "w", value("w", constant=1.0))
-                for k, which in enumerate(("constant", "linear", "quadratic")):
-                    b.group_output(p + f"k{k}", value(f"k{k}", "v", {
-                        "v": _prop_var(o, f'["gl_{which}_attenuation"]')}))
-            variables = dict(q, **{f"d{a}": _prop_var(o, f'["gl_spot_direction"][{k}]') for k, a in enumerate("xyz")})
-            b.group_output(p + "spot direction", vector(
-                "spot direction", [f"({r[0]}*dx + {r[1]}*dy + {r[2]}*dz)/{_LEN_D}" for r in _ROT_ROWS], variables))
-            ec = {"e": _prop_var(o, '["gl_spot_exponent"]'), "c": _prop_var(o, '["gl_spot_cutoff"]')}
-            # no cone (180): exponent 0 and cos cutoff −1, so the factor is pow(·, 0) = 1 everywhere
-            b.group_output(p + "spot exponent", value("spot exponent", "0 if c == 180 else max(e, 0)", ec))
-            b.group_output(p + "spot cos cutoff", value("spot cos cutoff", f"-1 if c == 180 else {_COS_CUTOFF}", ec))
-    b.layout()
-
-
-def ensure_uber_rig(scene, lights, settings: props.SceneSettings) -> tuple[object, bool]:
-    text = _uber_rig_text(scene, lights, settings)
-    rig = next((g for g in bpy.data.node_groups if g.get(props.GL_TAG) == "rig" and g.get("gl_scene") == scene.name
-                and BUILD_PROP in g), None)
-    if rig is not None and rig.get(RIG_PROP) == text:
-        return rig, False
-    if rig is None:
-        rig = bpy.data.node_groups.new(f"GL scene {scene.name} uber", "ShaderNodeTree")
-        rig[props.GL_TAG] = "rig"
-        rig[BUILD_PROP] = "uber"
-        rig["gl_scene"] = scene.name
-    build_uber_rig(rig, scene, lights, settings)
     rig[RIG_PROP] = text
     return rig, True
 
@@ -765,9 +290,9 @@ def wire_material(mat, group, rig, key: StateKey, uber: bool = False) -> None:
             sock = node.inputs[name]
             if kind == "NodeSocketColor":
                 for k in range(3):
-                    drive(sock, "default_value", k, "v", {"v": _prop_var(mat, f'["{prop}"][{k}]')})
+                    drive(sock, "default_value", k, "v", {"v": prop_var(mat, f'["{prop}"][{k}]')})
             else:  # the shininess; never negative: no 0 to a negative power
-                drive(sock, "default_value", None, "max(v, 0)", {"v": _prop_var(mat, f'["{prop}"]')})
+                drive(sock, "default_value", None, "max(v, 0)", {"v": prop_var(mat, f'["{prop}"]')})
     emission = b.node("ShaderNodeEmission", EMISSION_NODE, "Emission (strength 1)")
     emission.inputs["Strength"].default_value = 1.0
     b.link(node.outputs["Color"], emission.inputs["Color"])

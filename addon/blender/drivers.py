@@ -1,0 +1,79 @@
+"""Drivers with simple expressions: how GL values reach node sockets without Python.
+
+A driver whose expression is "simple" is evaluated by Blender itself, so a saved .blend renders
+identically with the add-on unregistered and with scripts disabled. Variables read custom
+properties (SINGLE_PROP) or world transforms (TRANSFORMS, so parents and constraints count).
+"""
+from __future__ import annotations
+
+def prop_var(idblock, path: str):
+    return ("SINGLE_PROP", idblock, path)
+
+
+def transform_var(obj, channel: str):
+    return ("TRANSFORMS", obj, channel)
+
+
+def drive(owner, prop: str, index, expression: str, variables: dict) -> None:
+    """A driver with a simple expression (evaluated without Python, so a saved file renders
+    identically without the add-on and with scripts disabled)."""
+    fcurve = owner.driver_add(prop) if index is None else owner.driver_add(prop, index)
+    d = fcurve.driver
+    d.type = "SCRIPTED"
+    for name, (kind, idblock, what) in variables.items():
+        v = d.variables.new()
+        v.name, v.type = name, kind
+        t = v.targets[0]
+        if kind == "SINGLE_PROP":
+            t.id_type = idblock.id_type
+            t.id = idblock
+            t.data_path = what
+        else:
+            t.id = idblock
+            t.transform_type = what
+            t.transform_space = "WORLD_SPACE"
+            t.rotation_mode = "QUATERNION"
+    d.expression = expression
+    if not d.is_simple_expression:
+        raise RuntimeError(f"driver {expression!r} is not a simple expression")
+
+
+def quat_vars(obj) -> dict:
+    return {q: transform_var(obj, f"ROT_{q.upper()}") for q in ("w", "x", "y", "z")}
+
+
+# R(q) · (dx, dy, dz), q = (w, x, y, z) unit: one row of the rotation matrix per component
+ROT_ROWS = (
+    ("(1 - 2*(y*y + z*z))", "2*(x*y - w*z)", "2*(x*z + w*y)"),
+    ("2*(x*y + w*z)", "(1 - 2*(x*x + z*z))", "2*(y*z - w*x)"),
+    ("2*(x*z - w*y)", "2*(y*z + w*x)", "(1 - 2*(x*x + y*y))"),
+)
+LEN_D = "max(sqrt(dx*dx + dy*dy + dz*dz), 1e-30)"
+COS_CUTOFF = "(0 if c == 90 else cos(radians(c)))"  # cos 90° exactly 0, as the reference
+
+
+def driven_nodes(b):
+    """A rig's three kinds of driven node: an RGB from a colour property, a value and an XYZ from
+    simple-expression drivers (a value without an expression holds a constant)."""
+
+    def rgb(name, idblock, prop):
+        node = b.node("ShaderNodeRGB", name, name)
+        for k in range(3):
+            drive(node.outputs[0], "default_value", k, "v", {"v": prop_var(idblock, f'["{prop}"][{k}]')})
+        return node
+
+    def value(name, expression=None, variables=None, constant=0.0):
+        node = b.node("ShaderNodeValue", name, name)
+        if expression is None:
+            node.outputs[0].default_value = constant
+        else:
+            drive(node.outputs[0], "default_value", None, expression, variables)
+        return node
+
+    def vector(name, expressions, variables):
+        node = b.combine(name=name, label=name)
+        for k, expr in enumerate(expressions):
+            drive(node.inputs[k], "default_value", None, expr, variables)
+        return node
+
+    return rgb, value, vector

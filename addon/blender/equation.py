@@ -1,0 +1,186 @@
+"""GL 2.1's lighting equation (§2.14.1) as nodes, shared by the per-pixel shader groups and the
+per-vertex geometry-node groups: the socket names the rig provides and the groups consume, and
+the two emitters (the per-light sums and the colours) that both kinds of group call with their
+own normal, position, eye vector and material. Math, Vector Math, Mix and Combine XYZ nodes exist
+in shader and geometry trees alike, so one emitter serves both.
+"""
+from __future__ import annotations
+
+from .key import LightKey, StateKey
+from .nodes import Builder
+
+# --- socket names shared by the rig (outputs) and the lighting groups (inputs) -------------------
+
+def light_sockets(lk: LightKey) -> list[tuple[str, str]]:
+    p = f"L{lk.index} "
+    out = [(p + "ambient", "NodeSocketColor"), (p + "diffuse", "NodeSocketColor"),
+           (p + "specular", "NodeSocketColor")]
+    if lk.directional:
+        out.append((p + "direction", "NodeSocketVector"))  # VP̂, unit, towards the light
+        if lk.spot:
+            out.append((p + "spot factor", "NodeSocketFloat"))
+    else:
+        out.append((p + "position", "NodeSocketVector"))
+        if lk.spot:
+            out += [(p + "spot direction", "NodeSocketVector"), (p + "spot exponent", "NodeSocketFloat"),
+                    (p + "spot cos cutoff", "NodeSocketFloat")]
+        if lk.attenuated:
+            out += [(p + "k0", "NodeSocketFloat"), (p + "k1", "NodeSocketFloat"), (p + "k2", "NodeSocketFloat")]
+    return out
+
+
+def rig_sockets(lights: tuple[LightKey, ...], local_viewer: bool) -> list[tuple[str, str]]:
+    out = [("Scene ambient", "NodeSocketColor"),
+           ("Eye position" if local_viewer else "Eye axis", "NodeSocketVector")]
+    for lk in lights:
+        out += light_sockets(lk)
+    return out
+
+
+def faces(key: StateKey) -> tuple[str, ...]:
+    return ("front", "back") if key.needs_back else ("front",)
+
+
+def uses_pow(key: StateKey) -> bool:
+    """A half vector and pow are needed unless every face in use has shininess 0."""
+    if not key.lighting or not key.lights:
+        return False
+    zero = {"front": key.front_shininess_zero, "back": key.back_shininess_zero}
+    return not all(zero[f] for f in faces(key))
+
+
+def material_sockets(key: StateKey) -> list[tuple[str, str, str]]:
+    """(socket name, socket type, material property) for the material inputs the key uses."""
+    out = []
+    channels = ["emission", "ambient"] + (["diffuse", "specular"] if key.lighting and key.lights else [])
+    for face in faces(key) if key.lighting else ():
+        for ch in channels:
+            if key.tracks(face, ch):  # GL_COLOR_MATERIAL: the gl_color attribute, not the material
+                continue
+            out.append((f"{face.capitalize()} {ch}", "NodeSocketColor", f"gl_{face}_{ch}"))
+        if uses_pow(key):
+            out.append((f"{face.capitalize()} shininess", "NodeSocketFloat", f"gl_{face}_shininess"))
+    return out
+
+
+def group_inputs(key: StateKey) -> list[tuple[str, str]]:
+    if not key.lighting:
+        return []
+    out = [(name, kind) for name, kind, _ in material_sockets(key)] + [("Scene ambient", "NodeSocketColor")]
+    if uses_pow(key):
+        out.append(("Eye position" if key.local_viewer else "Eye axis", "NodeSocketVector"))
+    for lk in key.lights:
+        out += light_sockets(lk)
+    return out
+
+
+# --- the lighting group -----------------------------------------------------------------------
+
+def add_group_sockets(b: Builder, inputs) -> None:
+    """The group's inputs, in panels per light and material face, and its one colour output."""
+    panels = {}
+    for name, kind in inputs:
+        first = name.split(" ")[0]  # Front / Back / Scene / Eye / L<i>
+        if first in ("Front", "Back"):
+            section = f"{first} material"
+        elif first[0] == "L" and first[1:].isdigit():
+            section = f"GL_LIGHT{first[1:]}"
+        else:
+            section = "Scene"
+        if section not in panels:
+            panels[section] = b.panel(section)
+        default = (0.0, 0.0, 0.0, 1.0) if kind == "NodeSocketColor" else None
+        b.add_input(name, kind, default=default, panel=panels[section])
+    b.add_output("Color", "NodeSocketColor", "the clamped GL colour (primary + secondary)")
+
+
+
+# --- the equation -------------------------------------------------------------------------------
+
+def emit_lights(b: Builder, key: StateKey, n, pos, eye, mat: dict, inp, face: str = "") -> dict:
+    """Σ over the key's lights of att·spot·a_l, att·spot·(n·VP̂)·d_l and att·spot·f·(n·ĥ)^s·s_l
+    (sockets, None for no light). `face` names the frames and nodes when a group lights both faces."""
+    suffix, prefix = (f" ({face})", f"{face} ") if face else ("", "")
+    sums = {"a": None, "d": None, "s": None}
+
+    def accumulate(term: str, colour, weight, label: str):
+        prev = sums[term]
+        if weight is None:
+            sums[term] = colour if prev is None else b.vmath("ADD", colour, prev, name=f"sum {term}", label=label)
+        elif prev is None:
+            sums[term] = b.scale(colour, weight, name=f"sum {term}", label=label)
+        else:
+            sums[term] = b.vmath("MULTIPLY_ADD", colour, weight, prev, name=f"sum {term}", label=label)
+
+    for lk in key.lights:
+        i = lk.index
+        with b.frame(f"GL_LIGHT{i}{suffix}", f"{prefix}L{i} "):
+            li = lambda what: inp(f"L{i} {what}")  # noqa: E731
+            factors = []
+            if lk.directional:
+                vp = li("direction")
+                if lk.spot:
+                    factors.append(li("spot factor"))
+            else:
+                to_light = b.vmath("SUBTRACT", li("position"), pos, name="VP", label="VP")
+                vp = b.vmath("NORMALIZE", to_light, name="VP unit", label="VP̂")
+                if lk.attenuated:
+                    d = b.vmath("LENGTH", to_light, name="d", label="d = |VP|")
+                    t = b.math("MULTIPLY_ADD", li("k2"), d, li("k1"), name="k2 d + k1")
+                    den = b.math("MULTIPLY_ADD", t, d, li("k0"), name="k0 + k1 d + k2 d2", label="k0 + k1·d + k2·d²")
+                    factors.append(b.math("DIVIDE", 1.0, den, name="attenuation", label="att"))
+                if lk.spot:
+                    sd = b.vmath("DOT_PRODUCT", vp, li("spot direction"), name="spot dot", label="VP̂·ŝ")
+                    cos = b.math("MULTIPLY", sd, -1.0, clamp=True, name="spot cos", label="max(−VP̂·ŝ, 0)")
+                    pw = b.math("POWER", cos, li("spot exponent"), name="spot pow", label="cos^exponent")
+                    outside = b.math("GREATER_THAN", li("spot cos cutoff"), cos, name="spot outside",
+                                     label="cos < cos cutoff")
+                    factors.append(b.mix("FLOAT", pw, 0.0, outside, name="spot", label="spot"))
+            weight = factors[0] if factors else None
+            if len(factors) == 2:
+                weight = b.math("MULTIPLY", factors[0], factors[1], name="att spot", label="att·spot")
+            ndl_raw = b.vmath("DOT_PRODUCT", n, vp, name="n.VP", label="n·VP̂")
+            ndl = b.math("MAXIMUM", ndl_raw, 0.0, name="n.VP+", label="max(n·VP̂, 0)")
+            lit = b.math("GREATER_THAN", ndl_raw, 0.0, name="f", label="f (n·VP̂ > 0)")
+            if uses_pow(key):
+                h = b.vmath("NORMALIZE", b.vmath("ADD", vp, eye, name="h", label="VP̂ + ê"), name="h unit", label="ĥ")
+                ndh = b.math("MAXIMUM", b.vmath("DOT_PRODUCT", n, h, name="n.h", label="n·ĥ"), 0.0,
+                             name="n.h+", label="max(n·ĥ, 0)")
+                pw = b.math("POWER", ndh, mat["shininess"], name="n.h^s", label="(n·ĥ)^shininess")
+                coef = b.math("MULTIPLY", pw, lit, name="spec coef", label="f·(n·ĥ)^s")
+            else:
+                coef = lit  # shininess 0: 0⁰ = 1, the coefficient is f alone (Mesa's emit_degenerate_lit)
+            wd = ndl if weight is None else b.math("MULTIPLY", weight, ndl, name="w n.VP")
+            wc = coef if weight is None else b.math("MULTIPLY", weight, coef, name="w coef")
+            accumulate("a", li("ambient"), weight, "Σ att·spot·a_l")
+            accumulate("d", li("diffuse"), wd, "Σ att·spot·(n·VP̂)·d_l")
+            accumulate("s", li("specular"), wc, "Σ att·spot·f·(n·ĥ)^s·s_l")
+    return sums
+
+
+def emit_colours(b: Builder, key: StateKey, sums: dict, mat: dict, inp, face: str = "", add: bool = False):
+    """(primary, secondary) each clamped to [0, 1] as GL clamps them (§2.14.6); secondary is None
+    without GL_SEPARATE_SPECULAR_COLOR (the specular term is then in the primary colour).
+    add=True: their sum, clamped (the fragment's colour sum, §3.9), as (colour, None)."""
+    suffix, prefix = (f" ({face})", f"{face} ") if face else ("", "")
+    has_lights = bool(key.lights)
+    with b.frame("GL_SUM" + suffix, prefix + "sum "):
+        ambient = inp("Scene ambient")
+        if sums["a"] is not None:
+            ambient = b.vmath("ADD", ambient, sums["a"], name="ambient", label="a_cs + Σ a_l")
+        prim = b.vmath("MULTIPLY_ADD", mat["ambient"], ambient, mat["emission"], name="e + a", label="e + a·(…)")
+        secondary = None
+        if has_lights:
+            prim = b.vmath("MULTIPLY_ADD", mat["diffuse"], sums["d"], prim, name="+ d", label="+ d_cm·Σ")
+            if key.separate_specular:
+                secondary = b.vmath("MULTIPLY", mat["specular"], sums["s"], name="secondary", label="s_cm·Σ")
+            else:
+                prim = b.vmath("MULTIPLY_ADD", mat["specular"], sums["s"], prim, name="+ s", label="+ s_cm·Σ")
+        colour = b.clamp01(prim, name="primary", label="primary clamped")
+        if secondary is not None:
+            secondary = b.clamp01(secondary, name="secondary clamped", label="secondary clamped")
+            if add:
+                colour = b.clamp01(b.vmath("ADD", colour, secondary, name="colour sum", label="colour sum"),
+                                   name="final", label="sum clamped")
+                secondary = None
+    return colour, secondary
