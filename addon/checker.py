@@ -33,6 +33,17 @@ class CheckError(RuntimeError):
     """The check could not run (bad arguments, no bpy, nothing to check)."""
 
 
+METHODS = ("smooth", "flat", "pixel")  # GL_SMOOTH (per vertex, Gouraud), GL_FLAT, per pixel (a deviation)
+METHOD_ALIASES = {"vertex": "smooth", "gouraud": "smooth"}
+
+
+def _method(name: str) -> str:
+    name = METHOD_ALIASES.get(name, name)
+    if name not in METHODS:
+        raise CheckError(f"--method {name}: must be one of {', '.join(METHODS)} (vertex = smooth)")
+    return name
+
+
 def parse_size(text: str) -> tuple[int, int]:
     try:
         w, h = (int(v) for v in text.lower().split("x"))
@@ -101,11 +112,7 @@ def check(scene_path, out_dir, engine: str = "cycles", method: str | None = None
     seconds["load"] = time.perf_counter() - t
     if size is not None:
         s.viewport = tuple(size)
-    method = method or s.shade_model
-    if method != "pixel":
-        raise CheckError(f"--method {method}: the Blender layer compiles only the per-pixel method so far; "
-                         "per-pixel lighting is a labelled deviation from GL's per-vertex look, so ask for it "
-                         "with --method pixel")
+    method = _method(method or s.shade_model)
     if engine not in TOLERANCE_255:
         raise CheckError(f"--engine {engine}: not supported (supported: {', '.join(TOLERANCE_255)})")
     tolerance = TOLERANCE_255[engine] if tolerance is None else tolerance
@@ -142,12 +149,17 @@ def check(scene_path, out_dir, engine: str = "cycles", method: str | None = None
     t = time.perf_counter()
     covered = ref.coverage & rendered.coverage
     mask = compare.interior_mask(covered)
+    edge_ties = 0
+    if method == "flat":  # a flat colour jumps across an edge: there, which triangle wins is a tie rule
+        edge_ties = int((mask & ref.edge).sum())
+        mask &= ~ref.edge
     report = {
         "scene": str(scene_path), "engine": engine, "method": method, "size": list(s.viewport),
         "normal_source": normal_source, "build": build, "tolerance_255": tolerance,
         "overall": _stats(rendered.rgba, ref.rgba, mask),
         "coverage": {"blender": int(rendered.coverage.sum()), "reference": int(ref.coverage.sum()),
-                     "differ": int((rendered.coverage != ref.coverage).sum()), "interior": int(mask.sum())},
+                     "differ": int((rendered.coverage != ref.coverage).sum()), "interior": int(mask.sum()),
+                     "edge_ties_excluded": edge_ties},
         "objects": {},
         "compile": comp.to_dict(),
         "camera": {k: (list(v) if isinstance(v, tuple) else v) for k, v in vars(built.camera_params).items()},
@@ -207,11 +219,7 @@ def check_blend(blend_path, out_dir, engine: str = "cycles", method: str | None 
     core_scene.save(exported.scene, scene_json)
     export_seconds = time.perf_counter() - t
     s = core_scene.load(scene_json)  # what was written is a valid scene file
-    method = method or s.shade_model
-    if method != "pixel":
-        raise CheckError(f"--method {method}: the Blender layer compiles only the per-pixel method so far; "
-                         "per-pixel lighting is a labelled deviation from GL's per-vertex look, so ask for it "
-                         "with --method pixel")
+    method = _method(method or s.shade_model)
     if not s.objects:
         raise CheckError(f"{blend_path}: objects: no object with a GL material (Apply GL lighting first)"
                          + (f"; {'; '.join(exported.warnings)}" if exported.warnings else ""))
@@ -222,6 +230,8 @@ def check_blend(blend_path, out_dir, engine: str = "cycles", method: str | None 
     ref = core_render.render(s, method)
     covered = ref.coverage & rendered.coverage
     mask = compare.interior_mask(covered)
+    if method == "flat":
+        mask &= ~ref.edge
     tol = TOLERANCE_255[engine] if tolerance is None else tolerance
     blend_stats = _stats(rendered.rgba, ref.rgba, mask)
     blend_report = dict(blend_stats, path=str(blend_path), scene=scene.name, warnings=exported.warnings,

@@ -38,7 +38,8 @@ import bpy
 from . import equation, props, stash
 from .drivers import COS_CUTOFF, LEN_D, ROT_ROWS, driven_nodes, drive, prop_var, quat_vars, transform_var
 from .equation import group_inputs, light_sockets, material_sockets, rig_sockets, uses_pow  # noqa: F401
-from .key import LightKey, StateKey
+from . import vertex
+from .key import KEY_PROP, LightKey, StateKey
 from .uber import (BUILD_PROP, ensure_uber_group, ensure_uber_rig, uber_group_inputs,  # noqa: F401
                    uber_material_sockets, build_uber_group)
 from .nodes import Builder, count_nodes
@@ -47,7 +48,6 @@ MATERIAL_NODE = "GL lighting"
 RIG_NODE = "GL scene"
 EMISSION_NODE = "GL emission"
 OUTPUT_NODE = "GL output"
-KEY_PROP = "gl_state_key"
 RIG_PROP = "gl_rig_key"
 MATERIAL_NODES = (MATERIAL_NODE, RIG_NODE, EMISSION_NODE, OUTPUT_NODE)  # the add-on's nodes in a material
 
@@ -156,10 +156,10 @@ def build_lighting_group(key: StateKey):
     return tree
 
 
-def find_group(key: StateKey):
+def find_group(key: StateKey, tree_type: str = "ShaderNodeTree"):
     text = key.canonical().to_json()
     for g in bpy.data.node_groups:
-        if g.get(KEY_PROP) == text:
+        if g.get(KEY_PROP) == text and g.bl_idname == tree_type:
             return g
     return None
 
@@ -185,6 +185,26 @@ def _light_key(l: props.LightData) -> LightKey:
     return LightKey(l.index, l.directional, l.spot, l.attenuated and not l.directional)
 
 
+def _eye_by_drivers(b: Builder, vector, cam, local_viewer: bool) -> None:
+    """The eye in world space from the camera's world transform: GL's +Z axis of eye space is the
+    camera's +Z axis; a local viewer sits gl_eye_offset along it from the camera's origin."""
+    if cam is None:
+        b.group_output("Eye position" if local_viewer else "Eye axis", (0.0, 0.0, 0.0 if local_viewer else 1.0))
+        return
+    q = quat_vars(cam)
+    axis = [row[2] for row in ROT_ROWS]
+    if not local_viewer:
+        b.group_output("Eye axis", vector("eye axis", axis, q))
+        return
+    variables = dict(q, **{f"l{a}": transform_var(cam, f"LOC_{a.upper()}") for a in "xyz"})
+    if "gl_eye_offset" in cam:
+        variables["o"] = prop_var(cam, '["gl_eye_offset"]')
+        exprs = [f"l{a} - o*{axis[k]}" for k, a in enumerate("xyz")]  # in front = along −Z
+    else:
+        exprs = [f"l{a}" for a in "xyz"]
+    b.group_output("Eye position", vector("eye", exprs, variables))
+
+
 def build_rig(tree, scene, lights: list[props.LightData], local_viewer: bool) -> None:
     """(Re)fill `tree` with the scene's rig. Drivers read world transforms (TRANSFORMS variables,
     so they follow parents and constraints) and custom properties."""
@@ -201,7 +221,9 @@ def build_rig(tree, scene, lights: list[props.LightData], local_viewer: bool) ->
     with b.frame("GL_LIGHT_MODEL", "model "):
         b.group_output("Scene ambient", rgb("ambient", scene, "gl_ambient"))
         cam = scene.camera
-        if local_viewer:
+        if b.tree.bl_idname == "GeometryNodeTree":  # no Vector Transform: the camera's transform by drivers
+            _eye_by_drivers(b, vector, cam, local_viewer)
+        elif local_viewer:
             offset = b.node("ShaderNodeValue", "eye offset", "eye offset")
             if cam is not None and "gl_eye_offset" in cam:
                 drive(offset.outputs[0], "default_value", None, "v", {"v": prop_var(cam, '["gl_eye_offset"]')})
@@ -249,14 +271,16 @@ def build_rig(tree, scene, lights: list[props.LightData], local_viewer: bool) ->
     b.layout()
 
 
-def ensure_rig(scene, lights, local_viewer: bool) -> tuple[object, bool]:
+def ensure_rig(scene, lights, local_viewer: bool, tree_type: str = "ShaderNodeTree") -> tuple[object, bool]:
+    """The scene's rig for shader trees (per pixel) or geometry trees (per vertex, flat)."""
     text = _rig_key_text(scene, lights, local_viewer)
     rig = next((g for g in bpy.data.node_groups if g.get(props.GL_TAG) == "rig" and g.get("gl_scene") == scene.name
-                and BUILD_PROP not in g), None)
+                and BUILD_PROP not in g and g.bl_idname == tree_type), None)
     if rig is not None and rig.get(RIG_PROP) == text:
         return rig, False
     if rig is None:
-        rig = bpy.data.node_groups.new(f"GL scene {scene.name}", "ShaderNodeTree")
+        suffix = " mesh" if tree_type == "GeometryNodeTree" else ""
+        rig = bpy.data.node_groups.new(f"GL scene {scene.name}{suffix}", tree_type)
         rig[props.GL_TAG] = "rig"
         rig["gl_scene"] = scene.name
     build_rig(rig, scene, lights, local_viewer)
@@ -265,6 +289,17 @@ def ensure_rig(scene, lights, local_viewer: bool) -> tuple[object, bool]:
 
 
 # --- materials ----------------------------------------------------------------------------------
+
+def drive_material_inputs(node, mat, sockets) -> None:
+    """The group node's material inputs follow the material's custom properties (drivers)."""
+    for name, kind, prop in sockets:
+        sock = node.inputs[name]
+        if kind == "NodeSocketColor":
+            for k in range(3):
+                drive(sock, "default_value", k, "v", {"v": prop_var(mat, f'["{prop}"][{k}]')})
+        else:  # the shininess; never negative: no 0 to a negative power
+            drive(sock, "default_value", None, "max(v, 0)", {"v": prop_var(mat, f'["{prop}"]')})
+
 
 def wire_material(mat, group, rig, key: StateKey, uber: bool = False) -> None:
     """Rebuild the add-on's part of the material's tree: rig → lighting group → Emission
@@ -281,18 +316,12 @@ def wire_material(mat, group, rig, key: StateKey, uber: bool = False) -> None:
     kept = stash.remove_gl_nodes(mat)
     b = Builder(tree)
     node = b.node("ShaderNodeGroup", MATERIAL_NODE, group.name, node_tree=group)
-    if key.lighting:
+    if key.lighting and rig is not None:  # per vertex, the values go to the mesh's tree instead
         rig_node = b.node("ShaderNodeGroup", RIG_NODE, rig.name, node_tree=rig)
         for name, _ in (uber_group_inputs() if uber else group_inputs(key)):
             if name in rig_node.outputs:
                 b.link(rig_node.outputs[name], node.inputs[name])
-        for name, kind, prop in (uber_material_sockets() if uber else material_sockets(key)):
-            sock = node.inputs[name]
-            if kind == "NodeSocketColor":
-                for k in range(3):
-                    drive(sock, "default_value", k, "v", {"v": prop_var(mat, f'["{prop}"][{k}]')})
-            else:  # the shininess; never negative: no 0 to a negative power
-                drive(sock, "default_value", None, "max(v, 0)", {"v": prop_var(mat, f'["{prop}"]')})
+        drive_material_inputs(node, mat, uber_material_sockets() if uber else material_sockets(key))
     emission = b.node("ShaderNodeEmission", EMISSION_NODE, "Emission (strength 1)")
     emission.inputs["Strength"].default_value = 1.0
     b.link(node.outputs["Color"], emission.inputs["Color"])
@@ -374,15 +403,30 @@ def unwire_material(mat) -> list[str]:
 BUILDS = ("specialised", "uber")
 
 
+def _record(res: CompileResult, group, created: bool, key_text: str) -> None:
+    if group.name not in res.groups:
+        res.groups[group.name] = {"created": created, "nodes": len([n for n in group.nodes if n.bl_idname != "NodeFrame"]),
+                                  "key": key_text, "by_type": count_nodes(group), "tree": group.bl_idname}
+
+
+def scene_mesh_objects(scene) -> list:
+    return [o for o in scene.objects if o.type == "MESH"
+            and any(props.is_gl_material(s.material) for s in o.material_slots)]
+
+
 def compile_scene(scene, method: str = "pixel", normal_source: str = "gl",
                   build: str = "specialised") -> CompileResult:
     """Compile every GL material of the scene; builds only groups whose key is new.
-    build="uber": every lit material gets the one all-features group instead (see above);
-    unlit materials keep their (three-node) group, which has nothing to switch."""
+    method "smooth" / "flat": GL's per-vertex colours in each mesh's modifier (vertex.py);
+    "pixel": the equation per shading point in the material. build="uber": every lit material
+    gets the one all-features per-pixel group instead (uber.py); unlit materials keep their
+    (three-node) group, which has nothing to switch."""
     if build not in BUILDS:
         raise ValueError(f"build {build!r}: must be one of {', '.join(BUILDS)}")
     if build == "uber" and normal_source != "gl":
         raise ValueError("the uber build reads the scene's normals (normal_source 'gl') only")
+    if build == "uber" and method != "pixel":
+        raise ValueError(f"the uber build is per pixel only (method {method!r})")
     t0 = time.perf_counter()
     settings = props.read_scene(scene)
     if build == "uber" and settings.lighting and settings.color_material.enabled:
@@ -391,25 +435,43 @@ def compile_scene(scene, method: str = "pixel", normal_source: str = "gl",
     res = CompileResult()
     mats = scene_materials(scene)
     keys = {m.name: material_key(m, settings, lights, method, normal_source) for m in mats}
+    per_vertex = method in vertex.METHODS
     rig = None
     uber = build == "uber"
     if any(k.lighting for k in keys.values()):
         if uber:
             rig, res.rig_rebuilt = ensure_uber_rig(scene, lights, settings)
         else:
-            rig, res.rig_rebuilt = ensure_rig(scene, lights, settings.local_viewer)
+            rig, res.rig_rebuilt = ensure_rig(scene, lights, settings.local_viewer,
+                                              "GeometryNodeTree" if per_vertex else "ShaderNodeTree")
         res.rig = rig.name
+    mesh_groups = {}
     for m in mats:
         key = keys[m.name]
-        group, created = ensure_uber_group(method) if uber and key.lighting else ensure_group(key)
-        if group.name not in res.groups:
-            res.groups[group.name] = {"created": created, "nodes": len([n for n in group.nodes
-                                                                       if n.bl_idname != "NodeFrame"]),
-                                      "key": group.get(BUILD_PROP) if uber and key.lighting else key.to_json(),
-                                      "by_type": count_nodes(group)}
-        if res.rig_rebuilt or created or m.get(KEY_PROP) != key.to_json() or not _wired(m, group, rig):
-            wire_material(m, group, rig if key.lighting else None, key, uber=uber and key.lighting)
+        if per_vertex:
+            mesh_groups[m.name], created = vertex.ensure_mesh_group(key)
+            _record(res, mesh_groups[m.name], created, key.to_json())
+            group, created = vertex.ensure_shade_group(key)
+            material_rig = None
+        elif uber and key.lighting:
+            group, created = ensure_uber_group(method)
+            material_rig = rig
+        else:
+            group, created = ensure_group(key)
+            material_rig = rig if key.lighting else None
+        _record(res, group, created, group.get(BUILD_PROP) if uber and key.lighting else key.to_json())
+        stale = (res.rig_rebuilt and material_rig is not None) or created or m.get(KEY_PROP) != key.to_json()
+        if stale or not _wired(m, group, material_rig):
+            wire_material(m, group, material_rig, key, uber=uber and key.lighting)
             res.rewired.append(m.name)
         res.keys[m.name] = key
+    for obj in scene_mesh_objects(scene):
+        if per_vertex:
+            entries = [(m, mesh_groups[m.name], keys[m.name]) for m in
+                       dict.fromkeys(s.material for s in obj.material_slots if props.is_gl_material(s.material))]
+            if vertex.ensure_modifier(obj, entries, rig, drive_material_inputs):
+                res.rewired.append(obj.name)
+        elif vertex.remove_modifier(obj):
+            res.rewired.append(obj.name)
     res.seconds = time.perf_counter() - t0
     return res

@@ -56,10 +56,17 @@ def driven_nodes(b):
     """A rig's three kinds of driven node: an RGB from a colour property, a value and an XYZ from
     simple-expression drivers (a value without an expression holds a constant)."""
 
+    geometry = b.tree.bl_idname == "GeometryNodeTree"
+
     def rgb(name, idblock, prop):
-        node = b.node("ShaderNodeRGB", name, name)
+        if geometry:  # geometry trees have no RGB node; their Color node holds its colour in `value`
+            node = b.node("FunctionNodeInputColor", name, name)
+            owner, path = node, "value"
+        else:
+            node = b.node("ShaderNodeRGB", name, name)
+            owner, path = node.outputs[0], "default_value"
         for k in range(3):
-            drive(node.outputs[0], "default_value", k, "v", {"v": prop_var(idblock, f'["{prop}"][{k}]')})
+            drive(owner, path, k, "v", {"v": prop_var(idblock, f'["{prop}"][{k}]')})
         return node
 
     def value(name, expression=None, variables=None, constant=0.0):

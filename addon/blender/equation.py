@@ -76,8 +76,9 @@ def group_inputs(key: StateKey) -> list[tuple[str, str]]:
 
 # --- the lighting group -----------------------------------------------------------------------
 
-def add_group_sockets(b: Builder, inputs) -> None:
-    """The group's inputs, in panels per light and material face, and its one colour output."""
+def add_group_sockets(b: Builder, inputs, outputs=None) -> None:
+    """The group's inputs, in panels per light and material face, and its outputs (by default
+    one colour: the per-pixel group's clamped colour sum)."""
     panels = {}
     for name, kind in inputs:
         first = name.split(" ")[0]  # Front / Back / Scene / Eye / L<i>
@@ -91,7 +92,10 @@ def add_group_sockets(b: Builder, inputs) -> None:
             panels[section] = b.panel(section)
         default = (0.0, 0.0, 0.0, 1.0) if kind == "NodeSocketColor" else None
         b.add_input(name, kind, default=default, panel=panels[section])
-    b.add_output("Color", "NodeSocketColor", "the clamped GL colour (primary + secondary)")
+    if outputs is None:
+        b.add_output("Color", "NodeSocketColor", "the clamped GL colour (primary + secondary)")
+    for name, kind in outputs or ():
+        b.add_output(name, kind)
 
 
 

@@ -18,7 +18,8 @@ from dataclasses import asdict, dataclass, replace
 
 from ..core import state as st
 
-METHODS = ("pixel",)
+METHODS = ("pixel", "smooth", "flat")  # per pixel (a labelled deviation); GL_SMOOTH; GL_FLAT
+KEY_PROP = "gl_state_key"  # on a compiled group (and material): the canonical key text
 NORMAL_SOURCES = ("gl", "blender")
 
 

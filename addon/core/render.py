@@ -35,6 +35,12 @@ class Image:
     rgba: np.ndarray  # (H,W,4) float32, row 0 = top
     coverage: np.ndarray  # (H,W) bool
     object_id: np.ndarray  # (H,W) int, -1 where nothing was drawn
+    # (H,W) bool: the pixel centre lies on an edge of its triangle (a barycentric below EDGE_BARY),
+    # where the rasteriser's tie rule picks the triangle; a flat colour can jump there
+    edge: np.ndarray | None = None
+
+
+EDGE_BARY = 1e-5
 
 
 def eye_lights(scene: Scene) -> list[ev.EyeLight]:
@@ -104,7 +110,10 @@ def render(scene: Scene, method: str | None = None) -> Image:
     rgba[frags.pixel] = values
     object_id = np.full(h * w, -1)
     object_id[frags.pixel] = tri_obj[frags.tri]
-    return Image(rgba.reshape(h, w, 4).astype(np.float32), frags.coverage(), object_id.reshape(h, w))
+    edge = np.zeros(h * w, dtype=bool)
+    edge[frags.pixel] = frags.bary.min(axis=1) < EDGE_BARY
+    return Image(rgba.reshape(h, w, 4).astype(np.float32), frags.coverage(), object_id.reshape(h, w),
+                 edge.reshape(h, w))
 
 
 def _shade_per_vertex(lit, tris, frags: Fragments, pick) -> np.ndarray:

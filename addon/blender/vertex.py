@@ -1,0 +1,338 @@
+"""GL's own look: lighting per vertex (GL_SMOOTH, Gouraud) and per provoking vertex (GL_FLAT).
+
+GL evaluates §2.14.1 once per vertex, clamps the primary and secondary colours, and the
+rasteriser interpolates them (§3.5.1 perspective-correct) or, flat, takes the provoking vertex's
+(§2.14.7, Table 2.2). Here the same equation (equation.py) runs in geometry nodes, so it stays
+live, animates and renders headless without the add-on:
+
+    object ── [GL lighting] modifier: tree `GL mesh <object>`
+        [GL scene <scene> mesh] rig ──▶ [GL mesh <key>] per material ──▶ Store Named Attribute (corners)
+    material: [GL <key> shade] reads the corner colours ──▶ [Emission 1] ──▶ [Output]
+
+- `GL mesh <key>` (a geometry group per state key, cached and shared like the per-pixel group)
+  outputs fields: the vertex's front primary (and secondary) colour, and, two-sided, its back
+  colours computed with −n and the back material. Positions and normals go to world space with
+  the object's matrix M (n·M⁻¹ for normals, GL's rescale factor from M⁻¹), as the per-pixel
+  group does. A mirrored M (det < 0) swaps front and back, since GL's facing is the window's
+  winding while Cycles' Backfacing follows the mirrored normal.
+- Flat: each output is taken at the face's provoking corner: the last of a triangle (GL_TRIANGLES,
+  3i), the fourth of a quad (GL_QUADS, 4i), the first of an n-gon (GL_POLYGON). Imported scene
+  meshes are triangles in GL's order, so the corner order is GL's vertex order.
+- Colours are stored on the face-corner domain (per corner, so split normals stay split),
+  float32; the renderer interpolates corner attributes with the hit's barycentrics, which is
+  perspective-correct as GL's interpolation is.
+- `GL <key> shade` adds the interpolated primary and secondary colours per pixel and clamps
+  (the colour sum, §3.9); two-sided, Backfacing picks the back colours.
+"""
+from __future__ import annotations
+
+import json
+
+import bpy
+
+from . import equation, props
+from .key import KEY_PROP, StateKey
+from .nodes import Builder
+
+MODIFIER = "GL lighting"
+METHODS = ("smooth", "flat")
+MESH_TAG = "mesh"  # GL_TAG of an object's modifier tree
+MESH_KEY_PROP = "gl_mesh_key"
+
+
+def attribute_name(output: str) -> str:
+    """'Front primary' -> 'gl_front_primary' (a corner FLOAT_COLOR attribute of the evaluated mesh)."""
+    return "gl_" + output.lower().replace(" ", "_")
+
+
+def outputs(key: StateKey) -> list[str]:
+    """The colours a key's geometry group produces per vertex."""
+    key = key.canonical()
+    out = ["Front primary"]
+    if key.lighting and key.separate_specular and key.lights:
+        out.append("Front secondary")
+    if key.needs_back:
+        out += [name.replace("Front", "Back") for name in out]
+    return out
+
+
+# --- the per-key geometry group -----------------------------------------------------------------
+
+def _matrix_node(b: Builder, idname: str, matrix, name: str, label: str):
+    n = b.node(idname, name, label)
+    b.link(matrix, n.inputs[0])
+    return n.outputs[0]
+
+
+def _transform(b: Builder, idname: str, vector, matrix, name: str, label: str):
+    n = b.node(idname, name, label)
+    b.feed(n.inputs[0], vector)
+    b.link(matrix, n.inputs[1])
+    return n.outputs[0]
+
+
+def _provoking_corner(b: Builder):
+    """The corner whose colour a flat face shows (module docstring)."""
+    with b.frame("GL_FLAT", "flat "):
+        face = b.node("GeometryNodeFaceOfCorner", "face of corner", "face of corner")
+        corners = b.node("GeometryNodeCornersOfFace", "corners of face", "corners of face")
+        b.link(face.outputs["Face Index"], corners.inputs["Face Index"])
+        total = corners.outputs["Total"]
+        polygon = b.math("GREATER_THAN", total, 4.0, name="polygon", label="n-gon: the first corner")
+        last = b.math("SUBTRACT", total, 1.0, name="last", label="triangle, quad: the last corner")
+        k = b.math("MULTIPLY", last, b.math("SUBTRACT", 1.0, polygon, name="not polygon"), name="k", label="k")
+        first = b.math("SUBTRACT", b.node("GeometryNodeInputIndex", "index", "corner index").outputs[0],
+                       face.outputs["Index in Face"], name="first", label="first corner of the face")
+        return b.math("ADD", first, k, name="provoking", label="provoking corner")
+
+
+def _at(b: Builder, value, index, name: str):
+    n = b.node("GeometryNodeFieldAtIndex", name, name, domain="CORNER", data_type="FLOAT_COLOR")
+    b.feed(next(s for s in n.inputs if s.name == "Value" and s.enabled), value)
+    b.feed(n.inputs["Index"], index)
+    return next(s for s in n.outputs if s.enabled)
+
+
+def build_mesh_group(key: StateKey):
+    key = key.canonical()
+    if key.method not in METHODS:
+        raise ValueError(f"method {key.method!r}: the geometry group is for {' and '.join(METHODS)}")
+    tree = bpy.data.node_groups.new(key.name().replace("GL ", "GL mesh ", 1), "GeometryNodeTree")
+    tree[KEY_PROP] = key.to_json()
+    tree[props.GL_TAG] = "lighting"
+    tree.description = f"GL 2.1 fixed-function lighting per vertex ({key.method}) for the state key {key.to_json()}"
+    b = Builder(tree)
+    equation.add_group_sockets(b, equation.group_inputs(key), outputs=[(o, "NodeSocketColor") for o in outputs(key)])
+    inp = b.group_input
+    colour_node = []
+
+    def current_colour():  # glColor per vertex
+        if not colour_node:
+            colour_node.append(b.node("GeometryNodeInputNamedAttribute", "glColor", f"glColor ({props.ATTR_COLOR})",
+                                      data_type="FLOAT_COLOR"))
+            colour_node[0].inputs["Name"].default_value = props.ATTR_COLOR
+        return next(s for s in colour_node[0].outputs if s.name == "Attribute" and s.enabled)
+
+    result = {}
+    if not key.lighting:
+        with b.frame("GL_UNLIT", "unlit "):
+            result["Front primary"] = b.clamp01(current_colour(), name="clamp")
+    else:
+        result = _lit_outputs(b, key, inp, current_colour)
+    if key.method == "flat":
+        index = _provoking_corner(b)
+        result = {name: _at(b, v, index, f"{name} at provoking") for name, v in result.items()}
+    for name in outputs(key):
+        b.group_output(name, result[name])
+    b.layout()
+    return tree
+
+
+def _lit_outputs(b: Builder, key: StateKey, inp, current_colour) -> dict:
+    has_lights = bool(key.lights)
+    with b.frame("GL_VERTEX", "vertex "):
+        m = b.node("GeometryNodeObjectInfo", "self", "M (this object)", transform_space="ORIGINAL")
+        b.link(b.node("GeometryNodeSelfObject", "self object", "self object").outputs[0], m.inputs["Object"])
+        matrix = m.outputs["Transform"]
+        mirrored = None
+        if key.two_side and key.normal_source == "gl":
+            det = _matrix_node(b, "FunctionNodeMatrixDeterminant", matrix, "det M", "det M")
+            mirrored = b.math("LESS_THAN", det, 0.0, name="mirrored", label="det M < 0")
+        n = pos = None
+        if has_lights:
+            pos = _transform(b, "FunctionNodeTransformPoint", b.node("GeometryNodeInputPosition", "position",
+                                                                      "position").outputs[0], matrix,
+                             "P world", "P (world)")
+            inv_t = _matrix_node(b, "FunctionNodeTransposeMatrix",
+                                 _matrix_node(b, "FunctionNodeInvertMatrix", matrix, "M^-1", "M⁻¹"), "M^-T", "M⁻ᵀ")
+            if key.normal_source == "gl":
+                attr = b.node("GeometryNodeInputNamedAttribute", "normal attribute", f"n ({props.ATTR_NORMAL})",
+                              data_type="FLOAT_VECTOR")
+                attr.inputs["Name"].default_value = props.ATTR_NORMAL
+                n_obj = next(s for s in attr.outputs if s.name == "Attribute" and s.enabled)
+            else:
+                n_obj = b.node("GeometryNodeInputNormal", "normal", "Blender's normal").outputs["Normal"]
+            n = _transform(b, "FunctionNodeTransformDirection", n_obj, inv_t, "n M^-1", "n·M⁻¹ (world)")
+            if key.normal_mode == "rescale":  # row 3 of M⁻¹ is M⁻ᵀ·(0, 0, 1)
+                row = b.vmath("LENGTH", _transform(b, "FunctionNodeTransformDirection", (0.0, 0.0, 1.0), inv_t,
+                                                   "row 3", "row 3 of M⁻¹"), name="|row 3|")
+                n = b.scale(n, b.math("DIVIDE", 1.0, row, name="rescale factor", label="1/|row 3 of M⁻¹|"),
+                            name="rescaled", label="GL_RESCALE_NORMAL")
+            elif key.normal_mode == "normalize":
+                n = b.vmath("NORMALIZE", n, name="normalized", label="GL_NORMALIZE")
+    eye = None
+    if equation.uses_pow(key):
+        if key.local_viewer:
+            with b.frame("GL_VIEWER", "viewer "):
+                eye = b.vmath("NORMALIZE", b.vmath("SUBTRACT", inp("Eye position"), pos, name="to eye"),
+                              name="e", label="ê (local viewer)")
+        else:
+            eye = inp("Eye axis")
+
+    channels = ["emission", "ambient"] + (["diffuse", "specular"] if has_lights else [])
+    channels += ["shininess"] if equation.uses_pow(key) else []
+    result = {}
+    for face in equation.faces(key):
+        mat = {ch: current_colour() if key.tracks(face, ch) else inp(f"{face.capitalize()} {ch}") for ch in channels}
+        n_face = n
+        if face == "back" and n is not None:
+            n_face = b.scale(n, -1.0, name="back normal", label="−n")
+        tag = face if key.needs_back else ""
+        sums = equation.emit_lights(b, key, n_face, pos, eye, mat, inp, face=tag)
+        primary, secondary = equation.emit_colours(b, key, sums, mat, inp, face=tag)
+        result[f"{face.capitalize()} primary"] = primary
+        if secondary is not None:
+            result[f"{face.capitalize()} secondary"] = secondary
+    if mirrored is not None:  # GL's front is Cycles' back under a mirroring matrix
+        swapped = {}
+        for name, value in result.items():
+            other = result[name.replace("Front", "Back") if name.startswith("Front") else name.replace("Back", "Front")]
+            sw = b.node("GeometryNodeSwitch", f"{name} mirrored", f"{name} (mirrored?)", input_type="RGBA")
+            b.feed(sw.inputs["Switch"], mirrored)
+            b.feed(sw.inputs["False"], value)
+            b.feed(sw.inputs["True"], other)
+            swapped[name] = sw.outputs[0]
+        result = swapped
+    return result
+
+
+def find_mesh_group(key: StateKey):
+    text = key.canonical().to_json()
+    return next((g for g in bpy.data.node_groups if g.get(KEY_PROP) == text
+                 and g.bl_idname == "GeometryNodeTree" and g.get(props.GL_TAG) == "lighting"), None)
+
+
+def ensure_mesh_group(key: StateKey) -> tuple[object, bool]:
+    g = find_mesh_group(key)
+    return (g, False) if g is not None else (build_mesh_group(key), True)
+
+
+# --- the material side --------------------------------------------------------------------------
+
+def build_shade_group(key: StateKey):
+    """The material's group for a per-vertex key: the stored colours, summed and clamped per pixel."""
+    key = key.canonical()
+    tree = bpy.data.node_groups.new(key.name() + " shade", "ShaderNodeTree")
+    tree[KEY_PROP] = key.to_json()
+    tree[props.GL_TAG] = "lighting"
+    tree.description = f"GL colours computed per vertex ({key.method}), for the state key {key.to_json()}"
+    b = Builder(tree)
+    b.add_output("Color", "NodeSocketColor", "the clamped GL colour (primary + secondary)")
+    names = outputs(key)
+
+    def read(name):
+        a = b.node("ShaderNodeAttribute", name, f"{name} ({attribute_name(name)})", attribute_type="GEOMETRY",
+                   attribute_name=attribute_name(name))
+        return a.outputs["Color"]
+
+    with b.frame("GL_COLOUR_SUM", "sum "):
+        back = None
+        if key.needs_back:
+            back = b.node("ShaderNodeNewGeometry", "geometry", "Geometry").outputs["Backfacing"]
+        colours = []
+        for name in names:
+            if name.startswith("Back"):
+                continue
+            value = read(name)
+            if back is not None:
+                value = b.mix("RGBA", value, read(name.replace("Front", "Back")), back, name=f"{name} of face",
+                              label=f"{name.split()[1]} (front/back)")
+            colours.append(value)
+        colour = colours[0]
+        if len(colours) == 2:
+            colour = b.clamp01(b.vmath("ADD", colours[0], colours[1], name="colour sum", label="primary + secondary"),
+                               name="final", label="sum clamped")
+        b.group_output("Color", colour)
+    b.layout()
+    return tree
+
+
+def ensure_shade_group(key: StateKey) -> tuple[object, bool]:
+    text = key.canonical().to_json()
+    g = next((g for g in bpy.data.node_groups if g.get(KEY_PROP) == text
+              and g.bl_idname == "ShaderNodeTree" and g.get(props.GL_TAG) == "lighting"), None)
+    return (g, False) if g is not None else (build_shade_group(key), True)
+
+
+# --- the object's modifier ----------------------------------------------------------------------
+
+def _mesh_key_text(obj, entries, rig) -> str:
+    return json.dumps({"object": obj.name, "rig": rig.name if rig else None,
+                       "materials": [[m.name, group.name, key.to_json()] for m, group, key in entries]},
+                      sort_keys=True)
+
+
+def build_mesh_tree(tree, obj, entries, rig, drive_material_inputs) -> None:
+    """(Re)fill the object's modifier tree: for each GL material of the object, its key's group
+    fed by the rig and the material's values, stored on that material's faces."""
+    tree.animation_data_clear()
+    tree.nodes.clear()
+    tree.interface.clear()
+    b = Builder(tree)
+    b.add_input("Geometry", "NodeSocketGeometry")
+    b.add_output("Geometry", "NodeSocketGeometry")
+    geometry = b.group_input("Geometry")
+    several = len({m.name for s in obj.material_slots if (m := s.material) is not None}) > 1
+    rig_node = None
+    for mat, group, key in entries:
+        with b.frame(f"GL material {mat.name}", f"{mat.name} "):
+            node = b.node("GeometryNodeGroup", "lighting", group.name, node_tree=group)
+            if key.lighting:
+                if rig_node is None:
+                    rig_node = b.node("GeometryNodeGroup", "rig", rig.name, node_tree=rig)
+                for name, _ in equation.group_inputs(key):
+                    if name in rig_node.outputs:
+                        b.link(rig_node.outputs[name], node.inputs[name])
+                drive_material_inputs(node, mat, equation.material_sockets(key))
+            selection = None
+            if several:
+                sel = b.node("GeometryNodeMaterialSelection", "selection", f"faces of {mat.name}")
+                sel.inputs["Material"].default_value = mat
+                selection = sel.outputs[0]
+            for name in outputs(key):
+                store = b.node("GeometryNodeStoreNamedAttribute", f"store {name}", attribute_name(name),
+                               data_type="FLOAT_COLOR", domain="CORNER")
+                store.inputs["Name"].default_value = attribute_name(name)
+                b.link(geometry, store.inputs["Geometry"])
+                if selection is not None:
+                    b.link(selection, store.inputs["Selection"])
+                b.link(node.outputs[name], next(s for s in store.inputs if s.name == "Value" and s.enabled))
+                geometry = store.outputs["Geometry"]
+    b.group_output("Geometry", geometry)
+    b.layout()
+
+
+def ensure_modifier(obj, entries, rig, drive_material_inputs) -> bool:
+    """The object's GL modifier (last in the stack) and its tree, rebuilt only when its
+    materials' keys or the rig changed. Returns whether anything was rebuilt."""
+    text = _mesh_key_text(obj, entries, rig)
+    mod = obj.modifiers.get(MODIFIER)
+    if mod is not None and mod.type != "NODES":
+        raise ValueError(f"{obj.name}: modifier {MODIFIER!r} is not a Geometry Nodes modifier; rename it")
+    tree = mod.node_group if mod is not None else None
+    if tree is not None and tree.get(props.GL_TAG) == MESH_TAG and tree.get(MESH_KEY_PROP) == text:
+        return False
+    if tree is None or tree.get(props.GL_TAG) != MESH_TAG:
+        tree = bpy.data.node_groups.new(f"GL mesh {obj.name}", "GeometryNodeTree")
+        tree[props.GL_TAG] = MESH_TAG
+        tree["gl_object"] = obj.name
+    build_mesh_tree(tree, obj, entries, rig, drive_material_inputs)
+    tree[MESH_KEY_PROP] = text
+    if mod is None:
+        mod = obj.modifiers.new(MODIFIER, "NODES")
+    mod.node_group = tree
+    mod.show_in_editmode = True
+    return True
+
+
+def remove_modifier(obj) -> bool:
+    """Drop the object's GL modifier and its tree (nothing of the user's is in either)."""
+    mod = obj.modifiers.get(MODIFIER)
+    if mod is None or mod.type != "NODES" or (mod.node_group is not None
+                                              and mod.node_group.get(props.GL_TAG) != MESH_TAG):
+        return False
+    tree = mod.node_group
+    obj.modifiers.remove(mod)
+    if tree is not None and tree.users == 0:
+        bpy.data.node_groups.remove(tree)
+    return True
