@@ -219,13 +219,13 @@ def check_blend(blend_path, out_dir, engine: str = "cycles", method: str | None 
     core_scene.save(exported.scene, scene_json)
     export_seconds = time.perf_counter() - t
     s = core_scene.load(scene_json)  # what was written is a valid scene file
-    method = _method(method or s.shade_model)
+    method = _method(method or props.scene_method(scene))  # by default the method the file compiles
     if not s.objects:
         raise CheckError(f"{blend_path}: objects: no object with a GL material (Apply GL lighting first)"
                          + (f"; {'; '.join(exported.warnings)}" if exported.warnings else ""))
 
     # the .blend as saved: its own trees (brought up to date if its structure changed), rendered
-    comp = compiler.compile_scene(scene, method=props.scene_method(scene))
+    comp = compiler.compile_scene(scene, method=method)
     rendered = render_exact.render(scene, str(out / "blend_file.exr"), engine=engine, keep=True)
     ref = core_render.render(s, method)
     covered = ref.coverage & rendered.coverage

@@ -28,9 +28,10 @@ def _parser() -> argparse.ArgumentParser:
     c.add_argument("--engine", choices=["cycles", "eevee"], default="cycles",
                    help="Blender's render engine: cycles = the exact oracle (CPU); eevee = visual parity "
                         "(half-float film; on a machine without a GPU it runs on Mesa llvmpipe)")
-    c.add_argument("--method", choices=["smooth", "flat", "pixel"], default=None,
-                   help="default: the scene's shade_model; pixel = per-pixel lighting, a labelled deviation "
-                        "from GL (the only method the Blender layer compiles so far)")
+    c.add_argument("--method", default=None, metavar="smooth|vertex|flat|pixel",
+                   help="default: the scene's shade_model (a .blend: the method it compiles). smooth (= vertex): "
+                        "GL's per-vertex lighting, colours interpolated; flat: the provoking vertex's colour; "
+                        "pixel: per-pixel lighting, a labelled deviation from GL")
     c.add_argument("--size", default=None, help="WIDTHxHEIGHT to render instead of the scene's viewport")
     c.add_argument("--out", type=Path, required=True, help="directory for report.json, side_by_side.png, blender.exr")
     c.add_argument("--tolerance", type=float, default=None, help="max error in 1/255 on interior pixels "
@@ -108,7 +109,7 @@ def _demo(out: Path) -> int:
         return _render(DEFAULT_SCENE, None, out / (DEFAULT_SCENE.stem + ".png"))
     from . import checker
 
-    result = checker.check(DEFAULT_SCENE, out, method="pixel")
+    result = checker.check(DEFAULT_SCENE, out)  # GL's own look: the scene's GL_SMOOTH, per vertex
     print(result.summary())
     print(f"report: {out / 'report.json'}\nside by side (Blender | reference | difference): {out / 'side_by_side.png'}")
     return 0 if result.ok else 1

@@ -19,7 +19,7 @@ import bpy
 import numpy as np
 
 from ..core import state as st
-from . import compiler, mapping, props
+from . import compiler, mapping, props, vertex
 
 COLOR_GENERATED = "gl_color_generated"
 
@@ -59,10 +59,7 @@ def validate(scene, mats) -> None:
         if name in scene:
             st.check_vector(f"scene.{name}", _as_list(scene[name]), 4)
     props.scene_lights(scene)
-    method = props.scene_method(scene)
-    if method != "pixel":
-        raise ApplyError("scene.gl_method", method, "only the per-pixel method is compiled so far ('pixel'); "
-                                                     "per-vertex (GL_SMOOTH) and flat (GL_FLAT) are a later task")
+    props.scene_method(scene)
     for m in mats:
         _check_material_values(m)
     for o in objects_using(scene, mats):
@@ -138,12 +135,19 @@ def remove(scene, mats, keep_values: bool = True) -> list[str]:
                 if name in m:
                     del m[name]
     still_gl = {m.name for m in compiler.scene_materials(scene)}
+    recompile = False
     for o in objects_using(scene, mats):
-        if o.type == "MESH" and not any(s.material is not None and s.material.name in still_gl
-                                        for s in o.material_slots):
+        if o.type != "MESH":
+            continue
+        if any(s.material is not None and s.material.name in still_gl for s in o.material_slots):
+            recompile = recompile or vertex.MODIFIER in o.modifiers  # its modifier still lights the others
+        else:
             remove_mesh_attributes(o)
+            vertex.remove_modifier(o)
+    if recompile:
+        compiler.compile_scene(scene)
     for g in list(bpy.data.node_groups):
-        if g.get(props.GL_TAG) in ("lighting", "rig") and g.users == 0:
+        if g.get(props.GL_TAG) in ("lighting", "rig", vertex.MESH_TAG) and g.users == 0:
             bpy.data.node_groups.remove(g)
     return notes
 

@@ -414,13 +414,14 @@ def scene_mesh_objects(scene) -> list:
             and any(props.is_gl_material(s.material) for s in o.material_slots)]
 
 
-def compile_scene(scene, method: str = "pixel", normal_source: str = "gl",
+def compile_scene(scene, method: str | None = None, normal_source: str = "gl",
                   build: str = "specialised") -> CompileResult:
     """Compile every GL material of the scene; builds only groups whose key is new.
     method "smooth" / "flat": GL's per-vertex colours in each mesh's modifier (vertex.py);
     "pixel": the equation per shading point in the material. build="uber": every lit material
     gets the one all-features per-pixel group instead (uber.py); unlit materials keep their
     (three-node) group, which has nothing to switch."""
+    method = method or props.scene_method(scene)
     if build not in BUILDS:
         raise ValueError(f"build {build!r}: must be one of {', '.join(BUILDS)}")
     if build == "uber" and normal_source != "gl":
@@ -436,6 +437,9 @@ def compile_scene(scene, method: str = "pixel", normal_source: str = "gl",
     mats = scene_materials(scene)
     keys = {m.name: material_key(m, settings, lights, method, normal_source) for m in mats}
     per_vertex = method in vertex.METHODS
+    if per_vertex:
+        for obj in scene_mesh_objects(scene):
+            vertex.check_modifier_slot(obj)
     rig = None
     uber = build == "uber"
     if any(k.lighting for k in keys.values()):

@@ -257,24 +257,6 @@ class GL_LIGHTING_OT_light_reset(bpy.types.Operator):
         return {"FINISHED"}
 
 
-class GL_LIGHTING_OT_method_unavailable(bpy.types.Operator):
-    """Per-vertex (GL_SMOOTH) and flat (GL_FLAT) compilation are a later task"""
-
-    bl_idname = "gl_lighting.method_unavailable"
-    bl_label = "Not Available Yet"
-    bl_options = {"REGISTER", "UNDO"}
-
-    method: StringProperty()
-
-    @classmethod
-    def poll(cls, context):
-        cls.poll_message_set("Only the per-pixel method is compiled so far; per-vertex and flat are a later task")
-        return False
-
-    def execute(self, context):
-        return {"CANCELLED"}
-
-
 class GL_LIGHTING_OT_import_scene(bpy.types.Operator, ImportHelper):
     """Import a gl_lighting scene file (JSON) and compile its materials"""
 
@@ -329,7 +311,7 @@ def _menu_export(self, context):
 
 classes = (GL_LIGHTING_OT_compile, GL_LIGHTING_OT_apply, GL_LIGHTING_OT_remove, GL_LIGHTING_OT_setup_exact_render,
            GL_LIGHTING_OT_light_add, GL_LIGHTING_OT_light_make, GL_LIGHTING_OT_light_reset,
-           GL_LIGHTING_OT_method_unavailable, GL_LIGHTING_OT_import_scene, GL_LIGHTING_OT_export_scene)
+           GL_LIGHTING_OT_import_scene, GL_LIGHTING_OT_export_scene)
 
 
 def register():

@@ -78,6 +78,10 @@ CAMERA_PROPS = {
     "gl_eye_offset": (0.0, "How far the GL eye lies in front of this camera (orthographic near <= 0)", None, None),
 }
 
+# scene["gl_method"]: "vertex" = GL's own (per vertex, smooth or flat by gl_shade_model), the default;
+# "pixel" = lit per pixel, a labelled deviation
+LIGHTING_METHODS = ("vertex", "pixel")
+
 # mesh attributes written by the importer and read by the trees
 ATTR_NORMAL = "gl_normal"            # POINT FLOAT_VECTOR: the GL normals as given (object space)
 ATTR_NORMAL_UNIT = "gl_normal_unit"  # POINT FLOAT_VECTOR: n / |n M^-1| (GL_NORMALIZE's per-vertex step)
@@ -314,8 +318,21 @@ def ensure_scene(scene) -> None:
 
 
 def scene_method(scene) -> str:
-    """How the scene is compiled (scene["gl_method"]); only the per-pixel method exists so far."""
-    return str(scene.get("gl_method", "pixel"))
+    """How the scene is compiled: "smooth" or "flat" (GL's own per-vertex lighting, by the scene's
+    glShadeModel) unless scene["gl_method"] asks for "pixel" (a labelled deviation)."""
+    method = str(scene.get("gl_method", "vertex"))
+    st.check_choice("scene.gl_method", method, LIGHTING_METHODS)
+    if method == "pixel":
+        return "pixel"
+    return st.check_choice("scene.gl_shade_model", str(_read(scene, SCENE_PROPS, "gl_shade_model")), st.SHADE_MODELS)
+
+
+def write_method(scene, method: str) -> None:
+    """Compile `method` ("smooth", "flat" or "pixel") from now on: glShadeModel for the first two."""
+    st.check_choice("method", method, ("smooth", "flat", "pixel"))
+    scene["gl_method"] = "pixel" if method == "pixel" else "vertex"
+    if method != "pixel":
+        _store(scene, SCENE_PROPS, "gl_shade_model", method)
 
 
 def write_camera(obj, eye_offset: float) -> None:

@@ -342,13 +342,14 @@ def _set_separate(self, value):
 
 
 def _get_method(self):
-    return 0  # the per-pixel method is the only one compiled so far
+    return props.LIGHTING_METHODS.index(str(self.id_data.get("gl_method", "vertex")))
 
 
 def _set_method(self, value):
     scene = self.id_data
-    if scene.get("gl_method") != "pixel":
-        scene["gl_method"] = "pixel"
+    if scene.get("gl_method") != props.LIGHTING_METHODS[value]:
+        scene["gl_method"] = props.LIGHTING_METHODS[value]
+        _live().structure_changed(scene)
 
 
 class GLSceneSettings(bpy.types.PropertyGroup):
@@ -378,8 +379,11 @@ class GLSceneSettings(bpy.types.PropertyGroup):
         ("SMOOTH", "GL_SMOOTH", "Gouraud: light per vertex, interpolate colours", 0),
         ("FLAT", "GL_FLAT", "The provoking vertex's colour over each triangle", 1)),
         get=_scene_enum("gl_shade_model", st.SHADE_MODELS)[0], set=_scene_enum("gl_shade_model", st.SHADE_MODELS)[1])
-    method: EnumProperty(name="Method", description="How the trees light the scene", items=(
-        ("PIXEL", "Per-Pixel", "Lights every pixel: a deviation from GL, which lights per vertex", 0),),
+    method: EnumProperty(name="Lit", description="Where the GL equation is evaluated", items=(
+        ("VERTEX", "Per Vertex (GL)", "GL's own: each vertex lit, colours interpolated (GL_SMOOTH) or the "
+                                      "provoking vertex's (GL_FLAT), in a Geometry Nodes modifier", 0),
+        ("PIXEL", "Per Pixel (deviation)", "Every pixel lit with the interpolated normal: NOT what GL does "
+                                           "(smoother highlights, rounder spot edges)", 1)),
         get=_get_method, set=_set_method)
     clear_color: FloatVectorProperty(name="Clear Colour", description="glClearColor (renders are transparent; "
                                                                       "the reference shows it)", size=4,

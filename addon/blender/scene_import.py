@@ -152,14 +152,17 @@ def make_mesh(name: str, s: Scene, obj, matrix_world: np.ndarray):
     return me
 
 
-def build_scene(s: Scene, scene=None, *, method: str = "pixel", normal_source: str = "gl",
+def build_scene(s: Scene, scene=None, *, method: str | None = None, normal_source: str = "gl",
                 compile: bool = True) -> ImportResult:
-    """Populate `scene` (default: the context scene, expected empty) from the GL scene."""
+    """Populate `scene` (default: the context scene, expected empty) from the GL scene, compiled
+    by `method` (default: GL's own, per vertex with the scene's shade model; "pixel" on request)."""
     scene = scene or bpy.context.scene
+    method = method or s.shade_model
     t0 = time.perf_counter()
     check_supported(s)
     pl = mapping.placement(s)
     props.write_scene(scene, s)
+    props.write_method(scene, method)
     scene.world = black_world()
     camera, cp = make_camera(scene, s, pl)
     res = ImportResult(scene, camera, placement=pl, camera_params=cp)

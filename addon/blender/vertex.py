@@ -302,17 +302,29 @@ def build_mesh_tree(tree, obj, entries, rig, drive_material_inputs) -> None:
     b.layout()
 
 
+def check_modifier_slot(obj) -> None:
+    """Refuse (before anything changes) an object whose modifier of our name is the user's."""
+    mod = obj.modifiers.get(MODIFIER)
+    if mod is None:
+        return
+    if mod.type != "NODES":
+        raise ValueError(f"{obj.name}: modifier {MODIFIER!r} is not a Geometry Nodes modifier but the user's "
+                         f"{mod.type}; rename it so the per-vertex method can add its own")
+    if mod.node_group is not None and mod.node_group.get(props.GL_TAG) != MESH_TAG:
+        raise ValueError(f"{obj.name}: modifier {MODIFIER!r} runs the user's node group {mod.node_group.name!r}; "
+                         "rename the modifier so the per-vertex method can add its own")
+
+
 def ensure_modifier(obj, entries, rig, drive_material_inputs) -> bool:
     """The object's GL modifier (last in the stack) and its tree, rebuilt only when its
     materials' keys or the rig changed. Returns whether anything was rebuilt."""
     text = _mesh_key_text(obj, entries, rig)
+    check_modifier_slot(obj)
     mod = obj.modifiers.get(MODIFIER)
-    if mod is not None and mod.type != "NODES":
-        raise ValueError(f"{obj.name}: modifier {MODIFIER!r} is not a Geometry Nodes modifier; rename it")
     tree = mod.node_group if mod is not None else None
     if tree is not None and tree.get(props.GL_TAG) == MESH_TAG and tree.get(MESH_KEY_PROP) == text:
         return False
-    if tree is None or tree.get(props.GL_TAG) != MESH_TAG:
+    if tree is None:
         tree = bpy.data.node_groups.new(f"GL mesh {obj.name}", "GeometryNodeTree")
         tree[props.GL_TAG] = MESH_TAG
         tree["gl_object"] = obj.name

@@ -124,7 +124,7 @@ def worker_compile(lights: str, order: list[str]) -> dict:
     t_start = time.perf_counter()
     bpy.ops.wm.read_homefile(use_empty=True)
     s = sc.scene_from_dict(scene_dict(lights))
-    built = scene_import.build_scene(s, compile=False)
+    built = scene_import.build_scene(s, compile=False, method="pixel")
     scene = built.scene
     plain = plain_emission_material()
     gl_mats = [o.material_slots[0].material for o in built.objects]
@@ -171,7 +171,7 @@ def worker_pipeline() -> dict:
     from gl_lighting.core import scene as sc
 
     bpy.ops.wm.read_homefile(use_empty=True)
-    built = scene_import.build_scene(sc.scene_from_dict(scene_dict("1d")), compile=False)
+    built = scene_import.build_scene(sc.scene_from_dict(scene_dict("1d")), compile=False, method="pixel")
     plain = plain_emission_material()
     for o in built.objects:
         o.material_slots[0].material = plain
@@ -260,7 +260,7 @@ def bench_cycles_1080p(runs: int) -> dict:
     for lights in ("8", "1d"):
         bpy.ops.wm.read_homefile(use_empty=True)
         s = sc.scene_from_dict(scene_dict(lights, size=(1920, 1080)))
-        built = scene_import.build_scene(s)
+        built = scene_import.build_scene(s, method="pixel")
         scene = built.scene
         render_exact.configure(scene, "cycles")
         plain = bpy.data.materials.new("plain emission")

@@ -51,8 +51,9 @@ def scene_dict(**changes):
     return d
 
 
-def build_and_render(d, size=None):
-    """Import, compile and render in Blender; the reference per-pixel render; interior stats."""
+def build_and_render(d, size=None, method="pixel", engine="cycles"):
+    """Import, compile and render in Blender; the reference render by the same method; interior
+    stats (flat: without pixels on triangle edges, where the tie rule picks the colour)."""
     import bpy
 
     from gl_lighting.blender import render_exact, scene_import
@@ -60,10 +61,12 @@ def build_and_render(d, size=None):
     s = sc.scene_from_dict(d)
     if size:
         s.viewport = size
-    built = scene_import.build_scene(s)
-    blender = render_exact.render(bpy.context.scene)
-    ref = render.render(s, "pixel")
+    built = scene_import.build_scene(s, method=method)
+    blender = render_exact.render(bpy.context.scene, engine=engine)
+    ref = render.render(s, method)
     mask = compare.interior_mask(ref.coverage & blender.coverage)
+    if method == "flat":
+        mask &= ~ref.edge
     return built, blender, ref, mask, compare.compare(blender.rgba, ref.rgba, mask)
 
 

@@ -12,7 +12,7 @@ bpy = require_bpy()
 
 from gl_lighting.blender import live, props, scene_import  # noqa: E402
 from gl_lighting.blender.ui import properties as ui_props, status, viewport  # noqa: E402
-from gl_lighting.core import scene as sc  # noqa: E402
+from gl_lighting.core import scene as sc, state as st  # noqa: E402
 
 
 @pytest.fixture(autouse=True)
@@ -93,7 +93,15 @@ def test_scene_values():
     s.normal_mode = "NORMALIZE"
     scene = bpy.context.scene
     assert scene["gl_color_control"] == "separate_specular" and scene["gl_normal_mode"] == "normalize"
-    assert [i.identifier for i in s.bl_rna.properties["method"].enum_items] == ["PIXEL"]  # no silent substitute
+    assert [i.identifier for i in s.bl_rna.properties["method"].enum_items] == ["VERTEX", "PIXEL"]
+    assert s.method == "VERTEX" and props.scene_method(scene) == "smooth"  # GL's own look unless asked
+    s.shade_model = "FLAT"
+    assert props.scene_method(scene) == "flat"
+    s.method = "PIXEL"
+    assert scene["gl_method"] == "pixel" and props.scene_method(scene) == "pixel"
+    scene["gl_method"] = "phong"
+    with pytest.raises(st.GLStateError, match=r"scene.gl_method = 'phong': must be one of"):
+        props.scene_method(scene)
 
 
 def test_id_property_ui_data_carries_the_gl_ranges():
@@ -313,7 +321,7 @@ def test_material_panels_draw_before_and_after_apply():
     bpy.ops.gl_lighting.apply(scope="ACTIVE")
     ctx = material_context(obj)
     log = draw(ui_props.MATERIAL_PT_gl_material, ctx)
-    assert any(t.startswith("State key: GL pixel none nolight") for k, t in log if k == "label")
+    assert any(t.startswith("State key: GL smooth none nolight") for k, t in log if k == "label")
     front = [n for k, n in draw(ui_props.MATERIAL_PT_gl_front, ctx) if k == "prop"]
     assert front == ["front_ambient", "front_diffuse", "front_specular", "front_emission", "front_shininess"]
     back = [n for k, n in draw(ui_props.MATERIAL_PT_gl_back, ctx) if k == "prop"]
@@ -322,16 +330,16 @@ def test_material_panels_draw_before_and_after_apply():
     bpy.context.scene.gl_state.two_side = True
     gl_light(0, directional=True)  # the key changes
     log = draw(ui_props.MATERIAL_PT_gl_material, ctx)
-    assert any(t.startswith("State key: GL pixel none L0d 2s") for k, t in log if k == "label")
+    assert any(t.startswith("State key: GL smooth none L0d 2s") for k, t in log if k == "label")
 
 
-def test_scene_panels_label_per_pixel_and_show_later_methods_disabled():
+def test_scene_panels_label_per_pixel_only_when_chosen():
     ctx = SimpleNamespace(scene=bpy.context.scene, object=None, view_layer=bpy.context.view_layer)
     log = draw(ui_props.SCENE_PT_gl_lighting, ctx, header=True)
-    labels = [t for k, t in log if k == "label"]
-    assert status.PER_PIXEL_NOTE in labels and status.LATER_NOTE in labels
-    assert log.count(("operator", "gl_lighting.method_unavailable")) == 2
-    assert not bpy.ops.gl_lighting.method_unavailable.poll()  # shown greyed out, never runs
+    assert status.PER_PIXEL_NOTE not in [t for k, t in log if k == "label"]  # GL's per-vertex look by default
+    bpy.context.scene.gl_state.method = "PIXEL"
+    log = draw(ui_props.SCENE_PT_gl_lighting, ctx, header=True)
+    assert status.PER_PIXEL_NOTE in [t for k, t in log if k == "label"]
     assert [n for k, n in log if k == "prop"][:4] == ["lighting", "method", "shade_model", "normal_mode"]
     assert [n for k, n in draw(ui_props.SCENE_PT_gl_light_model, ctx) if k == "prop"] == \
         ["ambient", "local_viewer", "two_side", "separate_specular"]
@@ -339,7 +347,7 @@ def test_scene_panels_label_per_pixel_and_show_later_methods_disabled():
 
 
 def test_viewport_sidebar_lists_lights_0_to_7_and_the_keys():
-    built = scene_import.build_scene(sc.scene_from_dict(scene_dict()))
+    built = scene_import.build_scene(sc.scene_from_dict(scene_dict()), method="pixel")
     ctx = SimpleNamespace(scene=built.scene, object=built.objects[0], view_layer=bpy.context.view_layer)
     assert viewport.VIEW3D_PT_gl_lights.bl_category == "GL" and viewport.VIEW3D_PT_gl_lights.bl_region_type == "UI"
     log = draw(viewport.VIEW3D_PT_gl_lights, ctx)

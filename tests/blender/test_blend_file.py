@@ -15,7 +15,7 @@ def test_saved_file_renders_identically_without_the_add_on(tmp_path):
     gl_lighting.register()
     try:
         assert hasattr(bpy.types, "GL_LIGHTING_OT_compile")
-        built = scene_import.build_scene(sc.scene_from_dict(scene_dict(light_model={"local_viewer": True})))
+        built = scene_import.build_scene(sc.scene_from_dict(scene_dict(light_model={"local_viewer": True})), method="pixel")
         before = render_exact.render(built.scene).rgba
         path = str(tmp_path / "gl.blend")
         bpy.ops.wm.save_as_mainfile(filepath=path)

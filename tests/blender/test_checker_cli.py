@@ -60,9 +60,12 @@ def test_clear_errors_exit_2(tmp_path, capsys, change, message):
 
 
 def test_per_pixel_is_never_the_silent_default(tmp_path, capsys):
-    # the preset says GL_SMOOTH; the Blender layer only compiles per-pixel, so it must be asked for
-    assert cli.main(["check", str(SPHERE), "--size", "32x32", "--out", str(tmp_path)]) == 2
-    assert "--method smooth: the Blender layer compiles only the per-pixel method" in capsys.readouterr().err
+    # the preset says GL_SMOOTH: checked per vertex unless per-pixel is asked for
+    assert cli.main(["check", str(SPHERE), "--size", "32x32", "--out", str(tmp_path)]) == 0
+    assert " cycles smooth 32x32: " in capsys.readouterr().out
+    assert json.loads((tmp_path / "report.json").read_text())["method"] == "smooth"
+    assert cli.main(["check", str(SPHERE), "--size", "32x32", "--method", "vertex", "--out", str(tmp_path)]) == 0
+    assert " cycles smooth 32x32: " in capsys.readouterr().out
 
 
 def test_bad_size(tmp_path, capsys):
@@ -82,7 +85,7 @@ def test_frustum_recovered_from_a_matrix():
                                                            pytest.approx(-0.2), pytest.approx(0.4))
     assert (f.near, f.far) == (pytest.approx(1.0), pytest.approx(20.0))
     m = scene_dict(projection={"matrix": s.projection_matrix().tolist()})
-    built = scene_import.build_scene(sc.scene_from_dict(m))
+    built = scene_import.build_scene(sc.scene_from_dict(m), method="pixel")
     cam = built.camera.data
     assert cam.type == "PERSP" and cam.sensor_fit == "HORIZONTAL"
     assert cam.shift_x == pytest.approx(0.1 / 0.8) and cam.clip_start == pytest.approx(1.0)

@@ -97,7 +97,7 @@ def test_colour_material_changes_the_image(tmp_path):
 
 
 def compiled_group(d):
-    scene_import.build_scene(sc.scene_from_dict(d))
+    scene_import.build_scene(sc.scene_from_dict(d), method="pixel")
     mat = bpy.data.materials["m"]
     return StateKey.from_json(mat[compiler.KEY_PROP]), mat.node_tree.nodes[compiler.MATERIAL_NODE].node_tree
 
@@ -152,7 +152,7 @@ def test_structure(face, mode, two_side, tracked):
 
 
 def test_per_object_colour_is_written_for_every_vertex():
-    scene_import.build_scene(sc.scene_from_dict(cm_scene("front_and_back", "diffuse")))
+    scene_import.build_scene(sc.scene_from_dict(cm_scene("front_and_back", "diffuse")), method="pixel")
     me = bpy.data.objects["ball"].data
     a = me.attributes[props.ATTR_COLOR]
     assert a.domain in ("POINT", "CORNER") and a.data_type == "FLOAT_COLOR"
@@ -162,7 +162,7 @@ def test_per_object_colour_is_written_for_every_vertex():
 
 
 def test_scene_props_and_export_round_trip():
-    scene_import.build_scene(sc.scene_from_dict(cm_scene("back", "specular", two_side=True)))
+    scene_import.build_scene(sc.scene_from_dict(cm_scene("back", "specular", two_side=True)), method="pixel")
     scene = bpy.context.scene
     assert scene["gl_color_material"] is True or scene["gl_color_material"] == 1
     assert scene["gl_color_material_face"] == "back" and scene["gl_color_material_mode"] == "specular"
@@ -178,6 +178,6 @@ def test_scene_props_and_export_round_trip():
 
 
 def test_uber_build_refuses_colour_material():
-    scene_import.build_scene(sc.scene_from_dict(cm_scene("front", "diffuse")), compile=False)
+    scene_import.build_scene(sc.scene_from_dict(cm_scene("front", "diffuse")), compile=False, method="pixel")
     with pytest.raises(ValueError, match="GL_COLOR_MATERIAL"):
         compiler.compile_scene(bpy.context.scene, build="uber")

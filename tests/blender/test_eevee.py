@@ -134,7 +134,7 @@ def test_uber_build_in_eevee():
     s = sc.scene_from_dict(scene_dict(light_model={"local_viewer": True, "two_side": True,
                                                    "color_control": "separate_specular"}))
     s.viewport = (48, 48)
-    built = scene_import.build_scene(s, compile=False)
+    built = scene_import.build_scene(s, compile=False, method="pixel")
     compiler.compile_scene(built.scene, build="uber")
     img = render_exact.render(built.scene, engine="eevee").rgba
     ref = render.render(s, "pixel")

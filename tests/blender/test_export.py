@@ -66,7 +66,7 @@ def assert_equivalent(a: sc.Scene, b: sc.Scene):
 
 
 def round_trip(s: sc.Scene) -> sc.Scene:
-    scene_import.build_scene(s)
+    scene_import.build_scene(s, method="pixel")
     d = scene_export.export_to_dict()
     json.dumps(d)  # a plain scene file
     return sc.scene_from_dict(json.loads(json.dumps(d)))
@@ -111,7 +111,7 @@ def test_hard_cases_round_trip(name):
 def test_export_needs_a_camera_and_reports_what_it_leaves_out():
     with pytest.raises(GLStateError, match="scene.camera = None: a GL frame needs a camera"):
         scene_export.export_scene(bpy.context.scene)
-    scene_import.build_scene(sc.scene_from_dict(scene_dict()))
+    scene_import.build_scene(sc.scene_from_dict(scene_dict()), method="pixel")
     bpy.ops.mesh.primitive_cube_add()
     res = scene_export.export_scene(bpy.context.scene)
     assert res.warnings == ["objects['Cube']: no GL material, left out"]
@@ -158,9 +158,9 @@ def test_check_a_blend_authored_in_the_panels(tmp_path, addon, capsys):
     author_blend(blend, addon)
     out = tmp_path / "out"
     capsys.readouterr()
-    rc = cli.main(["check", str(blend), "--method", "pixel", "--out", str(out)])
+    rc = cli.main(["check", str(blend), "--out", str(out)])  # the file's own method: GL's per-vertex look
     summary = capsys.readouterr().out.strip().splitlines()
-    assert rc == 0 and len(summary) == 1 and summary[0].startswith("ok   authored.blend cycles pixel 96x72")
+    assert rc == 0 and len(summary) == 1 and summary[0].startswith("ok   authored.blend cycles smooth 96x72")
     report = json.loads((out / "report.json").read_text())
     s = sc.load(out / "scene.json")  # the GL state read back, a valid scene file
     assert [sl.light.index for sl in s.lights] == [0, 1] and s.lights[1].light.spot_cutoff == 40.0
@@ -168,21 +168,21 @@ def test_check_a_blend_authored_in_the_panels(tmp_path, addon, capsys):
     assert report["ok"] and report["overall"]["max_error_255"] < 0.05 and report["overall"]["pixels"] > 1000
     b = report["blend_file"]  # the .blend itself, as saved, against the same reference
     assert b["ok"] and b["max_error_255"] < 0.05 and b["coverage"]["differ"] <= 2 and b["rewired_on_load"] == []
-    ref = render.render(s, "pixel")
+    ref = render.render(s, "smooth")
     rgb = ref.rgba[..., :3][ref.coverage]
     assert np.mean(np.all((rgb > 0.02) & (rgb < 0.98), axis=1)) > 0.5  # lit, not clamped: the check has teeth
 
 
-def test_check_blend_needs_pixel_and_gl_materials(tmp_path, capsys):
+def test_check_blend_needs_gl_materials(tmp_path, capsys):
     bpy.ops.mesh.primitive_cube_add()
     cam = bpy.data.objects.new("cam", bpy.data.cameras.new("cam"))
     bpy.context.scene.collection.objects.link(cam)
     bpy.context.scene.camera = cam
     path = tmp_path / "nothing.blend"
     bpy.ops.wm.save_as_mainfile(filepath=str(path))
+    assert cli.main(["check", str(path), "--method", "phong", "--out", str(tmp_path / "o")]) == 2
+    assert "--method phong: must be one of smooth, flat, pixel" in capsys.readouterr().err
     assert cli.main(["check", str(path), "--out", str(tmp_path / "o")]) == 2
-    assert "--method smooth: the Blender layer compiles only the per-pixel method" in capsys.readouterr().err
-    assert cli.main(["check", str(path), "--method", "pixel", "--out", str(tmp_path / "o")]) == 2
     assert "no object with a GL material (Apply GL lighting first); objects['Cube']: no GL material" in \
         capsys.readouterr().err
     assert cli.main(["check", str(tmp_path / "missing.blend"), "--method", "pixel", "--out", str(tmp_path)]) == 2

@@ -61,9 +61,9 @@ bpy.ops.gl_lighting.light_add(index=0, directional=True)
 bpy.ops.mesh.primitive_uv_sphere_add()
 bpy.ops.gl_lighting.apply(scope="SELECTED")
 mat = bpy.context.object.active_material
-assert mat.node_tree.nodes["GL lighting"].node_tree.name == "GL pixel none L0d s0f", mat.node_tree.nodes[0].name
+assert mat.node_tree.nodes["GL lighting"].node_tree.name == "GL smooth none L0d s0f shade", mat.node_tree.nodes[0].name
 bpy.context.object.active_material.gl_material.front_shininess = 20.0  # live recompile in the extension
-assert mat.node_tree.nodes["GL lighting"].node_tree.name == "GL pixel none L0d"
+assert mat.node_tree.nodes["GL lighting"].node_tree.name == "GL smooth none L0d shade"
 bpy.ops.preferences.addon_disable(module=module)
 assert not hasattr(bpy.types, "GL_LIGHTING_OT_apply") and not hasattr(bpy.types.Scene, "gl_state")
 print("INSTALLED-AND-RAN")

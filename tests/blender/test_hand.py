@@ -25,7 +25,7 @@ def render(lights, material=None, **extra):
          "objects": [{"name": "quad", "mesh": QUAD, "material": "q" if material else "default"}], **extra}
     if material:
         d["materials"] = {"q": {"front": material}}
-    scene_import.build_scene(sc.scene_from_dict(d))
+    scene_import.build_scene(sc.scene_from_dict(d), method="pixel")
     rgba = render_exact.render(bpy.context.scene).rgba
     assert (rgba[..., 3] == 1).all()
     return rgba[..., :3].astype(np.float64)
@@ -79,6 +79,6 @@ def test_back_face_two_sided_uses_back_material_and_minus_n():
         "format": "gl-lighting-scene", "version": 1, "viewport": [N, N],
         "projection": {"ortho": [-1, 1, -1, 1, -1, 1]}, "lights": d_lights, "light_model": {"two_side": True},
         "materials": {"q": {"front": {"diffuse": [1, 0, 0, 1]}, "back": {"diffuse": [0, 0.5, 0, 1]}}},
-        "objects": [{"name": "quad", "mesh": cw, "material": "q"}]}))
+        "objects": [{"name": "quad", "mesh": cw, "material": "q"}]}), method="pixel")
     rgb = render_exact.render(bpy.context.scene).rgba[..., :3]
     assert np.abs(rgb - np.array([0.04, 0.04 + 0.5, 0.04])).max() < 3e-7

@@ -20,7 +20,7 @@ def registered(addon):
 
 
 def imported(**changes):
-    built = scene_import.build_scene(sc.scene_from_dict(scene_dict(**changes)))
+    built = scene_import.build_scene(sc.scene_from_dict(scene_dict(**changes)), method="pixel")
     live.refresh(built.scene)  # what the operators do: the structure just compiled is recorded
     return built
 

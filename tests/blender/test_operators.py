@@ -165,7 +165,7 @@ def test_structural_recompile_keeps_user_links_to_the_gl_nodes():
     mix = nt.nodes.new("ShaderNodeMixRGB")
     nt.links.new(nt.nodes[compiler.MATERIAL_NODE].outputs["Color"], mix.inputs[1])
     l1.gl_light.spot = False  # a new key: the add-on's nodes are rebuilt
-    assert nt.nodes[compiler.MATERIAL_NODE].node_tree.name == "GL pixel none L0d L1p s0f"
+    assert nt.nodes[compiler.MATERIAL_NODE].node_tree.name == "GL smooth none L0d L1p s0f shade"
     assert any(l.to_node == mix and l.from_node.name == compiler.MATERIAL_NODE for l in nt.links)
 
 

@@ -166,7 +166,7 @@ def two_materials_scene():
 
 
 def test_materials_with_the_same_key_share_one_group():
-    built = scene_import.build_scene(two_materials_scene())
+    built = scene_import.build_scene(two_materials_scene(), method="pixel")
     trees = {name: mat.node_tree.nodes[compiler.MATERIAL_NODE].node_tree for name, mat in built.materials.items()}
     assert trees["m"] == trees["twin"] and trees["matte"] != trees["m"]
     assert trees["matte"].name.endswith("s0f")
@@ -177,7 +177,7 @@ def test_materials_with_the_same_key_share_one_group():
 
 
 def test_recompiling_unchanged_scene_touches_nothing():
-    built = scene_import.build_scene(two_materials_scene())
+    built = scene_import.build_scene(two_materials_scene(), method="pixel")
     again = compiler.compile_scene(built.scene)
     assert again.rewired == [] and not again.rig_rebuilt
     assert not any(g["created"] for g in again.groups.values())
@@ -186,7 +186,7 @@ def test_recompiling_unchanged_scene_touches_nothing():
 def test_editing_numbers_rebuilds_nothing_and_changes_the_render():
     from gl_lighting.blender import render_exact
 
-    built = scene_import.build_scene(sc.scene_from_dict(scene_dict()))
+    built = scene_import.build_scene(sc.scene_from_dict(scene_dict()), method="pixel")
     group = built.materials["m"].node_tree.nodes[compiler.MATERIAL_NODE].node_tree
     before_ptr, before_nodes = group.as_pointer(), names(group)
     a = render_exact.render(built.scene).rgba
@@ -204,7 +204,7 @@ def test_editing_numbers_rebuilds_nothing_and_changes_the_render():
 
 
 def test_changing_structure_switches_group():
-    built = scene_import.build_scene(sc.scene_from_dict(scene_dict()))
+    built = scene_import.build_scene(sc.scene_from_dict(scene_dict()), method="pixel")
     light1 = next(o for o in built.lights if o["gl_index"] == 1)
     light1["gl_spot_cutoff"] = 180.0
     res = compiler.compile_scene(built.scene)
@@ -213,7 +213,7 @@ def test_changing_structure_switches_group():
 
 
 def test_every_driver_is_a_valid_simple_expression():
-    built = scene_import.build_scene(sc.scene_from_dict(scene_dict(light_model={"local_viewer": True})))
+    built = scene_import.build_scene(sc.scene_from_dict(scene_dict(light_model={"local_viewer": True})), method="pixel")
     trees = [m.node_tree for m in built.materials.values()] + [g for g in bpy.data.node_groups]
     drivers = [fc.driver for t in trees if t.animation_data for fc in t.animation_data.drivers]
     assert len(drivers) > 40

@@ -20,7 +20,7 @@ UBER_NODES = 270  # frames excluded: 8 × 28 per light + surface 33 + viewer 3 +
 
 def build(d, mode):
     s = sc.scene_from_dict(d)
-    built = scene_import.build_scene(s, compile=False)
+    built = scene_import.build_scene(s, compile=False, method="pixel")
     comp = compiler.compile_scene(built.scene, build=mode)
     return s, built, comp
 
@@ -91,7 +91,7 @@ def test_structure_edits_rebuild_only_the_uber_rig():
 
 def test_uber_refuses_blender_normals_and_unknown_builds():
     s = sc.scene_from_dict(scene_dict())
-    built = scene_import.build_scene(s, compile=False)
+    built = scene_import.build_scene(s, compile=False, method="pixel")
     with pytest.raises(ValueError, match="normal_source 'gl'"):
         compiler.compile_scene(built.scene, normal_source="blender", build="uber")
     with pytest.raises(ValueError, match="must be one of specialised, uber"):

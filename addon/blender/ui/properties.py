@@ -225,16 +225,14 @@ class SCENE_PT_gl_lighting(_SceneTab, bpy.types.Panel):
         layout = _split(self.layout)
         col = layout.column()
         col.prop(gs, "method")
-        note = col.row()
-        note.alert = True
-        note.label(text=status.PER_PIXEL_NOTE, icon="ERROR")
-        row = col.row(align=True)
-        row.enabled = False  # a later task: shown, never silently substituted
-        row.operator("gl_lighting.method_unavailable", text="Per-Vertex (GL_SMOOTH)").method = "smooth"
-        row.operator("gl_lighting.method_unavailable", text="Flat (GL_FLAT)").method = "flat"
-        col.label(text=status.LATER_NOTE, icon="INFO")
+        if gs.method == "PIXEL":  # labelled wherever it is chosen: never GL's look in disguise
+            note = col.row()
+            note.alert = True
+            note.label(text=status.PER_PIXEL_NOTE, icon="ERROR")
         col.separator()
-        col.prop(gs, "shade_model")
+        row = col.row()
+        row.active = gs.method == "VERTEX"  # the per-pixel method does not use glShadeModel
+        row.prop(gs, "shade_model")
         col.prop(gs, "normal_mode")
         error = status.scene_error(scene)
         if error:

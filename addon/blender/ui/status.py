@@ -72,4 +72,3 @@ def beyond_gl(index: int) -> bool:
 
 BEYOND_GL = f"beyond GL: GL has GL_LIGHT0–{st.MAX_GL_LIGHTS - 1} (GL_MAX_LIGHTS = {st.MAX_GL_LIGHTS})"
 PER_PIXEL_NOTE = "Per-pixel lighting is a deviation from GL, which lights per vertex"
-LATER_NOTE = "Per-vertex (GL_SMOOTH) and flat (GL_FLAT) are a later task"

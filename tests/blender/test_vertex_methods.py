@@ -1,0 +1,157 @@
+"""GL_SMOOTH and GL_FLAT in Blender (geometry nodes per vertex) against the reference's smooth and
+flat images, which are themselves checked against Mesa (tests/test_mesa_conformance.py).
+
+Every case of test_exactness (normal modes under uniform, non-uniform and sheared transforms,
+two-sided and mirrored, local viewer, separate specular, off-centre and orthographic
+projections, eye-space, moved and directional spot lights, no lights, lighting off) runs by both
+methods; tolerance 0.5/255 on interior pixels, and the float32 agreement asserted tighter."""
+import numpy as np
+import pytest
+
+from blender_helpers import QUAD, build_and_render, lit_fraction, require_bpy, scene_dict
+from test_exactness import CASES, EXACT, ball
+
+bpy = require_bpy()
+
+from gl_lighting.blender import compiler, props, render_exact, vertex  # noqa: E402
+from gl_lighting.core import compare  # noqa: E402
+
+
+@pytest.mark.parametrize("method", ["smooth", "flat"])
+@pytest.mark.parametrize("name", list(CASES))
+def test_matches_reference(name, method):
+    built, blender, ref, mask, stats = build_and_render(scene_dict(**CASES[name]), method=method)
+    assert stats.pixels > 300, "too few interior pixels to mean anything"
+    assert stats.max_error_255 <= 0.5
+    assert stats.max_error_255 <= EXACT, stats
+    if name not in ("no-lights", "two-side-mirrored") and not (method == "flat" and name.startswith("lighting-off")):
+        assert lit_fraction(ref, mask) > 0.3  # flat unlit: the pure vertex colours themselves
+
+
+def test_gouraud_differs_from_per_pixel_where_gl_does():
+    """The point of the method: on a coarse ball the highlight of per-vertex lighting is not the
+    per-pixel one (several /255 apart), and Blender reproduces the per-vertex one exactly."""
+    from gl_lighting.core import render, scene as sc
+
+    d = scene_dict(objects=ball([]))
+    built, smooth, ref_smooth, mask, stats = build_and_render(d, method="smooth")
+    compiler.compile_scene(built.scene, method="pixel")
+    pixel = render_exact.render(built.scene)
+    ref_pixel = render.render(sc.scene_from_dict(d), "pixel")
+    apart = compare.compare(ref_smooth.rgba, ref_pixel.rgba, mask)
+    assert stats.max_error_255 < EXACT < 2.0 < apart.max_error_255
+    assert compare.compare(pixel.rgba, ref_pixel.rgba, mask).max_error_255 < EXACT
+
+
+def test_flat_face_is_the_provoking_vertex_colour():
+    """GL_FLAT shows the LAST vertex's colour (Table 2.2): a quad of two triangles whose vertex
+    colours differ, unlit, so each triangle's colour is known by hand."""
+    colors = [[1, 0, 0, 1], [0, 1, 0, 1], [0, 0, 1, 1], [1, 1, 1, 1]]
+    d = scene_dict(lighting=False, view=[{"translate": [0.0, 0.0, -4.0]}],
+                   objects=[{"name": "q", "mesh": {"inline": dict(QUAD["inline"], colors=colors)}, "material": "m"}])
+    _, blender, ref, mask, stats = build_and_render(d, method="flat")
+    h, w = mask.shape
+    # triangle (0, 1, 2) is below the diagonal from (-1,-1) to (1,1): its last vertex is 2 (blue);
+    # triangle (0, 2, 3) above it: vertex 3 (white)
+    below = blender.rgba[h * 3 // 4, w * 3 // 5, :3]
+    above = blender.rgba[h // 4, w * 2 // 5, :3]
+    assert np.allclose(below, [0, 0, 1], atol=1e-6) and np.allclose(above, [1, 1, 1], atol=1e-6)
+    assert stats.max_error_255 < EXACT
+
+
+def test_quads_and_ngons_follow_gl_quads_and_gl_polygon():
+    """A Blender quad is GL_QUADS (provoking vertex: the 4th), an n-gon GL_POLYGON (the 1st)."""
+    scene = bpy.context.scene
+    me = bpy.data.meshes.new("faces")
+    me.from_pydata([(0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0), (3, 0, 0), (4, 0, 0), (4.5, 1, 0), (3.5, 2, 0),
+                    (2.5, 1, 0)], [], [(0, 1, 2, 3), (4, 5, 6, 7, 8)])
+    colors = np.array([[k / 10, 0, 0, 1] for k in range(9)], dtype=np.float32)
+    a = me.attributes.new("gl_color", "FLOAT_COLOR", "POINT")
+    a.data.foreach_set("color", colors.ravel())
+    obj = bpy.data.objects.new("faces", me)
+    scene.collection.objects.link(obj)
+    mat = bpy.data.materials.new("unlit")
+    props.ensure_material(mat)
+    me.materials.append(mat)
+    props.ensure_scene(scene)
+    props.write_scene_value(scene, "gl_lighting", False)
+    compiler.compile_scene(scene, method="flat")
+    ev = obj.evaluated_get(bpy.context.evaluated_depsgraph_get()).data
+    stored = np.zeros(len(ev.loops) * 4, dtype=np.float32)
+    ev.attributes["gl_front_primary"].data.foreach_get("color", stored)
+    per_corner = stored.reshape(-1, 4)[:, 0]
+    assert np.allclose(per_corner[:4], 0.3) and np.allclose(per_corner[4:], 0.4)
+
+
+def test_two_materials_on_one_object_each_light_their_faces():
+    """Material index selects which key's group colours which faces (one modifier per object)."""
+    d = scene_dict(objects=ball([]))
+    built, blender, ref, mask, stats = build_and_render(d, method="smooth")
+    obj = built.objects[0]
+    red = bpy.data.materials.new("second")
+    from gl_lighting.core import state as st
+
+    props.write_material(red, st.MaterialPair(st.Material(diffuse=(0.9, 0.1, 0.1, 1.0), shininess=0.0),
+                                              st.Material(diffuse=(0.9, 0.1, 0.1, 1.0), shininess=0.0)))
+    obj.data.materials.append(red)
+    n = len(obj.data.polygons)
+    obj.data.polygons.foreach_set("material_index", [i % 2 for i in range(n)])
+    res = compiler.compile_scene(built.scene, method="smooth")
+    assert len({k.to_json() for k in res.keys.values()}) == 2  # shininess 0 is a key of its own
+    mod_tree = obj.modifiers[vertex.MODIFIER].node_group
+    assert sum(1 for nd in mod_tree.nodes if nd.bl_idname == "GeometryNodeMaterialSelection") == 2
+    ev = obj.evaluated_get(bpy.context.evaluated_depsgraph_get()).data
+    stored = np.zeros(len(ev.loops) * 4, dtype=np.float32)
+    ev.attributes["gl_front_primary"].data.foreach_get("color", stored)
+    stored = stored.reshape(-1, 4)
+    face_of = np.zeros(len(ev.loops), dtype=int)
+    for p in ev.polygons:
+        face_of[p.loop_start:p.loop_start + p.loop_total] = p.index
+    odd = (face_of % 2) == 1
+    assert stored[odd, 1].max() < stored[odd, 0].max()  # the red material's faces are red
+
+
+def test_moving_a_light_updates_the_stored_colours():
+    """Live: the colours follow the light through the rig's drivers (no recompile)."""
+    built, blender, ref, mask, stats = build_and_render(scene_dict(objects=ball([])), method="smooth")
+    obj, light = built.objects[0], built.lights[1]
+
+    def colours():
+        dg = bpy.context.evaluated_depsgraph_get()
+        ev = obj.evaluated_get(dg).data
+        out = np.zeros(len(ev.loops) * 4, dtype=np.float32)
+        ev.attributes["gl_front_primary"].data.foreach_get("color", out)
+        return out
+
+    before = colours()
+    light.location.x += 1.5
+    bpy.context.view_layer.update()
+    after = colours()
+    assert np.abs(after - before).max() > 1e-3
+    res = compiler.compile_scene(built.scene, method="smooth")
+    assert not res.rewired and not any(g["created"] for g in res.groups.values())
+
+
+def test_switching_methods_adds_and_removes_the_modifier():
+    built, *_ = build_and_render(scene_dict(objects=ball([])), method="smooth")
+    obj = built.objects[0]
+    assert obj.modifiers[vertex.MODIFIER].node_group.get(props.GL_TAG) == vertex.MESH_TAG
+    compiler.compile_scene(built.scene, method="pixel")
+    assert vertex.MODIFIER not in obj.modifiers
+    assert not any(g.get(props.GL_TAG) == vertex.MESH_TAG for g in bpy.data.node_groups)
+    compiler.compile_scene(built.scene, method="flat")
+    blender = render_exact.render(built.scene)
+    from gl_lighting.core import render, scene as sc
+
+    ref = render.render(sc.scene_from_dict(scene_dict(objects=ball([]))), "flat")
+    mask = compare.interior_mask(ref.coverage & blender.coverage) & ~ref.edge
+    assert compare.compare(blender.rgba, ref.rgba, mask).max_error_255 < EXACT
+
+
+def test_a_user_modifier_named_like_ours_is_refused_not_replaced():
+    built, *_ = build_and_render(scene_dict(objects=ball([])), method="pixel")
+    obj = built.objects[0]
+    obj.modifiers.new(vertex.MODIFIER, "SUBSURF")
+    with pytest.raises(ValueError, match="not a Geometry Nodes modifier"):
+        compiler.compile_scene(built.scene, method="smooth")
+    assert obj.modifiers[vertex.MODIFIER].type == "SUBSURF"
