@@ -134,7 +134,7 @@ def build_lighting_group(key: StateKey):
             front = channel("front", ch)
             if key.two_side:
                 other = channel("back", ch)
-                dt = "FLOAT" if ch == "shininess" else "RGBA"
+                dt = "FLOAT" if ch == "shininess" else "VECTOR"
                 mat[ch] = b.mix(dt, front, other, back, name=f"{ch} of face", label=f"{ch} (front/back)")
             else:
                 mat[ch] = front
@@ -294,7 +294,7 @@ def drive_material_inputs(node, mat, sockets) -> None:
     """The group node's material inputs follow the material's custom properties (drivers)."""
     for name, kind, prop in sockets:
         sock = node.inputs[name]
-        if kind == "NodeSocketColor":
+        if kind == equation.COLOUR:
             for k in range(3):
                 drive(sock, "default_value", k, "v", {"v": prop_var(mat, f'["{prop}"][{k}]')})
         else:  # the shininess; never negative: no 0 to a negative power

@@ -53,20 +53,16 @@ COS_CUTOFF = "(0 if c == 90 else cos(radians(c)))"  # cos 90° exactly 0, as the
 
 
 def driven_nodes(b):
-    """A rig's three kinds of driven node: an RGB from a colour property, a value and an XYZ from
-    simple-expression drivers (a value without an expression holds a constant)."""
-
-    geometry = b.tree.bl_idname == "GeometryNodeTree"
+    """A rig's three kinds of driven node: a colour from a colour property, a value and an XYZ from
+    simple-expression drivers (a value without an expression holds a constant). Colours are XYZ
+    too: RGB nodes clamp negative values to 0, and GL's colours may be negative. The same nodes
+    exist in shader and geometry trees."""
 
     def rgb(name, idblock, prop):
-        if geometry:  # geometry trees have no RGB node; their Color node holds its colour in `value`
-            node = b.node("FunctionNodeInputColor", name, name)
-            owner, path = node, "value"
-        else:
-            node = b.node("ShaderNodeRGB", name, name)
-            owner, path = node.outputs[0], "default_value"
+        node = b.combine(name=name, label=f"{name} (RGB)")
         for k in range(3):
-            drive(owner, path, k, "v", {"v": prop_var(idblock, f'["{prop}"][{k}]')})
+            drive(node.inputs[k], "default_value", None, "v",
+                  {"v": prop_var(idblock, f'["{prop}"][{k}]')})
         return node
 
     def value(name, expression=None, variables=None, constant=0.0):

@@ -9,12 +9,15 @@ from __future__ import annotations
 from .key import LightKey, StateKey
 from .nodes import Builder
 
+# GL colours travel as vectors: Blender's colour sockets and RGB nodes clamp negative values to 0,
+# and GL's colours may be negative (only the results are clamped, §2.14.6)
+COLOUR = "NodeSocketVector"
+
 # --- socket names shared by the rig (outputs) and the lighting groups (inputs) -------------------
 
 def light_sockets(lk: LightKey) -> list[tuple[str, str]]:
     p = f"L{lk.index} "
-    out = [(p + "ambient", "NodeSocketColor"), (p + "diffuse", "NodeSocketColor"),
-           (p + "specular", "NodeSocketColor")]
+    out = [(p + "ambient", COLOUR), (p + "diffuse", COLOUR), (p + "specular", COLOUR)]
     if lk.directional:
         out.append((p + "direction", "NodeSocketVector"))  # VP̂, unit, towards the light
         if lk.spot:
@@ -30,7 +33,7 @@ def light_sockets(lk: LightKey) -> list[tuple[str, str]]:
 
 
 def rig_sockets(lights: tuple[LightKey, ...], local_viewer: bool) -> list[tuple[str, str]]:
-    out = [("Scene ambient", "NodeSocketColor"),
+    out = [("Scene ambient", COLOUR),
            ("Eye position" if local_viewer else "Eye axis", "NodeSocketVector")]
     for lk in lights:
         out += light_sockets(lk)
@@ -57,7 +60,7 @@ def material_sockets(key: StateKey) -> list[tuple[str, str, str]]:
         for ch in channels:
             if key.tracks(face, ch):  # GL_COLOR_MATERIAL: the gl_color attribute, not the material
                 continue
-            out.append((f"{face.capitalize()} {ch}", "NodeSocketColor", f"gl_{face}_{ch}"))
+            out.append((f"{face.capitalize()} {ch}", COLOUR, f"gl_{face}_{ch}"))
         if uses_pow(key):
             out.append((f"{face.capitalize()} shininess", "NodeSocketFloat", f"gl_{face}_shininess"))
     return out
@@ -66,7 +69,7 @@ def material_sockets(key: StateKey) -> list[tuple[str, str, str]]:
 def group_inputs(key: StateKey) -> list[tuple[str, str]]:
     if not key.lighting:
         return []
-    out = [(name, kind) for name, kind, _ in material_sockets(key)] + [("Scene ambient", "NodeSocketColor")]
+    out = [(name, kind) for name, kind, _ in material_sockets(key)] + [("Scene ambient", COLOUR)]
     if uses_pow(key):
         out.append(("Eye position" if key.local_viewer else "Eye axis", "NodeSocketVector"))
     for lk in key.lights:
@@ -90,7 +93,7 @@ def add_group_sockets(b: Builder, inputs, outputs=None) -> None:
             section = "Scene"
         if section not in panels:
             panels[section] = b.panel(section)
-        default = (0.0, 0.0, 0.0, 1.0) if kind == "NodeSocketColor" else None
+        default = None
         b.add_input(name, kind, default=default, panel=panels[section])
     if outputs is None:
         b.add_output("Color", "NodeSocketColor", "the clamped GL colour (primary + secondary)")

@@ -16,7 +16,7 @@ import bpy
 
 from . import props
 from .drivers import COS_CUTOFF, LEN_D, ROT_ROWS, driven_nodes, drive, prop_var, quat_vars, transform_var
-from .equation import add_group_sockets, light_sockets
+from .equation import COLOUR, add_group_sockets, light_sockets
 from .key import LightKey
 from .nodes import Builder
 
@@ -37,14 +37,14 @@ def uber_material_sockets() -> list[tuple[str, str, str]]:
     out = []
     for face in ("front", "back"):
         for ch in ("emission", "ambient", "diffuse", "specular"):
-            out.append((f"{face.capitalize()} {ch}", "NodeSocketColor", f"gl_{face}_{ch}"))
+            out.append((f"{face.capitalize()} {ch}", COLOUR, f"gl_{face}_{ch}"))
         out.append((f"{face.capitalize()} shininess", "NodeSocketFloat", f"gl_{face}_shininess"))
     return out
 
 
 def uber_group_inputs() -> list[tuple[str, str]]:
     out = [(name, kind) for name, kind, _ in uber_material_sockets()]
-    out += [("Scene ambient", "NodeSocketColor"), ("Eye axis", "NodeSocketVector"),
+    out += [("Scene ambient", COLOUR), ("Eye axis", "NodeSocketVector"),
             ("Eye position", "NodeSocketVector")]
     out += [(flag, "NodeSocketFloat") for flag in UBER_FLAGS]
     for i in range(UBER_LIGHTS):
@@ -100,7 +100,7 @@ def build_uber_group(method: str = "pixel"):
         for name, kind, prop in uber_material_sockets():
             face, ch = prop.split("_")[1:]
             if face == "front":
-                dt = "FLOAT" if ch == "shininess" else "RGBA"
+                dt = "FLOAT" if ch == "shininess" else "VECTOR"
                 mat[ch] = b.mix(dt, inp(name), inp(name.replace("Front", "Back")), back, name=f"{ch} of face",
                                 label=f"{ch} (front/back)")
         pos = geo.outputs["Position"]
@@ -209,10 +209,8 @@ def build_uber_rig(tree, scene, lights: list[props.LightData], settings: props.S
         p, l = f"L{i} ", by_index.get(i)
         with b.frame(f"GL_LIGHT{i}", p):
             if l is None:  # an unused slot: black, so it adds exactly 0
-                black = b.node("ShaderNodeRGB", "black", "unused: black")
-                black.outputs[0].default_value = (0.0, 0.0, 0.0, 1.0)
                 for ch in ("ambient", "diffuse", "specular"):
-                    b.group_output(p + ch, black)
+                    b.group_output(p + ch, (0.0, 0.0, 0.0))
                 b.group_output(p + "position", (0.0, 0.0, 0.0))
                 b.group_output(p + "spot direction", (0.0, 0.0, -1.0))
                 for name, v in (("w", 1.0), ("spot exponent", 0.0), ("spot cos cutoff", -1.0), ("k0", 1.0),
