@@ -5,7 +5,7 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 SUDO   := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: demo test bench extension osmesa clean
+.PHONY: demo test bench chart stability extension osmesa clean
 
 $(STAMP): pyproject.toml
 	@$(PYTHON) -c 'import sys; sys.exit(sys.version_info < (3, 11))' || \
@@ -30,6 +30,15 @@ test: $(STAMP) osmesa
 
 bench: $(STAMP) osmesa
 	$(PY) tests/bench/bench_reference.py
+
+# every method's speed against its accuracy, and the specialised vs uber trees as lights are
+# added: docs/chart-*.png with the raw numbers beside them (docs/chart-*.csv); several minutes
+chart: $(STAMP) osmesa
+	$(PY) tests/bench/chart.py --out docs
+
+# every method over the edge cases of presets/stability: docs/stability.md (and .csv)
+stability: $(STAMP) osmesa
+	$(PY) tests/bench/stability.py --out docs
 
 # the extension zip, built by Blender's own tool from the bpy wheel: dist/gl_lighting-<version>.zip
 extension: $(STAMP)

@@ -18,6 +18,10 @@ def drive(owner, prop: str, index, expression: str, variables: dict) -> None:
     """A driver with a simple expression (evaluated without Python, so a saved file renders
     identically without the add-on and with scripts disabled)."""
     fcurve = owner.driver_add(prop) if index is None else owner.driver_add(prop, index)
+    # a new driver's F-curve maps its value through keys (0, 0) and (1, 1), which snaps values
+    # within ~1e-4 of a key (an attenuation of 1e-5 became 0): without keys the map is exact
+    while fcurve.keyframe_points:
+        fcurve.keyframe_points.remove(fcurve.keyframe_points[0], fast=True)
     d = fcurve.driver
     d.type = "SCRIPTED"
     for name, (kind, idblock, what) in variables.items():

@@ -94,7 +94,7 @@ def scene_dict(lights: str, size=(96, 96)) -> dict:
         "projection": {"perspective": [40.0, None, 1.0, 30.0]},
         "view": [{"look_at": {"eye": [0.0, 0.0, 6.0], "center": [0.0, 0.0, 0.0], "up": [0.0, 1.0, 0.0]}}],
         "light_model": {"ambient": [0.2, 0.2, 0.2, 1.0]},
-        "lights": sphere["lights"] if lights == "1d" else MIXED_LIGHTS,
+        "lights": sphere["lights"] if lights == "1d" else MIXED_LIGHTS[:int(lights)],
         "materials": {"m": {"front": {"diffuse": [0.7, 0.6, 0.5, 1.0], "specular": [0.6, 0.6, 0.6, 1.0],
                                       "shininess": 30.0}}},
         "objects": [

@@ -1,0 +1,366 @@
+"""Speed against accuracy, every method side by side in one run: `make chart`.
+
+    .venv/bin/python tests/bench/chart.py [--quick] [--skip-eevee] [--out docs]
+
+For each scene (the Red Book's sphere, Example 5-2, and spotlit floor, Example 5-3) at several
+tessellations and resolutions, every method renders the same view:
+- reference smooth / flat / pixel (numpy, this toolkit's evaluator and rasteriser);
+- Mesa smooth / flat (real GL: OSMesa's fixed-function pipeline on llvmpipe, tests/mesa_gl.py);
+- Cycles smooth / flat / pixel and EEVEE smooth / pixel (the add-on's node setups);
+- the baseline an artist would build without the add-on: Blender's own lights (sun, point,
+  spot at GL's positions, strengths calibrated so a lit white diffuse surface matches GL's
+  diffuse term) and a Diffuse + Glossy BSDF (colours from the GL material, roughness from the
+  shininess), the GL ambient and emission as the material's emission; Cycles.
+Error is measured against what real GL shows: the reference's GL_SMOOTH image (GL_FLAT for the
+flat methods), which tests/test_mesa_conformance.py checks against Mesa to 0.05/255. Time: build
+(scene import), compile (node trees), render (incl. EEVEE's shader compile; file read), total.
+Writes OUT/chart-speed-accuracy.{csv,png} and OUT/chart-nodes.{csv,png} (the specialised tree
+against the uber tree as lights are added: nodes, and EEVEE cold compile time).
+"""
+from __future__ import annotations
+
+import argparse
+import copy
+import csv
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[2]
+sys.path[:0] = [str(ROOT / "tests"), str(ROOT / "tests" / "bench")]
+
+from gl_lighting.core import compare, render as core_render, scene as sc  # noqa: E402
+
+PRESETS = ROOT / "presets" / "scenes"
+SCENES = {  # name: (preset, how to tessellate, tessellations)
+    "sphere (5-2)": ("redbook-5-2-sphere.json", "sphere", [(10, 8), (20, 16), (40, 32)]),
+    "spot floor (5-3)": ("redbook-5-3-spotlight.json", "plane", [(4, 4), (8, 8), (32, 32)]),
+}
+WIDTHS = [128, 256, 512]
+METHODS = [("reference", "smooth"), ("reference", "flat"), ("reference", "pixel"), ("mesa", "smooth"),
+           ("mesa", "flat"), ("cycles", "smooth"), ("cycles", "flat"), ("cycles", "pixel"), ("eevee", "smooth"),
+           ("eevee", "pixel"), ("cycles", "baseline")]
+FIELDS = ["scene", "tessellation", "vertices", "triangles", "width", "height", "engine", "method", "build_s",
+          "compile_s", "render_s", "total_s", "max_error_255", "mean_error_255", "p99_error_255", "pixels",
+          "non_finite"]
+ERROR_FLOOR = 1e-4  # /255: the chart's log axis starts here (exact methods sit at ~1e-4..1e-2)
+
+
+def tessellated(preset: str, kind: str, tess, width: int) -> sc.Scene:
+    d = json.loads((PRESETS / preset).read_text())
+    d = copy.deepcopy(d)
+    mesh = d["objects"][0]["mesh"]
+    if kind == "sphere":
+        mesh["sphere"]["slices"], mesh["sphere"]["stacks"] = tess
+    else:
+        mesh["plane"]["divisions"] = list(tess)
+    w, h = d["viewport"]
+    d["viewport"] = [width, round(width * h / w)]
+    return sc.scene_from_dict(d)
+
+
+def _stats(img: np.ndarray, truth, method: str) -> dict:
+    """Errors as shown on screen: every image clamped to [0, 1] (GL's framebuffer; a Blender
+    render viewed with the Standard transform), on the interior pixels both cover."""
+    non_finite = int((~np.isfinite(img)).sum())
+    mask = compare.interior_mask((img[..., 3] > 0) & truth.coverage)
+    if method == "flat":
+        mask &= ~truth.edge
+    s = compare.compare(np.clip(img, 0.0, 1.0), truth.rgba, mask)
+    return {"max_error_255": s.max_error_255, "mean_error_255": s.mean_error_255, "p99_error_255": s.p99_error_255,
+            "pixels": s.pixels, "non_finite": non_finite}
+
+
+# --- the artist's baseline: Blender lights and BSDFs ------------------------------------------
+
+def _calibration() -> tuple[float, float]:
+    """Cycles' value of a white Diffuse BSDF facing a sun of strength 1, and facing a point light
+    of power 1 W at distance 1 (measured, so no unit convention is assumed)."""
+    return _white_value("SUN"), _white_value("POINT")
+
+
+def _white_value(kind: str) -> float:
+    import bpy
+
+    from gl_lighting.blender import render_exact
+
+    bpy.ops.wm.read_homefile(use_empty=True)
+    scene = bpy.context.scene
+    bpy.ops.mesh.primitive_plane_add(size=2.0)
+    plane = bpy.context.object
+    mat = bpy.data.materials.new("white")
+    nt = mat.node_tree
+    nt.nodes.clear()
+    diffuse, out = nt.nodes.new("ShaderNodeBsdfDiffuse"), nt.nodes.new("ShaderNodeOutputMaterial")
+    diffuse.inputs["Color"].default_value = (1.0, 1.0, 1.0, 1.0)
+    nt.links.new(diffuse.outputs[0], out.inputs["Surface"])
+    plane.data.materials.append(mat)
+    light = bpy.data.objects.new("light", bpy.data.lights.new("light", kind))
+    light.data.energy = 1.0
+    if kind == "SUN":
+        light.data.angle = 0.0
+    else:
+        light.data.shadow_soft_size = 0.0
+        light.location = (0.0, 0.0, 1.0)
+    scene.collection.objects.link(light)
+    cam = bpy.data.objects.new("cam", bpy.data.cameras.new("cam"))
+    cam.location = (0.0, 0.0, 3.0)
+    scene.collection.objects.link(cam)
+    scene.camera = cam
+    scene.render.resolution_x = scene.render.resolution_y = 8
+    rgba = render_exact.render(scene).rgba
+    return float(np.median(rgba[..., 0][rgba[..., 3] > 0]))
+
+
+def make_baseline(built, s: sc.Scene, calibration: tuple[float, float]) -> None:
+    """Replace the GL setup by what an artist would build by hand (module docstring)."""
+    import bpy
+
+    from gl_lighting.blender import vertex
+
+    for obj in built.objects:
+        vertex.remove_modifier(obj)
+    for gl_name, mat in built.materials.items():
+        front = s.material_pair(gl_name).front
+        nt = mat.node_tree
+        nt.nodes.clear()
+        diffuse = nt.nodes.new("ShaderNodeBsdfDiffuse")
+        diffuse.inputs["Color"].default_value = tuple(front.diffuse[:3]) + (1.0,)
+        glossy = nt.nodes.new("ShaderNodeBsdfAnisotropic" if not hasattr(bpy.types, "ShaderNodeBsdfGlossy")
+                              else "ShaderNodeBsdfGlossy")
+        glossy.inputs["Color"].default_value = tuple(front.specular[:3]) + (1.0,)
+        glossy.inputs["Roughness"].default_value = (2.0 / (front.shininess + 2.0)) ** 0.25
+        ambient = np.array(s.light_model.ambient[:3]) + sum(np.array(sl.light.ambient[:3]) for sl in s.lights
+                                                            if sl.light.enabled)
+        glow = np.array(front.emission[:3]) + np.array(front.ambient[:3]) * ambient
+        emission = nt.nodes.new("ShaderNodeEmission")
+        emission.inputs["Color"].default_value = tuple(np.clip(glow, 0, None)) + (1.0,)
+        add1, add2 = nt.nodes.new("ShaderNodeAddShader"), nt.nodes.new("ShaderNodeAddShader")
+        out = nt.nodes.new("ShaderNodeOutputMaterial")
+        nt.links.new(diffuse.outputs[0], add1.inputs[0])
+        nt.links.new(glossy.outputs[0], add1.inputs[1])
+        nt.links.new(add1.outputs[0], add2.inputs[0])
+        nt.links.new(emission.outputs[0], add2.inputs[1])
+        nt.links.new(add2.outputs[0], out.inputs["Surface"])
+    centre = np.mean([np.array(o.matrix_world.translation) for o in built.objects], axis=0)
+    for obj in built.lights:
+        light = obj.data
+        gl = next(sl.light for sl in s.lights if f"GL_LIGHT{sl.light.index}" == obj.name)
+        colour = np.array(gl.diffuse[:3])
+        strength = float(colour.max()) if colour.max() > 0 else 0.0
+        light.color = tuple(colour / strength) if strength > 0 else (1.0, 1.0, 1.0)
+        if light.type == "SUN":
+            light.energy = strength / calibration[0]
+            light.angle = 0.0
+        else:  # a point light falls off as 1/r²: GL's unattenuated strength at the objects' centre
+            r = float(np.linalg.norm(np.array(obj.matrix_world.translation) - centre))
+            light.energy = strength / calibration[1] * r * r
+            light.shadow_soft_size = 0.0
+            if light.type == "SPOT":
+                light.spot_blend = min(1.0, gl.spot_exponent / 32.0)
+
+
+# --- one run per method -------------------------------------------------------------------------
+
+def run_blender(s: sc.Scene, engine: str, method: str, calibration) -> tuple[np.ndarray, dict]:
+    import bpy
+
+    from gl_lighting.blender import compiler, render_exact, scene_import
+
+    bpy.ops.wm.read_homefile(use_empty=True)
+    t0 = time.perf_counter()
+    built = scene_import.build_scene(s, method="smooth" if method == "baseline" else method, compile=False)
+    t1 = time.perf_counter()
+    if method == "baseline":
+        make_baseline(built, s, calibration)
+    else:
+        compiler.compile_scene(built.scene, method=method)
+    t2 = time.perf_counter()
+    r = render_exact.render(built.scene, engine=engine)
+    t3 = time.perf_counter()
+    return r.rgba, {"build_s": t1 - t0, "compile_s": t2 - t1, "render_s": t3 - t2, "total_s": t3 - t0}
+
+
+def run_one(engine: str, method: str, s: sc.Scene, gl, calibration):
+    if engine == "reference":
+        t0 = time.perf_counter()
+        img = core_render.render(s, method).rgba
+        t = time.perf_counter() - t0
+        return img, {"build_s": 0.0, "compile_s": 0.0, "render_s": t, "total_s": t}
+    if engine == "mesa":
+        t0 = time.perf_counter()
+        img = gl.render(s, method)
+        t = time.perf_counter() - t0
+        return img, {"build_s": 0.0, "compile_s": 0.0, "render_s": t, "total_s": t}
+    return run_blender(s, engine, method, calibration)
+
+
+def speed_accuracy(quick: bool, eevee: bool) -> list[dict]:
+    import mesa_gl
+
+    gl = mesa_gl.context()
+    calibration = _calibration()
+    scenes = {k: v for k, v in SCENES.items()}
+    widths = WIDTHS
+    if quick:
+        scenes = {k: (p, kind, t[:1]) for k, (p, kind, t) in list(SCENES.items())[:1]}
+        widths = WIDTHS[:1]
+    methods = [m for m in METHODS if eevee or m[0] != "eevee"]
+    if eevee:  # EEVEE's own pipeline shaders compile once per process: not a cost of any method
+        run_blender(tessellated(*next(iter(scenes.values()))[:2], (6, 4), 32), "eevee", "smooth", calibration)
+    rows = []
+    for name, (preset, kind, tessellations) in scenes.items():
+        for tess in tessellations:
+            for width in widths:
+                s = tessellated(preset, kind, tess, width)
+                mesh = s.objects[0].mesh()
+                truth = {m: core_render.render(s, m) for m in ("smooth", "flat")}
+                for engine, method in methods:
+                    img, times = run_one(engine, method, s, gl, calibration)
+                    row = {"scene": name, "tessellation": "x".join(map(str, tess)), "vertices": len(mesh.positions),
+                           "triangles": len(mesh.triangles), "width": s.viewport[0], "height": s.viewport[1],
+                           "engine": engine, "method": method, **times,
+                           **_stats(img, truth["flat" if method == "flat" else "smooth"], method)}
+                    rows.append(row)
+                    print(f"{name:17s} {row['tessellation']:6s} {width:4d}px {engine:9s} {method:8s} "
+                          f"total {row['total_s']:7.3f} s  max {row['max_error_255']:9.4f}/255  "
+                          f"mean {row['mean_error_255']:8.4f}", flush=True)
+    return rows
+
+
+def nodes_by_lights(eevee: bool, repeats: int = 1) -> list[dict]:
+    """Specialised vs uber as lights are added: node count, and EEVEE's cold compile."""
+    import tempfile
+
+    import bpy
+    import bench_addon
+
+    from gl_lighting.blender import compiler, nodes
+    from gl_lighting.blender.key import LightKey, StateKey
+
+    bpy.ops.wm.read_homefile(use_empty=True)
+    kinds = [LightKey(0, True), LightKey(1), LightKey(2, False, True, True), LightKey(3, True, True),
+             LightKey(4, False, False, True), LightKey(5, True), LightKey(6, False, True, True), LightKey(7, True)]
+    uber = sum(nodes.count_nodes(compiler.build_uber_group()).values())
+    rows = []
+    for k in range(1, 9):
+        key = StateKey(lights=tuple(kinds[:k]))
+        n = sum(nodes.count_nodes(compiler.build_lighting_group(key)).values())
+        rows.append({"lights": k, "key": key.name(), "specialised_nodes": n, "uber_nodes": uber,
+                     "specialised_compile_s": "", "uber_compile_s": ""})
+    if eevee:
+        with tempfile.TemporaryDirectory(prefix="gl_chart_template_") as template:
+            bench_addon._worker(["pipeline", "-"], template)
+            for row in rows:
+                if row["lights"] not in (1, 2, 4, 8):
+                    continue
+                runs = [bench_addon.cold_compile(str(row["lights"]), ["specialised", "uber"] if r % 2 == 0
+                                                 else ["uber", "specialised"], template) for r in range(repeats)]
+                for b in ("specialised", "uber"):
+                    row[f"{b}_compile_s"] = float(np.median([run[b]["compile"] for run in runs]))
+                print(f"{row['lights']} light(s): nodes {row['specialised_nodes']} vs {row['uber_nodes']}, EEVEE "
+                      f"compile {row['specialised_compile_s']:.2f} vs {row['uber_compile_s']:.2f} s", flush=True)
+    return rows
+
+
+# --- charts -------------------------------------------------------------------------------------
+
+MARKERS = {("reference", "smooth"): "o", ("reference", "flat"): "s", ("reference", "pixel"): "D",
+           ("mesa", "smooth"): "*", ("mesa", "flat"): "P", ("cycles", "smooth"): "^", ("cycles", "flat"): "v",
+           ("cycles", "pixel"): "<", ("eevee", "smooth"): ">", ("eevee", "pixel"): "d",
+           ("cycles", "baseline"): "X"}
+
+
+def plot_speed_accuracy(rows: list[dict], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    scenes = list(dict.fromkeys(r["scene"] for r in rows))
+    fig, axes = plt.subplots(1, len(scenes), figsize=(7 * len(scenes), 5.5), squeeze=False)
+    cmap = plt.get_cmap("tab10")
+    for ax, scene in zip(axes[0], scenes):
+        for i, (m, marker) in enumerate(MARKERS.items()):
+            pts = [r for r in rows if r["scene"] == scene and (r["engine"], r["method"]) == m]
+            if not pts:
+                continue
+            ax.scatter([r["total_s"] for r in pts], [max(r["max_error_255"], ERROR_FLOOR) for r in pts],
+                       s=[12 + 40 * (r["width"] / 512) for r in pts], marker=marker, color=cmap(i % 10),
+                       label=f"{m[0]} {m[1]}", alpha=0.8)
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.axhline(0.5, color="grey", lw=0.8, ls="--")
+        ax.text(ax.get_xlim()[0], 0.55, " 0.5/255 (Cycles tolerance)", fontsize=7, color="grey")
+        ax.axhline(1.0, color="grey", lw=0.8, ls=":")
+        ax.set_xlabel("time per frame, whole method (s, log)")
+        ax.set_ylabel(f"max error vs real GL's image (1/255, log; floor {ERROR_FLOOR})")
+        ax.set_title(f"{scene}: tessellations × {'/'.join(map(str, sorted({r['width'] for r in rows})))} px")
+        ax.grid(True, which="both", alpha=0.2)
+    axes[0][-1].legend(fontsize=7, loc="center left", bbox_to_anchor=(1.0, 0.5))
+    fig.suptitle("Speed against accuracy (marker size = resolution)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_nodes(rows: list[dict], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4))
+    k = [r["lights"] for r in rows]
+    a.plot(k, [r["specialised_nodes"] for r in rows], "o-", label="specialised (per state key)")
+    a.plot(k, [r["uber_nodes"] for r in rows], "s--", label="uber (every feature on)")
+    a.set_xlabel("GL lights (mixed kinds)")
+    a.set_ylabel("nodes in the lighting group")
+    a.legend()
+    a.grid(alpha=0.3)
+    timed = [r for r in rows if r["specialised_compile_s"] != ""]
+    if timed:
+        b.plot([r["lights"] for r in timed], [r["specialised_compile_s"] for r in timed], "o-", label="specialised")
+        b.plot([r["lights"] for r in timed], [r["uber_compile_s"] for r in timed], "s--", label="uber")
+        b.set_ylabel("EEVEE cold compile (s)")
+        b.legend()
+    else:
+        b.text(0.5, 0.5, "EEVEE not measured (--skip-eevee)", ha="center", transform=b.transAxes)
+    b.set_xlabel("GL lights (mixed kinds)")
+    b.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def write_csv(rows: list[dict], path: Path, fields) -> None:
+    with open(path, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=fields)
+        w.writeheader()
+        for r in rows:
+            w.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in r.items()})
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--quick", action="store_true", help="one scene, one tessellation, one resolution")
+    p.add_argument("--skip-eevee", action="store_true", help="no EEVEE runs (no EGL, or to save time)")
+    p.add_argument("--out", type=Path, default=ROOT / "docs")
+    args = p.parse_args(argv)
+    args.out.mkdir(parents=True, exist_ok=True)
+    eevee = not args.skip_eevee
+    rows = speed_accuracy(args.quick, eevee)
+    write_csv(rows, args.out / "chart-speed-accuracy.csv", FIELDS)
+    plot_speed_accuracy(rows, args.out / "chart-speed-accuracy.png")
+    node_rows = nodes_by_lights(eevee and not args.quick)
+    write_csv(node_rows, args.out / "chart-nodes.csv", list(node_rows[0]))
+    plot_nodes(node_rows, args.out / "chart-nodes.png")
+    print(f"wrote {args.out / 'chart-speed-accuracy.png'} (+ .csv) and {args.out / 'chart-nodes.png'} (+ .csv)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
