@@ -30,6 +30,15 @@ CASES = sorted((ROOT / "presets" / "stability").glob("*.json"))
 METHODS = [("reference", "smooth"), ("reference", "flat"), ("reference", "pixel"), ("mesa", "smooth"),
            ("mesa", "flat"), ("cycles", "smooth"), ("cycles", "flat"), ("cycles", "pixel"), ("eevee", "smooth"),
            ("eevee", "pixel")]
+# cases whose answer the spec leaves undefined (a division by zero, a direction of a zero
+# vector): the reference follows docs/reference-policies.md, which the Blender methods must
+# match; Mesa's own answer is shown but is no failure
+UNDEFINED = {
+    "08-zero-normal-none": "a zero normal", "09-zero-normal-rescale": "a zero normal",
+    "10-zero-normal-normalize": "normalising a zero normal", "11-attenuation-all-zero": "1/0 attenuation",
+    "12-vertex-at-light": "VP̂ of a zero VP", "13-attenuation-at-light": "1/0 attenuation at the light",
+    "27-zero-half-vector": "ĥ of a zero h", "28-zero-spot-direction": "ŝ of a zero spot direction",
+}
 TOLERANCE_255 = {"reference": 0.0, "mesa": 1.0, "cycles": 0.5, "eevee": 1.0}
 
 
@@ -43,18 +52,24 @@ def render_blender(s: sc.Scene, engine: str, method: str) -> np.ndarray:
     return render_exact.render(bpy.context.scene, engine=engine).rgba
 
 
-def mesa_departed(s: sc.Scene, interior: np.ndarray, gl) -> tuple[np.ndarray, list[str]]:
-    """Pixels of triangles touching a vertex where this Mesa knowingly departs from GL 2.1, and
-    the names of the rules that fired (tests/mesa_gl.py)."""
-    import mesa_gl
+# float32 against float64 may see these differently: the sign of n·VP̂ with a specular term (f
+# of eq. 2.2), the cone test at the cutoff. Every float32 implementation (Mesa, Cycles, EEVEE)
+# may go either way on a vertex there, so per-vertex comparisons leave those triangles out.
+TIE_RULES = ("terminator tie", "spot cutoff boundary")
+
+
+def departed_pixels(s: sc.Scene, interior: np.ndarray, rules) -> tuple[np.ndarray, list[str]]:
+    """Pixels of triangles touching a vertex under one of the named rules of tests/mesa_gl.py,
+    and the names of the rules that fired on interior pixels."""
     from test_mesa_conformance import _excluded_triangles, _our_triangles
 
     our_tri, our_front = _our_triangles(s)
-    ex = _excluded_triangles(s)
+    with np.errstate(divide="ignore", invalid="ignore"):  # the rules look at zero vectors too
+        ex = _excluded_triangles(s)
     t = our_tri.clip(0)
     departed = np.zeros_like(interior)
     fired = []
-    for name in mesa_gl.RULE_NAMES:
+    for name in rules:
         hit = ((our_front & ex["front"][name][t]) | (~our_front & ex["back"][name][t])) & (our_tri >= 0)
         if (hit & interior).any():
             fired.append(name)
@@ -88,13 +103,24 @@ def evaluate(path: Path, engine: str, method: str, gl=None, refs=None) -> dict:
         mesa_tri = gl.triangle_ids(s)
         our_tri, _ = __import__("test_mesa_conformance")._our_triangles(s)
         mask &= mesa_tri == our_tri  # a pixel centre on a shared edge may go either way
-        departed, fired = mesa_departed(s, mask, gl)
+        import mesa_gl
+
+        departed, fired = departed_pixels(s, mask, mesa_gl.RULE_NAMES)
         raw = compare.compare(clean, own.rgba, mask).max_error_255 if mask.any() else 0.0
         row["raw_error_255"] = raw
         if fired:
             row["notes"] = "Mesa departs from the spec here: " + ", ".join(fired) + f" (raw {raw:.3g}/255)"
         mask &= ~departed
         row["pixels"] = int(mask.sum())
+    elif engine in ("cycles", "eevee") and method != "pixel" and s.lighting:
+        ties, fired = departed_pixels(s, mask, TIE_RULES)
+        if fired:
+            raw = compare.compare(clean, own.rgba, mask).max_error_255
+            row["raw_error_255"] = raw
+            row["notes"] = (f"{int((mask & ties).sum())} pixels of triangles on a float32 tie ({', '.join(fired)}) "
+                            f"left out (raw {raw:.3g}/255)")
+            mask &= ~ties
+            row["pixels"] = int(mask.sum())
     row["max_error_255"] = compare.compare(clean, own.rgba, mask).max_error_255 if mask.any() else 0.0
     if method == "pixel":  # what lighting per pixel costs against GL's own image
         gl_img = refs[s.shade_model]
@@ -103,6 +129,10 @@ def evaluate(path: Path, engine: str, method: str, gl=None, refs=None) -> dict:
     ok = row["non_finite"] == 0 and row["max_error_255"] <= TOLERANCE_255[engine] + (1e-9 if engine == "reference"
                                                                                       else 0.0)
     row["status"] = "ok" if ok else "FAIL"
+    if engine == "mesa" and not ok and path.stem in UNDEFINED and row["non_finite"] == 0:
+        row["status"] = "undefined"
+        row["notes"] = (f"{UNDEFINED[path.stem]} is undefined in GL 2.1; Mesa's answer differs from the reference's "
+                        f"policy (docs/reference-policies.md) by {row['max_error_255']:.3g}/255")
     return row
 
 
@@ -127,10 +157,12 @@ def run(eevee: bool) -> list[dict]:
 def _cell(row: dict) -> str:
     if row["status"] == "n/a":
         return "n/a"
+    if row["status"] == "undefined":
+        return f"{row['max_error_255']:.2g} (undefined) †"
     text = f"{row['max_error_255']:.2g}"
     if row["non_finite"]:
         text += f" ({row['non_finite']} NaN/Inf)"
-    if row["engine"] == "mesa" and row["notes"]:
+    if row["notes"]:
         text += " †"
     return text + (" ✓" if row["status"] == "ok" else " ✗")
 
@@ -149,7 +181,11 @@ def markdown(rows: list[dict]) -> str:
            f"(Cycles {TOLERANCE_255['cycles']}, EEVEE {TOLERANCE_255['eevee']}, Mesa {TOLERANCE_255['mesa']}) "
            "with no NaN or Inf anywhere in the image, ✗ otherwise. "
            "† Mesa departs from GL 2.1 on some of the case's vertices (named rules, docs/mesa-conformance.md): "
-           "those pixels are left out and the raw difference is listed below.", "",
+           "those pixels are left out and the raw difference is listed below; for the per-vertex Blender "
+           "methods, † marks vertices on a float32 tie (the sign of n·VP̂ under a specular term, the cone "
+           "boundary), which any float32 implementation may decide either way. (undefined): the spec leaves "
+           "the case undefined; the reference follows docs/reference-policies.md and every Blender method "
+           "matches it, while Mesa answers otherwise.", "",
            "| case | " + " | ".join(f"{e} {m}" for e, m in methods) + " |",
            "|---|" + "---|" * len(methods)]
     for c in cases:
