@@ -1,8 +1,8 @@
 """The parity checker: build a GL scene in Blender, compile it, render it exactly, render the
 reference at the same size, compare on interior pixels, write a report and a side-by-side.
 
-    python -m gl_lighting check SCENE.json [--engine cycles|eevee] [--method pixel] [--size WxH] --out DIR
-    python -m gl_lighting check FILE.blend --method pixel --out DIR   # GL state read back: DIR/scene.json
+    python -m gl_lighting check SCENE.json [--engine cycles|eevee] [--method smooth|flat|pixel] [--size WxH] --out DIR
+    python -m gl_lighting check FILE.blend --out DIR   # GL state read back: DIR/scene.json
 
 DIR/report.json holds the overall and per-object errors in 8-bit units (max, mean, p99, PSNR),
 timings per stage, node counts and state keys; DIR/side_by_side.png shows Blender | reference |
@@ -94,7 +94,8 @@ class CheckResult:
             b = r["blend_file"]
             blend = (f"; the .blend itself: max {b['max_error_255']:.4f}/255 over {b['pixels']} interior pixels"
                      + (f" ({len(b['warnings'])} warning(s))" if b["warnings"] else ""))
-        return (f"{'ok  ' if self.ok else 'FAIL'} {Path(r.get('source', r['scene'])).name} {r['engine']} {r['method']} "
+        method = r["method"] + (" (per-pixel: a deviation from GL)" if r["method"] == "pixel" else "")
+        return (f"{'ok  ' if self.ok else 'FAIL'} {Path(r.get('source', r['scene'])).name} {r['engine']} {method} "
                 f"{r['size'][0]}x{r['size'][1]}: max {o['max_error_255']:.4f}/255 (tolerance {r['tolerance_255']}), "
                 f"mean {o['mean_error_255']:.5f}, p99 {o['p99_error_255']:.4f}, {o['pixels']} interior pixels; "
                 f"{groups}; build {t['build']:.3f} s, compile {t['compile']:.3f} s, render {t['render']:.3f} s, "

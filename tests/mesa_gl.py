@@ -116,10 +116,10 @@ class MesaGL:
         buf = self._buffers.get((w, h))
         if buf is None:
             buf = self._buffers[(w, h)] = (ctypes.c_float * (w * h * 4))()
-        if self._size != (w, h):
-            if not osmesa.OSMesaMakeCurrent(self.ctx, buf, GL.GL_FLOAT, w, h):
-                raise MesaUnavailable(f"OSMesaMakeCurrent failed for a {w}x{h} float buffer")
-            self._size = (w, h)
+        # every time: Blender's EEVEE, in the same process, makes its own (EGL) context current
+        if not osmesa.OSMesaMakeCurrent(self.ctx, buf, GL.GL_FLOAT, w, h):
+            raise MesaUnavailable(f"OSMesaMakeCurrent failed for a {w}x{h} float buffer")
+        self._size = (w, h)
         return buf
 
     def _build_program(self):

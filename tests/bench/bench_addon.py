@@ -252,7 +252,7 @@ def _report_compile(lights: str, runs: list[dict]) -> dict:
 def bench_cycles_1080p(runs: int) -> dict:
     import bpy
 
-    from gl_lighting.blender import compiler, render_exact, scene_import
+    from gl_lighting.blender import compiler, render_exact, scene_import, vertex
     from gl_lighting.core import scene as sc
 
     print(f"(b) Cycles 1920x1080 (sphere + backdrop: every pixel shaded), median of {runs} renders, alternated:")
@@ -276,14 +276,19 @@ def bench_cycles_1080p(runs: int) -> dict:
         def use(mode):
             for o in built.objects:
                 o.material_slots[0].material = plain if mode == "plain" else gl
-            if mode != "plain":
-                compiler.compile_scene(scene, build=mode)  # rewires only when the build changes
+            if mode == "plain":  # no GL modifier either: its evaluation per render is the smooth method's cost
+                for o in built.objects:
+                    vertex.remove_modifier(o)
+            elif mode == "smooth":  # GL's per-vertex look: the equation in the modifier, 2 nodes per pixel
+                compiler.compile_scene(scene, method="smooth")
+            else:
+                compiler.compile_scene(scene, method="pixel", build=mode)  # rewires only when the build changes
 
         def rnd():
             with render_exact._quiet():
                 bpy.ops.render.render(write_still=False, scene=scene.name)
 
-        modes = ("specialised", "plain", "uber")
+        modes = ("specialised", "plain", "uber", "smooth")
         nodes_of = {}
         for mode in modes:  # warm-up: shader compile, kernels, attributes
             use(mode)
@@ -304,10 +309,14 @@ def bench_cycles_1080p(runs: int) -> dict:
         print(f"    {label}: GL material ({nodes_of['specialised'][0]}, {nodes_of['specialised'][1]} nodes) "
               f"{med['specialised']:.3f} s, plain Emission {med['plain']:.3f} s: ratio {ratio:.2f}"
               + ("  (aim <= 1.3)" if lights == "8" else ""))
+        print(f"        per vertex (smooth: {nodes_of['smooth'][0]}, {nodes_of['smooth'][1]} nodes per pixel, the "
+              f"equation in the modifier) {med['smooth']:.3f} s: ratio {med['smooth'] / med['plain']:.2f}"
+              + ("  (aim <= 1.3)" if lights == "8" else ""))
         print(f"        uber group ({nodes_of['uber'][1]} nodes) {med['uber']:.3f} s: ratio to plain "
               f"{med['uber'] / med['plain']:.2f}; per run: GL " + ", ".join(f"{t:.2f}" for t in times["specialised"])
               + "; plain " + ", ".join(f"{t:.2f}" for t in times["plain"]))
-        out[lights] = {"median": med, "runs": times, "ratio": ratio, "groups": nodes_of}
+        out[lights] = {"median": med, "runs": times, "ratio": ratio, "smooth_ratio": med["smooth"] / med["plain"],
+                       "groups": nodes_of}
     return out
 
 
@@ -326,7 +335,7 @@ def check_process(args: list[str], env=None) -> tuple[float, dict, str]:
 
 
 def bench_checker(runs: int = 3) -> dict:
-    args = [str(SPHERE.relative_to(ROOT)), "--method", "pixel"]
+    args = [str(SPHERE.relative_to(ROOT))]  # the scene's own method: GL_SMOOTH, per vertex
     results = [check_process(args) for _ in range(runs)]
     walls = [w for w, _, _ in results]
     i = walls.index(statistics.median(walls))
@@ -378,6 +387,7 @@ def main(argv=None) -> int:
     ap.add_argument("--runs", type=int, default=5, help="Cycles renders per material (b)")
     ap.add_argument("--skip-eevee", action="store_true", help="leave out the EEVEE parts of (a) and (d)")
     ap.add_argument("--json", type=Path, default=None, help="also write every number to this file")
+    ap.add_argument("--only", default="abcd", help="which parts to run, e.g. --only b (default: abcd)")
     ap.add_argument("--worker", nargs=2, metavar=("LIGHTS", "ORDER"), help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.worker:
@@ -396,10 +406,13 @@ def main(argv=None) -> int:
             eevee = False
     print(f"Blender {bpy.app.version_string}, {os.cpu_count()} CPU(s)")
     results = {"blender": bpy.app.version_string, "cpus": os.cpu_count()}
-    results["a"] = bench_nodes_and_compile(args.repeats, eevee)
-    results["b"] = bench_cycles_1080p(args.runs)
-    results["c"] = bench_checker()
-    if eevee:
+    if "a" in args.only:
+        results["a"] = bench_nodes_and_compile(args.repeats, eevee)
+    if "b" in args.only:
+        results["b"] = bench_cycles_1080p(args.runs)
+    if "c" in args.only:
+        results["c"] = bench_checker()
+    if eevee and "d" in args.only:
         results["d"] = bench_eevee_presets()
     if args.json:
         args.json.write_text(json.dumps(results, indent=2) + "\n")

@@ -62,13 +62,15 @@ def tessellated(preset: str, kind: str, tess, width: int) -> sc.Scene:
     return sc.scene_from_dict(d)
 
 
-def _stats(img: np.ndarray, truth, method: str) -> dict:
+def _stats(img: np.ndarray, truth, method: str, same: np.ndarray | None = None) -> dict:
     """Errors as shown on screen: every image clamped to [0, 1] (GL's framebuffer; a Blender
     render viewed with the Standard transform), on the interior pixels both cover."""
     non_finite = int((~np.isfinite(img)).sum())
     mask = compare.interior_mask((img[..., 3] > 0) & truth.coverage)
     if method == "flat":
         mask &= ~truth.edge
+    if same is not None:  # Mesa: pixels both rasterisers drew from the same triangle (tie rules differ)
+        mask &= same
     s = compare.compare(np.clip(img, 0.0, 1.0), truth.rgba, mask)
     return {"max_error_255": s.max_error_255, "mean_error_255": s.mean_error_255, "p99_error_255": s.p99_error_255,
             "pixels": s.pixels, "non_finite": non_finite}
@@ -189,17 +191,18 @@ def run_one(engine: str, method: str, s: sc.Scene, gl, calibration):
         t0 = time.perf_counter()
         img = core_render.render(s, method).rgba
         t = time.perf_counter() - t0
-        return img, {"build_s": 0.0, "compile_s": 0.0, "render_s": t, "total_s": t}
+        return img, {"build_s": 0.0, "compile_s": 0.0, "render_s": t, "total_s": t}, None
     if engine == "mesa":
         t0 = time.perf_counter()
         img = gl.render(s, method)
         t = time.perf_counter() - t0
-        return img, {"build_s": 0.0, "compile_s": 0.0, "render_s": t, "total_s": t}
-    return run_blender(s, engine, method, calibration)
+        return img, {"build_s": 0.0, "compile_s": 0.0, "render_s": t, "total_s": t}, gl.triangle_ids(s)
+    return (*run_blender(s, engine, method, calibration), None)
 
 
 def speed_accuracy(quick: bool, eevee: bool) -> list[dict]:
     import mesa_gl
+    from test_mesa_conformance import _our_triangles
 
     gl = mesa_gl.context()
     calibration = _calibration()
@@ -218,12 +221,14 @@ def speed_accuracy(quick: bool, eevee: bool) -> list[dict]:
                 s = tessellated(preset, kind, tess, width)
                 mesh = s.objects[0].mesh()
                 truth = {m: core_render.render(s, m) for m in ("smooth", "flat")}
+                our_tri = _our_triangles(s)[0]
                 for engine, method in methods:
-                    img, times = run_one(engine, method, s, gl, calibration)
+                    img, times, mesa_tri = run_one(engine, method, s, gl, calibration)
                     row = {"scene": name, "tessellation": "x".join(map(str, tess)), "vertices": len(mesh.positions),
                            "triangles": len(mesh.triangles), "width": s.viewport[0], "height": s.viewport[1],
                            "engine": engine, "method": method, **times,
-                           **_stats(img, truth["flat" if method == "flat" else "smooth"], method)}
+                           **_stats(img, truth["flat" if method == "flat" else "smooth"], method,
+                                    None if mesa_tri is None else mesa_tri == our_tri)}
                     rows.append(row)
                     print(f"{name:17s} {row['tessellation']:6s} {width:4d}px {engine:9s} {method:8s} "
                           f"total {row['total_s']:7.3f} s  max {row['max_error_255']:9.4f}/255  "
@@ -355,7 +360,7 @@ def main(argv=None) -> int:
     rows = speed_accuracy(args.quick, eevee)
     write_csv(rows, args.out / "chart-speed-accuracy.csv", FIELDS)
     plot_speed_accuracy(rows, args.out / "chart-speed-accuracy.png")
-    node_rows = nodes_by_lights(eevee and not args.quick)
+    node_rows = nodes_by_lights(eevee and not args.quick, repeats=3)
     write_csv(node_rows, args.out / "chart-nodes.csv", list(node_rows[0]))
     plot_nodes(node_rows, args.out / "chart-nodes.png")
     print(f"wrote {args.out / 'chart-speed-accuracy.png'} (+ .csv) and {args.out / 'chart-nodes.png'} (+ .csv)")

@@ -31,7 +31,7 @@ def test_cli_check_end_to_end(tmp_path):
     assert p.returncode == 0, p.stderr
     # the summary is the last line; bpy 5.3 may log a colour-management line before it
     lines = [line for line in p.stdout.strip().splitlines() if "color_management" not in line]
-    assert len(lines) == 1 and lines[0].startswith("ok   redbook-5-2-sphere.json cycles pixel 64x64: max ")
+    assert len(lines) == 1 and lines[0].startswith("ok   redbook-5-2-sphere.json cycles pixel (per-pixel: a deviation from GL) 64x64: max ")
     report = json.loads((out / "report.json").read_text())
     assert report["ok"] and report["overall"]["max_error_255"] <= 0.5
     assert set(report["seconds"]) >= {"build", "compile", "render", "reference", "compare"}

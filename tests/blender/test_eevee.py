@@ -148,7 +148,7 @@ def test_cli_check_with_eevee(tmp_path):
                         "pixel", "--size", "48x48", "--out", str(out)], capture_output=True, text=True, cwd=tmp_path)
     assert p.returncode == 0, p.stderr
     line = p.stdout.strip().splitlines()[-1]
-    assert line.startswith("ok   redbook-5-2-sphere.json eevee pixel 48x48: max ") and "(tolerance 1.0)" in line
+    assert line.startswith("ok   redbook-5-2-sphere.json eevee pixel (per-pixel: a deviation from GL) 48x48: max ") and "(tolerance 1.0)" in line
     report = json.loads((out / "report.json").read_text())
     assert report["engine"] == "eevee" and report["overall"]["max_error_255"] <= HALF
 
