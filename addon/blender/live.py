@@ -17,6 +17,10 @@ is new, and only materials whose key changed are rewired. A guard makes it never
 (e.g. a cutoff of 95 typed into the Custom Properties panel) is not compiled: the message, in
 GL's words, is kept in `errors` and shown by the panels.
 
+Keyframed structure (gl_enabled animated, say) is caught per frame by a frame_change_post
+handler, also in an animation render, whose depsgraph does not write animated values back to the
+original data: the handler copies them first.
+
 Python that writes ID properties directly (obj["gl_spot_cutoff"] = 30) does not tag the
 depsgraph; call refresh(scene) afterwards, or use the RNA properties (obj.gl_light.spot_cutoff).
 """
@@ -124,6 +128,42 @@ def on_depsgraph_update(scene, depsgraph):
         refresh(scene)
 
 
+def _take_evaluated_values(scene, depsgraph) -> None:
+    """An animation render evaluates the frame in its own depsgraph and, unlike the viewport's,
+    does not write animated values back to the original data, which the signature reads: copy
+    the evaluated GL values (gl_* custom properties) of the scene, its GL lights and materials."""
+    ids = [scene] + [l.obj for l in _safe_lights(scene)] + compiler.scene_materials(scene)
+    for idb in ids:
+        if idb.animation_data is None:
+            continue
+        ev = idb.evaluated_get(depsgraph)
+        for name in list(idb.keys()):
+            if name.startswith("gl_") and name in ev.keys():
+                value = ev[name]
+                if hasattr(value, "to_list"):
+                    value = value.to_list()
+                current = idb[name].to_list() if hasattr(idb[name], "to_list") else idb[name]
+                if value != current:
+                    idb[name] = value
+
+
+def _safe_lights(scene):
+    try:
+        return props.scene_lights(scene)
+    except GLStateError:
+        return []
+
+
+@persistent
+def on_frame_change(scene, depsgraph=None):
+    """Keyframed structure (a light's gl_enabled, a cutoff crossing 180, shininess to 0): the
+    new frame's values are in the scene now; recompile if its structure differs. Numbers and
+    transforms animate through the drivers without this."""
+    if depsgraph is not None and getattr(depsgraph, "mode", "VIEWPORT") == "RENDER":
+        _take_evaluated_values(scene, depsgraph)
+    refresh(scene)
+
+
 @persistent
 def on_load_post(*_args):
     errors.clear()
@@ -132,11 +172,13 @@ def on_load_post(*_args):
 
 def register():
     bpy.app.handlers.depsgraph_update_post.append(on_depsgraph_update)
+    bpy.app.handlers.frame_change_post.append(on_frame_change)
     bpy.app.handlers.load_post.append(on_load_post)
 
 
 def unregister():
     for handlers, fn in ((bpy.app.handlers.load_post, on_load_post),
+                         (bpy.app.handlers.frame_change_post, on_frame_change),
                          (bpy.app.handlers.depsgraph_update_post, on_depsgraph_update)):
         while fn in handlers:
             handlers.remove(fn)

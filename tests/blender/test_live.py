@@ -19,8 +19,8 @@ def registered(addon):
     yield addon
 
 
-def imported(**changes):
-    built = scene_import.build_scene(sc.scene_from_dict(scene_dict(**changes)), method="pixel")
+def imported(method="pixel", **changes):
+    built = scene_import.build_scene(sc.scene_from_dict(scene_dict(**changes)), method=method)
     live.refresh(built.scene)  # what the operators do: the structure just compiled is recorded
     return built
 
@@ -169,3 +169,62 @@ def test_animated_light_renders_right_on_every_frame():
     other = render.render(sa, "pixel").rgba
     assert np.abs(other - render.render(sb, "pixel").rgba).max() > 0.05  # the two frames differ
     assert max(errors) < 0.02, errors
+
+
+@pytest.mark.parametrize("method", ["pixel", "smooth"])
+def test_keyframed_structure_recompiles_per_frame(method):
+    """A keyframed structural value (LIGHT1's gl_enabled: on at frame 1, off at frame 2) takes
+    a recompile, which the frame-change handler makes: each frame matches its own GL scene."""
+    on = scene_dict(viewport=[64, 64])
+    off = scene_dict(viewport=[64, 64])
+    off["lights"][1]["enabled"] = False
+    built = imported(method=method, viewport=[64, 64])
+    obj = light(1)
+    for frame, value in ((1, True), (2, False)):
+        obj["gl_enabled"] = value
+        obj.keyframe_insert('["gl_enabled"]', frame=frame)
+    for fc in obj.animation_data.action.fcurves if hasattr(obj.animation_data.action, "fcurves") else ():
+        for k in fc.keyframe_points:
+            k.interpolation = "CONSTANT"
+    scene = built.scene
+    errors = []
+    for frame, d in ((2, off), (1, on), (2, off)):
+        scene.frame_set(frame)
+        assert bool(obj["gl_enabled"]) == (frame == 1)
+        blender = render_exact.render(scene).rgba
+        ref = render.render(sc.scene_from_dict(d), method)
+        mask = compare.interior_mask(ref.coverage & (blender[..., 3] > 0))
+        assert mask.sum() > 300
+        errors.append(compare.compare(blender, ref.rgba, mask).max_error_255)
+    assert np.abs(render.render(sc.scene_from_dict(on), method).rgba
+                  - render.render(sc.scene_from_dict(off), method).rgba).max() > 0.05  # the frames differ
+    assert max(errors) < 0.02, errors
+
+
+def test_keyframed_structure_in_an_animation_render(tmp_path):
+    """The same through Blender's own animation render (render.render(animation=True), as
+    `blender -b file -a` runs it), where only the frame-change handler sees the new frame."""
+    on = scene_dict(viewport=[48, 48])
+    off = scene_dict(viewport=[48, 48])
+    off["lights"][1]["enabled"] = False
+    built = imported(method="smooth", viewport=[48, 48])
+    obj = light(1)
+    for frame, value in ((1, True), (2, False)):
+        obj["gl_enabled"] = value
+        obj.keyframe_insert('["gl_enabled"]', frame=frame)
+    scene = built.scene
+    scene.frame_set(1)
+    scene.frame_start, scene.frame_end = 1, 2
+    render_exact.configure(scene, "cycles")
+    cam = scene.camera.data
+    dx, dy = render_exact._shift_correction(scene, render_exact.sample_offset("cycles"))
+    cam.shift_x, cam.shift_y = cam.shift_x + dx, cam.shift_y + dy
+    scene.render.filepath = str(tmp_path / "frame_")
+    with render_exact._quiet():
+        bpy.ops.render.render(animation=True, scene=scene.name)
+    for frame, d in ((1, on), (2, off)):
+        blender = render_exact.read_exr(str(tmp_path / f"frame_{frame:04d}.exr"))
+        ref = render.render(sc.scene_from_dict(d), "smooth")
+        mask = compare.interior_mask(ref.coverage & (blender[..., 3] > 0))
+        assert mask.sum() > 200
+        assert compare.compare(blender, ref.rgba, mask).max_error_255 < 0.02, frame
