@@ -140,14 +140,7 @@ def build_lighting_group(key: StateKey):
                 mat[ch] = front
         pos = geo("Position") if has_lights else None
 
-    eye = None
-    if uses_pow(key):
-        if key.local_viewer:
-            with b.frame("GL_VIEWER", "viewer "):
-                eye = b.vmath("NORMALIZE", b.vmath("SUBTRACT", inp("Eye position"), pos, name="to eye"),
-                              name="e", label="ê (local viewer)")
-        else:
-            eye = inp("Eye axis")
+    eye = equation.emit_eye(b, key, pos, inp)
 
     sums = equation.emit_lights(b, key, n, pos, eye, mat, inp)
     colour, _ = equation.emit_colours(b, key, sums, mat, inp, add=True)

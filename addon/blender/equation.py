@@ -104,6 +104,18 @@ def add_group_sockets(b: Builder, inputs, outputs=None) -> None:
 
 # --- the equation -------------------------------------------------------------------------------
 
+def emit_eye(b: Builder, key: StateKey, pos, inp):
+    """ê, the unit vector towards the eye: GL's (0, 0, 1) of eye space (an input, from the rig), or
+    with a local viewer normalise(eye − P) per point; None when no half vector is needed."""
+    if not uses_pow(key):
+        return None
+    if not key.local_viewer:
+        return inp("Eye axis")
+    with b.frame("GL_VIEWER", "viewer "):
+        return b.vmath("NORMALIZE", b.vmath("SUBTRACT", inp("Eye position"), pos, name="to eye"),
+                       name="e", label="ê (local viewer)")
+
+
 def emit_lights(b: Builder, key: StateKey, n, pos, eye, mat: dict, inp, face: str = "") -> dict:
     """Σ over the key's lights of att·spot·a_l, att·spot·(n·VP̂)·d_l and att·spot·f·(n·ĥ)^s·s_l
     (sockets, None for no light). `face` names the frames and nodes when a group lights both faces."""

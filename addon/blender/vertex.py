@@ -160,14 +160,7 @@ def _lit_outputs(b: Builder, key: StateKey, inp, current_colour) -> dict:
                             name="rescaled", label="GL_RESCALE_NORMAL")
             elif key.normal_mode == "normalize":
                 n = b.vmath("NORMALIZE", n, name="normalized", label="GL_NORMALIZE")
-    eye = None
-    if equation.uses_pow(key):
-        if key.local_viewer:
-            with b.frame("GL_VIEWER", "viewer "):
-                eye = b.vmath("NORMALIZE", b.vmath("SUBTRACT", inp("Eye position"), pos, name="to eye"),
-                              name="e", label="ê (local viewer)")
-        else:
-            eye = inp("Eye axis")
+    eye = equation.emit_eye(b, key, pos, inp)
 
     channels = ["emission", "ambient"] + (["diffuse", "specular"] if has_lights else [])
     channels += ["shininess"] if equation.uses_pow(key) else []
