@@ -155,3 +155,33 @@ def test_a_user_modifier_named_like_ours_is_refused_not_replaced():
     with pytest.raises(ValueError, match="not a Geometry Nodes modifier"):
         compiler.compile_scene(built.scene, method="smooth")
     assert obj.modifiers[vertex.MODIFIER].type == "SUBSURF"
+
+
+def test_geometry_groups_emit_only_what_the_key_needs():
+    """The per-vertex groups follow the key like the per-pixel ones: no spot nodes without a
+    cone, no pow with shininess 0, a back copy of each light only two-sided, GL_FLAT's
+    provoking-corner lookup only for flat."""
+    from gl_lighting.blender.key import LightKey, StateKey
+    from gl_lighting.blender.nodes import count_nodes
+
+    def group(**k):
+        return vertex.build_mesh_group(StateKey(method=k.pop("method", "smooth"), **k))
+
+    def frames(g):
+        return sorted(n.label for n in g.nodes if n.bl_idname == "NodeFrame")
+
+    d = group(lights=(LightKey(0, directional=True),))
+    assert frames(d) == ["GL_LIGHT0", "GL_SUM", "GL_VERTEX"]
+    assert sum(count_nodes(d).values()) == 26 and count_nodes(d).get("ShaderNodeMath", 0) == 5
+    spot = group(lights=(LightKey(0, directional=False, spot=True),))
+    assert count_nodes(spot, "GL_LIGHT0")["ShaderNodeMath"] > count_nodes(d, "GL_LIGHT0")["ShaderNodeMath"]
+    s0 = group(lights=(LightKey(0, directional=True),), front_shininess_zero=True)
+    assert not any(n.bl_idname == "ShaderNodeMath" and n.operation == "POWER" for n in s0.nodes)
+    two = group(lights=(LightKey(0, directional=True),), two_side=True)
+    assert frames(two) == ["GL_LIGHT0 (back)", "GL_LIGHT0 (front)", "GL_SUM (back)", "GL_SUM (front)", "GL_VERTEX"]
+    assert [s.name for s in two.interface.items_tree if getattr(s, "in_out", "") == "OUTPUT"] == ["Front primary", "Back primary"]
+    flat = group(method="flat", lights=(LightKey(0, directional=True),))
+    assert "GL_FLAT" in frames(flat) and "GL_FLAT" not in frames(d)
+    assert count_nodes(flat)["GeometryNodeFieldAtIndex"] == 1
+    sep = group(lights=(LightKey(0, directional=True),), separate_specular=True)
+    assert [s.name for s in sep.interface.items_tree if getattr(s, "in_out", "") == "OUTPUT"] == ["Front primary", "Front secondary"]
