@@ -308,15 +308,26 @@ def check_modifier_slot(obj) -> None:
                          "rename the modifier so the per-vertex method can add its own")
 
 
+def _keep_last(obj, mod) -> bool:
+    """GL lights the vertices it is given, so the lighting runs on the final geometry: our
+    modifier goes to the end of the stack (after a subdivision the user adds later, say)."""
+    i = list(obj.modifiers).index(mod)
+    last = len(obj.modifiers) - 1
+    if i == last or not hasattr(obj.modifiers, "move"):
+        return False
+    obj.modifiers.move(i, last)
+    return True
+
+
 def ensure_modifier(obj, entries, rig, drive_material_inputs) -> bool:
     """The object's GL modifier (last in the stack) and its tree, rebuilt only when its
-    materials' keys or the rig changed. Returns whether anything was rebuilt."""
+    materials' keys or the rig changed. Returns whether anything changed."""
     text = _mesh_key_text(obj, entries, rig)
     check_modifier_slot(obj)
     mod = obj.modifiers.get(MODIFIER)
     tree = mod.node_group if mod is not None else None
     if tree is not None and tree.get(props.GL_TAG) == MESH_TAG and tree.get(MESH_KEY_PROP) == text:
-        return False
+        return _keep_last(obj, mod)
     if tree is None:
         tree = bpy.data.node_groups.new(f"GL mesh {obj.name}", "GeometryNodeTree")
         tree[props.GL_TAG] = MESH_TAG
@@ -327,6 +338,7 @@ def ensure_modifier(obj, entries, rig, drive_material_inputs) -> bool:
         mod = obj.modifiers.new(MODIFIER, "NODES")
     mod.node_group = tree
     mod.show_in_editmode = True
+    _keep_last(obj, mod)
     return True
 
 

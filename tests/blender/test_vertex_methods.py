@@ -185,3 +185,17 @@ def test_geometry_groups_emit_only_what_the_key_needs():
     assert count_nodes(flat)["GeometryNodeFieldAtIndex"] == 1
     sep = group(lights=(LightKey(0, directional=True),), separate_specular=True)
     assert [s.name for s in sep.interface.items_tree if getattr(s, "in_out", "") == "OUTPUT"] == ["Front primary", "Front secondary"]
+
+
+def test_lighting_runs_on_the_final_geometry():
+    """A modifier the user adds after ours (a subdivision) is moved before it by the next
+    compile: GL lights the vertices it draws, so the lighting is the last step."""
+    built, *_ = build_and_render(scene_dict(objects=ball([])), method="smooth")
+    obj = built.objects[0]
+    sub = obj.modifiers.new("user subdivision", "SUBSURF")
+    assert [m.name for m in obj.modifiers] == [vertex.MODIFIER, "user subdivision"]
+    res = compiler.compile_scene(built.scene, method="smooth")
+    assert [m.name for m in obj.modifiers] == ["user subdivision", vertex.MODIFIER] and obj.name in res.rewired
+    assert sub.levels == 1  # the user's modifier itself untouched
+    ev = obj.evaluated_get(bpy.context.evaluated_depsgraph_get()).data
+    assert len(ev.loops) > len(obj.data.loops) and "gl_front_primary" in ev.attributes
