@@ -18,9 +18,10 @@ live, animates and renders headless without the add-on:
 - Flat: each output is taken at the face's provoking corner: the last of a triangle (GL_TRIANGLES,
   3i), the fourth of a quad (GL_QUADS, 4i), the first of an n-gon (GL_POLYGON). Imported scene
   meshes are triangles in GL's order, so the corner order is GL's vertex order.
-- Colours are stored on the face-corner domain (per corner, so split normals stay split),
-  float32; the renderer interpolates corner attributes with the hit's barycentrics, which is
-  perspective-correct as GL's interpolation is.
+- Colours are stored per face corner (so split normals stay split), or per Blender vertex where
+  every input is per vertex (an imported scene: one Blender vertex per GL vertex), float32; the
+  renderer interpolates them with the hit's barycentrics, which is perspective-correct as GL's
+  interpolation is.
 - `GL <key> shade` adds the interpolated primary and secondary colours per pixel and clamps
   (the colour sum, §3.9); two-sided, Backfacing picks the back colours.
 """
@@ -249,8 +250,26 @@ def ensure_shade_group(key: StateKey) -> tuple[object, bool]:
 
 # --- the object's modifier ----------------------------------------------------------------------
 
+def store_domain(obj, entries) -> str:
+    """Where the colours are computed and stored: per Blender vertex (POINT) when every input is
+    per vertex, as in an imported scene (one Blender vertex per GL vertex: the same colours, a
+    sixth of the work on a closed mesh), else per face corner (split normals, corner colours,
+    Blender's own normals, several materials, and flat, which looks up a corner)."""
+    attrs = obj.data.attributes
+    if len({s.material for s in obj.material_slots}) > 1:  # a vertex shared by two materials' faces is
+        return "CORNER"                                      # lit once per material, as GL draws each
+    for _mat, _group, key in entries:
+        if key.method != "smooth" or (key.lighting and key.lights and key.normal_source != "gl"):
+            return "CORNER"
+    for name in (props.ATTR_NORMAL, props.ATTR_COLOR):
+        a = attrs.get(name)
+        if a is not None and a.domain != "POINT":
+            return "CORNER"
+    return "POINT"
+
+
 def _mesh_key_text(obj, entries, rig) -> str:
-    return json.dumps({"object": obj.name, "rig": rig.name if rig else None,
+    return json.dumps({"object": obj.name, "rig": rig.name if rig else None, "domain": store_domain(obj, entries),
                        "materials": [[m.name, group.name, key.to_json()] for m, group, key in entries]},
                       sort_keys=True)
 
@@ -266,6 +285,7 @@ def build_mesh_tree(tree, obj, entries, rig, drive_material_inputs) -> None:
     b.add_output("Geometry", "NodeSocketGeometry")
     geometry = b.group_input("Geometry")
     several = len({m.name for s in obj.material_slots if (m := s.material) is not None}) > 1
+    domain = store_domain(obj, entries)
     rig_node = None
     for mat, group, key in entries:
         with b.frame(f"GL material {mat.name}", f"{mat.name} "):
@@ -284,7 +304,7 @@ def build_mesh_tree(tree, obj, entries, rig, drive_material_inputs) -> None:
                 selection = sel.outputs[0]
             for name in outputs(key):
                 store = b.node("GeometryNodeStoreNamedAttribute", f"store {name}", attribute_name(name),
-                               data_type="FLOAT_COLOR", domain="CORNER")
+                               data_type="FLOAT_COLOR", domain=domain)
                 store.inputs["Name"].default_value = attribute_name(name)
                 b.link(geometry, store.inputs["Geometry"])
                 if selection is not None:

@@ -350,6 +350,58 @@ def bench_checker(runs: int = 3) -> dict:
     return {"wall": wall, "walls": walls, "stages": stages, "other": other, "summary": line}
 
 
+# --- (e) the per-vertex modifier's cost per frame -------------------------------------------------
+
+def bench_modifier(runs: int = 5) -> dict:
+    """The GL modifier re-evaluated (what every frame of an animation pays), on a sphere of
+    256×128 (~130k corners) with 1 and with 8 lights, in corner·lights per second, next to the
+    reference evaluator lighting the same vertices (numpy float64) in one run."""
+    import bpy
+
+    from gl_lighting.blender import scene_import
+    from gl_lighting.core import evaluate as ev, render as core_render, scene as sc
+
+    print(f"(e) the per-vertex modifier re-evaluated, sphere 256x128, median of {runs}:")
+    out = {}
+    for lights in ("1d", "8"):
+        bpy.ops.wm.read_homefile(use_empty=True)
+        d = scene_dict(lights)
+        d["objects"] = [{"name": "ball", "mesh": {"sphere": {"radius": 1.5, "slices": 256, "stacks": 128}},
+                         "material": "m"}]
+        s = sc.scene_from_dict(d)
+        built = scene_import.build_scene(s, method="smooth")
+        obj = built.objects[0]
+        corners = len(obj.data.loops)
+        n_lights = len(s.gl_state().enabled_lights)
+        times = []
+        for _ in range(runs + 1):
+            obj.update_tag()
+            t = time.perf_counter()
+            bpy.context.view_layer.update()
+            times.append(time.perf_counter() - t)
+        gn = statistics.median(times[1:])
+        eye = core_render.eye_lights(s)
+        o = s.objects[0]
+        mesh = o.mesh()
+        mv = s.object_modelview(o)
+        pos, normal = ev.eye_positions(mesh.positions, mv), ev.eye_normals(mesh.normals, mv, s.normal_mode)
+        front, _ = core_render.materials(s, o, core_render.object_colors(o, mesh))
+        ref = []
+        for _ in range(runs + 1):  # the lighting alone, as the modifier's time is
+            t = time.perf_counter()
+            ev.light_vertices(pos, normal, eye, s.light_model, front)
+            ref.append(time.perf_counter() - t)
+        rt = statistics.median(ref[1:])
+        verts = len(mesh.positions)
+        label = "8 lights" if lights == "8" else "1 directional"
+        print(f"    {label}: modifier {gn * 1e3:.1f} ms for {corners} corners = {corners * n_lights / gn / 1e6:.1f} M "
+              f"corner·lights/s; reference {rt * 1e3:.1f} ms for {verts} vertices = "
+              f"{verts * n_lights / rt / 1e6:.1f} M vertex·lights/s")
+        out[lights] = {"modifier_s": gn, "corners": corners, "reference_s": rt, "vertices": verts,
+                       "lights": n_lights}
+    return out
+
+
 # --- (d) EEVEE parity on the presets, and the EEVEE check cold and warm ------------------------
 
 def bench_eevee_presets() -> dict:
@@ -387,7 +439,7 @@ def main(argv=None) -> int:
     ap.add_argument("--runs", type=int, default=5, help="Cycles renders per material (b)")
     ap.add_argument("--skip-eevee", action="store_true", help="leave out the EEVEE parts of (a) and (d)")
     ap.add_argument("--json", type=Path, default=None, help="also write every number to this file")
-    ap.add_argument("--only", default="abcd", help="which parts to run, e.g. --only b (default: abcd)")
+    ap.add_argument("--only", default="abcde", help="which parts to run, e.g. --only b (default: abcde)")
     ap.add_argument("--worker", nargs=2, metavar=("LIGHTS", "ORDER"), help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.worker:
@@ -414,6 +466,8 @@ def main(argv=None) -> int:
         results["c"] = bench_checker()
     if eevee and "d" in args.only:
         results["d"] = bench_eevee_presets()
+    if "e" in args.only:
+        results["e"] = bench_modifier()
     if args.json:
         args.json.write_text(json.dumps(results, indent=2) + "\n")
     return 0

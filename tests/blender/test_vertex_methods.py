@@ -17,6 +17,20 @@ from gl_lighting.blender import compiler, props, render_exact, vertex  # noqa: E
 from gl_lighting.core import compare  # noqa: E402
 
 
+def corner_colours(obj, name="gl_front_primary"):
+    """The stored colours per face corner of the evaluated mesh (whichever domain holds them)."""
+    ev = obj.evaluated_get(bpy.context.evaluated_depsgraph_get()).data
+    a = ev.attributes[name]
+    values = np.zeros(len(a.data) * 4, dtype=np.float32)
+    a.data.foreach_get("color", values)
+    values = values.reshape(-1, 4)
+    if a.domain == "POINT":
+        verts = np.zeros(len(ev.loops), dtype=int)
+        ev.loops.foreach_get("vertex_index", verts)
+        values = values[verts]
+    return values, a.domain
+
+
 @pytest.mark.parametrize("method", ["smooth", "flat"])
 @pytest.mark.parametrize("name", list(CASES))
 def test_matches_reference(name, method):
@@ -76,11 +90,9 @@ def test_quads_and_ngons_follow_gl_quads_and_gl_polygon():
     props.ensure_scene(scene)
     props.write_scene_value(scene, "gl_lighting", False)
     compiler.compile_scene(scene, method="flat")
-    ev = obj.evaluated_get(bpy.context.evaluated_depsgraph_get()).data
-    stored = np.zeros(len(ev.loops) * 4, dtype=np.float32)
-    ev.attributes["gl_front_primary"].data.foreach_get("color", stored)
-    per_corner = stored.reshape(-1, 4)[:, 0]
-    assert np.allclose(per_corner[:4], 0.3) and np.allclose(per_corner[4:], 0.4)
+    stored, domain = corner_colours(obj)
+    per_corner = stored[:, 0]
+    assert domain == "CORNER" and np.allclose(per_corner[:4], 0.3) and np.allclose(per_corner[4:], 0.4)
 
 
 def test_two_materials_on_one_object_each_light_their_faces():
@@ -100,10 +112,9 @@ def test_two_materials_on_one_object_each_light_their_faces():
     assert len({k.to_json() for k in res.keys.values()}) == 2  # shininess 0 is a key of its own
     mod_tree = obj.modifiers[vertex.MODIFIER].node_group
     assert sum(1 for nd in mod_tree.nodes if nd.bl_idname == "GeometryNodeMaterialSelection") == 2
+    stored, domain = corner_colours(obj)
+    assert domain == "CORNER"  # shared vertices between the two materials' faces: per corner
     ev = obj.evaluated_get(bpy.context.evaluated_depsgraph_get()).data
-    stored = np.zeros(len(ev.loops) * 4, dtype=np.float32)
-    ev.attributes["gl_front_primary"].data.foreach_get("color", stored)
-    stored = stored.reshape(-1, 4)
     face_of = np.zeros(len(ev.loops), dtype=int)
     for p in ev.polygons:
         face_of[p.loop_start:p.loop_start + p.loop_total] = p.index
@@ -117,11 +128,7 @@ def test_moving_a_light_updates_the_stored_colours():
     obj, light = built.objects[0], built.lights[1]
 
     def colours():
-        dg = bpy.context.evaluated_depsgraph_get()
-        ev = obj.evaluated_get(dg).data
-        out = np.zeros(len(ev.loops) * 4, dtype=np.float32)
-        ev.attributes["gl_front_primary"].data.foreach_get("color", out)
-        return out
+        return corner_colours(obj)[0]
 
     before = colours()
     light.location.x += 1.5
