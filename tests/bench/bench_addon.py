@@ -354,8 +354,9 @@ def bench_checker(runs: int = 3) -> dict:
 
 def bench_modifier(runs: int = 5) -> dict:
     """The GL modifier re-evaluated (what every frame of an animation pays), on a sphere of
-    256×128 (~130k corners) with 1 and with 8 lights, in corner·lights per second, next to the
-    reference evaluator lighting the same vertices (numpy float64) in one run."""
+    256×128 (32 514 vertices, lit per vertex: an imported scene's inputs are per vertex) with 1
+    and with 8 lights, in vertex·lights per second, next to the reference evaluator lighting the
+    same vertices (numpy float64) in one run."""
     import bpy
 
     from gl_lighting.blender import scene_import
@@ -371,7 +372,9 @@ def bench_modifier(runs: int = 5) -> dict:
         s = sc.scene_from_dict(d)
         built = scene_import.build_scene(s, method="smooth")
         obj = built.objects[0]
-        corners = len(obj.data.loops)
+        domain = obj.modifiers["GL lighting"].node_group.get("gl_mesh_key", "")
+        domain = "POINT" if '"domain": "POINT"' in domain else "CORNER"
+        corners = len(obj.data.vertices) if domain == "POINT" else len(obj.data.loops)
         n_lights = len(s.gl_state().enabled_lights)
         times = []
         for _ in range(runs + 1):
@@ -394,10 +397,10 @@ def bench_modifier(runs: int = 5) -> dict:
         rt = statistics.median(ref[1:])
         verts = len(mesh.positions)
         label = "8 lights" if lights == "8" else "1 directional"
-        print(f"    {label}: modifier {gn * 1e3:.1f} ms for {corners} corners = {corners * n_lights / gn / 1e6:.1f} M "
-              f"corner·lights/s; reference {rt * 1e3:.1f} ms for {verts} vertices = "
+        print(f"    {label}: modifier {gn * 1e3:.1f} ms for {corners} {domain.lower()}s = "
+              f"{corners * n_lights / gn / 1e6:.1f} M lit·lights/s; reference {rt * 1e3:.1f} ms for {verts} vertices = "
               f"{verts * n_lights / rt / 1e6:.1f} M vertex·lights/s")
-        out[lights] = {"modifier_s": gn, "corners": corners, "reference_s": rt, "vertices": verts,
+        out[lights] = {"modifier_s": gn, "lit": corners, "domain": domain, "reference_s": rt, "vertices": verts,
                        "lights": n_lights}
     return out
 
