@@ -10,8 +10,8 @@ What is asserted, and measured (Blender 5.0.1, llvmpipe):
   render() applies no shift for EEVEE;
 - EEVEE's film stores half floats and rounds towards zero: every error is <= 0 and below one
   half-float ulp (2^-11 relative in [0.5, 1): 0.125/255 at most, measured 0.126);
-- the presets and the hardest exactness cases stay within 0.2/255 (tolerance 1/255), and so
-  does the uber build.
+- the presets (per pixel, smooth and flat) and the hardest exactness cases (per pixel and
+  smooth) stay within 0.2/255 (tolerance 1/255), and so does the uber build.
 Kept small, because EEVEE compiles every material on this CPU: ~25 s warm, ~40 s with a cold
 shader cache.
 """
@@ -97,12 +97,13 @@ def test_eevee_samples_pixel_centres():
     assert "eevee" in render_exact.SAMPLES_CENTRED and render_exact.sample_offset("eevee") == (0.0, 0.0)
 
 
+@pytest.mark.parametrize("method", ["pixel", "smooth", "flat"])
 @pytest.mark.parametrize("stem", ["redbook-5-2-sphere", "redbook-5-3-spotlight", "redbook-5-7-headlight-side"])
-def test_preset_within_tolerance(stem, tmp_path):
+def test_preset_within_tolerance(stem, method, tmp_path):
     path = PRESETS / f"{stem}.json"
     w, h = json.loads(path.read_text()).get("viewport", [256, 256])
     size = (64, round(64 * h / w))
-    result = checker.check(path, tmp_path, engine="eevee", method="pixel", size=size, reset=False)
+    result = checker.check(path, tmp_path, engine="eevee", method=method, size=size, reset=False)
     o = result.report["overall"]
     assert result.ok and result.report["tolerance_255"] == checker.TOLERANCE_255["eevee"] == 1.0, result.summary()
     assert o["max_error_255"] <= HALF, result.summary()
@@ -122,9 +123,10 @@ def test_half_float_truncation():
     assert np.array_equal(halves, eevee[..., :3][mask])  # the EXR holds half-float values
 
 
+@pytest.mark.parametrize("method", ["pixel", "smooth"])
 @pytest.mark.parametrize("name", ["two-side-mirrored", "ortho-behind-eye-local-viewer", "normalize-shear"])
-def test_hard_cases_within_half_float(name):
-    built, _, ref, mask, _ = build_and_render(scene_dict(**CASES[name]))
+def test_hard_cases_within_half_float(name, method):
+    built, _, ref, mask, _ = build_and_render(scene_dict(**CASES[name]), method=method)
     img = render_exact.render(built.scene, engine="eevee").rgba
     stats = compare.compare(img, ref.rgba, mask)
     assert stats.pixels > 300 and stats.max_error_255 <= HALF, stats
