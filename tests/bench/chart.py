@@ -13,7 +13,9 @@ tessellations and resolutions, every method renders the same view:
   shininess), the GL ambient and emission as the material's emission; Cycles.
 Error is measured against what real GL shows: the reference's GL_SMOOTH image (GL_FLAT for the
 flat methods), which tests/test_mesa_conformance.py checks against Mesa to 0.05/255. Time: build
-(scene import), compile (node trees), render (incl. EEVEE's shader compile; file read), total.
+(scene import), compile (node trees), render (incl. EEVEE's shader compile; file read), total
+(in one process), and the whole process for one frame (total + Python start, imports and exit,
+measured once per kind of method as child processes).
 Writes OUT/chart-speed-accuracy.{csv,png} and OUT/chart-nodes.{csv,png} (the specialised tree
 against the uber tree as lights are added: nodes, and EEVEE cold compile time).
 """
@@ -44,7 +46,7 @@ METHODS = [("reference", "smooth"), ("reference", "flat"), ("reference", "pixel"
            ("mesa", "flat"), ("cycles", "smooth"), ("cycles", "flat"), ("cycles", "pixel"), ("eevee", "smooth"),
            ("eevee", "pixel"), ("cycles", "baseline")]
 FIELDS = ["scene", "tessellation", "vertices", "triangles", "width", "height", "engine", "method", "build_s",
-          "compile_s", "render_s", "total_s", "max_error_255", "mean_error_255", "p99_error_255", "pixels",
+          "compile_s", "render_s", "total_s", "process_s", "max_error_255", "mean_error_255", "p99_error_255", "pixels",
           "non_finite"]
 ERROR_FLOOR = 1e-4  # /255: the chart's log axis starts here (exact methods sit at ~1e-4..1e-2)
 
@@ -200,11 +202,36 @@ def run_one(engine: str, method: str, s: sc.Scene, gl, calibration):
     return (*run_blender(s, engine, method, calibration), None)
 
 
+STARTUP = {  # what a process needs before its first frame, per kind of method
+    "reference": "import gl_lighting.core.render",
+    "mesa": "import sys; sys.path.insert(0, 'tests'); import mesa_gl; mesa_gl.context()",
+    "blender": "import bpy; import gl_lighting.blender.compiler",
+}
+
+
+def startup_seconds(runs: int = 3) -> dict:
+    """Python start, imports and exit, per kind, measured as child processes (median)."""
+    import statistics
+    import subprocess
+
+    out = {}
+    for kind, code in STARTUP.items():
+        times = []
+        for _ in range(runs):
+            t = time.perf_counter()
+            subprocess.run([sys.executable, "-c", code], check=True, cwd=ROOT, capture_output=True)
+            times.append(time.perf_counter() - t)
+        out[kind] = statistics.median(times)
+    return out
+
+
 def speed_accuracy(quick: bool, eevee: bool) -> list[dict]:
     import mesa_gl
     from test_mesa_conformance import _our_triangles
 
     gl = mesa_gl.context()
+    startup = startup_seconds()
+    print("process start-up: " + ", ".join(f"{k} {v:.2f} s" for k, v in startup.items()), flush=True)
     calibration = _calibration()
     scenes = {k: v for k, v in SCENES.items()}
     widths = WIDTHS
@@ -227,6 +254,7 @@ def speed_accuracy(quick: bool, eevee: bool) -> list[dict]:
                     row = {"scene": name, "tessellation": "x".join(map(str, tess)), "vertices": len(mesh.positions),
                            "triangles": len(mesh.triangles), "width": s.viewport[0], "height": s.viewport[1],
                            "engine": engine, "method": method, **times,
+                           "process_s": times["total_s"] + startup[engine if engine in startup else "blender"],
                            **_stats(img, truth["flat" if method == "flat" else "smooth"], method,
                                     None if mesa_tri is None else mesa_tri == our_tri)}
                     rows.append(row)

@@ -201,6 +201,18 @@ def markdown(rows: list[dict]) -> str:
     for c in cases:
         vals = [by.get((c, e, "pixel"), {}).get("vs_gl_255") for e in ("reference", "cycles", "eevee")]
         out.append(f"| {c} | " + " | ".join("" if v is None else f"{v:.3g}" for v in vals) + " |")
+    eevee = [r["max_error_255"] for r in rows if r["engine"] == "eevee" and r["status"] == "ok"]
+    cycles = [r["max_error_255"] for r in rows if r["engine"] == "cycles" and r["status"] == "ok"]
+    if eevee or cycles:
+        out += ["", "## Where a method cannot be exact", ""]
+        if cycles:
+            out.append(f"- Cycles computes in float32: at most {max(cycles):.2g}/255 over every case and method here "
+                       "(the reference is float64).")
+        if eevee:
+            out.append(f"- EEVEE's film stores half floats and rounds towards zero: up to {max(eevee):.2g}/255 here, "
+                       "about one half-float step (2^-11 relative) below 1; within its 1/255 tolerance, never exact.")
+        out.append("- Per pixel cannot match GL's per-vertex image on coarse meshes or where a highlight or a spot "
+                   "edge falls between vertices: the table above says by how much; it is a labelled deviation.")
     notes = [r for r in rows if r["notes"]]
     if notes:
         out += ["", "## Notes", ""]
