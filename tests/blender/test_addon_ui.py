@@ -357,6 +357,11 @@ def test_viewport_sidebar_lists_lights_0_to_7_and_the_keys():
     assert [k for k, n in log].count("prop") == 2 and log.count(("operator", "gl_lighting.light_add")) == 6
     keys = [t for k, t in draw(viewport.VIEW3D_PT_gl_state, ctx) if k == "label"]
     assert "m: GL pixel none L0d L1psa" in keys and "1 state key(s), 1 GL material(s)" in keys
+    assert "GL_LIGHTING on, per pixel (a deviation)" in keys
+    built.scene.gl_state.method = "VERTEX"
+    keys = [t for k, t in draw(viewport.VIEW3D_PT_gl_state, ctx) if k == "label"]
+    assert "GL_LIGHTING on, per vertex (GL_SMOOTH)" in keys and "m: GL smooth none L0d L1psa" in keys
+    built.scene.gl_state.method = "PIXEL"
     bpy.data.objects["GL_LIGHT1"]["gl_spot_cutoff"] = 95.0  # typed into the Custom Properties panel
     keys = [t for k, t in draw(viewport.VIEW3D_PT_gl_state, ctx) if k == "label"]
     assert any("gl_spot_cutoff = 95: must be in [0, 90] or exactly 180 (GL_INVALID_VALUE)" in t for t in keys)

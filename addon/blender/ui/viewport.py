@@ -5,7 +5,7 @@ from __future__ import annotations
 import bpy
 
 from ...core import state as st
-from .. import compiler
+from .. import compiler, props
 from ..registration import register_classes, unregister_classes
 from . import status
 
@@ -77,7 +77,13 @@ class VIEW3D_PT_gl_state(_GLTab, bpy.types.Panel):
         scene = context.scene
         gs = scene.gl_state
         row = layout.row()
-        row.label(text=f"GL_LIGHTING {'on' if gs.lighting else 'off'}, per pixel", icon="SHADING_RENDERED")
+        try:
+            method = props.scene_method(scene)
+        except st.GLStateError as e:
+            method = str(e)
+        how = {"smooth": "per vertex (GL_SMOOTH)", "flat": "per vertex (GL_FLAT)",
+               "pixel": "per pixel (a deviation)"}.get(method, method)
+        row.label(text=f"GL_LIGHTING {'on' if gs.lighting else 'off'}, {how}", icon="SHADING_RENDERED")
         mats = compiler.scene_materials(scene)
         if not mats:
             layout.label(text="No GL material yet", icon="INFO")
