@@ -1,6 +1,7 @@
 """A saved .blend renders identically with the add-on unregistered and scripts disabled: the
 trees, drivers (simple expressions) and GL data (ID properties) need no Python of ours."""
 import numpy as np
+import pytest
 
 from blender_helpers import require_bpy, scene_dict
 
@@ -11,11 +12,13 @@ from gl_lighting.blender import render_exact, scene_import  # noqa: E402
 from gl_lighting.core import scene as sc  # noqa: E402
 
 
-def test_saved_file_renders_identically_without_the_add_on(tmp_path):
+@pytest.mark.parametrize("method", ["pixel", "smooth", "flat"])
+def test_saved_file_renders_identically_without_the_add_on(tmp_path, method):
     gl_lighting.register()
     try:
         assert hasattr(bpy.types, "GL_LIGHTING_OT_compile")
-        built = scene_import.build_scene(sc.scene_from_dict(scene_dict(light_model={"local_viewer": True})), method="pixel")
+        built = scene_import.build_scene(sc.scene_from_dict(scene_dict(light_model={"local_viewer": True})),
+                                         method=method)
         before = render_exact.render(built.scene).rgba
         path = str(tmp_path / "gl.blend")
         bpy.ops.wm.save_as_mainfile(filepath=path)
