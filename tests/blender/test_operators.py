@@ -237,23 +237,31 @@ def test_apply_then_undo_and_redo():
     assert bpy.ops.gl_lighting.apply("EXEC_DEFAULT", True, scope="SELECTED") == {"FINISHED"}
     applied = tree_snapshot(bpy.data.materials["painted"].node_tree)
     assert applied != before
+    name = obj.name
+    assert [m.type for m in obj.modifiers] == ["NODES"]  # GL's per-vertex look: the default
     bpy.ops.ed.undo()
     mat = bpy.data.materials["painted"]  # undo reloads the data: old references are gone
     assert tree_snapshot(mat.node_tree) == before and not props.is_gl_material(mat)
     assert not [g for g in bpy.data.node_groups if g.get(props.GL_TAG)]
+    assert not bpy.data.objects[name].modifiers
     bpy.ops.ed.redo()
     assert tree_snapshot(bpy.data.materials["painted"].node_tree) == applied
+    assert [m.name for m in bpy.data.objects[name].modifiers] == ["GL lighting"]
 
 
 def test_remove_then_undo():
     mat = user_material()
-    select_only(mesh_with(mat))
+    obj = mesh_with(mat)
+    name = obj.name
+    select_only(obj)
     bpy.ops.gl_lighting.apply(scope="SELECTED")
     applied = tree_snapshot(mat.node_tree)
     bpy.ops.ed.undo_push(message="applied")
     bpy.ops.gl_lighting.remove("EXEC_DEFAULT", True, scope="SELECTED")
+    assert not bpy.data.objects[name].modifiers  # Remove takes the GL modifier too
     bpy.ops.ed.undo()
     assert tree_snapshot(bpy.data.materials["painted"].node_tree) == applied
+    assert [m.name for m in bpy.data.objects[name].modifiers] == ["GL lighting"]
 
 
 def test_light_add_then_undo():
