@@ -224,6 +224,8 @@ def check_blend(blend_path, out_dir, engine: str = "cycles", method: str | None 
     if not s.objects:
         raise CheckError(f"{blend_path}: objects: no object with a GL material (Apply GL lighting first)"
                          + (f"; {'; '.join(exported.warnings)}" if exported.warnings else ""))
+    if method == "flat":
+        _refuse_flat_polygons(scene, compiler)
 
     # the .blend as saved: its own trees (brought up to date if its structure changed), rendered
     comp = compiler.compile_scene(scene, method=method)
@@ -249,6 +251,19 @@ def check_blend(blend_path, out_dir, engine: str = "cycles", method: str | None 
     result.report["ok"] = result.ok
     (out / "report.json").write_text(json.dumps(result.report, indent=2) + "\n")
     return result
+
+
+def _refuse_flat_polygons(scene, compiler) -> None:
+    """Flat shading shows one colour per Blender face: a quad is GL_QUADS (the 4th vertex's
+    colour), an n-gon GL_POLYGON (the 1st). A scene file holds triangles only, whose flat colour
+    is each triangle's last vertex, so a quad or n-gon has no scene-file equivalent to check."""
+    for obj in compiler.scene_mesh_objects(scene):
+        sizes = [p.loop_total for p in obj.data.polygons]
+        big = next((i for i, n in enumerate(sizes) if n > 3), None)
+        if big is not None:
+            raise CheckError(f"objects[{obj.name!r}].polygons[{big}]: {sizes[big]} corners: flat shading of a quad "
+                             "or n-gon (GL_QUADS / GL_POLYGON) has no triangle-list equivalent in a scene file; "
+                             "triangulate the mesh (Face > Triangulate Faces) or check --method smooth")
 
 
 def main(args) -> int:

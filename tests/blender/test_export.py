@@ -187,3 +187,25 @@ def test_check_blend_needs_gl_materials(tmp_path, capsys):
         capsys.readouterr().err
     assert cli.main(["check", str(tmp_path / "missing.blend"), "--method", "pixel", "--out", str(tmp_path)]) == 2
     assert "missing.blend: no such file" in capsys.readouterr().err
+
+
+def test_check_blend_flat_refuses_quads(tmp_path, capsys):
+    """Flat shading of a quad is GL_QUADS (one colour per face), which a scene file (triangles)
+    cannot hold: the check says so, naming the object and face, instead of comparing unlike things."""
+    from gl_lighting.blender import props
+
+    bpy.ops.mesh.primitive_plane_add(size=2.0)
+    plane = bpy.context.object
+    mat = bpy.data.materials.new("gl")
+    props.ensure_material(mat)
+    plane.data.materials.append(mat)
+    cam = bpy.data.objects.new("cam", bpy.data.cameras.new("cam"))
+    cam.location = (0.0, 0.0, 4.0)
+    bpy.context.scene.collection.objects.link(cam)
+    bpy.context.scene.camera = cam
+    props.ensure_scene(bpy.context.scene)
+    path = tmp_path / "quad.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(path))
+    assert cli.main(["check", str(path), "--method", "flat", "--allow-no-lights", "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert "objects['Plane'].polygons[0]: 4 corners: flat shading of a quad or n-gon (GL_QUADS / GL_POLYGON)" in err
