@@ -181,7 +181,7 @@ def target_materials(context, scope: str) -> tuple[list, list]:
 def new_material_for(obj):
     """A GL material for a mesh that has none (GL draws everything with the current material)."""
     mat = bpy.data.materials.new(f"GL {obj.name}")
-    mat.node_tree.nodes.clear()  # ours, not a user's: nothing to keep
+    props.node_tree(mat).nodes.clear()  # ours, not a user's: nothing to keep
     obj.data.materials.append(mat)
     return mat
 

@@ -300,7 +300,7 @@ def wire_material(mat, group, rig, key: StateKey, uber: bool = False) -> None:
     kept unlinked in a frame (stash.py, given back by Remove); later rebuilds replace only the
     add-on's nodes (custom property gl_lighting = "node") and their drivers, and restore links
     the user made between those and their own nodes."""
-    tree = mat.node_tree
+    tree = props.node_tree(mat)
     if KEY_PROP in mat and stash.STASH_PROP not in mat:  # wired before nodes were tagged: those are ours
         for name in MATERIAL_NODES:
             if name in tree.nodes and props.GL_TAG not in tree.nodes[name]:

@@ -25,6 +25,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import bpy
+
 from ..core import state as st
 
 classes = ()  # nothing to register: the data model is ID properties (see above)
@@ -250,6 +252,15 @@ def read_material_value(mat, name: str):
 
 def write_material_value(mat, name: str, value) -> None:
     _store(mat, MATERIAL_PROPS, name, value)
+
+
+def node_tree(idblock):
+    """The material's or world's node tree, in use. Before Blender 5.0 a new material or world
+    has none (and a user's may have nodes switched off) until use_nodes is set; from 5.0 nodes
+    are always on and use_nodes is deprecated."""
+    if bpy.app.version < (5, 0, 0) and (idblock.node_tree is None or not idblock.use_nodes):
+        idblock.use_nodes = True
+    return idblock.node_tree
 
 
 def ensure_material(mat) -> None:

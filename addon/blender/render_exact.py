@@ -36,7 +36,10 @@ from dataclasses import dataclass
 import bpy
 import numpy as np
 
-ENGINES = {"cycles": "CYCLES", "eevee": "BLENDER_EEVEE"}
+from . import props
+
+# EEVEE Next was "BLENDER_EEVEE_NEXT" from 4.2 to 4.5 and became "BLENDER_EEVEE" in 5.0
+ENGINES = {"cycles": "CYCLES", "eevee": "BLENDER_EEVEE" if bpy.app.version >= (5, 0, 0) else "BLENDER_EEVEE_NEXT"}
 # engines whose single sample was measured to sit exactly on the pixel centre: no calibration
 # render and no camera shift (calibrate("eevee") measured (0, 0) within 4e-6 px, Blender 5.0.1)
 SAMPLES_CENTRED = {"eevee"}
@@ -190,7 +193,7 @@ def _calibration_pass(engine: str, coarse: tuple[float, float], gain: float) -> 
     me.from_pydata([(-1, -1, 0), (1, -1, 0), (1, 1, 0), (-1, 1, 0)], [], [(0, 1, 2), (0, 2, 3)])
     plane = bpy.data.objects.new("gl_lighting calibration plane", me)
     mat = bpy.data.materials.new("gl_lighting calibration")
-    nt = mat.node_tree
+    nt = props.node_tree(mat)
     nt.nodes.clear()
     geo, sep, comb, em, out = (nt.nodes.new(t) for t in (
         "ShaderNodeNewGeometry", "ShaderNodeSeparateXYZ", "ShaderNodeCombineXYZ", "ShaderNodeEmission",

@@ -56,7 +56,7 @@ def check_supported(s: Scene) -> None:
 
 def black_world():
     world = bpy.data.worlds.get(BLACK_WORLD) or bpy.data.worlds.new(BLACK_WORLD)
-    bg = next((n for n in world.node_tree.nodes if n.bl_idname == "ShaderNodeBackground"), None)
+    bg = next((n for n in props.node_tree(world).nodes if n.bl_idname == "ShaderNodeBackground"), None)
     if bg is not None:  # a new world's Background is 0.05 grey, not black
         bg.inputs["Color"].default_value = (0.0, 0.0, 0.0, 1.0)
         bg.inputs["Strength"].default_value = 0.0
@@ -170,7 +170,7 @@ def build_scene(s: Scene, scene=None, *, method: str | None = None, normal_sourc
         res.lights.append(make_light(scene, s, pl, sl, camera))
     for name in dict.fromkeys(o.material for o in s.objects):
         mat = bpy.data.materials.new(name if name != "default" else "GL default")
-        mat.node_tree.nodes.clear()  # a new material's Principled BSDF is ours, not a user's: nothing to keep
+        props.node_tree(mat).nodes.clear()  # a new material's Principled BSDF is ours, not a user's: nothing to keep
         props.write_material(mat, s.material_pair(name))
         res.materials[name] = mat
     for obj in s.objects:

@@ -77,8 +77,10 @@ def plain_emission_material():
     """The baseline: one Emission node into the output, nothing else."""
     import bpy
 
+    from gl_lighting.blender import props
+
     plain = bpy.data.materials.new("plain emission")
-    nt = plain.node_tree
+    nt = props.node_tree(plain)
     nt.nodes.clear()
     em, out = nt.nodes.new("ShaderNodeEmission"), nt.nodes.new("ShaderNodeOutputMaterial")
     em.inputs["Color"].default_value = (0.5, 0.4, 0.3, 1.0)
@@ -252,7 +254,7 @@ def _report_compile(lights: str, runs: list[dict]) -> dict:
 def bench_cycles_1080p(runs: int) -> dict:
     import bpy
 
-    from gl_lighting.blender import compiler, render_exact, scene_import, vertex
+    from gl_lighting.blender import compiler, props, render_exact, scene_import, vertex
     from gl_lighting.core import scene as sc
 
     print(f"(b) Cycles 1920x1080 (sphere + backdrop: every pixel shaded), median of {runs} renders, alternated:")
@@ -264,7 +266,7 @@ def bench_cycles_1080p(runs: int) -> dict:
         scene = built.scene
         render_exact.configure(scene, "cycles")
         plain = bpy.data.materials.new("plain emission")
-        nt = plain.node_tree
+        nt = props.node_tree(plain)
         nt.nodes.clear()
         em, out_node = nt.nodes.new("ShaderNodeEmission"), nt.nodes.new("ShaderNodeOutputMaterial")
         em.inputs["Color"].default_value = (0.5, 0.4, 0.3, 1.0)

@@ -89,14 +89,14 @@ def _calibration() -> tuple[float, float]:
 def _white_value(kind: str) -> float:
     import bpy
 
-    from gl_lighting.blender import render_exact
+    from gl_lighting.blender import props, render_exact
 
     bpy.ops.wm.read_homefile(use_empty=True)
     scene = bpy.context.scene
     bpy.ops.mesh.primitive_plane_add(size=2.0)
     plane = bpy.context.object
     mat = bpy.data.materials.new("white")
-    nt = mat.node_tree
+    nt = props.node_tree(mat)
     nt.nodes.clear()
     diffuse, out = nt.nodes.new("ShaderNodeBsdfDiffuse"), nt.nodes.new("ShaderNodeOutputMaterial")
     diffuse.inputs["Color"].default_value = (1.0, 1.0, 1.0, 1.0)

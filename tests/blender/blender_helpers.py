@@ -78,7 +78,10 @@ def lit_fraction(ref, mask):
 
 def tree_snapshot(tree):
     """A node tree as comparable data: nodes (type, parent, location), links (with sockets and
-    mute state), the active Material Output, drivers (path, expression, variables)."""
+    mute state), the active Material Output, drivers (path, expression, variables); None for no
+    tree (a new material before Blender 5.0)."""
+    if tree is None:
+        return None
     nodes = {n.name: (n.bl_idname, n.parent.name if n.parent else None,
                       tuple(round(v, 3) for v in n.location_absolute), n.label) for n in tree.nodes}
     links = [(l.from_node.name, l.from_socket.identifier, l.to_node.name, l.to_socket.identifier, l.is_muted)

@@ -44,7 +44,7 @@ _PROBE = textwrap.dedent("""
     import os, sys, tempfile
     import bpy
     s = bpy.context.scene
-    s.render.engine = "BLENDER_EEVEE"
+    s.render.engine = "BLENDER_EEVEE" if bpy.app.version >= (5, 0, 0) else "BLENDER_EEVEE_NEXT"
     s.eevee.taa_render_samples = 1
     s.render.resolution_x = s.render.resolution_y = 4
     s.render.image_settings.file_format = "OPEN_EXR"
@@ -80,7 +80,7 @@ def test_eevee_settings_are_the_exact_ones():
     scene = bpy.context.scene
     render_exact.configure(scene, "eevee")
     e, r = scene.eevee, scene.render
-    assert r.engine == "BLENDER_EEVEE" and e.taa_render_samples == 1
+    assert r.engine == render_exact.ENGINES["eevee"] and e.taa_render_samples == 1
     assert not (e.use_raytracing or e.use_fast_gi or e.use_shadows or e.use_volumetric_shadows or e.use_overscan)
     assert not r.use_motion_blur and not r.use_compositing and r.film_transparent
     s = r.image_settings

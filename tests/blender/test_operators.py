@@ -23,7 +23,7 @@ def user_material(name="painted"):
     """A user's tree with everything Remove must give back: a chain, a frame with a child, a muted
     link, a second (inactive) output, a node holding a name the add-on uses, a driver."""
     mat = bpy.data.materials.new(name)
-    nt = mat.node_tree
+    nt = props.node_tree(mat)
     bsdf = nt.nodes["Principled BSDF"]
     coord = nt.nodes.new("ShaderNodeTexCoord")
     noise = nt.nodes.new("ShaderNodeTexNoise")
@@ -194,9 +194,10 @@ def test_bad_material_input_is_refused():
     mat = bpy.data.materials.new("shiny")
     mat["gl_front_shininess"] = 500.0
     select_only(mesh_with(mat))
+    before = tree_snapshot(mat.node_tree)
     with pytest.raises(RuntimeError, match=r"materials\['shiny'\].gl_front_shininess = 500: must be in \[0, 128\]"):
         bpy.ops.gl_lighting.apply(scope="ACTIVE")
-    assert props.GL_TAG not in mat and len(mat.node_tree.nodes) == 2
+    assert props.GL_TAG not in mat and tree_snapshot(mat.node_tree) == before
 
 
 def test_apply_gives_a_bare_mesh_a_gl_material_with_gl_defaults():
