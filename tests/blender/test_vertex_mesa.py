@@ -3,7 +3,7 @@ llvmpipe) drawing the same scenes. Within 1/255 on interior pixels that both ras
 from the same triangle, leaving out triangles touching a vertex where this Mesa departs from
 GL 2.1 (the named rules of tests/mesa_gl.py, each proven in test_mesa_departures.py).
 
-Scenes: the bundled presets and a slice of the seeded random scenes of the Mesa conformance
+Scenes: the bundled presets and the first 40 seeded random scenes of the Mesa conformance
 test (two-sided, separate specular, local viewer, every normal mode, colour material...)."""
 import pytest
 
@@ -17,8 +17,10 @@ from gl_lighting.blender import render_exact, scene_import  # noqa: E402
 from gl_lighting.core import compare  # noqa: E402
 
 MESA_TOL_255 = 1.0
-# seed 4 is left out: every interior pixel touches a vertex under a departure rule (nothing to compare)
-SEEDS = [k for k in range(13) if k != 4]
+# left out: seeds whose every interior pixel touches a vertex under a departure rule (mostly
+# shininess 0 under an attenuated or spot light), so nothing is left to compare
+NOTHING_TO_COMPARE = {4, 14, 16, 18, 28}
+SEEDS = [k for k in range(41) if k not in NOTHING_TO_COMPARE]
 CASES = [f"preset:{p.stem}" for p in PRESETS] + [f"seed:{k}" for k in SEEDS]
 
 
