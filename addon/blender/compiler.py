@@ -35,13 +35,12 @@ from dataclasses import dataclass, field
 
 import bpy
 
-from . import equation, props, stash
+from . import equation, props, stash, vertex
 from .drivers import COS_CUTOFF, LEN_D, ROT_ROWS, driven_nodes, drive, prop_var, quat_vars, transform_var
-from .equation import group_inputs, light_sockets, material_sockets, rig_sockets, uses_pow  # noqa: F401
-from . import vertex
+from .equation import group_inputs, material_sockets, rig_sockets, uses_pow
 from .key import KEY_PROP, LightKey, StateKey
-from .uber import (BUILD_PROP, ensure_uber_group, ensure_uber_rig, uber_group_inputs,  # noqa: F401
-                   uber_material_sockets, build_uber_group)
+from .uber import BUILD_PROP, build_uber_group, ensure_uber_group, ensure_uber_rig, uber_group_inputs  # noqa: F401
+from .uber import uber_material_sockets
 from .nodes import Builder, count_nodes
 
 MATERIAL_NODE = "GL lighting"
