@@ -49,7 +49,15 @@ def signature(scene) -> tuple:
     except GLStateError as e:
         return ("invalid", str(e))
     camera = scene.camera.name if scene.camera else None
-    return (s, props.scene_method(scene), camera, lights, mats)
+    # the meshes wearing GL materials: per vertex, each needs its modifier (a new object given
+    # a GL material, or a material swapped on a slot, is a structural change)
+    meshes = tuple((o.name, tuple(s.material.name for s in o.material_slots if s.material is not None))
+                   for o in compiler.scene_mesh_objects(scene))
+    try:
+        method = props.scene_method(scene)
+    except GLStateError as e:
+        return ("invalid", str(e))
+    return (s, method, camera, lights, mats, meshes)
 
 
 def _enabled(scene) -> bool:
@@ -124,6 +132,8 @@ def on_depsgraph_update(scene, depsgraph):
                 _busy = False
         elif isinstance(idb, (bpy.types.Scene, bpy.types.Material)):
             relevant = True
+        elif isinstance(idb, bpy.types.Object) and idb.type == "MESH":
+            relevant = True  # its material slots may have changed: the signature tells
     if relevant:
         refresh(scene)
 

@@ -150,7 +150,15 @@ def _lit_outputs(b: Builder, key: StateKey, inp, current_colour) -> dict:
                 attr = b.node("GeometryNodeInputNamedAttribute", "normal attribute", f"n ({props.ATTR_NORMAL})",
                               data_type="FLOAT_VECTOR")
                 attr.inputs["Name"].default_value = props.ATTR_NORMAL
-                n_obj = next(s for s in attr.outputs if s.name == "Attribute" and s.enabled)
+                # a mesh that never went through import or Apply has no gl_normal: its own corner
+                # normals are what glNormal would have been given (live, as the mesh is edited)
+                fallback = b.node("GeometryNodeSwitch", "normal source", "gl_normal, else Blender's normal",
+                                  input_type="VECTOR")
+                b.link(attr.outputs["Exists"], fallback.inputs["Switch"])
+                b.link(b.node("GeometryNodeInputNormal", "normal", "Blender's normal").outputs["Normal"],
+                       fallback.inputs["False"])
+                b.link(next(s for s in attr.outputs if s.name == "Attribute" and s.enabled), fallback.inputs["True"])
+                n_obj = fallback.outputs[0]
             else:
                 n_obj = b.node("GeometryNodeInputNormal", "normal", "Blender's normal").outputs["Normal"]
             n = _transform(b, "FunctionNodeTransformDirection", n_obj, inv_t, "n M^-1", "n·M⁻¹ (world)")
@@ -261,6 +269,9 @@ def store_domain(obj, entries) -> str:
     for _mat, _group, key in entries:
         if key.method != "smooth" or (key.lighting and key.lights and key.normal_source != "gl"):
             return "CORNER"
+    lit = any(key.lighting and key.lights for _m, _g, key in entries)
+    if lit and attrs.get(props.ATTR_NORMAL) is None:  # Blender's corner normals stand in: per corner
+        return "CORNER"
     for name in (props.ATTR_NORMAL, props.ATTR_COLOR):
         a = attrs.get(name)
         if a is not None and a.domain != "POINT":

@@ -228,3 +228,32 @@ def test_keyframed_structure_in_an_animation_render(tmp_path):
         mask = compare.interior_mask(ref.coverage & (blender[..., 3] > 0))
         assert mask.sum() > 200
         assert compare.compare(blender, ref.rgba, mask).max_error_255 < 0.02, frame
+
+
+def test_a_new_object_with_a_gl_material_is_lit_per_vertex_by_itself():
+    """Per vertex each mesh needs its modifier: an object created afterwards and given a GL
+    material gets one from the live handler, and a mesh that never went through import or Apply
+    (no gl_normal) is lit with its own corner normals, which is what the scene read back from
+    the file holds (scene_export): the render matches the reference of that scene."""
+    from gl_lighting.blender import scene_export
+
+    built = imported(method="smooth")
+    bpy.ops.mesh.primitive_cube_add(size=0.8, location=(1.4, 0.3, 0.6))
+    cube = bpy.context.object
+    cube.data.materials.append(built.materials["m"])
+    bpy.context.view_layer.update()  # the depsgraph handler runs
+    assert [m.name for m in cube.modifiers] == ["GL lighting"]
+    assert props_attr_domain(cube) == "CORNER"  # Blender's corner normals: the cube's faces stay flat
+    s = scene_export.export_scene(built.scene).scene
+    assert len(s.objects) == 2
+    blender = render_exact.render(built.scene).rgba
+    ref = render.render(s, "smooth")
+    cube_index = next(i for i, o in enumerate(s.objects) if o.name.startswith(cube.name))
+    cube_px = compare.interior_mask(ref.coverage & (blender[..., 3] > 0)) & (ref.object_id == cube_index)
+    assert cube_px.sum() > 100
+    assert compare.compare(blender, ref.rgba, cube_px).max_error_255 < 0.02
+
+
+def props_attr_domain(obj):
+    ev = obj.evaluated_get(bpy.context.evaluated_depsgraph_get()).data
+    return ev.attributes["gl_front_primary"].domain
