@@ -149,11 +149,8 @@ def check(scene_path, out_dir, engine: str = "cycles", method: str | None = None
 
     t = time.perf_counter()
     covered = ref.coverage & rendered.coverage
-    mask = compare.interior_mask(covered)
-    edge_ties = 0
-    if method == "flat":  # a flat colour jumps across an edge: there, which triangle wins is a tie rule
-        edge_ties = int((mask & ref.edge).sum())
-        mask &= ~ref.edge
+    mask = core_render.comparable(ref, rendered.coverage, method)
+    edge_ties = int(compare.interior_mask(covered).sum() - mask.sum())  # flat: pixel centres on an edge
     report = {
         "scene": str(scene_path), "engine": engine, "method": method, "size": list(s.viewport),
         "normal_source": normal_source, "build": build, "tolerance_255": tolerance,
@@ -225,16 +222,13 @@ def check_blend(blend_path, out_dir, engine: str = "cycles", method: str | None 
         raise CheckError(f"{blend_path}: objects: no object with a GL material (Apply GL lighting first)"
                          + (f"; {'; '.join(exported.warnings)}" if exported.warnings else ""))
     if method == "flat":
-        _refuse_flat_polygons(scene, compiler)
+        _refuse_flat_polygons(scene)
 
     # the .blend as saved: its own trees (brought up to date if its structure changed), rendered
     comp = compiler.compile_scene(scene, method=method)
     rendered = render_exact.render(scene, str(out / "blend_file.exr"), engine=engine, keep=True)
     ref = core_render.render(s, method)
-    covered = ref.coverage & rendered.coverage
-    mask = compare.interior_mask(covered)
-    if method == "flat":
-        mask &= ~ref.edge
+    mask = core_render.comparable(ref, rendered.coverage, method)
     tol = TOLERANCE_255[engine] if tolerance is None else tolerance
     blend_stats = _stats(rendered.rgba, ref.rgba, mask)
     blend_report = dict(blend_stats, path=str(blend_path), scene=scene.name, warnings=exported.warnings,
@@ -253,10 +247,12 @@ def check_blend(blend_path, out_dir, engine: str = "cycles", method: str | None 
     return result
 
 
-def _refuse_flat_polygons(scene, compiler) -> None:
+def _refuse_flat_polygons(scene) -> None:
     """Flat shading shows one colour per Blender face: a quad is GL_QUADS (the 4th vertex's
     colour), an n-gon GL_POLYGON (the 1st). A scene file holds triangles only, whose flat colour
     is each triangle's last vertex, so a quad or n-gon has no scene-file equivalent to check."""
+    from .blender import compiler
+
     for obj in compiler.scene_mesh_objects(scene):
         sizes = [p.loop_total for p in obj.data.polygons]
         big = next((i for i, n in enumerate(sizes) if n > 3), None)

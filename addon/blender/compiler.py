@@ -36,12 +36,13 @@ from dataclasses import dataclass, field
 import bpy
 
 from . import equation, props, stash, vertex
-from .drivers import COS_CUTOFF, LEN_D, ROT_ROWS, driven_nodes, drive, prop_var, quat_vars, transform_var
+from .drivers import (COS_CUTOFF, LEN_D, ROT_ROWS, drive, drive_material_inputs, driven_nodes, prop_var,
+                      quat_vars, transform_var)
 from .equation import group_inputs, material_sockets, rig_sockets, uses_pow
 from .key import KEY_PROP, LightKey, StateKey
+from .nodes import Builder, count_nodes
 from .uber import BUILD_PROP, build_uber_group, ensure_uber_group, ensure_uber_rig, uber_group_inputs  # noqa: F401
 from .uber import uber_material_sockets
-from .nodes import Builder, count_nodes
 
 MATERIAL_NODE = "GL lighting"
 RIG_NODE = "GL scene"
@@ -49,6 +50,9 @@ EMISSION_NODE = "GL emission"
 OUTPUT_NODE = "GL output"
 RIG_PROP = "gl_rig_key"
 MATERIAL_NODES = (MATERIAL_NODE, RIG_NODE, EMISSION_NODE, OUTPUT_NODE)  # the add-on's nodes in a material
+
+
+# --- the lighting group -----------------------------------------------------------------------
 
 def build_lighting_group(key: StateKey):
     key = key.canonical()
@@ -149,6 +153,8 @@ def build_lighting_group(key: StateKey):
 
 
 def find_group(key: StateKey, tree_type: str = "ShaderNodeTree"):
+    """The group carrying this key: a key's text names its method, so per tree type there is one
+    (the per-pixel lighting group or the per-vertex shade group; the per-vertex geometry group)."""
     text = key.canonical().to_json()
     for g in bpy.data.node_groups:
         if g.get(KEY_PROP) == text and g.bl_idname == tree_type:
@@ -156,12 +162,13 @@ def find_group(key: StateKey, tree_type: str = "ShaderNodeTree"):
     return None
 
 
-def ensure_group(key: StateKey) -> tuple[object, bool]:
-    """(group, created): the group of this key, built only if no group carries the key yet."""
-    g = find_group(key)
+def ensure_group(key: StateKey, build=None, tree_type: str = "ShaderNodeTree") -> tuple[object, bool]:
+    """(group, created): the group of this key, built (by default the per-pixel lighting group)
+    only if no group of that tree type carries the key yet."""
+    g = find_group(key, tree_type)
     if g is not None:
         return g, False
-    return build_lighting_group(key), True
+    return (build or build_lighting_group)(key), True
 
 
 # --- the scene rig ------------------------------------------------------------------------------
@@ -281,17 +288,6 @@ def ensure_rig(scene, lights, local_viewer: bool, tree_type: str = "ShaderNodeTr
 
 
 # --- materials ----------------------------------------------------------------------------------
-
-def drive_material_inputs(node, mat, sockets) -> None:
-    """The group node's material inputs follow the material's custom properties (drivers)."""
-    for name, kind, prop in sockets:
-        sock = node.inputs[name]
-        if kind == equation.COLOUR:
-            for k in range(3):
-                drive(sock, "default_value", k, "v", {"v": prop_var(mat, f'["{prop}"][{k}]')})
-        else:  # the shininess; never negative: no 0 to a negative power
-            drive(sock, "default_value", None, "max(v, 0)", {"v": prop_var(mat, f'["{prop}"]')})
-
 
 def wire_material(mat, group, rig, key: StateKey, uber: bool = False) -> None:
     """Rebuild the add-on's part of the material's tree: rig → lighting group → Emission
@@ -445,9 +441,9 @@ def compile_scene(scene, method: str | None = None, normal_source: str = "gl",
     for m in mats:
         key = keys[m.name]
         if per_vertex:
-            mesh_groups[m.name], created = vertex.ensure_mesh_group(key)
+            mesh_groups[m.name], created = ensure_group(key, vertex.build_mesh_group, "GeometryNodeTree")
             _record(res, mesh_groups[m.name], created, key.to_json())
-            group, created = vertex.ensure_shade_group(key)
+            group, created = ensure_group(key, vertex.build_shade_group)
             material_rig = None
         elif uber and key.lighting:
             group, created = ensure_uber_group(method)
@@ -465,7 +461,7 @@ def compile_scene(scene, method: str | None = None, normal_source: str = "gl",
         if per_vertex:
             entries = [(m, mesh_groups[m.name], keys[m.name]) for m in
                        dict.fromkeys(s.material for s in obj.material_slots if props.is_gl_material(s.material))]
-            if vertex.ensure_modifier(obj, entries, rig, drive_material_inputs):
+            if vertex.ensure_modifier(obj, entries, rig):
                 res.rewired.append(obj.name)
         elif vertex.remove_modifier(obj):
             res.rewired.append(obj.name)

@@ -6,6 +6,8 @@ properties (SINGLE_PROP) or world transforms (TRANSFORMS, so parents and constra
 """
 from __future__ import annotations
 
+from .equation import COLOUR
+
 def prop_var(idblock, path: str):
     return ("SINGLE_PROP", idblock, path)
 
@@ -84,3 +86,14 @@ def driven_nodes(b):
         return node
 
     return rgb, value, vector
+
+
+def drive_material_inputs(node, mat, sockets) -> None:
+    """The group node's material inputs follow the material's custom properties (drivers)."""
+    for name, kind, prop in sockets:
+        sock = node.inputs[name]
+        if kind == COLOUR:
+            for k in range(3):
+                drive(sock, "default_value", k, "v", {"v": prop_var(mat, f'["{prop}"][{k}]')})
+        else:  # the shininess; never negative: no 0 to a negative power
+            drive(sock, "default_value", None, "max(v, 0)", {"v": prop_var(mat, f'["{prop}"]')})

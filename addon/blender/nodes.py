@@ -66,6 +66,12 @@ class Builder:
     def _by_id(sockets, identifier: str):
         return next(s for s in sockets if s.identifier == identifier)
 
+    @staticmethod
+    def enabled(sockets, name: str):
+        """The enabled socket called `name`: nodes with a data type (Named Attribute, Store Named
+        Attribute, Evaluate at Index) keep a hidden socket of that name per type."""
+        return next(s for s in sockets if s.name == name and s.enabled)
+
     # --- arithmetic -------------------------------------------------------------------------
     def math(self, op: str, a, b=None, c=None, *, clamp: bool = False, name=None, label=None) -> NodeSocket:
         n = self.node("ShaderNodeMath", name, label, operation=op, use_clamp=clamp)

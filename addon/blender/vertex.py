@@ -6,8 +6,8 @@ rasteriser interpolates them (§3.5.1 perspective-correct) or, flat, takes the p
 live, animates and renders headless without the add-on:
 
     object ── [GL lighting] modifier: tree `GL mesh <object>`
-        [GL scene <scene> mesh] rig ──▶ [GL mesh <key>] per material ──▶ Store Named Attribute (corners)
-    material: [GL <key> shade] reads the corner colours ──▶ [Emission 1] ──▶ [Output]
+        [GL scene <scene> mesh] rig ──▶ [GL mesh <key>] per material ──▶ Store Named Attribute
+    material: [GL <key> shade] reads the stored colours ──▶ [Emission 1] ──▶ [Output]
 
 - `GL mesh <key>` (a geometry group per state key, cached and shared like the per-pixel group)
   outputs fields: the vertex's front primary (and secondary) colour, and, two-sided, its back
@@ -32,6 +32,7 @@ import json
 import bpy
 
 from . import equation, props
+from .drivers import drive_material_inputs
 from .key import KEY_PROP, StateKey
 from .nodes import Builder
 
@@ -89,9 +90,16 @@ def _provoking_corner(b: Builder):
 
 def _at(b: Builder, value, index, name: str):
     n = b.node("GeometryNodeFieldAtIndex", name, name, domain="CORNER", data_type="FLOAT_COLOR")
-    b.feed(next(s for s in n.inputs if s.name == "Value" and s.enabled), value)
+    b.feed(b.enabled(n.inputs, "Value"), value)
     b.feed(n.inputs["Index"], index)
-    return next(s for s in n.outputs if s.enabled)
+    return b.enabled(n.outputs, "Value")
+
+
+def _named_attribute(b: Builder, attribute: str, data_type: str, name: str, label: str):
+    """(value, exists) of a mesh attribute, read in whatever domain the field is evaluated in."""
+    n = b.node("GeometryNodeInputNamedAttribute", name, f"{label} ({attribute})", data_type=data_type)
+    n.inputs["Name"].default_value = attribute
+    return b.enabled(n.outputs, "Attribute"), n.outputs["Exists"]
 
 
 def build_mesh_group(key: StateKey):
@@ -105,14 +113,12 @@ def build_mesh_group(key: StateKey):
     b = Builder(tree)
     equation.add_group_sockets(b, equation.group_inputs(key), outputs=[(o, "NodeSocketColor") for o in outputs(key)])
     inp = b.group_input
-    colour_node = []
+    colour = []
 
-    def current_colour():  # glColor per vertex
-        if not colour_node:
-            colour_node.append(b.node("GeometryNodeInputNamedAttribute", "glColor", f"glColor ({props.ATTR_COLOR})",
-                                      data_type="FLOAT_COLOR"))
-            colour_node[0].inputs["Name"].default_value = props.ATTR_COLOR
-        return next(s for s in colour_node[0].outputs if s.name == "Attribute" and s.enabled)
+    def current_colour():  # glColor per vertex, one node however many channels track it
+        if not colour:
+            colour.append(_named_attribute(b, props.ATTR_COLOR, "FLOAT_COLOR", "glColor", "glColor")[0])
+        return colour[0]
 
     result = {}
     if not key.lighting:
@@ -147,17 +153,15 @@ def _lit_outputs(b: Builder, key: StateKey, inp, current_colour) -> dict:
             inv_t = _matrix_node(b, "FunctionNodeTransposeMatrix",
                                  _matrix_node(b, "FunctionNodeInvertMatrix", matrix, "M^-1", "M⁻¹"), "M^-T", "M⁻ᵀ")
             if key.normal_source == "gl":
-                attr = b.node("GeometryNodeInputNamedAttribute", "normal attribute", f"n ({props.ATTR_NORMAL})",
-                              data_type="FLOAT_VECTOR")
-                attr.inputs["Name"].default_value = props.ATTR_NORMAL
+                given, exists = _named_attribute(b, props.ATTR_NORMAL, "FLOAT_VECTOR", "normal attribute", "n")
                 # a mesh that never went through import or Apply has no gl_normal: its own corner
                 # normals are what glNormal would have been given (live, as the mesh is edited)
                 fallback = b.node("GeometryNodeSwitch", "normal source", "gl_normal, else Blender's normal",
                                   input_type="VECTOR")
-                b.link(attr.outputs["Exists"], fallback.inputs["Switch"])
+                b.link(exists, fallback.inputs["Switch"])
                 b.link(b.node("GeometryNodeInputNormal", "normal", "Blender's normal").outputs["Normal"],
                        fallback.inputs["False"])
-                b.link(next(s for s in attr.outputs if s.name == "Attribute" and s.enabled), fallback.inputs["True"])
+                b.link(given, fallback.inputs["True"])
                 n_obj = fallback.outputs[0]
             else:
                 n_obj = b.node("GeometryNodeInputNormal", "normal", "Blender's normal").outputs["Normal"]
@@ -196,17 +200,6 @@ def _lit_outputs(b: Builder, key: StateKey, inp, current_colour) -> dict:
             swapped[name] = sw.outputs[0]
         result = swapped
     return result
-
-
-def find_mesh_group(key: StateKey):
-    text = key.canonical().to_json()
-    return next((g for g in bpy.data.node_groups if g.get(KEY_PROP) == text
-                 and g.bl_idname == "GeometryNodeTree" and g.get(props.GL_TAG) == "lighting"), None)
-
-
-def ensure_mesh_group(key: StateKey) -> tuple[object, bool]:
-    g = find_mesh_group(key)
-    return (g, False) if g is not None else (build_mesh_group(key), True)
 
 
 # --- the material side --------------------------------------------------------------------------
@@ -249,14 +242,11 @@ def build_shade_group(key: StateKey):
     return tree
 
 
-def ensure_shade_group(key: StateKey) -> tuple[object, bool]:
-    text = key.canonical().to_json()
-    g = next((g for g in bpy.data.node_groups if g.get(KEY_PROP) == text
-              and g.bl_idname == "ShaderNodeTree" and g.get(props.GL_TAG) == "lighting"), None)
-    return (g, False) if g is not None else (build_shade_group(key), True)
-
-
 # --- the object's modifier ----------------------------------------------------------------------
+
+def _several_materials(obj) -> bool:
+    return len({s.material for s in obj.material_slots if s.material is not None}) > 1
+
 
 def store_domain(obj, entries) -> str:
     """Where the colours are computed and stored: per Blender vertex (POINT) when every input is
@@ -264,8 +254,8 @@ def store_domain(obj, entries) -> str:
     sixth of the work on a closed mesh), else per face corner (split normals, corner colours,
     Blender's own normals, several materials, and flat, which looks up a corner)."""
     attrs = obj.data.attributes
-    if len({s.material for s in obj.material_slots}) > 1:  # a vertex shared by two materials' faces is
-        return "CORNER"                                      # lit once per material, as GL draws each
+    if _several_materials(obj):  # a vertex shared by two materials' faces is lit once per material,
+        return "CORNER"          # as GL draws each
     for _mat, _group, key in entries:
         if key.method != "smooth" or (key.lighting and key.lights and key.normal_source != "gl"):
             return "CORNER"
@@ -279,13 +269,13 @@ def store_domain(obj, entries) -> str:
     return "POINT"
 
 
-def _mesh_key_text(obj, entries, rig) -> str:
-    return json.dumps({"object": obj.name, "rig": rig.name if rig else None, "domain": store_domain(obj, entries),
+def _mesh_key_text(obj, entries, rig, domain: str) -> str:
+    return json.dumps({"object": obj.name, "rig": rig.name if rig else None, "domain": domain,
                        "materials": [[m.name, group.name, key.to_json()] for m, group, key in entries]},
                       sort_keys=True)
 
 
-def build_mesh_tree(tree, obj, entries, rig, drive_material_inputs) -> None:
+def build_mesh_tree(tree, obj, entries, rig, domain: str) -> None:
     """(Re)fill the object's modifier tree: for each GL material of the object, its key's group
     fed by the rig and the material's values, stored on that material's faces."""
     tree.animation_data_clear()
@@ -295,8 +285,7 @@ def build_mesh_tree(tree, obj, entries, rig, drive_material_inputs) -> None:
     b.add_input("Geometry", "NodeSocketGeometry")
     b.add_output("Geometry", "NodeSocketGeometry")
     geometry = b.group_input("Geometry")
-    several = len({m.name for s in obj.material_slots if (m := s.material) is not None}) > 1
-    domain = store_domain(obj, entries)
+    several = _several_materials(obj)
     rig_node = None
     for mat, group, key in entries:
         with b.frame(f"GL material {mat.name}", f"{mat.name} "):
@@ -320,23 +309,26 @@ def build_mesh_tree(tree, obj, entries, rig, drive_material_inputs) -> None:
                 b.link(geometry, store.inputs["Geometry"])
                 if selection is not None:
                     b.link(selection, store.inputs["Selection"])
-                b.link(node.outputs[name], next(s for s in store.inputs if s.name == "Value" and s.enabled))
+                b.link(node.outputs[name], b.enabled(store.inputs, "Value"))
                 geometry = store.outputs["Geometry"]
     b.group_output("Geometry", geometry)
     b.layout()
 
 
+def _ours(mod) -> bool:
+    return mod.type == "NODES" and (mod.node_group is None or mod.node_group.get(props.GL_TAG) == MESH_TAG)
+
+
 def check_modifier_slot(obj) -> None:
     """Refuse (before anything changes) an object whose modifier of our name is the user's."""
     mod = obj.modifiers.get(MODIFIER)
-    if mod is None:
+    if mod is None or _ours(mod):
         return
     if mod.type != "NODES":
         raise ValueError(f"{obj.name}: modifier {MODIFIER!r} is not a Geometry Nodes modifier but the user's "
                          f"{mod.type}; rename it so the per-vertex method can add its own")
-    if mod.node_group is not None and mod.node_group.get(props.GL_TAG) != MESH_TAG:
-        raise ValueError(f"{obj.name}: modifier {MODIFIER!r} runs the user's node group {mod.node_group.name!r}; "
-                         "rename the modifier so the per-vertex method can add its own")
+    raise ValueError(f"{obj.name}: modifier {MODIFIER!r} runs the user's node group {mod.node_group.name!r}; "
+                     "rename the modifier so the per-vertex method can add its own")
 
 
 def _keep_last(obj, mod) -> bool:
@@ -350,20 +342,21 @@ def _keep_last(obj, mod) -> bool:
     return True
 
 
-def ensure_modifier(obj, entries, rig, drive_material_inputs) -> bool:
+def ensure_modifier(obj, entries, rig) -> bool:
     """The object's GL modifier (last in the stack) and its tree, rebuilt only when its
     materials' keys or the rig changed. Returns whether anything changed."""
-    text = _mesh_key_text(obj, entries, rig)
+    domain = store_domain(obj, entries)
+    text = _mesh_key_text(obj, entries, rig, domain)
     check_modifier_slot(obj)
     mod = obj.modifiers.get(MODIFIER)
     tree = mod.node_group if mod is not None else None
-    if tree is not None and tree.get(props.GL_TAG) == MESH_TAG and tree.get(MESH_KEY_PROP) == text:
+    if tree is not None and tree.get(MESH_KEY_PROP) == text:  # ours: check_modifier_slot passed
         return _keep_last(obj, mod)
     if tree is None:
         tree = bpy.data.node_groups.new(f"GL mesh {obj.name}", "GeometryNodeTree")
         tree[props.GL_TAG] = MESH_TAG
         tree["gl_object"] = obj.name
-    build_mesh_tree(tree, obj, entries, rig, drive_material_inputs)
+    build_mesh_tree(tree, obj, entries, rig, domain)
     tree[MESH_KEY_PROP] = text
     if mod is None:
         mod = obj.modifiers.new(MODIFIER, "NODES")
@@ -376,8 +369,7 @@ def ensure_modifier(obj, entries, rig, drive_material_inputs) -> bool:
 def remove_modifier(obj) -> bool:
     """Drop the object's GL modifier and its tree (nothing of the user's is in either)."""
     mod = obj.modifiers.get(MODIFIER)
-    if mod is None or mod.type != "NODES" or (mod.node_group is not None
-                                              and mod.node_group.get(props.GL_TAG) != MESH_TAG):
+    if mod is None or not _ours(mod):
         return False
     tree = mod.node_group
     obj.modifiers.remove(mod)

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import evaluate as ev
+from . import compare, evaluate as ev
 from .raster import Fragments, interpolate, provoking, rasterize
 from .scene import Scene, SceneObject
 
@@ -41,6 +41,16 @@ class Image:
 
 
 EDGE_BARY = 1e-5
+
+
+def comparable(ref: "Image", coverage: np.ndarray, method: str) -> np.ndarray:
+    """The pixels where another render can be held to the reference image `ref`: interior to
+    both coverages (compare.interior_mask), and for flat shading not on a triangle edge, where
+    the rasteriser's tie rule picks which flat colour shows."""
+    mask = compare.interior_mask(ref.coverage & coverage)
+    if method == "flat":
+        mask &= ~ref.edge
+    return mask
 
 
 def eye_lights(scene: Scene) -> list[ev.EyeLight]:

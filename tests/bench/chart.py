@@ -68,9 +68,7 @@ def _stats(img: np.ndarray, truth, method: str, same: np.ndarray | None = None) 
     """Errors as shown on screen: every image clamped to [0, 1] (GL's framebuffer; a Blender
     render viewed with the Standard transform), on the interior pixels both cover."""
     non_finite = int((~np.isfinite(img)).sum())
-    mask = compare.interior_mask((img[..., 3] > 0) & truth.coverage)
-    if method == "flat":
-        mask &= ~truth.edge
+    mask = core_render.comparable(truth, img[..., 3] > 0, method)
     if same is not None:  # Mesa: pixels both rasterisers drew from the same triangle (tie rules differ)
         mask &= same
     s = compare.compare(np.clip(img, 0.0, 1.0), truth.rgba, mask)

@@ -93,9 +93,7 @@ def evaluate(path: Path, engine: str, method: str, gl=None, refs=None) -> dict:
     else:
         img = render_blender(s, engine, method)
     own = refs[method]
-    mask = compare.interior_mask((img[..., 3] > 0) & own.coverage)
-    if method == "flat":
-        mask &= ~own.edge
+    mask = core_render.comparable(own, img[..., 3] > 0, method)
     row["non_finite"] = int((~np.isfinite(img)).sum())
     row["pixels"] = int(mask.sum())
     clean = np.nan_to_num(img, nan=0.0, posinf=1.0, neginf=0.0)

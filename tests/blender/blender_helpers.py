@@ -64,9 +64,7 @@ def build_and_render(d, size=None, method="pixel", engine="cycles"):
     built = scene_import.build_scene(s, method=method)
     blender = render_exact.render(bpy.context.scene, engine=engine)
     ref = render.render(s, method)
-    mask = compare.interior_mask(ref.coverage & blender.coverage)
-    if method == "flat":
-        mask &= ~ref.edge
+    mask = render.comparable(ref, blender.coverage, method)
     return built, blender, ref, mask, compare.compare(blender.rgba, ref.rgba, mask)
 
 

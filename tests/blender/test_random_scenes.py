@@ -24,8 +24,6 @@ def test_random_scene(seed, method):
     scene_import.build_scene(s, method=method)
     blender = render_exact.render(bpy.context.scene)
     ref = render.render(s, method)
-    mask = compare.interior_mask(blender.coverage & ref.coverage)
-    if method == "flat":
-        mask &= ~ref.edge
+    mask = render.comparable(ref, blender.coverage, method)
     stats = compare.compare(blender.rgba, ref.rgba, mask)
     assert stats.max_error_255 <= TOLERANCE_255, (seed, method, stats)

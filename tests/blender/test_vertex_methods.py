@@ -151,7 +151,7 @@ def test_switching_methods_adds_and_removes_the_modifier():
     from gl_lighting.core import render, scene as sc
 
     ref = render.render(sc.scene_from_dict(scene_dict(objects=ball([]))), "flat")
-    mask = compare.interior_mask(ref.coverage & blender.coverage) & ~ref.edge
+    mask = render.comparable(ref, blender.coverage, "flat")
     assert compare.compare(blender.rgba, ref.rgba, mask).max_error_255 < EXACT
 
 
