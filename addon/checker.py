@@ -128,19 +128,20 @@ def check(scene_path, out_dir, engine: str = "cycles", method: str | None = None
         import bpy
     except ImportError as e:
         raise CheckError(f"the check needs Blender's Python module: pip install bpy ({e})") from None
-    from .blender import compiler, render_exact, scene_import
+    from .blender.nodegen import compiler
+    from .blender.scene_io import exact_render, importer
     seconds["import_bpy"] = time.perf_counter() - t
-    render_exact.require_engine(engine)  # before any work: a Blender without EGL aborts in EEVEE
+    exact_render.require_engine(engine)  # before any work: a Blender without EGL aborts in EEVEE
     if reset:
         bpy.ops.wm.read_homefile(use_empty=True)
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    built = scene_import.build_scene(s, method=method, normal_source=normal_source, compile=False)
+    built = importer.build_scene(s, method=method, normal_source=normal_source, compile=False)
     seconds["build"] = built.seconds["build"]
     comp = compiler.compile_scene(built.scene, method=method, normal_source=normal_source, build=build)
     seconds["compile"] = comp.seconds
-    rendered = render_exact.render(built.scene, str(out / "blender.exr"), engine=engine, keep=True)
+    rendered = exact_render.render(built.scene, str(out / "blender.exr"), engine=engine, keep=True)
     seconds["render"], seconds["read"] = rendered.seconds, rendered.read_seconds
 
     t = time.perf_counter()
@@ -187,7 +188,7 @@ def check(scene_path, out_dir, engine: str = "cycles", method: str | None = None
 
 def check_blend(blend_path, out_dir, engine: str = "cycles", method: str | None = None, size=None,
                 tolerance: float | None = None, allow_no_lights: bool = False) -> CheckResult:
-    """Check a .blend authored in the panels: read its GL state back (scene_export) into
+    """Check a .blend authored in the panels: read its GL state back (exporter) into
     DIR/scene.json and check that like a scene file (a fresh import, compile, render, compare);
     then render the .blend itself, as saved, and compare it with the same reference
     (report["blend_file"]). Both must be within tolerance."""
@@ -200,24 +201,26 @@ def check_blend(blend_path, out_dir, engine: str = "cycles", method: str | None 
         import bpy
     except ImportError as e:
         raise CheckError(f"the check needs Blender's Python module: pip install bpy ({e})") from None
-    from .blender import compiler, props, render_exact, scene_export
+    from .blender import stored_state
+    from .blender.nodegen import compiler
+    from .blender.scene_io import exact_render, exporter
 
-    render_exact.require_engine(engine)
+    exact_render.require_engine(engine)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     t = time.perf_counter()
-    with render_exact._quiet():  # Blender logs "Read blend: ..." on stdout
+    with exact_render._quiet():  # Blender logs "Read blend: ..." on stdout
         bpy.ops.wm.open_mainfile(filepath=str(blend_path), load_ui=False)
     scene = bpy.context.scene
     if size is not None:
         scene.render.resolution_x, scene.render.resolution_y = size
         scene.render.resolution_percentage = 100
-    exported = scene_export.export_scene(scene)
+    exported = exporter.export_scene(scene)
     scene_json = out / "scene.json"
     core_scene.save(exported.scene, scene_json)
     export_seconds = time.perf_counter() - t
     s = core_scene.load(scene_json)  # what was written is a valid scene file
-    method = _method(method or props.scene_method(scene))  # by default the method the file compiles
+    method = _method(method or stored_state.scene_method(scene))  # by default the method the file compiles
     if not s.objects:
         raise CheckError(f"{blend_path}: objects: no object with a GL material (Apply GL lighting first)"
                          + (f"; {'; '.join(exported.warnings)}" if exported.warnings else ""))
@@ -226,7 +229,7 @@ def check_blend(blend_path, out_dir, engine: str = "cycles", method: str | None 
 
     # the .blend as saved: its own trees (brought up to date if its structure changed), rendered
     comp = compiler.compile_scene(scene, method=method)
-    rendered = render_exact.render(scene, str(out / "blend_file.exr"), engine=engine, keep=True)
+    rendered = exact_render.render(scene, str(out / "blend_file.exr"), engine=engine, keep=True)
     ref = core_render.render(s, method)
     mask = core_render.comparable(ref, rendered.coverage, method)
     tol = TOLERANCE_255[engine] if tolerance is None else tolerance
@@ -251,7 +254,7 @@ def _refuse_flat_polygons(scene) -> None:
     """Flat shading shows one colour per Blender face: a quad is GL_QUADS (the 4th vertex's
     colour), an n-gon GL_POLYGON (the 1st). A scene file holds triangles only, whose flat colour
     is each triangle's last vertex, so a quad or n-gon has no scene-file equivalent to check."""
-    from .blender import compiler
+    from .blender.nodegen import compiler
 
     for obj in compiler.scene_mesh_objects(scene):
         sizes = [p.loop_total for p in obj.data.polygons]
@@ -301,6 +304,6 @@ def _check_one(args, path, out) -> tuple[int, str]:
         return 2, f"error: {e}"
     except FileNotFoundError as e:
         return 2, f"error: {e.filename}: no such file"
-    except RuntimeError as e:  # render_exact.RenderError and Blender's own failures
+    except RuntimeError as e:  # exact_render.RenderError and Blender's own failures
         return 2, f"error: {e}"
     return (0 if result.ok else 1), result.summary()

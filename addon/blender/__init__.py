@@ -1,17 +1,26 @@
-"""The Blender layer: the only code that imports bpy. Each module brings its own `classes`.
+"""The Blender layer: the only code that imports bpy. Three jobs, one sub-package each, around
+the state they share:
 
-Modules are imported inside register() so that bpy-free modules of this package (key.py,
-mapping.py) can be imported without Blender. Order: the data model's RNA front (rna) before
-the operators and panels that use it, the live-update handlers last; unregister() runs in
-reverse. register() never swallows an exception: if a module fails, the ones already
-registered are unregistered again and the error propagates.
+- stored_state.py: the GL state as ID properties on Blender's own IDs (lights, materials, the
+  scene), the one source of truth (docs/architecture.md);
+- nodegen/: compiling that state into nodes (a state key, one group per key, drivers);
+- scene_io/: scene files in and out, and exact renders;
+- editing/: RNA properties with GL's limits, operators, live recompiles, panels.
+
+Modules are imported inside register() so that the bpy-free ones (nodegen/key.py,
+scene_io/space_mapping.py) can be imported without Blender. Each module brings its own
+`classes`. Order: the stored state and its RNA front before the operators and panels that use
+them, the live-update handlers last; unregister() runs in reverse. register() never swallows an
+exception: if a module fails, the ones already registered are unregistered again and the error
+propagates.
 """
 
 
 def _modules():
-    from . import live, ops, props, rna, ui
+    from . import stored_state
+    from .editing import live_updates, operators, panels, properties
 
-    return (props, rna, ops, ui, live)
+    return (stored_state, properties, operators, panels, live_updates)
 
 
 def register():

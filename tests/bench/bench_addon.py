@@ -22,7 +22,7 @@ numbers of a run and the aims).
     used). The GL shaders are in no cache. Wall and CPU (all threads) time are both printed;
     the warm renders' jitter (+-0.2 s) is why several runs are taken.
 (b) Cycles render time at 1920x1080 with 8 lights: the GL material / a plain Emission material
-    (constant colour, strength 1), the same scene and settings (render_exact.configure: 1
+    (constant colour, strength 1), the same scene and settings (exact_render.configure: 1
     sample, no bounces, emission sampling off on both), median of several renders, alternated,
     after a warm-up each; bpy.ops.render.render without writing a file (aim <= 1.3). The same
     for 1 directional light, and the uber group's time, for comparison.
@@ -77,10 +77,10 @@ def plain_emission_material():
     """The baseline: one Emission node into the output, nothing else."""
     import bpy
 
-    from gl_lighting.blender import props
+    from gl_lighting.blender import stored_state
 
     plain = bpy.data.materials.new("plain emission")
-    nt = props.node_tree(plain)
+    nt = stored_state.node_tree(plain)
     nt.nodes.clear()
     em, out = nt.nodes.new("ShaderNodeEmission"), nt.nodes.new("ShaderNodeOutputMaterial")
     em.inputs["Color"].default_value = (0.5, 0.4, 0.3, 1.0)
@@ -120,13 +120,14 @@ def worker_compile(lights: str, order: list[str]) -> dict:
     import bpy
     import numpy as np
 
-    from gl_lighting.blender import compiler, render_exact, scene_import
+    from gl_lighting.blender.nodegen import compiler
+    from gl_lighting.blender.scene_io import exact_render, importer
     from gl_lighting.core import scene as sc
 
     t_start = time.perf_counter()
     bpy.ops.wm.read_homefile(use_empty=True)
     s = sc.scene_from_dict(scene_dict(lights))
-    built = scene_import.build_scene(s, compile=False, method="pixel")
+    built = importer.build_scene(s, compile=False, method="pixel")
     scene = built.scene
     plain = plain_emission_material()
     gl_mats = [o.material_slots[0].material for o in built.objects]
@@ -141,7 +142,7 @@ def worker_compile(lights: str, order: list[str]) -> dict:
 
     def rnd():
         c = cpu()
-        r = render_exact.render(scene, engine="eevee")
+        r = exact_render.render(scene, engine="eevee")
         return r.seconds, cpu() - c, r.rgba
 
     use([plain] * len(built.objects))
@@ -169,15 +170,15 @@ def worker_pipeline() -> dict:
     """Fill the (fresh) cache with EEVEE's pipeline shaders: the plain Emission scene only."""
     import bpy
 
-    from gl_lighting.blender import render_exact, scene_import
+    from gl_lighting.blender.scene_io import exact_render, importer
     from gl_lighting.core import scene as sc
 
     bpy.ops.wm.read_homefile(use_empty=True)
-    built = scene_import.build_scene(sc.scene_from_dict(scene_dict("1d")), compile=False, method="pixel")
+    built = importer.build_scene(sc.scene_from_dict(scene_dict("1d")), compile=False, method="pixel")
     plain = plain_emission_material()
     for o in built.objects:
         o.material_slots[0].material = plain
-    return {"pipeline_cold_render": render_exact.render(built.scene, engine="eevee").seconds}
+    return {"pipeline_cold_render": exact_render.render(built.scene, engine="eevee").seconds}
 
 
 def _worker(args: list[str], cache: str) -> dict:
@@ -199,19 +200,19 @@ def cold_compile(lights: str, order: list[str], template: str) -> dict:
 def bench_nodes_and_compile(repeats: int, eevee: bool) -> dict:
     import bpy
 
-    from gl_lighting.blender import compiler, nodes
-    from gl_lighting.blender.key import LightKey, StateKey
+    from gl_lighting.blender.nodegen import builder, compiler
+    from gl_lighting.blender.nodegen.key import LightKey, StateKey
 
     bpy.ops.wm.read_homefile(use_empty=True)
     keys = {"1d": StateKey(lights=(LightKey(0, directional=True),)),
             "8 mixed": StateKey(lights=(LightKey(0, True), LightKey(1), LightKey(2, False, True, True),
                                         LightKey(3, True, True), LightKey(4, False, False, True), LightKey(5, True),
                                         LightKey(6, False, True, True), LightKey(7, True)))}
-    uber = sum(nodes.count_nodes(compiler.build_uber_group()).values())
+    uber = sum(builder.count_nodes(compiler.build_uber_group()).values())
     res = {"nodes": {}, "compile": {}}
     print("(a) specialised vs uber lighting group")
     for name, key in keys.items():
-        n = sum(nodes.count_nodes(compiler.build_lighting_group(key)).values())
+        n = sum(builder.count_nodes(compiler.build_lighting_group(key)).values())
         res["nodes"][name] = {"key": key.name(), "specialised": n, "uber": uber}
         print(f"    nodes, {name:8s} ({key.name()}): specialised {n}, uber {uber}: ratio {n / uber:.3f}"
               + ("  (aim <= 1/3)" if name == "1d" else ""))
@@ -254,7 +255,9 @@ def _report_compile(lights: str, runs: list[dict]) -> dict:
 def bench_cycles_1080p(runs: int) -> dict:
     import bpy
 
-    from gl_lighting.blender import compiler, props, render_exact, scene_import, vertex
+    from gl_lighting.blender import stored_state
+    from gl_lighting.blender.nodegen import compiler, per_vertex
+    from gl_lighting.blender.scene_io import exact_render, importer
     from gl_lighting.core import scene as sc
 
     print(f"(b) Cycles 1920x1080 (sphere + backdrop: every pixel shaded), median of {runs} renders, alternated:")
@@ -262,11 +265,11 @@ def bench_cycles_1080p(runs: int) -> dict:
     for lights in ("8", "1d"):
         bpy.ops.wm.read_homefile(use_empty=True)
         s = sc.scene_from_dict(scene_dict(lights, size=(1920, 1080)))
-        built = scene_import.build_scene(s, method="pixel")
+        built = importer.build_scene(s, method="pixel")
         scene = built.scene
-        render_exact.configure(scene, "cycles")
+        exact_render.configure(scene, "cycles")
         plain = bpy.data.materials.new("plain emission")
-        nt = props.node_tree(plain)
+        nt = stored_state.node_tree(plain)
         nt.nodes.clear()
         em, out_node = nt.nodes.new("ShaderNodeEmission"), nt.nodes.new("ShaderNodeOutputMaterial")
         em.inputs["Color"].default_value = (0.5, 0.4, 0.3, 1.0)
@@ -280,14 +283,14 @@ def bench_cycles_1080p(runs: int) -> dict:
                 o.material_slots[0].material = plain if mode == "plain" else gl
             if mode == "plain":  # no GL modifier either: its evaluation per render is the smooth method's cost
                 for o in built.objects:
-                    vertex.remove_modifier(o)
+                    per_vertex.remove_modifier(o)
             elif mode == "smooth":  # GL's per-vertex look: the equation in the modifier, 2 nodes per pixel
                 compiler.compile_scene(scene, method="smooth")
             else:
                 compiler.compile_scene(scene, method="pixel", build=mode)  # rewires only when the build changes
 
         def rnd():
-            with render_exact._quiet():
+            with exact_render._quiet():
                 bpy.ops.render.render(write_still=False, scene=scene.name)
 
         modes = ("specialised", "plain", "uber", "smooth")
@@ -361,7 +364,7 @@ def bench_modifier(runs: int = 5) -> dict:
     same vertices (numpy float64) in one run."""
     import bpy
 
-    from gl_lighting.blender import scene_import
+    from gl_lighting.blender.scene_io import importer
     from gl_lighting.core import evaluate as ev, render as core_render, scene as sc
 
     print(f"(e) the per-vertex modifier re-evaluated, sphere 256x128, median of {runs}:")
@@ -372,7 +375,7 @@ def bench_modifier(runs: int = 5) -> dict:
         d["objects"] = [{"name": "ball", "mesh": {"sphere": {"radius": 1.5, "slices": 256, "stacks": 128}},
                          "material": "m"}]
         s = sc.scene_from_dict(d)
-        built = scene_import.build_scene(s, method="smooth")
+        built = importer.build_scene(s, method="smooth")
         obj = built.objects[0]
         domain = obj.modifiers["GL lighting"].node_group.get("gl_mesh_key", "")
         domain = "POINT" if '"domain": "POINT"' in domain else "CORNER"
@@ -453,11 +456,11 @@ def main(argv=None) -> int:
         return 0
     import bpy
 
-    from gl_lighting.blender import render_exact
+    from gl_lighting.blender.scene_io import exact_render
 
     eevee = not args.skip_eevee
     if eevee:
-        ok, detail = render_exact.egl_status()
+        ok, detail = exact_render.egl_status()
         if not ok:
             print(f"EEVEE cannot start here ({detail}): its parts are left out")
             eevee = False

@@ -87,14 +87,15 @@ def _calibration() -> tuple[float, float]:
 def _white_value(kind: str) -> float:
     import bpy
 
-    from gl_lighting.blender import props, render_exact
+    from gl_lighting.blender import stored_state
+    from gl_lighting.blender.scene_io import exact_render
 
     bpy.ops.wm.read_homefile(use_empty=True)
     scene = bpy.context.scene
     bpy.ops.mesh.primitive_plane_add(size=2.0)
     plane = bpy.context.object
     mat = bpy.data.materials.new("white")
-    nt = props.node_tree(mat)
+    nt = stored_state.node_tree(mat)
     nt.nodes.clear()
     diffuse, out = nt.nodes.new("ShaderNodeBsdfDiffuse"), nt.nodes.new("ShaderNodeOutputMaterial")
     diffuse.inputs["Color"].default_value = (1.0, 1.0, 1.0, 1.0)
@@ -113,7 +114,7 @@ def _white_value(kind: str) -> float:
     scene.collection.objects.link(cam)
     scene.camera = cam
     scene.render.resolution_x = scene.render.resolution_y = 8
-    rgba = render_exact.render(scene).rgba
+    rgba = exact_render.render(scene).rgba
     return float(np.median(rgba[..., 0][rgba[..., 3] > 0]))
 
 
@@ -121,10 +122,10 @@ def make_baseline(built, s: sc.Scene, calibration: tuple[float, float]) -> None:
     """Replace the GL setup by what an artist would build by hand (module docstring)."""
     import bpy
 
-    from gl_lighting.blender import vertex
+    from gl_lighting.blender.nodegen import per_vertex
 
     for obj in built.objects:
-        vertex.remove_modifier(obj)
+        per_vertex.remove_modifier(obj)
     for gl_name, mat in built.materials.items():
         front = s.material_pair(gl_name).front
         nt = mat.node_tree
@@ -170,18 +171,19 @@ def make_baseline(built, s: sc.Scene, calibration: tuple[float, float]) -> None:
 def run_blender(s: sc.Scene, engine: str, method: str, calibration) -> tuple[np.ndarray, dict]:
     import bpy
 
-    from gl_lighting.blender import compiler, render_exact, scene_import
+    from gl_lighting.blender.nodegen import compiler
+    from gl_lighting.blender.scene_io import exact_render, importer
 
     bpy.ops.wm.read_homefile(use_empty=True)
     t0 = time.perf_counter()
-    built = scene_import.build_scene(s, method="smooth" if method == "baseline" else method, compile=False)
+    built = importer.build_scene(s, method="smooth" if method == "baseline" else method, compile=False)
     t1 = time.perf_counter()
     if method == "baseline":
         make_baseline(built, s, calibration)
     else:
         compiler.compile_scene(built.scene, method=method)
     t2 = time.perf_counter()
-    r = render_exact.render(built.scene, engine=engine)
+    r = exact_render.render(built.scene, engine=engine)
     t3 = time.perf_counter()
     return r.rgba, {"build_s": t1 - t0, "compile_s": t2 - t1, "render_s": t3 - t2, "total_s": t3 - t0}
 
@@ -203,7 +205,7 @@ def run_one(engine: str, method: str, s: sc.Scene, gl, calibration):
 STARTUP = {  # what a process needs before its first frame, per kind of method
     "reference": "import gl_lighting.core.render",
     "mesa": "import sys; sys.path.insert(0, 'tests'); import mesa_gl; mesa_gl.context()",
-    "blender": "import bpy; import gl_lighting.blender.compiler",
+    "blender": "import bpy; import gl_lighting.blender.nodegen.compiler",
 }
 
 
@@ -269,17 +271,17 @@ def nodes_by_lights(eevee: bool, repeats: int = 1) -> list[dict]:
     import bpy
     import bench_addon
 
-    from gl_lighting.blender import compiler, nodes
-    from gl_lighting.blender.key import LightKey, StateKey
+    from gl_lighting.blender.nodegen import builder, compiler
+    from gl_lighting.blender.nodegen.key import LightKey, StateKey
 
     bpy.ops.wm.read_homefile(use_empty=True)
     kinds = [LightKey(0, True), LightKey(1), LightKey(2, False, True, True), LightKey(3, True, True),
              LightKey(4, False, False, True), LightKey(5, True), LightKey(6, False, True, True), LightKey(7, True)]
-    uber = sum(nodes.count_nodes(compiler.build_uber_group()).values())
+    uber = sum(builder.count_nodes(compiler.build_uber_group()).values())
     rows = []
     for k in range(1, 9):
         key = StateKey(lights=tuple(kinds[:k]))
-        n = sum(nodes.count_nodes(compiler.build_lighting_group(key)).values())
+        n = sum(builder.count_nodes(compiler.build_lighting_group(key)).values())
         rows.append({"lights": k, "key": key.name(), "specialised_nodes": n, "uber_nodes": uber,
                      "specialised_compile_s": "", "uber_compile_s": ""})
     if eevee:

@@ -45,11 +45,11 @@ TOLERANCE_255 = {"reference": 0.0, "mesa": 1.0, "cycles": 0.5, "eevee": 1.0}
 def render_blender(s: sc.Scene, engine: str, method: str) -> np.ndarray:
     import bpy
 
-    from gl_lighting.blender import render_exact, scene_import
+    from gl_lighting.blender.scene_io import exact_render, importer
 
     bpy.ops.wm.read_homefile(use_empty=True)
-    scene_import.build_scene(s, method=method)
-    return render_exact.render(bpy.context.scene, engine=engine).rgba
+    importer.build_scene(s, method=method)
+    return exact_render.render(bpy.context.scene, engine=engine).rgba
 
 
 # float32 against float64 may see these differently: the sign of n·VP̂ with a specular term (f

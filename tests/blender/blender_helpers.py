@@ -56,13 +56,13 @@ def build_and_render(d, size=None, method="pixel", engine="cycles"):
     stats (flat: without pixels on triangle edges, where the tie rule picks the colour)."""
     import bpy
 
-    from gl_lighting.blender import render_exact, scene_import
+    from gl_lighting.blender.scene_io import exact_render, importer
 
     s = sc.scene_from_dict(d)
     if size:
         s.viewport = size
-    built = scene_import.build_scene(s, method=method)
-    blender = render_exact.render(bpy.context.scene, engine=engine)
+    built = importer.build_scene(s, method=method)
+    blender = exact_render.render(bpy.context.scene, engine=engine)
     ref = render.render(s, method)
     mask = render.comparable(ref, blender.coverage, method)
     return built, blender, ref, mask, compare.compare(blender.rgba, ref.rgba, mask)

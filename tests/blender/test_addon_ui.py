@@ -10,8 +10,10 @@ from blender_helpers import require_bpy, scene_dict
 
 bpy = require_bpy()
 
-from gl_lighting.blender import live, props, scene_import  # noqa: E402
-from gl_lighting.blender.ui import properties as ui_props, status, viewport  # noqa: E402
+from gl_lighting.blender import stored_state
+from gl_lighting.blender.editing import live_updates
+from gl_lighting.blender.scene_io import importer  # noqa: E402
+from gl_lighting.blender.editing.panels import property_tabs as ui_props, sidebar, status  # noqa: E402
 from gl_lighting.core import scene as sc, state as st  # noqa: E402
 
 
@@ -94,14 +96,14 @@ def test_scene_values():
     scene = bpy.context.scene
     assert scene["gl_color_control"] == "separate_specular" and scene["gl_normal_mode"] == "normalize"
     assert [i.identifier for i in s.bl_rna.properties["method"].enum_items] == ["VERTEX", "PIXEL"]
-    assert s.method == "VERTEX" and props.scene_method(scene) == "smooth"  # GL's own look unless asked
+    assert s.method == "VERTEX" and stored_state.scene_method(scene) == "smooth"  # GL's own look unless asked
     s.shade_model = "FLAT"
-    assert props.scene_method(scene) == "flat"
+    assert stored_state.scene_method(scene) == "flat"
     s.method = "PIXEL"
-    assert scene["gl_method"] == "pixel" and props.scene_method(scene) == "pixel"
+    assert scene["gl_method"] == "pixel" and stored_state.scene_method(scene) == "pixel"
     scene["gl_method"] = "phong"
     with pytest.raises(st.GLStateError, match=r"scene.gl_method = 'phong': must be one of"):
-        props.scene_method(scene)
+        stored_state.scene_method(scene)
 
 
 def test_id_property_ui_data_carries_the_gl_ranges():
@@ -125,7 +127,7 @@ def test_defaults_light0_white_others_black():
     assert l0.id_properties_ui("gl_diffuse").as_dict()["default"] == [1, 1, 1, 1]
     # a value absent from the ID reads as GL's initial value for that index
     e = bpy.data.objects.new("bare", None)
-    e[props.GL_TAG], e["gl_index"] = "light", 2
+    e[stored_state.GL_TAG], e["gl_index"] = "light", 2
     assert tuple(e.gl_light.diffuse) == (0, 0, 0, 1)
     e["gl_index"] = 0
     assert tuple(e.gl_light.diffuse) == (1, 1, 1, 1)
@@ -143,7 +145,7 @@ def test_reset_and_make_gl_light():
     bpy.context.collection.objects.link(obj)
     bpy.context.view_layer.objects.active = obj
     bpy.ops.gl_lighting.light_make()
-    assert props.is_gl_light(obj) and obj["gl_index"] == 0  # the first free index
+    assert stored_state.is_gl_light(obj) and obj["gl_index"] == 0  # the first free index
     assert obj["gl_spot_cutoff"] == pytest.approx(25.0) and list(obj["gl_diffuse"]) == [1, 1, 1, 1]
 
 
@@ -165,25 +167,25 @@ def test_duplicate_index_is_flagged_with_gl_words():
 # --- registration ------------------------------------------------------------------------------
 
 def test_every_module_registers_its_classes():
-    from gl_lighting.blender import ops, rna
+    from gl_lighting.blender.editing import operators, properties
 
-    for cls in rna.classes + ops.classes + ui_props.classes + viewport.classes:
+    for cls in properties.classes + operators.classes + ui_props.classes + sidebar.classes:
         assert cls.is_registered, cls
-    for op in ops.classes:
+    for op in operators.classes:
         assert {"REGISTER", "UNDO"} <= op.bl_options, op.bl_idname
-    assert bpy.app.handlers.depsgraph_update_post.count(live.on_depsgraph_update) == 1
+    assert bpy.app.handlers.depsgraph_update_post.count(live_updates.on_depsgraph_update) == 1
     assert hasattr(bpy.types.Object, "gl_light") and hasattr(bpy.types.Scene, "gl_state")
 
 
 def test_register_never_swallows_errors(monkeypatch):
     import gl_lighting
-    from gl_lighting.blender import ui
+    from gl_lighting.blender.editing import panels
 
     gl_lighting.unregister()
     try:
         def boom():
             raise RuntimeError("ui exploded")
-        monkeypatch.setattr(ui, "register", boom)
+        monkeypatch.setattr(panels, "register", boom)
         with pytest.raises(RuntimeError, match="ui exploded"):
             gl_lighting.register()
         assert not hasattr(bpy.types.Object, "gl_light")  # rolled back, not half-registered
@@ -347,21 +349,21 @@ def test_scene_panels_label_per_pixel_only_when_chosen():
 
 
 def test_viewport_sidebar_lists_lights_0_to_7_and_the_keys():
-    built = scene_import.build_scene(sc.scene_from_dict(scene_dict()), method="pixel")
+    built = importer.build_scene(sc.scene_from_dict(scene_dict()), method="pixel")
     ctx = SimpleNamespace(scene=built.scene, object=built.objects[0], view_layer=bpy.context.view_layer)
-    assert viewport.VIEW3D_PT_gl_lights.bl_category == "GL" and viewport.VIEW3D_PT_gl_lights.bl_region_type == "UI"
-    log = draw(viewport.VIEW3D_PT_gl_lights, ctx)
+    assert sidebar.VIEW3D_PT_gl_lights.bl_category == "GL" and sidebar.VIEW3D_PT_gl_lights.bl_region_type == "UI"
+    log = draw(sidebar.VIEW3D_PT_gl_lights, ctx)
     labels = [t for k, t in log if k == "label"]
     assert [t.split()[0] for t in labels][:8] == [f"GL_LIGHT{i}" for i in range(8)]
     assert "GL_LIGHT0  GL_LIGHT0  (directional)" in labels and "GL_LIGHT1  GL_LIGHT1  (positional, spot 40°)" in labels
     assert [k for k, n in log].count("prop") == 2 and log.count(("operator", "gl_lighting.light_add")) == 6
-    keys = [t for k, t in draw(viewport.VIEW3D_PT_gl_state, ctx) if k == "label"]
+    keys = [t for k, t in draw(sidebar.VIEW3D_PT_gl_state, ctx) if k == "label"]
     assert "m: GL pixel none L0d L1psa" in keys and "1 state key(s), 1 GL material(s)" in keys
     assert "GL_LIGHTING on, per pixel (a deviation)" in keys
     built.scene.gl_state.method = "VERTEX"
-    keys = [t for k, t in draw(viewport.VIEW3D_PT_gl_state, ctx) if k == "label"]
+    keys = [t for k, t in draw(sidebar.VIEW3D_PT_gl_state, ctx) if k == "label"]
     assert "GL_LIGHTING on, per vertex (GL_SMOOTH)" in keys and "m: GL smooth none L0d L1psa" in keys
     built.scene.gl_state.method = "PIXEL"
     bpy.data.objects["GL_LIGHT1"]["gl_spot_cutoff"] = 95.0  # typed into the Custom Properties panel
-    keys = [t for k, t in draw(viewport.VIEW3D_PT_gl_state, ctx) if k == "label"]
+    keys = [t for k, t in draw(sidebar.VIEW3D_PT_gl_state, ctx) if k == "label"]
     assert any("gl_spot_cutoff = 95: must be in [0, 90] or exactly 180 (GL_INVALID_VALUE)" in t for t in keys)

@@ -11,7 +11,7 @@ from blender_helpers import QUAD, require_bpy, scene_dict
 bpy = require_bpy()
 
 from gl_lighting import cli  # noqa: E402
-from gl_lighting.blender import mapping, render_exact, scene_import  # noqa: E402
+from gl_lighting.blender.scene_io import exact_render, importer, space_mapping  # noqa: E402
 from gl_lighting.core import scene as sc  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -74,18 +74,18 @@ def test_bad_size(tmp_path, capsys):
 
 
 def test_no_camera_is_a_clear_error():
-    with pytest.raises(render_exact.RenderError, match="no camera"):
-        render_exact.render(bpy.context.scene)
+    with pytest.raises(exact_render.RenderError, match="no camera"):
+        exact_render.render(bpy.context.scene)
 
 
 def test_frustum_recovered_from_a_matrix():
     s = sc.scene_from_dict(scene_dict(projection={"frustum": [-0.3, 0.5, -0.2, 0.4, 1.0, 20.0]}))
-    f = mapping.frustum_of(s.projection_matrix())
+    f = space_mapping.frustum_of(s.projection_matrix())
     assert (f.ortho, f.left, f.right, f.bottom, f.top) == (False, pytest.approx(-0.3), pytest.approx(0.5),
                                                            pytest.approx(-0.2), pytest.approx(0.4))
     assert (f.near, f.far) == (pytest.approx(1.0), pytest.approx(20.0))
     m = scene_dict(projection={"matrix": s.projection_matrix().tolist()})
-    built = scene_import.build_scene(sc.scene_from_dict(m), method="pixel")
+    built = importer.build_scene(sc.scene_from_dict(m), method="pixel")
     cam = built.camera.data
     assert cam.type == "PERSP" and cam.sensor_fit == "HORIZONTAL"
     assert cam.shift_x == pytest.approx(0.1 / 0.8) and cam.clip_start == pytest.approx(1.0)

@@ -12,8 +12,10 @@ from blender_helpers import require_bpy, scene_dict
 bpy = require_bpy()
 
 from gl_lighting import checker  # noqa: E402
-from gl_lighting.blender import compiler, props, scene_export, scene_import  # noqa: E402
-from gl_lighting.blender.key import StateKey  # noqa: E402
+from gl_lighting.blender import stored_state
+from gl_lighting.blender.nodegen import compiler
+from gl_lighting.blender.scene_io import exporter, importer  # noqa: E402
+from gl_lighting.blender.nodegen.key import StateKey  # noqa: E402
 from gl_lighting.core import scene as sc  # noqa: E402
 from gl_lighting.core import state as st  # noqa: E402
 
@@ -97,13 +99,13 @@ def test_colour_material_changes_the_image(tmp_path):
 
 
 def compiled_group(d):
-    scene_import.build_scene(sc.scene_from_dict(d), method="pixel")
+    importer.build_scene(sc.scene_from_dict(d), method="pixel")
     mat = bpy.data.materials["m"]
     return StateKey.from_json(mat[compiler.KEY_PROP]), mat.node_tree.nodes[compiler.MATERIAL_NODE].node_tree
 
 
 def colour_attributes(group):
-    return [n for n in group.nodes if n.bl_idname == "ShaderNodeAttribute" and n.attribute_name == props.ATTR_COLOR]
+    return [n for n in group.nodes if n.bl_idname == "ShaderNodeAttribute" and n.attribute_name == stored_state.ATTR_COLOR]
 
 
 def test_key_differs_with_colour_material():
@@ -152,9 +154,9 @@ def test_structure(face, mode, two_side, tracked):
 
 
 def test_per_object_colour_is_written_for_every_vertex():
-    scene_import.build_scene(sc.scene_from_dict(cm_scene("front_and_back", "diffuse")), method="pixel")
+    importer.build_scene(sc.scene_from_dict(cm_scene("front_and_back", "diffuse")), method="pixel")
     me = bpy.data.objects["ball"].data
-    a = me.attributes[props.ATTR_COLOR]
+    a = me.attributes[stored_state.ATTR_COLOR]
     assert a.domain in ("POINT", "CORNER") and a.data_type == "FLOAT_COLOR"
     values = np.empty(len(a.data) * 4, dtype=np.float32)
     a.data.foreach_get("color", values)
@@ -162,22 +164,22 @@ def test_per_object_colour_is_written_for_every_vertex():
 
 
 def test_scene_props_and_export_round_trip():
-    scene_import.build_scene(sc.scene_from_dict(cm_scene("back", "specular", two_side=True)), method="pixel")
+    importer.build_scene(sc.scene_from_dict(cm_scene("back", "specular", two_side=True)), method="pixel")
     scene = bpy.context.scene
     assert scene["gl_color_material"] is True or scene["gl_color_material"] == 1
     assert scene["gl_color_material_face"] == "back" and scene["gl_color_material_mode"] == "specular"
-    assert props.read_scene(scene).color_material == st.ColorMaterial(True, "back", "specular")
-    exported = scene_export.export_scene(scene).scene
+    assert stored_state.read_scene(scene).color_material == st.ColorMaterial(True, "back", "specular")
+    exported = exporter.export_scene(scene).scene
     assert exported.color_material == st.ColorMaterial(True, "back", "specular")
     # disabling it in the scene's props is read by the compiler: the key drops it
-    props.write_scene_value(scene, "gl_color_material", False)
+    stored_state.write_scene_value(scene, "gl_color_material", False)
     res = compiler.compile_scene(scene)
     assert not res.keys["m"].color_material_face
     assert not colour_attributes(bpy.data.materials["m"].node_tree.nodes[compiler.MATERIAL_NODE].node_tree)
-    assert not scene_export.export_scene(scene).scene.color_material.enabled
+    assert not exporter.export_scene(scene).scene.color_material.enabled
 
 
 def test_uber_build_refuses_colour_material():
-    scene_import.build_scene(sc.scene_from_dict(cm_scene("front", "diffuse")), compile=False, method="pixel")
+    importer.build_scene(sc.scene_from_dict(cm_scene("front", "diffuse")), compile=False, method="pixel")
     with pytest.raises(ValueError, match="GL_COLOR_MATERIAL"):
         compiler.compile_scene(bpy.context.scene, build="uber")

@@ -7,7 +7,7 @@ from blender_helpers import require_bpy, scene_dict
 
 bpy = require_bpy()
 
-from gl_lighting.blender import scene_import  # noqa: E402
+from gl_lighting.blender.scene_io import importer  # noqa: E402
 from gl_lighting.core import scene as sc  # noqa: E402
 
 
@@ -16,7 +16,7 @@ from gl_lighting.core import scene as sc  # noqa: E402
 def test_driven_values_are_not_snapped(method, value):
     lights = [{"index": 0, "position": [1.0, 2.0, 3.0, 1.0], "diffuse": [value, 0.5, 0.5, 1.0],
                "constant_attenuation": value}]
-    built = scene_import.build_scene(sc.scene_from_dict(scene_dict(lights=lights)), method=method)
+    built = importer.build_scene(sc.scene_from_dict(scene_dict(lights=lights)), method=method)
     rig = next(g for g in bpy.data.node_groups if g.get("gl_managed") == "rig")
     assert all(len(fc.keyframe_points) == 0 for fc in rig.animation_data.drivers)
     bpy.context.view_layer.update()

@@ -32,7 +32,8 @@ bpy = require_bpy()
 from test_exactness import CASES  # noqa: E402
 
 from gl_lighting import checker  # noqa: E402
-from gl_lighting.blender import compiler, render_exact, scene_import  # noqa: E402
+from gl_lighting.blender.nodegen import compiler
+from gl_lighting.blender.scene_io import exact_render, importer  # noqa: E402
 from gl_lighting.core import compare, render, scene as sc  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -58,7 +59,7 @@ _PROBE = textwrap.dedent("""
 
 
 def _eevee_starts() -> tuple[bool, str]:
-    ok, detail = render_exact.egl_status()
+    ok, detail = exact_render.egl_status()
     if not ok:
         return False, detail
     p = subprocess.run([sys.executable, "-c", _PROBE], capture_output=True, text=True, timeout=300)
@@ -78,23 +79,23 @@ if not _OK:
 
 def test_eevee_settings_are_the_exact_ones():
     scene = bpy.context.scene
-    render_exact.configure(scene, "eevee")
+    exact_render.configure(scene, "eevee")
     e, r = scene.eevee, scene.render
-    assert r.engine == render_exact.ENGINES["eevee"] and e.taa_render_samples == 1
+    assert r.engine == exact_render.ENGINES["eevee"] and e.taa_render_samples == 1
     assert not (e.use_raytracing or e.use_fast_gi or e.use_shadows or e.use_volumetric_shadows or e.use_overscan)
     assert not r.use_motion_blur and not r.use_compositing and r.film_transparent
     s = r.image_settings
     assert (s.file_format, s.color_depth, s.exr_codec) == ("OPEN_EXR", "32", "ZIP")
     assert scene.view_settings.view_transform == "Standard"
-    render_exact.configure(scene, "cycles")  # and back: the engines do not leak into each other
+    exact_render.configure(scene, "cycles")  # and back: the engines do not leak into each other
     assert r.engine == "CYCLES" and scene.cycles.samples == 1
 
 
 def test_eevee_samples_pixel_centres():
     """Measured, not assumed: what render() relies on when it leaves EEVEE's camera alone."""
-    ox, oy = render_exact.calibrate("eevee")
+    ox, oy = exact_render.calibrate("eevee")
     assert abs(ox) < 1e-4 and abs(oy) < 1e-4, (ox, oy)  # measured 0.0 (Cycles: 4.88e-4)
-    assert "eevee" in render_exact.SAMPLES_CENTRED and render_exact.sample_offset("eevee") == (0.0, 0.0)
+    assert "eevee" in exact_render.SAMPLES_CENTRED and exact_render.sample_offset("eevee") == (0.0, 0.0)
 
 
 @pytest.mark.parametrize("method", ["pixel", "smooth", "flat"])
@@ -114,7 +115,7 @@ def test_half_float_truncation():
     """EEVEE is not the exact oracle: its film rounds to half floats, towards zero."""
     built, blender, ref, mask, _ = build_and_render(scene_dict(), size=(48, 48))
     cycles = blender.rgba
-    eevee = render_exact.render(built.scene, engine="eevee").rgba
+    eevee = exact_render.render(built.scene, engine="eevee").rgba
     assert np.array_equal(cycles[..., 3] > 0, eevee[..., 3] > 0)  # same coverage, same pixel centres
     d = (eevee[..., :3].astype(np.float64) - ref.rgba[..., :3])[mask]
     assert d.max() * 255 < 1e-3 and d.min() * 255 < -0.02  # never above; visibly below somewhere
@@ -127,7 +128,7 @@ def test_half_float_truncation():
 @pytest.mark.parametrize("name", ["two-side-mirrored", "ortho-behind-eye-local-viewer", "normalize-shear"])
 def test_hard_cases_within_half_float(name, method):
     built, _, ref, mask, _ = build_and_render(scene_dict(**CASES[name]), method=method)
-    img = render_exact.render(built.scene, engine="eevee").rgba
+    img = exact_render.render(built.scene, engine="eevee").rgba
     stats = compare.compare(img, ref.rgba, mask)
     assert stats.pixels > 300 and stats.max_error_255 <= HALF, stats
 
@@ -136,9 +137,9 @@ def test_uber_build_in_eevee():
     s = sc.scene_from_dict(scene_dict(light_model={"local_viewer": True, "two_side": True,
                                                    "color_control": "separate_specular"}))
     s.viewport = (48, 48)
-    built = scene_import.build_scene(s, compile=False, method="pixel")
+    built = importer.build_scene(s, compile=False, method="pixel")
     compiler.compile_scene(built.scene, build="uber")
-    img = render_exact.render(built.scene, engine="eevee").rgba
+    img = exact_render.render(built.scene, engine="eevee").rgba
     ref = render.render(s, "pixel")
     mask = compare.interior_mask(ref.coverage & (img[..., 3] > 0))
     assert compare.compare(img, ref.rgba, mask).max_error_255 <= HALF

@@ -87,26 +87,27 @@ def test_two_sided_mirrored_object_shows_the_gl_front_face():
 def test_blender_normal_source_is_not_exact_on_coarse_meshes():
     """Why the trees read the GL normals from an attribute: Blender's Normal is renormalised per
     pixel, the reference's GL_NORMALIZE-less per-pixel mode is not (a coarse sphere: several /255)."""
-    from gl_lighting.blender import compiler, render_exact
+    from gl_lighting.blender.nodegen import compiler
+    from gl_lighting.blender.scene_io import exact_render
     from gl_lighting.core import compare
 
     built, blender, ref, mask, exact = build_and_render(scene_dict(objects=ball([])))
     compiler.compile_scene(built.scene, normal_source="blender")
-    approx = compare.compare(render_exact.render(built.scene).rgba, ref.rgba, mask)
+    approx = compare.compare(exact_render.render(built.scene).rgba, ref.rgba, mask)
     assert exact.max_error_255 < EXACT < 0.5 < approx.max_error_255
 
 
 def test_sampler_offset_is_measured_and_undone():
     """Cycles' single sample sits ~1/2048 px off the pixel centre; render() shifts the camera by
     the measured offset while rendering and puts the camera back afterwards."""
-    from gl_lighting.blender import render_exact
+    from gl_lighting.blender.scene_io import exact_render
 
-    ox, oy = render_exact.calibrate()
+    ox, oy = exact_render.calibrate()
     assert abs(ox) < 0.01 and abs(oy) < 0.01  # measured 4.88e-4 px (Cycles 5.0)
     built, blender, ref, mask, stats = build_and_render(scene_dict())
     cam = built.camera.data
     shift = (cam.shift_x, cam.shift_y)
-    raw = render_exact.render(built.scene, centre_samples=False).rgba
+    raw = exact_render.render(built.scene, centre_samples=False).rgba
     assert (cam.shift_x, cam.shift_y) == shift
     from gl_lighting.core import compare
 

@@ -1,4 +1,4 @@
-"""Reading GL state back from Blender (scene_export): scene file → import → export gives an equal
+"""Reading GL state back from Blender (exporter): scene file → import → export gives an equal
 scene (up to float32 storage) for every preset and the hard cases; a .blend authored with the
 panels and operators is checked by `python -m gl_lighting check FILE.blend --method pixel`."""
 import json
@@ -13,7 +13,7 @@ from blender_helpers import require_bpy, scene_dict
 bpy = require_bpy()
 
 from gl_lighting import cli  # noqa: E402
-from gl_lighting.blender import scene_export, scene_import  # noqa: E402
+from gl_lighting.blender.scene_io import exporter, importer  # noqa: E402
 from gl_lighting.core import compare, evaluate as ev, render, scene as sc  # noqa: E402
 from gl_lighting.core.state import GLStateError  # noqa: E402
 
@@ -66,8 +66,8 @@ def assert_equivalent(a: sc.Scene, b: sc.Scene):
 
 
 def round_trip(s: sc.Scene) -> sc.Scene:
-    scene_import.build_scene(s, method="pixel")
-    d = scene_export.export_to_dict()
+    importer.build_scene(s, method="pixel")
+    d = exporter.export_to_dict()
     json.dumps(d)  # a plain scene file
     return sc.scene_from_dict(json.loads(json.dumps(d)))
 
@@ -110,10 +110,10 @@ def test_hard_cases_round_trip(name):
 
 def test_export_needs_a_camera_and_reports_what_it_leaves_out():
     with pytest.raises(GLStateError, match="scene.camera = None: a GL frame needs a camera"):
-        scene_export.export_scene(bpy.context.scene)
-    scene_import.build_scene(sc.scene_from_dict(scene_dict()), method="pixel")
+        exporter.export_scene(bpy.context.scene)
+    importer.build_scene(sc.scene_from_dict(scene_dict()), method="pixel")
     bpy.ops.mesh.primitive_cube_add()
-    res = scene_export.export_scene(bpy.context.scene)
+    res = exporter.export_scene(bpy.context.scene)
     assert res.warnings == ["objects['Cube']: no GL material, left out"]
     assert [o.name for o in res.scene.objects] == ["ball"]
 
@@ -192,18 +192,18 @@ def test_check_blend_needs_gl_materials(tmp_path, capsys):
 def test_check_blend_flat_refuses_quads(tmp_path, capsys):
     """Flat shading of a quad is GL_QUADS (one colour per face), which a scene file (triangles)
     cannot hold: the check says so, naming the object and face, instead of comparing unlike things."""
-    from gl_lighting.blender import props
+    from gl_lighting.blender import stored_state
 
     bpy.ops.mesh.primitive_plane_add(size=2.0)
     plane = bpy.context.object
     mat = bpy.data.materials.new("gl")
-    props.ensure_material(mat)
+    stored_state.ensure_material(mat)
     plane.data.materials.append(mat)
     cam = bpy.data.objects.new("cam", bpy.data.cameras.new("cam"))
     cam.location = (0.0, 0.0, 4.0)
     bpy.context.scene.collection.objects.link(cam)
     bpy.context.scene.camera = cam
-    props.ensure_scene(bpy.context.scene)
+    stored_state.ensure_scene(bpy.context.scene)
     path = tmp_path / "quad.blend"
     bpy.ops.wm.save_as_mainfile(filepath=str(path))
     assert cli.main(["check", str(path), "--method", "flat", "--allow-no-lights", "--out", str(tmp_path / "o")]) == 2

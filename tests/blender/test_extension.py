@@ -40,7 +40,7 @@ def test_build_and_validate(built_zip):
     assert p.returncode == 0 and "Success" in p.stdout, p.stdout + p.stderr
     names = zipfile.ZipFile(built_zip).namelist()
     assert "blender_manifest.toml" in names and "__init__.py" in names
-    assert "addon/blender/ui/properties.py" in names and "addon/core/state.py" in names
+    assert "addon/blender/editing/panels/property_tabs.py" in names and "addon/core/state.py" in names
     assert not any(n.startswith(("tests/", "docs/", ".git")) or "__pycache__" in n or ".egg-info" in n
                    for n in names), names
 

@@ -12,7 +12,7 @@ from blender_helpers import QUAD, require_bpy
 
 bpy = require_bpy()
 
-from gl_lighting.blender import render_exact, scene_import  # noqa: E402
+from gl_lighting.blender.scene_io import exact_render, importer  # noqa: E402
 from gl_lighting.core import scene as sc  # noqa: E402
 
 N = 8
@@ -25,8 +25,8 @@ def render(lights, material=None, **extra):
          "objects": [{"name": "quad", "mesh": QUAD, "material": "q" if material else "default"}], **extra}
     if material:
         d["materials"] = {"q": {"front": material}}
-    scene_import.build_scene(sc.scene_from_dict(d), method="pixel")
-    rgba = render_exact.render(bpy.context.scene).rgba
+    importer.build_scene(sc.scene_from_dict(d), method="pixel")
+    rgba = exact_render.render(bpy.context.scene).rgba
     assert (rgba[..., 3] == 1).all()
     return rgba[..., :3].astype(np.float64)
 
@@ -75,10 +75,10 @@ def test_back_face_two_sided_uses_back_material_and_minus_n():
     0.2·0.2 + (0, 0.5, 0)·1."""
     cw = {"inline": dict(QUAD["inline"], triangles=[[0, 2, 1], [0, 3, 2]], normals=[[0, 0, -1]] * 4)}
     d_lights = [{"index": 0, "position": [0.0, 0.0, 1.0, 0.0]}]
-    scene_import.build_scene(sc.scene_from_dict({
+    importer.build_scene(sc.scene_from_dict({
         "format": "gl-lighting-scene", "version": 1, "viewport": [N, N],
         "projection": {"ortho": [-1, 1, -1, 1, -1, 1]}, "lights": d_lights, "light_model": {"two_side": True},
         "materials": {"q": {"front": {"diffuse": [1, 0, 0, 1]}, "back": {"diffuse": [0, 0.5, 0, 1]}}},
         "objects": [{"name": "quad", "mesh": cw, "material": "q"}]}), method="pixel")
-    rgb = render_exact.render(bpy.context.scene).rgba[..., :3]
+    rgb = exact_render.render(bpy.context.scene).rgba[..., :3]
     assert np.abs(rgb - np.array([0.04, 0.04 + 0.5, 0.04])).max() < 3e-7

@@ -10,7 +10,9 @@ from blender_helpers import require_bpy, scene_dict
 
 bpy = require_bpy()
 
-from gl_lighting.blender import compiler, live, mapping, render_exact, scene_import  # noqa: E402
+from gl_lighting.blender.editing import live_updates
+from gl_lighting.blender.nodegen import compiler
+from gl_lighting.blender.scene_io import exact_render, importer, space_mapping  # noqa: E402
 from gl_lighting.core import compare, render, scene as sc  # noqa: E402
 
 
@@ -20,8 +22,8 @@ def registered(addon):
 
 
 def imported(method="pixel", **changes):
-    built = scene_import.build_scene(sc.scene_from_dict(scene_dict(**changes)), method=method)
-    live.refresh(built.scene)  # what the operators do: the structure just compiled is recorded
+    built = importer.build_scene(sc.scene_from_dict(scene_dict(**changes)), method=method)
+    live_updates.refresh(built.scene)  # what the operators do: the structure just compiled is recorded
     return built
 
 
@@ -42,8 +44,8 @@ def light(i):
 
 def test_numbers_never_rebuild():
     built = imported()
-    before, compiles = state(built), live.stats["compiles"]
-    a = render_exact.render(built.scene).rgba
+    before, compiles = state(built), live_updates.stats["compiles"]
+    a = exact_render.render(built.scene).rgba
     l0, l1, mat = light(0), light(1), built.materials["m"]
     l0.gl_light.diffuse = (0.05, 0.6, 0.05, 1.0)
     l1.gl_light.spot_cutoff = 30.0  # still a spot
@@ -56,8 +58,8 @@ def test_numbers_never_rebuild():
     built.camera.location.z += 0.3
     for _ in range(3):
         bpy.context.view_layer.update()  # the handler sees every edit
-    assert state(built) == before and live.stats["compiles"] == compiles
-    b = render_exact.render(built.scene).rgba
+    assert state(built) == before and live_updates.stats["compiles"] == compiles
+    b = exact_render.render(built.scene).rgba
     assert np.abs(b - a).max() > 0.05  # ...and the drivers carried all of it into the render
 
 
@@ -79,13 +81,13 @@ def test_numbers_never_rebuild():
 def test_structural_change_recompiles_by_itself(edit, group):
     built = imported()
     assert group_of(built.materials["m"]).name == "GL pixel none L0d L1psa"
-    compiles = live.stats["compiles"]
+    compiles = live_updates.stats["compiles"]
     edit(built)
     assert group_of(built.materials["m"]).name == group
-    assert live.stats["compiles"] == compiles + 1
+    assert live_updates.stats["compiles"] == compiles + 1
     for _ in range(3):  # the compile's own updates come back through the handler: ignored
         bpy.context.view_layer.update()
-    assert live.stats["compiles"] == compiles + 1
+    assert live_updates.stats["compiles"] == compiles + 1
 
 
 def test_recompile_matches_the_reference():
@@ -95,7 +97,7 @@ def test_recompile_matches_the_reference():
     built.scene.gl_state.two_side = True
     d["lights"][1]["spot_cutoff"] = 180.0
     d["light_model"]["two_side"] = True
-    blender = render_exact.render(built.scene).rgba
+    blender = exact_render.render(built.scene).rgba
     ref = render.render(sc.scene_from_dict(d), "pixel")
     mask = compare.interior_mask(ref.coverage & (blender[..., 3] > 0))
     assert mask.sum() > 300 and compare.compare(blender, ref.rgba, mask).max_error_255 < 0.02
@@ -124,11 +126,11 @@ def test_invalid_state_is_reported_not_compiled():
     bpy.context.view_layer.update()
     assert state(built) == before
     assert "gl_spot_cutoff = 95: must be in [0, 90] or exactly 180 (GL_INVALID_VALUE)" in \
-        live.errors[built.scene.name]
+        live_updates.errors[built.scene.name]
     l1.gl_light.spot_cutoff = 40.0  # the panel can only set a valid value, which clears the error
     l1.update_tag()
     bpy.context.view_layer.update()
-    assert built.scene.name not in live.errors
+    assert built.scene.name not in live_updates.errors
 
 
 def test_live_updates_can_be_turned_off():
@@ -153,7 +155,7 @@ def test_animated_light_renders_right_on_every_frame():
     from mathutils import Matrix
 
     for frame, s in ((1, sa), (2, sb)):
-        lp = mapping.light_placement(s, mapping.placement(s), s.lights[1])
+        lp = space_mapping.light_placement(s, space_mapping.placement(s), s.lights[1])
         obj.matrix_world = Matrix(lp.matrix_world.tolist())
         obj.keyframe_insert("location", frame=frame)
         obj.keyframe_insert("rotation_euler", frame=frame)
@@ -161,7 +163,7 @@ def test_animated_light_renders_right_on_every_frame():
     errors = []
     for frame, s in ((2, sb), (1, sa), (2, sb)):  # out of order too: nothing depends on the history
         scene.frame_set(frame)
-        blender = render_exact.render(scene).rgba
+        blender = exact_render.render(scene).rgba
         ref = render.render(s, "pixel")
         mask = compare.interior_mask(ref.coverage & (blender[..., 3] > 0))
         errors.append(compare.compare(blender, ref.rgba, mask).max_error_255)
@@ -191,7 +193,7 @@ def test_keyframed_structure_recompiles_per_frame(method):
     for frame, d in ((2, off), (1, on), (2, off)):
         scene.frame_set(frame)
         assert bool(obj["gl_enabled"]) == (frame == 1)
-        blender = render_exact.render(scene).rgba
+        blender = exact_render.render(scene).rgba
         ref = render.render(sc.scene_from_dict(d), method)
         mask = compare.interior_mask(ref.coverage & (blender[..., 3] > 0))
         assert mask.sum() > 300
@@ -215,15 +217,15 @@ def test_keyframed_structure_in_an_animation_render(tmp_path):
     scene = built.scene
     scene.frame_set(1)
     scene.frame_start, scene.frame_end = 1, 2
-    render_exact.configure(scene, "cycles")
+    exact_render.configure(scene, "cycles")
     cam = scene.camera.data
-    dx, dy = render_exact._shift_correction(scene, render_exact.sample_offset("cycles"))
+    dx, dy = exact_render._shift_correction(scene, exact_render.sample_offset("cycles"))
     cam.shift_x, cam.shift_y = cam.shift_x + dx, cam.shift_y + dy
     scene.render.filepath = str(tmp_path / "frame_")
-    with render_exact._quiet():
+    with exact_render._quiet():
         bpy.ops.render.render(animation=True, scene=scene.name)
     for frame, d in ((1, on), (2, off)):
-        blender = render_exact.read_exr(str(tmp_path / f"frame_{frame:04d}.exr"))
+        blender = exact_render.read_exr(str(tmp_path / f"frame_{frame:04d}.exr"))
         ref = render.render(sc.scene_from_dict(d), "smooth")
         mask = compare.interior_mask(ref.coverage & (blender[..., 3] > 0))
         assert mask.sum() > 200
@@ -234,8 +236,8 @@ def test_a_new_object_with_a_gl_material_is_lit_per_vertex_by_itself():
     """Per vertex each mesh needs its modifier: an object created afterwards and given a GL
     material gets one from the live handler, and a mesh that never went through import or Apply
     (no gl_normal) is lit with its own corner normals, which is what the scene read back from
-    the file holds (scene_export): the render matches the reference of that scene."""
-    from gl_lighting.blender import scene_export
+    the file holds (exporter): the render matches the reference of that scene."""
+    from gl_lighting.blender.scene_io import exporter
 
     built = imported(method="smooth")
     bpy.ops.mesh.primitive_cube_add(size=0.8, location=(1.4, 0.3, 0.6))
@@ -244,9 +246,9 @@ def test_a_new_object_with_a_gl_material_is_lit_per_vertex_by_itself():
     bpy.context.view_layer.update()  # the depsgraph handler runs
     assert [m.name for m in cube.modifiers] == ["GL lighting"]
     assert props_attr_domain(cube) == "CORNER"  # Blender's corner normals: the cube's faces stay flat
-    s = scene_export.export_scene(built.scene).scene
+    s = exporter.export_scene(built.scene).scene
     assert len(s.objects) == 2
-    blender = render_exact.render(built.scene).rgba
+    blender = exact_render.render(built.scene).rgba
     ref = render.render(s, "smooth")
     cube_index = next(i for i, o in enumerate(s.objects) if o.name.startswith(cube.name))
     cube_px = compare.interior_mask(ref.coverage & (blender[..., 3] > 0)) & (ref.object_id == cube_index)

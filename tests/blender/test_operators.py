@@ -9,7 +9,8 @@ from blender_helpers import require_bpy, scene_dict, tree_snapshot
 
 bpy = require_bpy()
 
-from gl_lighting.blender import compiler, props, stash  # noqa: E402
+from gl_lighting.blender import stored_state
+from gl_lighting.blender.nodegen import compiler, user_nodes  # noqa: E402
 
 FRAME_LABEL = "Original nodes (GL Lighting)"
 
@@ -23,7 +24,7 @@ def user_material(name="painted"):
     """A user's tree with everything Remove must give back: a chain, a frame with a child, a muted
     link, a second (inactive) output, a node holding a name the add-on uses, a driver."""
     mat = bpy.data.materials.new(name)
-    nt = props.node_tree(mat)
+    nt = stored_state.node_tree(mat)
     bsdf = nt.nodes["Principled BSDF"]
     coord = nt.nodes.new("ShaderNodeTexCoord")
     noise = nt.nodes.new("ShaderNodeTexNoise")
@@ -94,13 +95,13 @@ def test_apply_keeps_user_nodes_unlinked_in_a_frame():
     add_lights()
     assert bpy.ops.gl_lighting.apply(scope="SELECTED") == {"FINISHED"}
     nt = mat.node_tree
-    frame = nt.nodes[stash.STASH_FRAME]
+    frame = nt.nodes[user_nodes.STASH_FRAME]
     assert frame.label == FRAME_LABEL
-    users = [n for n in nt.nodes if not stash.is_gl_node(n)]
+    users = [n for n in nt.nodes if not user_nodes.is_gl_node(n)]
     assert {n.name for n in users} == set(before["nodes"]) - {compiler.OUTPUT_NODE} | {"GL output (user)"}
     assert all(n.parent is not None for n in users)  # in the frame (or in their own frame, inside it)
-    assert not any(not stash.is_gl_node(l.from_node) and not stash.is_gl_node(l.to_node) for l in nt.links)
-    assert nt.nodes[compiler.OUTPUT_NODE].get(props.GL_TAG) == "node" and nt.nodes[compiler.OUTPUT_NODE].is_active_output
+    assert not any(not user_nodes.is_gl_node(l.from_node) and not user_nodes.is_gl_node(l.to_node) for l in nt.links)
+    assert nt.nodes[compiler.OUTPUT_NODE].get(stored_state.GL_TAG) == "node" and nt.nodes[compiler.OUTPUT_NODE].is_active_output
     assert not nt.nodes["Material Output"].is_active_output
     for n in users:  # nobody moved on screen
         assert tuple(round(v, 3) for v in n.location_absolute) == before["nodes"][
@@ -132,13 +133,13 @@ def test_remove_restores_the_user_tree_exactly():
     add_lights()
     bpy.ops.gl_lighting.apply(scope="SELECTED")
     assert tree_snapshot(mat.node_tree) != before
-    assert obj.data.attributes.get(props.ATTR_NORMAL) is not None
+    assert obj.data.attributes.get(stored_state.ATTR_NORMAL) is not None
     assert bpy.ops.gl_lighting.remove(scope="SELECTED") == {"FINISHED"}
     assert tree_snapshot(mat.node_tree) == before
     assert mat.cycles.emission_sampling == "FRONT"
-    assert not props.is_gl_material(mat) and stash.STASH_PROP not in mat and compiler.KEY_PROP not in mat
-    assert obj.data.attributes.get(props.ATTR_NORMAL) is None and obj.data.attributes.get(props.ATTR_COLOR) is None
-    assert not [g for g in bpy.data.node_groups if g.get(props.GL_TAG)]  # nothing left unused
+    assert not stored_state.is_gl_material(mat) and user_nodes.STASH_PROP not in mat and compiler.KEY_PROP not in mat
+    assert obj.data.attributes.get(stored_state.ATTR_NORMAL) is None and obj.data.attributes.get(stored_state.ATTR_COLOR) is None
+    assert not [g for g in bpy.data.node_groups if g.get(stored_state.GL_TAG)]  # nothing left unused
     # Apply again brings the same GL state back (values kept by default) ...
     bpy.ops.gl_lighting.apply(scope="SELECTED")
     bpy.ops.gl_lighting.remove(scope="SELECTED", keep_values=False)
@@ -197,7 +198,7 @@ def test_bad_material_input_is_refused():
     before = tree_snapshot(mat.node_tree)
     with pytest.raises(RuntimeError, match=r"materials\['shiny'\].gl_front_shininess = 500: must be in \[0, 128\]"):
         bpy.ops.gl_lighting.apply(scope="ACTIVE")
-    assert props.GL_TAG not in mat and tree_snapshot(mat.node_tree) == before
+    assert stored_state.GL_TAG not in mat and tree_snapshot(mat.node_tree) == before
 
 
 def test_apply_gives_a_bare_mesh_a_gl_material_with_gl_defaults():
@@ -205,9 +206,9 @@ def test_apply_gives_a_bare_mesh_a_gl_material_with_gl_defaults():
     obj = bpy.context.object
     bpy.ops.gl_lighting.apply(scope="SELECTED")
     mat = obj.active_material
-    assert props.is_gl_material(mat) and list(mat["gl_front_diffuse"]) == pytest.approx([0.8, 0.8, 0.8, 1.0])
+    assert stored_state.is_gl_material(mat) and list(mat["gl_front_diffuse"]) == pytest.approx([0.8, 0.8, 0.8, 1.0])
     assert list(mat["gl_front_ambient"]) == pytest.approx([0.2, 0.2, 0.2, 1.0]) and mat["gl_front_shininess"] == 0
-    assert obj.data.attributes[props.ATTR_NORMAL].domain == "CORNER"  # Blender's corner normals (flat cube)
+    assert obj.data.attributes[stored_state.ATTR_NORMAL].domain == "CORNER"  # Blender's corner normals (flat cube)
 
 
 def test_set_up_exact_render():
@@ -242,8 +243,8 @@ def test_apply_then_undo_and_redo():
     assert [m.type for m in obj.modifiers] == ["NODES"]  # GL's per-vertex look: the default
     bpy.ops.ed.undo()
     mat = bpy.data.materials["painted"]  # undo reloads the data: old references are gone
-    assert tree_snapshot(mat.node_tree) == before and not props.is_gl_material(mat)
-    assert not [g for g in bpy.data.node_groups if g.get(props.GL_TAG)]
+    assert tree_snapshot(mat.node_tree) == before and not stored_state.is_gl_material(mat)
+    assert not [g for g in bpy.data.node_groups if g.get(stored_state.GL_TAG)]
     assert not bpy.data.objects[name].modifiers
     bpy.ops.ed.redo()
     assert tree_snapshot(bpy.data.materials["painted"].node_tree) == applied

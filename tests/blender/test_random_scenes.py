@@ -10,7 +10,7 @@ from blender_helpers import require_bpy
 bpy = require_bpy()
 
 import random_scenes  # noqa: E402
-from gl_lighting.blender import render_exact, scene_import  # noqa: E402
+from gl_lighting.blender.scene_io import exact_render, importer  # noqa: E402
 from gl_lighting.core import compare, render, scene as sc  # noqa: E402
 
 N_SEEDS = 40
@@ -21,8 +21,8 @@ TOLERANCE_255 = 0.5
 @pytest.mark.parametrize("seed", range(N_SEEDS))
 def test_random_scene(seed, method):
     s = sc.scene_from_dict(random_scenes.random_scene(seed))
-    scene_import.build_scene(s, method=method)
-    blender = render_exact.render(bpy.context.scene)
+    importer.build_scene(s, method=method)
+    blender = exact_render.render(bpy.context.scene)
     ref = render.render(s, method)
     mask = render.comparable(ref, blender.coverage, method)
     stats = compare.compare(blender.rgba, ref.rgba, mask)

@@ -21,9 +21,9 @@ RUNS = [("cycles", "smooth"), ("cycles", "flat"), ("cycles", "pixel"), ("eevee",
 @pytest.mark.parametrize("case", stability.CASES, ids=lambda p: p.stem)
 def test_edge_case(case, engine, method):
     if engine == "eevee":
-        from gl_lighting.blender import render_exact
+        from gl_lighting.blender.scene_io import exact_render
 
-        render_exact.require_engine("eevee")
+        exact_render.require_engine("eevee")
     row = stability.evaluate(case, engine, method)
     assert row["non_finite"] == 0, row
     assert row["pixels"] > 0, row

@@ -5,8 +5,9 @@ from blender_helpers import require_bpy, scene_dict
 
 bpy = require_bpy()
 
-from gl_lighting.blender import compiler, nodes, scene_import  # noqa: E402
-from gl_lighting.blender.key import LightKey, StateKey  # noqa: E402
+from gl_lighting.blender.nodegen import builder, compiler
+from gl_lighting.blender.scene_io import importer  # noqa: E402
+from gl_lighting.blender.nodegen.key import LightKey, StateKey  # noqa: E402
 from gl_lighting.core import scene as sc  # noqa: E402
 
 D0 = LightKey(0, directional=True)
@@ -38,7 +39,7 @@ def test_key_canonicalisation_drops_what_cannot_matter():
 
 
 def test_key_of_core_state_drops_disabled_lights():
-    from gl_lighting.blender import key
+    from gl_lighting.blender.nodegen import key
 
     s = sc.scene_from_dict(scene_dict(lights=[{"index": 0, "enabled": False},
                                               {"index": 2, "position": [0, 0, 3, 1], "spot_cutoff": 30}]))
@@ -137,7 +138,7 @@ NODE_COUNTS = {
 @pytest.mark.parametrize("key", list(NODE_COUNTS), ids=[k.name() for k in NODE_COUNTS])
 def test_node_count_per_key(key):
     g = compiler.build_lighting_group(key)
-    assert sum(nodes.count_nodes(g).values()) == NODE_COUNTS[key]
+    assert sum(builder.count_nodes(g).values()) == NODE_COUNTS[key]
     assert g.name == key.name() and StateKey.from_json(g["gl_state_key"]) == key.canonical()
     frames = [n.label for n in g.nodes if n.bl_idname == "NodeFrame"]
     if not key.lighting:
@@ -166,7 +167,7 @@ def two_materials_scene():
 
 
 def test_materials_with_the_same_key_share_one_group():
-    built = scene_import.build_scene(two_materials_scene(), method="pixel")
+    built = importer.build_scene(two_materials_scene(), method="pixel")
     trees = {name: mat.node_tree.nodes[compiler.MATERIAL_NODE].node_tree for name, mat in built.materials.items()}
     assert trees["m"] == trees["twin"] and trees["matte"] != trees["m"]
     assert trees["matte"].name.endswith("s0f")
@@ -177,19 +178,19 @@ def test_materials_with_the_same_key_share_one_group():
 
 
 def test_recompiling_unchanged_scene_touches_nothing():
-    built = scene_import.build_scene(two_materials_scene(), method="pixel")
+    built = importer.build_scene(two_materials_scene(), method="pixel")
     again = compiler.compile_scene(built.scene)
     assert again.rewired == [] and not again.rig_rebuilt
     assert not any(g["created"] for g in again.groups.values())
 
 
 def test_editing_numbers_rebuilds_nothing_and_changes_the_render():
-    from gl_lighting.blender import render_exact
+    from gl_lighting.blender.scene_io import exact_render
 
-    built = scene_import.build_scene(sc.scene_from_dict(scene_dict()), method="pixel")
+    built = importer.build_scene(sc.scene_from_dict(scene_dict()), method="pixel")
     group = built.materials["m"].node_tree.nodes[compiler.MATERIAL_NODE].node_tree
     before_ptr, before_nodes = group.as_pointer(), names(group)
-    a = render_exact.render(built.scene).rgba
+    a = exact_render.render(built.scene).rgba
     light0 = next(o for o in built.lights if o["gl_index"] == 0)
     light0["gl_diffuse"] = [0.05, 0.6, 0.05, 1.0]  # a colour
     light1 = next(o for o in built.lights if o["gl_index"] == 1)
@@ -198,13 +199,13 @@ def test_editing_numbers_rebuilds_nothing_and_changes_the_render():
     res = compiler.compile_scene(built.scene)
     assert res.rewired == [] and not res.rig_rebuilt and not any(g["created"] for g in res.groups.values())
     assert group.as_pointer() == before_ptr and names(group) == before_nodes
-    b = render_exact.render(built.scene).rgba
+    b = exact_render.render(built.scene).rgba
     diff = abs(b[..., 1] - a[..., 1]).max()
     assert diff > 0.05  # the drivers carried the edits into the render
 
 
 def test_changing_structure_switches_group():
-    built = scene_import.build_scene(sc.scene_from_dict(scene_dict()), method="pixel")
+    built = importer.build_scene(sc.scene_from_dict(scene_dict()), method="pixel")
     light1 = next(o for o in built.lights if o["gl_index"] == 1)
     light1["gl_spot_cutoff"] = 180.0
     res = compiler.compile_scene(built.scene)
@@ -213,7 +214,7 @@ def test_changing_structure_switches_group():
 
 
 def test_every_driver_is_a_valid_simple_expression():
-    built = scene_import.build_scene(sc.scene_from_dict(scene_dict(light_model={"local_viewer": True})), method="pixel")
+    built = importer.build_scene(sc.scene_from_dict(scene_dict(light_model={"local_viewer": True})), method="pixel")
     trees = [m.node_tree for m in built.materials.values()] + [g for g in bpy.data.node_groups]
     drivers = [fc.driver for t in trees if t.animation_data for fc in t.animation_data.drivers]
     assert len(drivers) > 40

@@ -11,8 +11,9 @@ bpy = require_bpy()
 
 from test_exactness import CASES, EXACT  # noqa: E402
 
-from gl_lighting.blender import compiler, nodes, render_exact, scene_import  # noqa: E402
-from gl_lighting.blender.key import LightKey, StateKey  # noqa: E402
+from gl_lighting.blender.nodegen import builder, compiler
+from gl_lighting.blender.scene_io import exact_render, importer  # noqa: E402
+from gl_lighting.blender.nodegen.key import LightKey, StateKey  # noqa: E402
 from gl_lighting.core import compare, render, scene as sc  # noqa: E402
 
 UBER_NODES = 270  # frames excluded: 8 × 28 per light + surface 33 + viewer 3 + sum 10
@@ -20,7 +21,7 @@ UBER_NODES = 270  # frames excluded: 8 × 28 per light + surface 33 + viewer 3 +
 
 def build(d, mode):
     s = sc.scene_from_dict(d)
-    built = scene_import.build_scene(s, compile=False, method="pixel")
+    built = importer.build_scene(s, compile=False, method="pixel")
     comp = compiler.compile_scene(built.scene, build=mode)
     return s, built, comp
 
@@ -32,9 +33,9 @@ LIT_CASES = [name for name in CASES if CASES[name].get("lighting", True)]
 def test_uber_computes_the_specialised_image(name):
     s, built, comp = build(scene_dict(**CASES[name]), "uber")
     assert list(comp.groups) == ["GL pixel uber"] and comp.groups["GL pixel uber"]["nodes"] == UBER_NODES
-    uber = render_exact.render(built.scene).rgba
+    uber = exact_render.render(built.scene).rgba
     compiler.compile_scene(built.scene)  # the same scene, specialised
-    special = render_exact.render(built.scene).rgba
+    special = exact_render.render(built.scene).rgba
     ref = render.render(s, "pixel")
     mask = compare.interior_mask(ref.coverage & (uber[..., 3] > 0))
     assert compare.compare(uber, ref.rgba, mask).max_error_255 <= EXACT
@@ -52,7 +53,7 @@ def test_one_uber_group_for_every_key_and_a_fixed_interface():
     inputs = [i.name for i in group.interface.items_tree if i.item_type == "SOCKET" and i.in_out == "INPUT"]
     assert inputs == [name for name, _ in compiler.uber_group_inputs()]
     assert all(f"L{i} w" in inputs and f"L{i} spot cos cutoff" in inputs and f"L{i} k2" in inputs for i in range(8))
-    assert sum(nodes.count_nodes(group).values()) == UBER_NODES
+    assert sum(builder.count_nodes(group).values()) == UBER_NODES
     assert "gl_state_key" not in group  # never found as a specialised group
 
 
@@ -77,21 +78,21 @@ def test_structure_edits_rebuild_only_the_uber_rig():
     pointer = group.as_pointer()
     light1 = next(o for o in built.lights if o["gl_index"] == 1)
     light1["gl_spot_cutoff"] = 180.0  # no cone: a number for the uber group, even without a rebuild
-    a = render_exact.render(built.scene).rgba
+    a = exact_render.render(built.scene).rgba
     built.scene["gl_two_side"] = True
     light1["gl_directional"] = True
     res = compiler.compile_scene(built.scene, build="uber")
     assert res.rig_rebuilt and not res.groups["GL pixel uber"]["created"]
     assert bpy.data.node_groups["GL pixel uber"].as_pointer() == pointer
-    b = render_exact.render(built.scene).rgba
+    b = exact_render.render(built.scene).rgba
     assert np.abs(a - b).max() > 0.01
     compiler.compile_scene(built.scene)  # the specialised image of the edited state
-    assert np.abs(render_exact.render(built.scene).rgba - b).max() * 255 < 2e-3
+    assert np.abs(exact_render.render(built.scene).rgba - b).max() * 255 < 2e-3
 
 
 def test_uber_refuses_blender_normals_and_unknown_builds():
     s = sc.scene_from_dict(scene_dict())
-    built = scene_import.build_scene(s, compile=False, method="pixel")
+    built = importer.build_scene(s, compile=False, method="pixel")
     with pytest.raises(ValueError, match="normal_source 'gl'"):
         compiler.compile_scene(built.scene, normal_source="blender", build="uber")
     with pytest.raises(ValueError, match="must be one of specialised, uber"):

@@ -13,7 +13,7 @@ from test_mesa_conformance import PRESETS, _excluded_triangles, _our_triangles, 
 bpy = require_bpy()
 
 import mesa_gl  # noqa: E402
-from gl_lighting.blender import render_exact, scene_import  # noqa: E402
+from gl_lighting.blender.scene_io import exact_render, importer  # noqa: E402
 from gl_lighting.core import compare  # noqa: E402
 
 MESA_TOL_255 = 1.0
@@ -38,8 +38,8 @@ def mesa_mask(scene, mesa_tri, interior):
 @pytest.mark.parametrize("case", CASES)
 def test_blender_matches_mesa(gl, case, method):
     scene = load_case(case)
-    scene_import.build_scene(scene, method=method)
-    blender = render_exact.render(bpy.context.scene)
+    importer.build_scene(scene, method=method)
+    blender = exact_render.render(bpy.context.scene)
     mesa = gl.render(scene, method)
     mesa_tri = gl.triangle_ids(scene)
     interior = compare.interior_mask(blender.coverage & (mesa_tri >= 0))

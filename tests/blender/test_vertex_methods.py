@@ -13,7 +13,9 @@ from test_exactness import CASES, EXACT, ball
 
 bpy = require_bpy()
 
-from gl_lighting.blender import compiler, props, render_exact, vertex  # noqa: E402
+from gl_lighting.blender import stored_state
+from gl_lighting.blender.nodegen import compiler, per_vertex
+from gl_lighting.blender.scene_io import exact_render  # noqa: E402
 from gl_lighting.core import compare  # noqa: E402
 
 
@@ -50,7 +52,7 @@ def test_gouraud_differs_from_per_pixel_where_gl_does():
     d = scene_dict(objects=ball([]))
     built, smooth, ref_smooth, mask, stats = build_and_render(d, method="smooth")
     compiler.compile_scene(built.scene, method="pixel")
-    pixel = render_exact.render(built.scene)
+    pixel = exact_render.render(built.scene)
     ref_pixel = render.render(sc.scene_from_dict(d), "pixel")
     apart = compare.compare(ref_smooth.rgba, ref_pixel.rgba, mask)
     assert stats.max_error_255 < EXACT < 2.0 < apart.max_error_255
@@ -85,10 +87,10 @@ def test_quads_and_ngons_follow_gl_quads_and_gl_polygon():
     obj = bpy.data.objects.new("faces", me)
     scene.collection.objects.link(obj)
     mat = bpy.data.materials.new("unlit")
-    props.ensure_material(mat)
+    stored_state.ensure_material(mat)
     me.materials.append(mat)
-    props.ensure_scene(scene)
-    props.write_scene_value(scene, "gl_lighting", False)
+    stored_state.ensure_scene(scene)
+    stored_state.write_scene_value(scene, "gl_lighting", False)
     compiler.compile_scene(scene, method="flat")
     stored, domain = corner_colours(obj)
     per_corner = stored[:, 0]
@@ -103,14 +105,14 @@ def test_two_materials_on_one_object_each_light_their_faces():
     red = bpy.data.materials.new("second")
     from gl_lighting.core import state as st
 
-    props.write_material(red, st.MaterialPair(st.Material(diffuse=(0.9, 0.1, 0.1, 1.0), shininess=0.0),
+    stored_state.write_material(red, st.MaterialPair(st.Material(diffuse=(0.9, 0.1, 0.1, 1.0), shininess=0.0),
                                               st.Material(diffuse=(0.9, 0.1, 0.1, 1.0), shininess=0.0)))
     obj.data.materials.append(red)
     n = len(obj.data.polygons)
     obj.data.polygons.foreach_set("material_index", [i % 2 for i in range(n)])
     res = compiler.compile_scene(built.scene, method="smooth")
     assert len({k.to_json() for k in res.keys.values()}) == 2  # shininess 0 is a key of its own
-    mod_tree = obj.modifiers[vertex.MODIFIER].node_group
+    mod_tree = obj.modifiers[per_vertex.MODIFIER].node_group
     assert sum(1 for nd in mod_tree.nodes if nd.bl_idname == "GeometryNodeMaterialSelection") == 2
     stored, domain = corner_colours(obj)
     assert domain == "CORNER"  # shared vertices between the two materials' faces: per corner
@@ -142,12 +144,12 @@ def test_moving_a_light_updates_the_stored_colours():
 def test_switching_methods_adds_and_removes_the_modifier():
     built, *_ = build_and_render(scene_dict(objects=ball([])), method="smooth")
     obj = built.objects[0]
-    assert obj.modifiers[vertex.MODIFIER].node_group.get(props.GL_TAG) == vertex.MESH_TAG
+    assert obj.modifiers[per_vertex.MODIFIER].node_group.get(stored_state.GL_TAG) == per_vertex.MESH_TAG
     compiler.compile_scene(built.scene, method="pixel")
-    assert vertex.MODIFIER not in obj.modifiers
-    assert not any(g.get(props.GL_TAG) == vertex.MESH_TAG for g in bpy.data.node_groups)
+    assert per_vertex.MODIFIER not in obj.modifiers
+    assert not any(g.get(stored_state.GL_TAG) == per_vertex.MESH_TAG for g in bpy.data.node_groups)
     compiler.compile_scene(built.scene, method="flat")
-    blender = render_exact.render(built.scene)
+    blender = exact_render.render(built.scene)
     from gl_lighting.core import render, scene as sc
 
     ref = render.render(sc.scene_from_dict(scene_dict(objects=ball([]))), "flat")
@@ -158,21 +160,21 @@ def test_switching_methods_adds_and_removes_the_modifier():
 def test_a_user_modifier_named_like_ours_is_refused_not_replaced():
     built, *_ = build_and_render(scene_dict(objects=ball([])), method="pixel")
     obj = built.objects[0]
-    obj.modifiers.new(vertex.MODIFIER, "SUBSURF")
+    obj.modifiers.new(per_vertex.MODIFIER, "SUBSURF")
     with pytest.raises(ValueError, match="not a Geometry Nodes modifier"):
         compiler.compile_scene(built.scene, method="smooth")
-    assert obj.modifiers[vertex.MODIFIER].type == "SUBSURF"
+    assert obj.modifiers[per_vertex.MODIFIER].type == "SUBSURF"
 
 
 def test_geometry_groups_emit_only_what_the_key_needs():
     """The per-vertex groups follow the key like the per-pixel ones: no spot nodes without a
     cone, no pow with shininess 0, a back copy of each light only two-sided, GL_FLAT's
     provoking-corner lookup only for flat."""
-    from gl_lighting.blender.key import LightKey, StateKey
-    from gl_lighting.blender.nodes import count_nodes
+    from gl_lighting.blender.nodegen.key import LightKey, StateKey
+    from gl_lighting.blender.nodegen.builder import count_nodes
 
     def group(**k):
-        return vertex.build_mesh_group(StateKey(method=k.pop("method", "smooth"), **k))
+        return per_vertex.build_mesh_group(StateKey(method=k.pop("method", "smooth"), **k))
 
     def frames(g):
         return sorted(n.label for n in g.nodes if n.bl_idname == "NodeFrame")
@@ -201,9 +203,9 @@ def test_lighting_runs_on_the_final_geometry():
     built, *_ = build_and_render(scene_dict(objects=ball([])), method="smooth")
     obj = built.objects[0]
     sub = obj.modifiers.new("user subdivision", "SUBSURF")
-    assert [m.name for m in obj.modifiers] == [vertex.MODIFIER, "user subdivision"]
+    assert [m.name for m in obj.modifiers] == [per_vertex.MODIFIER, "user subdivision"]
     res = compiler.compile_scene(built.scene, method="smooth")
-    assert [m.name for m in obj.modifiers] == ["user subdivision", vertex.MODIFIER] and obj.name in res.rewired
+    assert [m.name for m in obj.modifiers] == ["user subdivision", per_vertex.MODIFIER] and obj.name in res.rewired
     assert sub.levels == 1  # the user's modifier itself untouched
     ev = obj.evaluated_get(bpy.context.evaluated_depsgraph_get()).data
     assert len(ev.loops) > len(obj.data.loops) and "gl_front_primary" in ev.attributes

@@ -25,7 +25,7 @@ nothing; changing structure (a light becomes directional, shininess becomes 0, .
 the key, and compile_scene() then builds (or finds) the right group.
 
 compile_scene(..., build="uber") compiles the all-features baseline instead (uber.py).
-The per-vertex and flat methods compute the same equation in geometry nodes (vertex.py).
+The per-vertex and flat methods compute the same equation in geometry nodes (per_vertex.py).
 """
 from __future__ import annotations
 
@@ -35,12 +35,13 @@ from dataclasses import dataclass, field
 
 import bpy
 
-from . import equation, props, stash, vertex
+from . import equation, per_vertex, user_nodes
+from .. import stored_state
 from .drivers import (COS_CUTOFF, LEN_D, ROT_ROWS, drive, drive_material_inputs, driven_nodes, prop_var,
                       quat_vars, transform_var)
 from .equation import group_inputs, material_sockets, rig_sockets, uses_pow
 from .key import KEY_PROP, LightKey, StateKey
-from .nodes import Builder, count_nodes
+from .builder import Builder, count_nodes
 from .uber import BUILD_PROP, build_uber_group, ensure_uber_group, ensure_uber_rig, uber_group_inputs  # noqa: F401
 from .uber import uber_material_sockets
 
@@ -58,7 +59,7 @@ def build_lighting_group(key: StateKey):
     key = key.canonical()
     tree = bpy.data.node_groups.new(key.name(), "ShaderNodeTree")
     tree[KEY_PROP] = key.to_json()
-    tree[props.GL_TAG] = "lighting"
+    tree[stored_state.GL_TAG] = "lighting"
     tree.description = f"GL 2.1 fixed-function lighting, per pixel, for the state key {key.to_json()}"
     b = Builder(tree)
     equation.add_group_sockets(b, group_inputs(key))
@@ -67,7 +68,7 @@ def build_lighting_group(key: StateKey):
     if not key.lighting:  # GL_LIGHTING off: the current colour
         with b.frame("GL_UNLIT", "unlit "):
             attr = b.node("ShaderNodeAttribute", "glColor", "glColor", attribute_type="GEOMETRY",
-                          attribute_name=props.ATTR_COLOR)
+                          attribute_name=stored_state.ATTR_COLOR)
             b.group_output("Color", b.clamp01(attr.outputs["Color"], name="clamp"))
         b.layout()
         return tree
@@ -89,7 +90,7 @@ def build_lighting_group(key: StateKey):
                 cols = [b.transform(e, "VECTOR", "WORLD", "OBJECT", name=f"M^-1 e{i}", label=f"column {i} of M⁻¹")
                         for i, e in enumerate(((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0)))]
             if has_lights:
-                attr_name = props.ATTR_NORMAL_UNIT if key.normal_mode == "normalize" else props.ATTR_NORMAL
+                attr_name = stored_state.ATTR_NORMAL_UNIT if key.normal_mode == "normalize" else stored_state.ATTR_NORMAL
                 attr = b.node("ShaderNodeAttribute", "normal attribute", f"n ({attr_name})",
                               attribute_type="GEOMETRY", attribute_name=attr_name)
                 n_obj = attr.outputs["Vector"]
@@ -124,8 +125,8 @@ def build_lighting_group(key: StateKey):
 
         def current_colour():  # glColor, interpolated per pixel: the mesh's colour attribute
             if not colour_node:
-                colour_node.append(b.node("ShaderNodeAttribute", "glColor", f"glColor ({props.ATTR_COLOR})",
-                                          attribute_type="GEOMETRY", attribute_name=props.ATTR_COLOR))
+                colour_node.append(b.node("ShaderNodeAttribute", "glColor", f"glColor ({stored_state.ATTR_COLOR})",
+                                          attribute_type="GEOMETRY", attribute_name=stored_state.ATTR_COLOR))
             return colour_node[0].outputs["Color"]
 
         def channel(face: str, ch: str):
@@ -180,7 +181,7 @@ def _rig_key_text(scene, lights, local_viewer: bool) -> str:
                                   for l in lights]}, sort_keys=True)
 
 
-def _light_key(l: props.LightData) -> LightKey:
+def _light_key(l: stored_state.LightData) -> LightKey:
     return LightKey(l.index, l.directional, l.spot, l.attenuated and not l.directional)
 
 
@@ -204,7 +205,7 @@ def _eye_by_drivers(b: Builder, vector, cam, local_viewer: bool) -> None:
     b.group_output("Eye position", vector("eye", exprs, variables))
 
 
-def build_rig(tree, scene, lights: list[props.LightData], local_viewer: bool) -> None:
+def build_rig(tree, scene, lights: list[stored_state.LightData], local_viewer: bool) -> None:
     """(Re)fill `tree` with the scene's rig. Drivers read world transforms (TRANSFORMS variables,
     so they follow parents and constraints) and custom properties."""
     tree.animation_data_clear()
@@ -273,14 +274,14 @@ def build_rig(tree, scene, lights: list[props.LightData], local_viewer: bool) ->
 def ensure_rig(scene, lights, local_viewer: bool, tree_type: str = "ShaderNodeTree") -> tuple[object, bool]:
     """The scene's rig for shader trees (per pixel) or geometry trees (per vertex, flat)."""
     text = _rig_key_text(scene, lights, local_viewer)
-    rig = next((g for g in bpy.data.node_groups if g.get(props.GL_TAG) == "rig" and g.get("gl_scene") == scene.name
+    rig = next((g for g in bpy.data.node_groups if g.get(stored_state.GL_TAG) == "rig" and g.get("gl_scene") == scene.name
                 and BUILD_PROP not in g and g.bl_idname == tree_type), None)
     if rig is not None and rig.get(RIG_PROP) == text:
         return rig, False
     if rig is None:
         suffix = " mesh" if tree_type == "GeometryNodeTree" else ""
         rig = bpy.data.node_groups.new(f"GL scene {scene.name}{suffix}", tree_type)
-        rig[props.GL_TAG] = "rig"
+        rig[stored_state.GL_TAG] = "rig"
         rig["gl_scene"] = scene.name
     build_rig(rig, scene, lights, local_viewer)
     rig[RIG_PROP] = text
@@ -292,16 +293,16 @@ def ensure_rig(scene, lights, local_viewer: bool, tree_type: str = "ShaderNodeTr
 def wire_material(mat, group, rig, key: StateKey, uber: bool = False) -> None:
     """Rebuild the add-on's part of the material's tree: rig → lighting group → Emission
     (strength 1) → output. The user's own nodes are never deleted: the first time, they are
-    kept unlinked in a frame (stash.py, given back by Remove); later rebuilds replace only the
+    kept unlinked in a frame (user_nodes.py, given back by Remove); later rebuilds replace only the
     add-on's nodes (custom property gl_lighting = "node") and their drivers, and restore links
     the user made between those and their own nodes."""
-    tree = props.node_tree(mat)
-    if KEY_PROP in mat and stash.STASH_PROP not in mat:  # wired before nodes were tagged: those are ours
+    tree = stored_state.node_tree(mat)
+    if KEY_PROP in mat and user_nodes.STASH_PROP not in mat:  # wired before nodes were tagged: those are ours
         for name in MATERIAL_NODES:
-            if name in tree.nodes and props.GL_TAG not in tree.nodes[name]:
-                tree.nodes[name][props.GL_TAG] = stash.NODE_TAG
-    stash.stash(mat, reserved_names=MATERIAL_NODES)
-    kept = stash.remove_gl_nodes(mat)
+            if name in tree.nodes and stored_state.GL_TAG not in tree.nodes[name]:
+                tree.nodes[name][stored_state.GL_TAG] = user_nodes.NODE_TAG
+    user_nodes.stash(mat, reserved_names=MATERIAL_NODES)
+    kept = user_nodes.remove_gl_nodes(mat)
     b = Builder(tree)
     node = b.node("ShaderNodeGroup", MATERIAL_NODE, group.name, node_tree=group)
     if key.lighting and rig is not None:  # per vertex, the values go to the mesh's tree instead
@@ -317,10 +318,10 @@ def wire_material(mat, group, rig, key: StateKey, uber: bool = False) -> None:
     b.link(emission.outputs[0], out.inputs["Surface"])
     out.is_active_output = True  # over any Material Output of the user's
     for n in b.created:
-        n[props.GL_TAG] = stash.NODE_TAG
-    bounds = stash.user_bounds(tree)  # the add-on's nodes go above the user's, which never move
+        n[stored_state.GL_TAG] = user_nodes.NODE_TAG
+    bounds = user_nodes.user_bounds(tree)  # the add-on's nodes go above the user's, which never move
     b.layout(nodes=b.created, origin=(0.0, 0.0) if bounds is None else (bounds[0], bounds[1] + 400.0))
-    stash.relink(mat, kept)
+    user_nodes.relink(mat, kept)
     if hasattr(mat, "cycles") and hasattr(mat.cycles, "emission_sampling"):
         mat.cycles.emission_sampling = "NONE"  # a display colour, not a light source: nothing to sample
     mat[KEY_PROP] = key.to_json()
@@ -329,7 +330,7 @@ def wire_material(mat, group, rig, key: StateKey, uber: bool = False) -> None:
 def _wired(mat, group, rig) -> bool:
     nodes = mat.node_tree.nodes
     node = nodes.get(MATERIAL_NODE)
-    if node is None or node.node_tree != group or node.get(props.GL_TAG) != stash.NODE_TAG:
+    if node is None or node.node_tree != group or node.get(stored_state.GL_TAG) != user_nodes.NODE_TAG:
         return False
     out = nodes.get(OUTPUT_NODE)
     if out is None or not out.is_active_output:
@@ -354,12 +355,12 @@ class CompileResult:
                 "rig_rebuilt": self.rig_rebuilt, "rewired": self.rewired, "seconds": self.seconds}
 
 
-def material_key(mat, settings: props.SceneSettings, lights, method: str, normal_source: str) -> StateKey:
+def material_key(mat, settings: stored_state.SceneSettings, lights, method: str, normal_source: str) -> StateKey:
     return StateKey(method=method, lighting=settings.lighting,
                     lights=tuple(_light_key(l) for l in lights), local_viewer=settings.local_viewer,
                     two_side=settings.two_side, separate_specular=settings.separate_specular,
-                    front_shininess_zero=props.material_shininess(mat, "front") == 0.0,
-                    back_shininess_zero=props.material_shininess(mat, "back") == 0.0,
+                    front_shininess_zero=stored_state.material_shininess(mat, "front") == 0.0,
+                    back_shininess_zero=stored_state.material_shininess(mat, "back") == 0.0,
                     normal_mode=settings.normal_mode, normal_source=normal_source,
                     color_material_face=settings.color_material.face if settings.color_material.enabled else "",
                     color_material_mode=settings.color_material.mode if settings.color_material.enabled else "",
@@ -371,7 +372,7 @@ def scene_materials(scene) -> list:
     for obj in scene.objects:
         for slot in getattr(obj, "material_slots", ()):
             m = slot.material
-            if props.is_gl_material(m) and m.name not in seen:
+            if stored_state.is_gl_material(m) and m.name not in seen:
                 seen.add(m.name)
                 out.append(m)
     return out
@@ -379,10 +380,10 @@ def scene_materials(scene) -> list:
 
 def unwire_material(mat) -> list[str]:
     """Undo wire_material: the add-on's nodes and drivers go, the user's nodes come back as they
-    were (stash.restore), the material is no longer compiled. Returns recorded nodes that the
+    were (user_nodes.restore), the material is no longer compiled. Returns recorded nodes that the
     user deleted meanwhile. The GL values (gl_front_* ...) stay unless the caller removes them."""
-    missing = stash.restore(mat)
-    for name in (KEY_PROP, props.GL_TAG):
+    missing = user_nodes.restore(mat)
+    for name in (KEY_PROP, stored_state.GL_TAG):
         if name in mat:
             del mat[name]
     return missing
@@ -399,17 +400,17 @@ def _record(res: CompileResult, group, created: bool, key_text: str) -> None:
 
 def scene_mesh_objects(scene) -> list:
     return [o for o in scene.objects if o.type == "MESH"
-            and any(props.is_gl_material(s.material) for s in o.material_slots)]
+            and any(stored_state.is_gl_material(s.material) for s in o.material_slots)]
 
 
 def compile_scene(scene, method: str | None = None, normal_source: str = "gl",
                   build: str = "specialised") -> CompileResult:
     """Compile every GL material of the scene; builds only groups whose key is new.
-    method "smooth" / "flat": GL's per-vertex colours in each mesh's modifier (vertex.py);
+    method "smooth" / "flat": GL's per-vertex colours in each mesh's modifier (per_vertex.py);
     "pixel": the equation per shading point in the material. build="uber": every lit material
     gets the one all-features per-pixel group instead (uber.py); unlit materials keep their
     (three-node) group, which has nothing to switch."""
-    method = method or props.scene_method(scene)
+    method = method or stored_state.scene_method(scene)
     if build not in BUILDS:
         raise ValueError(f"build {build!r}: must be one of {', '.join(BUILDS)}")
     if build == "uber" and normal_source != "gl":
@@ -417,17 +418,17 @@ def compile_scene(scene, method: str | None = None, normal_source: str = "gl",
     if build == "uber" and method != "pixel":
         raise ValueError(f"the uber build is per pixel only (method {method!r})")
     t0 = time.perf_counter()
-    settings = props.read_scene(scene)
+    settings = stored_state.read_scene(scene)
     if build == "uber" and settings.lighting and settings.color_material.enabled:
         raise ValueError("the uber build has no GL_COLOR_MATERIAL: compile with build='specialised'")
-    lights = [l for l in props.scene_lights(scene) if l.enabled] if settings.lighting else []
+    lights = [l for l in stored_state.scene_lights(scene) if l.enabled] if settings.lighting else []
     res = CompileResult()
     mats = scene_materials(scene)
     keys = {m.name: material_key(m, settings, lights, method, normal_source) for m in mats}
-    per_vertex = method in vertex.METHODS
-    if per_vertex:
+    lit_per_vertex = method in per_vertex.METHODS
+    if lit_per_vertex:
         for obj in scene_mesh_objects(scene):
-            vertex.check_modifier_slot(obj)
+            per_vertex.check_modifier_slot(obj)
     rig = None
     uber = build == "uber"
     if any(k.lighting for k in keys.values()):
@@ -435,15 +436,15 @@ def compile_scene(scene, method: str | None = None, normal_source: str = "gl",
             rig, res.rig_rebuilt = ensure_uber_rig(scene, lights, settings)
         else:
             rig, res.rig_rebuilt = ensure_rig(scene, lights, settings.local_viewer,
-                                              "GeometryNodeTree" if per_vertex else "ShaderNodeTree")
+                                              "GeometryNodeTree" if lit_per_vertex else "ShaderNodeTree")
         res.rig = rig.name
     mesh_groups = {}
     for m in mats:
         key = keys[m.name]
-        if per_vertex:
-            mesh_groups[m.name], created = ensure_group(key, vertex.build_mesh_group, "GeometryNodeTree")
+        if lit_per_vertex:
+            mesh_groups[m.name], created = ensure_group(key, per_vertex.build_mesh_group, "GeometryNodeTree")
             _record(res, mesh_groups[m.name], created, key.to_json())
-            group, created = ensure_group(key, vertex.build_shade_group)
+            group, created = ensure_group(key, per_vertex.build_shade_group)
             material_rig = None
         elif uber and key.lighting:
             group, created = ensure_uber_group(method)
@@ -458,12 +459,12 @@ def compile_scene(scene, method: str | None = None, normal_source: str = "gl",
             res.rewired.append(m.name)
         res.keys[m.name] = key
     for obj in scene_mesh_objects(scene):
-        if per_vertex:
+        if lit_per_vertex:
             entries = [(m, mesh_groups[m.name], keys[m.name]) for m in
-                       dict.fromkeys(s.material for s in obj.material_slots if props.is_gl_material(s.material))]
-            if vertex.ensure_modifier(obj, entries, rig):
+                       dict.fromkeys(s.material for s in obj.material_slots if stored_state.is_gl_material(s.material))]
+            if per_vertex.ensure_modifier(obj, entries, rig):
                 res.rewired.append(obj.name)
-        elif vertex.remove_modifier(obj):
+        elif per_vertex.remove_modifier(obj):
             res.rewired.append(obj.name)
     res.seconds = time.perf_counter() - t0
     return res

@@ -8,7 +8,7 @@
 - Lights: Blender light objects (SUN / POINT / SPOT for display, energy 0: they light nothing
   in Blender) carrying the GL parameters; a light specified in eye space is parented to the
   camera, so it rides with it as in the Red Book's Example 5-7.
-- Camera: the GL projection and viewport exactly (mapping.camera_params).
+- Camera: the GL projection and viewport exactly (space_mapping.camera_params).
 """
 from __future__ import annotations
 
@@ -20,10 +20,12 @@ import bpy
 import numpy as np
 from mathutils import Matrix
 
-from ..core import render as core_render
-from ..core.scene import Scene
-from . import compiler, mapping, props
-from .mapping import UnsupportedError
+from ...core import render as core_render
+from ...core.scene import Scene
+from ..nodegen import compiler
+from . import space_mapping
+from .. import stored_state
+from .space_mapping import UnsupportedError
 
 BLACK_WORLD = "GL black"
 
@@ -35,8 +37,8 @@ class ImportResult:
     objects: list = field(default_factory=list)  # Blender objects, in the GL scene's object order
     lights: list = field(default_factory=list)
     materials: dict = field(default_factory=dict)  # GL material name -> Blender material
-    placement: mapping.Placement | None = None
-    camera_params: mapping.CameraParams | None = None
+    placement: space_mapping.Placement | None = None
+    camera_params: space_mapping.CameraParams | None = None
     compile: compiler.CompileResult | None = None
     seconds: dict = field(default_factory=dict)
 
@@ -56,7 +58,7 @@ def check_supported(s: Scene) -> None:
 
 def black_world():
     world = bpy.data.worlds.get(BLACK_WORLD) or bpy.data.worlds.new(BLACK_WORLD)
-    bg = next((n for n in props.node_tree(world).nodes if n.bl_idname == "ShaderNodeBackground"), None)
+    bg = next((n for n in stored_state.node_tree(world).nodes if n.bl_idname == "ShaderNodeBackground"), None)
     if bg is not None:  # a new world's Background is 0.05 grey, not black
         bg.inputs["Color"].default_value = (0.0, 0.0, 0.0, 1.0)
         bg.inputs["Strength"].default_value = 0.0
@@ -64,8 +66,8 @@ def black_world():
     return world
 
 
-def make_camera(scene, s: Scene, pl: mapping.Placement, name: str = "GL camera"):
-    cp = mapping.camera_params(s)
+def make_camera(scene, s: Scene, pl: space_mapping.Placement, name: str = "GL camera"):
+    cp = space_mapping.camera_params(s)
     data = bpy.data.cameras.new(name)
     data.type = "ORTHO" if cp.ortho else "PERSP"
     data.sensor_fit = "HORIZONTAL"
@@ -78,7 +80,7 @@ def make_camera(scene, s: Scene, pl: mapping.Placement, name: str = "GL camera")
     obj = bpy.data.objects.new(name, data)
     scene.collection.objects.link(obj)
     obj.matrix_world = Matrix(pl.camera_matrix(cp.eye_offset).tolist())
-    props.write_camera(obj, cp.eye_offset)
+    stored_state.write_camera(obj, cp.eye_offset)
     scene.camera = obj
     r = scene.render
     r.resolution_x, r.resolution_y = cp.resolution
@@ -87,9 +89,9 @@ def make_camera(scene, s: Scene, pl: mapping.Placement, name: str = "GL camera")
     return obj, cp
 
 
-def make_light(scene, s: Scene, pl: mapping.Placement, sl, camera):
+def make_light(scene, s: Scene, pl: space_mapping.Placement, sl, camera):
     light = sl.light
-    lp = mapping.light_placement(s, pl, sl)
+    lp = space_mapping.light_placement(s, pl, sl)
     kind = "SUN" if lp.directional else ("SPOT" if light.spot else "POINT")
     data = bpy.data.lights.new(f"GL_LIGHT{light.index}", kind)
     data.energy = 0.0  # GL lights light nothing in Blender: the lighting groups do the work
@@ -110,7 +112,7 @@ def make_light(scene, s: Scene, pl: mapping.Placement, sl, camera):
         obj.matrix_basis = camera.matrix_world.inverted() @ world
     else:
         obj.matrix_world = world
-    props.write_light(obj, light, lp.directional, lp.spot_direction_local)
+    stored_state.write_light(obj, light, lp.directional, lp.spot_direction_local)
     return obj
 
 
@@ -137,14 +139,14 @@ def make_mesh(name: str, s: Scene, obj, matrix_world: np.ndarray):
         raise UnsupportedError(f"objects[{obj.name}].mesh", f"{len(mesh.triangles)} triangles",
                                "Blender did not keep every vertex and triangle (unsupported geometry)")
     normals = np.asarray(mesh.normals, dtype=float)
-    for attr_name, values in ((props.ATTR_NORMAL, normals),
-                              (props.ATTR_NORMAL_UNIT, mapping.unit_normal_weights(normals, matrix_world))):
+    for attr_name, values in ((stored_state.ATTR_NORMAL, normals),
+                              (stored_state.ATTR_NORMAL_UNIT, space_mapping.unit_normal_weights(normals, matrix_world))):
         a = me.attributes.new(attr_name, "FLOAT_VECTOR", "POINT")
         a.data.foreach_set("vector", values.astype(np.float32).ravel())
     colors = core_render.object_colors(obj, mesh)
-    a = me.attributes.new(props.ATTR_COLOR, "FLOAT_COLOR", "POINT")
+    a = me.attributes.new(stored_state.ATTR_COLOR, "FLOAT_COLOR", "POINT")
     a.data.foreach_set("color", np.asarray(colors, dtype=np.float32).ravel())
-    me[props.MESH_NORMALS_PROP] = "scene"
+    me[stored_state.MESH_NORMALS_PROP] = "scene"
     me.shade_smooth()
     length = np.linalg.norm(normals, axis=1, keepdims=True)
     if np.all(length > 0):  # custom normals, for display and other renderers
@@ -160,9 +162,9 @@ def build_scene(s: Scene, scene=None, *, method: str | None = None, normal_sourc
     method = method or s.shade_model
     t0 = time.perf_counter()
     check_supported(s)
-    pl = mapping.placement(s)
-    props.write_scene(scene, s)
-    props.write_method(scene, method)
+    pl = space_mapping.placement(s)
+    stored_state.write_scene(scene, s)
+    stored_state.write_method(scene, method)
     scene.world = black_world()
     camera, cp = make_camera(scene, s, pl)
     res = ImportResult(scene, camera, placement=pl, camera_params=cp)
@@ -170,17 +172,17 @@ def build_scene(s: Scene, scene=None, *, method: str | None = None, normal_sourc
         res.lights.append(make_light(scene, s, pl, sl, camera))
     for name in dict.fromkeys(o.material for o in s.objects):
         mat = bpy.data.materials.new(name if name != "default" else "GL default")
-        props.node_tree(mat).nodes.clear()  # a new material's Principled BSDF is ours, not a user's: nothing to keep
-        props.write_material(mat, s.material_pair(name))
+        stored_state.node_tree(mat).nodes.clear()  # a new material's Principled BSDF is ours, not a user's: nothing to keep
+        stored_state.write_material(mat, s.material_pair(name))
         res.materials[name] = mat
     for obj in s.objects:
-        m = mapping.object_matrix(s, pl, obj)
+        m = space_mapping.object_matrix(s, pl, obj)
         me = make_mesh(obj.name, s, obj, m)
         me.materials.append(res.materials[obj.material])
         bobj = bpy.data.objects.new(obj.name, me)
         scene.collection.objects.link(bobj)
         _set_matrix(bobj, m)
-        bobj[props.GL_TAG] = "object"
+        bobj[stored_state.GL_TAG] = "object"
         res.objects.append(bobj)
     res.seconds["build"] = time.perf_counter() - t0
     if compile:

@@ -5,7 +5,7 @@ through drivers, and a .blend must render identically without the add-on. In Ble
 properties defined with bpy.props live outside the ID-property storage (`obj["x"]` no longer
 reaches them), so a driver could read them only while the add-on is registered. ID custom
 properties are saved with the file and are readable by drivers with simple expressions. The
-panels edit them through bpy.props whose get=/set= read and write these ID properties (rna.py:
+panels edit them through bpy.props whose get=/set= read and write these ID properties (editing/properties.py:
 one source of truth, with GL's hard limits); the Custom Properties panels show them raw, with
 the ranges set here.
 
@@ -19,7 +19,7 @@ Where things live:
 Numbers may change at any time (drivers pick them up); the STRUCTURAL fields (those the state
 key reads: enabled, directional, spot cutoff = 180, attenuated, shininess = 0, the light model's
 flags, the normal mode) need a recompile (compiler.compile_scene) when they change; with the
-add-on registered, live.py does it.
+add-on registered, editing/live_updates.py does it.
 """
 from __future__ import annotations
 
@@ -91,12 +91,12 @@ ATTR_COLOR = "gl_color"              # POINT (or CORNER) FLOAT_COLOR: the curren
 #                                      read by unlit trees and by GL_COLOR_MATERIAL's tracked channels
 # on the mesh: where its GL normals came from. "scene" = a scene file's normals, one Blender
 # vertex per GL vertex (the importer); "blender" = Blender's own corner normals, written by
-# Apply (adopt.py) as CORNER attributes, refreshed by every Apply and removed by Remove
+# Apply (editing/apply_remove.py) as CORNER attributes, refreshed by every Apply and removed by Remove
 MESH_NORMALS_PROP = "gl_normals"
 
 
 # GL's hard upper limits that an ID property's UI data can hold (the cutoff's rule, [0, 90] or
-# exactly 180, cannot be an interval: the RNA layer (rna.py) and read_light() enforce it)
+# exactly 180, cannot be an interval: the RNA layer (editing/properties.py) and read_light() enforce it)
 HARD_MAX = {"gl_spot_exponent": 128.0, "gl_front_shininess": 128.0, "gl_back_shininess": 128.0,
             "gl_spot_cutoff": 180.0}
 

@@ -5,8 +5,8 @@ from __future__ import annotations
 
 import bpy
 
-from .. import props
-from ..registration import register_classes, unregister_classes
+from ... import stored_state
+from ...registration import register_classes, unregister_classes
 from . import status
 
 # --- Light tab ----------------------------------------------------------------------------------
@@ -28,7 +28,7 @@ class _GLLightSub(_LightTab):
 
     @classmethod
     def poll(cls, context):
-        return super().poll(context) and props.is_gl_light(context.object)
+        return super().poll(context) and stored_state.is_gl_light(context.object)
 
 
 def _split(layout):
@@ -42,13 +42,13 @@ class DATA_PT_gl_light(_LightTab, bpy.types.Panel):
 
     def draw_header(self, context):
         obj = context.object
-        if props.is_gl_light(obj):
+        if stored_state.is_gl_light(obj):
             self.layout.prop(obj.gl_light, "enabled", text="")
 
     def draw(self, context):
         layout = self.layout
         obj = context.object
-        if not props.is_gl_light(obj):
+        if not stored_state.is_gl_light(obj):
             layout.label(text="Not a GL light: its Blender settings do not reach GL materials")
             layout.operator("gl_lighting.light_make", icon="LIGHT")
             return
@@ -139,11 +139,11 @@ class _GLMaterialSub(_MaterialTab):
 
     @classmethod
     def poll(cls, context):
-        return super().poll(context) and props.is_gl_material(context.material)
+        return super().poll(context) and stored_state.is_gl_material(context.material)
 
 
 def _material_face(layout, gm, face):
-    for ch in props.MATERIAL_CHANNELS:
+    for ch in stored_state.MATERIAL_CHANNELS:
         layout.prop(gm, f"{face}_{ch}")
     layout.prop(gm, f"{face}_shininess")
 
@@ -154,7 +154,7 @@ class MATERIAL_PT_gl_material(_MaterialTab, bpy.types.Panel):
     def draw(self, context):
         layout = self.layout
         mat = context.material
-        if not props.is_gl_material(mat):
+        if not stored_state.is_gl_material(mat):
             layout.label(text="Not a GL material")
             op = layout.operator("gl_lighting.apply", text="Apply GL Lighting", icon="NODE_MATERIAL")
             op.scope = "ACTIVE"
@@ -196,7 +196,7 @@ class MATERIAL_PT_gl_back(_GLMaterialSub, bpy.types.Panel):
         col = layout.column()
         col.active = not gm.back_same_as_front
         _material_face(col, gm, "back")
-        if not props.read_scene_value(context.scene, "gl_two_side"):
+        if not stored_state.read_scene_value(context.scene, "gl_two_side"):
             layout.label(text="Used only with Two-Sided lighting (Scene tab)", icon="INFO")
 
 

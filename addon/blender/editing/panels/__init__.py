@@ -2,10 +2,10 @@
 'GL' sidebar tab. Each module registers its own `classes`; modules are registered in order
 and unregistered in reverse. An error is never swallowed: what was registered is undone and
 the error propagates."""
-from ..registration import register_modules, unregister_modules
-from . import properties, viewport
+from ...registration import register_modules, unregister_modules
+from . import property_tabs, sidebar
 
-_MODULES = (properties, viewport)
+_MODULES = (property_tabs, sidebar)
 
 
 def register():

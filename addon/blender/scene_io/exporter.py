@@ -1,6 +1,6 @@
 """Read GL state back from a Blender scene: Blender → a gl_lighting Scene (addon/core/scene.py).
 
-The inverse of scene_import, for scenes authored in the panels as well as imported ones:
+The inverse of importer, for scenes authored in the panels as well as imported ones:
 
 - Camera → viewport, projection and view. The projection is Blender's own viewplane
   (BKE_camera_params_compute_viewplane: sensor fit, lens, shifts, pixel aspect, clipping) as
@@ -31,10 +31,10 @@ from dataclasses import dataclass, field
 import bpy
 import numpy as np
 
-from ..core import state as st
-from ..core.scene import Scene, SceneLight, SceneObject
-from . import props
-from .mapping import UnsupportedError
+from ...core import state as st
+from ...core.scene import Scene, SceneLight, SceneObject
+from .. import stored_state
+from .space_mapping import UnsupportedError
 
 
 @dataclass
@@ -101,7 +101,7 @@ def projection(scene) -> tuple[tuple[int, int], dict]:
 
 
 def _light(scene, obj, world_from_eye: np.ndarray) -> SceneLight:
-    r = {name: props.read_light_value(obj, name) for name in props.LIGHT_PROPS}
+    r = {name: stored_state.read_light_value(obj, name) for name in stored_state.LIGHT_PROPS}
     path = f"objects[{obj.name!r}]"
     st.check_cutoff(f"{path}.gl_spot_cutoff", r["gl_spot_cutoff"])
     st.check_range(f"{path}.gl_spot_exponent", r["gl_spot_exponent"], 0, 128)
@@ -133,12 +133,12 @@ def _light(scene, obj, world_from_eye: np.ndarray) -> SceneLight:
 
 def _material_pair(mat) -> st.MaterialPair:
     faces = []
-    for face in props.FACES:
-        values = {ch: props.read_material_value(mat, f"gl_{face}_{ch}") for ch in props.MATERIAL_CHANNELS}
+    for face in stored_state.FACES:
+        values = {ch: stored_state.read_material_value(mat, f"gl_{face}_{ch}") for ch in stored_state.MATERIAL_CHANNELS}
         path = f"materials[{mat.name!r}].gl_{face}"
         for ch, v in values.items():
             st.check_vector(f"{path}_{ch}", list(v), 4)
-        values["shininess"] = props.material_shininess(mat, face)
+        values["shininess"] = stored_state.material_shininess(mat, face)
         faces.append(st.Material(**values))
     return st.MaterialPair(*faces)
 
@@ -152,7 +152,7 @@ def _vectors(collection, attr: str, n: int, width: int) -> np.ndarray:
 def _mesh_parts(obj, depsgraph) -> list[tuple[int, dict]]:
     """[(material slot index, inline mesh spec)] of an object, triangulated in GL order."""
     me_orig = obj.data
-    exact = me_orig.get(props.MESH_NORMALS_PROP) == "scene"
+    exact = me_orig.get(stored_state.MESH_NORMALS_PROP) == "scene"
     ev = obj.evaluated_get(depsgraph)
     me = ev.to_mesh()
     try:
@@ -166,11 +166,11 @@ def _mesh_parts(obj, depsgraph) -> list[tuple[int, dict]]:
         me.loop_triangles.foreach_get("material_index", mat_index)
         tri_v, tri_l = tri_v.reshape(-1, 3), tri_l.reshape(-1, 3)
         pos = _vectors(me.vertices, "co", len(me.vertices), 3)
-        colour_attr = me.attributes.get(props.ATTR_COLOR)
+        colour_attr = me.attributes.get(stored_state.ATTR_COLOR)
         colours = None
         if colour_attr is not None and colour_attr.domain == "POINT":
             colours = _vectors(colour_attr.data, "color", len(me.vertices), 4)
-        normal_attr = me.attributes.get(props.ATTR_NORMAL)
+        normal_attr = me.attributes.get(stored_state.ATTR_NORMAL)
         if exact and normal_attr is not None and normal_attr.domain == "POINT":
             normals = _vectors(normal_attr.data, "vector", len(me.vertices), 3)
             vert_of = None
@@ -217,24 +217,24 @@ def export_scene(scene=None, depsgraph=None) -> ExportResult:
     viewport, proj = projection(scene)
     world_from_eye = eye_matrix(scene)
     s = Scene(viewport=viewport, projection=proj, view=[{"matrix": np.linalg.inv(world_from_eye).tolist()}])
-    settings = props.read_scene(scene)
+    settings = stored_state.read_scene(scene)
     s.lighting = settings.lighting
-    s.light_model = st.LightModel(ambient=props.read_scene_value(scene, "gl_ambient"),
+    s.light_model = st.LightModel(ambient=stored_state.read_scene_value(scene, "gl_ambient"),
                                   local_viewer=settings.local_viewer, two_side=settings.two_side,
                                   color_control="separate_specular" if settings.separate_specular else "single")
     s.normal_mode = settings.normal_mode
     s.color_material = settings.color_material
-    s.shade_model = st.check_choice("scene.gl_shade_model", props.read_scene_value(scene, "gl_shade_model"),
+    s.shade_model = st.check_choice("scene.gl_shade_model", stored_state.read_scene_value(scene, "gl_shade_model"),
                                     st.SHADE_MODELS)
-    s.clear_color = props.read_scene_value(scene, "gl_clear_color")
+    s.clear_color = stored_state.read_scene_value(scene, "gl_clear_color")
     res = ExportResult(s)
-    s.lights = [_light(scene, l.obj, world_from_eye) for l in props.scene_lights(scene)]
+    s.lights = [_light(scene, l.obj, world_from_eye) for l in stored_state.scene_lights(scene)]
     s.beyond_gl = any(sl.light.index >= st.MAX_GL_LIGHTS for sl in s.lights) or len(s.lights) > st.MAX_GL_LIGHTS
     s.lights.sort(key=lambda sl: sl.light.index)
     names = {}
     for obj in scene.objects:
         slots = [sl.material for sl in getattr(obj, "material_slots", ())]
-        gl_slots = [i for i, m in enumerate(slots) if props.is_gl_material(m)]
+        gl_slots = [i for i, m in enumerate(slots) if stored_state.is_gl_material(m)]
         if not gl_slots:
             if obj.type == "MESH":
                 res.warnings.append(f"objects[{obj.name!r}]: no GL material, left out")
@@ -248,7 +248,7 @@ def export_scene(scene=None, depsgraph=None) -> ExportResult:
         matrix = _m(obj.matrix_world)
         for slot, spec in _mesh_parts(obj, depsgraph):
             mat = slots[slot] if slot < len(slots) else None
-            if not props.is_gl_material(mat):
+            if not stored_state.is_gl_material(mat):
                 res.warnings.append(f"objects[{obj.name!r}]: faces with material slot {slot} have no GL material, "
                                     "left out")
                 continue
@@ -270,7 +270,7 @@ def export_scene(scene=None, depsgraph=None) -> ExportResult:
 
 
 def export_to_dict(scene=None) -> dict:
-    from ..core.scene import scene_from_dict, scene_to_dict
+    from ...core.scene import scene_from_dict, scene_to_dict
 
     d = scene_to_dict(export_scene(scene).scene)
     scene_from_dict(d)  # everything exported is a valid scene file

@@ -7,7 +7,7 @@ in shader and geometry trees alike, so one emitter serves both.
 from __future__ import annotations
 
 from .key import LightKey, StateKey
-from .nodes import Builder
+from .builder import Builder
 
 # GL colours travel as vectors: Blender's colour sockets and RGB nodes clamp negative values to 0,
 # and GL's colours may be negative (only the results are clamped, §2.14.6)

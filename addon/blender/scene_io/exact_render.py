@@ -36,7 +36,7 @@ from dataclasses import dataclass
 import bpy
 import numpy as np
 
-from . import props
+from .. import stored_state
 
 # EEVEE Next was "BLENDER_EEVEE_NEXT" from 4.2 to 4.5 and became "BLENDER_EEVEE" in 5.0
 ENGINES = {"cycles": "CYCLES", "eevee": "BLENDER_EEVEE" if bpy.app.version >= (5, 0, 0) else "BLENDER_EEVEE_NEXT"}
@@ -193,7 +193,7 @@ def _calibration_pass(engine: str, coarse: tuple[float, float], gain: float) -> 
     me.from_pydata([(-1, -1, 0), (1, -1, 0), (1, 1, 0), (-1, 1, 0)], [], [(0, 1, 2), (0, 2, 3)])
     plane = bpy.data.objects.new("gl_lighting calibration plane", me)
     mat = bpy.data.materials.new("gl_lighting calibration")
-    nt = props.node_tree(mat)
+    nt = stored_state.node_tree(mat)
     nt.nodes.clear()
     geo, sep, comb, em, out = (nt.nodes.new(t) for t in (
         "ShaderNodeNewGeometry", "ShaderNodeSeparateXYZ", "ShaderNodeCombineXYZ", "ShaderNodeEmission",

@@ -16,7 +16,7 @@ import hashlib
 import json
 from dataclasses import asdict, dataclass, replace
 
-from ..core import state as st
+from ...core import state as st
 
 METHODS = ("pixel", "smooth", "flat")  # per pixel (a labelled deviation); GL_SMOOTH; GL_FLAT
 KEY_PROP = "gl_state_key"  # on a compiled group (and material): the canonical key text

@@ -8,7 +8,7 @@ material for values they do not hold yet), writes the mesh attributes the trees 
 own normals), and compiles the scene (compiler.compile_scene). Applying twice gives the same
 trees: the compiler reuses groups by key and rewires nothing whose key and wiring are current.
 
-Remove (remove()) restores the materials (stash.py) and removes what Apply generated: mesh
+Remove (remove()) restores the materials (nodegen/user_nodes.py) and removes what Apply generated: mesh
 attributes, and lighting groups / rigs nobody uses any more.
 """
 from __future__ import annotations
@@ -18,8 +18,10 @@ import math
 import bpy
 import numpy as np
 
-from ..core import state as st
-from . import compiler, mapping, props, vertex
+from ...core import state as st
+from ..nodegen import compiler, per_vertex
+from ..scene_io import space_mapping
+from .. import stored_state
 
 COLOR_GENERATED = "gl_color_generated"
 
@@ -43,7 +45,7 @@ def _as_list(value):
 
 def _check_material_values(mat) -> None:
     path = f"materials[{mat.name!r}]"
-    for name, (default, _, _, _) in props.MATERIAL_PROPS.items():
+    for name, (default, _, _, _) in stored_state.MATERIAL_PROPS.items():
         if name not in mat:
             continue
         if isinstance(default, tuple):
@@ -54,12 +56,12 @@ def _check_material_values(mat) -> None:
 
 def validate(scene, mats) -> None:
     """Everything Apply will read, checked before anything is written (GLStateError)."""
-    props.read_scene(scene)
+    stored_state.read_scene(scene)
     for name in ("gl_ambient", "gl_clear_color"):
         if name in scene:
             st.check_vector(f"scene.{name}", _as_list(scene[name]), 4)
-    props.scene_lights(scene)
-    props.scene_method(scene)
+    stored_state.scene_lights(scene)
+    stored_state.scene_method(scene)
     for m in mats:
         _check_material_values(m)
     for o in objects_using(scene, mats):
@@ -76,34 +78,34 @@ def ensure_mesh_attributes(obj) -> None:
     normals; any other mesh gets Blender's corner normals (what Blender would send to GL per
     vertex) as CORNER attributes, and a white current colour if it has none."""
     me = obj.data
-    if me.get(props.MESH_NORMALS_PROP) != "scene":
+    if me.get(stored_state.MESH_NORMALS_PROP) != "scene":
         n = np.empty(len(me.loops) * 3, dtype=np.float32)
         me.corner_normals.foreach_get("vector", n)
         n = n.reshape(-1, 3).astype(np.float64)
-        unit = mapping.unit_normal_weights(n, np.array(obj.matrix_world, dtype=np.float64))
-        for name, values in ((props.ATTR_NORMAL, n), (props.ATTR_NORMAL_UNIT, unit)):
+        unit = space_mapping.unit_normal_weights(n, np.array(obj.matrix_world, dtype=np.float64))
+        for name, values in ((stored_state.ATTR_NORMAL, n), (stored_state.ATTR_NORMAL_UNIT, unit)):
             old = me.attributes.get(name)
             if old is not None:
                 me.attributes.remove(old)
             a = me.attributes.new(name, "FLOAT_VECTOR", "CORNER")
             a.data.foreach_set("vector", values.astype(np.float32).ravel())
-        me[props.MESH_NORMALS_PROP] = "blender"
-    if me.attributes.get(props.ATTR_COLOR) is None:
-        a = me.attributes.new(props.ATTR_COLOR, "FLOAT_COLOR", "POINT")
+        me[stored_state.MESH_NORMALS_PROP] = "blender"
+    if me.attributes.get(stored_state.ATTR_COLOR) is None:
+        a = me.attributes.new(stored_state.ATTR_COLOR, "FLOAT_COLOR", "POINT")
         a.data.foreach_set("color", np.ones(len(me.vertices) * 4, dtype=np.float32))
         me[COLOR_GENERATED] = True
 
 
 def remove_mesh_attributes(obj) -> None:
     me = obj.data
-    if me.get(props.MESH_NORMALS_PROP) == "blender":
-        for name in (props.ATTR_NORMAL, props.ATTR_NORMAL_UNIT):
+    if me.get(stored_state.MESH_NORMALS_PROP) == "blender":
+        for name in (stored_state.ATTR_NORMAL, stored_state.ATTR_NORMAL_UNIT):
             a = me.attributes.get(name)
             if a is not None:
                 me.attributes.remove(a)
-        del me[props.MESH_NORMALS_PROP]
+        del me[stored_state.MESH_NORMALS_PROP]
     if me.get(COLOR_GENERATED):
-        a = me.attributes.get(props.ATTR_COLOR)
+        a = me.attributes.get(stored_state.ATTR_COLOR)
         if a is not None:
             me.attributes.remove(a)
         del me[COLOR_GENERATED]
@@ -113,25 +115,25 @@ def apply(scene, mats) -> compiler.CompileResult:
     """GL state → nodes on `mats` (and brings the scene's other GL materials up to date)."""
     mats = list(dict.fromkeys(mats))
     validate(scene, mats)
-    props.ensure_scene(scene)
+    stored_state.ensure_scene(scene)
     for m in mats:
-        props.ensure_material(m)
+        stored_state.ensure_material(m)
     for o in objects_using(scene, compiler.scene_materials(scene)):
         ensure_mesh_attributes(o)
-    return compiler.compile_scene(scene, method=props.scene_method(scene))
+    return compiler.compile_scene(scene, method=stored_state.scene_method(scene))
 
 
 def remove(scene, mats, keep_values: bool = True) -> list[str]:
     """Restore `mats`; returns notes (user nodes deleted meanwhile, which cannot come back)."""
     notes = []
     for m in mats:
-        if not props.is_gl_material(m) and compiler.KEY_PROP not in m:
+        if not stored_state.is_gl_material(m) and compiler.KEY_PROP not in m:
             continue
         missing = compiler.unwire_material(m)
         if missing:
             notes.append(f"materials[{m.name!r}]: nodes deleted since Apply: {', '.join(missing)}")
         if not keep_values:
-            for name in props.MATERIAL_PROPS:
+            for name in stored_state.MATERIAL_PROPS:
                 if name in m:
                     del m[name]
     still_gl = {m.name for m in compiler.scene_materials(scene)}
@@ -140,14 +142,14 @@ def remove(scene, mats, keep_values: bool = True) -> list[str]:
         if o.type != "MESH":
             continue
         if any(s.material is not None and s.material.name in still_gl for s in o.material_slots):
-            recompile = recompile or vertex.MODIFIER in o.modifiers  # its modifier still lights the others
+            recompile = recompile or per_vertex.MODIFIER in o.modifiers  # its modifier still lights the others
         else:
             remove_mesh_attributes(o)
-            vertex.remove_modifier(o)
+            per_vertex.remove_modifier(o)
     if recompile:
         compiler.compile_scene(scene)
     for g in list(bpy.data.node_groups):
-        if g.get(props.GL_TAG) in ("lighting", "rig", vertex.MESH_TAG) and g.users == 0:
+        if g.get(stored_state.GL_TAG) in ("lighting", "rig", per_vertex.MESH_TAG) and g.users == 0:
             bpy.data.node_groups.remove(g)
     return notes
 
@@ -181,7 +183,7 @@ def target_materials(context, scope: str) -> tuple[list, list]:
 def new_material_for(obj):
     """A GL material for a mesh that has none (GL draws everything with the current material)."""
     mat = bpy.data.materials.new(f"GL {obj.name}")
-    props.node_tree(mat).nodes.clear()  # ours, not a user's: nothing to keep
+    stored_state.node_tree(mat).nodes.clear()  # ours, not a user's: nothing to keep
     obj.data.materials.append(mat)
     return mat
 

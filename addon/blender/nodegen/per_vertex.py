@@ -31,10 +31,11 @@ import json
 
 import bpy
 
-from . import equation, props
+from . import equation
+from .. import stored_state
 from .drivers import drive_material_inputs
 from .key import KEY_PROP, StateKey
-from .nodes import Builder
+from .builder import Builder
 
 MODIFIER = "GL lighting"
 METHODS = ("smooth", "flat")
@@ -108,7 +109,7 @@ def build_mesh_group(key: StateKey):
         raise ValueError(f"method {key.method!r}: the geometry group is for {' and '.join(METHODS)}")
     tree = bpy.data.node_groups.new(key.name().replace("GL ", "GL mesh ", 1), "GeometryNodeTree")
     tree[KEY_PROP] = key.to_json()
-    tree[props.GL_TAG] = "lighting"
+    tree[stored_state.GL_TAG] = "lighting"
     tree.description = f"GL 2.1 fixed-function lighting per vertex ({key.method}) for the state key {key.to_json()}"
     b = Builder(tree)
     equation.add_group_sockets(b, equation.group_inputs(key), outputs=[(o, "NodeSocketColor") for o in outputs(key)])
@@ -117,7 +118,7 @@ def build_mesh_group(key: StateKey):
 
     def current_colour():  # glColor per vertex, one node however many channels track it
         if not colour:
-            colour.append(_named_attribute(b, props.ATTR_COLOR, "FLOAT_COLOR", "glColor", "glColor")[0])
+            colour.append(_named_attribute(b, stored_state.ATTR_COLOR, "FLOAT_COLOR", "glColor", "glColor")[0])
         return colour[0]
 
     result = {}
@@ -153,7 +154,7 @@ def _lit_outputs(b: Builder, key: StateKey, inp, current_colour) -> dict:
             inv_t = _matrix_node(b, "FunctionNodeTransposeMatrix",
                                  _matrix_node(b, "FunctionNodeInvertMatrix", matrix, "M^-1", "M⁻¹"), "M^-T", "M⁻ᵀ")
             if key.normal_source == "gl":
-                given, exists = _named_attribute(b, props.ATTR_NORMAL, "FLOAT_VECTOR", "normal attribute", "n")
+                given, exists = _named_attribute(b, stored_state.ATTR_NORMAL, "FLOAT_VECTOR", "normal attribute", "n")
                 # a mesh that never went through import or Apply has no gl_normal: its own corner
                 # normals are what glNormal would have been given (live, as the mesh is edited)
                 fallback = b.node("GeometryNodeSwitch", "normal source", "gl_normal, else Blender's normal",
@@ -209,7 +210,7 @@ def build_shade_group(key: StateKey):
     key = key.canonical()
     tree = bpy.data.node_groups.new(key.name() + " shade", "ShaderNodeTree")
     tree[KEY_PROP] = key.to_json()
-    tree[props.GL_TAG] = "lighting"
+    tree[stored_state.GL_TAG] = "lighting"
     tree.description = f"GL colours computed per vertex ({key.method}), for the state key {key.to_json()}"
     b = Builder(tree)
     b.add_output("Color", "NodeSocketColor", "the clamped GL colour (primary + secondary)")
@@ -260,9 +261,9 @@ def store_domain(obj, entries) -> str:
         if key.method != "smooth" or (key.lighting and key.lights and key.normal_source != "gl"):
             return "CORNER"
     lit = any(key.lighting and key.lights for _m, _g, key in entries)
-    if lit and attrs.get(props.ATTR_NORMAL) is None:  # Blender's corner normals stand in: per corner
+    if lit and attrs.get(stored_state.ATTR_NORMAL) is None:  # Blender's corner normals stand in: per corner
         return "CORNER"
-    for name in (props.ATTR_NORMAL, props.ATTR_COLOR):
+    for name in (stored_state.ATTR_NORMAL, stored_state.ATTR_COLOR):
         a = attrs.get(name)
         if a is not None and a.domain != "POINT":
             return "CORNER"
@@ -316,7 +317,7 @@ def build_mesh_tree(tree, obj, entries, rig, domain: str) -> None:
 
 
 def _ours(mod) -> bool:
-    return mod.type == "NODES" and (mod.node_group is None or mod.node_group.get(props.GL_TAG) == MESH_TAG)
+    return mod.type == "NODES" and (mod.node_group is None or mod.node_group.get(stored_state.GL_TAG) == MESH_TAG)
 
 
 def check_modifier_slot(obj) -> None:
@@ -354,7 +355,7 @@ def ensure_modifier(obj, entries, rig) -> bool:
         return _keep_last(obj, mod)
     if tree is None:
         tree = bpy.data.node_groups.new(f"GL mesh {obj.name}", "GeometryNodeTree")
-        tree[props.GL_TAG] = MESH_TAG
+        tree[stored_state.GL_TAG] = MESH_TAG
         tree["gl_object"] = obj.name
     build_mesh_tree(tree, obj, entries, rig, domain)
     tree[MESH_KEY_PROP] = text

@@ -1,7 +1,7 @@
 """Live updates: a structural change recompiles the scene's GL materials; numbers never do.
 
 Two ways in, one action:
-- the RNA setters (rna.py) call structure_changed() when an edit changes the structure (a
+- the RNA setters (editing/properties.py) call structure_changed() when an edit changes the structure (a
   light turned into a spot, shininess to or from 0, a light-model flag, ...);
 - a depsgraph_update_post handler catches edits made elsewhere (the Custom Properties panel,
   drivers' targets, a script that tags the ID): when an updated ID is a GL light, a GL
@@ -29,8 +29,9 @@ from __future__ import annotations
 import bpy
 from bpy.app.handlers import persistent
 
-from ..core.state import GLStateError
-from . import compiler, props
+from ...core.state import GLStateError
+from ..nodegen import compiler
+from .. import stored_state
 
 errors: dict[str, str] = {}  # scene name -> the last compile error
 _signatures: dict[str, tuple] = {}  # scene name -> the structure last compiled
@@ -41,10 +42,10 @@ stats = {"compiles": 0, "skipped": 0}  # for tests and the status line
 def signature(scene) -> tuple:
     """Everything the state keys of the scene's GL materials depend on."""
     try:
-        s = props.read_scene(scene)
+        s = stored_state.read_scene(scene)
         lights = tuple((l.obj.name, l.index, l.enabled, l.directional, l.spot, l.attenuated)
-                       for l in props.scene_lights(scene))
-        mats = tuple((m.name, props.material_shininess(m, "front") == 0.0, props.material_shininess(m, "back") == 0.0)
+                       for l in stored_state.scene_lights(scene))
+        mats = tuple((m.name, stored_state.material_shininess(m, "front") == 0.0, stored_state.material_shininess(m, "back") == 0.0)
                      for m in compiler.scene_materials(scene))
     except GLStateError as e:
         return ("invalid", str(e))
@@ -54,7 +55,7 @@ def signature(scene) -> tuple:
     meshes = tuple((o.name, tuple(s.material.name for s in o.material_slots if s.material is not None))
                    for o in compiler.scene_mesh_objects(scene))
     try:
-        method = props.scene_method(scene)
+        method = stored_state.scene_method(scene)
     except GLStateError as e:
         return ("invalid", str(e))
     return (s, method, camera, lights, mats, meshes)
@@ -79,7 +80,7 @@ def refresh(scene, force: bool = False):
         return None
     _busy = True
     try:
-        res = compiler.compile_scene(scene, method=props.scene_method(scene))
+        res = compiler.compile_scene(scene, method=stored_state.scene_method(scene))
         errors.pop(scene.name, None)
         stats["compiles"] += 1
         return res
@@ -121,9 +122,9 @@ def on_depsgraph_update(scene, depsgraph):
     relevant = False
     for update in depsgraph.updates:
         idb = getattr(update.id, "original", update.id)
-        if isinstance(idb, bpy.types.Object) and props.is_gl_light(idb):
+        if isinstance(idb, bpy.types.Object) and stored_state.is_gl_light(idb):
             relevant = True
-            from .rna import sync_light_display
+            from .properties import sync_light_display
 
             _busy = True
             try:
@@ -159,7 +160,7 @@ def _take_evaluated_values(scene, depsgraph) -> None:
 
 def _safe_lights(scene):
     try:
-        return props.scene_lights(scene)
+        return stored_state.scene_lights(scene)
     except GLStateError:
         return []
 

@@ -1,7 +1,7 @@
 """Operators. Every one has bl_options {'REGISTER', 'UNDO'}: it pushes an undo step.
 
 - Apply (gl_lighting.apply): GL state → nodes on the active material, the selected objects'
-  materials or the whole scene. Idempotent. The user's nodes are kept (stash.py).
+  materials or the whole scene. Idempotent. The user's nodes are kept (nodegen/user_nodes.py).
 - Remove (gl_lighting.remove): the GL nodes go, the user's nodes come back as they were.
 - Set Up Exact Render (gl_lighting.setup_exact_render): Cycles CPU, 1 sample, no adaptive
   sampling or denoising, 32-bit float EXR, Standard view, a black world.
@@ -20,8 +20,8 @@ from bpy.props import BoolProperty, EnumProperty, IntProperty, StringProperty
 from bpy_extras.io_utils import ExportHelper, ImportHelper
 from mathutils import Matrix
 
-from ..core import state as st
-from ..core.state import GLStateError
+from ...core import state as st
+from ...core.state import GLStateError
 
 SCOPES = (("ACTIVE", "Active Material", "The active object's active material"),
           ("SELECTED", "Selected Objects", "Every material of the selected objects (a mesh without one gets a new "
@@ -42,10 +42,11 @@ class GL_LIGHTING_OT_compile(bpy.types.Operator):
     bl_options = {"REGISTER", "UNDO"}
 
     def execute(self, context):
-        from . import compiler, props
+        from ..nodegen import compiler
+        from .. import stored_state
 
         try:
-            res = compiler.compile_scene(context.scene, method=props.scene_method(context.scene))
+            res = compiler.compile_scene(context.scene, method=stored_state.scene_method(context.scene))
         except GLStateError as e:
             return _error(self, e)
         built = [name for name, g in res.groups.items() if g["created"]]
@@ -64,23 +65,23 @@ class GL_LIGHTING_OT_apply(bpy.types.Operator):
     scope: EnumProperty(name="Scope", items=SCOPES, default="SELECTED")
 
     def execute(self, context):
-        from . import adopt, live
+        from . import apply_remove, live_updates
 
         scene = context.scene
-        mats, bare = adopt.target_materials(context, self.scope)
+        mats, bare = apply_remove.target_materials(context, self.scope)
         if not mats and not bare:
             self.report({"ERROR"}, f"scope {self.scope}: no material to apply GL lighting to")
             return {"CANCELLED"}
         try:
-            adopt.validate(scene, mats)  # everything, before anything is written
+            apply_remove.validate(scene, mats)  # everything, before anything is written
             for o in bare:
                 if o.mode == "EDIT":
-                    raise adopt.ApplyError(f"objects[{o.name!r}].mode", "EDIT", "leave Edit Mode first")
-            mats += [adopt.new_material_for(o) for o in bare]
-            res = adopt.apply(scene, mats)
+                    raise apply_remove.ApplyError(f"objects[{o.name!r}].mode", "EDIT", "leave Edit Mode first")
+            mats += [apply_remove.new_material_for(o) for o in bare]
+            res = apply_remove.apply(scene, mats)
         except GLStateError as e:
             return _error(self, e)
-        live.mark_compiled(scene)
+        live_updates.mark_compiled(scene)
         built = sum(1 for g in res.groups.values() if g["created"])
         self.report({"INFO"}, f"GL lighting on {len(mats)} material(s): {len(res.groups)} group(s), {built} built, "
                               f"{len(res.rewired)} rewired")
@@ -100,14 +101,16 @@ class GL_LIGHTING_OT_remove(bpy.types.Operator):
                                           "gl_back_*) so that Apply brings them back")
 
     def execute(self, context):
-        from . import adopt, compiler, props
+        from . import apply_remove
+        from ..nodegen import compiler
+        from .. import stored_state
 
-        mats, _ = adopt.target_materials(context, self.scope)
-        mats = [m for m in mats if props.is_gl_material(m) or compiler.KEY_PROP in m]
+        mats, _ = apply_remove.target_materials(context, self.scope)
+        mats = [m for m in mats if stored_state.is_gl_material(m) or compiler.KEY_PROP in m]
         if not mats:
             self.report({"WARNING"}, "no GL material to remove")
             return {"CANCELLED"}
-        notes = adopt.remove(context.scene, mats, keep_values=self.keep_values)
+        notes = apply_remove.remove(context.scene, mats, keep_values=self.keep_values)
         for n in notes:
             self.report({"WARNING"}, n)
         self.report({"INFO"}, f"GL lighting removed from {len(mats)} material(s)")
@@ -122,15 +125,15 @@ class GL_LIGHTING_OT_setup_exact_render(bpy.types.Operator):
     bl_options = {"REGISTER", "UNDO"}
 
     def execute(self, context):
-        from . import render_exact, scene_import
+        from ..scene_io import exact_render, importer
 
         scene = context.scene
         old = scene.world
         try:
-            render_exact.configure(scene)
-        except render_exact.RenderError as e:
+            exact_render.configure(scene)
+        except exact_render.RenderError as e:
             return _error(self, e)
-        world = scene_import.black_world()
+        world = importer.black_world()
         if old is not None and old != world:
             old.use_fake_user = True  # never lost on save: the user can switch back
             self.report({"INFO"}, f"world {old.name!r} replaced by {world.name!r} (kept with a fake user)")
@@ -139,9 +142,9 @@ class GL_LIGHTING_OT_setup_exact_render(bpy.types.Operator):
 
 
 def _free_index(scene, start: int = 0) -> int:
-    from . import props
+    from .. import stored_state
 
-    used = {int(o.get("gl_index", -1)) for o in scene.objects if props.is_gl_light(o)}
+    used = {int(o.get("gl_index", -1)) for o in scene.objects if stored_state.is_gl_light(o)}
     i = start
     while i in used:
         i += 1
@@ -150,9 +153,10 @@ def _free_index(scene, start: int = 0) -> int:
 
 def make_gl_light(obj, index: int) -> None:
     """GL's initial GL_LIGHT<index> on `obj`, its type and cone taken from the Blender light."""
-    from . import props, rna
+    from .. import stored_state
+    from . import properties
 
-    values = props.light_defaults(index)
+    values = stored_state.light_defaults(index)
     data = obj.data if obj.type == "LIGHT" else None
     if data is not None:
         values["gl_directional"] = data.type == "SUN"
@@ -161,8 +165,8 @@ def make_gl_light(obj, index: int) -> None:
     light = st.Light.default(index)
     light = st.Light(index=index, ambient=light.ambient, diffuse=light.diffuse, specular=light.specular,
                      spot_cutoff=values["gl_spot_cutoff"])
-    props.write_light(obj, light, values["gl_directional"], (0.0, 0.0, -1.0))
-    rna.sync_light_display(obj)
+    stored_state.write_light(obj, light, values["gl_directional"], (0.0, 0.0, -1.0))
+    properties.sync_light_display(obj)
 
 
 class GL_LIGHTING_OT_light_add(bpy.types.Operator):
@@ -177,11 +181,11 @@ class GL_LIGHTING_OT_light_add(bpy.types.Operator):
                               description="GL's initial position is (0, 0, 1, 0), directional; off = positional")
 
     def execute(self, context):
-        from . import props
+        from .. import stored_state
 
         scene = context.scene
         index = _free_index(scene) if self.index < 0 else self.index
-        if any(props.is_gl_light(o) and int(o.get("gl_index", -1)) == index for o in scene.objects):
+        if any(stored_state.is_gl_light(o) and int(o.get("gl_index", -1)) == index for o in scene.objects):
             self.report({"ERROR"}, f"gl_index = {index}: GL_LIGHT{index} exists already; each GL light index may "
                                    "appear once")
             return {"CANCELLED"}
@@ -192,17 +196,17 @@ class GL_LIGHTING_OT_light_add(bpy.types.Operator):
         context.collection.objects.link(obj)
         obj.matrix_world = Matrix.Translation(scene.cursor.location)
         make_gl_light(obj, index)
-        props.write_light_value(obj, "gl_directional", self.directional)
-        from . import rna
+        stored_state.write_light_value(obj, "gl_directional", self.directional)
+        from . import properties
 
-        rna.sync_light_display(obj)
+        properties.sync_light_display(obj)
         for o in context.selected_objects:
             o.select_set(False)
         obj.select_set(True)
         context.view_layer.objects.active = obj
-        from . import live
+        from . import live_updates
 
-        live.structure_changed(obj)
+        live_updates.structure_changed(obj)
         return {"FINISHED"}
 
 
@@ -219,13 +223,14 @@ class GL_LIGHTING_OT_light_make(bpy.types.Operator):
         return obj is not None and obj.type == "LIGHT"
 
     def execute(self, context):
-        from . import live, props
+        from . import live_updates
+        from .. import stored_state
 
         obj = context.object
-        if props.is_gl_light(obj):
+        if stored_state.is_gl_light(obj):
             return {"CANCELLED"}
         make_gl_light(obj, _free_index(context.scene))
-        live.structure_changed(obj)
+        live_updates.structure_changed(obj)
         return {"FINISHED"}
 
 
@@ -238,22 +243,23 @@ class GL_LIGHTING_OT_light_reset(bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        from . import props
+        from .. import stored_state
 
-        return context.object is not None and props.is_gl_light(context.object)
+        return context.object is not None and stored_state.is_gl_light(context.object)
 
     def execute(self, context):
-        from . import live, props, rna
+        from . import live_updates, properties
+        from .. import stored_state
 
         obj = context.object
         index = int(obj.get("gl_index", 0))
         directional = bool(obj.get("gl_directional", False))
-        for name, value in props.light_defaults(max(index, 0)).items():
+        for name, value in stored_state.light_defaults(max(index, 0)).items():
             if name not in ("gl_index", "gl_directional"):
-                props.write_light_value(obj, name, value)
-        props.write_light_value(obj, "gl_directional", directional)
-        rna.sync_light_display(obj)
-        live.structure_changed(obj)
+                stored_state.write_light_value(obj, name, value)
+        stored_state.write_light_value(obj, "gl_directional", directional)
+        properties.sync_light_display(obj)
+        live_updates.structure_changed(obj)
         return {"FINISHED"}
 
 
@@ -267,12 +273,12 @@ class GL_LIGHTING_OT_import_scene(bpy.types.Operator, ImportHelper):
     filter_glob: StringProperty(default="*.json", options={"HIDDEN"})
 
     def execute(self, context):
-        from ..core import scene as core_scene
-        from . import scene_import
+        from ...core import scene as core_scene
+        from ..scene_io import importer
 
         try:
             s = core_scene.load(self.filepath)
-            scene_import.build_scene(s, context.scene)
+            importer.build_scene(s, context.scene)
         except GLStateError as e:
             return _error(self, e)
         return {"FINISHED"}
@@ -288,11 +294,11 @@ class GL_LIGHTING_OT_export_scene(bpy.types.Operator, ExportHelper):
     filter_glob: StringProperty(default="*.json", options={"HIDDEN"})
 
     def execute(self, context):
-        from ..core import scene as core_scene
-        from . import scene_export
+        from ...core import scene as core_scene
+        from ..scene_io import exporter
 
         try:
-            res = scene_export.export_scene(context.scene)
+            res = exporter.export_scene(context.scene)
         except GLStateError as e:
             return _error(self, e)
         core_scene.save(res.scene, self.filepath)
@@ -315,7 +321,7 @@ classes = (GL_LIGHTING_OT_compile, GL_LIGHTING_OT_apply, GL_LIGHTING_OT_remove, 
 
 
 def register():
-    from .registration import register_classes
+    from ..registration import register_classes
 
     register_classes(classes)
     bpy.types.TOPBAR_MT_file_import.append(_menu_import)
@@ -325,6 +331,6 @@ def register():
 def unregister():
     bpy.types.TOPBAR_MT_file_export.remove(_menu_export)
     bpy.types.TOPBAR_MT_file_import.remove(_menu_import)
-    from .registration import unregister_classes
+    from ..registration import unregister_classes
 
     unregister_classes(classes)

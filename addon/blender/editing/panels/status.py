@@ -3,16 +3,18 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ...core import state as st
-from ...core.state import GLStateError
-from .. import compiler, live, props
-from ..key import StateKey
+from ....core import state as st
+from ....core.state import GLStateError
+from ...nodegen import compiler
+from .. import live_updates
+from ... import stored_state
+from ...nodegen.key import StateKey
 
 
 def lights_by_index(scene) -> dict[int, list]:
     out: dict[int, list] = {}
     for o in scene.objects:
-        if props.is_gl_light(o):
+        if stored_state.is_gl_light(o):
             out.setdefault(int(o.get("gl_index", 0)), []).append(o)
     return out
 
@@ -24,14 +26,14 @@ def duplicate_indices(scene) -> dict[int, list]:
 def scene_error(scene) -> str | None:
     """The first reason the scene's GL state cannot compile, in GL's words, or None."""
     try:
-        props.read_scene(scene)
-        props.scene_lights(scene)
+        stored_state.read_scene(scene)
+        stored_state.scene_lights(scene)
         for m in compiler.scene_materials(scene):
-            for face in props.FACES:
-                props.material_shininess(m, face)
+            for face in stored_state.FACES:
+                stored_state.material_shininess(m, face)
     except GLStateError as e:
         return str(e)
-    return live.errors.get(scene.name)
+    return live_updates.errors.get(scene.name)
 
 
 @dataclass
@@ -58,9 +60,9 @@ def material_status(scene, mat) -> MaterialStatus:
         except (ValueError, TypeError, KeyError):
             compiled = None
     try:
-        settings = props.read_scene(scene)
-        lights = [l for l in props.scene_lights(scene) if l.enabled] if settings.lighting else []
-        key = compiler.material_key(mat, settings, lights, props.scene_method(scene), "gl")
+        settings = stored_state.read_scene(scene)
+        lights = [l for l in stored_state.scene_lights(scene) if l.enabled] if settings.lighting else []
+        key = compiler.material_key(mat, settings, lights, stored_state.scene_method(scene), "gl")
     except GLStateError as e:
         return MaterialStatus(None, compiled, str(e))
     return MaterialStatus(key, compiled, None)

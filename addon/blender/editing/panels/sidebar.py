@@ -4,9 +4,10 @@ from __future__ import annotations
 
 import bpy
 
-from ...core import state as st
-from .. import compiler, props
-from ..registration import register_classes, unregister_classes
+from ....core import state as st
+from ...nodegen import compiler
+from ... import stored_state
+from ...registration import register_classes, unregister_classes
 from . import status
 
 
@@ -78,7 +79,7 @@ class VIEW3D_PT_gl_state(_GLTab, bpy.types.Panel):
         gs = scene.gl_state
         row = layout.row()
         try:
-            method = props.scene_method(scene)
+            method = stored_state.scene_method(scene)
         except st.GLStateError as e:
             method = str(e)
         how = {"smooth": "per vertex (GL_SMOOTH)", "flat": "per vertex (GL_FLAT)",

@@ -14,11 +14,11 @@ import json
 
 import bpy
 
-from . import props
+from .. import stored_state
 from .drivers import COS_CUTOFF, LEN_D, ROT_ROWS, driven_nodes, drive, prop_var, quat_vars, transform_var
 from .equation import COLOUR, add_group_sockets, light_sockets
 from .key import LightKey
-from .nodes import Builder
+from .builder import Builder
 
 RIG_PROP = "gl_rig_key"
 
@@ -62,7 +62,7 @@ def build_uber_group(method: str = "pixel"):
     lit key, given the uber rig's values (module docstring)."""
     tree = bpy.data.node_groups.new(f"GL {method} uber", "ShaderNodeTree")
     tree[BUILD_PROP] = _uber_build_text(method)
-    tree[props.GL_TAG] = "lighting"
+    tree[stored_state.GL_TAG] = "lighting"
     tree.description = "GL 2.1 fixed-function lighting, per pixel, every feature on (the uber baseline)"
     b = Builder(tree)
     add_group_sockets(b, uber_group_inputs())
@@ -79,13 +79,13 @@ def build_uber_group(method: str = "pixel"):
             return b.combine(*(b.vmath("DOT_PRODUCT", c, attr.outputs["Vector"], name=f"n.c{i} {tag}")
                                for i, c in enumerate(cols)), name=f"n M^-1 {tag}", label="n·M⁻¹ (world)").outputs[0]
 
-        n = times_m_inv(props.ATTR_NORMAL, "as given")
+        n = times_m_inv(stored_state.ATTR_NORMAL, "as given")
         z = [b.separate(c, name=f"c{i} xyz")[2] for i, c in enumerate(cols)]
         row = b.vmath("LENGTH", b.combine(*z, name="row 3", label="row 3 of M⁻¹"), name="|row 3|")
         f = b.math("DIVIDE", 1.0, row, name="rescale factor", label="1/|row 3 of M⁻¹|")
         n = b.mix("VECTOR", n, b.scale(n, f, name="rescaled", label="GL_RESCALE_NORMAL"), inp("Rescale normal"),
                   name="rescale?", label="rescale on/off")
-        normalized = b.vmath("NORMALIZE", times_m_inv(props.ATTR_NORMAL_UNIT, "unit"), name="normalized",
+        normalized = b.vmath("NORMALIZE", times_m_inv(stored_state.ATTR_NORMAL_UNIT, "unit"), name="normalized",
                              label="GL_NORMALIZE")
         n = b.mix("VECTOR", n, normalized, inp("Normalize"), name="normalize?", label="normalize on/off")
         det = b.vmath("DOT_PRODUCT", cols[0], b.vmath("CROSS_PRODUCT", cols[1], cols[2], name="c1 x c2"),
@@ -164,19 +164,19 @@ def build_uber_group(method: str = "pixel"):
 
 def ensure_uber_group(method: str = "pixel") -> tuple[object, bool]:
     text = _uber_build_text(method)
-    g = next((g for g in bpy.data.node_groups if g.get(BUILD_PROP) == text and g.get(props.GL_TAG) == "lighting"),
+    g = next((g for g in bpy.data.node_groups if g.get(BUILD_PROP) == text and g.get(stored_state.GL_TAG) == "lighting"),
              None)
     return (g, False) if g is not None else (build_uber_group(method), True)
 
 
-def _uber_rig_text(scene, lights, settings: props.SceneSettings) -> str:
+def _uber_rig_text(scene, lights, settings: stored_state.SceneSettings) -> str:
     return json.dumps({"build": "uber", "scene": scene.name, "camera": scene.camera.name if scene.camera else None,
                        "flags": [settings.local_viewer, settings.two_side, settings.separate_specular,
                                  settings.normal_mode],
                        "lights": [[l.obj.name, l.index, l.directional] for l in lights]}, sort_keys=True)
 
 
-def build_uber_rig(tree, scene, lights: list[props.LightData], settings: props.SceneSettings) -> None:
+def build_uber_rig(tree, scene, lights: list[stored_state.LightData], settings: stored_state.SceneSettings) -> None:
     """The uber group's values: every light slot filled, structure turned into numbers."""
     tree.animation_data_clear()
     tree.nodes.clear()
@@ -243,15 +243,15 @@ def build_uber_rig(tree, scene, lights: list[props.LightData], settings: props.S
     b.layout()
 
 
-def ensure_uber_rig(scene, lights, settings: props.SceneSettings) -> tuple[object, bool]:
+def ensure_uber_rig(scene, lights, settings: stored_state.SceneSettings) -> tuple[object, bool]:
     text = _uber_rig_text(scene, lights, settings)
-    rig = next((g for g in bpy.data.node_groups if g.get(props.GL_TAG) == "rig" and g.get("gl_scene") == scene.name
+    rig = next((g for g in bpy.data.node_groups if g.get(stored_state.GL_TAG) == "rig" and g.get("gl_scene") == scene.name
                 and BUILD_PROP in g), None)
     if rig is not None and rig.get(RIG_PROP) == text:
         return rig, False
     if rig is None:
         rig = bpy.data.node_groups.new(f"GL scene {scene.name} uber", "ShaderNodeTree")
-        rig[props.GL_TAG] = "rig"
+        rig[stored_state.GL_TAG] = "rig"
         rig[BUILD_PROP] = "uber"
         rig["gl_scene"] = scene.name
     build_uber_rig(rig, scene, lights, settings)

@@ -14,9 +14,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..core import evaluate as ev
-from ..core.scene import Scene, SceneLight
-from ..core.state import GLStateError
+from ...core import evaluate as ev
+from ...core.scene import Scene, SceneLight
+from ...core.state import GLStateError
 
 RIGID_TOL = 1e-9
 

@@ -1,6 +1,6 @@
 """RNA properties for the UI, with GL's hard limits, stored in the ID custom properties.
 
-The GL data model stays what props.py declares: plain ID properties on light objects,
+The GL data model stays what stored_state.py declares: plain ID properties on light objects,
 materials and the scene, read by drivers, so a saved .blend renders without the add-on. This
 module puts bpy.props in front of them for the panels: every property has get= and set= that
 read and write the ID property, so there is one source of truth and nothing to synchronise.
@@ -18,7 +18,7 @@ state, including LIGHT0's white diffuse/specular against black for the other lig
 
 Structure (what the state key reads: enable, index, directional, spot on/off, attenuated or
 not, shininess 0 or not, the light-model flags, the normal mode) triggers a recompile of the
-scene's GL materials when it changes (live.structure_changed); numbers never do, drivers carry
+scene's GL materials when it changes (live_updates.structure_changed); numbers never do, drivers carry
 them. UI-only state (the remembered cone of a spot turned off, 'same as front', live updates)
 lives in the property groups' own storage and is never read by a render.
 """
@@ -29,9 +29,10 @@ import math
 import bpy
 from bpy.props import BoolProperty, EnumProperty, FloatProperty, FloatVectorProperty, IntProperty, PointerProperty
 
-from ..core import state as st
-from . import adopt, props
-from .registration import register_classes, unregister_classes
+from ...core import state as st
+from . import apply_remove
+from .. import stored_state
+from ..registration import register_classes, unregister_classes
 
 MAX_INDEX = 255  # the UI's bound; GL's own lights are 0..7, the rest are flagged beyond GL
 DEFAULT_CONE = 45.0
@@ -49,15 +50,15 @@ def _clamp(value, lo=None, hi=None):
 
 
 def _live():
-    from . import live
+    from . import live_updates
 
-    return live
+    return live_updates
 
 
 # --- lights -----------------------------------------------------------------------------------
 
 def light_structure(obj) -> tuple:
-    r = {n: props.read_light_value(obj, n) for n in ("gl_index", "gl_enabled", "gl_directional", "gl_spot_cutoff",
+    r = {n: stored_state.read_light_value(obj, n) for n in ("gl_index", "gl_enabled", "gl_directional", "gl_spot_cutoff",
                                                      "gl_constant_attenuation", "gl_linear_attenuation",
                                                      "gl_quadratic_attenuation")}
     attenuated = (r["gl_constant_attenuation"], r["gl_linear_attenuation"], r["gl_quadratic_attenuation"]) != \
@@ -70,19 +71,19 @@ def sync_light_display(obj) -> None:
     2 × cutoff, else POINT; the diffuse colour. Energy stays 0 (GL lights light nothing in
     Blender: the trees do). Only writes what differs, so it never loops with the handlers."""
     data = getattr(obj, "data", None)
-    if obj.type != "LIGHT" or data is None or not props.is_gl_light(obj):
+    if obj.type != "LIGHT" or data is None or not stored_state.is_gl_light(obj):
         return
-    directional = props.read_light_value(obj, "gl_directional")
-    cutoff = props.read_light_value(obj, "gl_spot_cutoff")
+    directional = stored_state.read_light_value(obj, "gl_directional")
+    cutoff = stored_state.read_light_value(obj, "gl_spot_cutoff")
     kind = "SUN" if directional else ("SPOT" if cutoff != 180.0 else "POINT")
     if data.type != kind:
         data.type = kind
         data = obj.data
     if kind == "SPOT" and 0.0 <= cutoff <= 90.0:
-        size = adopt.spot_size_for(cutoff)
+        size = apply_remove.spot_size_for(cutoff)
         if abs(data.spot_size - size) > 1e-7:
             data.spot_size = size
-    colour = tuple(min(max(c, 0.0), 1.0) for c in props.read_light_value(obj, "gl_diffuse")[:3])
+    colour = tuple(min(max(c, 0.0), 1.0) for c in stored_state.read_light_value(obj, "gl_diffuse")[:3])
     if any(abs(a - b) > 1e-7 for a, b in zip(data.color, colour)):
         data.color = colour
 
@@ -90,7 +91,7 @@ def sync_light_display(obj) -> None:
 def _write_light(self, name, value, structural=False, display=False):
     obj = self.id_data
     before = light_structure(obj) if structural else None
-    props.write_light_value(obj, name, value)
+    stored_state.write_light_value(obj, name, value)
     if display:
         sync_light_display(obj)
     if structural and light_structure(obj) != before:
@@ -99,7 +100,7 @@ def _write_light(self, name, value, structural=False, display=False):
 
 def _light_float(name, lo=None, hi=None, structural=False, display=False):
     def get(self):
-        return float(props.read_light_value(self.id_data, name))
+        return float(stored_state.read_light_value(self.id_data, name))
 
     def set(self, value):
         _write_light(self, name, _clamp(value, lo, hi), structural, display)
@@ -108,7 +109,7 @@ def _light_float(name, lo=None, hi=None, structural=False, display=False):
 
 def _light_vector(name, size, display=False):
     def get(self):
-        return tuple(props.read_light_value(self.id_data, name))[:size]
+        return tuple(stored_state.read_light_value(self.id_data, name))[:size]
 
     def set(self, value):
         v = [_clamp(x) for x in value]
@@ -117,7 +118,7 @@ def _light_vector(name, size, display=False):
 
 
 def _get_index(self):
-    return int(props.read_light_value(self.id_data, "gl_index"))
+    return int(stored_state.read_light_value(self.id_data, "gl_index"))
 
 
 def _set_index(self, value):
@@ -125,7 +126,7 @@ def _set_index(self, value):
 
 
 def _get_enabled(self):
-    return bool(props.read_light_value(self.id_data, "gl_enabled"))
+    return bool(stored_state.read_light_value(self.id_data, "gl_enabled"))
 
 
 def _set_enabled(self, value):
@@ -133,7 +134,7 @@ def _set_enabled(self, value):
 
 
 def _get_type(self):
-    return 1 if props.read_light_value(self.id_data, "gl_directional") else 0
+    return 1 if stored_state.read_light_value(self.id_data, "gl_directional") else 0
 
 
 def _set_type(self, value):
@@ -141,12 +142,12 @@ def _set_type(self, value):
 
 
 def _get_spot(self):
-    return props.read_light_value(self.id_data, "gl_spot_cutoff") != 180.0
+    return stored_state.read_light_value(self.id_data, "gl_spot_cutoff") != 180.0
 
 
 def _set_spot(self, value):
     obj = self.id_data
-    current = props.read_light_value(obj, "gl_spot_cutoff")
+    current = stored_state.read_light_value(obj, "gl_spot_cutoff")
     if bool(value) == (current != 180.0):
         return
     if value:
@@ -158,7 +159,7 @@ def _set_spot(self, value):
 
 
 def _get_cutoff(self):
-    c = props.read_light_value(self.id_data, "gl_spot_cutoff")
+    c = stored_state.read_light_value(self.id_data, "gl_spot_cutoff")
     if c == 180.0:  # no cone: show the one that comes back when the spot is turned on
         return self.cone_memory if self.cone_remembered else DEFAULT_CONE
     return min(max(c, 0.0), 90.0)
@@ -166,7 +167,7 @@ def _get_cutoff(self):
 
 def _set_cutoff(self, value):
     value = _clamp(value, 0.0, 90.0)
-    if props.read_light_value(self.id_data, "gl_spot_cutoff") == 180.0:
+    if stored_state.read_light_value(self.id_data, "gl_spot_cutoff") == 180.0:
         self.cone_memory, self.cone_remembered = value, True  # the spot is off: remembered for later
         return
     _write_light(self, "gl_spot_cutoff", value, display=True)
@@ -221,7 +222,7 @@ class GLLightSettings(bpy.types.PropertyGroup):
 
     @property
     def is_gl(self) -> bool:
-        return props.is_gl_light(self.id_data)
+        return stored_state.is_gl_light(self.id_data)
 
     @property
     def beyond_gl(self) -> bool:
@@ -231,7 +232,7 @@ class GLLightSettings(bpy.types.PropertyGroup):
 # --- materials --------------------------------------------------------------------------------
 
 def material_structure(mat) -> tuple:
-    return tuple(props.read_material_value(mat, f"gl_{f}_shininess") == 0.0 for f in props.FACES)
+    return tuple(stored_state.read_material_value(mat, f"gl_{f}_shininess") == 0.0 for f in stored_state.FACES)
 
 
 def _write_material(self, face, channel, value):
@@ -239,7 +240,7 @@ def _write_material(self, face, channel, value):
     before = material_structure(mat)
     faces = ("front", "back") if face == "front" and self.back_same_as_front else (face,)
     for f in faces:
-        props.write_material_value(mat, f"gl_{f}_{channel}", value)
+        stored_state.write_material_value(mat, f"gl_{f}_{channel}", value)
     if material_structure(mat) != before:
         _live().structure_changed(mat)
 
@@ -248,7 +249,7 @@ def _material_prop(face, channel):
     name = f"gl_{face}_{channel}"
     if channel == "shininess":
         def get(self):
-            return float(props.read_material_value(self.id_data, name))
+            return float(stored_state.read_material_value(self.id_data, name))
 
         def set(self, value):
             _write_material(self, face, channel, _clamp(value, 0.0, 128.0))
@@ -256,7 +257,7 @@ def _material_prop(face, channel):
                              min=0.0, max=128.0, get=get, set=set)
 
     def get(self):
-        return tuple(props.read_material_value(self.id_data, name))
+        return tuple(stored_state.read_material_value(self.id_data, name))
 
     def set(self, value):
         _write_material(self, face, channel, [_clamp(v) for v in value])
@@ -268,14 +269,14 @@ def _same_as_front_update(self, context):
     if self.back_same_as_front:
         mat = self.id_data
         before = material_structure(mat)
-        for ch in props.MATERIAL_CHANNELS + ("shininess",):
-            props.write_material_value(mat, f"gl_back_{ch}", props.read_material_value(mat, f"gl_front_{ch}"))
+        for ch in stored_state.MATERIAL_CHANNELS + ("shininess",):
+            stored_state.write_material_value(mat, f"gl_back_{ch}", stored_state.read_material_value(mat, f"gl_front_{ch}"))
         if material_structure(mat) != before:
             _live().structure_changed(mat)
 
 
 _material_annotations = {f"{face}_{ch}": _material_prop(face, ch)
-                         for face in props.FACES for ch in props.MATERIAL_CHANNELS + ("shininess",)}
+                         for face in stored_state.FACES for ch in stored_state.MATERIAL_CHANNELS + ("shininess",)}
 _material_annotations["back_same_as_front"] = BoolProperty(
     name="Same as Front", description="glMaterial(GL_FRONT_AND_BACK, ...): editing the front sets the back too",
     default=False, update=_same_as_front_update)
@@ -283,31 +284,31 @@ _material_annotations["back_same_as_front"] = BoolProperty(
 GLMaterialSettings = type("GLMaterialSettings", (bpy.types.PropertyGroup,), {
     "__doc__": "glMaterial state of a material (stored in its custom properties gl_front_* / gl_back_*)",
     "__annotations__": _material_annotations,
-    "is_gl": property(lambda self: props.is_gl_material(self.id_data)),
+    "is_gl": property(lambda self: stored_state.is_gl_material(self.id_data)),
 })
 
 
 # --- the scene --------------------------------------------------------------------------------
 
 def scene_structure(scene) -> tuple:
-    return tuple(props.read_scene_value(scene, n) for n in ("gl_lighting", "gl_local_viewer", "gl_two_side",
+    return tuple(stored_state.read_scene_value(scene, n) for n in ("gl_lighting", "gl_local_viewer", "gl_two_side",
                                                             "gl_color_control", "gl_normal_mode",
                                                             "gl_color_material", "gl_color_material_face",
                                                             "gl_color_material_mode")) + \
-        (props.scene_method(scene),)
+        (stored_state.scene_method(scene),)
 
 
 def _write_scene(self, name, value, structural=True):
     scene = self.id_data
     before = scene_structure(scene) if structural else None
-    props.write_scene_value(scene, name, value)
+    stored_state.write_scene_value(scene, name, value)
     if structural and scene_structure(scene) != before:
         _live().structure_changed(scene)
 
 
 def _scene_bool(name):
     def get(self):
-        return bool(props.read_scene_value(self.id_data, name))
+        return bool(stored_state.read_scene_value(self.id_data, name))
 
     def set(self, value):
         _write_scene(self, name, bool(value))
@@ -316,7 +317,7 @@ def _scene_bool(name):
 
 def _scene_colour(name):
     def get(self):
-        return tuple(props.read_scene_value(self.id_data, name))
+        return tuple(stored_state.read_scene_value(self.id_data, name))
 
     def set(self, value):
         _write_scene(self, name, [_clamp(v) for v in value], structural=False)
@@ -325,7 +326,7 @@ def _scene_colour(name):
 
 def _scene_enum(name, values):
     def get(self):
-        v = props.read_scene_value(self.id_data, name)
+        v = stored_state.read_scene_value(self.id_data, name)
         return values.index(v) if v in values else 0
 
     def set(self, value):
@@ -334,7 +335,7 @@ def _scene_enum(name, values):
 
 
 def _get_separate(self):
-    return props.read_scene_value(self.id_data, "gl_color_control") == "separate_specular"
+    return stored_state.read_scene_value(self.id_data, "gl_color_control") == "separate_specular"
 
 
 def _set_separate(self, value):
@@ -342,13 +343,13 @@ def _set_separate(self, value):
 
 
 def _get_method(self):
-    return props.LIGHTING_METHODS.index(str(self.id_data.get("gl_method", "vertex")))
+    return stored_state.LIGHTING_METHODS.index(str(self.id_data.get("gl_method", "vertex")))
 
 
 def _set_method(self, value):
     scene = self.id_data
-    if scene.get("gl_method") != props.LIGHTING_METHODS[value]:
-        scene["gl_method"] = props.LIGHTING_METHODS[value]
+    if scene.get("gl_method") != stored_state.LIGHTING_METHODS[value]:
+        scene["gl_method"] = stored_state.LIGHTING_METHODS[value]
         _live().structure_changed(scene)
 
 

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import json
 
-from . import props
+from .. import stored_state
 
 STASH_PROP = "gl_original_nodes"
 STASH_FRAME = "GL original nodes"
@@ -26,7 +26,7 @@ FRAME_TAG = "stash"
 
 
 def is_gl_node(node) -> bool:
-    return node.get(props.GL_TAG) in (NODE_TAG, FRAME_TAG)
+    return node.get(stored_state.GL_TAG) in (NODE_TAG, FRAME_TAG)
 
 
 def user_nodes(tree) -> list:
@@ -72,7 +72,7 @@ def stash(mat, reserved_names=()) -> bool:
                 tree.links.remove(link)
         frame = tree.nodes.new("NodeFrame")
         frame.name, frame.label = STASH_FRAME, STASH_LABEL
-        frame[props.GL_TAG] = FRAME_TAG
+        frame[stored_state.GL_TAG] = FRAME_TAG
         rec["frame"] = frame.name
         for n in users:
             if n.parent is None:
@@ -101,7 +101,7 @@ def remove_gl_nodes(mat) -> list:
     between them and the user's nodes, as (gl node name, socket name, user node, socket
     identifier, direction) so that a rebuild can restore them."""
     tree = mat.node_tree
-    gl = [n for n in tree.nodes if n.get(props.GL_TAG) == NODE_TAG]
+    gl = [n for n in tree.nodes if n.get(stored_state.GL_TAG) == NODE_TAG]
     names = {n.name for n in gl}
     kept = []
     for link in tree.links:
@@ -155,7 +155,7 @@ def restore(mat) -> list[str]:
         if n.parent != parent:
             n.parent = parent
         n.location = info["location"]
-    for n in [n for n in tree.nodes if n.get(props.GL_TAG) == FRAME_TAG]:
+    for n in [n for n in tree.nodes if n.get(stored_state.GL_TAG) == FRAME_TAG]:
         for child in [c for c in tree.nodes if c.parent == n]:  # nodes the user put in the frame since
             child.parent = None
         tree.nodes.remove(n)
