@@ -85,28 +85,42 @@ def eye_positions(positions: np.ndarray, modelview: np.ndarray) -> np.ndarray:
 
 @dataclass
 class FaceMaterial:
-    """One face's material as arrays: (3,) constants, or (N,3) where ColorMaterial tracks glColor."""
+    """One face's material as arrays: (3,) constants, or (N,3) where it varies per vertex
+    (ColorMaterial tracking glColor, or glMaterial between vertices); shininess a float or (N,)."""
 
     ambient: np.ndarray
     diffuse: np.ndarray
     specular: np.ndarray
     emission: np.ndarray
     alpha: np.ndarray | float  # the diffuse alpha, which becomes the lit colour's alpha
-    shininess: float
+    shininess: float | np.ndarray
+
+    def rows(self, idx: np.ndarray, shininess: float) -> "FaceMaterial":
+        """The material of the vertices idx, with one shininess."""
+        return FaceMaterial(*(c[idx] if c.ndim == 2 else c for c in (self.ambient, self.diffuse, self.specular,
+                                                                       self.emission)),
+                            self.alpha[idx] if np.ndim(self.alpha) else self.alpha, shininess)
 
 
 def face_material(material: Material, face: str, color_material: ColorMaterial,
-                  colors: np.ndarray | None = None) -> FaceMaterial:
+                  colors: np.ndarray | None = None, vertex: dict | None = None) -> FaceMaterial:
+    """`vertex`: this face's per-vertex glMaterial values (Mesh.vertex_materials[face]). Where
+    ColorMaterial tracks a channel, the current colour wins, as when glColor is the last call
+    before each glVertex (the colour updates the tracked material at every call)."""
+    vertex = vertex or {}
     chans = {}
-    alpha = material.diffuse[3]
+    alpha = vertex["diffuse"][:, 3] if "diffuse" in vertex else material.diffuse[3]
     for name in ("ambient", "diffuse", "specular", "emission"):
         if colors is not None and color_material.tracks(face, name):
             chans[name] = np.asarray(colors, dtype=float)[:, :3]
             if name == "diffuse":
                 alpha = np.asarray(colors, dtype=float)[:, 3]
+        elif name in vertex:
+            chans[name] = vertex[name][:, :3]
         else:
             chans[name] = np.array(getattr(material, name)[:3])
-    return FaceMaterial(alpha=alpha, shininess=material.shininess, **chans)
+    shininess = vertex.get("shininess", material.shininess)
+    return FaceMaterial(alpha=alpha, shininess=shininess, **chans)
 
 
 CHUNK = 8192  # vertices per pass: the (lights × chunk) temporaries stay in cache
@@ -161,6 +175,8 @@ def light_vertices(pos: np.ndarray, normal: np.ndarray, lights: list[EyeLight], 
                    mat: FaceMaterial) -> tuple[np.ndarray, np.ndarray]:
     """Unclamped (primary, secondary) RGBA per vertex (N,4) for one face. Under GL_SINGLE_COLOR
     the specular terms go into the primary colour and the secondary is (0,0,0,1)."""
+    if np.ndim(mat.shininess):  # glMaterial(GL_SHININESS) per vertex: one pass per value
+        return _by_shininess(pos, normal, lights, model, mat)
     n_vert = len(pos)
     separate = model.color_control == "separate_specular"
     out = np.zeros((2, 4, n_vert))  # channels first: every row the loop writes is contiguous
@@ -184,6 +200,15 @@ def light_vertices(pos: np.ndarray, normal: np.ndarray, lights: list[EyeLight], 
     out[0, 3] = mat.alpha
     out[1, 3] = 1.0  # c_sec's alpha is 1 (§2.14.1); it never reaches a pixel (the colour sum adds RGB)
     return out[0].T, out[1].T
+
+
+def _by_shininess(pos, normal, lights, model, mat: FaceMaterial) -> tuple[np.ndarray, np.ndarray]:
+    pos, normal = np.asarray(pos, dtype=float), np.asarray(normal, dtype=float)
+    out = np.empty((2, len(pos), 4))
+    for s in np.unique(mat.shininess):
+        idx = np.flatnonzero(mat.shininess == s)
+        out[0, idx], out[1, idx] = light_vertices(pos[idx], normal[idx], lights, model, mat.rows(idx, float(s)))
+    return out[0], out[1]
 
 
 def _chunk_of(colour: np.ndarray, lo: int, hi: int) -> np.ndarray:

@@ -13,7 +13,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .state import GLStateError, check_number, check_vector
+from .state import GLStateError, check_number, check_range, check_vector
+
+VERTEX_MATERIAL_CHANNELS = ("ambient", "diffuse", "specular", "emission", "shininess")
 
 
 @dataclass
@@ -22,6 +24,9 @@ class Mesh:
     normals: np.ndarray  # (N,3)
     triangles: np.ndarray  # (T,3) int
     colors: np.ndarray | None = None  # (N,4) current colour per vertex (glColor), for ColorMaterial
+    # glMaterial between glVertex calls: face ("front"/"back") -> channel -> (N,4), or (N,) for
+    # shininess; the value current at each vertex
+    vertex_materials: dict | None = None
 
 
 def _grid_triangles(rows: int, cols: int, wrap_cols: bool, index) -> np.ndarray:
@@ -160,7 +165,7 @@ def mesh_from_spec(path: str, spec) -> Mesh:
 
 
 def _inline(p, arg) -> Mesh:
-    _keys(p, arg, ("positions", "normals", "triangles"), ("colors",))
+    _keys(p, arg, ("positions", "normals", "triangles"), ("colors", "materials"))
     pos = [check_vector(f"{p}.positions[{i}]", v, 3) for i, v in enumerate(_list(f"{p}.positions", arg["positions"]))]
     nrm = [check_vector(f"{p}.normals[{i}]", v, 3) for i, v in enumerate(_list(f"{p}.normals", arg["normals"]))]
     if len(nrm) != len(pos):
@@ -179,8 +184,29 @@ def _inline(p, arg) -> Mesh:
         if len(cols) != len(pos):
             raise GLStateError(f"{p}.colors", f"{len(cols)} colours", f"must have one colour per position ({len(pos)})")
         colors = np.array(cols, dtype=float).reshape(-1, 4)
+    materials = _vertex_materials(f"{p}.materials", arg["materials"], len(pos)) if "materials" in arg else None
     return Mesh(np.array(pos, dtype=float).reshape(-1, 3), np.array(nrm, dtype=float).reshape(-1, 3),
-                np.array(tris, dtype=np.int64).reshape(-1, 3), colors)
+                np.array(tris, dtype=np.int64).reshape(-1, 3), colors, materials)
+
+
+def _vertex_materials(p, arg, n: int) -> dict:
+    """{"front": {channel: one value per vertex}, "back": {...}}: glMaterial(face, ...) called
+    before each glVertex; a face or channel left out keeps the object's material."""
+    _keys(p, arg, (), ("front", "back"))
+    out = {}
+    for face, chans in arg.items():
+        _keys(f"{p}.{face}", chans, (), VERTEX_MATERIAL_CHANNELS)
+        out[face] = {}
+        for ch, values in chans.items():
+            q = f"{p}.{face}.{ch}"
+            values = _list(q, values)
+            if len(values) != n:
+                raise GLStateError(q, f"{len(values)} values", f"must have one value per position ({n})")
+            if ch == "shininess":
+                out[face][ch] = np.array([check_range(f"{q}[{i}]", v, 0, 128) for i, v in enumerate(values)])
+            else:
+                out[face][ch] = np.array([check_vector(f"{q}[{i}]", v, 4) for i, v in enumerate(values)]).reshape(-1, 4)
+    return out
 
 
 def _list(path, value):

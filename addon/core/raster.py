@@ -1,7 +1,8 @@
 """A reference triangle rasteriser that follows OpenGL 2.1's rules (§2.11-2.12, §3.5-3.6).
 
 Viewport (0, 0, width, height), depth range [0, 1], samples at pixel centres, GL_LESS
-depth test against a buffer cleared to 1.0, no face culling.  Everything is vectorised:
+depth test against a buffer cleared to 1.0, face culling and glFrontFace per triangle (§2.14.1
+eq. 2.6, §3.5.1: the sign of the window-space area decides).  Everything is vectorised:
 over triangles, then over (triangle, row) items, whose exact spans of covered samples are
 computed from the edge equations, then over the samples of those spans.  Only the few
 triangles crossing the near/far planes go through a Python loop (for clipping).
@@ -34,10 +35,14 @@ class Fragments:
     pixel: np.ndarray   # (K,) int64 flat index row * width + col, row 0 = top of the image
     tri: np.ndarray     # (K,) int64 index into the `tris` passed to rasterize
     bary: np.ndarray    # (K, 3) perspective-correct barycentrics w.r.t. that triangle
-    front: np.ndarray   # (K,) bool, counter-clockwise in window space
+    front: np.ndarray   # (K,) bool, front-facing (counter-clockwise in window space unless glFrontFace(GL_CW))
     depth: np.ndarray   # (K,) window-space depth in [0, 1)
     width: int
     height: int
+
+    def subset(self, sel: np.ndarray) -> "Fragments":
+        return Fragments(self.pixel[sel], self.tri[sel], self.bary[sel], self.front[sel], self.depth[sel],
+                         self.width, self.height)
 
     def coverage(self) -> np.ndarray:
         mask = np.zeros(self.width * self.height, dtype=bool)
@@ -119,7 +124,14 @@ _TRUST = 1e-6
 _SAFE = 1e8
 
 
-def rasterize(clip: np.ndarray, tris: np.ndarray, width: int, height: int) -> Fragments:
+CULL_BACK, CULL_FRONT = 1, 2  # bits of rasterize's `cull`: glCullFace(GL_BACK), (GL_FRONT); both = FRONT_AND_BACK
+
+
+def rasterize(clip: np.ndarray, tris: np.ndarray, width: int, height: int, front_cw: np.ndarray | None = None,
+              cull: np.ndarray | None = None) -> Fragments:
+    """front_cw: (T,) bool per triangle, glFrontFace(GL_CW) was current; cull: (T,) CULL_* bits
+    per triangle, 0 where GL_CULL_FACE was disabled. Culled triangles write nothing, depth
+    included."""
     clip = np.asarray(clip, dtype=np.float64).reshape(-1, 4)
     tris = np.asarray(tris, dtype=np.int64).reshape(-1, 3)
     verts, prims, src, piece, maps = _primitives(clip, tris)
@@ -151,6 +163,12 @@ def rasterize(clip: np.ndarray, tris: np.ndarray, width: int, height: int) -> Fr
         B.append(sgn * dx)
         C.append(sgn * (dy * x0 - dx * y0))
     ok = np.isfinite(area2) & (area2 != 0)                      # degenerate: no fragments
+    front = area2 > 0
+    if front_cw is not None:
+        front = front != np.asarray(front_cw, dtype=bool)[src]
+    if cull is not None:
+        c = np.asarray(cull)[src]
+        ok &= ~((((c & CULL_BACK) != 0) & ~front) | (((c & CULL_FRONT) != 0) & front))
     # Samples exactly on an edge count when the inward normal (A, B) points right, or
     # straight down: i.e. sample at p + (eps, -eps^2).  Neighbours across an edge have
     # opposite normals, so exactly one of them takes the sample (shared vertices included).
@@ -326,7 +344,7 @@ def rasterize(clip: np.ndarray, tris: np.ndarray, width: int, height: int) -> Fr
     if len(maps):
         clipped = np.flatnonzero(piece[t] >= 0)
         bary[clipped] = np.einsum("ki,kij->kj", bary[clipped], maps[piece[t[clipped]]])
-    return Fragments(pix, src[t], bary, area2[t] > 0, depth, width, height)
+    return Fragments(pix, src[t], bary, front[t], depth, width, height)
 
 
 def interpolate(frags: Fragments, tris: np.ndarray, values: np.ndarray) -> np.ndarray:

@@ -1,10 +1,13 @@
 """Render a scene with the reference: light every vertex as GL does, rasterise, shade.
 
-Methods:
+Methods, per object (by default the shade model of the state it was drawn with):
 - "smooth": per-vertex lighting, colours interpolated (GL_SMOOTH; what real GL shows);
 - "flat": the provoking (last) vertex's colour over each triangle (GL_FLAT);
 - "pixel": eye-space position and normal interpolated and lit per pixel. Not what GL does:
   a labelled deviation, for comparison with per-pixel node setups.
+
+Objects are drawn in order into one depth buffer (GL_LESS), each lit, culled and faced with its
+own draw state (draw_state.py).
 """
 from __future__ import annotations
 
@@ -13,10 +16,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import compare, evaluate as ev
-from .raster import Fragments, interpolate, provoking, rasterize
+from .raster import CULL_BACK, CULL_FRONT, Fragments, interpolate, provoking, rasterize
 from .scene import Scene, SceneObject
 
 METHODS = ("smooth", "flat", "pixel")
+CULL_BITS = {None: 0, "back": CULL_BACK, "front": CULL_FRONT, "front_and_back": CULL_BACK | CULL_FRONT}
 
 
 @dataclass
@@ -28,6 +32,7 @@ class LitObject:
     colors: np.ndarray | None  # (N,4) glColor per vertex, for ColorMaterial
     front: tuple[np.ndarray, np.ndarray]  # clamped (primary, secondary) per vertex
     back: tuple[np.ndarray, np.ndarray]  # the colours back faces show
+    vertex_materials: dict | None = None  # Mesh.vertex_materials
 
 
 @dataclass
@@ -38,31 +43,42 @@ class Image:
     # (H,W) bool: the pixel centre lies on an edge of its triangle (a barycentric below EDGE_BARY),
     # where the rasteriser's tie rule picks the triangle; a flat colour can jump there
     edge: np.ndarray | None = None
+    triangle: np.ndarray | None = None  # (H,W) int: the triangle drawn, in all objects' order; -1 none
+    front: np.ndarray | None = None  # (H,W) bool: that triangle faced front
+    methods: tuple = ()  # the method of each object
 
 
 EDGE_BARY = 1e-5
 
 
-def comparable(ref: "Image", coverage: np.ndarray, method: str) -> np.ndarray:
+def comparable(ref: "Image", coverage: np.ndarray, method: str | None = None) -> np.ndarray:
     """The pixels where another render can be held to the reference image `ref`: interior to
-    both coverages (compare.interior_mask), and for flat shading not on a triangle edge, where
-    the rasteriser's tie rule picks which flat colour shows."""
+    both coverages (compare.interior_mask), and where an object is flat shaded (`method`, or
+    by default each object's own) not on a triangle edge, where the rasteriser's tie rule picks
+    which flat colour shows."""
     mask = compare.interior_mask(ref.coverage & coverage)
     if method == "flat":
         mask &= ~ref.edge
+    elif method is None and "flat" in ref.methods:
+        flat = np.array([m == "flat" for m in ref.methods] + [False])  # index -1: nothing drawn
+        mask &= ~(ref.edge & flat[ref.object_id])
     return mask
 
 
 def eye_lights(scene: Scene) -> list[ev.EyeLight]:
+    """The enabled lights of the scene's top-level state, in eye coordinates."""
     if not scene.lighting:
         return []
     return [ev.eye_light(sl.light, scene.light_modelview(sl)) for sl in scene.lights if sl.light.enabled]
 
 
-def materials(scene: Scene, obj: SceneObject, colors) -> tuple[ev.FaceMaterial, ev.FaceMaterial]:
+def materials(scene: Scene, obj: SceneObject, colors, vertex: dict | None = None
+              ) -> tuple[ev.FaceMaterial, ev.FaceMaterial]:
     pair = scene.material_pair(obj.material)
     cm = scene.color_material
-    return ev.face_material(pair.front, "front", cm, colors), ev.face_material(pair.back, "back", cm, colors)
+    vertex = vertex or {}
+    return (ev.face_material(pair.front, "front", cm, colors, vertex.get("front")),
+            ev.face_material(pair.back, "back", cm, colors, vertex.get("back")))
 
 
 def object_colors(obj: SceneObject, mesh) -> np.ndarray:
@@ -72,6 +88,8 @@ def object_colors(obj: SceneObject, mesh) -> np.ndarray:
 
 
 def light_object(scene: Scene, obj: SceneObject, lights: list[ev.EyeLight]) -> LitObject:
+    """`obj` lit with the top-level state of `scene` (for an object with its own state, pass
+    scene.as_drawn(obj))."""
     mesh = obj.mesh()
     mv = scene.object_modelview(obj)
     pos = ev.eye_positions(mesh.positions, mv)
@@ -81,14 +99,14 @@ def light_object(scene: Scene, obj: SceneObject, lights: list[ev.EyeLight]) -> L
     colors = object_colors(obj, mesh)
     if not scene.lighting:  # unlit: the current colour, as GL does with GL_LIGHTING off
         c = (ev.clamp(colors), np.zeros_like(colors))
-        return LitObject(pos, normal, clip, mesh.triangles, colors, c, c)
-    front_mat, back_mat = materials(scene, obj, colors)
+        return LitObject(pos, normal, clip, mesh.triangles, colors, c, c, mesh.vertex_materials)
+    front_mat, back_mat = materials(scene, obj, colors, mesh.vertex_materials)
     front = tuple(map(ev.clamp, ev.light_vertices(pos, normal, lights, scene.light_model, front_mat)))
     if scene.light_model.two_side:
         back = tuple(map(ev.clamp, ev.light_vertices(pos, -normal, lights, scene.light_model, back_mat)))
     else:
         back = front  # one-sided lighting: back faces show the front colour
-    return LitObject(pos, normal, clip, mesh.triangles, colors, front, back)
+    return LitObject(pos, normal, clip, mesh.triangles, colors, front, back, mesh.vertex_materials)
 
 
 def color_sum(primary: np.ndarray, secondary: np.ndarray) -> np.ndarray:
@@ -99,36 +117,83 @@ def color_sum(primary: np.ndarray, secondary: np.ndarray) -> np.ndarray:
     return out
 
 
-def render(scene: Scene, method: str | None = None) -> Image:
-    method = method or scene.shade_model
-    if method not in METHODS:
-        raise ValueError(f"method = {method!r}: must be one of {', '.join(METHODS)}")
-    lights = eye_lights(scene)
-    lit = [light_object(scene, obj, lights) for obj in scene.objects]
+def _state_key(obj: SceneObject):
+    return obj.state if isinstance(obj.state, str) or obj.state is None else id(obj.state)
+
+
+def drawn_views(scene: Scene) -> list[Scene]:
+    """Per object, the one-state scene it was drawn with (shared by objects of one state)."""
+    cache: dict = {}
+    out = []
+    for obj in scene.objects:
+        key = _state_key(obj)
+        if key not in cache:
+            cache[key] = scene if obj.state is None else scene.as_drawn(obj)
+        out.append(cache[key])
+    return out
+
+
+def render(scene: Scene, method=None) -> Image:
+    """method: None (each object's shade model), one of METHODS for every object, or a
+    sequence of them, one per object."""
+    views = drawn_views(scene)
+    if method is None:
+        methods = tuple(v.shade_model for v in views)
+    elif isinstance(method, str):
+        methods = (method,) * len(views)
+    else:
+        methods = tuple(method)
+    for m in set(methods):
+        if m not in METHODS:
+            raise ValueError(f"method = {m!r}: must be one of {', '.join(METHODS)}")
+    if len(methods) != len(views):
+        raise ValueError(f"method: {len(methods)} methods for {len(views)} objects")
+    lights = {}
+    for v in views:
+        if id(v) not in lights:
+            lights[id(v)] = eye_lights(v)
+    obj_lights = [lights[id(v)] for v in views]
+    lit = [light_object(v, obj, ls) for v, obj, ls in zip(views, scene.objects, obj_lights)]
     w, h = scene.viewport
     offsets = np.cumsum([0] + [len(o.eye_pos) for o in lit])
     tris = np.vstack([o.tris + off for o, off in zip(lit, offsets)]) if lit else np.zeros((0, 3), np.int64)
     tri_obj = np.concatenate([np.full(len(o.tris), i) for i, o in enumerate(lit)]) if lit else np.zeros(0, int)
     clip = np.vstack([o.clip for o in lit]) if lit else np.zeros((0, 4))
-    frags = rasterize(clip, tris, w, h)
+    cw = np.array([v.front_face == "cw" for v in views], dtype=bool)[tri_obj] if lit else None
+    cull = np.array([CULL_BITS[v.cull_face] for v in views], dtype=np.int8)[tri_obj] if lit else None
+    frags = rasterize(clip, tris, w, h, cw if cw is not None and cw.any() else None,
+                      cull if cull is not None and cull.any() else None)
 
     rgba = np.broadcast_to(np.array(scene.clear_color, dtype=np.float64), (h * w, 4)).copy()
-    if method == "pixel" and scene.lighting:
-        values = _shade_per_pixel(scene, lit, tris, tri_obj, frags, lights)
-    else:
-        values = _shade_per_vertex(lit, tris, frags, provoking if method == "flat" else interpolate)
+    frag_obj = tri_obj[frags.tri]
+    values = np.empty((len(frags.pixel), 4))
+    for m in set(methods):
+        members = np.array([mm == m for mm in methods])
+        sel = members[frag_obj] if len(frags.pixel) else np.zeros(0, bool)
+        if m == "pixel":
+            unlit = np.array([not v.lighting for v in views])
+            per_vertex = sel & unlit[frag_obj]  # lighting off: the interpolated current colour
+            values[per_vertex] = _shade_per_vertex(lit, tris, frags.subset(per_vertex), interpolate)
+            sel = sel & ~per_vertex
+            values[sel] = _shade_per_pixel(scene, views, lit, tris, tri_obj, frags.subset(sel), obj_lights)
+        else:
+            values[sel] = _shade_per_vertex(lit, tris, frags.subset(sel), provoking if m == "flat" else interpolate)
     rgba[frags.pixel] = values
     object_id = np.full(h * w, -1)
-    object_id[frags.pixel] = tri_obj[frags.tri]
+    object_id[frags.pixel] = frag_obj
     edge = np.zeros(h * w, dtype=bool)
     edge[frags.pixel] = frags.bary.min(axis=1) < EDGE_BARY
+    triangle = np.full(h * w, -1)
+    triangle[frags.pixel] = frags.tri
+    front = np.zeros(h * w, dtype=bool)
+    front[frags.pixel] = frags.front
     return Image(rgba.reshape(h, w, 4).astype(np.float32), frags.coverage(), object_id.reshape(h, w),
-                 edge.reshape(h, w))
+                 edge.reshape(h, w), triangle.reshape(h, w), front.reshape(h, w), methods)
 
 
 def _shade_per_vertex(lit, tris, frags: Fragments, pick) -> np.ndarray:
     """Front and back (primary, secondary) colours, interpolated or provoked in one pass."""
-    if not lit:
+    if not lit or not len(frags.pixel):
         return np.zeros((0, 4))
     two_faces = any(o.back is not o.front for o in lit)
     columns = [np.vstack([np.hstack(o.front) for o in lit])]
@@ -140,23 +205,43 @@ def _shade_per_vertex(lit, tris, frags: Fragments, pick) -> np.ndarray:
     return color_sum(values[:, :4], values[:, 4:8])
 
 
-def _shade_per_pixel(scene, lit, tris, tri_obj, frags: Fragments, lights) -> np.ndarray:
+def _shade_per_pixel(scene, views, lit, tris, tri_obj, frags: Fragments, obj_lights) -> np.ndarray:
+    out = np.zeros((len(frags.pixel), 4))
+    if not len(frags.pixel):
+        return out
     pos = interpolate(frags, tris, np.vstack([o.eye_pos for o in lit]))
     normal = interpolate(frags, tris, np.vstack([o.eye_normal for o in lit]))
-    if scene.normal_mode == "normalize":
-        normal = ev._normalise(normal)
     colors = interpolate(frags, tris, np.vstack([o.colors for o in lit]))
-    out = np.zeros((len(frags.pixel), 4))
     obj_of = tri_obj[frags.tri]
-    two_side = scene.light_model.two_side
-    for i, obj in enumerate(scene.objects):
+    offsets = np.cumsum([0] + [len(o.eye_pos) for o in lit])
+    for i in np.unique(obj_of):
+        view, obj, mine = views[i], scene.objects[i], obj_of == i
+        vertex = _interpolated_materials(frags.subset(mine), tris, lit[i], offsets[i], offsets[-1])
         for front in (True, False):
-            sel = (obj_of == i) & (frags.front == front)
+            sel = mine & (frags.front == front)
             if not sel.any():
                 continue
-            front_mat, back_mat = materials(scene, obj, colors[sel])
-            use_back = two_side and not front
-            mat, n = (back_mat, -normal[sel]) if use_back else (front_mat, normal[sel])
-            prim, sec = ev.light_vertices(pos[sel], n, lights, scene.light_model, mat)
+            n = normal[sel]
+            if view.normal_mode == "normalize":
+                n = ev._normalise(n)
+            rows = sel[mine]
+            front_mat, back_mat = materials(view, obj, colors[sel],
+                                            {f: {c: v[rows] for c, v in ch.items()} for f, ch in vertex.items()})
+            use_back = view.light_model.two_side and not front
+            mat, n = (back_mat, -n) if use_back else (front_mat, n)
+            prim, sec = ev.light_vertices(pos[sel], n, obj_lights[i], view.light_model, mat)
             out[sel] = color_sum(ev.clamp(prim), ev.clamp(sec))
+    return out
+
+
+def _interpolated_materials(frags: Fragments, tris, lit: LitObject, offset: int, total: int) -> dict:
+    """An object's per-vertex glMaterial values at its fragments, interpolated as the normal is."""
+    out = {}
+    for face, chans in (lit.vertex_materials or {}).items():
+        out[face] = {}
+        for ch, values in chans.items():
+            full = np.zeros((total,) + values.shape[1:])
+            full[offset:offset + len(values)] = values
+            v = interpolate(frags, tris, full.reshape(total, -1))
+            out[face][ch] = v[:, 0] if values.ndim == 1 else v
     return out

@@ -6,30 +6,21 @@ so load → save → load gives an equal Scene.
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
+from . import draw_state as ds
 from . import state as st
+from .draw_state import DrawState, SceneLight  # noqa: F401  (SceneLight: part of this module's API)
 from .meshes import Mesh, mesh_from_spec
 from .state import GLStateError
 from .transforms import projection_matrix, steps_matrix
 
 FORMAT = "gl-lighting-scene"
-VERSION = 1
-PLACEMENTS = ("eye", "world")
-
-
-@dataclass
-class SceneLight:
-    """A light plus where glLight(GL_POSITION / GL_SPOT_DIRECTION) was called: `eye` is an
-    identity modelview (the light moves with the viewpoint), `world` is right after the viewing
-    transform (stationary), and `transform` adds modelling steps after that base (moved)."""
-
-    light: st.Light
-    specified_in: str = "world"
-    transform: list = field(default_factory=list)
+VERSION = 2  # what save writes
+VERSIONS = (1, 2)  # what load reads; version 1 has no per-draw state
 
 
 @dataclass
@@ -39,6 +30,7 @@ class SceneObject:
     material: str = "default"
     transform: list = field(default_factory=list)
     color: st.Color = (1.0, 1.0, 1.0, 1.0)
+    state: str | dict | None = None  # the name of an entry of Scene.states, an inline override, or none
 
     def mesh(self) -> Mesh:
         return mesh_from_spec(f"objects[{self.name}].mesh", self.mesh_spec)
@@ -56,6 +48,9 @@ class Scene:
     normal_mode: str = "none"
     color_material: st.ColorMaterial = field(default_factory=st.ColorMaterial)
     beyond_gl: bool = False
+    front_face: str = "ccw"
+    cull_face: str | None = None
+    states: dict[str, dict] = field(default_factory=dict)  # name -> override (draw_state.check_override)
     lights: list[SceneLight] = field(default_factory=list)
     materials: dict[str, st.MaterialPair] = field(default_factory=dict)
     objects: list[SceneObject] = field(default_factory=list)
@@ -79,6 +74,25 @@ class Scene:
     def material_pair(self, name: str) -> st.MaterialPair:
         return self.materials.get(name, st.MaterialPair())
 
+    def base_state(self) -> DrawState:
+        """The state every object inherits: the file's top-level values."""
+        return DrawState(self.lighting, self.light_model, self.shade_model, self.normal_mode, self.color_material,
+                         self.front_face, self.cull_face, tuple(self.lights))
+
+    def draw_state(self, obj: SceneObject, path: str | None = None) -> DrawState:
+        """The state `obj` was drawn with."""
+        override = self.states.get(obj.state) if isinstance(obj.state, str) else obj.state
+        where = f"states.{obj.state}" if isinstance(obj.state, str) else (path or f"objects[{obj.name}].state")
+        return ds.resolve(where, self.base_state(), override, self.beyond_gl)
+
+    def as_drawn(self, obj: SceneObject) -> "Scene":
+        """A one-object scene whose top level is the state `obj` was drawn with: everything that
+        lights or draws one object with one state (the reference, the Mesa harness) reads it."""
+        d = self.draw_state(obj)
+        return replace(self, lighting=d.lighting, light_model=d.light_model, shade_model=d.shade_model,
+                       normal_mode=d.normal_mode, color_material=d.color_material, front_face=d.front_face,
+                       cull_face=d.cull_face, lights=list(d.lights), states={}, objects=[replace(obj, state=None)])
+
     def gl_state(self) -> st.GLState:
         return st.GLState(tuple(sl.light for sl in self.lights), self.light_model, self.shade_model,
                           self.normal_mode, self.color_material, self.lighting, self.beyond_gl)
@@ -86,7 +100,8 @@ class Scene:
 
 _TOP_KEYS = ("format", "version", "description", "viewport", "projection", "view", "clear_color", "lighting",
              "light_model", "shade_model", "normal_mode", "color_material", "beyond_gl", "lights", "materials",
-             "objects")
+             "objects", "front_face", "cull_face", "states")
+_V2_KEYS = ("front_face", "cull_face", "states")
 
 
 def scene_from_dict(data: dict) -> Scene:
@@ -95,8 +110,13 @@ def scene_from_dict(data: dict) -> Scene:
     st._unknown_keys("", data, _TOP_KEYS)
     if data.get("format") != FORMAT:
         raise GLStateError("format", data.get("format"), f"must be {FORMAT!r}")
-    if data.get("version") != VERSION:
-        raise GLStateError("version", data.get("version"), f"must be {VERSION}")
+    version = data.get("version")
+    if isinstance(version, bool) or version not in VERSIONS:
+        raise GLStateError("version", version, "must be " + " or ".join(map(str, VERSIONS)))
+    if version == 1:
+        for key in _V2_KEYS:
+            if key in data:
+                raise GLStateError(key, data[key], "per-draw state needs \"version\": 2")
     s = Scene()
     if "description" in data:
         if not isinstance(data["description"], str):
@@ -127,29 +147,35 @@ def scene_from_dict(data: dict) -> Scene:
         s.normal_mode = st.check_choice("normal_mode", data["normal_mode"], st.NORMAL_MODES)
     if "color_material" in data:
         s.color_material = st.color_material_from_dict("color_material", data["color_material"])
+    if "front_face" in data:
+        s.front_face = ds.check_front_face("front_face", data["front_face"])
+    if "cull_face" in data:
+        s.cull_face = ds.check_cull_face("cull_face", data["cull_face"])
     s.lights = _lights(data.get("lights", []), s.beyond_gl)
     st.check_lights("lights", [sl.light for sl in s.lights], s.beyond_gl)
     for sl in s.lights:
         s.light_modelview(sl)
     s.materials = _materials(data.get("materials", {}))
-    s.objects = _objects(data.get("objects", []), s.materials)
+    s.states = _states(data.get("states", {}), s.beyond_gl)
+    s.objects = _objects(data.get("objects", []), s.materials, s.states, s.beyond_gl, version)
+    for name in s.states:  # every named state resolves, used or not
+        ds.resolve(f"states.{name}", s.base_state(), s.states[name], s.beyond_gl)
+    for i, obj in enumerate(s.objects):
+        if isinstance(obj.state, dict):
+            s.draw_state(obj, f"objects[{i}].state")
     return s
 
 
 def _lights(items, beyond_gl) -> list[SceneLight]:
     if not isinstance(items, list):
         raise GLStateError("lights", items, "must be a list")
-    out = []
-    for i, item in enumerate(items):
-        path = f"lights[{i}]"
-        item = st._require_dict(path, item)
-        gl = {k: v for k, v in item.items() if k not in ("specified_in", "transform")}
-        light = st.light_from_dict(path, gl, i, beyond_gl)
-        where = st.check_choice(f"{path}.specified_in", item.get("specified_in", "world"), PLACEMENTS)
-        transform = item.get("transform", [])
-        steps_matrix(f"{path}.transform", transform)
-        out.append(SceneLight(light, where, transform))
-    return out
+    return [ds.light_entry_from_dict(f"lights[{i}]", item, i, beyond_gl) for i, item in enumerate(items)]
+
+
+def _states(items, beyond_gl) -> dict[str, dict]:
+    if not isinstance(items, dict):
+        raise GLStateError("states", items, "must be an object of name: {state override}")
+    return {name: ds.check_override(f"states.{name}", value, beyond_gl) for name, value in items.items()}
 
 
 def _materials(items) -> dict[str, st.MaterialPair]:
@@ -158,10 +184,22 @@ def _materials(items) -> dict[str, st.MaterialPair]:
     return {name: st.material_pair_from_dict(f"materials.{name}", m) for name, m in items.items()}
 
 
-_OBJECT_KEYS = ("name", "mesh", "material", "transform", "color")
+_OBJECT_KEYS = ("name", "mesh", "material", "transform", "color", "state")
 
 
-def _objects(items, materials) -> list[SceneObject]:
+def _object_state(path: str, value, states: dict, beyond_gl: bool, version: int):
+    if value is None:
+        return None
+    if version == 1:
+        raise GLStateError(path, value, "per-draw state needs \"version\": 2")
+    if isinstance(value, str):
+        if value not in states:
+            raise GLStateError(path, value, "must name an entry of states, or be an inline state object, or null")
+        return value
+    return ds.check_override(path, value, beyond_gl)
+
+
+def _objects(items, materials, states, beyond_gl, version) -> list[SceneObject]:
     if not isinstance(items, list):
         raise GLStateError("objects", items, "must be a list")
     out, names = [], set()
@@ -183,7 +221,8 @@ def _objects(items, materials) -> list[SceneObject]:
         transform = item.get("transform", [])
         steps_matrix(f"{path}.transform", transform)
         color = st.check_vector(f"{path}.color", item.get("color", [1.0, 1.0, 1.0, 1.0]), 4)
-        out.append(SceneObject(name, item["mesh"], material, transform, color))
+        state = _object_state(f"{path}.state", item.get("state"), states, beyond_gl, version)
+        out.append(SceneObject(name, item["mesh"], material, transform, color, state))
     return out
 
 
@@ -203,12 +242,15 @@ def scene_to_dict(s: Scene) -> dict:
         "normal_mode": s.normal_mode,
         "color_material": {"face": cm.face, "mode": cm.mode} if cm.enabled else None,
         "beyond_gl": s.beyond_gl,
+        "front_face": s.front_face,
+        "cull_face": s.cull_face,
         "lights": [dict(st.light_to_dict(sl.light), specified_in=sl.specified_in, transform=sl.transform)
                    for sl in s.lights],
+        "states": s.states,
         "materials": {name: {"front": st.material_to_dict(m.front), "back": st.material_to_dict(m.back)}
                       for name, m in s.materials.items()},
         "objects": [{"name": o.name, "mesh": o.mesh_spec, "material": o.material, "transform": o.transform,
-                     "color": list(o.color)} for o in s.objects],
+                     "color": list(o.color), "state": o.state} for o in s.objects],
     }
 
 
