@@ -165,7 +165,10 @@ class MesaGL:
                     GL.GL_POLYGON_OFFSET_FILL, GL.GL_COLOR_SUM):
             GL.glDisable(cap)
         GL.glPolygonMode(GL.GL_FRONT_AND_BACK, GL.GL_FILL)
-        GL.glFrontFace(GL.GL_CCW)
+        GL.glFrontFace(GL.GL_CW if scene.front_face == "cw" else GL.GL_CCW)
+        if scene.cull_face is not None:
+            GL.glCullFace(getattr(GL, _FACE[scene.cull_face]))
+            GL.glEnable(GL.GL_CULL_FACE)
         GL.glProvokingVertex(GL.GL_LAST_VERTEX_CONVENTION)
         GL.glPointSize(1.0)
         GL.glDepthRange(0.0, 1.0)
@@ -212,7 +215,8 @@ class MesaGL:
 
     def _object_state(self, scene: Scene, obj: SceneObject):
         """Materials first (ColorMaterial would overwrite what it tracks), then ColorMaterial,
-        then the object's modelview; returns the mesh and its per-vertex colours."""
+        then the object's modelview; returns the mesh and its per-vertex colours. `scene` is
+        the one-state scene the object is drawn with (Scene.as_drawn)."""
         GL.glDisable(GL.GL_COLOR_MATERIAL)
         pair = scene.material_pair(obj.material)
         for face, m in ((GL.GL_FRONT, pair.front), (GL.GL_BACK, pair.back)):
@@ -271,7 +275,6 @@ class MesaGL:
         target "unorm16": a fixed-point colour buffer (what the tests compare against);
         "float": the OSMesa float buffer, with GL_CLAMP_VERTEX_COLOR and GL_CLAMP_FRAGMENT_COLOR
         set to `clamp` (clamp=False shows unclamped interpolated lighting, for experiments)."""
-        shade = shade or scene.shade_model
         w, h = scene.viewport
         if not clamp and target != "float":
             raise ValueError("clamp=False needs target='float'")
@@ -297,7 +300,6 @@ class MesaGL:
         else:
             raise ValueError(f"target = {target!r}: 'unorm16' or 'float'")
         GL.glViewport(0, 0, w, h)
-        self._common_state(scene, shade, clamp=clamp)
         GL.glEnable(GL.GL_DEPTH_TEST)
         GL.glDepthFunc(GL.GL_LESS)
         GL.glDepthMask(GL.GL_TRUE)
@@ -307,14 +309,48 @@ class MesaGL:
         GL.glMatrixMode(GL.GL_PROJECTION)
         GL.glLoadMatrixd(_mat(scene.projection_matrix()))
         for obj in scene.objects:
-            mesh, colors = self._object_state(scene, obj)
-            self._arrays(mesh.positions, mesh.normals, colors)
-            tris = np.ascontiguousarray(mesh.triangles, dtype=np.uint32).ravel()
-            GL.glDrawElements(GL.GL_TRIANGLES, len(tris), GL.GL_UNSIGNED_INT, tris)
+            # the state of this draw, then its lights specified again under their modelviews,
+            # as a program that changes state between draws does
+            view = drawn(scene, obj)
+            self._common_state(view, shade or view.shade_model, clamp=clamp)
+            mesh, colors = self._object_state(view, obj)
+            self._draw_mesh(mesh, colors)
+
+    def _draw_mesh(self, mesh, colors):
+        if mesh.vertex_materials:
+            self._draw_immediate(mesh, colors)
+            return
+        self._arrays(mesh.positions, mesh.normals, colors)
+        tris = np.ascontiguousarray(mesh.triangles, dtype=np.uint32).ravel()
+        GL.glDrawElements(GL.GL_TRIANGLES, len(tris), GL.GL_UNSIGNED_INT, tris)
+
+    def _draw_immediate(self, mesh, colors):
+        """glMaterial between glVertex calls, as display lists of legacy programs do: before
+        each vertex its material values, then its colour (so ColorMaterial's tracking wins),
+        normal and position."""
+        GL.glDisableClientState(GL.GL_VERTEX_ARRAY)
+        GL.glDisableClientState(GL.GL_NORMAL_ARRAY)
+        GL.glDisableClientState(GL.GL_COLOR_ARRAY)
+        calls = [(getattr(GL, _FACE[face]), getattr(GL, "GL_" + ch.upper()), values)
+                 for face, chans in mesh.vertex_materials.items() for ch, values in chans.items()]
+        GL.glBegin(GL.GL_TRIANGLES)
+        for v in mesh.triangles.ravel():
+            for face, pname, values in calls:
+                if pname == GL.GL_SHININESS:
+                    GL.glMaterialf(face, pname, float(values[v]))
+                else:
+                    GL.glMaterialfv(face, pname, values[v].astype(np.float32))
+            GL.glColor4dv(colors[v])
+            GL.glNormal3dv(mesh.normals[v])
+            GL.glVertex3dv(mesh.positions[v])
+        GL.glEnd()
 
     def vertex_colors(self, scene: Scene, obj: SceneObject, clamp: bool = True) -> tuple[np.ndarray, np.ndarray]:
         """Mesa's lit (primary, secondary) RGBA of every vertex of `obj`, front face, (N, 4) float64.
         clamp=False turns off GL_CLAMP_VERTEX_COLOR / GL_CLAMP_FRAGMENT_COLOR: the raw sums."""
+        scene = drawn(scene, obj)
+        if scene.objects[0].mesh().vertex_materials:
+            raise ValueError(f"{obj.name}: vertex_colors draws points from arrays; per-vertex glMaterial needs render()")
         self._make_current(FBO_W, FBO_H)
         GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, self._fbo)
         GL.glDrawBuffers(2, (GL.GL_COLOR_ATTACHMENT0, GL.GL_COLOR_ATTACHMENT1))
@@ -327,6 +363,7 @@ class MesaGL:
             # GL_CLAMP_VERTEX_COLOR, and compiling them dominates the run time).
             GL.glClampColor(GL.GL_CLAMP_VERTEX_COLOR, GL.GL_FALSE)
         GL.glDisable(GL.GL_DEPTH_TEST)
+        GL.glDisable(GL.GL_CULL_FACE)  # every vertex, as a point
         mesh, colors = self._object_state(scene, obj)
         n = len(mesh.positions)
         self._arrays(mesh.positions, mesh.normals, colors)
@@ -372,9 +409,6 @@ class MesaGL:
         GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, 0)
         GL.glUseProgram(0)
         GL.glViewport(0, 0, w, h)
-        self._common_state(scene, "flat", clamp=False)
-        GL.glDisable(GL.GL_LIGHTING)
-        GL.glDisable(GL.GL_COLOR_MATERIAL)
         GL.glEnable(GL.GL_DEPTH_TEST)
         GL.glDepthFunc(GL.GL_LESS)
         GL.glClearColor(-1.0, -1.0, -1.0, -1.0)
@@ -383,6 +417,9 @@ class MesaGL:
         GL.glLoadMatrixd(_mat(scene.projection_matrix()))
         offset = 0
         for obj in scene.objects:
+            self._common_state(drawn(scene, obj), "flat", clamp=False)  # its culling and front face
+            GL.glDisable(GL.GL_LIGHTING)
+            GL.glDisable(GL.GL_COLOR_MATERIAL)
             GL.glMatrixMode(GL.GL_MODELVIEW)
             GL.glLoadMatrixd(_mat(scene.object_modelview(obj)))
             mesh = obj.mesh()
@@ -396,6 +433,11 @@ class MesaGL:
         self._check("triangle_ids")
         img = np.frombuffer(buf, np.float32).reshape(h, w, 4)[::-1, :, 0]
         return np.rint(img).astype(np.int64)
+
+
+def drawn(scene: Scene, obj: SceneObject) -> Scene:
+    """The one-state scene `obj` is drawn with."""
+    return scene if obj.state is None else scene.as_drawn(obj)
 
 
 _CONTEXT: MesaGL | None = None
@@ -460,7 +502,7 @@ class LightGeometry:
 @dataclass
 class FaceGeometry:
     lights: list[LightGeometry]
-    shininess: float
+    shininess: float | np.ndarray  # (N,) where glMaterial changes it per vertex
     key_shininess_zero: bool  # Mesa's state key bit material_shininess_is_zero
 
 
@@ -479,10 +521,19 @@ def face_geometry(scene: Scene, obj: SceneObject, face: str = "front") -> FaceGe
         normal = -normal
     pair = scene.material_pair(obj.material)
     mat = pair.front if face == "front" else pair.back
+    vertex = (mesh.vertex_materials or {}).get(face, {})
     colors = mesh.colors if mesh.colors is not None else np.tile(np.array(obj.color, float), (len(pos), 1))
-    mat_spec = colors[:, :3] if scene.color_material.tracks(face, "specular") else np.tile(mat.specular[:3], (len(pos), 1))
+    if scene.color_material.tracks(face, "specular"):
+        mat_spec = colors[:, :3]
+    else:
+        mat_spec = vertex["specular"][:, :3] if "specular" in vertex else np.tile(mat.specular[:3], (len(pos), 1))
+    shininess = vertex.get("shininess", mat.shininess)
     two = scene.light_model.two_side
-    key_zero = pair.front.shininess == 0.0 and (not two or pair.back.shininess == 0.0)
+
+    def zero(f, m):
+        v = (mesh.vertex_materials or {}).get(f, {})
+        return bool(np.all(v["shininess"] == 0.0)) if "shininess" in v else m.shininess == 0.0
+    key_zero = zero("front", pair.front) and (not two or zero("back", pair.back))
     out = []
     n_len = np.linalg.norm(normal, axis=1)
     for sl in scene.lights if scene.lighting else []:
@@ -513,7 +564,7 @@ def face_geometry(scene: Scene, obj: SceneObject, face: str = "front") -> FaceGe
         h = _normalise(vp + eye)
         out.append(LightGeometry(np.einsum("ij,ij->i", normal, vp), n_len, np.einsum("ij,ij->i", normal, h),
                                  cos_spot, att * spot, mat_spec * np.array(light.specular[:3]), light, p[3] != 0.0))
-    return FaceGeometry(out, mat.shininess, key_zero)
+    return FaceGeometry(out, shininess, key_zero)
 
 
 def _spec_size(lg: LightGeometry) -> np.ndarray:
@@ -544,7 +595,7 @@ def rule_pow_zero_zero(g: FaceGeometry) -> np.ndarray:
     face of a two-sided material has shininess != 0), so LIT's pow(max(n·ĥ,0), 0) runs and
     llvmpipe returns 0 for base 0 (n·ĥ <= 0, within a float tie) where GL says 0⁰ = 1."""
     bad = np.zeros(len(g.lights[0].n_dot_vp) if g.lights else 0, dtype=bool)
-    if g.key_shininess_zero or g.shininess != 0.0:
+    if g.key_shininess_zero or np.all(g.shininess != 0.0):
         return bad
     for lg in g.lights:
         hit = (lg.n_dot_vp > 0) & (lg.n_dot_h < TIE_EPS * np.maximum(lg.n_len, 1e-30))
@@ -559,10 +610,8 @@ def rule_terminator_tie(g: FaceGeometry) -> np.ndarray:
     bad = np.zeros(len(g.lights[0].n_dot_vp) if g.lights else 0, dtype=bool)
     for lg in g.lights:
         near = np.abs(lg.n_dot_vp) < TIE_EPS * np.maximum(lg.n_len, 1e-30)
-        if g.shininess == 0.0:
-            coef = np.ones_like(lg.n_dot_h)
-        else:
-            coef = np.power(np.maximum(lg.n_dot_h, 0.0), g.shininess)
+        with np.errstate(divide="ignore"):
+            coef = np.where(np.asarray(g.shininess) == 0.0, 1.0, np.power(np.maximum(lg.n_dot_h, 0.0), g.shininess))
         bad |= near & (coef * _spec_size(lg) > NEGLIGIBLE)
     return bad
 
@@ -610,8 +659,22 @@ DEPARTURES = {
     "spot cutoff boundary": rule_spot_cutoff_tie,
     "90-degree spot back half-space": rule_spot90_back,
 }
+def rule_back_vertex_material(scene: Scene, obj: SceneObject, face: str, n: int) -> np.ndarray:
+    """'glMaterial(GL_BACK) per vertex back colours': the same Mesa bug as ColorMaterial(GL_BACK),
+    reached by glMaterial(GL_BACK, GL_AMBIENT / GL_DIFFUSE / GL_SPECULAR) between vertices (both
+    feed the back material from a per-vertex attribute): two-sided lighting, one light on, and
+    every back colour comes out swizzled .xxww (measured; GL_EMISSION per vertex is right, as is
+    every front channel and per-vertex shininess)."""
+    back = (obj.mesh().vertex_materials or {}).get("back", {})
+    on = (face == "back" and scene.lighting and scene.light_model.two_side
+          and any(ch in back for ch in ("ambient", "diffuse", "specular"))
+          and any(sl.light.enabled for sl in scene.lights))
+    return np.full(n, on)
+
+
 SCENE_DEPARTURES = {
-    "ColorMaterial(GL_BACK) back colours": rule_back_color_material,
+    "ColorMaterial(GL_BACK) back colours": lambda scene, obj, face, n: rule_back_color_material(scene, face, n),
+    "glMaterial(GL_BACK) per vertex back colours": rule_back_vertex_material,
 }
 RULE_NAMES = tuple(DEPARTURES) + tuple(SCENE_DEPARTURES)
 
@@ -625,5 +688,5 @@ def departures(scene: Scene, obj: SceneObject, face: str = "front") -> dict[str,
         g = face_geometry(scene, obj, face)
         out = {name: (rule(g) if g.lights else np.zeros(n, dtype=bool)) for name, rule in DEPARTURES.items()}
     for name, rule in SCENE_DEPARTURES.items():
-        out[name] = rule(scene, face, n)
+        out[name] = rule(scene, obj, face, n)
     return out

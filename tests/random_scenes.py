@@ -204,3 +204,113 @@ def random_scene(seed: int) -> dict:
             "mode": str(rng.choice(["emission", "ambient", "diffuse", "specular", "ambient_and_diffuse"])),
         }
     return scene
+
+
+# --- per-draw state (scene format version 2) ------------------------------------------------------
+
+def _state_override(rng, light_indices: list[int]) -> dict:
+    """A random per-draw state: each GL setting changed with some probability, lights turned
+    on or off, and a light re-specified under another modelview (a new `transform`, sometimes a
+    new `specified_in`), as programs do between draws."""
+    o: dict = {}
+    if rng.random() < 0.5:
+        o["shade_model"] = str(rng.choice(["smooth", "flat"]))
+    if rng.random() < 0.5:
+        o["normal_mode"] = str(rng.choice(["none", "rescale", "normalize"]))
+    if rng.random() < 0.15:
+        o["lighting"] = False
+    elif rng.random() < 0.2:
+        o["lighting"] = True
+    if rng.random() < 0.35:
+        o["color_material"] = None if rng.random() < 0.3 else {
+            "face": str(rng.choice(["front", "back", "front_and_back"])),
+            "mode": str(rng.choice(["emission", "ambient", "diffuse", "specular", "ambient_and_diffuse"]))}
+    lm = {}
+    if rng.random() < 0.3:
+        lm["two_side"] = bool(rng.random() < 0.5)
+    if rng.random() < 0.3:
+        lm["local_viewer"] = bool(rng.random() < 0.5)
+    if rng.random() < 0.3:
+        lm["color_control"] = str(rng.choice(["single", "separate_specular"]))
+    if rng.random() < 0.2:
+        lm["ambient"] = _color(rng, 0.0, 0.4)
+    if lm:
+        o["light_model"] = lm
+    lights = {}
+    for i in range(8):
+        r = rng.random()
+        if i in light_indices and r < 0.2:
+            lights[str(i)] = {"enabled": bool(rng.random() < 0.5)}
+        elif i not in light_indices and r < 0.1:  # a light only this draw has
+            entry = _light(rng, i)
+            del entry["index"]
+            entry["enabled"] = True
+            lights[str(i)] = entry
+    if light_indices and rng.random() < 0.35:  # re-specified under another modelview
+        i = int(rng.choice(light_indices))
+        entry = lights.setdefault(str(i), {})
+        entry["transform"] = _transform(rng, nonuniform=0.5)
+        if rng.random() < 0.3:
+            entry["specified_in"] = str(rng.choice(["world", "eye"]))
+        if rng.random() < 0.3:
+            entry["diffuse"] = _color(rng, 0.0, 1.0)
+    if lights:
+        o["lights"] = lights
+    if rng.random() < 0.2:
+        o["front_face"] = "cw"
+    if rng.random() < 0.2:
+        o["cull_face"] = str(rng.choice(["back", "front", "front_and_back"]))
+    return o
+
+
+def _with_vertex_materials(rng, spec: dict) -> dict:
+    """The mesh inline, with glMaterial values changing at every vertex (shininess never 0:
+    Mesa's shininess-0 key bit is per draw, not per vertex)."""
+    mesh = meshes.mesh_from_spec("mesh", spec)
+    n = len(mesh.positions)
+    front = {"diffuse": [_color(rng, 0.0, 1.0) for _ in range(n)],
+             "shininess": [_f(rng.uniform(1.0, 60.0)) for _ in range(n)]}
+    if rng.random() < 0.5:
+        front["specular"] = [_color(rng, 0.0, 1.0) for _ in range(n)]
+    if rng.random() < 0.3:
+        front["emission"] = [_color(rng, 0.0, 0.3) for _ in range(n)]
+    materials = {"front": front}
+    if rng.random() < 0.4:
+        materials["back"] = {"ambient": [_color(rng, 0.0, 1.0) for _ in range(n)]}
+    inline = {"positions": [_vec(p) for p in mesh.positions], "normals": [_vec(v) for v in mesh.normals],
+              "triangles": [[int(i) for i in t] for t in mesh.triangles], "materials": materials}
+    if mesh.colors is not None:
+        inline["colors"] = [_vec(c) for c in mesh.colors]
+    return {"inline": inline}
+
+
+def random_per_draw_scene(seed: int) -> dict:
+    """random_scene's lights, materials and camera, with 2-5 objects that each draw with their
+    own random state: some share a named state, some carry one inline, some inherit the top
+    level. Shininess 0 is kept out of per-vertex materials only."""
+    d = random_scene(10_000 + seed)
+    rng = np.random.default_rng([0x62, seed])
+    d["version"] = 2
+    d["description"] = f"random per-draw scene, seed {seed}"
+    indices = [light["index"] for light in d["lights"]]
+    d["states"] = {f"s{k}": _state_override(rng, indices) for k in range(int(rng.integers(1, 3)))}
+    n_obj = int(rng.integers(2, 6))
+    objects = []
+    for k in range(n_obj):
+        mesh = _mesh(rng)
+        if rng.random() < 0.2 and "inline" not in mesh:
+            mesh = _with_vertex_materials(rng, mesh)
+        r = rng.random()
+        state = (None if r < 0.2 else str(rng.choice(sorted(d["states"]))) if r < 0.6
+                 else _state_override(rng, indices))
+        objects.append({
+            "name": f"o{k}",
+            "mesh": mesh,
+            "material": "default" if rng.random() < 0.1 else str(rng.choice(sorted(d["materials"]))),
+            "transform": [{"translate": _vec(rng.uniform(-1.4, 1.4, 3))}]
+            + _transform(rng, max_steps=3, nonuniform=0.5, translate=0.3),
+            "color": _color(rng, 0.0, 1.0, wild=0.15),
+            "state": state,
+        })
+    d["objects"] = objects
+    return d

@@ -181,6 +181,35 @@ def test_color_material_back_only_breaks_back_colours(gl):
     assert not mesa_gl.departures(both, both.objects[0], "back")["ColorMaterial(GL_BACK) back colours"].any()
 
 
+def test_back_material_per_vertex_breaks_back_colours(gl):
+    # The back-facing triangle, two-sided, LIGHT0 ambient 0.5 (diffuse, specular 0), scene
+    # ambient 0; back material a = 0.02, 0.04, 0.08, all else 0. glMaterial(GL_BACK, GL_AMBIENT,
+    # (0.01, 0.02, 0.04)) before each vertex: c = 0.5 · a = (0.005, 0.01, 0.02). Mesa: red
+    # right, green and blue wrong (raw: .xxww, as ColorMaterial(GL_BACK) gives). Per-vertex
+    # GL_EMISSION (e = 0.01.. plus 0.5 · the constant a) and front values are right.
+    light = [{"index": 0, "ambient": [0.5, 0.5, 0.5, 1], "diffuse": [0, 0, 0, 1], "specular": [0, 0, 0, 1],
+              "position": [0, 0, -1, 0]}]
+    zero = {"ambient": [0, 0, 0, 1], "diffuse": [0, 0, 0, 1], "specular": [0, 0, 0, 1]}
+    c = [[0.01, 0.02, 0.04, 1]] * 3
+
+    def scene(vm):
+        d = sc.scene_to_dict(back_triangle_scene(None, light, {"front": zero, "back": dict(
+            zero, ambient=[0.02, 0.04, 0.08, 1])}, [1, 1, 1, 1]))
+        d["objects"][0]["mesh"]["inline"]["materials"] = vm
+        return sc.scene_from_dict(d)
+
+    rule = "glMaterial(GL_BACK) per vertex back colours"
+    broken = scene({"back": {"ambient": c}})
+    got = gl.render(broken)[4, 4, :3]
+    assert abs(got[0] - 0.005) < 1e-4 and np.all(np.abs(got[1:] - [0.01, 0.02]) > 0.3), got
+    np.testing.assert_allclose(gl.render(broken, target="float", clamp=False)[4, 4], [0.005, 0.005, 1.0, 1.0], atol=1e-6)
+    assert flagged(broken, rule, "back").all()
+    for vm, want in (({"back": {"emission": c}}, [0.02, 0.04, 0.08]), ({"front": {"ambient": c}}, [0.01, 0.02, 0.04])):
+        right = scene(vm)
+        assert np.allclose(gl.render(right)[4, 4, :3], want, atol=1e-4), vm
+        assert not flagged(right, rule, "back").any()
+
+
 # === Part 2: the harness =========================================================================
 
 DEFAULT_MAT = {"ambient": [0.2, 0.2, 0.2, 1], "diffuse": [0.8, 0.8, 0.8, 1], "specular": [0, 0, 0, 1]}

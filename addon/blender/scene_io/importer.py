@@ -43,10 +43,22 @@ class ImportResult:
     seconds: dict = field(default_factory=dict)
 
 
+PER_DRAW_LATER = ("per-draw state is checked by the reference and against Mesa, but not built in Blender yet; "
+                  "give every object the top-level state")
+
+
 def check_supported(s: Scene) -> None:
     """Refuse what this slice cannot reproduce, with the field and the reason."""
+    for key in ("front_face", "cull_face"):
+        if getattr(s, key) != getattr(Scene(), key):
+            raise UnsupportedError(key, getattr(s, key), PER_DRAW_LATER)
+    base = s.base_state()
     for i, obj in enumerate(s.objects):
+        if obj.state is not None and s.draw_state(obj) != base:
+            raise UnsupportedError(f"objects[{i}].state", obj.state, PER_DRAW_LATER)
         mesh = obj.mesh()
+        if mesh.vertex_materials:
+            raise UnsupportedError(f"objects[{i}].mesh.inline.materials", "per-vertex glMaterial", PER_DRAW_LATER)
         t = mesh.triangles
         if len(t):
             bad = (t[:, 0] == t[:, 1]) | (t[:, 1] == t[:, 2]) | (t[:, 0] == t[:, 2])
