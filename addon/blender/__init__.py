@@ -10,7 +10,7 @@ the state they share:
 Modules are imported inside register() so that the bpy-free ones (nodegen/key.py,
 scene_io/space_mapping.py) can be imported without Blender. Each module brings its own
 `classes`. Order: the stored state and its RNA front before the operators and panels that use
-them, the live-update handlers last; unregister() runs in reverse. register() never swallows an
+them, the live-update and animation handlers last; unregister() runs in reverse. register() never swallows an
 exception: if a module fails, the ones already registered are unregistered again and the error
 propagates.
 """
@@ -18,9 +18,9 @@ propagates.
 
 def _modules():
     from . import stored_state
-    from .editing import live_updates, operators, panels, properties
+    from .editing import animation, live_updates, operators, panels, properties
 
-    return (stored_state, properties, operators, panels, live_updates)
+    return (stored_state, properties, operators, panels, live_updates, animation)
 
 
 def register():

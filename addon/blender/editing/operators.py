@@ -190,7 +190,6 @@ class GL_LIGHTING_OT_light_add(bpy.types.Operator):
                                    "appear once")
             return {"CANCELLED"}
         data = bpy.data.lights.new(f"GL_LIGHT{index}", "SUN" if self.directional else "POINT")
-        data.energy = 0.0  # GL lights light nothing in Blender: the trees do
         obj = bpy.data.objects.new(f"GL_LIGHT{index}", data)
         obj.visible_camera = False
         context.collection.objects.link(obj)
@@ -307,6 +306,10 @@ class GL_LIGHTING_OT_export_scene(bpy.types.Operator, ExportHelper):
         return {"FINISHED"}
 
 
+def _menu_light_add(self, context):
+    self.layout.operator(GL_LIGHTING_OT_light_add.bl_idname, text="GL Light", icon="LIGHT")
+
+
 def _menu_import(self, context):
     self.layout.operator(GL_LIGHTING_OT_import_scene.bl_idname, text="GL Lighting Scene (.json)")
 
@@ -326,9 +329,11 @@ def register():
     register_classes(classes)
     bpy.types.TOPBAR_MT_file_import.append(_menu_import)
     bpy.types.TOPBAR_MT_file_export.append(_menu_export)
+    bpy.types.VIEW3D_MT_light_add.append(_menu_light_add)
 
 
 def unregister():
+    bpy.types.VIEW3D_MT_light_add.remove(_menu_light_add)
     bpy.types.TOPBAR_MT_file_export.remove(_menu_export)
     bpy.types.TOPBAR_MT_file_import.remove(_menu_import)
     from ..registration import unregister_classes

@@ -25,6 +25,7 @@ lives in the property groups' own storage and is never read by a render.
 from __future__ import annotations
 
 import math
+import threading
 
 import bpy
 from bpy.props import BoolProperty, EnumProperty, FloatProperty, FloatVectorProperty, IntProperty, PointerProperty
@@ -49,6 +50,14 @@ def _clamp(value, lo=None, hi=None):
     return value
 
 
+def _from_evaluation(idblock) -> bool:
+    """A setter run by the depsgraph: an F-curve on an RNA front evaluated on the evaluated copy,
+    or written back to the original from the evaluation's threads. It writes nothing (a recompile
+    from inside an evaluation crashes Blender); the keys belong on the ID property, where
+    editing/animation.py moves them before the next frame."""
+    return idblock.is_evaluated or threading.current_thread() is not threading.main_thread()
+
+
 def _live():
     from . import live_updates
 
@@ -66,30 +75,81 @@ def light_structure(obj) -> tuple:
     return r["gl_index"], r["gl_enabled"], r["gl_directional"], r["gl_spot_cutoff"] != 180.0, attenuated
 
 
+def _set_if_different(data, attr, value, tol=1e-6) -> None:
+    current = getattr(data, attr)
+    if hasattr(current, "__len__"):
+        if any(abs(a - b) > tol for a, b in zip(current, value)):
+            setattr(data, attr, value)
+    elif abs(current - value) > tol * max(1.0, abs(value)):
+        setattr(data, attr, value)
+
+
+def blender_light_energy(kind: str, strength: float, distance: float, attenuation=(1.0, 0.0, 0.0)) -> float:
+    """The Blender light's energy that lights a white diffuse surface facing it as GL's diffuse
+    term does (§2.14.1: att × max(n·L, 0) × d_cl × d_cm, here n·L = 1, d_cm = 1), for non-GL
+    materials and Material Preview with scene lights. Measured in Cycles (and EEVEE uses the
+    same units): a sun of strength 1 gives 1/π; a point or spot light of 1 W at 1 m gives
+    1/(4π²), falling off as 1/r². A positional GL light does not fall off unless attenuated, so
+    the match holds at `distance` (the light's distance to the world origin, at least 1)."""
+    if kind == "SUN":
+        return math.pi * strength
+    r = max(distance, 1.0)
+    k0, k1, k2 = attenuation
+    return 4.0 * math.pi ** 2 * r * r * strength / max(k0 + k1 * r + k2 * r * r, 1e-6)
+
+
+def spot_blend_for(cutoff: float, exponent: float) -> float:
+    """Blender's soft cone edge for GL's falloff cos^e: the edge softens from the angle where
+    cos^e falls to one half (exponent 0 is GL's hard edge)."""
+    if exponent <= 0.0 or cutoff <= 0.0:
+        return 0.0
+    half = math.degrees(math.acos(0.5 ** (1.0 / exponent)))
+    return min(max(1.0 - half / cutoff, 0.0), 1.0)
+
+
 def sync_light_display(obj) -> None:
-    """What the viewport shows for a GL light: SUN for directional, SPOT with a cone of
-    2 × cutoff, else POINT; the diffuse colour. Energy stays 0 (GL lights light nothing in
-    Blender: the trees do). Only writes what differs, so it never loops with the handlers."""
+    """What Blender shows of a GL light, so that Solid view, Material Preview and non-GL
+    materials look like GL: SUN for directional, SPOT with a cone of 2 × cutoff and a blend from
+    the exponent, else POINT; the diffuse colour, an energy matching GL's diffuse term
+    (blender_light_energy), no shadows (GL has none). GL materials are emission and ignore it:
+    their trees do the lighting. Only writes what differs, so it never loops with the handlers."""
     data = getattr(obj, "data", None)
     if obj.type != "LIGHT" or data is None or not stored_state.is_gl_light(obj):
         return
-    directional = stored_state.read_light_value(obj, "gl_directional")
-    cutoff = stored_state.read_light_value(obj, "gl_spot_cutoff")
+    value = lambda n: stored_state.read_light_value(obj, n)  # noqa: E731
+    directional = value("gl_directional")
+    cutoff = value("gl_spot_cutoff")
     kind = "SUN" if directional else ("SPOT" if cutoff != 180.0 else "POINT")
     if data.type != kind:
         data.type = kind
         data = obj.data
     if kind == "SPOT" and 0.0 <= cutoff <= 90.0:
-        size = apply_remove.spot_size_for(cutoff)
-        if abs(data.spot_size - size) > 1e-7:
-            data.spot_size = size
-    colour = tuple(min(max(c, 0.0), 1.0) for c in stored_state.read_light_value(obj, "gl_diffuse")[:3])
-    if any(abs(a - b) > 1e-7 for a, b in zip(data.color, colour)):
-        data.color = colour
+        _set_if_different(data, "spot_size", apply_remove.spot_size_for(cutoff), 1e-7)
+        _set_if_different(data, "spot_blend", spot_blend_for(cutoff, value("gl_spot_exponent")))
+    rgb = [max(c, 0.0) for c in value("gl_diffuse")[:3]]
+    strength = max(rgb)
+    _set_if_different(data, "color", [c / strength for c in rgb] if strength > 1.0 else rgb, 1e-7)
+    attenuation = tuple(value(f"gl_{k}_attenuation") for k in ("constant", "linear", "quadratic"))
+    # the colour carries the diffuse up to 1, the energy the rest
+    energy = blender_light_energy(kind, max(strength, 1.0), obj.matrix_world.translation.length, attenuation)
+    _set_if_different(data, "energy", energy)
+    if data.use_shadow:
+        data.use_shadow = False
+
+
+def sync_material_display(mat) -> None:
+    """The material's viewport colour (Solid view, Blender's diffuse_color) is its GL front
+    diffuse, clamped to [0, 1] as GL clamps the lit colour."""
+    if not stored_state.is_gl_material(mat):
+        return
+    colour = [min(max(c, 0.0), 1.0) for c in stored_state.read_material_value(mat, "gl_front_diffuse")]
+    _set_if_different(mat, "diffuse_color", colour, 1e-7)
 
 
 def _write_light(self, name, value, structural=False, display=False):
     obj = self.id_data
+    if _from_evaluation(obj):
+        return
     before = light_structure(obj) if structural else None
     stored_state.write_light_value(obj, name, value)
     if display:
@@ -147,6 +207,8 @@ def _get_spot(self):
 
 def _set_spot(self, value):
     obj = self.id_data
+    if _from_evaluation(obj):
+        return
     current = stored_state.read_light_value(obj, "gl_spot_cutoff")
     if bool(value) == (current != 180.0):
         return
@@ -166,6 +228,8 @@ def _get_cutoff(self):
 
 
 def _set_cutoff(self, value):
+    if _from_evaluation(self.id_data):
+        return
     value = _clamp(value, 0.0, 90.0)
     if stored_state.read_light_value(self.id_data, "gl_spot_cutoff") == 180.0:
         self.cone_memory, self.cone_remembered = value, True  # the spot is off: remembered for later
@@ -178,7 +242,7 @@ class GLLightSettings(bpy.types.PropertyGroup):
 
     index: IntProperty(name="Index", description="GL_LIGHT<i>: GL has lights 0–7 (GL_MAX_LIGHTS = 8); higher "
                                                   "numbers are beyond GL", min=0, max=MAX_INDEX, soft_max=7,
-                       get=_get_index, set=_set_index)
+                       get=_get_index, set=_set_index, options=set())
     enabled: BoolProperty(name="Enabled", description="glEnable(GL_LIGHT<i>)", get=_get_enabled, set=_set_enabled)
     ambient: FloatVectorProperty(name="Ambient", description="GL_AMBIENT", size=4, subtype="COLOR",
                                  soft_min=0.0, soft_max=1.0, get=_light_vector("gl_ambient", 4)[0],
@@ -237,10 +301,13 @@ def material_structure(mat) -> tuple:
 
 def _write_material(self, face, channel, value):
     mat = self.id_data
+    if _from_evaluation(mat):
+        return
     before = material_structure(mat)
     faces = ("front", "back") if face == "front" and self.back_same_as_front else (face,)
     for f in faces:
         stored_state.write_material_value(mat, f"gl_{f}_{channel}", value)
+    sync_material_display(mat)
     if material_structure(mat) != before:
         _live().structure_changed(mat)
 
@@ -279,7 +346,7 @@ _material_annotations = {f"{face}_{ch}": _material_prop(face, ch)
                          for face in stored_state.FACES for ch in stored_state.MATERIAL_CHANNELS + ("shininess",)}
 _material_annotations["back_same_as_front"] = BoolProperty(
     name="Same as Front", description="glMaterial(GL_FRONT_AND_BACK, ...): editing the front sets the back too",
-    default=False, update=_same_as_front_update)
+    default=False, update=_same_as_front_update, options=set())
 
 GLMaterialSettings = type("GLMaterialSettings", (bpy.types.PropertyGroup,), {
     "__doc__": "glMaterial state of a material (stored in its custom properties gl_front_* / gl_back_*)",
@@ -300,6 +367,8 @@ def scene_structure(scene) -> tuple:
 
 def _write_scene(self, name, value, structural=True):
     scene = self.id_data
+    if _from_evaluation(scene):
+        return
     before = scene_structure(scene) if structural else None
     stored_state.write_scene_value(scene, name, value)
     if structural and scene_structure(scene) != before:
@@ -357,7 +426,7 @@ class GLSceneSettings(bpy.types.PropertyGroup):
     """Global GL state of a scene (stored in its custom properties gl_*)"""
 
     lighting: BoolProperty(name="GL_LIGHTING", description="glEnable(GL_LIGHTING); off, objects show their "
-                                                           "current colour", get=_scene_bool("gl_lighting")[0],
+                                                           "current color", get=_scene_bool("gl_lighting")[0],
                            set=_scene_bool("gl_lighting")[1])
     ambient: FloatVectorProperty(name="Global Ambient", description="GL_LIGHT_MODEL_AMBIENT", size=4,
                                  subtype="COLOR", soft_min=0.0, soft_max=1.0, get=_scene_colour("gl_ambient")[0],
@@ -369,30 +438,78 @@ class GLSceneSettings(bpy.types.PropertyGroup):
                                                          "material and −n", get=_scene_bool("gl_two_side")[0],
                            set=_scene_bool("gl_two_side")[1])
     separate_specular: BoolProperty(name="Separate Specular", description="GL_LIGHT_MODEL_COLOR_CONTROL = "
-                                    "GL_SEPARATE_SPECULAR_COLOR", get=_get_separate, set=_set_separate)
+                                    "GL_SEPARATE_SPECULAR_COLOR", get=_get_separate, set=_set_separate,
+                                    options=set())
     normal_mode: EnumProperty(name="Normals", description="What GL does to normals after the modelview", items=(
         ("NONE", "As Given", "Neither GL_NORMALIZE nor GL_RESCALE_NORMAL", 0),
         ("RESCALE", "GL_RESCALE_NORMAL", "Rescale by the modelview's uniform scale", 1),
-        ("NORMALIZE", "GL_NORMALIZE", "Normalise every eye normal", 2)),
-        get=_scene_enum("gl_normal_mode", st.NORMAL_MODES)[0], set=_scene_enum("gl_normal_mode", st.NORMAL_MODES)[1])
+        ("NORMALIZE", "GL_NORMALIZE", "Normalize every eye normal", 2)),
+        get=_scene_enum("gl_normal_mode", st.NORMAL_MODES)[0], set=_scene_enum("gl_normal_mode", st.NORMAL_MODES)[1],
+        options=set())
     shade_model: EnumProperty(name="Shade Model", description="glShadeModel: GL state, saved with the scene; the "
                                                               "per-pixel method does not use it", items=(
-        ("SMOOTH", "GL_SMOOTH", "Gouraud: light per vertex, interpolate colours", 0),
-        ("FLAT", "GL_FLAT", "The provoking vertex's colour over each triangle", 1)),
-        get=_scene_enum("gl_shade_model", st.SHADE_MODELS)[0], set=_scene_enum("gl_shade_model", st.SHADE_MODELS)[1])
+        ("SMOOTH", "GL_SMOOTH", "Gouraud: light per vertex, interpolate colors", 0),
+        ("FLAT", "GL_FLAT", "The provoking vertex's color over each triangle", 1)),
+        get=_scene_enum("gl_shade_model", st.SHADE_MODELS)[0], set=_scene_enum("gl_shade_model", st.SHADE_MODELS)[1],
+        options=set())
     method: EnumProperty(name="Lit", description="Where the GL equation is evaluated", items=(
-        ("VERTEX", "Per Vertex (GL)", "GL's own: each vertex lit, colours interpolated (GL_SMOOTH) or the "
+        ("VERTEX", "Per Vertex (GL)", "GL's own: each vertex lit, colors interpolated (GL_SMOOTH) or the "
                                       "provoking vertex's (GL_FLAT), in a Geometry Nodes modifier", 0),
         ("PIXEL", "Per Pixel (deviation)", "Every pixel lit with the interpolated normal: NOT what GL does "
                                            "(smoother highlights, rounder spot edges)", 1)),
-        get=_get_method, set=_set_method)
-    clear_color: FloatVectorProperty(name="Clear Colour", description="glClearColor (renders are transparent; "
+        get=_get_method, set=_set_method, options=set())
+    clear_color: FloatVectorProperty(name="Clear Color", description="glClearColor (renders are transparent; "
                                                                       "the reference shows it)", size=4,
                                      subtype="COLOR", soft_min=0.0, soft_max=1.0,
                                      get=_scene_colour("gl_clear_color")[0], set=_scene_colour("gl_clear_color")[1])
+    color_material: BoolProperty(name="Color Material", description="glEnable(GL_COLOR_MATERIAL): the current "
+                                 "color (the mesh's gl_color attribute) replaces the tracked material colors",
+                                 get=_scene_bool("gl_color_material")[0], set=_scene_bool("gl_color_material")[1])
+    color_material_face: EnumProperty(name="Face", description="glColorMaterial's face", items=(
+        ("FRONT", "Front", "GL_FRONT", 0), ("BACK", "Back", "GL_BACK", 1),
+        ("FRONT_AND_BACK", "Front and Back", "GL_FRONT_AND_BACK", 2)),
+        get=_scene_enum("gl_color_material_face", st.FACES)[0],
+        set=_scene_enum("gl_color_material_face", st.FACES)[1], options=set())
+    color_material_mode: EnumProperty(name="Mode", description="glColorMaterial's mode: the material colors that "
+                                                               "track the current color", items=(
+        ("EMISSION", "Emission", "GL_EMISSION", 0), ("AMBIENT", "Ambient", "GL_AMBIENT", 1),
+        ("DIFFUSE", "Diffuse", "GL_DIFFUSE", 2), ("SPECULAR", "Specular", "GL_SPECULAR", 3),
+        ("AMBIENT_AND_DIFFUSE", "Ambient and Diffuse", "GL_AMBIENT_AND_DIFFUSE", 4)),
+        get=_scene_enum("gl_color_material_mode", st.COLOR_MATERIAL_MODES)[0],
+        set=_scene_enum("gl_color_material_mode", st.COLOR_MATERIAL_MODES)[1], options=set())
     # UI state only
     live_update: BoolProperty(name="Live Updates", description="Recompile GL materials when the state's structure "
-                                                               "changes (numbers never need it)", default=True)
+                                                               "changes (numbers never need it)", default=True,
+                              options=set())
+
+
+def _add_rgb_views(cls) -> None:
+    """`<colour>_rgb` beside every RGBA property: what the panels draw. GL's alpha of a lit
+    colour is the material's diffuse alpha (§2.14.1), but the renders' alpha is coverage, so an
+    alpha field would change nothing: the panels hide it, the RGBA properties keep it for scripts
+    and scene files. The view reads and writes through the RGBA property (same limits, same
+    'same as front'), keeping the stored alpha."""
+    for name, prop in list(cls.__annotations__.items()):
+        if isinstance(prop, str):  # `from __future__ import annotations`: Blender evaluates them so too
+            prop = eval(prop, globals())
+        kw = getattr(prop, "keywords", {})
+        if getattr(prop, "function", None) is not FloatVectorProperty or kw.get("size") != 4:
+            continue
+        view = {k: v for k, v in kw.items() if k not in ("size", "get", "set", "default")}
+        cls.__annotations__[f"{name}_rgb"] = FloatVectorProperty(size=3, **_rgb_of(kw["get"], kw["set"]), **view)
+
+
+def _rgb_of(get4, set4) -> dict:
+    def get(self):
+        return tuple(get4(self))[:3]
+
+    def set(self, value):
+        set4(self, list(value)[:3] + [tuple(get4(self))[3]])
+    return {"get": get, "set": set}
+
+
+for _cls in (GLLightSettings, GLMaterialSettings, GLSceneSettings):
+    _add_rgb_views(_cls)
 
 
 classes = (GLLightSettings, GLMaterialSettings, GLSceneSettings)

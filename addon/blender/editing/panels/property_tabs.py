@@ -1,9 +1,17 @@
 """Properties-editor panels: the GL light (Light tab), the GL material (Material tab) and the
-scene's GL state (Scene tab). Blender's conventions: use_property_split, sub-panels, header
-toggles for on/off state (GL_LIGHTING, glEnable(GL_LIGHT<i>), the spotlight)."""
+scene's GL state (Scene tab). Blender's conventions: use_property_split, keyframe decorators,
+sub-panels, header toggles for on/off state (GL_LIGHTING, glEnable(GL_LIGHT<i>), the spotlight,
+GL_COLOR_MATERIAL).
+
+Every animatable field keys the stored state (editing/animation.py): a field that is the stored
+value (a number, a switch) is the ID property itself, so hover + I, the decorator and the field's
+keyed color are Blender's own; a field that is a view of it (RGB without the alpha, the spot
+toggle and cone over GL_SPOT_CUTOFF, the light type over gl_directional, a front value that
+also writes the back) is the RNA front with the ID property's decorator beside it."""
 from __future__ import annotations
 
 import bpy
+from bpy.app.translations import pgettext_iface as iface_
 
 from ... import stored_state
 from ...registration import register_classes, unregister_classes
@@ -33,8 +41,29 @@ class _GLLightSub(_LightTab):
 
 def _split(layout):
     layout.use_property_split = True
-    layout.use_property_decorate = False
+    layout.use_property_decorate = True
     return layout
+
+
+def _value(layout, idblock, group, attr, id_name, **kw):
+    """The stored ID property itself, labelled as its RNA front (which is drawn while the ID
+    property does not exist yet)."""
+    if id_name in idblock:
+        kw.setdefault("text", group.bl_rna.properties[attr].name)
+        layout.prop(idblock, f'["{id_name}"]', **kw)
+    else:
+        layout.prop(group, attr, **kw)
+
+
+def _view(layout, idblock, group, attr, id_name, **kw):
+    """The RNA front, with the decorator of the ID property it writes."""
+    row = layout.row(align=True)
+    row.use_property_decorate = False
+    row.prop(group, attr, **kw)
+    if id_name in idblock:
+        row.prop_decorator(idblock, f'["{id_name}"]')
+    else:
+        row.label(text="", icon="BLANK1")
 
 
 class DATA_PT_gl_light(_LightTab, bpy.types.Panel):
@@ -43,7 +72,7 @@ class DATA_PT_gl_light(_LightTab, bpy.types.Panel):
     def draw_header(self, context):
         obj = context.object
         if stored_state.is_gl_light(obj):
-            self.layout.prop(obj.gl_light, "enabled", text="")
+            _value(self.layout, obj, obj.gl_light, "enabled", "gl_enabled", text="")
 
     def draw(self, context):
         layout = self.layout
@@ -65,9 +94,9 @@ class DATA_PT_gl_light(_LightTab, bpy.types.Panel):
         if others:
             row = col.row()
             row.alert = True
-            row.label(text=f"GL_LIGHT{gl.index} is also {', '.join(others)}: each index may appear once",
-                      icon="ERROR")
-        col.row().prop(gl, "light_type", expand=True)
+            row.label(text=iface_("GL_LIGHT{index} is also {names}: each index may appear once").format(
+                index=gl.index, names=", ".join(others)), icon="ERROR", translate=False)
+        _view(col, obj, gl, "light_type", "gl_directional", expand=True)
         if gl.light_type == "DIRECTIONAL":
             col.label(text="Shines along the object's −Z (GL_POSITION w = 0)", icon="INFO")
         error = status.scene_error(context.scene)
@@ -79,14 +108,15 @@ class DATA_PT_gl_light(_LightTab, bpy.types.Panel):
 
 
 class DATA_PT_gl_light_colors(_GLLightSub, bpy.types.Panel):
-    bl_label = "Colours"
+    bl_label = "Colors"
 
     def draw(self, context):
-        gl = context.object.gl_light
+        obj = context.object
+        gl = obj.gl_light
         col = _split(self.layout).column()
         col.active = gl.enabled
         for name in ("ambient", "diffuse", "specular"):
-            col.prop(gl, name)
+            _view(col, obj, gl, f"{name}_rgb", f"gl_{name}")
 
 
 class DATA_PT_gl_light_spot(_GLLightSub, bpy.types.Panel):
@@ -96,12 +126,13 @@ class DATA_PT_gl_light_spot(_GLLightSub, bpy.types.Panel):
         self.layout.prop(context.object.gl_light, "spot", text="")
 
     def draw(self, context):
-        gl = context.object.gl_light
+        obj = context.object
+        gl = obj.gl_light
         col = _split(self.layout).column()
         col.active = gl.enabled and gl.spot
-        col.prop(gl, "spot_cutoff")
-        col.prop(gl, "spot_exponent")
-        col.prop(gl, "spot_direction")
+        _view(col, obj, gl, "spot_cutoff", "gl_spot_cutoff")
+        _value(col, obj, gl, "spot_exponent", "gl_spot_exponent")
+        _value(col, obj, gl, "spot_direction", "gl_spot_direction")
         if not gl.spot:
             col.label(text="Off: GL_SPOT_CUTOFF = 180 (no cone)", icon="INFO")
 
@@ -111,12 +142,12 @@ class DATA_PT_gl_light_attenuation(_GLLightSub, bpy.types.Panel):
     bl_options = {"DEFAULT_CLOSED"}
 
     def draw(self, context):
-        gl = context.object.gl_light
+        obj = context.object
+        gl = obj.gl_light
         col = _split(self.layout).column()
         col.active = gl.enabled and gl.light_type == "POSITIONAL"
-        col.prop(gl, "constant_attenuation")
-        col.prop(gl, "linear_attenuation")
-        col.prop(gl, "quadratic_attenuation")
+        for name in ("constant_attenuation", "linear_attenuation", "quadratic_attenuation"):
+            _value(col, obj, gl, name, f"gl_{name}")
         if gl.light_type == "DIRECTIONAL":
             col.label(text="GL ignores attenuation for directional lights", icon="INFO")
 
@@ -142,10 +173,11 @@ class _GLMaterialSub(_MaterialTab):
         return super().poll(context) and stored_state.is_gl_material(context.material)
 
 
-def _material_face(layout, gm, face):
+def _material_face(layout, mat, face):
+    gm = mat.gl_material
     for ch in stored_state.MATERIAL_CHANNELS:
-        layout.prop(gm, f"{face}_{ch}")
-    layout.prop(gm, f"{face}_shininess")
+        _view(layout, mat, gm, f"{face}_{ch}_rgb", f"gl_{face}_{ch}")
+    _view(layout, mat, gm, f"{face}_shininess", f"gl_{face}_shininess")  # the front's setter may write the back
 
 
 class MATERIAL_PT_gl_material(_MaterialTab, bpy.types.Panel):
@@ -166,7 +198,7 @@ class MATERIAL_PT_gl_material(_MaterialTab, bpy.types.Panel):
             row.alert = True
             row.label(text=st.error, icon="ERROR")
         else:
-            col.label(text=f"State key: {st.group_name}", icon="NODETREE")
+            col.label(text=iface_("State key: {key}").format(key=st.group_name), icon="NODETREE", translate=False)
             if st.stale:
                 row = col.row()
                 row.alert = True
@@ -182,7 +214,7 @@ class MATERIAL_PT_gl_front(_GLMaterialSub, bpy.types.Panel):
     bl_label = "Front"
 
     def draw(self, context):
-        _material_face(_split(self.layout).column(), context.material.gl_material, "front")
+        _material_face(_split(self.layout).column(), context.material, "front")
 
 
 class MATERIAL_PT_gl_back(_GLMaterialSub, bpy.types.Panel):
@@ -195,7 +227,7 @@ class MATERIAL_PT_gl_back(_GLMaterialSub, bpy.types.Panel):
         layout.prop(gm, "back_same_as_front")
         col = layout.column()
         col.active = not gm.back_same_as_front
-        _material_face(col, gm, "back")
+        _material_face(col, context.material, "back")
         if not stored_state.read_scene_value(context.scene, "gl_two_side"):
             layout.label(text="Used only with Two-Sided lighting (Scene tab)", icon="INFO")
 
@@ -217,7 +249,7 @@ class SCENE_PT_gl_lighting(_SceneTab, bpy.types.Panel):
     bl_label = "GL Lighting"
 
     def draw_header(self, context):
-        self.layout.prop(context.scene.gl_state, "lighting", text="")
+        _value(self.layout, context.scene, context.scene.gl_state, "lighting", "gl_lighting", text="")
 
     def draw(self, context):
         scene = context.scene
@@ -250,13 +282,31 @@ class SCENE_PT_gl_light_model(_SceneTab, bpy.types.Panel):
     bl_parent_id = "SCENE_PT_gl_lighting"
 
     def draw(self, context):
-        gs = context.scene.gl_state
+        scene = context.scene
+        gs = scene.gl_state
         col = _split(self.layout).column()
         col.active = gs.lighting
-        col.prop(gs, "ambient")
-        col.prop(gs, "local_viewer")
-        col.prop(gs, "two_side")
+        _view(col, scene, gs, "ambient_rgb", "gl_ambient")
+        _value(col, scene, gs, "local_viewer", "gl_local_viewer")
+        _value(col, scene, gs, "two_side", "gl_two_side")
         col.prop(gs, "separate_specular")
+
+
+class SCENE_PT_gl_color_material(_SceneTab, bpy.types.Panel):
+    bl_label = "Color Material"
+    bl_parent_id = "SCENE_PT_gl_lighting"
+    bl_options = {"DEFAULT_CLOSED"}
+
+    def draw_header(self, context):
+        _value(self.layout, context.scene, context.scene.gl_state, "color_material", "gl_color_material", text="")
+
+    def draw(self, context):
+        gs = context.scene.gl_state
+        col = _split(self.layout).column()
+        col.active = gs.lighting and gs.color_material
+        col.prop(gs, "color_material_face")
+        col.prop(gs, "color_material_mode")
+        col.label(text="The current color is each mesh's gl_color attribute", icon="INFO")
 
 
 class SCENE_PT_gl_render(_SceneTab, bpy.types.Panel):
@@ -266,14 +316,14 @@ class SCENE_PT_gl_render(_SceneTab, bpy.types.Panel):
 
     def draw(self, context):
         layout = _split(self.layout)
-        layout.prop(context.scene.gl_state, "clear_color")
+        _view(layout, context.scene, context.scene.gl_state, "clear_color", "gl_clear_color")
         layout.operator("gl_lighting.setup_exact_render", icon="RENDER_STILL")
         layout.label(text="Cycles CPU, 1 sample, 32-bit EXR, Standard view, black world", icon="INFO")
 
 
 classes = (DATA_PT_gl_light, DATA_PT_gl_light_colors, DATA_PT_gl_light_spot, DATA_PT_gl_light_attenuation,
            MATERIAL_PT_gl_material, MATERIAL_PT_gl_front, MATERIAL_PT_gl_back,
-           SCENE_PT_gl_lighting, SCENE_PT_gl_light_model, SCENE_PT_gl_render)
+           SCENE_PT_gl_lighting, SCENE_PT_gl_light_model, SCENE_PT_gl_color_material, SCENE_PT_gl_render)
 
 
 def register():

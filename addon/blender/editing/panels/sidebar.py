@@ -3,6 +3,7 @@ beyond GL, and the state key each GL material compiles to."""
 from __future__ import annotations
 
 import bpy
+from bpy.app.translations import pgettext_iface as iface_
 
 from ....core import state as st
 from ...nodegen import compiler
@@ -26,18 +27,23 @@ def _light_row(layout, index, objs, active):
     row.alert = len(objs) > 1 or status.beyond_gl(index)
     row.prop(obj.gl_light, "enabled", text="")
     icon = _ICONS.get(getattr(obj.data, "type", ""), "LIGHT") if obj.type == "LIGHT" else "EMPTY_DATA"
-    kind = "directional" if obj.gl_light.light_type == "DIRECTIONAL" else "positional"
-    if obj.gl_light.spot:
-        kind += f", spot {obj.gl_light.spot_cutoff:g}°"
+    if obj.gl_light.light_type == "DIRECTIONAL":
+        text = iface_("GL_LIGHT{index}  {name}  (directional)")
+    elif obj.gl_light.spot:
+        text = iface_("GL_LIGHT{index}  {name}  (positional, spot {cutoff:g}°)")
+    else:
+        text = iface_("GL_LIGHT{index}  {name}  (positional)")
     sub = row.row()
     sub.active = obj.gl_light.enabled
-    sub.label(text=f"GL_LIGHT{index}  {obj.name}  ({kind})", icon=icon)
+    sub.label(text=text.format(index=index, name=obj.name, cutoff=obj.gl_light.spot_cutoff), icon=icon,
+              translate=False)
     if obj == active:
         row.label(text="", icon="RESTRICT_SELECT_OFF")
     for other in objs[1:]:
         r = layout.row()
         r.alert = True
-        r.label(text=f"GL_LIGHT{index} also {other.name}: each index may appear once", icon="ERROR")
+        r.label(text=iface_("GL_LIGHT{index} also {name}: each index may appear once").format(
+            index=index, name=other.name), icon="ERROR", translate=False)
 
 
 class VIEW3D_PT_gl_lights(_GLTab, bpy.types.Panel):
@@ -55,7 +61,7 @@ class VIEW3D_PT_gl_lights(_GLTab, bpy.types.Panel):
                 row = col.row(align=True)
                 sub = row.row()
                 sub.active = False
-                sub.label(text=f"GL_LIGHT{i}  —", icon="BLANK1")
+                sub.label(text=f"GL_LIGHT{i}  —", icon="BLANK1", translate=False)  # GL's name: not translated
                 row.operator("gl_lighting.light_add", text="", icon="ADD").index = i
         beyond = sorted(i for i in table if status.beyond_gl(i))
         if beyond:
@@ -82,9 +88,14 @@ class VIEW3D_PT_gl_state(_GLTab, bpy.types.Panel):
             method = stored_state.scene_method(scene)
         except st.GLStateError as e:
             method = str(e)
-        how = {"smooth": "per vertex (GL_SMOOTH)", "flat": "per vertex (GL_FLAT)",
-               "pixel": "per pixel (a deviation)"}.get(method, method)
-        row.label(text=f"GL_LIGHTING {'on' if gs.lighting else 'off'}, {how}", icon="SHADING_RENDERED")
+        texts = {("smooth", True): "GL_LIGHTING on, per vertex (GL_SMOOTH)",
+                 ("flat", True): "GL_LIGHTING on, per vertex (GL_FLAT)",
+                 ("pixel", True): "GL_LIGHTING on, per pixel (a deviation)",
+                 ("smooth", False): "GL_LIGHTING off, per vertex (GL_SMOOTH)",
+                 ("flat", False): "GL_LIGHTING off, per vertex (GL_FLAT)",
+                 ("pixel", False): "GL_LIGHTING off, per pixel (a deviation)"}
+        text = texts.get((method, bool(gs.lighting)))
+        row.label(text=iface_(text) if text else method, icon="SHADING_RENDERED", translate=False)
         mats = compiler.scene_materials(scene)
         if not mats:
             layout.label(text="No GL material yet", icon="INFO")
@@ -100,11 +111,17 @@ class VIEW3D_PT_gl_state(_GLTab, bpy.types.Panel):
             row = col.row()
             row.alert = st_.error is not None or st_.stale
             icon = "RADIOBUT_ON" if m in mine else "MATERIAL"
-            text = st_.error if st_.error else st_.group_name + (" (stale: Apply)" if st_.stale else "")
-            row.label(text=f"{m.name}: {text}", icon=icon)
+            if st_.error:
+                text = iface_("{material}: {error}").format(material=m.name, error=st_.error)
+            elif st_.stale:
+                text = iface_("{material}: {key} (stale: Apply)").format(material=m.name, key=st_.group_name)
+            else:
+                text = iface_("{material}: {key}").format(material=m.name, key=st_.group_name)
+            row.label(text=text, icon=icon, translate=False)
             if st_.key is not None:
                 keys.add(st_.key.to_json())
-        layout.label(text=f"{len(keys)} state key(s), {len(mats)} GL material(s)")
+        layout.label(text=iface_("{keys} state key(s), {materials} GL material(s)").format(
+            keys=len(keys), materials=len(mats)), translate=False)
 
 
 classes = (VIEW3D_PT_gl_lights, VIEW3D_PT_gl_state)
