@@ -66,8 +66,8 @@ SCENE_PROPS = {
     "gl_color_control": ("single", "GL_LIGHT_MODEL_COLOR_CONTROL: 'single' or 'separate_specular'", None, None),
     "gl_normal_mode": ("none", "'none', 'rescale' (GL_RESCALE_NORMAL) or 'normalize' (GL_NORMALIZE)", None, None),
     "gl_shade_model": ("smooth", "glShadeModel: 'smooth' or 'flat' (the per-pixel method ignores it)", None, None),
-    "gl_color_material": (False, "glEnable(GL_COLOR_MATERIAL): the current colour (the mesh's gl_color attribute) "
-                          "replaces the tracked material colours", None, None),
+    "gl_color_material": (False, "glEnable(GL_COLOR_MATERIAL): the current color (the mesh's gl_color attribute) "
+                          "replaces the tracked material colors", None, None),
     "gl_color_material_face": ("front_and_back", "glColorMaterial face: 'front', 'back' or 'front_and_back'",
                                None, None),
     "gl_color_material_mode": ("ambient_and_diffuse", "glColorMaterial mode: 'emission', 'ambient', 'diffuse', "

@@ -245,10 +245,20 @@ class FakeLayout:
     row = column = box = split = grid_flow = column_flow = _child
 
     def prop(self, data, name, **kwargs):
+        assert kwargs.get("icon", "NONE") in ICONS
+        if name.startswith('["'):  # the stored ID property itself: hover + I keys what renders
+            assert name[2:-2] in data.keys(), f"{data.name} has no ID property {name}"
+            self.log.append(("id_prop", name[2:-2]))
+            return
         assert name in data.bl_rna.properties, f"{data.bl_rna.identifier} has no property {name!r}"
         getattr(data, name)  # runs the getter
-        assert kwargs.get("icon", "NONE") in ICONS
         self.log.append(("prop", name))
+        if data.bl_rna.properties[name].is_animatable:
+            self.log.append(("animatable", name))
+
+    def prop_decorator(self, data, name, index=-1):
+        assert name.startswith('["') and name[2:-2] in data.keys(), name  # decorators show the stored state
+        self.log.append(("decorator", name[2:-2]))
 
     def prop_enum(self, data, name, value, **kwargs):
         items = [i.identifier for i in data.bl_rna.properties[name].enum_items]
@@ -274,8 +284,22 @@ def draw(panel, context, header=False):
     assert not hasattr(panel, "poll") or panel.poll(context), panel.__name__
     if header and hasattr(panel, "draw_header"):
         panel.draw_header(fake, context)
+    start = len(log)
     panel.draw(fake, context)
-    return log
+    body = log[start:]
+    for i, (kind, name) in enumerate(body):  # in the body, a keyable RNA front has the stored decorator
+        if kind == "animatable":
+            assert i + 1 < len(body) and body[i + 1][0] == "decorator", f"{panel.__name__}.{name}: no decorator"
+    return [entry for entry in log if entry[0] != "animatable"]
+
+
+def fields(log):
+    """What the panel draws, in order: RNA fronts by name, stored ID properties by theirs."""
+    return [name for kind, name in log if kind in ("prop", "id_prop")]
+
+
+def decorated(log):
+    return [name for kind, name in log if kind in ("id_prop", "decorator")]
 
 
 def light_context(obj):
@@ -300,15 +324,17 @@ def test_light_panels_draw_for_gl_and_plain_lights():
         obj = gl_light(1 if directional else 0, directional=directional)
         obj.gl_light.spot = not directional
         ctx = light_context(obj)
-        drawn = [name for kind, name in draw(ui_props.DATA_PT_gl_light, ctx, header=True) if kind == "prop"]
-        assert drawn[:3] == ["enabled", "index", "light_type"]
-        assert [n for k, n in draw(ui_props.DATA_PT_gl_light_colors, ctx) if k == "prop"] == \
-            ["ambient", "diffuse", "specular"]
-        assert [n for k, n in draw(ui_props.DATA_PT_gl_light_spot, ctx, header=True) if k == "prop"] == \
-            ["spot", "spot_cutoff", "spot_exponent", "spot_direction"]
+        main = draw(ui_props.DATA_PT_gl_light, ctx, header=True)
+        assert fields(main)[:3] == ["gl_enabled", "index", "light_type"]
+        assert decorated(main) == ["gl_enabled", "gl_directional"]
+        colors = draw(ui_props.DATA_PT_gl_light_colors, ctx)
+        assert fields(colors) == ["ambient_rgb", "diffuse_rgb", "specular_rgb"]  # GL's alpha does not render
+        assert decorated(colors) == ["gl_ambient", "gl_diffuse", "gl_specular"]
+        spot = draw(ui_props.DATA_PT_gl_light_spot, ctx, header=True)
+        assert fields(spot) == ["spot", "spot_cutoff", "gl_spot_exponent", "gl_spot_direction"]
+        assert decorated(spot) == ["gl_spot_cutoff", "gl_spot_exponent", "gl_spot_direction"]
         att = draw(ui_props.DATA_PT_gl_light_attenuation, ctx)
-        assert [n for k, n in att if k == "prop"] == ["constant_attenuation", "linear_attenuation",
-                                                      "quadratic_attenuation"]
+        assert fields(att) == ["gl_constant_attenuation", "gl_linear_attenuation", "gl_quadratic_attenuation"]
         assert any("ignores attenuation" in t for k, t in att if k == "label") == directional
     assert not ui_props.DATA_PT_gl_light.poll(SimpleNamespace(object=None, light=None))
 
@@ -324,11 +350,16 @@ def test_material_panels_draw_before_and_after_apply():
     ctx = material_context(obj)
     log = draw(ui_props.MATERIAL_PT_gl_material, ctx)
     assert any(t.startswith("State key: GL smooth none nolight") for k, t in log if k == "label")
-    front = [n for k, n in draw(ui_props.MATERIAL_PT_gl_front, ctx) if k == "prop"]
-    assert front == ["front_ambient", "front_diffuse", "front_specular", "front_emission", "front_shininess"]
-    back = [n for k, n in draw(ui_props.MATERIAL_PT_gl_back, ctx) if k == "prop"]
-    assert back == ["back_same_as_front", "back_ambient", "back_diffuse", "back_specular", "back_emission",
-                    "back_shininess"]
+    front = draw(ui_props.MATERIAL_PT_gl_front, ctx)
+    assert fields(front) == ["front_ambient_rgb", "front_diffuse_rgb", "front_specular_rgb", "front_emission_rgb",
+                             "front_shininess"]
+    assert decorated(front) == ["gl_front_ambient", "gl_front_diffuse", "gl_front_specular", "gl_front_emission",
+                                "gl_front_shininess"]
+    back = draw(ui_props.MATERIAL_PT_gl_back, ctx)
+    assert fields(back) == ["back_same_as_front", "back_ambient_rgb", "back_diffuse_rgb", "back_specular_rgb",
+                            "back_emission_rgb", "back_shininess"]
+    assert decorated(back) == ["gl_back_ambient", "gl_back_diffuse", "gl_back_specular", "gl_back_emission",
+                               "gl_back_shininess"]
     bpy.context.scene.gl_state.two_side = True
     gl_light(0, directional=True)  # the key changes
     log = draw(ui_props.MATERIAL_PT_gl_material, ctx)
@@ -342,9 +373,15 @@ def test_scene_panels_label_per_pixel_only_when_chosen():
     bpy.context.scene.gl_state.method = "PIXEL"
     log = draw(ui_props.SCENE_PT_gl_lighting, ctx, header=True)
     assert status.PER_PIXEL_NOTE in [t for k, t in log if k == "label"]
-    assert [n for k, n in log if k == "prop"][:4] == ["lighting", "method", "shade_model", "normal_mode"]
-    assert [n for k, n in draw(ui_props.SCENE_PT_gl_light_model, ctx) if k == "prop"] == \
-        ["ambient", "local_viewer", "two_side", "separate_specular"]
+    assert fields(log)[:4] == ["lighting", "method", "shade_model", "normal_mode"]  # no GL state stored yet
+    stored_state.ensure_scene(bpy.context.scene)  # as Apply and import do
+    log = draw(ui_props.SCENE_PT_gl_lighting, ctx, header=True)
+    assert fields(log)[:4] == ["gl_lighting", "method", "shade_model", "normal_mode"]
+    model = draw(ui_props.SCENE_PT_gl_light_model, ctx)
+    assert fields(model) == ["ambient_rgb", "gl_local_viewer", "gl_two_side", "separate_specular"]
+    assert decorated(model) == ["gl_ambient", "gl_local_viewer", "gl_two_side"]
+    cm = draw(ui_props.SCENE_PT_gl_color_material, ctx, header=True)
+    assert fields(cm) == ["gl_color_material", "color_material_face", "color_material_mode"]
     assert ("operator", "gl_lighting.setup_exact_render") in draw(ui_props.SCENE_PT_gl_render, ctx)
 
 
@@ -356,7 +393,7 @@ def test_viewport_sidebar_lists_lights_0_to_7_and_the_keys():
     labels = [t for k, t in log if k == "label"]
     assert [t.split()[0] for t in labels][:8] == [f"GL_LIGHT{i}" for i in range(8)]
     assert "GL_LIGHT0  GL_LIGHT0  (directional)" in labels and "GL_LIGHT1  GL_LIGHT1  (positional, spot 40°)" in labels
-    assert [k for k, n in log].count("prop") == 2 and log.count(("operator", "gl_lighting.light_add")) == 6
+    assert fields(log) == ["gl_enabled", "gl_enabled"] and log.count(("operator", "gl_lighting.light_add")) == 6
     keys = [t for k, t in draw(sidebar.VIEW3D_PT_gl_state, ctx) if k == "label"]
     assert "m: GL pixel none L0d L1psa" in keys and "1 state key(s), 1 GL material(s)" in keys
     assert "GL_LIGHTING on, per pixel (a deviation)" in keys

@@ -265,20 +265,20 @@ class GLLightSettings(bpy.types.PropertyGroup):
                                min=0.0, max=90.0, precision=3, get=_get_cutoff, set=_set_cutoff)
     spot_exponent: FloatProperty(name="Exponent", description="GL_SPOT_EXPONENT, [0, 128]", min=0.0, max=128.0,
                                  get=_light_float("gl_spot_exponent", 0.0, 128.0)[0],
-                                 set=_light_float("gl_spot_exponent", 0.0, 128.0)[1])
+                                 set=_light_float("gl_spot_exponent", 0.0, 128.0, display=True)[1])
     spot_direction: FloatVectorProperty(name="Direction", description="GL_SPOT_DIRECTION in the object's local "
                                                                       "frame (default −Z)", size=3, subtype="XYZ",
                                         get=_light_vector("gl_spot_direction", 3)[0],
                                         set=_light_vector("gl_spot_direction", 3)[1])
     constant_attenuation: FloatProperty(name="Constant", description="GL_CONSTANT_ATTENUATION k0 >= 0", min=0.0,
                                         soft_max=10.0, get=_light_float("gl_constant_attenuation", 0.0)[0],
-                                        set=_light_float("gl_constant_attenuation", 0.0, structural=True)[1])
+                                        set=_light_float("gl_constant_attenuation", 0.0, structural=True, display=True)[1])
     linear_attenuation: FloatProperty(name="Linear", description="GL_LINEAR_ATTENUATION k1 >= 0", min=0.0,
                                       soft_max=10.0, get=_light_float("gl_linear_attenuation", 0.0)[0],
-                                      set=_light_float("gl_linear_attenuation", 0.0, structural=True)[1])
+                                      set=_light_float("gl_linear_attenuation", 0.0, structural=True, display=True)[1])
     quadratic_attenuation: FloatProperty(name="Quadratic", description="GL_QUADRATIC_ATTENUATION k2 >= 0", min=0.0,
                                          soft_max=10.0, get=_light_float("gl_quadratic_attenuation", 0.0)[0],
-                                         set=_light_float("gl_quadratic_attenuation", 0.0, structural=True)[1])
+                                         set=_light_float("gl_quadratic_attenuation", 0.0, structural=True, display=True)[1])
     # UI state only (this group's own storage; never read by a render)
     cone_memory: FloatProperty(name="Remembered cutoff", min=0.0, max=90.0, default=DEFAULT_CONE,
                                options={"HIDDEN"})

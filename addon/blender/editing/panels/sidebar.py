@@ -25,7 +25,10 @@ def _light_row(layout, index, objs, active):
     row = layout.row(align=True)
     obj = objs[0]
     row.alert = len(objs) > 1 or status.beyond_gl(index)
-    row.prop(obj.gl_light, "enabled", text="")
+    if "gl_enabled" in obj:  # the stored switch itself: hover + I keys what renders
+        row.prop(obj, '["gl_enabled"]', text="")
+    else:
+        row.prop(obj.gl_light, "enabled", text="")
     icon = _ICONS.get(getattr(obj.data, "type", ""), "LIGHT") if obj.type == "LIGHT" else "EMPTY_DATA"
     if obj.gl_light.light_type == "DIRECTIONAL":
         text = iface_("GL_LIGHT{index}  {name}  (directional)")
