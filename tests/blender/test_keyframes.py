@@ -128,6 +128,15 @@ def test_material_keyed_from_the_panel(factory_startup):
         assert tuple(mat.diffuse_color)[:3] == pytest.approx(rgb)  # the viewport colour follows
     assert data_paths(mat) == ['["gl_back_diffuse"]', '["gl_back_shininess"]', '["gl_front_diffuse"]',
                                '["gl_front_shininess"]']
+    mat["gl_front_emission"] = [0.1, 0.0, 0.0, 1.0]  # keyed on the stored value (the decorator's path)
+    mat.keyframe_insert('["gl_front_emission"]', frame=1)
+    mat["gl_front_emission"] = [0.0, 0.0, 0.0, 1.0]
+    mat.keyframe_insert('["gl_front_emission"]', frame=10)
+    scene.frame_set(1)
+    assert mat["gl_back_emission"].to_list() == pytest.approx([0.1, 0.0, 0.0, 1.0])  # the back follows
+    assert_lit(plane, [AMBIENT + 0.5 + 0.1, AMBIENT + 0.5, AMBIENT])
+    scene.frame_set(10)
+    assert mat["gl_back_emission"].to_list() == pytest.approx([0.0, 0.0, 0.0, 1.0])
 
 
 @pytest.mark.parametrize("path", ["gl_state.ambient_rgb", "gl_state.ambient"])

@@ -14,7 +14,7 @@ is what renders.
 
 Views are translated: `*_rgb` keys the first three components; `spot` (cutoff != 180) keys
 gl_spot_cutoff (off = 180, on = the cone at that frame); `light_type` keys gl_directional; a front
-colour with 'Same as Front' keys the back too. GL has no cutoff in (90, 180): a curve between a
+value with 'Same as Front' keys the back too (the back's curves mirror the front's, however keyed). GL has no cutoff in (90, 180): a curve between a
 key at 180 and one in [0, 90] is held (CONSTANT), never swept through it.
 
 String-valued state (separate specular, normals, shade model, glColorMaterial's face and mode)
@@ -72,11 +72,7 @@ for _n in ("spot_exponent", "spot_direction", "constant_attenuation", "linear_at
 
 
 def _material(face, channel):
-    def rule(idb, index, keys):
-        gm = getattr(idb, "gl_material", None)
-        faces = stored_state.FACES if face == "front" and gm is not None and gm.back_same_as_front else (face,)
-        return [(f"gl_{f}_{channel}", index, keys) for f in faces]
-    return rule
+    return _same(f"gl_{face}_{channel}")
 
 
 MATERIAL = {}
@@ -155,29 +151,60 @@ def hold_cutoff_steps(idb) -> None:
             a.interpolation = CONSTANT
 
 
+def _keys(fc) -> list:
+    return [(k.co.x, k.co.y, k.interpolation, k.type) for k in fc.keyframe_points]
+
+
+def mirror_front_keys(mat) -> int:
+    """'Same as Front': the back's F-curves are copies of the front's (keyed through the RNA front,
+    the decorator or the Custom Properties panel alike). The number of curves rewritten."""
+    gm = getattr(mat, "gl_material", None)
+    curves = fcurves(mat)
+    if gm is None or curves is None or not gm.back_same_as_front:
+        return 0
+    n = 0
+    for fc in [fc for fc in curves if fc.data_path.startswith('["gl_front_')]:
+        name = fc.data_path[2:-2].replace("gl_front_", "gl_back_", 1)
+        if name not in stored_state.MATERIAL_PROPS:
+            continue
+        back = curves.find(f'["{name}"]', index=fc.array_index)
+        keys = _keys(fc)
+        if back is not None and _keys(back) == keys:
+            continue
+        if back is not None:
+            curves.remove(back)
+        index = fc.array_index if isinstance(stored_state.MATERIAL_PROPS[name][0], tuple) else -1
+        _insert(mat, name, index, keys, stored_state.write_material_value, stored_state.read_material_value)
+        n += 1
+    return n
+
+
 def move_keys(idb) -> int:
     """Move the keys on the ID's RNA fronts onto its stored state; the number of F-curves moved."""
     curves = fcurves(idb)
     if curves is None:
         return 0
+    n = mirror_front_keys(idb) if isinstance(idb, bpy.types.Material) else 0
     for kind, prefix, table, write, read in FRONTS:
         if isinstance(idb, kind):
             break
     else:
-        return 0
+        return n
     moved = [(fc, table[fc.data_path[len(prefix):]]) for fc in curves
              if fc.data_path.startswith(prefix) and fc.data_path[len(prefix):] in table]
     # the cone before the toggle: a spot switched on takes the cone keyed at that frame
     moved.sort(key=lambda m: m[0].data_path.endswith(".spot"))
     for fc, rule in moved:
-        keys = [(k.co.x, k.co.y, k.interpolation, k.type) for k in fc.keyframe_points]
+        keys = _keys(fc)
         index = fc.array_index
         curves.remove(fc)
         for id_name, i, ks in rule(idb, index, keys):
             _insert(idb, id_name, i, ks, write, read)
     if moved and isinstance(idb, bpy.types.Object):
         hold_cutoff_steps(idb)
-    return len(moved)
+    if moved and isinstance(idb, bpy.types.Material):
+        mirror_front_keys(idb)
+    return n + len(moved)
 
 
 def move_all_keys() -> int:

@@ -118,7 +118,7 @@ class GL_LIGHTING_OT_remove(bpy.types.Operator):
 
 
 class GL_LIGHTING_OT_setup_exact_render(bpy.types.Operator):
-    """Exact GL colors: Cycles CPU, 1 sample, no adaptive sampling or denoising, 32-bit EXR, black world"""
+    """Exact GL colours: Cycles CPU, 1 sample, no adaptive sampling or denoising, 32-bit EXR, black world"""
 
     bl_idname = "gl_lighting.setup_exact_render"
     bl_label = "Set Up Exact Render"
