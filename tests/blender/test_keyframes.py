@@ -237,3 +237,34 @@ def test_keys_survive_without_the_add_on(factory_startup, tmp_path, addon):
         assert_lit(bpy.data.objects["Plane"], (AMBIENT, AMBIENT, AMBIENT + 0.8))
     finally:
         addon.register()
+
+
+@pytest.mark.xfail(reason="issue 10 defect 1 (IDs evaluated before Apply / Use as GL Light render black in the "
+                          "session), fixed on branch artist-drivers: drop this mark after that merge", strict=False)
+def test_factory_cube_and_light_keyed_from_the_panel(factory_startup):
+    """The artist's own path: Use as GL Light on the factory 'Light', Apply on the 'Cube''s
+    'Material', keys on the light's color from the panel. Each corner (flat cube: Blender's
+    corner normals are the face normals n) is lit 0.04 + 0.8·max(n·L, 0)·d_cl, L towards the
+    light (GL_LIGHT0 positional, not attenuated, no specular material)."""
+    light, cube = bpy.data.objects["Light"], bpy.data.objects["Cube"]
+    bpy.context.view_layer.objects.active = light
+    bpy.ops.gl_lighting.light_make()
+    bpy.context.view_layer.objects.active = cube
+    bpy.ops.gl_lighting.apply(scope="ACTIVE")
+    for frame, rgb in ((1, (1.0, 0.0, 0.0)), (10, (0.0, 0.0, 1.0))):
+        light.gl_light.diffuse_rgb = rgb
+        light.keyframe_insert("gl_light.diffuse_rgb", frame=frame)
+    me = cube.data
+    p = np.array(light.matrix_world.translation)
+    n_dot_l = []
+    for poly in me.polygons:
+        for li in poly.loop_indices:
+            v = np.array(me.vertices[me.loops[li].vertex_index].co)
+            n_dot_l.append(max(float(np.dot(poly.normal, (p - v) / np.linalg.norm(p - v))), 0.0))
+    n_dot_l = np.array(n_dot_l)[:, None]
+    scene = bpy.context.scene
+    for frame, rgb in ((1, (1.0, 0.0, 0.0)), (10, (0.0, 0.0, 1.0)), (1, (1.0, 0.0, 0.0))):
+        scene.frame_set(frame)
+        got = lit(cube)[:, :3]
+        assert got.shape == (len(me.loops), 3)  # one colour per corner
+        np.testing.assert_allclose(got, AMBIENT + 0.8 * n_dot_l * np.array(rgb), atol=1e-5)
