@@ -257,8 +257,12 @@ class FakeLayout:
             self.log.append(("animatable", name))
 
     def prop_decorator(self, data, name, index=-1):
-        assert name.startswith('["') and name[2:-2] in data.keys(), name  # decorators show the stored state
-        self.log.append(("decorator", name[2:-2]))
+        if name.startswith('["'):  # decorators show the stored state
+            assert name[2:-2] in data.keys(), name
+            self.log.append(("decorator", name[2:-2]))
+        else:  # or, while nothing is stored yet, the front's own (its key moves onto the stored state)
+            assert data.bl_rna.properties[name].is_animatable, name
+            self.log.append(("decorator", name))
 
     def prop_enum(self, data, name, value, **kwargs):
         items = [i.identifier for i in data.bl_rna.properties[name].enum_items]

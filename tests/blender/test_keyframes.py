@@ -268,3 +268,14 @@ def test_factory_cube_and_light_keyed_from_the_panel(factory_startup):
         got = lit(cube)[:, :3]
         assert got.shape == (len(me.loops), 3)  # one colour per corner
         np.testing.assert_allclose(got, AMBIENT + 0.8 * n_dot_l * np.array(rgb), atol=1e-5)
+
+
+def test_a_key_on_a_front_with_nothing_stored_yet_creates_the_stored_value(factory_startup):
+    scene = bpy.context.scene
+    assert "gl_clear_color" not in scene
+    scene.gl_state.clear_color = (0.25, 0.5, 0.75, 1.0)  # the setter stores it...
+    del scene["gl_clear_color"]  # ...as a file from before would not have it
+    scene.keyframe_insert("gl_state.clear_color", frame=3)
+    scene.frame_set(3)
+    assert data_paths(scene) == ['["gl_clear_color"]']
+    assert scene["gl_clear_color"].to_list() == pytest.approx([0.0, 0.0, 0.0, 0.0])  # GL's initial glClearColor

@@ -62,8 +62,8 @@ def _view(layout, idblock, group, attr, id_name, **kw):
     row.prop(group, attr, **kw)
     if id_name in idblock:
         row.prop_decorator(idblock, f'["{id_name}"]')
-    else:
-        row.label(text="", icon="BLANK1")
+    else:  # nothing stored yet: a key on the front creates it (editing/animation.py)
+        row.prop_decorator(group, attr)
 
 
 class DATA_PT_gl_light(_LightTab, bpy.types.Panel):
