@@ -279,3 +279,16 @@ def test_a_key_on_a_front_with_nothing_stored_yet_creates_the_stored_value(facto
     scene.frame_set(3)
     assert data_paths(scene) == ['["gl_clear_color"]']
     assert scene["gl_clear_color"].to_list() == pytest.approx([0.0, 0.0, 0.0, 0.0])  # GL's initial glClearColor
+
+
+def test_a_key_moves_at_the_next_update_as_after_hover_i(factory_startup):
+    """In the UI hover + I is followed by a depsgraph update, not a frame change: the decorator
+    (drawn for the stored value) shows the key at once."""
+    light, plane = gl_scene()
+    bpy.context.view_layer.update()
+    light.keyframe_insert("gl_light.diffuse_rgb", frame=1)
+    light.keyframe_insert("gl_light.spot_exponent", frame=1)
+    bpy.context.view_layer.update()
+    assert data_paths(light) == ['["gl_diffuse"]', '["gl_spot_exponent"]']
+    fc = animation.find_fcurve(light, '["gl_diffuse"]', 2)
+    assert [tuple(k.co) for k in fc.keyframe_points] == [(1.0, 1.0)]  # LIGHT0's white, as keyed

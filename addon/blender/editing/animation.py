@@ -207,13 +207,30 @@ def move_keys(idb) -> int:
     return n + len(moved)
 
 
-def move_all_keys() -> int:
-    n = 0
-    for collection in (bpy.data.objects, bpy.data.materials, bpy.data.scenes):
-        for idb in collection:
-            if idb.animation_data is not None and idb.library is None:
-                n += move_keys(idb)
-    return n
+ANIMATED = (bpy.types.Object, bpy.types.Material, bpy.types.Scene)
+
+
+def move_all_keys(ids=None) -> int:
+    """move_keys() for `ids`, or every local object, material and scene with animation data."""
+    if ids is None:
+        ids = (idb for collection in (bpy.data.objects, bpy.data.materials, bpy.data.scenes) for idb in collection)
+    return sum(move_keys(idb) for idb in ids if idb.animation_data is not None and idb.library is None)
+
+
+def updated_ids(depsgraph) -> set:
+    """The objects, materials and scenes a depsgraph update touched, with the users of an
+    updated action (a key just inserted updates the action)."""
+    ids, actions = set(), set()
+    for update in depsgraph.updates:
+        idb = getattr(update.id, "original", update.id)
+        if isinstance(idb, ANIMATED):
+            ids.add(idb)
+        elif isinstance(idb, bpy.types.Action):
+            actions.add(idb)
+    if actions:
+        for collection in (bpy.data.objects, bpy.data.materials, bpy.data.scenes):
+            ids.update(i for i in collection if i.animation_data is not None and i.animation_data.action in actions)
+    return ids
 
 
 def sync_display(scene) -> None:
@@ -249,11 +266,11 @@ def on_depsgraph_update(scene, depsgraph):
         return
     _busy = True
     try:
-        move_all_keys()
+        ids = updated_ids(depsgraph)
+        move_all_keys(ids)
         from .properties import sync_material_display
 
-        for update in depsgraph.updates:
-            idb = getattr(update.id, "original", update.id)
+        for idb in ids:
             if isinstance(idb, bpy.types.Material):
                 sync_material_display(idb)
     finally:
