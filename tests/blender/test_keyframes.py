@@ -292,3 +292,32 @@ def test_a_key_moves_at_the_next_update_as_after_hover_i(factory_startup):
     assert data_paths(light) == ['["gl_diffuse"]', '["gl_spot_exponent"]']
     fc = animation.find_fcurve(light, '["gl_diffuse"]', 2)
     assert [tuple(k.co) for k in fc.keyframe_points] == [(1.0, 1.0)]  # LIGHT0's white, as keyed
+
+
+def test_light_type_and_cone_keyed_from_the_panel(factory_startup):
+    """Positional at (0, 0, 1) → directional along −Z (n·L from 1/√3 to 1); then a spot whose cone
+    widens from 30° to 60° past the corners (54.7° off its axis; exponent 0, so 1 inside)."""
+    light, plane = gl_scene(directional=False, at=(0.0, 0.0, 1.0))
+    gl = light.gl_light
+    scene = bpy.context.scene
+    gl.light_type = "POSITIONAL"
+    light.keyframe_insert("gl_light.light_type", frame=1)
+    gl.light_type = "DIRECTIONAL"
+    light.keyframe_insert("gl_light.light_type", frame=10)
+    scene.frame_set(1)
+    assert_lit(plane, [AMBIENT + 0.8 / math.sqrt(3.0)] * 3)
+    scene.frame_set(10)
+    assert light.data.type == "SUN"
+    assert_lit(plane, [AMBIENT + 0.8] * 3)
+
+    fc = animation.find_fcurve(light, '["gl_directional"]', 0)
+    animation.fcurves(light).remove(fc)
+    light["gl_directional"] = False
+    gl.spot = True
+    for frame, cone in ((20, 30.0), (30, 60.0)):
+        gl.spot_cutoff = cone
+        light.keyframe_insert("gl_light.spot_cutoff", frame=frame)
+    for frame, rgb in ((20, AMBIENT), (30, AMBIENT + 0.8 / math.sqrt(3.0)), (20, AMBIENT)):
+        scene.frame_set(frame)
+        assert_lit(plane, [rgb] * 3)
+    assert light.data.type == "SPOT" and math.degrees(light.data.spot_size) == pytest.approx(60.0, abs=1e-4)
