@@ -71,15 +71,11 @@ for _n in ("spot_exponent", "spot_direction", "constant_attenuation", "linear_at
     LIGHT[_n] = _same(f"gl_{_n}")
 
 
-def _material(face, channel):
-    return _same(f"gl_{face}_{channel}")
-
-
 MATERIAL = {}
 for _face in stored_state.FACES:
     for _ch in stored_state.MATERIAL_CHANNELS:
-        MATERIAL[f"{_face}_{_ch}"] = MATERIAL[f"{_face}_{_ch}_rgb"] = _material(_face, _ch)
-    MATERIAL[f"{_face}_shininess"] = _material(_face, "shininess")
+        MATERIAL[f"{_face}_{_ch}"] = MATERIAL[f"{_face}_{_ch}_rgb"] = _same(f"gl_{_face}_{_ch}")
+    MATERIAL[f"{_face}_shininess"] = _same(f"gl_{_face}_shininess")
 
 SCENE = {"lighting": _bool("gl_lighting"), "local_viewer": _bool("gl_local_viewer"),
          "two_side": _bool("gl_two_side"), "color_material": _bool("gl_color_material")}

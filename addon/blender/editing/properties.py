@@ -21,6 +21,12 @@ not, shininess 0 or not, the light-model flags, the normal mode) triggers a reco
 scene's GL materials when it changes (live_updates.structure_changed); numbers never do, drivers carry
 them. UI-only state (the remembered cone of a spot turned off, 'same as front', live updates)
 lives in the property groups' own storage and is never read by a render.
+
+Keys: the ID properties are what animates (drivers read them), so a key on a property here is
+moved onto the ID property it writes (editing/animation.py); properties over string values
+(separate specular, normals, shade model, method, glColorMaterial's face and mode) and UI state
+are not animatable. Each RGBA colour has an `<name>_rgb` view for the panels, which hide GL's
+alpha: it does not reach the renders, whose alpha is coverage.
 """
 from __future__ import annotations
 
@@ -51,10 +57,10 @@ def _clamp(value, lo=None, hi=None):
 
 
 def _from_evaluation(idblock) -> bool:
-    """A setter run by the depsgraph: an F-curve on an RNA front evaluated on the evaluated copy,
-    or written back to the original from the evaluation's threads. It writes nothing (a recompile
-    from inside an evaluation crashes Blender); the keys belong on the ID property, where
-    editing/animation.py moves them before the next frame."""
+    """A setter run by the depsgraph (an F-curve on an RNA front, evaluated on the evaluated copy
+    or written back to the original from the evaluation's threads) writes nothing and never
+    recompiles while Blender evaluates: the keys belong on the ID property, where
+    editing/animation.py moves them before the next frame is evaluated."""
     return idblock.is_evaluated or threading.current_thread() is not threading.main_thread()
 
 
@@ -116,20 +122,21 @@ def sync_light_display(obj) -> None:
     data = getattr(obj, "data", None)
     if obj.type != "LIGHT" or data is None or not stored_state.is_gl_light(obj):
         return
-    value = lambda n: stored_state.read_light_value(obj, n)  # noqa: E731
-    directional = value("gl_directional")
-    cutoff = value("gl_spot_cutoff")
+    directional = stored_state.read_light_value(obj, "gl_directional")
+    cutoff = stored_state.read_light_value(obj, "gl_spot_cutoff")
     kind = "SUN" if directional else ("SPOT" if cutoff != 180.0 else "POINT")
     if data.type != kind:
         data.type = kind
         data = obj.data
     if kind == "SPOT" and 0.0 <= cutoff <= 90.0:
         _set_if_different(data, "spot_size", apply_remove.spot_size_for(cutoff), 1e-7)
-        _set_if_different(data, "spot_blend", spot_blend_for(cutoff, value("gl_spot_exponent")))
-    rgb = [max(c, 0.0) for c in value("gl_diffuse")[:3]]
+        _set_if_different(data, "spot_blend",
+                          spot_blend_for(cutoff, stored_state.read_light_value(obj, "gl_spot_exponent")))
+    rgb = [max(c, 0.0) for c in stored_state.read_light_value(obj, "gl_diffuse")[:3]]
     strength = max(rgb)
     _set_if_different(data, "color", [c / strength for c in rgb] if strength > 1.0 else rgb, 1e-7)
-    attenuation = tuple(value(f"gl_{k}_attenuation") for k in ("constant", "linear", "quadratic"))
+    attenuation = tuple(stored_state.read_light_value(obj, f"gl_{k}_attenuation")
+                        for k in ("constant", "linear", "quadratic"))
     # the colour carries the diffuse up to 1, the energy the rest
     energy = blender_light_energy(kind, max(strength, 1.0), obj.matrix_world.translation.length, attenuation)
     _set_if_different(data, "energy", energy)
