@@ -21,13 +21,6 @@ def registered(addon):
     yield addon
 
 
-@pytest.fixture
-def factory_startup():
-    """Blender's factory startup file: the Cube with its 'Material', the 'Light', the 'Camera'."""
-    bpy.ops.wm.read_homefile(use_factory_startup=True)
-    yield bpy
-
-
 class MenuLayout:
     def __init__(self):
         self.ops = []

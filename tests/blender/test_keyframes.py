@@ -28,13 +28,6 @@ def registered(addon):
     yield addon
 
 
-@pytest.fixture
-def factory_startup():
-    """Blender's factory startup file: the Cube with its 'Material', the 'Light', the 'Camera'."""
-    bpy.ops.wm.read_homefile(use_factory_startup=True)
-    yield bpy
-
-
 def gl_scene(directional=True, at=(0.0, 0.0, 0.0)):
     """A GL light (Add ▸ Light ▸ GL Light) and a plane with Apply, added to the open file."""
     bpy.context.scene.cursor.location = at
