@@ -9,6 +9,10 @@
   in Blender) carrying the GL parameters; a light specified in eye space is parented to the
   camera, so it rides with it as in the Red Book's Example 5-7.
 - Camera: the GL projection and viewport exactly (space_mapping.camera_params).
+
+An import is worked out and validated first (import_plan.py), then written; a failure while
+writing leaves the file as it was (rollback.py). import_plan.ImportOptions says what besides
+new objects it may change (the scene's camera, world, resolution, GL light model).
 """
 from __future__ import annotations
 
@@ -23,8 +27,9 @@ from mathutils import Matrix
 from ...core import render as core_render
 from ...core.scene import Scene
 from ..nodegen import compiler
-from . import space_mapping
+from . import import_plan, rollback, space_mapping
 from .. import stored_state
+from .import_plan import ImportOptions, ImportPlan, ImportRefused  # noqa: F401 (the importer's API)
 from .space_mapping import UnsupportedError
 
 BLACK_WORLD = "GL black"
@@ -41,19 +46,8 @@ class ImportResult:
     camera_params: space_mapping.CameraParams | None = None
     compile: compiler.CompileResult | None = None
     seconds: dict = field(default_factory=dict)
-
-
-def check_supported(s: Scene) -> None:
-    """Refuse what this slice cannot reproduce, with the field and the reason."""
-    for i, obj in enumerate(s.objects):
-        mesh = obj.mesh()
-        t = mesh.triangles
-        if len(t):
-            bad = (t[:, 0] == t[:, 1]) | (t[:, 1] == t[:, 2]) | (t[:, 0] == t[:, 2])
-            if bad.any():
-                k = int(np.flatnonzero(bad)[0])
-                raise UnsupportedError(f"objects[{i}].mesh.triangles[{k}]", [int(v) for v in t[k]],
-                                       "a triangle repeating a vertex cannot be a Blender face (unsupported geometry)")
+    remapped: dict = field(default_factory=dict)  # the file's GL_LIGHTi -> the index it was imported as
+    notes: list = field(default_factory=list)  # what was kept or changed besides the new objects
 
 
 def black_world():
@@ -66,8 +60,8 @@ def black_world():
     return world
 
 
-def make_camera(scene, s: Scene, pl: space_mapping.Placement, name: str = "GL camera"):
-    cp = space_mapping.camera_params(s)
+def make_camera(collection, s: Scene, pl: space_mapping.Placement, cp: space_mapping.CameraParams,
+                name: str = "GL camera"):
     data = bpy.data.cameras.new(name)
     data.type = "ORTHO" if cp.ortho else "PERSP"
     data.sensor_fit = "HORIZONTAL"
@@ -78,20 +72,22 @@ def make_camera(scene, s: Scene, pl: space_mapping.Placement, name: str = "GL ca
     data.shift_x, data.shift_y = cp.shift_x, cp.shift_y
     data.clip_start, data.clip_end = cp.clip_start, cp.clip_end
     obj = bpy.data.objects.new(name, data)
-    scene.collection.objects.link(obj)
+    collection.objects.link(obj)
     obj.matrix_world = Matrix(pl.camera_matrix(cp.eye_offset).tolist())
     stored_state.write_camera(obj, cp.eye_offset)
-    scene.camera = obj
+    return obj
+
+
+def set_resolution(scene, cp: space_mapping.CameraParams) -> None:
+    """The GL viewport as the render size (GL's pixels may be non-square: the pixel aspect)."""
     r = scene.render
     r.resolution_x, r.resolution_y = cp.resolution
     r.resolution_percentage = 100
     r.pixel_aspect_x, r.pixel_aspect_y = cp.pixel_aspect
-    return obj, cp
 
 
-def make_light(scene, s: Scene, pl: space_mapping.Placement, sl, camera):
-    light = sl.light
-    lp = space_mapping.light_placement(s, pl, sl)
+def make_light(collection, pl_light: import_plan.PlannedLight, camera):
+    light, sl, lp = pl_light.light, pl_light.source, pl_light.placement
     kind = "SUN" if lp.directional else ("SPOT" if light.spot else "POINT")
     data = bpy.data.lights.new(f"GL_LIGHT{light.index}", kind)
     data.energy = 0.0  # GL lights light nothing in Blender: the lighting groups do the work
@@ -103,7 +99,7 @@ def make_light(scene, s: Scene, pl: space_mapping.Placement, sl, camera):
     if hasattr(data, "shadow_soft_size"):
         data.shadow_soft_size = 0.0
     obj = bpy.data.objects.new(f"GL_LIGHT{light.index}", data)
-    scene.collection.objects.link(obj)
+    collection.objects.link(obj)
     obj.visible_camera = False
     world = Matrix(lp.matrix_world.tolist())
     if sl.specified_in == "eye" and not sl.transform:
@@ -130,8 +126,7 @@ def _set_matrix(obj, m: np.ndarray) -> None:
         obj.matrix_parent_inverse = target
 
 
-def make_mesh(name: str, s: Scene, obj, matrix_world: np.ndarray):
-    mesh = obj.mesh()
+def make_mesh(name: str, obj, mesh, matrix_world: np.ndarray):
     me = bpy.data.meshes.new(name)
     me.from_pydata(mesh.positions.tolist(), [], mesh.triangles.tolist())
     n = len(mesh.positions)
@@ -154,38 +149,67 @@ def make_mesh(name: str, s: Scene, obj, matrix_world: np.ndarray):
     return me
 
 
-def build_scene(s: Scene, scene=None, *, method: str | None = None, normal_source: str = "gl",
-                compile: bool = True) -> ImportResult:
-    """Populate `scene` (default: the context scene, expected empty) from the GL scene, compiled
-    by `method` (default: GL's own, per vertex with the scene's shade model; "pixel" on request)."""
-    scene = scene or bpy.context.scene
-    method = method or s.shade_model
+def set_world(scene) -> str | None:
+    """The GL black world on the scene; a world that would be left without users gets a fake
+    user, so saving does not lose it. Returns a note saying so, if any."""
+    old, world = scene.world, black_world()
+    scene.world = world
+    if old is not None and old != world and old.users == 0:
+        old.use_fake_user = True
+        return f"world {old.name!r} replaced by {world.name!r} (kept with a fake user)"
+    return None
+
+
+def write(p: ImportPlan, *, normal_source: str = "gl", compile: bool = True) -> ImportResult:
+    """Write a validated import (import_plan.plan); on any failure the file is left as it was."""
+    scene, s, coll = p.scene, p.gl_scene, p.collection
     t0 = time.perf_counter()
-    check_supported(s)
-    pl = space_mapping.placement(s)
-    stored_state.write_scene(scene, s)
-    stored_state.write_method(scene, method)
-    scene.world = black_world()
-    camera, cp = make_camera(scene, s, pl)
-    res = ImportResult(scene, camera, placement=pl, camera_params=cp)
-    for sl in s.lights:
-        res.lights.append(make_light(scene, s, pl, sl, camera))
-    for name in dict.fromkeys(o.material for o in s.objects):
-        mat = bpy.data.materials.new(name if name != "default" else "GL default")
-        stored_state.node_tree(mat).nodes.clear()  # a new material's Principled BSDF is ours, not a user's: nothing to keep
-        stored_state.write_material(mat, s.material_pair(name))
-        res.materials[name] = mat
-    for obj in s.objects:
-        m = space_mapping.object_matrix(s, pl, obj)
-        me = make_mesh(obj.name, s, obj, m)
-        me.materials.append(res.materials[obj.material])
-        bobj = bpy.data.objects.new(obj.name, me)
-        scene.collection.objects.link(bobj)
-        _set_matrix(bobj, m)
-        bobj[stored_state.GL_TAG] = "object"
-        res.objects.append(bobj)
-    res.seconds["build"] = time.perf_counter() - t0
-    if compile:
-        res.compile = compiler.compile_scene(scene, method=method, normal_source=normal_source)
-        res.seconds["compile"] = res.compile.seconds
+    with rollback.restored_on_error(scene):
+        if p.write_light_model:
+            stored_state.write_scene(scene, s)
+            stored_state.write_method(scene, p.method)
+        else:
+            stored_state.ensure_scene(scene)  # the values the rig's drivers read
+        notes = list(p.notes)
+        if p.set_world:
+            note = set_world(scene)
+            if note:
+                notes.append(note)
+        camera = make_camera(coll, s, p.placement, p.camera_params)
+        if p.set_camera:
+            scene.camera = camera
+        if p.options.set_resolution:
+            set_resolution(scene, p.camera_params)
+        res = ImportResult(scene, camera, placement=p.placement, camera_params=p.camera_params,
+                           remapped=dict(p.remapped), notes=notes)
+        for planned in p.lights:
+            res.lights.append(make_light(coll, planned, camera))
+        for name in dict.fromkeys(o.material for o in s.objects):
+            mat = bpy.data.materials.new(name if name != "default" else "GL default")
+            stored_state.node_tree(mat).nodes.clear()  # a new material's Principled BSDF is ours, not a user's
+            stored_state.write_material(mat, s.material_pair(name))
+            res.materials[name] = mat
+        for planned in p.objects:
+            obj = planned.source
+            me = make_mesh(obj.name, obj, planned.mesh, planned.matrix_world)
+            me.materials.append(res.materials[obj.material])
+            bobj = bpy.data.objects.new(obj.name, me)
+            coll.objects.link(bobj)
+            _set_matrix(bobj, planned.matrix_world)
+            bobj[stored_state.GL_TAG] = "object"
+            res.objects.append(bobj)
+        res.seconds["build"] = time.perf_counter() - t0
+        if compile:
+            res.compile = compiler.compile_scene(scene, method=p.method, normal_source=normal_source)
+            res.seconds["compile"] = res.compile.seconds
     return res
+
+
+def build_scene(s: Scene, scene=None, *, method: str | None = None, normal_source: str = "gl",
+                compile: bool = True, options: ImportOptions = ImportOptions()) -> ImportResult:
+    """Populate `scene` (default: the context scene) from the GL scene, compiled by `method`
+    (default: GL's own, per vertex with the scene's shade model; "pixel" on request). The
+    default options make an empty file render the scene file exactly: its camera, world,
+    resolution and light model; a GL light index already in use is refused."""
+    scene = scene or bpy.context.scene
+    return write(import_plan.plan(s, scene, options, method), normal_source=normal_source, compile=compile)

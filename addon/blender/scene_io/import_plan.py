@@ -1,0 +1,202 @@
+"""An import worked out and validated before anything is written (importer.write does the writing).
+
+A scene file imported into a file that already holds the user's work must either land whole or
+leave the file as it was. So everything that can be refused is refused here, reading Blender
+data only: the scene file's meshes and transforms, where its camera and lights go, the GL
+light indices against the GL lights already in the file, the file's own GL state that the
+compile after the import will read (its GL lights, GL materials, per-vertex modifier slots),
+and the collection the objects go into.
+
+What an import may change besides adding objects is in ImportOptions. Its defaults are the
+headless checker's: an empty file made to render the scene file exactly (its camera, world and
+resolution, the file's GL light model). File ▸ Import passes the user's choices
+(editing/operators.py), which by default leave the user's camera, world and render settings alone.
+"""
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ...core import state as st
+from ...core.meshes import Mesh
+from ...core.scene import Scene, SceneLight, SceneObject
+from .. import stored_state
+from ..nodegen import compiler, per_vertex
+from . import space_mapping
+from .space_mapping import UnsupportedError
+
+LIGHT_MODEL_CHOICES = ("FILE", "KEEP", "AUTO")
+CLASH_CHOICES = ("REFUSE", "REMAP")
+
+
+class ImportRefused(st.GLStateError):
+    """The scene file cannot go into this Blender file as asked; nothing was written."""
+
+
+@dataclass(frozen=True)
+class ImportOptions:
+    collection: object = None     # where the new objects go; None = the scene's master collection
+    set_camera: bool = True       # the imported camera becomes scene.camera (it does anyway when there is none)
+    set_resolution: bool = True   # render resolution, percentage and pixel aspect from the viewport
+    set_world: bool = True        # the scene's world becomes "GL black" (it does anyway when there is none)
+    # the file's light model, global GL state and lighting method: FILE = written; KEEP = the
+    # scene's own kept; AUTO = written unless the scene holds GL state already
+    light_model: str = "FILE"
+    # a scene-file light whose GL_LIGHTi is taken: REFUSE the import, or REMAP it to the next free index
+    light_clash: str = "REFUSE"
+
+
+@dataclass
+class PlannedLight:
+    light: st.Light  # with its final index
+    source: SceneLight
+    placement: space_mapping.LightPlacement
+
+
+@dataclass
+class PlannedObject:
+    source: SceneObject
+    mesh: Mesh
+    matrix_world: np.ndarray
+
+
+@dataclass
+class ImportPlan:
+    gl_scene: Scene
+    scene: object
+    options: ImportOptions
+    collection: object
+    method: str
+    write_light_model: bool
+    set_camera: bool
+    set_world: bool
+    placement: space_mapping.Placement
+    camera_params: space_mapping.CameraParams
+    lights: list[PlannedLight] = field(default_factory=list)
+    objects: list[PlannedObject] = field(default_factory=list)
+    remapped: dict[int, int] = field(default_factory=dict)  # the file's GL_LIGHTi -> the index it gets
+    notes: list[str] = field(default_factory=list)  # what the import leaves as it was, for the report
+
+
+def _check_triangles(path: str, mesh: Mesh) -> None:
+    t = mesh.triangles
+    if len(t):
+        bad = (t[:, 0] == t[:, 1]) | (t[:, 1] == t[:, 2]) | (t[:, 0] == t[:, 2])
+        if bad.any():
+            k = int(np.flatnonzero(bad)[0])
+            raise UnsupportedError(f"{path}.mesh.triangles[{k}]", [int(v) for v in t[k]],
+                                   "a triangle repeating a vertex cannot be a Blender face (unsupported geometry)")
+
+
+def has_gl_state(scene) -> bool:
+    """The scene holds GL state of its own (set up by an import, the panels or Apply)."""
+    return scene.get(stored_state.GL_TAG) == "scene" or "gl_method" in scene or any(
+        name in scene for name in stored_state.SCENE_PROPS)
+
+
+def _light_model_differences(scene, s: Scene) -> list[str]:
+    lm = s.light_model
+    wanted = {"gl_lighting": s.lighting, "gl_ambient": tuple(lm.ambient), "gl_local_viewer": lm.local_viewer,
+              "gl_two_side": lm.two_side, "gl_color_control": lm.color_control, "gl_normal_mode": s.normal_mode,
+              "gl_shade_model": s.shade_model}
+    return [name for name, value in wanted.items() if stored_state.read_scene_value(scene, name) != value]
+
+
+def _check_scene_compiles(scene, method: str) -> list:
+    """What compile_scene will read of the user's GL state, read now, so that it cannot fail
+    after the import has written: the scene's settings, its GL lights (valid, unique indices),
+    its GL materials' shininess, the per-vertex modifier slots. Returns the GL lights."""
+    stored_state.read_scene(scene)
+    lights = stored_state.scene_lights(scene)
+    for mat in compiler.scene_materials(scene):
+        for face in stored_state.FACES:
+            stored_state.material_shininess(mat, face)
+    if method in per_vertex.METHODS:
+        for obj in compiler.scene_mesh_objects(scene):
+            try:
+                per_vertex.check_modifier_slot(obj)
+            except ValueError as e:
+                raise ImportRefused(f"objects[{obj.name!r}].modifiers[{per_vertex.MODIFIER!r}]", obj.name,
+                                    str(e)) from None
+    return lights
+
+
+def _indices(s: Scene, existing: list, clash: str) -> dict[int, int]:
+    """The file's GL_LIGHTi -> the index it is imported as (GL 2.1 §2.14.1: one light per index)."""
+    taken = {l.index: l.obj.name for l in existing}
+    wanted = [sl.light.index for sl in s.lights]
+    final: dict[int, int] = {}
+    occupied = set(taken) | set(wanted)
+    for i, index in enumerate(wanted):
+        if index not in taken:
+            final[index] = index
+            continue
+        if clash == "REFUSE":
+            raise ImportRefused(f"lights[{i}].index", index,
+                                f"GL_LIGHT{index} is already {taken[index]!r} in this file; each GL light index may "
+                                "appear once (import with Light Index Clash: Next Free Index to remap it)")
+        new = next(k for k in range(len(occupied) + 1) if k not in occupied)
+        if new >= st.MAX_GL_LIGHTS and not s.beyond_gl:
+            raise ImportRefused(f"lights[{i}].index", index,
+                                f"GL_LIGHT{index} is already {taken[index]!r} in this file and GL has lights "
+                                f"0..{st.MAX_GL_LIGHTS - 1}, all in use: no free index to remap it to")
+        occupied.add(new)
+        final[index] = new
+    return final
+
+
+def plan(s: Scene, scene, options: ImportOptions = ImportOptions(), method: str | None = None) -> ImportPlan:
+    """Validate the import of `s` into `scene` and work out every value it writes; writes nothing.
+    Refusals are GLStateErrors naming the field, the value and the rule."""
+    if options.light_model not in LIGHT_MODEL_CHOICES:
+        raise ImportRefused("light_model", options.light_model, f"must be one of {', '.join(LIGHT_MODEL_CHOICES)}")
+    if options.light_clash not in CLASH_CHOICES:
+        raise ImportRefused("light_clash", options.light_clash, f"must be one of {', '.join(CLASH_CHOICES)}")
+    collection = options.collection if options.collection is not None else scene.collection
+    if collection.library is not None or getattr(collection, "override_library", None) is not None:
+        raise ImportRefused("collection", collection.name, "is linked from another file: objects cannot be added "
+                                                           "to it; make another collection active")
+    if collection != scene.collection and collection not in scene.collection.children_recursive:
+        raise ImportRefused("collection", collection.name, f"is not in scene {scene.name!r}")
+
+    objects = []
+    pl = space_mapping.placement(s)
+    for i, obj in enumerate(s.objects):
+        mesh = obj.mesh()
+        _check_triangles(f"objects[{i}]", mesh)
+        objects.append(PlannedObject(obj, mesh, space_mapping.object_matrix(s, pl, obj)))
+    cp = space_mapping.camera_params(s)
+    placements = [space_mapping.light_placement(s, pl, sl) for sl in s.lights]
+
+    write_model = options.light_model == "FILE" or (options.light_model == "AUTO" and not has_gl_state(scene))
+    if write_model:
+        method = method or s.shade_model
+        st.check_choice("method", method, ("smooth", "flat", "pixel"))
+    else:
+        method = method or stored_state.scene_method(scene)
+    existing = _check_scene_compiles(scene, method)
+    final = _indices(s, existing, options.light_clash)
+
+    p = ImportPlan(s, scene, options, collection, method, write_model,
+                   set_camera=options.set_camera or scene.camera is None,
+                   set_world=options.set_world or scene.world is None, placement=pl, camera_params=cp,
+                   objects=objects)
+    for sl, lp in zip(s.lights, placements):
+        p.lights.append(PlannedLight(dataclasses.replace(sl.light, index=final[sl.light.index]), sl, lp))
+    p.remapped = {old: new for old, new in final.items() if old != new}
+    if not write_model:
+        differ = _light_model_differences(scene, s)
+        if differ:
+            p.notes.append(f"kept this scene's GL light model; the file's differs in {', '.join(differ)}")
+    if not p.set_camera:
+        p.notes.append(f"kept the active camera {scene.camera.name!r}")
+    if not options.set_resolution:
+        r = scene.render
+        if (r.resolution_x, r.resolution_y) != tuple(cp.resolution):
+            p.notes.append(f"kept the render resolution {r.resolution_x}x{r.resolution_y} (the file's viewport is "
+                           f"{cp.resolution[0]}x{cp.resolution[1]})")
+    if not p.set_world:
+        p.notes.append(f"kept the world {scene.world.name!r}")
+    return p
