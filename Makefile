@@ -40,12 +40,11 @@ chart: $(STAMP) osmesa
 stability: $(STAMP) osmesa
 	$(PY) tests/bench/stability.py --out docs
 
-# the extension zip, built by Blender's own tool from the bpy wheel: dist/gl_lighting-<version>.zip
-extension: $(STAMP)
-	mkdir -p dist
-	$(PY) -c 'import bpy, pathlib, subprocess, sys; \
-	  tool = pathlib.Path(bpy.utils.system_resource("SCRIPTS")) / "addons_core/bl_pkg/cli/blender_ext.py"; \
-	  sys.exit(subprocess.call([sys.executable, str(tool), "build", "--source-dir", ".", "--output-dir", "dist"]))'
+# the extension zip, built and validated by Blender's own blender_ext.py (standard library only):
+# no venv; tools/build_extension.py finds the tool in $(BLENDER_EXT), a Blender binary or a bpy install
+DIST ?= dist
+extension:
+	$(PYTHON) tools/build_extension.py --output-dir $(DIST)
 
 clean:
 	rm -rf $(VENV) build dist

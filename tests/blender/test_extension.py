@@ -1,10 +1,13 @@
 """The extension builds and validates with the bpy wheel's own blender_ext.py, and installs and
 enables from the zip (bpy.ops.extensions.package_install_files) in a throw-away user directory
 (BLENDER_USER_RESOURCES), where it runs as bl_ext.user_default.gl_lighting: relative imports,
-registration, the panels and an operator, and a clean disable."""
+registration, the panels and an operator, and a clean disable. The zip holds the add-on, the Red
+Book scenes and the GPL text, and nothing of the tests; `make extension` needs no venv."""
 import os
+import shutil
 import subprocess
 import sys
+import tomllib
 import zipfile
 from pathlib import Path
 
@@ -43,6 +46,52 @@ def test_build_and_validate(built_zip):
     assert "addon/blender/editing/panels/property_tabs.py" in names and "addon/core/state.py" in names
     assert not any(n.startswith(("tests/", "docs/", ".git")) or "__pycache__" in n or ".egg-info" in n
                    for n in names), names
+
+
+def tracked(*patterns):
+    out = subprocess.run(["git", "ls-files", *patterns], cwd=ROOT, capture_output=True, text=True, check=True).stdout
+    return set(out.split())
+
+
+def test_zip_holds_the_addon_scenes_and_license_and_no_test_data(built_zip):
+    """Exactly: the add-on's sources, presets/scenes, LICENSE, README, the manifest and the shim."""
+    names = set(zipfile.ZipFile(built_zip).namelist())
+    expected = (tracked("addon/*.py") | tracked("presets/scenes/*.json")
+                | {"LICENSE", "README.md", "blender_manifest.toml", "__init__.py"})
+    assert names == expected, (sorted(names - expected), sorted(expected - names))
+    assert not any(n.startswith(("presets/stability/", "tests/", "tools/")) for n in names)
+    gpl = zipfile.ZipFile(built_zip).read("LICENSE").decode()
+    assert gpl == (ROOT / "LICENSE").read_text()
+    assert gpl.lstrip().startswith("GNU GENERAL PUBLIC LICENSE") and "Version 3, 29 June 2007" in gpl
+    assert "TERMS AND CONDITIONS" in gpl and "END OF TERMS AND CONDITIONS" in gpl
+
+
+def test_manifest_says_what_it_needs():
+    m = tomllib.loads((ROOT / "blender_manifest.toml").read_text())
+    assert m["permissions"]["files"] and len(m["tagline"]) <= 64
+    assert m["maintainer"] == "GL Lighting developers" and "example" not in m["maintainer"]
+    assert m["license"] == ["SPDX:GPL-3.0-or-later"]
+    # the oldest Blender the suite is run on (bpy 4.5 LTS): no older minimum than that
+    assert tuple(int(v) for v in m["blender_version_min"].split(".")) >= (4, 5, 0)
+    assert tuple(bpy.app.version) >= (4, 5, 0)
+
+
+def test_make_extension_needs_only_a_python_and_blenders_tool(tmp_path):
+    """`make extension` with a Python that has no bpy and no venv in a copy of the checkout: the
+    tool named by BLENDER_EXT builds and validates the zip."""
+    plain = shutil.which("python3")
+    if plain is None:
+        pytest.skip("no python3 on PATH")
+    checkout = tmp_path / "checkout"
+    shutil.copytree(ROOT, checkout, ignore=shutil.ignore_patterns(".venv", "dist", "__pycache__", ".git"))
+    env = dict(os.environ, BLENDER_EXT=str(BLENDER_EXT))
+    env.pop("PYTHONPATH", None)
+    env.pop("VIRTUAL_ENV", None)
+    p = subprocess.run(["make", "extension", f"PYTHON={plain}", f"DIST={tmp_path / 'out'}"], cwd=checkout,
+                       capture_output=True, text=True, env=env, timeout=300)
+    assert p.returncode == 0, p.stdout + p.stderr
+    assert "Success" in p.stdout and not (checkout / ".venv").exists()
+    assert [z.name for z in (tmp_path / "out").glob("*.zip")] == ["gl_lighting-0.1.0.zip"]
 
 
 INSTALL = r"""

@@ -261,4 +261,4 @@ def test_a_json_file_that_is_not_a_scene_file_is_refused_by_its_format(tmp_path)
 def test_file_handler_is_registered_for_scene_files():
     fh = bpy.types.GL_LIGHTING_FH_scene
     assert fh.bl_import_operator == "import_scene.gl_lighting" and fh.bl_file_extensions == ".json"
-    assert issubclass(fh, bpy.types.FileHandler)
+    assert issubclass(fh, bpy.types.FileHandler) and fh.is_registered

@@ -440,13 +440,14 @@ def _menu_export(self, context):
 
 classes = (GL_LIGHTING_OT_compile, GL_LIGHTING_OT_apply, GL_LIGHTING_OT_remove, GL_LIGHTING_OT_setup_exact_render,
            GL_LIGHTING_OT_light_add, GL_LIGHTING_OT_light_make, GL_LIGHTING_OT_light_reset,
-           GL_LIGHTING_OT_import_scene, GL_LIGHTING_OT_export_scene, GL_LIGHTING_FH_scene)
+           GL_LIGHTING_OT_import_scene, GL_LIGHTING_OT_export_scene)
+file_handlers = (GL_LIGHTING_FH_scene,)
 
 
 def register():
     from ..registration import register_classes
 
-    register_classes(classes)
+    register_classes(classes + file_handlers)
     bpy.types.TOPBAR_MT_file_import.append(_menu_import)
     bpy.types.TOPBAR_MT_file_export.append(_menu_export)
 
@@ -456,4 +457,4 @@ def unregister():
     bpy.types.TOPBAR_MT_file_import.remove(_menu_import)
     from ..registration import unregister_classes
 
-    unregister_classes(classes)
+    unregister_classes(classes + file_handlers)
