@@ -149,6 +149,20 @@ def test_a_refused_import_changes_nothing(scene_file, changes):
     assert data_snapshot() == before
 
 
+def test_refused_when_the_compile_after_it_would_fail(scene_file):
+    """The Cube's Material made a GL material, and a Subdivision modifier of the user's holding the
+    per-vertex modifier's name: the compile the import ends with would stop there, so it is
+    refused up front."""
+    cube = bpy.data.objects["Cube"]
+    stored_state.ensure_material(cube.active_material)
+    cube.modifiers.new("GL lighting", "SUBSURF")
+    before = data_snapshot()
+    with pytest.raises(RuntimeError, match=r"objects\['Cube'\]\.modifiers = 'GL lighting': modifier 'GL lighting' is "
+                                           r"not a Geometry Nodes modifier but the user's SUBSURF"):
+        bpy.ops.import_scene.gl_lighting(filepath=str(scene_file()))
+    assert data_snapshot() == before
+
+
 def test_a_failure_while_writing_is_rolled_back(scene_file):
     """A plan made before the file changed (a GL_LIGHT0 added meanwhile) fails in the compile,
     after everything was written: the rollback leaves the file as it was."""
@@ -247,6 +261,18 @@ def test_remap_refused_when_every_gl_index_is_taken(scene_file):
                                            r"and GL has lights 0\.\.7, all in use"):
         bpy.ops.import_scene.gl_lighting(filepath=str(scene_file()))
     assert data_snapshot() == before
+
+
+def test_import_then_undo_and_redo(scene_file):
+    path = str(scene_file())
+    bpy.ops.ed.undo_push(message="factory")
+    before = data_snapshot()
+    assert bpy.ops.import_scene.gl_lighting("EXEC_DEFAULT", True, filepath=path, set_world=True) == {"FINISHED"}
+    assert bpy.context.scene.world.name == BLACK
+    bpy.ops.ed.undo()
+    assert data_snapshot() == before
+    bpy.ops.ed.redo()
+    assert bpy.context.scene.world.name == BLACK and "ball" in bpy.context.scene.objects
 
 
 def test_a_json_file_that_is_not_a_scene_file_is_refused_by_its_format(tmp_path):

@@ -118,8 +118,8 @@ def _check_scene_compiles(scene, method: str) -> list:
             try:
                 per_vertex.check_modifier_slot(obj)
             except ValueError as e:
-                raise ImportRefused(f"objects[{obj.name!r}].modifiers[{per_vertex.MODIFIER!r}]", obj.name,
-                                    str(e)) from None
+                raise ImportRefused(f"objects[{obj.name!r}].modifiers", per_vertex.MODIFIER,
+                                    str(e).split(": ", 1)[-1]) from None
     return lights
 
 

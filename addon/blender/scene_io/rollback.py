@@ -12,8 +12,15 @@ CREATED = ("objects", "meshes", "materials", "lights", "cameras", "worlds", "nod
 RENDER = ("resolution_x", "resolution_y", "resolution_percentage", "pixel_aspect_x", "pixel_aspect_y")
 
 
-def _props(idblock) -> dict:
-    return {k: idblock[k] for k in idblock.keys()}
+def _values(idblock) -> dict:
+    """The ID's custom property values, without groups: before Blender 5.0 those include the
+    storage of registered bpy.props (scene.gl_state), which an import never writes."""
+    out = {}
+    for k in idblock.keys():
+        v = idblock[k]
+        if not hasattr(v, "to_dict"):
+            out[k] = v.to_list() if hasattr(v, "to_list") else v
+    return out
 
 
 @contextlib.contextmanager
@@ -24,8 +31,7 @@ def restored_on_error(scene):
     before = {name: {i.session_uid for i in getattr(bpy.data, name)} for name in CREATED}
     camera, world = scene.camera, scene.world
     render = {k: getattr(scene.render, k) for k in RENDER}
-    props = {k: (v.to_dict() if hasattr(v, "to_dict") else v.to_list() if hasattr(v, "to_list") else v)
-             for k, v in _props(scene).items()}
+    props = _values(scene)
     fake = {w.session_uid: w.use_fake_user for w in bpy.data.worlds}
     try:
         yield
@@ -36,10 +42,11 @@ def restored_on_error(scene):
             bpy.data.batch_remove(new)
         for k, v in render.items():
             setattr(scene.render, k, v)
-        for k in [k for k in scene.keys() if k not in props]:
+        for k in [k for k in _values(scene) if k not in props]:
             del scene[k]
         for k, v in props.items():
-            scene[k] = v
+            if _values(scene).get(k) != v:
+                scene[k] = v
         for w in bpy.data.worlds:
             if w.session_uid in fake:
                 w.use_fake_user = fake[w.session_uid]
