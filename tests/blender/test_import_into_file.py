@@ -284,7 +284,27 @@ def test_a_json_file_that_is_not_a_scene_file_is_refused_by_its_format(tmp_path)
         bpy.ops.import_scene.gl_lighting("INVOKE_DEFAULT", filepath=str(other))
 
 
-def test_file_handler_is_registered_for_scene_files():
+def test_file_handler_takes_scene_files_dropped_on_the_viewport():
     fh = bpy.types.GL_LIGHTING_FH_scene
     assert fh.bl_import_operator == "import_scene.gl_lighting" and fh.bl_file_extensions == ".json"
     assert issubclass(fh, bpy.types.FileHandler) and fh.is_registered
+    screen = bpy.data.screens["Layout"]  # the factory layout: Properties, Outliner, 3D Viewport, Timeline
+    takes = {}
+    for area in screen.areas:
+        with bpy.context.temp_override(screen=screen, area=area):
+            takes[area.type] = fh.poll_drop(bpy.context)
+    assert takes["VIEW_3D"] and takes["OUTLINER"] and not takes["PROPERTIES"]
+
+
+def test_several_files_import_all_or_none(scene_file, tmp_path):
+    """Dropped together: the second file's GL_LIGHT0 clashes with the first's (Refuse), so neither
+    is imported."""
+    a, b = scene_file(), scene_file(lights=[scene_dict()["lights"][0]])
+    before = data_snapshot()
+    with pytest.raises(RuntimeError, match=r"scene1.json: lights\[0\]\.index = 0: GL_LIGHT0 is already 'GL_LIGHT0'"):
+        bpy.ops.import_scene.gl_lighting(directory=str(tmp_path), files=[{"name": a.name}, {"name": b.name}],
+                                         light_clash="REFUSE")
+    assert data_snapshot() == before
+    assert bpy.ops.import_scene.gl_lighting(directory=str(tmp_path), files=[{"name": a.name}, {"name": b.name}]
+                                            ) == {"FINISHED"}
+    assert sorted(o["gl_index"] for o in bpy.data.objects if stored_state.is_gl_light(o)) == [0, 1, 2]
