@@ -44,7 +44,11 @@ def _value(v):
 
 
 def id_state(i) -> dict:
-    out = {"users": i.users, "fake_user": i.use_fake_user, "props": {k: _value(i[k]) for k in i.keys()}}
+    """Users, custom properties (not the storage Blender < 5.0 makes for the add-on's registered
+    bpy.props on first access: the add-on stores nothing there), and what else an import could touch."""
+    rna = i.bl_rna.properties
+    out = {"users": i.users, "fake_user": i.use_fake_user,
+           "props": {k: _value(i[k]) for k in i.keys() if k not in rna}}
     if isinstance(i, bpy.types.Object):
         out.update(matrix=[list(r) for r in i.matrix_world], parent=i.parent and i.parent.name,
                    data=i.data and i.data.name, slots=[s.material and s.material.name for s in i.material_slots],
