@@ -60,8 +60,7 @@ def black_world():
     return world
 
 
-def make_camera(collection, s: Scene, pl: space_mapping.Placement, cp: space_mapping.CameraParams,
-                name: str = "GL camera"):
+def make_camera(collection, pl: space_mapping.Placement, cp: space_mapping.CameraParams, name: str = "GL camera"):
     data = bpy.data.cameras.new(name)
     data.type = "ORTHO" if cp.ortho else "PERSP"
     data.sensor_fit = "HORIZONTAL"
@@ -175,7 +174,7 @@ def write(p: ImportPlan, *, normal_source: str = "gl", compile: bool = True) -> 
             note = set_world(scene)
             if note:
                 notes.append(note)
-        camera = make_camera(coll, s, p.placement, p.camera_params)
+        camera = make_camera(coll, p.placement, p.camera_params)
         if p.set_camera:
             scene.camera = camera
         if p.options.set_resolution:
