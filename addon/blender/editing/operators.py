@@ -294,8 +294,9 @@ class GL_LIGHTING_OT_import_scene(bpy.types.Operator, ImportHelper):
     set_resolution: BoolProperty(name="Set Render Resolution", default=False,
                                  description="Set the render resolution and pixel aspect to the file's GL viewport")
     set_world: BoolProperty(name="Set World to GL Background", default=False,
-                            description="Replace the scene's world with a black one, as GL's clear leaves it (a "
-                                        "scene without a world gets it anyway; the old world is kept)")
+                            description="Replace the scene's world with a black one that lights nothing, as GL "
+                                        "has no world light (a scene without a world gets it anyway; the old world "
+                                        "is kept)")
     light_model: EnumProperty(name="Light Model", items=LIGHT_MODELS, default="AUTO",
                               description="Whose glLightModel, shade model and lighting method the scene keeps")
     light_clash: EnumProperty(name="Light Index Clash", items=LIGHT_CLASHES, default="REMAP",
