@@ -213,6 +213,17 @@ def test_clash_remapped_to_the_next_free_index(scene_file):
     assert stats.pixels > 300 and stats.max_error_255 <= 0.02, stats  # measured 5e-4/255
 
 
+def test_a_remapped_light_keeps_the_values_of_its_file_index(scene_file):
+    """GL_LIGHT0 starts white, every other light black (GL 2.1 Table 2.10): a file's GL_LIGHT0
+    that leaves its colours at the defaults is white, and stays white as GL_LIGHT1."""
+    make_light0()
+    path = scene_file(lights=[{"index": 0, "position": [1.0, 2.0, 3.0, 0.0]}])
+    assert bpy.ops.import_scene.gl_lighting(filepath=str(path)) == {"FINISHED"}
+    moved = bpy.data.objects["GL_LIGHT1"]
+    assert moved["gl_index"] == 1
+    assert tuple(moved["gl_diffuse"]) == (1.0, 1.0, 1.0, 1.0) and tuple(moved["gl_specular"]) == (1.0, 1.0, 1.0, 1.0)
+
+
 def test_remap_and_what_was_kept_are_reported(scene_file, capfd):
     make_light0()
     capfd.readouterr()
