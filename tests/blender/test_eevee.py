@@ -86,7 +86,7 @@ def test_eevee_settings_are_the_exact_ones():
     assert not r.use_motion_blur and not r.use_compositing and r.film_transparent
     s = r.image_settings
     assert (s.file_format, s.color_depth, s.exr_codec) == ("OPEN_EXR", "32", "ZIP")
-    assert scene.view_settings.view_transform == "Standard"
+    assert scene.view_settings.view_transform == "Raw"
     exact_render.configure(scene, "cycles")  # and back: the engines do not leak into each other
     assert r.engine == "CYCLES" and scene.cycles.samples == 1
 

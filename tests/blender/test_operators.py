@@ -219,7 +219,7 @@ def test_set_up_exact_render():
     c, r = scene.cycles, scene.render
     assert (r.engine, c.device, c.samples, c.use_adaptive_sampling, c.use_denoising) == ("CYCLES", "CPU", 1, False, False)
     assert (r.image_settings.file_format, r.image_settings.color_depth) == ("OPEN_EXR", "32")
-    assert scene.view_settings.view_transform == "Standard" and r.film_transparent
+    assert scene.view_settings.view_transform == "Raw" and r.film_transparent
     bg = next(n for n in scene.world.node_tree.nodes if n.bl_idname == "ShaderNodeBackground")
     assert tuple(bg.inputs["Color"].default_value)[:3] == (0, 0, 0) and bg.inputs["Strength"].default_value == 0
     assert old.use_fake_user  # the user's world is kept

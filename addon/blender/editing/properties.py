@@ -34,6 +34,10 @@ from . import apply_remove
 from .. import stored_state
 from ..registration import register_classes, unregister_classes
 
+# GL's colours are display values (GL writes them to the framebuffer as they are). COLOR_GAMMA
+# swatches show their numbers unconverted, so GL 0.5 is drawn as 128/255, as GL and a Raw-view
+# render show it; a COLOR swatch treats them as scene-linear and sRGB-encodes them (0.5 -> 188)
+GL_COLOR = "COLOR_GAMMA"
 MAX_INDEX = 255  # the UI's bound; GL's own lights are 0..7, the rest are flagged beyond GL
 DEFAULT_CONE = 45.0
 
@@ -180,15 +184,15 @@ class GLLightSettings(bpy.types.PropertyGroup):
                                                   "numbers are beyond GL", min=0, max=MAX_INDEX, soft_max=7,
                        get=_get_index, set=_set_index)
     enabled: BoolProperty(name="Enabled", description="glEnable(GL_LIGHT<i>)", get=_get_enabled, set=_set_enabled)
-    ambient: FloatVectorProperty(name="Ambient", description="GL_AMBIENT", size=4, subtype="COLOR",
+    ambient: FloatVectorProperty(name="Ambient", description="GL_AMBIENT", size=4, subtype=GL_COLOR,
                                  soft_min=0.0, soft_max=1.0, get=_light_vector("gl_ambient", 4)[0],
                                  set=_light_vector("gl_ambient", 4)[1])
     diffuse: FloatVectorProperty(name="Diffuse", description="GL_DIFFUSE (GL's initial value: white for LIGHT0, "
-                                                             "black for the others)", size=4, subtype="COLOR",
+                                                             "black for the others)", size=4, subtype=GL_COLOR,
                                  soft_min=0.0, soft_max=1.0, get=_light_vector("gl_diffuse", 4)[0],
                                  set=_light_vector("gl_diffuse", 4, display=True)[1])
     specular: FloatVectorProperty(name="Specular", description="GL_SPECULAR (GL's initial value: white for LIGHT0, "
-                                                               "black for the others)", size=4, subtype="COLOR",
+                                                               "black for the others)", size=4, subtype=GL_COLOR,
                                   soft_min=0.0, soft_max=1.0, get=_light_vector("gl_specular", 4)[0],
                                   set=_light_vector("gl_specular", 4)[1])
     light_type: EnumProperty(name="Type", description="GL_POSITION's w", items=(
@@ -262,7 +266,7 @@ def _material_prop(face, channel):
     def set(self, value):
         _write_material(self, face, channel, [_clamp(v) for v in value])
     return FloatVectorProperty(name=channel.capitalize(), description=f"glMaterial({face}, GL_{channel.upper()})",
-                               size=4, subtype="COLOR", soft_min=0.0, soft_max=1.0, get=get, set=set)
+                               size=4, subtype=GL_COLOR, soft_min=0.0, soft_max=1.0, get=get, set=set)
 
 
 def _same_as_front_update(self, context):
@@ -360,7 +364,7 @@ class GLSceneSettings(bpy.types.PropertyGroup):
                                                            "current colour", get=_scene_bool("gl_lighting")[0],
                            set=_scene_bool("gl_lighting")[1])
     ambient: FloatVectorProperty(name="Global Ambient", description="GL_LIGHT_MODEL_AMBIENT", size=4,
-                                 subtype="COLOR", soft_min=0.0, soft_max=1.0, get=_scene_colour("gl_ambient")[0],
+                                 subtype=GL_COLOR, soft_min=0.0, soft_max=1.0, get=_scene_colour("gl_ambient")[0],
                                  set=_scene_colour("gl_ambient")[1])
     local_viewer: BoolProperty(name="Local Viewer", description="GL_LIGHT_MODEL_LOCAL_VIEWER: the eye at the "
                                                                 "camera, not infinitely far along +Z",
@@ -388,7 +392,7 @@ class GLSceneSettings(bpy.types.PropertyGroup):
         get=_get_method, set=_set_method)
     clear_color: FloatVectorProperty(name="Clear Colour", description="glClearColor (renders are transparent; "
                                                                       "the reference shows it)", size=4,
-                                     subtype="COLOR", soft_min=0.0, soft_max=1.0,
+                                     subtype=GL_COLOR, soft_min=0.0, soft_max=1.0,
                                      get=_scene_colour("gl_clear_color")[0], set=_scene_colour("gl_clear_color")[1])
     # UI state only
     live_update: BoolProperty(name="Live Updates", description="Recompile GL materials when the state's structure "

@@ -9,8 +9,11 @@ offset once per process (calibrate(): a 16×16 render of a plane emitting its ow
 shifts the camera by the opposite amount while it renders, which brings the sample onto the
 pixel centre within ~1e-6 px (errors then ~0.002/255);
 an Emission shader of strength 1 seen by a camera ray returns its colour exactly; EXR stores
-scene-linear floats whatever the view transform (Standard/None/dither 0 are set anyway so that
-PNG previews are deterministic); film_transparent makes alpha the coverage.
+scene-linear floats whatever the view transform; the Raw view transform, look None, dither 0
+(colour_management.py) make an 8-bit PNG and the viewport show GL's values too;
+film_transparent makes alpha the coverage. exact_settings() lists every setting with its label,
+configure() applies them and returns what changed (Set Up Exact Render keeps those old values
+on the scene, scene_io/settings_backup.py, for Restore Previous Render Settings).
 
 EEVEE (engine="eevee", Blender's BLENDER_EEVEE) is the second engine, for visual parity: one
 TAA sample (taa_render_samples = 1), no ray tracing (the 5.0 name for screen-space
@@ -37,6 +40,7 @@ import bpy
 import numpy as np
 
 from .. import stored_state
+from . import colour_management, settings_backup
 
 # EEVEE Next was "BLENDER_EEVEE_NEXT" from 4.2 to 4.5 and became "BLENDER_EEVEE" in 5.0
 ENGINES = {"cycles": "CYCLES", "eevee": "BLENDER_EEVEE" if bpy.app.version >= (5, 0, 0) else "BLENDER_EEVEE_NEXT"}
@@ -107,68 +111,77 @@ def require_engine(engine: str) -> None:
                               "install Mesa's EGL (e.g. libegl-mesa0) or use --engine cycles")
 
 
-def _set_if_present(owner, **values) -> None:
-    """Settings that older or newer Blenders may not have (EEVEE's were renamed in 4.2)."""
-    for name, value in values.items():
-        if hasattr(owner, name):
-            setattr(owner, name, value)
+OUTPUTS = ("EXR", "PNG")
+
+_CYCLES = (
+    ("cycles.device", "CPU", "Device"),
+    ("cycles.samples", 1, "Render Samples"),
+    ("cycles.use_adaptive_sampling", False, "Adaptive Sampling"),
+    ("cycles.use_denoising", False, "Denoise"),
+    ("cycles.pixel_filter_type", "BOX", "Pixel Filter"),
+    ("cycles.seed", 0, "Seed"),
+    ("cycles.use_animated_seed", False, "Animated Seed"),
+    ("cycles.max_bounces", 0, "Max Bounces"),
+    ("cycles.sample_clamp_direct", 0.0, "Clamp Direct"),
+    ("cycles.sample_clamp_indirect", 0.0, "Clamp Indirect"),
+    ("cycles.film_exposure", 1.0, "Film Exposure"),
+)
+# one TAA sample per pixel, at its centre (no jitter on the first sample); 5.0 names: ray
+# tracing = screen-space reflections/refraction, fast GI = the horizon scan that replaced ambient
+# occlusion; clamps 0 = off; then the same switches before 4.2 (EEVEE Legacy), where a Blender
+# still has them (settings a Blender lacks are skipped)
+_EEVEE = (("eevee.taa_render_samples", 1, "Render Samples"),) + tuple(
+    (f"eevee.{name}", value, label) for name, value, label in (
+        ("use_raytracing", False, "Ray Tracing"), ("use_fast_gi", False, "Fast GI"),
+        ("use_shadows", False, "Shadows"), ("use_volumetric_shadows", False, "Volumetric Shadows"),
+        ("use_overscan", False, "Overscan"), ("use_bokeh_jittered", False, "Jitter Camera"),
+        ("use_shadow_jitter_viewport", False, "Jittered Shadows (Viewport)"),
+        ("clamp_surface_direct", 0.0, "Clamp Surface Direct"), ("clamp_surface_indirect", 0.0, "Clamp Surface Indirect"),
+        ("use_bloom", False, "Bloom"), ("use_gtao", False, "Ambient Occlusion"),
+        ("use_ssr", False, "Screen Space Reflections"), ("use_ssr_refraction", False, "Refraction"),
+        ("use_motion_blur", False, "Motion Blur (EEVEE)"), ("use_volumetric_lights", False, "Volumetric Lighting"),
+        ("use_soft_shadows", False, "Soft Shadows")))
+_FILM = (
+    ("render.filter_size", 0.01, "Filter Size"),  # Cycles' box width; EEVEE's film filter radius
+    ("render.film_transparent", True, "Transparent Film"),
+    ("render.use_compositing", False, "Compositing"),
+    ("render.use_sequencer", False, "Sequencer"),
+    ("render.use_motion_blur", False, "Motion Blur"),
+    colour_management.DITHER,
+    ("render.resolution_percentage", 100, "Resolution %"),
+    ("render.image_settings.media_type", "IMAGE", "Media Type"),  # 5.0: before the file format
+)
+_FILES = {
+    "EXR": (("render.image_settings.file_format", "OPEN_EXR", "File Format"),
+            ("render.image_settings.color_depth", "32", "Color Depth"),
+            ("render.image_settings.exr_codec", "ZIP", "EXR Codec"),  # lossless
+            ("render.image_settings.color_mode", "RGBA", "Color Mode")),
+    "PNG": (("render.image_settings.file_format", "PNG", "File Format"),
+            ("render.image_settings.color_depth", "8", "Color Depth"),
+            ("render.image_settings.color_mode", "RGBA", "Color Mode")),
+}
 
 
-def _configure_cycles(scene) -> None:
-    c = scene.cycles
-    c.device = "CPU"
-    c.samples = 1
-    c.use_adaptive_sampling = False
-    c.use_denoising = False
-    c.pixel_filter_type = "BOX"
-    c.seed = 0
-    c.use_animated_seed = False
-    c.max_bounces = 0
-    c.sample_clamp_direct = 0.0
-    c.sample_clamp_indirect = 0.0
-    if hasattr(c, "film_exposure"):
-        c.film_exposure = 1.0
-
-
-def _configure_eevee(scene) -> None:
-    e = scene.eevee
-    e.taa_render_samples = 1  # one sample per pixel, at its centre (no jitter on the first sample)
-    # 5.0 names: ray tracing = screen-space reflections/refraction, fast GI = the horizon scan
-    # that replaced ambient occlusion; clamps 0 = off
-    _set_if_present(e, use_raytracing=False, use_fast_gi=False, use_shadows=False, use_volumetric_shadows=False,
-                    use_overscan=False, use_bokeh_jittered=False, use_shadow_jitter_viewport=False,
-                    clamp_surface_direct=0.0, clamp_surface_indirect=0.0)
-    # the same switches before 4.2 (EEVEE Legacy), where a Blender still has them
-    _set_if_present(e, use_bloom=False, use_gtao=False, use_ssr=False, use_ssr_refraction=False,
-                    use_motion_blur=False, use_volumetric_lights=False, use_soft_shadows=False)
-
-
-def configure(scene, engine: str = "cycles") -> None:
+def exact_settings(engine: str = "cycles", keep_color_management: bool = False,
+                   output: str = "EXR") -> tuple:
+    """(path from the scene, value, label) of every setting an exact render needs, in the order
+    they are applied. The colour management is colour_management.PASSTHROUGH (Raw) unless the
+    user keeps theirs: EXR stores scene-linear values whatever the view, but an 8-bit PNG, the
+    viewport and Blender's image editor show GL's values only through Raw. `output` "PNG" is
+    8-bit RGBA holding round(255·v)."""
     if engine not in ENGINES:
         raise RenderError(f"--engine {engine}: not supported (supported: {', '.join(ENGINES)})")
-    scene.render.engine = ENGINES[engine]
-    if engine == "cycles":
-        _configure_cycles(scene)
-    else:
-        _configure_eevee(scene)
-    r = scene.render
-    r.filter_size = 0.01  # Cycles' box width; EEVEE's film filter radius (no neighbour weights)
-    r.film_transparent = True
-    r.use_compositing = False
-    r.use_sequencer = False
-    r.use_motion_blur = False
-    r.dither_intensity = 0.0
-    r.resolution_percentage = 100
-    s = r.image_settings
-    s.file_format = "OPEN_EXR"
-    s.color_depth = "32"
-    s.exr_codec = "ZIP"  # lossless
-    s.color_mode = "RGBA"
-    v = scene.view_settings
-    v.view_transform = "Standard"
-    v.look = "None"
-    v.exposure = 0.0
-    v.gamma = 1.0
+    if output not in OUTPUTS:
+        raise RenderError(f"output {output!r}: not supported (supported: {', '.join(OUTPUTS)})")
+    cm = () if keep_color_management else colour_management.PASSTHROUGH
+    return ((("render.engine", ENGINES[engine], "Render Engine"),) + (_CYCLES if engine == "cycles" else _EEVEE)
+            + _FILM + _FILES[output] + cm)
+
+
+def configure(scene, engine: str = "cycles", keep_color_management: bool = False,
+              output: str = "EXR") -> list:
+    """Apply exact_settings; returns what changed (settings_backup.Change, with the old value)."""
+    return settings_backup.apply(scene, exact_settings(engine, keep_color_management, output))
 
 
 _OFFSETS: dict = {}

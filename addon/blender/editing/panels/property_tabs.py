@@ -7,7 +7,7 @@ import bpy
 
 from ... import stored_state
 from ...registration import register_classes, unregister_classes
-from . import status
+from . import colour_status, status
 
 # --- Light tab ----------------------------------------------------------------------------------
 
@@ -75,6 +75,7 @@ class DATA_PT_gl_light(_LightTab, bpy.types.Panel):
             row = layout.row()
             row.alert = True
             row.label(text=error, icon="ERROR")
+        colour_status.draw_warning(layout, context.scene)
         layout.operator("gl_lighting.light_reset", icon="LOOP_BACK")
 
 
@@ -171,6 +172,7 @@ class MATERIAL_PT_gl_material(_MaterialTab, bpy.types.Panel):
                 row = col.row()
                 row.alert = True
                 row.label(text="The tree is not compiled for this state: Apply", icon="ERROR")
+        colour_status.draw_warning(layout, context.scene)
         row = layout.row(align=True)
         op = row.operator("gl_lighting.apply", text="Apply", icon="FILE_REFRESH")
         op.scope = "ACTIVE"
@@ -239,6 +241,7 @@ class SCENE_PT_gl_lighting(_SceneTab, bpy.types.Panel):
             row = layout.row()
             row.alert = True
             row.label(text=error, icon="ERROR")
+        colour_status.draw_warning(layout, scene)
         row = layout.row(align=True)
         row.operator("gl_lighting.apply", text="Apply to Scene", icon="NODE_MATERIAL").scope = "SCENE"
         row.operator("gl_lighting.remove", text="Remove", icon="X").scope = "SCENE"
@@ -268,7 +271,8 @@ class SCENE_PT_gl_render(_SceneTab, bpy.types.Panel):
         layout = _split(self.layout)
         layout.prop(context.scene.gl_state, "clear_color")
         layout.operator("gl_lighting.setup_exact_render", icon="RENDER_STILL")
-        layout.label(text="Cycles CPU, 1 sample, 32-bit EXR, Standard view, black world", icon="INFO")
+        layout.label(text="Cycles CPU, 1 sample, 32-bit EXR, Raw view, black world", icon="INFO")
+        colour_status.draw_backup(layout, context.scene)
 
 
 classes = (DATA_PT_gl_light, DATA_PT_gl_light_colors, DATA_PT_gl_light_spot, DATA_PT_gl_light_attenuation,

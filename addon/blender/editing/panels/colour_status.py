@@ -1,0 +1,34 @@
+"""What the panels say about colour management: a warning, with a one-click fix, when the scene's
+settings would show GL's values changed (scene_io/colour_management.py says why each does), and
+the settings Set Up Exact Render changed, with the way back."""
+from __future__ import annotations
+
+from ...scene_io import colour_management, settings_backup
+
+WARNING_TITLE = "Color management changes GL's look:"
+
+
+def draw_warning(layout, scene) -> bool:
+    """The warning and its fix, when there is anything to warn about; True if drawn."""
+    found = colour_management.issues(scene)
+    if not found:
+        return False
+    col = layout.column(align=True)
+    col.alert = True
+    col.label(text=WARNING_TITLE, icon="ERROR")
+    for text in found:
+        col.label(text=text)
+    layout.operator("gl_lighting.fix_color_management", icon="COLOR")
+    return True
+
+
+def draw_backup(layout, scene) -> None:
+    """The settings kept for Restore (what Set Up Exact Render changed), and the Restore button."""
+    kept = settings_backup.stored(scene)
+    if not kept:
+        return
+    col = layout.column(align=True)
+    col.label(text=f"Changed from ({len(kept)}):", icon="RECOVER_LAST")
+    for _path, label, before, _now in kept:
+        col.label(text=f"{label}: {settings_backup.shown(before)}")
+    layout.operator("gl_lighting.restore_render_settings", icon="LOOP_BACK")

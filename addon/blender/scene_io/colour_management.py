@@ -1,0 +1,83 @@
+"""Colour management that shows GL's values as GL showed them.
+
+GL writes its clamped colours straight into the framebuffer: they are display values, sent to
+the monitor unchanged. Blender treats what a shader returns as scene-linear and sends it through
+the scene's view transform on the way to the screen and to 8-bit files. Only the Raw view
+transform (OCIO colour space Non-Color, for every display device of Blender 4.5 and 5.0) passes
+the values through unchanged; Standard applies the sRGB encoding (GL 0.5 becomes 188/255, not
+128), AgX and Filmic tone-map. Exposure, gamma, curves, white balance and a look all act after
+that, and dithering adds noise of up to one 8-bit step. Measured (tests/blender/
+test_colour_management.py): with PASSTHROUGH an 8-bit PNG holds round(255·v) for every value.
+
+The display device does not change Raw's numbers, but Blender 5.0 tags the PNGs it writes with
+the display's cICP and ICC profile (Display P3: primaries 12, transfer 13): a colour-managed
+viewer then converts GL's values from P3 to the monitor, which GL never did. 4.5 writes no tag.
+So the display device must be sRGB, the space a GL framebuffer was shown in.
+
+The viewport's Material Preview and Rendered modes use the same scene settings (the view
+transform, look, exposure, gamma, curves and display), so one setting serves both.
+"""
+from __future__ import annotations
+
+# (path from the scene, value, label): applied in this order, because changing the display
+# device can reset the view transform, and the view transform can reset the look
+PASSTHROUGH = (
+    ("display_settings.display_device", "sRGB", "Display Device"),
+    ("view_settings.view_transform", "Raw", "View Transform"),
+    ("view_settings.look", "None", "Look"),
+    ("view_settings.exposure", 0.0, "Exposure"),
+    ("view_settings.gamma", 1.0, "Gamma"),
+    ("view_settings.use_curve_mapping", False, "Curves"),
+    ("view_settings.use_white_balance", False, "White Balance"),  # Blender 4.3+
+    ("render.image_settings.color_management", "FOLLOW_SCENE", "Output Color Management"),
+)
+DITHER = ("render.dither_intensity", 0.0, "Dither")
+
+
+def resolve(scene, path: str):
+    """(owner, attribute) of a dotted path from the scene, or None when this Blender lacks it."""
+    owner_path, _, attr = path.rpartition(".")
+    try:
+        owner = scene.path_resolve(owner_path) if owner_path else scene
+    except ValueError:
+        return None
+    if owner is None or attr not in owner.bl_rna.properties:
+        return None
+    return owner, attr
+
+
+def get(scene, path: str):
+    found = resolve(scene, path)
+    return None if found is None else getattr(*found)
+
+
+def differs(current, wanted) -> bool:
+    if isinstance(wanted, float):
+        return current is None or abs(float(current) - wanted) > 1e-9
+    return current != wanted
+
+
+def issues(scene) -> list[str]:
+    """Why the scene's colour management would change GL's look, one line each (empty: it shows
+    GL's values). Settings this Blender lacks are skipped."""
+    out = []
+    for path, wanted, label in PASSTHROUGH + (DITHER,):
+        current = get(scene, path)
+        if current is None or not differs(current, wanted):
+            continue
+        if path.endswith("view_transform"):
+            why = "sRGB-encodes GL's values (0.5 shows as 188/255)" if current == "Standard" else \
+                "tone-maps GL's values"
+            out.append(f"View Transform {current}: {why}; Raw shows them as GL did")
+        elif path.endswith("display_device"):
+            out.append(f"Display Device {current}: files are tagged {current}, viewers convert GL's values; "
+                       "use sRGB")
+        elif path.endswith("color_management"):
+            out.append("Output color management overridden: saved images use other settings than the view")
+        elif isinstance(wanted, str):
+            out.append(f"{label} {current}: changes GL's colors (GL: {wanted})")
+        elif isinstance(wanted, bool):
+            out.append(f"{label} on: changes GL's colors")
+        else:
+            out.append(f"{label} {current:g}: changes GL's colors (GL: {wanted:g})")
+    return out
