@@ -216,6 +216,22 @@ def test_a_second_setup_keeps_the_first_backup_and_it_survives_undo():
     assert {k: (before[k], restored[k]) for k in before if before[k] != restored[k]} == {}
 
 
+def test_the_backup_survives_save_and_reopen(tmp_path):
+    """Looked at first in the authoring session, then saved: Restore works in the reopened file."""
+    scene = bpy.context.scene
+    users_own_settings(scene)
+    before = every_setting(scene)
+    setup()
+    assert scene.view_settings.view_transform == "Raw" and scene.world.name != "World"
+    path = str(tmp_path / "exact.blend")
+    bpy.ops.wm.save_as_mainfile(filepath=path)
+    bpy.ops.wm.open_mainfile(filepath=path, load_ui=False)
+    scene = bpy.context.scene
+    assert bpy.ops.gl_lighting.restore_render_settings() == {"FINISHED"}
+    restored = every_setting(scene)
+    assert {k: (before[k], restored[k]) for k in before if before[k] != restored[k]} == {}
+
+
 def test_keep_color_management_keeps_the_users_choice():
     scene = bpy.context.scene
     users_own_settings(scene)
@@ -231,12 +247,12 @@ def test_the_setup_lists_what_it_changes_in_the_panel():
     scene = bpy.context.scene
     ctx = SimpleNamespace(scene=scene, object=None, view_layer=bpy.context.view_layer)
     assert ("operator", "gl_lighting.restore_render_settings") not in draw(ui_props.SCENE_PT_gl_render, ctx)
-    engine = scene.render.engine  # the factory's EEVEE: BLENDER_EEVEE in 5.0, BLENDER_EEVEE_NEXT in 4.2-4.5
     setup()
     log = draw(ui_props.SCENE_PT_gl_render, ctx)
     labels = [t for k, t in log if k == "label"]
     assert "View Transform: AgX" in labels and "Dither: 1" in labels and "World: World" in labels
-    assert f"Render Engine: {engine}" in labels and "Render Samples: 4096" in labels
+    assert "Render Samples: 4096" in labels and "Pixel Filter: Blackman-Harris" in labels
+    assert any(t.startswith("Render Engine: ") and "EEVEE" in t for t in labels), labels  # 4.2-4.5: EEVEE Next
     assert ("operator", "gl_lighting.restore_render_settings") in log
 
 
@@ -266,17 +282,24 @@ def test_panels_warn_while_colour_management_changes_gl_and_the_fix_clears_it():
     assert (v.view_transform, v.look, v.exposure, v.gamma, scene.render.dither_intensity) == ("Raw", "None", 0, 1, 0)
     for panel, ctx in panels:
         assert not warned(draw(panel, ctx)), panel.__name__
-    for change, words in ((lambda: setattr(v, "view_transform", "Standard"), "sRGB-encodes"),
+    for change, words in ((lambda: setattr(v, "view_transform", "Standard"), "View Transform Standard"),
+                          (lambda: (setattr(v, "view_transform", "AgX"), setattr(v, "look", "AgX - Punchy")),
+                           "Look AgX - Punchy"),
                           (lambda: setattr(v, "exposure", 0.5), "Exposure 0.5"),
                           (lambda: setattr(v, "gamma", 2.0), "Gamma 2"),
-                          (lambda: setattr(v, "use_curve_mapping", True), "Curves on"),
+                          (lambda: setattr(v, "use_curve_mapping", True), "Curves On"),
                           (lambda: setattr(scene.render, "dither_intensity", 1.0), "Dither 1"),
-                          (lambda: setattr(scene.display_settings, "display_device", "Display P3"), "Display P3")):
+                          (lambda: setattr(scene.display_settings, "display_device", "Display P3"),
+                           "Display Device Display P3")):
         bpy.ops.gl_lighting.fix_color_management()
         change()
         for panel, ctx in panels:
             log = draw(panel, ctx)
             assert warned(log) and any(words in t for k, t in log if k == "label"), (panel.__name__, words)
+    v.view_transform = "Standard"  # the Scene tab says why, the Light and Material tabs only what
+    log = draw(*panels[0])
+    assert any("sRGB-encodes GL's values (0.5 shows as 188/255)" in t for k, t in log if k == "label")
+    assert not any("sRGB-encodes" in t for k, t in draw(*panels[1]) if k == "label")
     bpy.ops.gl_lighting.restore_render_settings()  # the fix is restorable too: the factory's AgX again
     assert v.view_transform == "AgX" and scene.render.dither_intensity == 1.0
 

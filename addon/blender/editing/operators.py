@@ -154,10 +154,10 @@ class GL_LIGHTING_OT_setup_exact_render(bpy.types.Operator):
         scene.world = world
         if self.keep_color_management:
             for issue in colour_management.issues(scene):
-                self.report({"WARNING"}, f"kept: {issue}")
+                self.report({"WARNING"}, "kept: {}: {}".format(*issue))
         if changes:
             self.report({"INFO"}, f"{len(changes)} setting(s) changed (Restore Previous Render Settings puts them "
-                                  "back): " + "; ".join(c.text() for c in changes))
+                                  "back): " + "; ".join(c.text(scene) for c in changes))
         else:
             self.report({"INFO"}, "the exact-render settings were already set: nothing changed")
         return {"FINISHED"}
@@ -182,11 +182,12 @@ class GL_LIGHTING_OT_restore_render_settings(bpy.types.Operator):
     def execute(self, context):
         from ..scene_io import settings_backup
 
-        changes, refused = settings_backup.restore(context.scene)
+        scene = context.scene
+        changes, refused = settings_backup.restore(scene)
         for r in refused:
             self.report({"WARNING"}, f"not restored: {r}")
         self.report({"INFO"}, f"{len(changes)} setting(s) restored" +
-                    (": " + "; ".join(c.text() for c in changes) if changes else ""))
+                    (": " + "; ".join(c.text(scene) for c in changes) if changes else ""))
         return {"FINISHED"}
 
 
@@ -206,7 +207,7 @@ class GL_LIGHTING_OT_fix_color_management(bpy.types.Operator):
             self.report({"INFO"}, "color management already shows GL's values unchanged: nothing changed")
             return {"CANCELLED"}
         settings_backup.remember(scene, changes)
-        self.report({"INFO"}, "; ".join(c.text() for c in changes))
+        self.report({"INFO"}, "; ".join(c.text(scene) for c in changes))
         return {"FINISHED"}
 
 

@@ -57,9 +57,9 @@ def differs(current, wanted) -> bool:
     return current != wanted
 
 
-def issues(scene) -> list[str]:
-    """Why the scene's colour management would change GL's look, one line each (empty: it shows
-    GL's values). Settings this Blender lacks are skipped."""
+def issues(scene) -> list[tuple[str, str]]:
+    """Why the scene's colour management would change GL's look: (setting, why) pairs, empty
+    when it shows GL's values. Settings this Blender lacks are skipped."""
     out = []
     for path, wanted, label in PASSTHROUGH + (DITHER,):
         current = get(scene, path)
@@ -68,16 +68,16 @@ def issues(scene) -> list[str]:
         if path.endswith("view_transform"):
             why = "sRGB-encodes GL's values (0.5 shows as 188/255)" if current == "Standard" else \
                 "tone-maps GL's values"
-            out.append(f"View Transform {current}: {why}; Raw shows them as GL did")
+            out.append((f"View Transform {current}", f"{why}; Raw shows them as GL did"))
         elif path.endswith("display_device"):
-            out.append(f"Display Device {current}: files are tagged {current}, viewers convert GL's values; "
-                       "use sRGB")
+            out.append((f"Display Device {current}", f"files are tagged {current}, viewers convert GL's values; "
+                                                     "use sRGB"))
         elif path.endswith("color_management"):
-            out.append("Output color management overridden: saved images use other settings than the view")
+            out.append(("Output Color Management Override", "saved images use other settings than the view"))
         elif isinstance(wanted, str):
-            out.append(f"{label} {current}: changes GL's colors (GL: {wanted})")
+            out.append((f"{label} {current}", f"changes GL's colors (GL: {wanted})"))
         elif isinstance(wanted, bool):
-            out.append(f"{label} on: changes GL's colors")
+            out.append((f"{label} On", "changes GL's colors"))
         else:
-            out.append(f"{label} {current:g}: changes GL's colors (GL: {wanted:g})")
+            out.append((f"{label} {current:g}", f"changes GL's colors (GL: {wanted:g})"))
     return out

@@ -26,8 +26,8 @@ class Change:
     before: object
     after: object
 
-    def text(self) -> str:
-        return f"{self.label}: {shown(self.before)} → {shown(self.after)}"
+    def text(self, scene=None) -> str:
+        return f"{self.label}: {describe(scene, self.path, self.before)} → {describe(scene, self.path, self.after)}"
 
 
 def shown(value) -> str:
@@ -36,6 +36,19 @@ def shown(value) -> str:
     if isinstance(value, float):
         return f"{value:g}"
     return str(value)
+
+
+def describe(scene, path: str, value) -> str:
+    """A value as the UI names it: an enum item's name where Blender lists it (Blackman-Harris,
+    OpenEXR), else the value itself."""
+    found = resolve(scene, path) if scene is not None and isinstance(value, str) else None
+    if found is not None:
+        prop = found[0].bl_rna.properties[found[1]]
+        if prop.type == "ENUM":
+            item = prop.enum_items.get(value)
+            if item is not None:
+                return item.name
+    return shown(value)
 
 
 def _plain(value):

@@ -8,16 +8,20 @@ from ...scene_io import colour_management, settings_backup
 WARNING_TITLE = "Color management changes GL's look:"
 
 
-def draw_warning(layout, scene) -> bool:
-    """The warning and its fix, when there is anything to warn about; True if drawn."""
+def draw_warning(layout, scene, compact: bool = False) -> bool:
+    """The warning and its fix, when there is anything to warn about; True if drawn. Compact
+    (the Light and Material tabs): the settings on one line; else each with why."""
     found = colour_management.issues(scene)
     if not found:
         return False
     col = layout.column(align=True)
     col.alert = True
     col.label(text=WARNING_TITLE, icon="ERROR")
-    for text in found:
-        col.label(text=text)
+    if compact:
+        col.label(text=", ".join(setting for setting, _ in found))
+    else:
+        for setting, why in found:
+            col.label(text=f"{setting}: {why}")
     layout.operator("gl_lighting.fix_color_management", icon="COLOR")
     return True
 
@@ -29,6 +33,6 @@ def draw_backup(layout, scene) -> None:
         return
     col = layout.column(align=True)
     col.label(text=f"Changed from ({len(kept)}):", icon="RECOVER_LAST")
-    for _path, label, before, _now in kept:
-        col.label(text=f"{label}: {settings_backup.shown(before)}")
+    for path, label, before, _now in kept:
+        col.label(text=f"{label}: {settings_backup.describe(scene, path, before)}")
     layout.operator("gl_lighting.restore_render_settings", icon="LOOP_BACK")

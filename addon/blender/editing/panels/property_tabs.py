@@ -75,7 +75,7 @@ class DATA_PT_gl_light(_LightTab, bpy.types.Panel):
             row = layout.row()
             row.alert = True
             row.label(text=error, icon="ERROR")
-        colour_status.draw_warning(layout, context.scene)
+        colour_status.draw_warning(layout, context.scene, compact=True)
         layout.operator("gl_lighting.light_reset", icon="LOOP_BACK")
 
 
@@ -172,7 +172,7 @@ class MATERIAL_PT_gl_material(_MaterialTab, bpy.types.Panel):
                 row = col.row()
                 row.alert = True
                 row.label(text="The tree is not compiled for this state: Apply", icon="ERROR")
-        colour_status.draw_warning(layout, context.scene)
+        colour_status.draw_warning(layout, context.scene, compact=True)
         row = layout.row(align=True)
         op = row.operator("gl_lighting.apply", text="Apply", icon="FILE_REFRESH")
         op.scope = "ACTIVE"
