@@ -47,15 +47,11 @@ def emission_scene(colour):
                           "triangles": [[0, 1, 2], [0, 2, 3]]}}, "material": "m"}])
 
 
-def factory_objects_out_of_the_picture():
-    """The factory Cube is no GL object: the exported scene would not hold it."""
-    for name in ("Cube",):
-        bpy.data.objects[name].hide_render = True
-
-
 def import_into_factory(d):
+    """The GL scene `d` imported into the factory file; the factory Cube, no GL object (the
+    exported scene would not hold it), is kept out of the render."""
     built = importer.build_scene(sc.scene_from_dict(d), bpy.context.scene)
-    factory_objects_out_of_the_picture()
+    bpy.data.objects["Cube"].hide_render = True
     return built
 
 
@@ -110,15 +106,10 @@ def test_dithering_changes_a_flat_field_and_the_setup_turns_it_off(tmp_path):
     assert len(np.unique(f12_png(tmp_path, "b.png")[..., 0])) > 1  # 50/51/52 noise
 
 
-def covered_error(png, ref_png):
-    both = (png[..., 3] == 255) & (ref_png[..., 3] == 255)
-    return np.abs(png[..., :3].astype(int) - ref_png[..., :3].astype(int))[both], both
-
-
 def test_f12_png_after_setup_equals_the_reference_of_the_exported_scene(tmp_path):
     """The repro colour_management.py as a test: the artist scene, Blender's own 8-bit PNG after
     Set Up Exact Render against the reference PNG of the scene exported from Blender."""
-    built = import_into_factory(scene_dict(viewport=[64, 48]))
+    import_into_factory(scene_dict(viewport=[64, 48]))
     setup(output="PNG")
     s = bpy.context.scene
     assert (s.render.image_settings.file_format, s.render.image_settings.color_depth) == ("PNG", "8")
@@ -126,15 +117,14 @@ def test_f12_png_after_setup_equals_the_reference_of_the_exported_scene(tmp_path
     ref = render.render(exported, exported.shade_model)
     imageio.write_png(tmp_path / "reference.png", ref.rgba)  # what `python -m gl_lighting render` writes
     ref_png = np.asarray(Image.open(tmp_path / "reference.png").convert("RGBA"))
-    mask = render.comparable(ref, ref.coverage, exported.shade_model)  # interior pixels
     exact = f12_png(tmp_path, "exact.png")
-    d = np.abs(exact[..., :3].astype(int) - ref_png[..., :3].astype(int))[mask & (exact[..., 3] == 255)]
-    assert d.size > 500 and d.max() <= 1, d.max()
+    covered = (exact[..., 3] == 255) & (ref_png[..., 3] == 255)  # the repro's mask: covered in both
+    d = np.abs(exact[..., :3].astype(int) - ref_png[..., :3].astype(int))[covered]
+    assert covered.sum() > 500 and d.max() <= 1 and d.mean() < 0.05, (d.max(), d.mean())
     s.view_settings.view_transform = "Standard"  # what the setup chose before
     std = f12_png(tmp_path, "standard.png")
-    d_std = np.abs(std[..., :3].astype(int) - ref_png[..., :3].astype(int))[mask & (std[..., 3] == 255)]
-    assert d_std.max() > 20  # sRGB-encoded: visibly brighter
-    assert built.objects
+    d_std = np.abs(std[..., :3].astype(int) - ref_png[..., :3].astype(int))[covered]
+    assert d_std.max() > 20 and d_std.mean() > 10  # sRGB-encoded: visibly brighter
 
 
 # --- restore and keep --------------------------------------------------------------------------
@@ -180,6 +170,7 @@ def users_own_settings(scene):
     scene.render.dither_intensity = 0.7
     scene.render.resolution_percentage = 50
     scene.render.image_settings.color_depth = "16"
+    scene.render.image_settings.color_management = "OVERRIDE"  # files saved with their own view
     scene.cycles.samples = 77
 
 
@@ -241,6 +232,7 @@ def test_keep_color_management_keeps_the_users_choice():
     assert (scene.display_settings.display_device, v.view_transform, v.look, v.exposure, v.gamma,
             v.use_curve_mapping) == mine
     assert scene.render.engine == "CYCLES" and scene.cycles.samples == 1 and scene.render.dither_intensity == 0
+    assert scene.render.image_settings.color_management == "FOLLOW_SCENE"  # saved files show what the view shows
 
 
 def test_the_setup_lists_what_it_changes_in_the_panel():
@@ -289,6 +281,8 @@ def test_panels_warn_while_colour_management_changes_gl_and_the_fix_clears_it():
                           (lambda: setattr(v, "gamma", 2.0), "Gamma 2"),
                           (lambda: setattr(v, "use_curve_mapping", True), "Curves On"),
                           (lambda: setattr(scene.render, "dither_intensity", 1.0), "Dither 1"),
+                          (lambda: setattr(scene.render.image_settings, "color_management", "OVERRIDE"),
+                           "Output Color Management Override"),
                           (lambda: setattr(scene.display_settings, "display_device", "Display P3"),
                            "Display Device Display P3")):
         bpy.ops.gl_lighting.fix_color_management()

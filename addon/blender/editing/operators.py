@@ -130,7 +130,8 @@ class GL_LIGHTING_OT_setup_exact_render(bpy.types.Operator):
     keep_color_management: BoolProperty(
         name="Keep Color Management", default=False,
         description="Leave the display device, view transform, look, exposure, gamma, curves and white balance as "
-                    "they are (GL's values then show changed in 8-bit images and the viewport)")
+                    "they are (GL's values then show changed in 8-bit images and the viewport; dithering is "
+                    "still turned off and saved images still follow the scene)")
     output: EnumProperty(name="Output", default="EXR", items=(
         ("EXR", "OpenEXR 32-bit", "32-bit float EXR: GL's values exactly, whatever the view transform"),
         ("PNG", "PNG 8-bit", "8-bit PNG: round(255 × GL's value) through the Raw view transform")))
@@ -202,7 +203,7 @@ class GL_LIGHTING_OT_fix_color_management(bpy.types.Operator):
         from ..scene_io import colour_management, settings_backup
 
         scene = context.scene
-        changes = settings_backup.apply(scene, colour_management.PASSTHROUGH + (colour_management.DITHER,))
+        changes = settings_backup.apply(scene, colour_management.PASSTHROUGH + colour_management.ALWAYS)
         if not changes:
             self.report({"INFO"}, "color management already shows GL's values unchanged: nothing changed")
             return {"CANCELLED"}

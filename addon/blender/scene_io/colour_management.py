@@ -29,9 +29,20 @@ PASSTHROUGH = (
     ("view_settings.gamma", 1.0, "Gamma"),
     ("view_settings.use_curve_mapping", False, "Curves"),
     ("view_settings.use_white_balance", False, "White Balance"),  # Blender 4.3+
-    ("render.image_settings.color_management", "FOLLOW_SCENE", "Output Color Management"),
 )
+# not a viewing choice, so set even when the user keeps theirs: the factory dither (1.0) adds up
+# to one 8-bit step of noise; an output override writes files with its own view and, for EXR,
+# its own linear colour space, whatever the scene shows
 DITHER = ("render.dither_intensity", 0.0, "Dither")
+OUTPUT = ("render.image_settings.color_management", "FOLLOW_SCENE", "Output Color Management")
+# the override's own settings: turning the override on again copies the scene's current ones
+# into them (measured, 5.0), so they are watched (KEEP: never set, kept if anything changes
+# them) and Restore puts them back after it (settings_backup.restore)
+KEEP = None
+OVERRIDE_SETTINGS = tuple((f"render.image_settings.{path}", KEEP, f"Output {label}")
+                          for path, _, label in PASSTHROUGH) + (
+    ("render.image_settings.linear_colorspace_settings.name", KEEP, "Output Linear Color Space"),)
+ALWAYS = (DITHER, OUTPUT) + OVERRIDE_SETTINGS
 
 
 def resolve(scene, path: str):
@@ -61,8 +72,10 @@ def issues(scene) -> list[tuple[str, str]]:
     """Why the scene's colour management would change GL's look: (setting, why) pairs, empty
     when it shows GL's values. Settings this Blender lacks are skipped."""
     out = []
-    for path, wanted, label in PASSTHROUGH + (DITHER,):
+    for path, wanted, label in PASSTHROUGH + ALWAYS:
         current = get(scene, path)
+        if wanted is KEEP:
+            continue
         if current is None or not differs(current, wanted):
             continue
         if path.endswith("view_transform"):

@@ -136,7 +136,8 @@ _EEVEE = (("eevee.taa_render_samples", 1, "Render Samples"),) + tuple(
         ("use_shadows", False, "Shadows"), ("use_volumetric_shadows", False, "Volumetric Shadows"),
         ("use_overscan", False, "Overscan"), ("use_bokeh_jittered", False, "Jitter Camera"),
         ("use_shadow_jitter_viewport", False, "Jittered Shadows (Viewport)"),
-        ("clamp_surface_direct", 0.0, "Clamp Surface Direct"), ("clamp_surface_indirect", 0.0, "Clamp Surface Indirect"),
+        ("clamp_surface_direct", 0.0, "Clamp Surface Direct"),
+        ("clamp_surface_indirect", 0.0, "Clamp Surface Indirect"),
         ("use_bloom", False, "Bloom"), ("use_gtao", False, "Ambient Occlusion"),
         ("use_ssr", False, "Screen Space Reflections"), ("use_ssr_refraction", False, "Refraction"),
         ("use_motion_blur", False, "Motion Blur (EEVEE)"), ("use_volumetric_lights", False, "Volumetric Lighting"),
@@ -147,10 +148,9 @@ _FILM = (
     ("render.use_compositing", False, "Compositing"),
     ("render.use_sequencer", False, "Sequencer"),
     ("render.use_motion_blur", False, "Motion Blur"),
-    colour_management.DITHER,
     ("render.resolution_percentage", 100, "Resolution %"),
     ("render.image_settings.media_type", "IMAGE", "Media Type"),  # 5.0: before the file format
-)
+) + colour_management.ALWAYS
 _FILES = {
     "EXR": (("render.image_settings.file_format", "OPEN_EXR", "File Format"),
             ("render.image_settings.color_depth", "32", "Color Depth"),

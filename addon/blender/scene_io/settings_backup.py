@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .colour_management import differs, resolve
+from .colour_management import KEEP, OVERRIDE_SETTINGS, differs, resolve
 
 KEY = "GL_Lighting_previous_render"
 
@@ -56,14 +56,15 @@ def _plain(value):
 
 
 def apply(scene, settings) -> list[Change]:
-    """Set each (path, value, label) in order where it differs; paths this Blender lacks are
-    skipped. Returns what changed, with the value it had before any was set: one setting can
-    change another (Raw resets the look to None), and that one's old value must be kept too."""
+    """Set each (path, value, label) in order where it differs (a value KEEP is only watched);
+    paths this Blender lacks are skipped. Returns what changed, with the value it had before any
+    was set: one setting can change another (Raw resets the look to None), and that one's old
+    value must be kept too."""
     found = [(path, value, label, resolve(scene, path)) for path, value, label in settings]
     found = [(path, value, label, owner) for path, value, label, owner in found if owner is not None]
     before = {path: _plain(getattr(*owner)) for path, _, _, owner in found}
     for _path, value, _label, owner in found:
-        if differs(getattr(*owner), value):
+        if value is not KEEP and differs(getattr(*owner), value):
             setattr(*owner, value)
     return [Change(path, label, before[path], _plain(getattr(*owner))) for path, _, label, owner in found
             if differs(before[path], _plain(getattr(*owner)))]
@@ -115,6 +116,9 @@ def restore(scene) -> tuple[list[Change], list[str]]:
     if group is None:
         return [], []
     changes, refused = [], []
+    # what no setup changed stays as it is now, even where restoring another setting resets it
+    untouched = [(path, resolve(scene, path)) for path, _, _ in OVERRIDE_SETTINGS if path not in group["values"]]
+    untouched = [(owner, _plain(getattr(*owner))) for _, owner in untouched if owner is not None]
     for path, value in group["values"].items():
         found = resolve(scene, path)
         value = _plain(value)
@@ -129,6 +133,9 @@ def restore(scene) -> tuple[list[Change], list[str]]:
             continue
         if differs(before, value):
             changes.append(Change(path, group["labels"].get(path, path), before, getattr(*found)))
+    for owner, value in untouched:
+        if differs(_plain(getattr(*owner)), value):
+            setattr(*owner, value)
     if "world_fake_user" in group:
         old = group.get("world")
         if scene.world != old:
