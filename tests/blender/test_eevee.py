@@ -165,3 +165,31 @@ def test_missing_egl_is_a_clear_error_not_an_abort(tmp_path):
     if p.returncode == 0:
         pytest.skip("this EGL does not use glvnd's vendor files, so EGL cannot be hidden from it here")
     assert p.returncode == 2 and "EEVEE needs an OpenGL context through EGL" in p.stderr, p.stderr
+
+
+def test_eevee_png_from_the_factory_file_shows_gl_values(tmp_path):
+    """EEVEE, the engine of Material Preview, through the exact settings (Raw view): Blender's
+    own 8-bit PNG equals the reference PNG of the exported scene within 1/255, starting from
+    the factory file (AgX, dither 1); Standard would sRGB-encode it."""
+    Image = pytest.importorskip("PIL.Image", reason="Pillow reads the PNGs Blender writes")
+    from gl_lighting.blender.scene_io import exporter
+    from gl_lighting.core import imageio
+
+    bpy.ops.wm.read_homefile(use_factory_startup=True)
+    scene = bpy.context.scene
+    importer.build_scene(sc.scene_from_dict(scene_dict(viewport=[64, 48])), scene)
+    bpy.data.objects["Cube"].hide_render = True  # no GL object: not in the exported scene
+    exact_render.configure(scene, "eevee", output="PNG")
+    assert scene.view_settings.view_transform == "Raw" and scene.render.dither_intensity == 0
+    exported = exporter.export_scene(scene).scene
+    imageio.write_png(tmp_path / "ref.png", render.render(exported, exported.shade_model).rgba)
+    ref = np.asarray(Image.open(tmp_path / "ref.png").convert("RGBA")).astype(int)
+    for view, check in (("Raw", lambda d: d.max() <= 1), ("Standard", lambda d: d.max() > 20)):
+        scene.view_settings.view_transform = view
+        scene.render.filepath = str(tmp_path / f"{view}.png")
+        with exact_render._quiet():
+            bpy.ops.render.render(write_still=True)
+        got = np.asarray(Image.open(tmp_path / f"{view}.png").convert("RGBA")).astype(int)
+        covered = (got[..., 3] == 255) & (ref[..., 3] == 255)
+        d = np.abs(got[..., :3] - ref[..., :3])[covered]
+        assert covered.sum() > 500 and check(d), (view, d.max(), d.mean())
