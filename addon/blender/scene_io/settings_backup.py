@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .colour_management import KEEP, OVERRIDE_SETTINGS, differs, resolve
+from .colour_management import KEEP, OUTPUT, OVERRIDE_SETTINGS, differs, get, resolve
 
 KEY = "GL_Lighting_previous_render"
 
@@ -55,11 +55,21 @@ def _plain(value):
     return value.to_list() if hasattr(value, "to_list") else value
 
 
+def _overriding(scene) -> bool:
+    """Does the output override its colour management, now or in the kept settings? Only then
+    do its own settings matter; reading them otherwise can log Blender warnings (an unset
+    linear colour space "matches no enum")."""
+    group = scene.get(KEY)
+    kept = _plain(group["values"].get(OUTPUT[0])) if group is not None else None
+    return "OVERRIDE" in (get(scene, OUTPUT[0]), kept)
+
+
 def apply(scene, settings) -> list[Change]:
     """Set each (path, value, label) in order where it differs (a value KEEP is only watched);
     paths this Blender lacks are skipped. Returns what changed, with the value it had before any
     was set: one setting can change another (Raw resets the look to None), and that one's old
     value must be kept too."""
+    settings = [s for s in settings if s[1] is not KEEP or _overriding(scene)]
     found = [(path, value, label, resolve(scene, path)) for path, value, label in settings]
     found = [(path, value, label, owner) for path, value, label, owner in found if owner is not None]
     before = {path: _plain(getattr(*owner)) for path, _, _, owner in found}
@@ -117,7 +127,9 @@ def restore(scene) -> tuple[list[Change], list[str]]:
         return [], []
     changes, refused = [], []
     # what no setup changed stays as it is now, even where restoring another setting resets it
-    untouched = [(path, resolve(scene, path)) for path, _, _ in OVERRIDE_SETTINGS if path not in group["values"]]
+    overriding = _overriding(scene)
+    untouched = [(path, resolve(scene, path)) for path, _, _ in OVERRIDE_SETTINGS
+                 if overriding and path not in group["values"]]
     untouched = [(owner, _plain(getattr(*owner))) for _, owner in untouched if owner is not None]
     for path, value in group["values"].items():
         found = resolve(scene, path)
