@@ -24,3 +24,16 @@ def addon():
     gl_lighting.register()
     yield gl_lighting
     gl_lighting.unregister()
+
+
+@pytest.fixture
+def factory_startup():
+    """Blender's factory startup file (the Cube with its 'Material', the 'Light', the 'Camera'),
+    what a new user starts from; the user's own startup file and preferences play no part. Tests
+    using it look at the result in the same session, never after a save and reopen."""
+    import bpy
+
+    bpy.ops.wm.read_homefile(use_factory_startup=True)
+    names = {o.name for o in bpy.data.objects}
+    assert {"Cube", "Light", "Camera"} <= names and bpy.data.objects["Cube"].active_material.name == "Material"
+    yield bpy
