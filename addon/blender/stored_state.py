@@ -102,7 +102,12 @@ HARD_MAX = {"gl_spot_exponent": 128.0, "gl_front_shininess": 128.0, "gl_back_shi
 
 
 def _store(idblock, props: dict, name: str, value, default=None) -> None:
-    """Write one GL value with its UI data (description, GL's range, the default to reset to)."""
+    """Write one GL value with its UI data (description, GL's range, the default to reset to).
+
+    The ID is tagged: writing an ID property from Python does not tag it, so the depsgraph's
+    evaluated copy, which is what drivers read, would keep the values (or the absence of a new
+    value) it had when it was last evaluated. A driver reading an absent property fails, and
+    Blender then skips it for good (drivers.revive)."""
     declared, description, lo, hi = props[name]
     default = declared if default is None else default
     if isinstance(default, tuple):
@@ -131,6 +136,7 @@ def _store(idblock, props: dict, name: str, value, default=None) -> None:
         if lo is not None:
             kw["min"] = lo
     ui.update(**kw)
+    idblock.update_tag()
 
 
 def _read(idblock, props: dict, name: str):
@@ -342,6 +348,7 @@ def write_method(scene, method: str) -> None:
     """Compile `method` ("smooth", "flat" or "pixel") from now on: glShadeModel for the first two."""
     st.check_choice("method", method, ("smooth", "flat", "pixel"))
     scene["gl_method"] = "pixel" if method == "pixel" else "vertex"
+    scene.update_tag()
     if method != "pixel":
         _store(scene, SCENE_PROPS, "gl_shade_model", method)
 

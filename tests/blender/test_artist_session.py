@@ -198,6 +198,7 @@ def test_a_driver_invalid_from_a_missing_value_recovers_on_apply(factory_startup
     then skips them for good); once the value is back (Reset to GL Defaults), Apply revives them."""
     light, cube, mat = factory_cube_lit()
     del light["gl_diffuse"]
+    light.update_tag()  # as the Custom Properties panel does
     bpy.context.view_layer.update()
     assert invalid_drivers() != []
     with bpy.context.temp_override(object=light, active_object=light, selected_objects=[light]):

@@ -135,6 +135,19 @@ class Builder:
     def add_output(self, name: str, socket_type: str, description: str = ""):
         return self.tree.interface.new_socket(name, description=description, in_out="OUTPUT", socket_type=socket_type)
 
+    def declare_outputs(self, outputs) -> bool:
+        """The tree's outputs are exactly `outputs` ((name, socket type) pairs). An interface that
+        is already so is kept: clearing it drops every link from the group nodes that use this
+        tree, in every tree using it. Returns whether the interface changed."""
+        iface = self.tree.interface
+        current = [(i.name, i.socket_type) for i in iface.items_tree if i.item_type == "SOCKET"]
+        if all(i.in_out == "OUTPUT" for i in iface.items_tree if i.item_type == "SOCKET") and current == list(outputs):
+            return False
+        iface.clear()
+        for name, kind in outputs:
+            self.add_output(name, kind)
+        return True
+
     def panel(self, name: str):
         return self.tree.interface.new_panel(name)
 

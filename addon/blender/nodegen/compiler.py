@@ -38,7 +38,7 @@ import bpy
 from . import equation, per_vertex, user_nodes
 from .. import stored_state
 from .drivers import (COS_CUTOFF, LEN_D, ROT_ROWS, drive, drive_material_inputs, driven_nodes, prop_var,
-                      quat_vars, transform_var)
+                      quat_vars, revive, transform_var)
 from .equation import group_inputs, material_sockets, rig_sockets, uses_pow
 from .key import KEY_PROP, LightKey, StateKey
 from .builder import Builder, count_nodes
@@ -205,16 +205,16 @@ def _eye_by_drivers(b: Builder, vector, cam, local_viewer: bool) -> None:
     b.group_output("Eye position", vector("eye", exprs, variables))
 
 
-def build_rig(tree, scene, lights: list[stored_state.LightData], local_viewer: bool) -> None:
+def build_rig(tree, scene, lights: list[stored_state.LightData], local_viewer: bool) -> bool:
     """(Re)fill `tree` with the scene's rig. Drivers read world transforms (TRANSFORMS variables,
-    so they follow parents and constraints) and custom properties."""
+    so they follow parents and constraints) and custom properties. Returns whether its outputs
+    changed (a new camera, say, refills the nodes but keeps the outputs, and so every link from
+    the rig in the trees using it)."""
     tree.animation_data_clear()
     tree.nodes.clear()
-    tree.interface.clear()
     b = Builder(tree)
     keys = tuple(_light_key(l) for l in lights)
-    for name, kind in rig_sockets(keys, local_viewer):
-        b.add_output(name, kind)
+    relinked = b.declare_outputs(rig_sockets(keys, local_viewer))
 
     rgb, value, vector = driven_nodes(b)
 
@@ -269,23 +269,25 @@ def build_rig(tree, scene, lights: list[stored_state.LightData], local_viewer: b
                         b.group_output(p + f"k{k}", value(f"k{k}", "v", {
                             "v": prop_var(o, f'["gl_{which}_attenuation"]')}))
     b.layout()
+    return relinked
 
 
-def ensure_rig(scene, lights, local_viewer: bool, tree_type: str = "ShaderNodeTree") -> tuple[object, bool]:
-    """The scene's rig for shader trees (per pixel) or geometry trees (per vertex, flat)."""
+def ensure_rig(scene, lights, local_viewer: bool, tree_type: str = "ShaderNodeTree") -> tuple[object, bool, bool]:
+    """(rig, rebuilt, outputs changed): the scene's rig for shader trees (per pixel) or geometry
+    trees (per vertex, flat)."""
     text = _rig_key_text(scene, lights, local_viewer)
     rig = next((g for g in bpy.data.node_groups if g.get(stored_state.GL_TAG) == "rig" and g.get("gl_scene") == scene.name
                 and BUILD_PROP not in g and g.bl_idname == tree_type), None)
     if rig is not None and rig.get(RIG_PROP) == text:
-        return rig, False
+        return rig, False, False
     if rig is None:
         suffix = " mesh" if tree_type == "GeometryNodeTree" else ""
         rig = bpy.data.node_groups.new(f"GL scene {scene.name}{suffix}", tree_type)
         rig[stored_state.GL_TAG] = "rig"
         rig["gl_scene"] = scene.name
-    build_rig(rig, scene, lights, local_viewer)
+    relinked = build_rig(rig, scene, lights, local_viewer)
     rig[RIG_PROP] = text
-    return rig, True
+    return rig, True, relinked
 
 
 # --- materials ----------------------------------------------------------------------------------
@@ -347,12 +349,13 @@ class CompileResult:
     groups: dict = field(default_factory=dict)  # group name -> {"created": bool, "nodes": int, "key": str}
     rig: str | None = None
     rig_rebuilt: bool = False
+    rig_outputs_changed: bool = False  # only then must the trees using the rig be relinked
     rewired: list = field(default_factory=list)
     seconds: float = 0.0
 
     def to_dict(self) -> dict:
         return {"keys": {m: k.to_json() for m, k in self.keys.items()}, "groups": self.groups, "rig": self.rig,
-                "rig_rebuilt": self.rig_rebuilt, "rewired": self.rewired, "seconds": self.seconds}
+                "rig_rebuilt": self.rig_rebuilt, "rig_outputs_changed": self.rig_outputs_changed, "rewired": self.rewired, "seconds": self.seconds}
 
 
 def material_key(mat, settings: stored_state.SceneSettings, lights, method: str, normal_source: str) -> StateKey:
@@ -403,6 +406,18 @@ def scene_mesh_objects(scene) -> list:
             and any(stored_state.is_gl_material(s.material) for s in o.material_slots)]
 
 
+def _driven_trees(scene, rig, mats) -> list:
+    """Every tree of the scene holding the add-on's drivers: the rig, the materials' trees, the
+    GL modifiers' trees."""
+    trees = [rig] if rig is not None else []
+    trees += [m.node_tree for m in mats if m.node_tree is not None]
+    for obj in scene_mesh_objects(scene):
+        mod = obj.modifiers.get(per_vertex.MODIFIER)
+        if mod is not None and mod.node_group is not None and mod.node_group.get(stored_state.GL_TAG) == per_vertex.MESH_TAG:
+            trees.append(mod.node_group)
+    return trees
+
+
 def compile_scene(scene, method: str | None = None, normal_source: str = "gl",
                   build: str = "specialised") -> CompileResult:
     """Compile every GL material of the scene; builds only groups whose key is new.
@@ -433,10 +448,10 @@ def compile_scene(scene, method: str | None = None, normal_source: str = "gl",
     uber = build == "uber"
     if any(k.lighting for k in keys.values()):
         if uber:
-            rig, res.rig_rebuilt = ensure_uber_rig(scene, lights, settings)
+            rig, res.rig_rebuilt, res.rig_outputs_changed = ensure_uber_rig(scene, lights, settings)
         else:
-            rig, res.rig_rebuilt = ensure_rig(scene, lights, settings.local_viewer,
-                                              "GeometryNodeTree" if lit_per_vertex else "ShaderNodeTree")
+            rig, res.rig_rebuilt, res.rig_outputs_changed = ensure_rig(
+                scene, lights, settings.local_viewer, "GeometryNodeTree" if lit_per_vertex else "ShaderNodeTree")
         res.rig = rig.name
     mesh_groups = {}
     for m in mats:
@@ -453,7 +468,7 @@ def compile_scene(scene, method: str | None = None, normal_source: str = "gl",
             group, created = ensure_group(key)
             material_rig = rig if key.lighting else None
         _record(res, group, created, group.get(BUILD_PROP) if uber and key.lighting else key.to_json())
-        stale = (res.rig_rebuilt and material_rig is not None) or created or m.get(KEY_PROP) != key.to_json()
+        stale = (res.rig_outputs_changed and material_rig is not None) or created or m.get(KEY_PROP) != key.to_json()
         if stale or not _wired(m, group, material_rig):
             wire_material(m, group, material_rig, key, uber=uber and key.lighting)
             res.rewired.append(m.name)
@@ -462,9 +477,11 @@ def compile_scene(scene, method: str | None = None, normal_source: str = "gl",
         if lit_per_vertex:
             entries = [(m, mesh_groups[m.name], keys[m.name]) for m in
                        dict.fromkeys(s.material for s in obj.material_slots if stored_state.is_gl_material(s.material))]
-            if per_vertex.ensure_modifier(obj, entries, rig):
+            if per_vertex.ensure_modifier(obj, entries, rig, relink=res.rig_outputs_changed):
                 res.rewired.append(obj.name)
         elif per_vertex.remove_modifier(obj):
             res.rewired.append(obj.name)
+    for tree in _driven_trees(scene, rig, mats):
+        revive(tree)
     res.seconds = time.perf_counter() - t0
     return res

@@ -3,6 +3,12 @@
 A driver whose expression is "simple" is evaluated by Blender itself, so a saved .blend renders
 identically with the add-on unregistered and with scripts disabled. Variables read custom
 properties (SINGLE_PROP) or world transforms (TRANSFORMS, so parents and constraints count).
+
+Drivers read the depsgraph's evaluated copies of their targets, not the IDs Python writes to.
+A copy made before a GL value was written lacks it unless the ID was tagged since, and a driver
+that fails once (a property it cannot resolve) is flagged invalid and skipped by Blender from
+then on, until the driver is edited or the file is read again. So every driver made here tags
+its targets, and revive() clears the flag of our drivers whose targets resolve again.
 """
 from __future__ import annotations
 
@@ -40,8 +46,43 @@ def drive(owner, prop: str, index, expression: str, variables: dict) -> None:
             t.transform_space = "WORLD_SPACE"
             t.rotation_mode = "QUATERNION"
     d.expression = expression
+    for _kind, idblock, _what in variables.values():
+        idblock.update_tag()  # its evaluated copy gets what was written to it since it was last evaluated
     if not d.is_simple_expression:
         raise RuntimeError(f"driver {expression!r} is not a simple expression")
+
+
+def _resolves(var) -> bool:
+    t = var.targets[0]
+    if t.id is None:
+        return False
+    if var.type != "SINGLE_PROP":
+        return True
+    try:
+        t.id.path_resolve(t.data_path)
+    except ValueError:
+        return False
+    return True
+
+
+def revive(idblock) -> int:
+    """Clear Blender's 'invalid' flag on the drivers of `idblock` (a tree of ours) whose every
+    target resolves now, e.g. after a GL value deleted in the Custom Properties panel is back,
+    and tag their targets so that the next evaluation reads them. Returns how many."""
+    ad = idblock.animation_data
+    revived = 0
+    for fc in (ad.drivers if ad else ()):
+        d = fc.driver
+        if d.is_valid and fc.is_valid:
+            continue
+        if all(_resolves(v) for v in d.variables):
+            d.is_valid = fc.is_valid = True
+            for v in d.variables:
+                v.targets[0].id.update_tag()
+            revived += 1
+    if revived:
+        idblock.update_tag()
+    return revived
 
 
 def quat_vars(obj) -> dict:

@@ -343,15 +343,16 @@ def _keep_last(obj, mod) -> bool:
     return True
 
 
-def ensure_modifier(obj, entries, rig) -> bool:
+def ensure_modifier(obj, entries, rig, relink: bool = False) -> bool:
     """The object's GL modifier (last in the stack) and its tree, rebuilt only when its
-    materials' keys or the rig changed. Returns whether anything changed."""
+    materials' keys or the rig changed, or the rig's outputs did (relink: their links are
+    gone). Returns whether anything changed."""
     domain = store_domain(obj, entries)
     text = _mesh_key_text(obj, entries, rig, domain)
     check_modifier_slot(obj)
     mod = obj.modifiers.get(MODIFIER)
     tree = mod.node_group if mod is not None else None
-    if tree is not None and tree.get(MESH_KEY_PROP) == text:  # ours: check_modifier_slot passed
+    if tree is not None and tree.get(MESH_KEY_PROP) == text and not relink:  # ours: check_modifier_slot passed
         return _keep_last(obj, mod)
     if tree is None:
         tree = bpy.data.node_groups.new(f"GL mesh {obj.name}", "GeometryNodeTree")

@@ -176,16 +176,15 @@ def _uber_rig_text(scene, lights, settings: stored_state.SceneSettings) -> str:
                        "lights": [[l.obj.name, l.index, l.directional] for l in lights]}, sort_keys=True)
 
 
-def build_uber_rig(tree, scene, lights: list[stored_state.LightData], settings: stored_state.SceneSettings) -> None:
-    """The uber group's values: every light slot filled, structure turned into numbers."""
+def build_uber_rig(tree, scene, lights: list[stored_state.LightData], settings: stored_state.SceneSettings) -> bool:
+    """The uber group's values: every light slot filled, structure turned into numbers. Returns
+    whether its outputs changed (never, once made: the same slots whatever the structure)."""
     tree.animation_data_clear()
     tree.nodes.clear()
-    tree.interface.clear()
     b = Builder(tree)
     names = [name for name, _ in uber_group_inputs() if not name.startswith(("Front ", "Back "))]
     kinds = dict(uber_group_inputs())
-    for name in names:
-        b.add_output(name, kinds[name])
+    relinked = b.declare_outputs([(name, kinds[name]) for name in names])
 
     rgb, value, vector = driven_nodes(b)
 
@@ -241,19 +240,20 @@ def build_uber_rig(tree, scene, lights: list[stored_state.LightData], settings: 
             b.group_output(p + "spot exponent", value("spot exponent", "0 if c == 180 else max(e, 0)", ec))
             b.group_output(p + "spot cos cutoff", value("spot cos cutoff", f"-1 if c == 180 else {COS_CUTOFF}", ec))
     b.layout()
+    return relinked
 
 
-def ensure_uber_rig(scene, lights, settings: stored_state.SceneSettings) -> tuple[object, bool]:
+def ensure_uber_rig(scene, lights, settings: stored_state.SceneSettings) -> tuple[object, bool, bool]:
     text = _uber_rig_text(scene, lights, settings)
     rig = next((g for g in bpy.data.node_groups if g.get(stored_state.GL_TAG) == "rig" and g.get("gl_scene") == scene.name
                 and BUILD_PROP in g), None)
     if rig is not None and rig.get(RIG_PROP) == text:
-        return rig, False
+        return rig, False, False
     if rig is None:
         rig = bpy.data.node_groups.new(f"GL scene {scene.name} uber", "ShaderNodeTree")
         rig[stored_state.GL_TAG] = "rig"
         rig[BUILD_PROP] = "uber"
         rig["gl_scene"] = scene.name
-    build_uber_rig(rig, scene, lights, settings)
+    relinked = build_uber_rig(rig, scene, lights, settings)
     rig[RIG_PROP] = text
-    return rig, True
+    return rig, True, relinked
