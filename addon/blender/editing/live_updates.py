@@ -12,7 +12,8 @@ Two ways in, one action:
   colour) in step with the GL values.
 
 A recompile is compiler.compile_scene: the key cache means a group is built only for a key that
-is new, and only materials whose key changed are rewired. A guard makes it never recursive
+is new, and only materials whose key changed are rewired. A long one shows Blender's progress
+indicator and then a line in the status bar (progress.py). A guard makes it never recursive
 (the compile's own updates come back through the handler and are ignored). An invalid state
 (e.g. a cutoff of 95 typed into the Custom Properties panel) is not compiled: the message, in
 GL's words, is kept in `errors` and shown by the panels.
@@ -32,6 +33,7 @@ from bpy.app.handlers import persistent
 from ...core.state import GLStateError
 from ..nodegen import compiler
 from .. import stored_state
+from . import progress
 
 errors: dict[str, str] = {}  # scene name -> the last compile error
 _signatures: dict[str, tuple] = {}  # scene name -> the structure last compiled
@@ -79,8 +81,10 @@ def refresh(scene, force: bool = False):
         stats["skipped"] += 1
         return None
     _busy = True
+    feedback = progress.CompileProgress(scene)
+    res = None
     try:
-        res = compiler.compile_scene(scene, method=stored_state.scene_method(scene))
+        res = compiler.compile_scene(scene, method=stored_state.scene_method(scene), progress=feedback)
         errors.pop(scene.name, None)
         stats["compiles"] += 1
         return res
@@ -88,6 +92,7 @@ def refresh(scene, force: bool = False):
         errors[scene.name] = str(e)
         return None
     finally:
+        feedback.finish(res)
         _signatures[scene.name] = sig
         _busy = False
 

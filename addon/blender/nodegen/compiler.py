@@ -163,13 +163,29 @@ def find_group(key: StateKey, tree_type: str = "ShaderNodeTree"):
     return None
 
 
-def ensure_group(key: StateKey, build=None, tree_type: str = "ShaderNodeTree") -> tuple[object, bool]:
+def ensure_group(key: StateKey, build=None, tree_type: str = "ShaderNodeTree", found: dict | None = None
+                 ) -> tuple[object, bool]:
     """(group, created): the group of this key, built (by default the per-pixel lighting group)
-    only if no group of that tree type carries the key yet."""
-    g = find_group(key, tree_type)
+    only if no group of that tree type carries the key yet. `found` ((key text, tree type) ->
+    group, see group_index) spares a search of every node group per material."""
+    text = key.canonical().to_json()
+    g = found.get((text, tree_type)) if found is not None else find_group(key, tree_type)
     if g is not None:
         return g, False
-    return (build or build_lighting_group)(key), True
+    g = (build or build_lighting_group)(key)
+    if found is not None:
+        found[(text, tree_type)] = g
+    return g, True
+
+
+def group_index() -> dict:
+    """(key text, tree type) -> group, for every group carrying a key (the first of each, as find_group)."""
+    out = {}
+    for g in bpy.data.node_groups:
+        text = g.get(KEY_PROP)
+        if text is not None:
+            out.setdefault((text, g.bl_idname), g)
+    return out
 
 
 # --- the scene rig ------------------------------------------------------------------------------
@@ -343,6 +359,31 @@ def _wired(mat, group, rig) -> bool:
     return True
 
 
+def _inputs(group) -> list:
+    return [i for i in group.interface.items_tree if i.item_type == "SOCKET" and i.in_out == "INPUT"]
+
+
+def retarget_material(mat, group, key: StateKey) -> bool:
+    """Per vertex, a material's group has no inputs (it reads the colours the modifier stored), so a
+    new key only points the material's group node at the key's group: its tree keeps every node,
+    link and the user's own links (a full rewire costs a Blender tree update per node, for every
+    material of the scene). False when the tree is not as wire_material left it per vertex."""
+    node = mat.node_tree.nodes.get(MATERIAL_NODE) if mat.node_tree is not None else None
+    if node is None or node.node_tree is None or _inputs(group) or _inputs(node.node_tree):
+        return False
+    nodes, links = mat.node_tree.nodes, mat.node_tree.links
+    if RIG_NODE in nodes or not _wired(mat, node.node_tree, None):
+        return False
+    chain = {(l.from_node.name, l.to_node.name) for l in links if not l.is_muted}
+    if not {(MATERIAL_NODE, EMISSION_NODE), (EMISSION_NODE, OUTPUT_NODE)} <= chain:
+        return False
+    if node.node_tree != group:
+        node.node_tree = group
+        node.label = group.name
+    mat[KEY_PROP] = key.to_json()
+    return True
+
+
 @dataclass
 class CompileResult:
     keys: dict = field(default_factory=dict)  # material name -> StateKey
@@ -406,6 +447,15 @@ def scene_mesh_objects(scene) -> list:
             and any(stored_state.is_gl_material(s.material) for s in o.material_slots)]
 
 
+def _counter(progress, total: int):
+    done = [0]
+
+    def step():
+        done[0] += 1
+        progress(done[0], total)
+    return step
+
+
 def _driven_trees(scene, rig, mats) -> list:
     """Every tree of the scene holding the add-on's drivers: the rig, the materials' trees, the
     GL modifiers' trees."""
@@ -419,12 +469,13 @@ def _driven_trees(scene, rig, mats) -> list:
 
 
 def compile_scene(scene, method: str | None = None, normal_source: str = "gl",
-                  build: str = "specialised") -> CompileResult:
+                  build: str = "specialised", progress=None) -> CompileResult:
     """Compile every GL material of the scene; builds only groups whose key is new.
     method "smooth" / "flat": GL's per-vertex colours in each mesh's modifier (per_vertex.py);
     "pixel": the equation per shading point in the material. build="uber": every lit material
     gets the one all-features per-pixel group instead (uber.py); unlit materials keep their
-    (three-node) group, which has nothing to switch."""
+    (three-node) group, which has nothing to switch. progress(done, total) is called after each
+    material and each object."""
     method = method or stored_state.scene_method(scene)
     if build not in BUILDS:
         raise ValueError(f"build {build!r}: must be one of {', '.join(BUILDS)}")
@@ -454,26 +505,32 @@ def compile_scene(scene, method: str | None = None, normal_source: str = "gl",
                 scene, lights, settings.local_viewer, "GeometryNodeTree" if lit_per_vertex else "ShaderNodeTree")
         res.rig = rig.name
     mesh_groups = {}
+    found = group_index()
+    objects = scene_mesh_objects(scene)
+    step = (lambda: None) if progress is None else _counter(progress, len(mats) + len(objects))
     for m in mats:
         key = keys[m.name]
         if lit_per_vertex:
-            mesh_groups[m.name], created = ensure_group(key, per_vertex.build_mesh_group, "GeometryNodeTree")
+            mesh_groups[m.name], created = ensure_group(key, per_vertex.build_mesh_group, "GeometryNodeTree", found)
             _record(res, mesh_groups[m.name], created, key.to_json())
-            group, created = ensure_group(key, per_vertex.build_shade_group)
+            group, created = ensure_group(key, per_vertex.build_shade_group, found=found)
             material_rig = None
         elif uber and key.lighting:
             group, created = ensure_uber_group(method)
             material_rig = rig
         else:
-            group, created = ensure_group(key)
+            group, created = ensure_group(key, found=found)
             material_rig = rig if key.lighting else None
         _record(res, group, created, group.get(BUILD_PROP) if uber and key.lighting else key.to_json())
         stale = (res.rig_outputs_changed and material_rig is not None) or created or m.get(KEY_PROP) != key.to_json()
         if stale or not _wired(m, group, material_rig):
-            wire_material(m, group, material_rig, key, uber=uber and key.lighting)
+            if not (lit_per_vertex and retarget_material(m, group, key)):
+                wire_material(m, group, material_rig, key, uber=uber and key.lighting)
             res.rewired.append(m.name)
         res.keys[m.name] = key
-    for obj in scene_mesh_objects(scene):
+        step()
+    for obj in objects:
+        step()
         if lit_per_vertex:
             entries = [(m, mesh_groups[m.name], keys[m.name]) for m in
                        dict.fromkeys(s.material for s in obj.material_slots if stored_state.is_gl_material(s.material))]

@@ -15,6 +15,7 @@ from __future__ import annotations
 import hashlib
 import json
 from dataclasses import asdict, dataclass, replace
+from functools import lru_cache
 
 from ...core import state as st
 
@@ -105,6 +106,9 @@ class StateKey:
 
     def to_json(self) -> str:
         """The canonical text stored on the node group (custom property gl_state_key)."""
+        return _key_text(self)
+
+    def _text(self) -> str:
         d = asdict(self.canonical())
         d["lights"] = [asdict(l) for l in self.canonical().lights]
         if not d["color_material_face"]:  # disabled: the text of a key without colour material
@@ -143,6 +147,11 @@ class StateKey:
         """What the scene's light rig must provide: the lights and the kind of viewer."""
         k = self.canonical()
         return (k.lights, k.local_viewer) if k.lighting else ((), False)
+
+
+@lru_cache(maxsize=4096)
+def _key_text(key: StateKey) -> str:  # a compile asks each key's text several times per material
+    return key._text()
 
 
 def from_gl(state: st.GLState, pair: st.MaterialPair, method: str = "pixel",
