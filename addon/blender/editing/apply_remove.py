@@ -111,8 +111,9 @@ def remove_mesh_attributes(obj) -> None:
         del me[COLOR_GENERATED]
 
 
-def apply(scene, mats) -> compiler.CompileResult:
-    """GL state → nodes on `mats` (and brings the scene's other GL materials up to date)."""
+def apply(scene, mats, progress=None) -> compiler.CompileResult:
+    """GL state → nodes on `mats` (and brings the scene's other GL materials up to date);
+    progress as compiler.compile_scene's."""
     mats = list(dict.fromkeys(mats))
     validate(scene, mats)
     stored_state.ensure_scene(scene)
@@ -120,7 +121,7 @@ def apply(scene, mats) -> compiler.CompileResult:
         stored_state.ensure_material(m)
     for o in objects_using(scene, compiler.scene_materials(scene)):
         ensure_mesh_attributes(o)
-    return compiler.compile_scene(scene, method=stored_state.scene_method(scene))
+    return compiler.compile_scene(scene, method=stored_state.scene_method(scene), progress=progress)
 
 
 def remove(scene, mats, keep_values: bool = True) -> list[str]:

@@ -45,10 +45,20 @@ class GL_LIGHTING_OT_compile(bpy.types.Operator):
         from ..nodegen import compiler
         from .. import stored_state
 
+        from . import progress
+
+        if not compiler.scene_materials(context.scene):
+            self.report({"WARNING"}, "no GL material in the scene: Apply GL Lighting to a material first")
+            return {"CANCELLED"}
+        feedback = progress.CompileProgress(context.scene)
+        res = None
         try:
-            res = compiler.compile_scene(context.scene, method=stored_state.scene_method(context.scene))
+            res = compiler.compile_scene(context.scene, method=stored_state.scene_method(context.scene),
+                                         progress=feedback)
         except GLStateError as e:
             return _error(self, e)
+        finally:
+            feedback.finish(res)
         built = [name for name, g in res.groups.items() if g["created"]]
         self.report({"INFO"}, f"{len(res.keys)} GL materials, {len(res.groups)} groups ({len(built)} built), "
                               f"{len(res.rewired)} rewired in {res.seconds:.3f} s")
@@ -63,29 +73,89 @@ class GL_LIGHTING_OT_apply(bpy.types.Operator):
     bl_options = {"REGISTER", "UNDO"}
 
     scope: EnumProperty(name="Scope", items=SCOPES, default="SELECTED")
+    add_light: BoolProperty(name="Add GL_LIGHT0", default=False,
+                            description="The scene has no GL light: add GL's initial GL_LIGHT0 (white, directional, "
+                                        "shining from the viewer), or the materials show only their emission and "
+                                        "the ambient light")
+
+    def invoke(self, context, event):
+        if _needs_a_light(context.scene):  # ask, as Blender asks before an operator that would surprise
+            self.add_light = True
+            return context.window_manager.invoke_props_dialog(self, title="No GL Light in the Scene",
+                                                              confirm_text="Apply")
+        return self.execute(context)
+
+    def draw(self, context):
+        layout = self.layout
+        if _needs_a_light(context.scene):
+            col = layout.column(align=True)
+            col.label(text="Without a GL light, GL lighting shows only emission and ambient light.", icon="ERROR")
+            col.prop(self, "add_light")
+        layout.prop(self, "scope")
 
     def execute(self, context):
-        from . import apply_remove, live_updates
+        from . import apply_remove, live_updates, progress
 
         scene = context.scene
         mats, bare = apply_remove.target_materials(context, self.scope)
         if not mats and not bare:
-            self.report({"ERROR"}, f"scope {self.scope}: no material to apply GL lighting to")
+            self.report({"ERROR"}, f"scope {self.scope}: no material to apply GL lighting to (select a mesh)")
             return {"CANCELLED"}
+        feedback = progress.CompileProgress(scene)
+        res = None
         try:
             apply_remove.validate(scene, mats)  # everything, before anything is written
             for o in bare:
                 if o.mode == "EDIT":
                     raise apply_remove.ApplyError(f"objects[{o.name!r}].mode", "EDIT", "leave Edit Mode first")
+            if self.add_light and _needs_a_light(scene):
+                _add_light_from_viewer(context)
             mats += [apply_remove.new_material_for(o) for o in bare]
-            res = apply_remove.apply(scene, mats)
+            res = apply_remove.apply(scene, mats, progress=feedback)
         except GLStateError as e:
             return _error(self, e)
+        finally:
+            feedback.finish(res)
         live_updates.mark_compiled(scene)
+        if _needs_a_light(scene):
+            self.report({"WARNING"}, "no GL light in the scene: only emission and ambient light show (Add > Light > "
+                                     "GL Light, or Apply again with Add GL_LIGHT0)")
         built = sum(1 for g in res.groups.values() if g["created"])
-        self.report({"INFO"}, f"GL lighting on {len(mats)} material(s): {len(res.groups)} group(s), {built} built, "
-                              f"{len(res.rewired)} rewired")
+        if not built and not res.rewired:
+            self.report({"INFO"}, f"GL lighting on {len(mats)} material(s) is up to date: nothing to rebuild")
+        else:
+            self.report({"INFO"}, f"GL lighting on {len(mats)} material(s): {len(res.groups)} group(s), {built} built, "
+                                  f"{len(res.rewired)} rewired in {res.seconds:.2f} s")
         return {"FINISHED"}
+
+
+def _needs_a_light(scene) -> bool:
+    """GL_LIGHTING is on and no GL light is enabled: lit materials show emission and ambient only."""
+    from .. import stored_state
+
+    try:
+        lighting = stored_state.read_scene(scene).lighting
+        lights = stored_state.scene_lights(scene)
+    except GLStateError:
+        return False  # Apply reports the error itself
+    return lighting and not any(l.enabled for l in lights)
+
+
+def _add_light_from_viewer(context) -> None:
+    """GL's initial GL_LIGHT0 as GL places it: directional along eye-space (0, 0, 1), i.e. from
+    the camera; the selection and the active object are kept (Apply's scope was read from them)."""
+    view_layer = context.view_layer
+    active, selected = view_layer.objects.active, list(context.selected_objects)
+    bpy.ops.gl_lighting.light_add(index=_free_index(context.scene), directional=True)
+    light = view_layer.objects.active
+    cam = context.scene.camera
+    if cam is not None:
+        light.rotation_mode = "QUATERNION"
+        light.rotation_quaternion = cam.matrix_world.to_quaternion()
+    light.select_set(False)
+    for o in selected:
+        o.select_set(True)
+    view_layer.objects.active = active
 
 
 class GL_LIGHTING_OT_remove(bpy.types.Operator):
@@ -108,7 +178,7 @@ class GL_LIGHTING_OT_remove(bpy.types.Operator):
         mats, _ = apply_remove.target_materials(context, self.scope)
         mats = [m for m in mats if stored_state.is_gl_material(m) or compiler.KEY_PROP in m]
         if not mats:
-            self.report({"WARNING"}, "no GL material to remove")
+            self.report({"WARNING"}, f"scope {self.scope}: none of these materials has GL lighting, nothing to remove")
             return {"CANCELLED"}
         notes = apply_remove.remove(context.scene, mats, keep_values=self.keep_values)
         for n in notes:
@@ -220,7 +290,10 @@ class GL_LIGHTING_OT_light_make(bpy.types.Operator):
     @classmethod
     def poll(cls, context):
         obj = context.object
-        return obj is not None and obj.type == "LIGHT"
+        if obj is None or obj.type != "LIGHT":
+            cls.poll_message_set("The active object is not a light")
+            return False
+        return True
 
     def execute(self, context):
         from . import live_updates
@@ -228,6 +301,8 @@ class GL_LIGHTING_OT_light_make(bpy.types.Operator):
 
         obj = context.object
         if stored_state.is_gl_light(obj):
+            self.report({"INFO"}, f"{obj.name!r} is GL_LIGHT{int(obj.get('gl_index', 0))} already (Reset to GL "
+                                  "Defaults starts it over)")
             return {"CANCELLED"}
         make_gl_light(obj, _free_index(context.scene))
         live_updates.structure_changed(obj)
@@ -245,7 +320,10 @@ class GL_LIGHTING_OT_light_reset(bpy.types.Operator):
     def poll(cls, context):
         from .. import stored_state
 
-        return context.object is not None and stored_state.is_gl_light(context.object)
+        if context.object is None or not stored_state.is_gl_light(context.object):
+            cls.poll_message_set("The active object is not a GL light (Use as GL Light first)")
+            return False
+        return True
 
     def execute(self, context):
         from . import live_updates, properties
@@ -304,6 +382,8 @@ class GL_LIGHTING_OT_export_scene(bpy.types.Operator, ExportHelper):
         core_scene.save(res.scene, self.filepath)
         for w in res.warnings:
             self.report({"WARNING"}, w)
+        if not res.scene.objects:
+            self.report({"WARNING"}, f"{self.filepath}: no object exported (no visible mesh has a GL material)")
         return {"FINISHED"}
 
 
