@@ -205,3 +205,35 @@ def test_a_driver_invalid_from_a_missing_value_recovers_on_apply(factory_startup
         assert bpy.ops.gl_lighting.light_reset() == {"FINISHED"}
     apply_to(cube)
     check_lit_by(cube, light, mat, bpy.data.objects["Camera"])
+
+
+def test_structure_edits_per_vertex_stay_exact():
+    """Per vertex, a structural edit retargets the objects' trees in place (or rebuilds them when
+    their nodes must change): after each, every driver is valid and the render is GL's."""
+    from blender_helpers import scene_dict
+    from gl_lighting.blender.editing import live_updates
+    from gl_lighting.blender.scene_io import importer
+
+    d = scene_dict()
+    d["materials"]["n"] = {"front": {"diffuse": [0.3, 0.5, 0.6, 1.0], "specular": [0.5, 0.4, 0.3, 1.0],
+                                     "shininess": 8.0}}
+    d["objects"].append({"name": "box", "mesh": {"sphere": {"radius": 0.6, "slices": 10, "stacks": 6}},
+                         "material": "n", "transform": [{"translate": [1.2, -0.8, 0.5]}]})
+    built = importer.build_scene(sc.scene_from_dict(d), method="smooth")
+    scene = built.scene
+    live_updates.refresh(scene)
+    l0, l1 = bpy.data.objects["GL_LIGHT0"], bpy.data.objects["GL_LIGHT1"]
+    edits = [lambda: setattr(l1.gl_light, "spot", False),
+             lambda: setattr(l1.gl_light, "spot", True),
+             lambda: setattr(l1.gl_light, "light_type", "DIRECTIONAL"),
+             lambda: setattr(l0.gl_light, "enabled", False),
+             lambda: setattr(l0.gl_light, "enabled", True),
+             lambda: setattr(built.materials["n"].gl_material, "front_shininess", 0.0),  # its inputs change
+             lambda: (stored_state.write_scene_value(scene, "gl_color_material", True),  # so do everyone's
+                      live_updates.refresh(scene)),
+             lambda: setattr(scene.gl_state, "two_side", True)]  # its stores change: rebuilt
+    for edit in edits:
+        edit()
+        bpy.context.view_layer.update()
+        assert invalid_drivers() == []
+        assert render_error(scene, size=(96, 96)) <= TOLERANCE

@@ -21,6 +21,12 @@ NodeSocket = bpy.types.NodeSocket
 _VMATH_SCALAR = {"DOT_PRODUCT", "LENGTH", "DISTANCE"}
 
 
+def has_outputs(tree, outputs) -> bool:
+    """Is the tree's interface exactly these outputs ((name, socket type) pairs), and no input?"""
+    items = [i for i in tree.interface.items_tree if i.item_type == "SOCKET"]
+    return all(i.in_out == "OUTPUT" for i in items) and [(i.name, i.socket_type) for i in items] == list(outputs)
+
+
 class Builder:
     def __init__(self, tree, x_step: float = 220.0, y_gap: float = 30.0):
         self.tree = tree
@@ -139,11 +145,9 @@ class Builder:
         """The tree's outputs are exactly `outputs` ((name, socket type) pairs). An interface that
         is already so is kept: clearing it drops every link from the group nodes that use this
         tree, in every tree using it. Returns whether the interface changed."""
-        iface = self.tree.interface
-        current = [(i.name, i.socket_type) for i in iface.items_tree if i.item_type == "SOCKET"]
-        if all(i.in_out == "OUTPUT" for i in iface.items_tree if i.item_type == "SOCKET") and current == list(outputs):
+        if has_outputs(self.tree, outputs):
             return False
-        iface.clear()
+        self.tree.interface.clear()
         for name, kind in outputs:
             self.add_output(name, kind)
         return True

@@ -41,7 +41,7 @@ from .drivers import (COS_CUTOFF, LEN_D, ROT_ROWS, drive, drive_material_inputs,
                       quat_vars, revive, transform_var)
 from .equation import group_inputs, material_sockets, rig_sockets, uses_pow
 from .key import KEY_PROP, LightKey, StateKey
-from .builder import Builder, count_nodes
+from .builder import Builder, count_nodes, has_outputs
 from .uber import BUILD_PROP, build_uber_group, ensure_uber_group, ensure_uber_rig, uber_group_inputs  # noqa: F401
 from .uber import uber_material_sockets
 
@@ -296,6 +296,9 @@ def ensure_rig(scene, lights, local_viewer: bool, tree_type: str = "ShaderNodeTr
                 and BUILD_PROP not in g and g.bl_idname == tree_type), None)
     if rig is not None and rig.get(RIG_PROP) == text:
         return rig, False, False
+    old = None
+    if rig is not None and rig.users and not has_outputs(rig, rig_sockets(tuple(map(_light_key, lights)), local_viewer)):
+        old, rig = rig, None  # built apart, then swapped in: every node added to a rig in use updates each user
     if rig is None:
         suffix = " mesh" if tree_type == "GeometryNodeTree" else ""
         rig = bpy.data.node_groups.new(f"GL scene {scene.name}{suffix}", tree_type)
@@ -303,6 +306,12 @@ def ensure_rig(scene, lights, local_viewer: bool, tree_type: str = "ShaderNodeTr
         rig["gl_scene"] = scene.name
     relinked = build_rig(rig, scene, lights, local_viewer)
     rig[RIG_PROP] = text
+    if old is not None:  # its users are relinked by the caller: the outputs changed
+        old.user_remap(rig)
+        name = old.name
+        bpy.data.node_groups.remove(old)
+        rig.name = name
+        relinked = True
     return rig, True, relinked
 
 

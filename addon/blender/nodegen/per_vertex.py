@@ -41,6 +41,7 @@ MODIFIER = "GL lighting"
 METHODS = ("smooth", "flat")
 MESH_TAG = "mesh"  # GL_TAG of an object's modifier tree
 MESH_KEY_PROP = "gl_mesh_key"
+MESH_LAYOUT_PROP = "gl_mesh_layout"
 
 
 def attribute_name(output: str) -> str:
@@ -276,6 +277,66 @@ def _mesh_key_text(obj, entries, rig, domain: str) -> str:
                       sort_keys=True)
 
 
+def _layout_text(obj, entries, rig, domain: str) -> str:
+    """What the nodes of the object's tree depend on; the groups' keys may differ (retarget_mesh_tree)."""
+    return json.dumps({"object": obj.name, "rig": rig.name if rig else None, "domain": domain,
+                       "several": _several_materials(obj),
+                       "materials": [[m.name, key.lighting, outputs(key)] for m, _group, key in entries]},
+                      sort_keys=True)
+
+
+def _rig_node(tree, rig):
+    return next((n for n in tree.nodes if n.bl_idname == "GeometryNodeGroup" and n.node_tree == rig), None)
+
+
+def retarget_mesh_tree(tree, entries, rig) -> bool:
+    """A key change that leaves the tree's nodes as they are (a light turned into a spot, say):
+    point each material's group node at its new key's group, link the rig's outputs it now needs
+    and its colours to the stores, and re-drive its material inputs only if they changed. Each
+    node made anew costs Blender a tree update; for every object of a big scene that is most
+    of a recompile. False when the tree is not as build_mesh_tree left it (then it is rebuilt)."""
+    try:
+        old = {name: StateKey.from_json(text) for name, _group, text in json.loads(tree[MESH_KEY_PROP])["materials"]}
+    except (KeyError, ValueError, TypeError):
+        return False
+    rig_node = _rig_node(tree, rig) if rig is not None else None
+    nodes = {}
+    for mat, _group, key in entries:
+        node = tree.nodes.get(f"{mat.name} lighting")
+        if node is None or node.bl_idname != "GeometryNodeGroup" or mat.name not in old:
+            return False
+        if key.lighting and rig_node is None:
+            return False
+        if any(f"{mat.name} store {name}" not in tree.nodes for name in outputs(key)):
+            return False
+        nodes[mat.name] = node
+    ad = tree.animation_data
+    for mat, group, key in entries:
+        node = nodes[mat.name]
+        if node.node_tree != group:
+            node.node_tree = group
+            node.label = group.name
+        wanted = {(name, name) for name, _ in equation.group_inputs(key) if key.lighting and name in rig_node.outputs}
+        for link in [l for l in tree.links if l.to_node == node]:
+            pair = (link.from_socket.name, link.to_socket.name)
+            if link.from_node != rig_node or pair not in wanted:
+                tree.links.remove(link)
+            else:
+                wanted.discard(pair)
+        for src, dst in sorted(wanted):
+            tree.links.new(rig_node.outputs[src], node.inputs[dst])
+        sockets = equation.material_sockets(key)
+        if sockets != equation.material_sockets(old[mat.name]) or not key.lighting:
+            prefix = f'nodes["{node.name}"].'
+            for fc in [fc for fc in (ad.drivers if ad else ()) if fc.data_path.startswith(prefix)]:
+                ad.drivers.remove(fc)
+            if key.lighting:
+                drive_material_inputs(node, mat, sockets)
+        for name in outputs(key):
+            tree.links.new(node.outputs[name], Builder.enabled(tree.nodes[f"{mat.name} store {name}"].inputs, "Value"))
+    return True
+
+
 def build_mesh_tree(tree, obj, entries, rig, domain: str) -> None:
     """(Re)fill the object's modifier tree: for each GL material of the object, its key's group
     fed by the rig and the material's values, stored on that material's faces."""
@@ -354,12 +415,15 @@ def ensure_modifier(obj, entries, rig, relink: bool = False) -> bool:
     tree = mod.node_group if mod is not None else None
     if tree is not None and tree.get(MESH_KEY_PROP) == text and not relink:  # ours: check_modifier_slot passed
         return _keep_last(obj, mod)
+    layout = _layout_text(obj, entries, rig, domain)
     if tree is None:
         tree = bpy.data.node_groups.new(f"GL mesh {obj.name}", "GeometryNodeTree")
         tree[stored_state.GL_TAG] = MESH_TAG
         tree["gl_object"] = obj.name
-    build_mesh_tree(tree, obj, entries, rig, domain)
+    if not (tree.get(MESH_LAYOUT_PROP) == layout and retarget_mesh_tree(tree, entries, rig)):
+        build_mesh_tree(tree, obj, entries, rig, domain)
     tree[MESH_KEY_PROP] = text
+    tree[MESH_LAYOUT_PROP] = layout
     if mod is None:
         mod = obj.modifiers.new(MODIFIER, "NODES")
     mod.node_group = tree
