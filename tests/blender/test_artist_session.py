@@ -207,9 +207,10 @@ def test_a_driver_invalid_from_a_missing_value_recovers_on_apply(factory_startup
     check_lit_by(cube, light, mat, bpy.data.objects["Camera"])
 
 
-def test_structure_edits_per_vertex_stay_exact():
-    """Per vertex, a structural edit retargets the objects' trees in place (or rebuilds them when
-    their nodes must change): after each, every driver is valid and the render is GL's."""
+@pytest.mark.parametrize("method", ["smooth", "pixel"])
+def test_structure_edits_stay_exact(method):
+    """A structural edit retargets the materials' and objects' trees in place (or rebuilds them
+    when their nodes must change): after each, every driver is valid and the render is GL's."""
     from blender_helpers import scene_dict
     from gl_lighting.blender.editing import live_updates
     from gl_lighting.blender.scene_io import importer
@@ -219,7 +220,7 @@ def test_structure_edits_per_vertex_stay_exact():
                                      "shininess": 8.0}}
     d["objects"].append({"name": "box", "mesh": {"sphere": {"radius": 0.6, "slices": 10, "stacks": 6}},
                          "material": "n", "transform": [{"translate": [1.2, -0.8, 0.5]}]})
-    built = importer.build_scene(sc.scene_from_dict(d), method="smooth")
+    built = importer.build_scene(sc.scene_from_dict(d), method=method)
     scene = built.scene
     live_updates.refresh(scene)
     l0, l1 = bpy.data.objects["GL_LIGHT0"], bpy.data.objects["GL_LIGHT1"]
@@ -236,4 +237,26 @@ def test_structure_edits_per_vertex_stay_exact():
         edit()
         bpy.context.view_layer.update()
         assert invalid_drivers() == []
-        assert render_error(scene, size=(96, 96)) <= TOLERANCE
+        assert render_error(scene, size=(96, 96), method=method) <= TOLERANCE
+
+
+def test_a_retargeted_material_keeps_the_users_links_per_pixel():
+    from blender_helpers import scene_dict
+    from gl_lighting.blender.editing import live_updates
+    from gl_lighting.blender.nodegen import compiler
+    from gl_lighting.blender.scene_io import importer
+
+    built = importer.build_scene(sc.scene_from_dict(scene_dict()), method="pixel")
+    live_updates.refresh(built.scene)
+    nt = built.materials["m"].node_tree
+    gl = nt.nodes[compiler.MATERIAL_NODE]
+    mix = nt.nodes.new("ShaderNodeMixRGB")
+    value = nt.nodes.new("ShaderNodeRGB")
+    nt.links.new(gl.outputs["Color"], mix.inputs[1])
+    nt.links.new(value.outputs[0], gl.inputs["Front emission"])
+    bpy.data.objects["GL_LIGHT1"].gl_light.spot = False
+    gl = nt.nodes[compiler.MATERIAL_NODE]
+    assert gl.node_tree.name == "GL pixel none L0d L1pa"
+    assert any(l.from_node == gl and l.to_node == mix for l in nt.links)
+    assert any(l.from_node == value and l.to_node == gl and l.to_socket.name == "Front emission" for l in nt.links)
+    assert invalid_drivers() == []

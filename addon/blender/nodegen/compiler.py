@@ -42,6 +42,7 @@ from .drivers import (COS_CUTOFF, LEN_D, ROT_ROWS, drive, drive_material_inputs,
 from .equation import group_inputs, material_sockets, rig_sockets, uses_pow
 from .key import KEY_PROP, LightKey, StateKey
 from .builder import Builder, count_nodes, has_outputs
+from .retarget import retarget
 from .uber import BUILD_PROP, build_uber_group, ensure_uber_group, ensure_uber_rig, uber_group_inputs  # noqa: F401
 from .uber import uber_material_sockets
 
@@ -368,27 +369,28 @@ def _wired(mat, group, rig) -> bool:
     return True
 
 
-def _inputs(group) -> list:
-    return [i for i in group.interface.items_tree if i.item_type == "SOCKET" and i.in_out == "INPUT"]
-
-
-def retarget_material(mat, group, key: StateKey) -> bool:
-    """Per vertex, a material's group has no inputs (it reads the colours the modifier stored), so a
-    new key only points the material's group node at the key's group: its tree keeps every node,
-    link and the user's own links (a full rewire costs a Blender tree update per node, for every
-    material of the scene). False when the tree is not as wire_material left it per vertex."""
-    node = mat.node_tree.nodes.get(MATERIAL_NODE) if mat.node_tree is not None else None
-    if node is None or node.node_tree is None or _inputs(group) or _inputs(node.node_tree):
+def retarget_material(mat, group, rig, key: StateKey) -> bool:
+    """A material whose key changed but whose tree keeps its nodes: its group node computes the
+    new key with `group` (retarget.py), the rig still feeds it; its tree keeps every node and the
+    user's links. False when the tree is not as wire_material left it for this method (then it
+    is rewired)."""
+    tree = mat.node_tree
+    node = tree.nodes.get(MATERIAL_NODE) if tree is not None else None
+    if node is None or node.node_tree is None:
         return False
-    nodes, links = mat.node_tree.nodes, mat.node_tree.links
-    if RIG_NODE in nodes or not _wired(mat, node.node_tree, None):
+    try:
+        old = StateKey.from_json(mat[KEY_PROP])
+    except (KeyError, ValueError, TypeError):
         return False
-    chain = {(l.from_node.name, l.to_node.name) for l in links if not l.is_muted}
+    rig_node = tree.nodes.get(RIG_NODE)
+    if rig_node is not None and rig_node.get(stored_state.GL_TAG) != user_nodes.NODE_TAG:
+        rig_node = None
+    if old.method != key.method or (rig is None) != (rig_node is None) or not _wired(mat, node.node_tree, rig):
+        return False
+    chain = {(l.from_node.name, l.to_node.name) for l in tree.links if not l.is_muted}
     if not {(MATERIAL_NODE, EMISSION_NODE), (EMISSION_NODE, OUTPUT_NODE)} <= chain:
         return False
-    if node.node_tree != group:
-        node.node_tree = group
-        node.label = group.name
+    retarget(tree, node, group, rig_node, key, old, mat, material_sockets=None if rig is not None else [])
     mat[KEY_PROP] = key.to_json()
     return True
 
@@ -533,7 +535,7 @@ def compile_scene(scene, method: str | None = None, normal_source: str = "gl",
         _record(res, group, created, group.get(BUILD_PROP) if uber and key.lighting else key.to_json())
         stale = (res.rig_outputs_changed and material_rig is not None) or created or m.get(KEY_PROP) != key.to_json()
         if stale or not _wired(m, group, material_rig):
-            if not (lit_per_vertex and retarget_material(m, group, key)):
+            if uber or not retarget_material(m, group, material_rig, key):
                 wire_material(m, group, material_rig, key, uber=uber and key.lighting)
             res.rewired.append(m.name)
         res.keys[m.name] = key

@@ -36,6 +36,7 @@ from .. import stored_state
 from .drivers import drive_material_inputs
 from .key import KEY_PROP, StateKey
 from .builder import Builder
+from .retarget import retarget
 
 MODIFIER = "GL lighting"
 METHODS = ("smooth", "flat")
@@ -310,28 +311,9 @@ def retarget_mesh_tree(tree, entries, rig) -> bool:
         if any(f"{mat.name} store {name}" not in tree.nodes for name in outputs(key)):
             return False
         nodes[mat.name] = node
-    ad = tree.animation_data
     for mat, group, key in entries:
         node = nodes[mat.name]
-        if node.node_tree != group:
-            node.node_tree = group
-            node.label = group.name
-        wanted = {(name, name) for name, _ in equation.group_inputs(key) if key.lighting and name in rig_node.outputs}
-        for link in [l for l in tree.links if l.to_node == node]:
-            pair = (link.from_socket.name, link.to_socket.name)
-            if link.from_node != rig_node or pair not in wanted:
-                tree.links.remove(link)
-            else:
-                wanted.discard(pair)
-        for src, dst in sorted(wanted):
-            tree.links.new(rig_node.outputs[src], node.inputs[dst])
-        sockets = equation.material_sockets(key)
-        if sockets != equation.material_sockets(old[mat.name]) or not key.lighting:
-            prefix = f'nodes["{node.name}"].'
-            for fc in [fc for fc in (ad.drivers if ad else ()) if fc.data_path.startswith(prefix)]:
-                ad.drivers.remove(fc)
-            if key.lighting:
-                drive_material_inputs(node, mat, sockets)
+        retarget(tree, node, group, rig_node, key, old[mat.name], mat)
         for name in outputs(key):
             tree.links.new(node.outputs[name], Builder.enabled(tree.nodes[f"{mat.name} store {name}"].inputs, "Value"))
     return True
