@@ -3,12 +3,13 @@ object), timed in the code of two git revisions side by side.
 
     <venv>/bin/python tests/bench/bench_recompile.py [--before REV] [--repeats N] [--methods smooth,pixel]
 
-REV (default HEAD~1... pass the revision to compare with) is exported with `git archive` to a
+REV (default HEAD~1; pass the revision to compare with) is exported with `git archive` to a
 temporary folder; each revision runs in its own fresh process (PYTHONPATH pointing at that code),
 the working tree's code is "after". Each worker imports the scene, registers the add-on, records
 the compiled structure (live_updates.refresh), then toggles `gl_light.spot` of GL_LIGHT1 off and on
 through the RNA setter, as the panel does (the live update recompiles), N times each, and reports
-the median seconds and what the compile rebuilt. Asserts nothing about time.
+the median wall seconds of each direction and the median CPU seconds of a toggle (steadier on a
+busy machine); then the active camera switched back and forth (a rig rebuild, wall seconds). Asserts nothing about time.
 """
 from __future__ import annotations
 
@@ -62,16 +63,25 @@ def worker(method: str, repeats: int) -> dict:
     imported = time.perf_counter() - t0
     live_updates.refresh(built.scene)
     light = bpy.data.objects["GL_LIGHT1"]
-    off, on = [], []
+    off, on, cpu = [], [], []
     compiles = live_updates.stats["compiles"]
     for _ in range(repeats):
         for want, times in ((False, off), (True, on)):
-            t = time.perf_counter()
+            t, c = time.perf_counter(), time.process_time()
             light.gl_light.spot = want
             times.append(time.perf_counter() - t)
+            cpu.append(time.process_time() - c)
     assert live_updates.stats["compiles"] == compiles + 2 * repeats, "every toggle recompiles once"
+    cameras = [built.camera, bpy.data.objects.new("other", bpy.data.cameras.new("other"))]
+    built.scene.collection.objects.link(cameras[1])
+    switch = []
+    for k in range(2 * repeats):
+        t = time.perf_counter()
+        built.scene.camera = cameras[(k + 1) % 2]
+        bpy.context.view_layer.update()  # the handler sees the new camera and recompiles
+        switch.append(time.perf_counter() - t)
     return {"method": method, "import_seconds": imported, "spot_off": statistics.median(off),
-            "spot_on": statistics.median(on), "node_groups": len(bpy.data.node_groups)}
+            "spot_on": statistics.median(on), "cpu": statistics.median(cpu), "camera": statistics.median(switch), "node_groups": len(bpy.data.node_groups)}
 
 
 def export_revision(rev: str, into: str) -> str:
@@ -109,11 +119,12 @@ def main(argv=None) -> int:
         with tempfile.TemporaryDirectory(prefix="gl_bench_now_") as now:
             (Path(now) / "gl_lighting").symlink_to(after)
             print(f"{MATERIALS} GL materials, spot of GL_LIGHT1 toggled through the RNA setter (median of {a.repeats})")
-            print(f"{'method':8} {'revision':>14} {'spot off s':>11} {'spot on s':>10} {'import s':>9}")
+            print(f"{'method':8} {'revision':>14} {'spot off s':>11} {'spot on s':>10} {'CPU s':>7} {'camera s':>9} {'import s':>9}")
             for method in a.methods.split(","):
                 for label, path in ((a.before, before), ("working tree", now)):
                     r = run(path, method, a.repeats)
-                    print(f"{method:8} {label:>14} {r['spot_off']:11.3f} {r['spot_on']:10.3f} {r['import_seconds']:9.2f}")
+                    print(f"{method:8} {label:>14} {r['spot_off']:11.3f} {r['spot_on']:10.3f} {r['cpu']:7.3f} "
+                          f"{r['camera']:9.3f} {r['import_seconds']:9.2f}")
     return 0
 
 

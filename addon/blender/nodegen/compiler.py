@@ -41,7 +41,7 @@ from .drivers import (COS_CUTOFF, LEN_D, ROT_ROWS, drive, drive_material_inputs,
                       quat_vars, revive, transform_var)
 from .equation import group_inputs, material_sockets, rig_sockets, uses_pow
 from .key import KEY_PROP, LightKey, StateKey
-from .builder import Builder, count_nodes, has_outputs
+from .builder import Builder, count_nodes
 from .retarget import retarget
 from .uber import BUILD_PROP, build_uber_group, ensure_uber_group, ensure_uber_rig, uber_group_inputs  # noqa: F401
 from .uber import uber_material_sockets
@@ -225,8 +225,7 @@ def _eye_by_drivers(b: Builder, vector, cam, local_viewer: bool) -> None:
 def build_rig(tree, scene, lights: list[stored_state.LightData], local_viewer: bool) -> bool:
     """(Re)fill `tree` with the scene's rig. Drivers read world transforms (TRANSFORMS variables,
     so they follow parents and constraints) and custom properties. Returns whether its outputs
-    changed (a new camera, say, refills the nodes but keeps the outputs, and so every link from
-    the rig in the trees using it)."""
+    changed (unchanged outputs are kept, and so the links from it in trees using it)."""
     tree.animation_data_clear()
     tree.nodes.clear()
     b = Builder(tree)
@@ -290,15 +289,15 @@ def build_rig(tree, scene, lights: list[stored_state.LightData], local_viewer: b
 
 
 def ensure_rig(scene, lights, local_viewer: bool, tree_type: str = "ShaderNodeTree") -> tuple[object, bool, bool]:
-    """(rig, rebuilt, outputs changed): the scene's rig for shader trees (per pixel) or geometry
-    trees (per vertex, flat)."""
+    """(rig, rebuilt, relink): the scene's rig for shader trees (per pixel) or geometry trees (per
+    vertex, flat); relink: the trees using it must link it again (a new tree, or new outputs)."""
     text = _rig_key_text(scene, lights, local_viewer)
     rig = next((g for g in bpy.data.node_groups if g.get(stored_state.GL_TAG) == "rig" and g.get("gl_scene") == scene.name
                 and BUILD_PROP not in g and g.bl_idname == tree_type), None)
     if rig is not None and rig.get(RIG_PROP) == text:
         return rig, False, False
     old = None
-    if rig is not None and rig.users and not has_outputs(rig, rig_sockets(tuple(map(_light_key, lights)), local_viewer)):
+    if rig is not None and rig.users:
         old, rig = rig, None  # built apart, then swapped in: every node added to a rig in use updates each user
     if rig is None:
         suffix = " mesh" if tree_type == "GeometryNodeTree" else ""
@@ -307,7 +306,7 @@ def ensure_rig(scene, lights, local_viewer: bool, tree_type: str = "ShaderNodeTr
         rig["gl_scene"] = scene.name
     relinked = build_rig(rig, scene, lights, local_viewer)
     rig[RIG_PROP] = text
-    if old is not None:  # its users are relinked by the caller: the outputs changed
+    if old is not None:  # the caller relinks its users (by socket name: a new tree's sockets are new)
         old.user_remap(rig)
         name = old.name
         bpy.data.node_groups.remove(old)
@@ -401,13 +400,13 @@ class CompileResult:
     groups: dict = field(default_factory=dict)  # group name -> {"created": bool, "nodes": int, "key": str}
     rig: str | None = None
     rig_rebuilt: bool = False
-    rig_outputs_changed: bool = False  # only then must the trees using the rig be relinked
+    rig_relink: bool = False  # the rig is a new tree or has new outputs: the trees using it are relinked
     rewired: list = field(default_factory=list)
     seconds: float = 0.0
 
     def to_dict(self) -> dict:
         return {"keys": {m: k.to_json() for m, k in self.keys.items()}, "groups": self.groups, "rig": self.rig,
-                "rig_rebuilt": self.rig_rebuilt, "rig_outputs_changed": self.rig_outputs_changed, "rewired": self.rewired, "seconds": self.seconds}
+                "rig_rebuilt": self.rig_rebuilt, "rig_relink": self.rig_relink, "rewired": self.rewired, "seconds": self.seconds}
 
 
 def material_key(mat, settings: stored_state.SceneSettings, lights, method: str, normal_source: str) -> StateKey:
@@ -510,9 +509,9 @@ def compile_scene(scene, method: str | None = None, normal_source: str = "gl",
     uber = build == "uber"
     if any(k.lighting for k in keys.values()):
         if uber:
-            rig, res.rig_rebuilt, res.rig_outputs_changed = ensure_uber_rig(scene, lights, settings)
+            rig, res.rig_rebuilt, res.rig_relink = ensure_uber_rig(scene, lights, settings)
         else:
-            rig, res.rig_rebuilt, res.rig_outputs_changed = ensure_rig(
+            rig, res.rig_rebuilt, res.rig_relink = ensure_rig(
                 scene, lights, settings.local_viewer, "GeometryNodeTree" if lit_per_vertex else "ShaderNodeTree")
         res.rig = rig.name
     mesh_groups = {}
@@ -533,7 +532,7 @@ def compile_scene(scene, method: str | None = None, normal_source: str = "gl",
             group, created = ensure_group(key, found=found)
             material_rig = rig if key.lighting else None
         _record(res, group, created, group.get(BUILD_PROP) if uber and key.lighting else key.to_json())
-        stale = (res.rig_outputs_changed and material_rig is not None) or created or m.get(KEY_PROP) != key.to_json()
+        stale = (res.rig_relink and material_rig is not None) or created or m.get(KEY_PROP) != key.to_json()
         if stale or not _wired(m, group, material_rig):
             if uber or not retarget_material(m, group, material_rig, key):
                 wire_material(m, group, material_rig, key, uber=uber and key.lighting)
@@ -545,7 +544,7 @@ def compile_scene(scene, method: str | None = None, normal_source: str = "gl",
         if lit_per_vertex:
             entries = [(m, mesh_groups[m.name], keys[m.name]) for m in
                        dict.fromkeys(s.material for s in obj.material_slots if stored_state.is_gl_material(s.material))]
-            if per_vertex.ensure_modifier(obj, entries, rig, relink=res.rig_outputs_changed):
+            if per_vertex.ensure_modifier(obj, entries, rig, relink=res.rig_relink):
                 res.rewired.append(obj.name)
         elif per_vertex.remove_modifier(obj):
             res.rewired.append(obj.name)
