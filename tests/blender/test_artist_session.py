@@ -57,8 +57,8 @@ def lit_corners(obj) -> np.ndarray:
 
 
 def gl_by_hand(obj, light, camera, mat) -> np.ndarray:
-    """GL 2.1 §2.14.1 per face corner, one positional light without attenuation or cone, no local
-    viewer, one-sided: c = e + a_cs·a_m + a_l·a_m + max(n·VP̂, 0)·d_l·d_m
+    """GL 2.1 §2.14.1 per face corner, one light (directional, or positional without attenuation),
+    no cone, no local viewer, one-sided: c = e + a_cs·a_m + a_l·a_m + max(n·VP̂, 0)·d_l·d_m
     + (n·VP̂ ≠ 0)·max(n·ĥ, 0)^s·s_l·s_m, ĥ = VP̂ + (0, 0, 1) in eye space (the camera's +Z in
     world space), clamped to [0, 1]. Computed in world space: the view is rigid."""
     me = obj.evaluated_get(bpy.context.evaluated_depsgraph_get()).data
@@ -66,8 +66,11 @@ def gl_by_hand(obj, light, camera, mat) -> np.ndarray:
     p = np.array([tuple(me.vertices[lp.vertex_index].co) + (1.0,) for lp in me.loops]) @ m.T
     n = np.array([tuple(c.vector) for c in me.corner_normals]) @ np.linalg.inv(m[:3, :3])
     get = lambda idb, name: np.array(idb[name][:3], dtype=np.float64)  # noqa: E731
-    vp = np.array(light.matrix_world.translation) - p[:, :3]
-    vp /= np.linalg.norm(vp, axis=1, keepdims=True)
+    if light["gl_directional"]:  # VP̂ = the light's +Z axis (w = 0)
+        vp = np.tile(np.array(light.matrix_world.to_3x3().col[2].normalized()), (len(p), 1))
+    else:
+        vp = np.array(light.matrix_world.translation) - p[:, :3]
+        vp /= np.linalg.norm(vp, axis=1, keepdims=True)
     eye_z = np.array(camera.matrix_world.to_3x3().col[2])
     h = vp + eye_z
     h /= np.linalg.norm(h, axis=1, keepdims=True)
@@ -168,6 +171,26 @@ def test_adding_a_camera_after_apply(factory_startup):
     check_lit_by(cube, light, mat, first)  # added, not active: nothing changes
     scene.camera = added
     check_lit_by(cube, light, mat, added)
+
+
+def test_camera_switch_repro_from_the_factory_file(factory_startup):
+    """camera_switch.py as written: a directional GL light added, a sphere given a GL material by
+    Apply, then a camera added at the origin and made active, then the first camera again."""
+    scene = bpy.context.scene
+    assert bpy.ops.gl_lighting.light_add(index=0, directional=True) == {"FINISHED"}
+    light = bpy.context.object
+    bpy.ops.mesh.primitive_uv_sphere_add(location=(0, 0, 2))
+    sphere = bpy.context.object
+    assert bpy.ops.gl_lighting.apply(scope="ACTIVE") == {"FINISHED"}
+    mat = sphere.active_material
+    links = len(sphere.modifiers[0].node_group.links)
+    for camera in (new_camera("Camera.001", (0.0, 0.0, 0.0), target=(0.0, 0.0, -1.0)), bpy.data.objects["Camera"]):
+        scene.camera = camera
+        bpy.context.view_layer.update()
+        assert invalid_drivers() == [] and len(sphere.modifiers[0].node_group.links) == links
+        expected = gl_by_hand(sphere, light, camera, mat)
+        assert expected[:, :3].max() > 0.5
+        np.testing.assert_allclose(lit_corners(sphere)[:, :3], expected[:, :3], atol=1e-5)
 
 
 def test_apply_on_a_material_already_evaluated_in_an_empty_file():

@@ -50,6 +50,17 @@ def test_apply_can_add_gl_light0_from_the_viewer(factory_startup):
     assert render_error(bpy.context.scene) <= TOLERANCE
 
 
+def test_apply_with_the_added_light_is_one_undo_step(factory_startup):
+    cube = bpy.data.objects["Cube"]
+    bpy.ops.ed.undo_push(message="before Apply")
+    with bpy.context.temp_override(object=cube, active_object=cube, selected_objects=[cube]):
+        assert bpy.ops.gl_lighting.apply("EXEC_DEFAULT", True, scope="ACTIVE", add_light=True) == {"FINISHED"}
+    assert "GL_LIGHT0" in bpy.data.objects
+    bpy.ops.ed.undo()
+    assert "GL_LIGHT0" not in bpy.context.scene.objects
+    assert not stored_state.is_gl_material(bpy.data.materials["Material"])
+
+
 def test_apply_again_says_it_is_up_to_date(factory_startup, capfd):
     cube = bpy.data.objects["Cube"]
     on(bpy.data.objects["Light"], bpy.ops.gl_lighting.light_make)
