@@ -93,3 +93,13 @@ def test_a_long_recompile_leaves_a_status_message(monkeypatch):
     bpy.data.objects["GL_LIGHT1"].gl_light.spot = False
     message = progress.last_message[built.scene.name]
     assert message.startswith("GL Lighting: 1 material(s) recompiled in ")
+
+
+def test_apply_with_every_gl_light_disabled_says_so(factory_startup, capfd):
+    light, cube = bpy.data.objects["Light"], bpy.data.objects["Cube"]
+    on(light, bpy.ops.gl_lighting.light_make)
+    light.gl_light.enabled = False
+    capfd.readouterr()
+    assert on(cube, bpy.ops.gl_lighting.apply, scope="ACTIVE", add_light=True) == {"FINISHED"}
+    assert "every GL light is disabled" in capfd.readouterr().out
+    assert [o.name for o in bpy.data.objects if stored_state.is_gl_light(o)] == ["Light"]  # none added

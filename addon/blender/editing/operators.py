@@ -117,9 +117,12 @@ class GL_LIGHTING_OT_apply(bpy.types.Operator):
         finally:
             feedback.finish(res)
         live_updates.mark_compiled(scene)
-        if _needs_a_light(scene):
+        lights = _lights_state(scene)
+        if lights == "none":
             self.report({"WARNING"}, "no GL light in the scene: only emission and ambient light show (Add > Light > "
                                      "GL Light, or Apply again with Add GL_LIGHT0)")
+        elif lights == "disabled":
+            self.report({"WARNING"}, "every GL light is disabled: only emission and ambient light show")
         built = sum(1 for g in res.groups.values() if g["created"])
         if not built and not res.rewired:
             self.report({"INFO"}, f"GL lighting on {len(mats)} material(s) is up to date: nothing to rebuild")
@@ -129,16 +132,23 @@ class GL_LIGHTING_OT_apply(bpy.types.Operator):
         return {"FINISHED"}
 
 
-def _needs_a_light(scene) -> bool:
-    """GL_LIGHTING is on and no GL light is enabled: lit materials show emission and ambient only."""
+def _lights_state(scene) -> str:
+    """"none" (GL_LIGHTING on, no GL light), "disabled" (every GL light is), else "ok": with no
+    light enabled, lit materials show only their emission and the ambient light."""
     from .. import stored_state
 
     try:
         lighting = stored_state.read_scene(scene).lighting
         lights = stored_state.scene_lights(scene)
     except GLStateError:
-        return False  # Apply reports the error itself
-    return lighting and not any(l.enabled for l in lights)
+        return "ok"  # Apply reports the error itself
+    if not lighting or any(l.enabled for l in lights):
+        return "ok"
+    return "disabled" if lights else "none"
+
+
+def _needs_a_light(scene) -> bool:
+    return _lights_state(scene) == "none"
 
 
 def _add_light_from_viewer(context) -> None:
