@@ -128,6 +128,18 @@ def test_use_as_gl_light_and_apply_on_the_factory_cube(factory_startup):
     assert render_error(bpy.context.scene) <= TOLERANCE
 
 
+def test_per_pixel_on_the_factory_cube(factory_startup):
+    scene = bpy.context.scene
+    light, cube = bpy.data.objects["Light"], bpy.data.objects["Cube"]
+    bpy.context.view_layer.update()
+    scene.gl_state.method = "PIXEL"
+    use_as_gl_light(light)
+    apply_to(cube)
+    bpy.context.view_layer.update()
+    assert stored_state.scene_method(scene) == "pixel" and invalid_drivers() == []
+    assert render_error(scene, method="pixel") <= TOLERANCE
+
+
 def test_factory_cube_with_a_highlight_renders_as_gl(factory_startup):
     light, cube, mat = factory_cube_lit()
     assert invalid_drivers() == []
