@@ -29,8 +29,9 @@ def addon():
 @pytest.fixture
 def factory_startup():
     """Blender's factory startup file (the Cube with its 'Material', the 'Light', the 'Camera'),
-    what a new user starts from; the user's own startup file and preferences play no part. Tests
-    using it look at the result in the same session, never after a save and reopen."""
+    what a new user starts from: use_factory_startup, so a startup.blend saved by the user plays
+    no part (and the bpy module reads no user preferences). Tests using it look at the result in
+    the same session, never after a save and reopen."""
     import bpy
 
     bpy.ops.wm.read_homefile(use_factory_startup=True)
