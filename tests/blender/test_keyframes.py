@@ -232,8 +232,6 @@ def test_keys_survive_without_the_add_on(factory_startup, tmp_path, addon):
         addon.register()
 
 
-@pytest.mark.xfail(reason="issue 10 defect 1 (IDs evaluated before Apply / Use as GL Light render black in the "
-                          "session), fixed on branch artist-drivers: drop this mark after that merge", strict=False)
 def test_factory_cube_and_light_keyed_from_the_panel(factory_startup):
     """The artist's own path: Use as GL Light on the factory 'Light', Apply on the 'Cube''s
     'Material', keys on the light's color from the panel. Each corner (flat cube: Blender's

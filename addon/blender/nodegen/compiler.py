@@ -38,10 +38,11 @@ import bpy
 from . import equation, per_vertex, user_nodes
 from .. import stored_state
 from .drivers import (COS_CUTOFF, LEN_D, ROT_ROWS, drive, drive_material_inputs, driven_nodes, prop_var,
-                      quat_vars, transform_var)
+                      quat_vars, revive, transform_var)
 from .equation import group_inputs, material_sockets, rig_sockets, uses_pow
 from .key import KEY_PROP, LightKey, StateKey
 from .builder import Builder, count_nodes
+from .retarget import retarget
 from .uber import BUILD_PROP, build_uber_group, ensure_uber_group, ensure_uber_rig, uber_group_inputs  # noqa: F401
 from .uber import uber_material_sockets
 
@@ -163,13 +164,29 @@ def find_group(key: StateKey, tree_type: str = "ShaderNodeTree"):
     return None
 
 
-def ensure_group(key: StateKey, build=None, tree_type: str = "ShaderNodeTree") -> tuple[object, bool]:
+def ensure_group(key: StateKey, build=None, tree_type: str = "ShaderNodeTree", found: dict | None = None
+                 ) -> tuple[object, bool]:
     """(group, created): the group of this key, built (by default the per-pixel lighting group)
-    only if no group of that tree type carries the key yet."""
-    g = find_group(key, tree_type)
+    only if no group of that tree type carries the key yet. `found` ((key text, tree type) ->
+    group, see group_index) spares a search of every node group per material."""
+    text = key.canonical().to_json()
+    g = found.get((text, tree_type)) if found is not None else find_group(key, tree_type)
     if g is not None:
         return g, False
-    return (build or build_lighting_group)(key), True
+    g = (build or build_lighting_group)(key)
+    if found is not None:
+        found[(text, tree_type)] = g
+    return g, True
+
+
+def group_index() -> dict:
+    """(key text, tree type) -> group, for every group carrying a key (the first of each, as find_group)."""
+    out = {}
+    for g in bpy.data.node_groups:
+        text = g.get(KEY_PROP)
+        if text is not None:
+            out.setdefault((text, g.bl_idname), g)
+    return out
 
 
 # --- the scene rig ------------------------------------------------------------------------------
@@ -205,16 +222,15 @@ def _eye_by_drivers(b: Builder, vector, cam, local_viewer: bool) -> None:
     b.group_output("Eye position", vector("eye", exprs, variables))
 
 
-def build_rig(tree, scene, lights: list[stored_state.LightData], local_viewer: bool) -> None:
+def build_rig(tree, scene, lights: list[stored_state.LightData], local_viewer: bool) -> bool:
     """(Re)fill `tree` with the scene's rig. Drivers read world transforms (TRANSFORMS variables,
-    so they follow parents and constraints) and custom properties."""
+    so they follow parents and constraints) and custom properties. Returns whether its outputs
+    changed (unchanged outputs are kept, and so the links from it in trees using it)."""
     tree.animation_data_clear()
     tree.nodes.clear()
-    tree.interface.clear()
     b = Builder(tree)
     keys = tuple(_light_key(l) for l in lights)
-    for name, kind in rig_sockets(keys, local_viewer):
-        b.add_output(name, kind)
+    relinked = b.declare_outputs(rig_sockets(keys, local_viewer))
 
     rgb, value, vector = driven_nodes(b)
 
@@ -269,23 +285,34 @@ def build_rig(tree, scene, lights: list[stored_state.LightData], local_viewer: b
                         b.group_output(p + f"k{k}", value(f"k{k}", "v", {
                             "v": prop_var(o, f'["gl_{which}_attenuation"]')}))
     b.layout()
+    return relinked
 
 
-def ensure_rig(scene, lights, local_viewer: bool, tree_type: str = "ShaderNodeTree") -> tuple[object, bool]:
-    """The scene's rig for shader trees (per pixel) or geometry trees (per vertex, flat)."""
+def ensure_rig(scene, lights, local_viewer: bool, tree_type: str = "ShaderNodeTree") -> tuple[object, bool, bool]:
+    """(rig, rebuilt, relink): the scene's rig for shader trees (per pixel) or geometry trees (per
+    vertex, flat); relink: the trees using it must link it again (a new tree, or new outputs)."""
     text = _rig_key_text(scene, lights, local_viewer)
     rig = next((g for g in bpy.data.node_groups if g.get(stored_state.GL_TAG) == "rig" and g.get("gl_scene") == scene.name
                 and BUILD_PROP not in g and g.bl_idname == tree_type), None)
     if rig is not None and rig.get(RIG_PROP) == text:
-        return rig, False
+        return rig, False, False
+    old = None
+    if rig is not None and rig.users:
+        old, rig = rig, None  # built apart, then swapped in: every node added to a rig in use updates each user
     if rig is None:
         suffix = " mesh" if tree_type == "GeometryNodeTree" else ""
         rig = bpy.data.node_groups.new(f"GL scene {scene.name}{suffix}", tree_type)
         rig[stored_state.GL_TAG] = "rig"
         rig["gl_scene"] = scene.name
-    build_rig(rig, scene, lights, local_viewer)
+    relinked = build_rig(rig, scene, lights, local_viewer)
     rig[RIG_PROP] = text
-    return rig, True
+    if old is not None:  # the caller relinks its users (by socket name: a new tree's sockets are new)
+        old.user_remap(rig)
+        name = old.name
+        bpy.data.node_groups.remove(old)
+        rig.name = name
+        relinked = True
+    return rig, True, relinked
 
 
 # --- materials ----------------------------------------------------------------------------------
@@ -341,18 +368,45 @@ def _wired(mat, group, rig) -> bool:
     return True
 
 
+def retarget_material(mat, group, rig, key: StateKey) -> bool:
+    """A material whose key changed but whose tree keeps its nodes: its group node computes the
+    new key with `group` (retarget.py), the rig still feeds it; its tree keeps every node and the
+    user's links. False when the tree is not as wire_material left it for this method (then it
+    is rewired)."""
+    tree = mat.node_tree
+    node = tree.nodes.get(MATERIAL_NODE) if tree is not None else None
+    if node is None or node.node_tree is None:
+        return False
+    try:
+        old = StateKey.from_json(mat[KEY_PROP])
+    except (KeyError, ValueError, TypeError):
+        return False
+    rig_node = tree.nodes.get(RIG_NODE)
+    if rig_node is not None and rig_node.get(stored_state.GL_TAG) != user_nodes.NODE_TAG:
+        rig_node = None
+    if old.method != key.method or (rig is None) != (rig_node is None) or not _wired(mat, node.node_tree, rig):
+        return False
+    chain = {(l.from_node.name, l.to_node.name) for l in tree.links if not l.is_muted}
+    if not {(MATERIAL_NODE, EMISSION_NODE), (EMISSION_NODE, OUTPUT_NODE)} <= chain:
+        return False
+    retarget(tree, node, group, rig_node, key, old, mat, material_sockets=None if rig is not None else [])
+    mat[KEY_PROP] = key.to_json()
+    return True
+
+
 @dataclass
 class CompileResult:
     keys: dict = field(default_factory=dict)  # material name -> StateKey
     groups: dict = field(default_factory=dict)  # group name -> {"created": bool, "nodes": int, "key": str}
     rig: str | None = None
     rig_rebuilt: bool = False
+    rig_relink: bool = False  # the rig is a new tree or has new outputs: the trees using it are relinked
     rewired: list = field(default_factory=list)
     seconds: float = 0.0
 
     def to_dict(self) -> dict:
         return {"keys": {m: k.to_json() for m, k in self.keys.items()}, "groups": self.groups, "rig": self.rig,
-                "rig_rebuilt": self.rig_rebuilt, "rewired": self.rewired, "seconds": self.seconds}
+                "rig_rebuilt": self.rig_rebuilt, "rig_relink": self.rig_relink, "rewired": self.rewired, "seconds": self.seconds}
 
 
 def material_key(mat, settings: stored_state.SceneSettings, lights, method: str, normal_source: str) -> StateKey:
@@ -403,13 +457,35 @@ def scene_mesh_objects(scene) -> list:
             and any(stored_state.is_gl_material(s.material) for s in o.material_slots)]
 
 
+def _counter(progress, total: int):
+    done = [0]
+
+    def step():
+        done[0] += 1
+        progress(done[0], total)
+    return step
+
+
+def _driven_trees(scene, rig, mats) -> list:
+    """Every tree of the scene holding the add-on's drivers: the rig, the materials' trees, the
+    GL modifiers' trees."""
+    trees = [rig] if rig is not None else []
+    trees += [m.node_tree for m in mats if m.node_tree is not None]
+    for obj in scene_mesh_objects(scene):
+        mod = obj.modifiers.get(per_vertex.MODIFIER)
+        if mod is not None and mod.node_group is not None and mod.node_group.get(stored_state.GL_TAG) == per_vertex.MESH_TAG:
+            trees.append(mod.node_group)
+    return trees
+
+
 def compile_scene(scene, method: str | None = None, normal_source: str = "gl",
-                  build: str = "specialised") -> CompileResult:
+                  build: str = "specialised", progress=None) -> CompileResult:
     """Compile every GL material of the scene; builds only groups whose key is new.
     method "smooth" / "flat": GL's per-vertex colours in each mesh's modifier (per_vertex.py);
     "pixel": the equation per shading point in the material. build="uber": every lit material
     gets the one all-features per-pixel group instead (uber.py); unlit materials keep their
-    (three-node) group, which has nothing to switch."""
+    (three-node) group, which has nothing to switch. progress(done, total) is called after each
+    material and each object."""
     method = method or stored_state.scene_method(scene)
     if build not in BUILDS:
         raise ValueError(f"build {build!r}: must be one of {', '.join(BUILDS)}")
@@ -433,38 +509,46 @@ def compile_scene(scene, method: str | None = None, normal_source: str = "gl",
     uber = build == "uber"
     if any(k.lighting for k in keys.values()):
         if uber:
-            rig, res.rig_rebuilt = ensure_uber_rig(scene, lights, settings)
+            rig, res.rig_rebuilt, res.rig_relink = ensure_uber_rig(scene, lights, settings)
         else:
-            rig, res.rig_rebuilt = ensure_rig(scene, lights, settings.local_viewer,
-                                              "GeometryNodeTree" if lit_per_vertex else "ShaderNodeTree")
+            rig, res.rig_rebuilt, res.rig_relink = ensure_rig(
+                scene, lights, settings.local_viewer, "GeometryNodeTree" if lit_per_vertex else "ShaderNodeTree")
         res.rig = rig.name
     mesh_groups = {}
+    found = group_index()
+    objects = scene_mesh_objects(scene)
+    step = (lambda: None) if progress is None else _counter(progress, len(mats) + len(objects))
     for m in mats:
         key = keys[m.name]
         if lit_per_vertex:
-            mesh_groups[m.name], created = ensure_group(key, per_vertex.build_mesh_group, "GeometryNodeTree")
+            mesh_groups[m.name], created = ensure_group(key, per_vertex.build_mesh_group, "GeometryNodeTree", found)
             _record(res, mesh_groups[m.name], created, key.to_json())
-            group, created = ensure_group(key, per_vertex.build_shade_group)
+            group, created = ensure_group(key, per_vertex.build_shade_group, found=found)
             material_rig = None
         elif uber and key.lighting:
             group, created = ensure_uber_group(method)
             material_rig = rig
         else:
-            group, created = ensure_group(key)
+            group, created = ensure_group(key, found=found)
             material_rig = rig if key.lighting else None
         _record(res, group, created, group.get(BUILD_PROP) if uber and key.lighting else key.to_json())
-        stale = (res.rig_rebuilt and material_rig is not None) or created or m.get(KEY_PROP) != key.to_json()
+        stale = (res.rig_relink and material_rig is not None) or created or m.get(KEY_PROP) != key.to_json()
         if stale or not _wired(m, group, material_rig):
-            wire_material(m, group, material_rig, key, uber=uber and key.lighting)
+            if uber or not retarget_material(m, group, material_rig, key):
+                wire_material(m, group, material_rig, key, uber=uber and key.lighting)
             res.rewired.append(m.name)
         res.keys[m.name] = key
-    for obj in scene_mesh_objects(scene):
+        step()
+    for obj in objects:
+        step()
         if lit_per_vertex:
             entries = [(m, mesh_groups[m.name], keys[m.name]) for m in
                        dict.fromkeys(s.material for s in obj.material_slots if stored_state.is_gl_material(s.material))]
-            if per_vertex.ensure_modifier(obj, entries, rig):
+            if per_vertex.ensure_modifier(obj, entries, rig, relink=res.rig_relink):
                 res.rewired.append(obj.name)
         elif per_vertex.remove_modifier(obj):
             res.rewired.append(obj.name)
+    for tree in _driven_trees(scene, rig, mats):
+        revive(tree)
     res.seconds = time.perf_counter() - t0
     return res

@@ -36,11 +36,13 @@ from .. import stored_state
 from .drivers import drive_material_inputs
 from .key import KEY_PROP, StateKey
 from .builder import Builder
+from .retarget import retarget
 
 MODIFIER = "GL lighting"
 METHODS = ("smooth", "flat")
 MESH_TAG = "mesh"  # GL_TAG of an object's modifier tree
 MESH_KEY_PROP = "gl_mesh_key"
+MESH_LAYOUT_PROP = "gl_mesh_layout"
 
 
 def attribute_name(output: str) -> str:
@@ -276,6 +278,47 @@ def _mesh_key_text(obj, entries, rig, domain: str) -> str:
                       sort_keys=True)
 
 
+def _layout_text(obj, entries, rig, domain: str) -> str:
+    """What the nodes of the object's tree depend on; the groups' keys may differ (retarget_mesh_tree)."""
+    return json.dumps({"object": obj.name, "rig": rig.name if rig else None, "domain": domain,
+                       "several": _several_materials(obj),
+                       "materials": [[m.name, key.lighting, outputs(key)] for m, _group, key in entries]},
+                      sort_keys=True)
+
+
+def _rig_node(tree, rig):
+    return next((n for n in tree.nodes if n.bl_idname == "GeometryNodeGroup" and n.node_tree == rig), None)
+
+
+def retarget_mesh_tree(tree, entries, rig) -> bool:
+    """A key change that leaves the tree's nodes as they are (a light turned into a spot, say):
+    point each material's group node at its new key's group, link the rig's outputs it now needs
+    and its colours to the stores, and re-drive its material inputs only if they changed. Each
+    node made anew costs Blender a tree update; for every object of a big scene that is most
+    of a recompile. False when the tree is not as build_mesh_tree left it (then it is rebuilt)."""
+    try:
+        old = {name: StateKey.from_json(text) for name, _group, text in json.loads(tree[MESH_KEY_PROP])["materials"]}
+    except (KeyError, ValueError, TypeError):
+        return False
+    rig_node = _rig_node(tree, rig) if rig is not None else None
+    nodes = {}
+    for mat, _group, key in entries:
+        node = tree.nodes.get(f"{mat.name} lighting")
+        if node is None or node.bl_idname != "GeometryNodeGroup" or mat.name not in old:
+            return False
+        if key.lighting and rig_node is None:
+            return False
+        if any(f"{mat.name} store {name}" not in tree.nodes for name in outputs(key)):
+            return False
+        nodes[mat.name] = node
+    for mat, group, key in entries:
+        node = nodes[mat.name]
+        retarget(tree, node, group, rig_node, key, old[mat.name], mat)
+        for name in outputs(key):
+            tree.links.new(node.outputs[name], Builder.enabled(tree.nodes[f"{mat.name} store {name}"].inputs, "Value"))
+    return True
+
+
 def build_mesh_tree(tree, obj, entries, rig, domain: str) -> None:
     """(Re)fill the object's modifier tree: for each GL material of the object, its key's group
     fed by the rig and the material's values, stored on that material's faces."""
@@ -343,22 +386,26 @@ def _keep_last(obj, mod) -> bool:
     return True
 
 
-def ensure_modifier(obj, entries, rig) -> bool:
+def ensure_modifier(obj, entries, rig, relink: bool = False) -> bool:
     """The object's GL modifier (last in the stack) and its tree, rebuilt only when its
-    materials' keys or the rig changed. Returns whether anything changed."""
+    materials' keys or the rig changed, or the rig's outputs did (relink: their links are
+    gone). Returns whether anything changed."""
     domain = store_domain(obj, entries)
     text = _mesh_key_text(obj, entries, rig, domain)
     check_modifier_slot(obj)
     mod = obj.modifiers.get(MODIFIER)
     tree = mod.node_group if mod is not None else None
-    if tree is not None and tree.get(MESH_KEY_PROP) == text:  # ours: check_modifier_slot passed
+    if tree is not None and tree.get(MESH_KEY_PROP) == text and not relink:  # ours: check_modifier_slot passed
         return _keep_last(obj, mod)
+    layout = _layout_text(obj, entries, rig, domain)
     if tree is None:
         tree = bpy.data.node_groups.new(f"GL mesh {obj.name}", "GeometryNodeTree")
         tree[stored_state.GL_TAG] = MESH_TAG
         tree["gl_object"] = obj.name
-    build_mesh_tree(tree, obj, entries, rig, domain)
+    if not (tree.get(MESH_LAYOUT_PROP) == layout and retarget_mesh_tree(tree, entries, rig)):
+        build_mesh_tree(tree, obj, entries, rig, domain)
     tree[MESH_KEY_PROP] = text
+    tree[MESH_LAYOUT_PROP] = layout
     if mod is None:
         mod = obj.modifiers.new(MODIFIER, "NODES")
     mod.node_group = tree
