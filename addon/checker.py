@@ -20,7 +20,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .core import compare, imageio, render as core_render, scene as core_scene
+from .core import compare, imageio, limits, render as core_render, scene as core_scene
+from .core.meshes import mesh_size
 from .core.state import GLStateError
 
 # max error on interior pixels, per-pixel method: Cycles is the exact oracle (float32, samples
@@ -54,11 +55,56 @@ def parse_size(text: str) -> tuple[int, int]:
     return w, h
 
 
+def check_tolerance(value) -> float:
+    if value is None:
+        return None
+    if not (math.isfinite(value) and value > 0):
+        raise CheckError(f"--tolerance = {value}: must be a finite number > 0 (the max error in 1/255)")
+    return value
+
+
 def _stats(a, b, mask) -> dict:
-    d = compare.compare(a, b, mask).to_dict()
-    if math.isinf(d["psnr"]):
-        d["psnr"] = "inf"
-    return d
+    return compare.compare(a, b, mask).to_dict()
+
+
+def strict(value):
+    """The report as strict JSON: a non-finite number (an identical image's PSNR, a NaN from a
+    broken render) is null, never NaN or Infinity, which JSON does not have."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {k: strict(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [strict(v) for v in value]
+    if isinstance(value, np.generic):
+        return strict(value.item())
+    return value
+
+
+def write_report(out: Path, report: dict) -> None:
+    imageio.write_atomic(out / "report.json", (json.dumps(strict(report), indent=2, allow_nan=False) + "\n").encode())
+
+
+def prepare_out(out) -> Path:
+    """--out as a writable directory, before any rendering: refused with the reason otherwise."""
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise CheckError(f"--out = {str(out)!r}: exists and is not a directory (the check writes several files there)")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        imageio.write_atomic(out / ".gl_lighting-write-test", b"")
+        (out / ".gl_lighting-write-test").unlink()
+    except OSError as e:
+        raise CheckError(f"--out = {str(out)!r}: cannot be written: {e.strerror or e}") from None
+    return out
+
+
+def _refuse_empty_meshes(scene_path, s) -> None:
+    """An object without triangles draws nothing: there is nothing of it to compare."""
+    for i, obj in enumerate(s.objects):
+        if mesh_size(f"objects[{i}].mesh", obj.mesh_spec)[1] == 0:
+            raise CheckError(f"objects[{i}].mesh = {obj.name!r}: has no triangles, so nothing of it is drawn to "
+                             f"compare (in {scene_path}); remove it or give it triangles")
 
 
 def heatmap(err_255: np.ndarray, compared: np.ndarray, covered: np.ndarray, tolerance: float) -> np.ndarray:
@@ -116,12 +162,17 @@ def check(scene_path, out_dir, engine: str = "cycles", method: str | None = None
     method = _method(method or s.shade_model)
     if engine not in TOLERANCE_255:
         raise CheckError(f"--engine {engine}: not supported (supported: {', '.join(TOLERANCE_255)})")
-    tolerance = TOLERANCE_255[engine] if tolerance is None else tolerance
+    tolerance = TOLERANCE_255[engine] if tolerance is None else check_tolerance(tolerance)
     if s.lighting and not s.gl_state().enabled_lights and not allow_no_lights:
         raise CheckError(f"{scene_path}: lights: no enabled GL light, so no lighting to check (the image is "
                          "emission + scene ambient only); add a light or pass --allow-no-lights")
     if not s.objects:
         raise CheckError(f"{scene_path}: objects: the scene draws nothing")
+    _refuse_empty_meshes(scene_path, s)
+    # Blender and the reference both hold the image: refused before Blender starts, not after minutes
+    core_render.require_budget(s, "viewport" if size is None else "--size",
+                               None if size is None else f"{size[0]}x{size[1]}", limits.BLENDER_BYTES_PER_PIXEL)
+    out = prepare_out(out_dir)
 
     t = time.perf_counter()
     try:
@@ -135,8 +186,6 @@ def check(scene_path, out_dir, engine: str = "cycles", method: str | None = None
     if reset:
         bpy.ops.wm.read_homefile(use_empty=True)
 
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
     built = importer.build_scene(s, method=method, normal_source=normal_source, compile=False)
     seconds["build"] = built.seconds["build"]
     comp = compiler.compile_scene(built.scene, method=method, normal_source=normal_source, build=build)
@@ -182,7 +231,7 @@ def check(scene_path, out_dir, engine: str = "cycles", method: str | None = None
                          f"(black) to the tolerance {tolerance}/255 (white); dark blue = not compared")
     ok = report["overall"]["max_error_255"] <= tolerance and report["overall"]["pixels"] > 0
     report["ok"] = ok
-    (out / "report.json").write_text(json.dumps(report, indent=2) + "\n")
+    write_report(out, report)
     return CheckResult(report, ok)
 
 
@@ -206,11 +255,13 @@ def check_blend(blend_path, out_dir, engine: str = "cycles", method: str | None 
     from .blender.scene_io import exact_render, exporter
 
     exact_render.require_engine(engine)
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    tolerance = check_tolerance(tolerance)
+    out = prepare_out(out_dir)
     t = time.perf_counter()
     with exact_render._quiet():  # Blender logs "Read blend: ..." on stdout
-        bpy.ops.wm.open_mainfile(filepath=str(blend_path), load_ui=False)
+        # scripts off whatever the user's Auto Run says: a GL .blend needs none (its drivers are simple
+        # expressions), and a file's text blocks and scripted drivers must not run because it was checked
+        bpy.ops.wm.open_mainfile(filepath=str(blend_path), load_ui=False, use_scripts=False)
     scene = bpy.context.scene
     if size is not None:
         scene.render.resolution_x, scene.render.resolution_y = size
@@ -226,6 +277,9 @@ def check_blend(blend_path, out_dir, engine: str = "cycles", method: str | None 
                          + (f"; {'; '.join(exported.warnings)}" if exported.warnings else ""))
     if method == "flat":
         _refuse_flat_polygons(scene)
+    _refuse_empty_meshes(blend_path, s)
+    core_render.require_budget(s, "--size" if size else "render resolution",
+                               f"{s.viewport[0]}x{s.viewport[1]}", limits.BLENDER_BYTES_PER_PIXEL)
 
     # the .blend as saved: its own trees (brought up to date if its structure changed), rendered
     comp = compiler.compile_scene(scene, method=method)
@@ -246,7 +300,7 @@ def check_blend(blend_path, out_dir, engine: str = "cycles", method: str | None 
     result.report["blend_file"] = blend_report
     result.ok = result.ok and blend_report["ok"]
     result.report["ok"] = result.ok
-    (out / "report.json").write_text(json.dumps(result.report, indent=2) + "\n")
+    write_report(out, result.report)
     return result
 
 
@@ -272,13 +326,13 @@ def main(args) -> int:
 
     scenes = list(args.scene)
     several = len(scenes) > 1
-    if several and len({Path(p).stem for p in scenes}) < len(scenes):
+    if several and len({report_dir_name(p) for p in scenes}) < len(scenes):
         print("error: check: two scenes share a file name, so their reports would overwrite each other",
               file=sys.stderr)
         return 2
     codes = []
     for i, path in enumerate(scenes, 1):
-        out = Path(args.out) / Path(path).stem if several else Path(args.out)
+        out = Path(args.out) / report_dir_name(path) if several else Path(args.out)
         code, line = _check_one(args, path, out)
         prefix = f"[{i}/{len(scenes)}] " if several else ""
         print(prefix + line, file=sys.stderr if code == 2 else sys.stdout, flush=True)
@@ -286,6 +340,15 @@ def main(args) -> int:
     if several:
         print(f"{codes.count(0)} within tolerance, {codes.count(1)} beyond, {codes.count(2)} could not run")
     return max(codes)
+
+
+def report_dir_name(path) -> str:
+    """A scene's folder under --out: its file name's stem, kept a single plain name inside --out
+    ('..json' has the stem '.', '...json' the stem '..', which would write into --out's parent)."""
+    stem = Path(path).stem
+    if stem.strip(".") == "":
+        stem = "_" + Path(path).name.replace(".", "_")
+    return stem
 
 
 def _check_one(args, path, out) -> tuple[int, str]:
@@ -304,6 +367,8 @@ def _check_one(args, path, out) -> tuple[int, str]:
         return 2, f"error: {e}"
     except FileNotFoundError as e:
         return 2, f"error: {e.filename}: no such file"
+    except OSError as e:  # --out filling up, or a file-size limit, mid-check
+        return 2, f"error: --out = {str(out)!r}: cannot be written: {e.strerror or e}"
     except RuntimeError as e:  # exact_render.RenderError and Blender's own failures
         return 2, f"error: {e}"
     return (0 if result.ok else 1), result.summary()

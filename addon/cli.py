@@ -20,7 +20,7 @@ def _parser() -> argparse.ArgumentParser:
                    help="smooth/flat = what GL shows (default: the scene's shade_model); "
                         "pixel = per-pixel lighting, a labelled deviation from GL")
     r.add_argument("--out", type=Path, required=True, help="OUT.png (8-bit) or OUT.npy (float32 H×W×4, row 0 = top)")
-    v = sub.add_parser("validate", help="check scene files against GL's rules")
+    v = sub.add_parser("validate", help="check scene files against GL's rules (the meshes are sized, not built)")
     v.add_argument("scenes", type=Path, nargs="+")
     c = sub.add_parser("check", help="render a scene in Blender (bpy) and compare it with the reference")
     c.add_argument("scene", type=Path, nargs="+", help="scene files (.json), or .blend files authored with the add-on's panels "
@@ -41,14 +41,21 @@ def _parser() -> argparse.ArgumentParser:
     c.add_argument("--allow-no-lights", action="store_true", help="check a lit scene without any enabled light")
     d = sub.add_parser("demo", help="render the bundled default scene")
     d.add_argument("--out", type=Path, default=Path("build/demo"), help="directory for the report and images")
+    for command in (r, v, c, d):
+        command.add_argument("--memory-budget", default=None, metavar="SIZE",
+                             help="refuse work estimated to need more memory than this, e.g. 8G (default: "
+                                  "$GL_LIGHTING_MEMORY_BUDGET, else 4G; docs/limits.md)")
     return p
 
 
 def main(argv=None) -> int:
     args = _parser().parse_args(argv)
+    from .core import limits
     from .core.state import GLStateError
 
     try:
+        limits.set_memory_budget(None if args.memory_budget is None
+                                 else limits.parse_bytes("--memory-budget", args.memory_budget))
         if args.command == "render":
             return _render(args.scene, args.method, args.out)
         if args.command == "validate":
@@ -62,10 +69,19 @@ def main(argv=None) -> int:
     except GLStateError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
+    except RuntimeError as e:  # checker.CheckError, exact_render.RenderError (demo)
+        print(f"error: {e}", file=sys.stderr)
+        return 2
     except FileNotFoundError as e:
         print(f"error: {e.filename}: no such file", file=sys.stderr)
         return 2
+    finally:
+        limits.set_memory_budget(None)
     return 1
+
+
+def out_error(out: Path, e: OSError) -> str:
+    return f"error: --out = {str(out)!r}: cannot be written: {e.strerror or e}"
 
 
 def _render(scene_path: Path, method, out: Path) -> int:
@@ -74,10 +90,17 @@ def _render(scene_path: Path, method, out: Path) -> int:
     if out.suffix not in (".png", ".npy"):
         print(f"error: --out {out}: the file must end in .png or .npy", file=sys.stderr)
         return 2
+    if out.is_dir():
+        print(f"error: --out = {str(out)!r}: is a directory; give a file name ending in .png or .npy", file=sys.stderr)
+        return 2
     t0 = time.perf_counter()
     s = scene.load(scene_path)
     image = render.render(s, method)
-    imageio.write_image(out, image.rgba)
+    try:
+        imageio.write_image(out, image.rgba)
+    except OSError as e:
+        print(out_error(out, e), file=sys.stderr)
+        return 2
     shown = method or s.shade_model
     label = " (per-pixel: a deviation from GL's per-vertex lighting)" if shown == "pixel" else ""
     print(f"rendered {scene_path.name} with the reference, {shown}{label}, "
@@ -90,13 +113,16 @@ def _validate(paths) -> int:
     from .core.state import GLStateError
 
     bad = 0
-    for path in paths:
+    for path in paths:  # one bad file is reported and the rest are still checked
         try:
             scene.load(path)
             print(f"ok     {path}")
-        except (GLStateError, FileNotFoundError) as e:
+        except GLStateError as e:
             bad += 1
             print(f"error  {path}: {e}")
+        except OSError as e:
+            bad += 1
+            print(f"error  {path}: {e.strerror or e}")
     return 1 if bad else 0
 
 

@@ -2,7 +2,9 @@
 values, no colour management) and float32 .npy."""
 from __future__ import annotations
 
+import os
 import struct
+import tempfile
 import zlib
 from pathlib import Path
 
@@ -26,7 +28,20 @@ def write_png(path: str | Path, rgba: np.ndarray) -> None:
 
     png = (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, color_type, 0, 0, 0))
            + chunk(b"IDAT", zlib.compress(raw, 6)) + chunk(b"IEND", b""))
-    Path(path).write_bytes(png)
+    write_atomic(Path(path), png)
+
+
+def write_atomic(path: Path, data: bytes) -> None:
+    """Writes a temporary file beside `path` and renames it over: a full disk or a file-size
+    limit leaves the old file (or none), never a partial one."""
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".part")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+        os.replace(tmp, path)
+    except BaseException:
+        os.unlink(tmp)
+        raise
 
 
 def read_png(path: str | Path) -> np.ndarray:
@@ -55,7 +70,11 @@ def write_image(path: str | Path, rgba: np.ndarray) -> None:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     if path.suffix == ".npy":
-        np.save(path, np.asarray(rgba, dtype=np.float32))
+        import io
+
+        buf = io.BytesIO()
+        np.save(buf, np.asarray(rgba, dtype=np.float32))
+        write_atomic(path, buf.getvalue())
     elif path.suffix == ".png":
         write_png(path, rgba)
     else:

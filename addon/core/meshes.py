@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import limits
 from .state import GLStateError, check_number, check_vector
 
 
@@ -130,21 +131,39 @@ def _keys(path, spec, required, optional=()):
 
 
 def mesh_from_spec(path: str, spec) -> Mesh:
+    """The mesh, after its size is held to the memory budget (docs/limits.md)."""
+    vertices, triangles, build = _plan(path, spec)
+    limits.require(path, spec, limits.mesh_bytes(vertices, triangles),
+                   f"a mesh of {vertices} vertices and {triangles} triangles")
+    return build()
+
+
+def mesh_size(path: str, spec) -> tuple[int, int]:
+    """(vertices, triangles) of a valid spec, without building it (`validate` and the loader)."""
+    vertices, triangles, _ = _plan(path, spec)
+    return vertices, triangles
+
+
+def _plan(path: str, spec):
+    """Validates a spec; returns its vertex and triangle counts and a function that builds it."""
     if not isinstance(spec, dict) or len(spec) != 1:
         raise GLStateError(path, spec, "must be an object with one key: sphere, torus, cube, plane or inline")
     (kind, arg), = spec.items()
     p = f"{path}.{kind}"
     if kind == "sphere":
         _keys(p, arg, ("radius", "slices", "stacks"))
-        return sphere(_positive(f"{p}.radius", arg["radius"]), _count(f"{p}.slices", arg["slices"], 3),
-                      _count(f"{p}.stacks", arg["stacks"], 2))
+        r = _positive(f"{p}.radius", arg["radius"])
+        sl, st = _count(f"{p}.slices", arg["slices"], 3), _count(f"{p}.stacks", arg["stacks"], 2)
+        return sl * (st - 1) + 2, 2 * sl * (st - 1), lambda: sphere(r, sl, st)
     if kind == "torus":
         _keys(p, arg, ("inner", "outer", "sides", "rings"))
-        return torus(_positive(f"{p}.inner", arg["inner"]), _positive(f"{p}.outer", arg["outer"]),
-                     _count(f"{p}.sides", arg["sides"], 3), _count(f"{p}.rings", arg["rings"], 3))
+        inner, outer = _positive(f"{p}.inner", arg["inner"]), _positive(f"{p}.outer", arg["outer"])
+        sides, rings = _count(f"{p}.sides", arg["sides"], 3), _count(f"{p}.rings", arg["rings"], 3)
+        return sides * rings, 2 * sides * rings, lambda: torus(inner, outer, sides, rings)
     if kind == "cube":
         _keys(p, arg, ("size",))
-        return cube(_positive(f"{p}.size", arg["size"]))
+        size = _positive(f"{p}.size", arg["size"])
+        return 24, 12, lambda: cube(size)
     if kind == "plane":
         _keys(p, arg, ("size", "divisions"))
         w, h = check_vector(f"{p}.size", arg["size"], 2)
@@ -153,9 +172,11 @@ def mesh_from_spec(path: str, spec) -> Mesh:
         d = arg["divisions"]
         if not isinstance(d, list) or len(d) != 2:
             raise GLStateError(f"{p}.divisions", d, "must be [nx, ny]")
-        return plane(w, h, _count(f"{p}.divisions[0]", d[0], 1), _count(f"{p}.divisions[1]", d[1], 1))
+        nx, ny = _count(f"{p}.divisions[0]", d[0], 1), _count(f"{p}.divisions[1]", d[1], 1)
+        return (nx + 1) * (ny + 1), 2 * nx * ny, lambda: plane(w, h, nx, ny)
     if kind == "inline":
-        return _inline(p, arg)
+        mesh = _inline(p, arg)  # its size is the file's: the file-size cap bounds it
+        return len(mesh.positions), len(mesh.triangles), lambda: mesh
     raise GLStateError(path, kind, "unknown mesh; allowed: sphere, torus, cube, plane, inline")
 
 

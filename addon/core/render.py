@@ -12,7 +12,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import compare, evaluate as ev
+from . import compare, evaluate as ev, limits
+from .meshes import mesh_size
+from .state import GLStateError
 from .raster import Fragments, interpolate, provoking, rasterize
 from .scene import Scene, SceneObject
 
@@ -56,7 +58,30 @@ def comparable(ref: "Image", coverage: np.ndarray, method: str) -> np.ndarray:
 def eye_lights(scene: Scene) -> list[ev.EyeLight]:
     if not scene.lighting:
         return []
-    return [ev.eye_light(sl.light, scene.light_modelview(sl)) for sl in scene.lights if sl.light.enabled]
+    out = []
+    for i, sl in enumerate(scene.lights):
+        if sl.light.enabled:
+            e = ev.eye_light(sl.light, scene.light_modelview(sl, f"lights[{i}].transform"))
+            if not np.isfinite(e.position).all():
+                raise GLStateError(f"lights[{i}].position", list(sl.light.position),
+                                   "times its modelview overflows float64 in eye space; use smaller values")
+            out.append(e)
+    return out
+
+
+def memory_estimate(scene: Scene, size=None) -> int:
+    """Bytes the reference needs at its peak for this scene (limits: measured per pixel, vertex, triangle)."""
+    w, h = size or scene.viewport
+    meshes = sum(limits.mesh_bytes(*mesh_size(f"objects[{i}].mesh", o.mesh_spec)) for i, o in enumerate(scene.objects))
+    return w * h * limits.REFERENCE_BYTES_PER_PIXEL + meshes
+
+
+def require_budget(scene: Scene, path: str = "viewport", value=None, extra_per_pixel: int = 0) -> None:
+    """Refuses a render whose estimate exceeds the memory budget, before anything is allocated."""
+    w, h = scene.viewport
+    estimate = memory_estimate(scene) + w * h * extra_per_pixel
+    limits.require(path, list(scene.viewport) if value is None else value, estimate,
+                   f"a {w}x{h} render of {len(scene.objects)} object(s)")
 
 
 def materials(scene: Scene, obj: SceneObject, colors) -> tuple[ev.FaceMaterial, ev.FaceMaterial]:
@@ -103,6 +128,12 @@ def render(scene: Scene, method: str | None = None) -> Image:
     method = method or scene.shade_model
     if method not in METHODS:
         raise ValueError(f"method = {method!r}: must be one of {', '.join(METHODS)}")
+    require_budget(scene)
+    with np.errstate(over="ignore", invalid="ignore"):  # ±inf clamps to GL's answer; NaN is refused below
+        return _render(scene, method)
+
+
+def _render(scene: Scene, method: str) -> Image:
     lights = eye_lights(scene)
     lit = [light_object(scene, obj, lights) for obj in scene.objects]
     w, h = scene.viewport
@@ -117,6 +148,7 @@ def render(scene: Scene, method: str | None = None) -> Image:
         values = _shade_per_pixel(scene, lit, tris, tri_obj, frags, lights)
     else:
         values = _shade_per_vertex(lit, tris, frags, provoking if method == "flat" else interpolate)
+    _refuse_not_a_number(scene, values, tri_obj[frags.tri])
     rgba[frags.pixel] = values
     object_id = np.full(h * w, -1)
     object_id[frags.pixel] = tri_obj[frags.tri]
@@ -124,6 +156,16 @@ def render(scene: Scene, method: str | None = None) -> Image:
     edge[frags.pixel] = frags.bary.min(axis=1) < EDGE_BARY
     return Image(rgba.reshape(h, w, 4).astype(np.float32), frags.coverage(), object_id.reshape(h, w),
                  edge.reshape(h, w))
+
+
+def _refuse_not_a_number(scene: Scene, values: np.ndarray, obj_of: np.ndarray) -> None:
+    """Overflow to ±inf still clamps to GL's answer; inf - inf or inf · 0 (NaN) has none."""
+    bad = ~np.isfinite(values).all(axis=1)
+    if bad.any():
+        i = int(obj_of[np.argmax(bad)])
+        raise GLStateError(f"objects[{i}]", scene.objects[i].name,
+                           "its lit colour is not a number in float64: its material, light colours, attenuation "
+                           "or distances multiply beyond ±1.8e308 (docs/limits.md); use smaller values")
 
 
 def _shade_per_vertex(lit, tris, frags: Fragments, pick) -> np.ndarray:

@@ -6,13 +6,15 @@ so load → save → load gives an equal Scene.
 from __future__ import annotations
 
 import json
+import os
+import stat
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from . import state as st
-from .meshes import Mesh, mesh_from_spec
+from . import limits, state as st
+from .meshes import Mesh, mesh_from_spec, mesh_size
 from .state import GLStateError
 from .transforms import projection_matrix, steps_matrix
 
@@ -69,12 +71,13 @@ class Scene:
     def view_matrix(self) -> np.ndarray:
         return steps_matrix("view", self.view)
 
-    def light_modelview(self, sl: SceneLight) -> np.ndarray:
+    def light_modelview(self, sl: SceneLight, path: str = "light.transform") -> np.ndarray:
         base = np.eye(4) if sl.specified_in == "eye" else self.view_matrix()
-        return base @ steps_matrix("light.transform", sl.transform)
+        return _finite(path, sl.transform, base @ steps_matrix(path, sl.transform))
 
-    def object_modelview(self, obj: SceneObject) -> np.ndarray:
-        return self.view_matrix() @ steps_matrix(f"objects[{obj.name}].transform", obj.transform)
+    def object_modelview(self, obj: SceneObject, path: str | None = None) -> np.ndarray:
+        path = path or f"objects[{obj.name}].transform"
+        return _finite(path, obj.transform, self.view_matrix() @ steps_matrix(path, obj.transform))
 
     def material_pair(self, name: str) -> st.MaterialPair:
         return self.materials.get(name, st.MaterialPair())
@@ -82,6 +85,14 @@ class Scene:
     def gl_state(self) -> st.GLState:
         return st.GLState(tuple(sl.light for sl in self.lights), self.light_model, self.shade_model,
                           self.normal_mode, self.color_material, self.lighting, self.beyond_gl)
+
+
+def _finite(path: str, steps, m: np.ndarray) -> np.ndarray:
+    """Each step is within float range; their product (with the view) may still overflow."""
+    if not np.isfinite(m).all():
+        raise GLStateError(path, steps, "the composed modelview overflows float64 (entries beyond ±1.8e308); "
+                                        "use smaller factors")
+    return m
 
 
 _TOP_KEYS = ("format", "version", "description", "viewport", "projection", "view", "clear_color", "lighting",
@@ -95,7 +106,7 @@ def scene_from_dict(data: dict) -> Scene:
     st._unknown_keys("", data, _TOP_KEYS)
     if data.get("format") != FORMAT:
         raise GLStateError("format", data.get("format"), f"must be {FORMAT!r}")
-    if data.get("version") != VERSION:
+    if type(data.get("version")) is not int or data["version"] != VERSION:  # true == 1 in Python
         raise GLStateError("version", data.get("version"), f"must be {VERSION}")
     s = Scene()
     if "description" in data:
@@ -129,11 +140,32 @@ def scene_from_dict(data: dict) -> Scene:
         s.color_material = st.color_material_from_dict("color_material", data["color_material"])
     s.lights = _lights(data.get("lights", []), s.beyond_gl)
     st.check_lights("lights", [sl.light for sl in s.lights], s.beyond_gl)
-    for sl in s.lights:
-        s.light_modelview(sl)
+    for i, sl in enumerate(s.lights):
+        s.light_modelview(sl, f"lights[{i}].transform")
     s.materials = _materials(data.get("materials", {}))
     s.objects = _objects(data.get("objects", []), s.materials)
+    proj = s.projection_matrix()
+    for i, obj in enumerate(s.objects):
+        if not np.isfinite(proj @ s.object_modelview(obj, f"objects[{i}].transform")).all():
+            raise GLStateError(f"objects[{i}].transform", obj.transform,
+                               "projection × modelview overflows float64; use smaller factors")
+    _require_meshes(s.objects)
     return s
+
+
+def _require_meshes(objects) -> None:
+    """The scene's meshes, built together, within the memory budget: the largest is named."""
+    sizes = [mesh_size(f"objects[{i}].mesh", o.mesh_spec) for i, o in enumerate(objects)]
+    if not sizes:
+        return
+    costs = [limits.mesh_bytes(v, t) for v, t in sizes]
+    big = max(range(len(costs)), key=costs.__getitem__)
+    v, t = sizes[big]
+    limits.require(f"objects[{big}].mesh", objects[big].mesh_spec, costs[big],
+                   f"a mesh of {v} vertices and {t} triangles")
+    total_v, total_t = sum(v for v, _ in sizes), sum(t for _, t in sizes)
+    limits.require("objects", f"{len(objects)} objects", sum(costs),
+                   f"all meshes together ({total_v} vertices, {total_t} triangles)")
 
 
 def _lights(items, beyond_gl) -> list[SceneLight]:
@@ -175,7 +207,7 @@ def _objects(items, materials) -> list[SceneObject]:
         names.add(name)
         if "mesh" not in item:
             raise GLStateError(f"{path}.mesh", None, "is required")
-        mesh_from_spec(f"{path}.mesh", item["mesh"])
+        mesh_size(f"{path}.mesh", item["mesh"])  # validated, not built: the budget comes first
         material = item.get("material", "default")
         if material != "default" and material not in materials:
             raise GLStateError(f"{path}.material", material,
@@ -214,12 +246,72 @@ def scene_to_dict(s: Scene) -> dict:
 
 def load(path: str | Path) -> Scene:
     path = Path(path)
+    return scene_from_dict(parse(path, read_text(path)))
+
+
+def read_text(path: Path) -> str:
+    """A scene file's text: a regular file (a FIFO would block, /dev/zero never ends), at most
+    limits.max_scene_bytes() long, UTF-8 (RFC 8259; a UTF-8 byte-order mark is skipped)."""
+    where = str(path)
     try:
-        data = json.loads(path.read_text())
+        info = os.stat(path)
+    except FileNotFoundError:
+        raise
+    except OSError as e:
+        raise GLStateError(where, "the path", f"cannot be read: {e.strerror}") from None
+    if stat.S_ISDIR(info.st_mode):
+        raise GLStateError(where, "a directory", "must be a scene file (.json)")
+    if not stat.S_ISREG(info.st_mode):
+        raise GLStateError(where, "not a regular file", "must be a regular file (not a pipe, device or socket)")
+    cap = limits.max_scene_bytes()
+    if info.st_size > cap:
+        raise GLStateError(where, f"{info.st_size} bytes", f"a scene file may hold at most {cap} bytes "
+                                                           f"({limits.SCENE_FILE_ENV} raises the cap)")
+    try:
+        with open(path, "rb") as f:
+            raw = f.read(cap + 1)  # the file may have grown since stat
+    except OSError as e:
+        raise GLStateError(where, "the file", f"cannot be read: {e.strerror}") from None
+    if len(raw) > cap:
+        raise GLStateError(where, f"more than {cap} bytes", f"a scene file may hold at most {cap} bytes")
+    if raw[:2] in (b"\xff\xfe", b"\xfe\xff") or (len(raw) > 1 and b"\x00" in raw[:4]):
+        raise GLStateError(where, "UTF-16 or UTF-32 text", "scene files are UTF-8 (RFC 8259); save it as UTF-8")
+    try:
+        return raw.decode("utf-8-sig")
+    except UnicodeDecodeError as e:
+        line = raw[:e.start].count(b"\n") + 1
+        raise GLStateError(where, f"byte 0x{raw[e.start]:02x} on line {line}",
+                           "is not UTF-8 (scene files are UTF-8, RFC 8259; re-save it as UTF-8)") from None
+
+
+def parse(path: Path, text: str):
+    where = str(path)
+    try:
+        data = json.loads(text)
     except json.JSONDecodeError as e:
-        raise GLStateError(str(path), f"line {e.lineno} column {e.colno}", f"is not valid JSON: {e.msg}") from None
-    return scene_from_dict(data)
+        raise GLStateError(where, f"line {e.lineno} column {e.colno}", f"is not valid JSON: {e.msg}") from None
+    except RecursionError:
+        raise GLStateError(where, "deep nesting", f"is nested too deeply (at most {limits.MAX_NESTING} levels)") from None
+    except ValueError as e:  # Python's 4300-digit cap on integers
+        raise GLStateError(where, "a number", f"is not a usable JSON value: {e}") from None
+    _nesting(where, data)
+    return data
+
+
+def _nesting(where: str, data) -> None:
+    """Refuses values nested beyond MAX_NESTING before anything recurses into them."""
+    stack = [(data, 1)]
+    while stack:
+        value, depth = stack.pop()
+        if depth > limits.MAX_NESTING:
+            raise GLStateError(where, f"{depth} levels", f"is nested too deeply (at most {limits.MAX_NESTING})")
+        if isinstance(value, list):
+            stack.extend((v, depth + 1) for v in value if isinstance(v, (list, dict)))
+        elif isinstance(value, dict):
+            stack.extend((v, depth + 1) for v in value.values() if isinstance(v, (list, dict)))
 
 
 def save(s: Scene, path: str | Path) -> None:
-    Path(path).write_text(json.dumps(scene_to_dict(s), indent=2) + "\n")
+    from .imageio import write_atomic
+
+    write_atomic(Path(path), (json.dumps(scene_to_dict(s), indent=2) + "\n").encode())

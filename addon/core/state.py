@@ -9,6 +9,7 @@ import math
 from dataclasses import dataclass, field, fields, replace
 
 MAX_GL_LIGHTS = 8
+MAX_BEYOND_GL_INDEX = 255  # past GL_MAX_LIGHTS (beyond_gl): the panels' bound on a light's number
 
 Color = tuple[float, float, float, float]
 Vec3 = tuple[float, float, float]
@@ -29,25 +30,78 @@ class GLStateError(ValueError):
         super().__init__(f"{path} = {_show(value)}: {rule}")
 
 
+MAX_SHOWN = 120  # characters of a value quoted in a message: a 10⁶-element list is not echoed back
+
+
 def _show(value) -> str:
-    if isinstance(value, (list, tuple)):
-        return "[" + ", ".join(_show(v) for v in value) + "]"
-    if isinstance(value, float) and value.is_integer() and math.isfinite(value):
-        return str(int(value))
+    """The value as the file wrote it (64.0 stays 64.0, so a whole-number rule is not puzzling),
+    cut to MAX_SHOWN characters with the size of what was left out."""
+    text = _text(value, MAX_SHOWN + 1, 0)
+    if len(text) > MAX_SHOWN:
+        text = text[:MAX_SHOWN - 3] + "..." + _size_note(value)
+    return text
+
+
+def _size_note(value) -> str:
+    if isinstance(value, (list, tuple, dict)):
+        return f" ({len(value)} items)"
     if isinstance(value, str):
-        return repr(value)
+        return f" ({len(value)} characters)"
+    return ""
+
+
+def _text(value, budget: int, depth: int) -> str:
+    """Builds at most about `budget` characters, so a huge or deeply nested value costs nothing."""
+    if depth > 8:
+        return "..."
+    if isinstance(value, (list, tuple)):
+        parts, used = [], 1
+        for v in value:
+            if used > budget:
+                parts.append("...")
+                break
+            part = _text(v, budget - used, depth + 1)
+            parts.append(part)
+            used += len(part) + 2
+        return "[" + ", ".join(parts) + "]"
+    if isinstance(value, dict):
+        parts, used = [], 1
+        for k, v in value.items():
+            if used > budget:
+                parts.append("...")
+                break
+            part = f"{_text(k, budget - used, depth + 1)}: {_text(v, budget - used, depth + 1)}"
+            parts.append(part)
+            used += len(part) + 2
+        return "{" + ", ".join(parts) + "}"
+    if isinstance(value, str):
+        return repr(value[:budget])
+    if isinstance(value, int) and not isinstance(value, bool) and abs(value) >= 10 ** 30:
+        digits = len(str(abs(value))) if value.bit_length() < 20000 else int(value.bit_length() * 0.30103) + 1
+        return f"{'-' if value < 0 else ''}a whole number of {digits} digits"
     return str(value)
+
+
+def _bound(x: float) -> str:
+    """A rule's bound: 90 rather than 90.0."""
+    return str(int(x)) if float(x).is_integer() else str(x)
 
 
 # --- small checkers: each returns the cleaned value or raises GLStateError ------------------
 
+FLOAT_MAX = 3.4028234663852886e38  # the largest 32-bit float: GL (and Blender) store its values so
+
+
 def check_number(path: str, value) -> float:
+    """A finite number a 32-bit float holds: GL and Blender keep values as floats, where a
+    larger one is infinity; within that range the reference's float64 arithmetic stays finite."""
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise GLStateError(path, value, "must be a number")
-    value = float(value)
-    if not math.isfinite(value):
+    if isinstance(value, float) and not math.isfinite(value):
         raise GLStateError(path, value, "must be finite")
-    return value
+    if abs(value) > FLOAT_MAX:
+        raise GLStateError(path, value, "must be within ±3.4e38 (a 32-bit float, as GL and Blender store it)")
+    return float(value)
 
 
 def check_vector(path: str, value, n: int) -> tuple[float, ...]:
@@ -57,10 +111,10 @@ def check_vector(path: str, value, n: int) -> tuple[float, ...]:
 
 
 def check_range(path: str, value, lo: float, hi: float) -> float:
-    value = check_number(path, value)
-    if not lo <= value <= hi:
-        raise GLStateError(path, value, f"must be in [{_show(float(lo))}, {_show(float(hi))}] (GL_INVALID_VALUE)")
-    return value
+    number = check_number(path, value)
+    if not lo <= number <= hi:
+        raise GLStateError(path, value, f"must be in [{_bound(lo)}, {_bound(hi)}] (GL_INVALID_VALUE)")
+    return number
 
 
 def check_bool(path: str, value) -> bool:
@@ -76,17 +130,17 @@ def check_choice(path: str, value, choices) -> str:
 
 
 def check_cutoff(path: str, value) -> float:
-    value = check_number(path, value)
-    if not (0.0 <= value <= 90.0 or value == 180.0):
+    number = check_number(path, value)
+    if not (0.0 <= number <= 90.0 or number == 180.0):
         raise GLStateError(path, value, "must be in [0, 90] or exactly 180 (GL_INVALID_VALUE)")
-    return value
+    return number
 
 
 def check_attenuation(path: str, value) -> float:
-    value = check_number(path, value)
-    if value < 0.0:
+    number = check_number(path, value)
+    if number < 0.0:
         raise GLStateError(path, value, "must be >= 0 (GL_INVALID_VALUE)")
-    return value
+    return number
 
 
 # --- the state ---------------------------------------------------------------------------------
@@ -212,6 +266,9 @@ def light_from_dict(path: str, data: dict, index: int, beyond_gl: bool) -> Light
     if index >= MAX_GL_LIGHTS and not beyond_gl:
         raise GLStateError(f"{path}.index", index,
                            f"GL has lights 0..{MAX_GL_LIGHTS - 1}; set \"beyond_gl\": true to go past GL_MAX_LIGHTS")
+    if index > MAX_BEYOND_GL_INDEX:
+        raise GLStateError(f"{path}.index", index, f"must be at most {MAX_BEYOND_GL_INDEX}, even beyond GL "
+                                                   "(the panels' bound on a light's number)")
     light = Light.default(index)
     values = {}
     for key, value in data.items():

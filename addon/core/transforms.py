@@ -126,7 +126,19 @@ def steps_matrix(path: str, steps) -> np.ndarray:
         raise GLStateError(path, steps, "must be a list of transform steps")
     m = np.eye(4)
     for i, step in enumerate(steps):
-        m = m @ step_matrix(f"{path}[{i}]", step)
+        one = step_matrix(f"{path}[{i}]", step)
+        if not np.isfinite(one).all():  # e.g. an axis so short its length underflows
+            raise GLStateError(f"{path}[{i}]", step, "its matrix is not finite in float64 (a length too close to 0)")
+        m = m @ one
+        if not np.isfinite(m).all():
+            raise GLStateError(path, steps, f"the product of its steps overflows float64 at step {i}; "
+                                            "use smaller factors")
+    return m
+
+
+def _finite_projection(path: str, arg, m: np.ndarray) -> np.ndarray:
+    if not np.isfinite(m).all():
+        raise GLStateError(path, arg, "its matrix overflows float64 (planes too close together)")
     return m
 
 
@@ -141,7 +153,8 @@ def projection_matrix(path: str, proj, aspect_of_viewport: float) -> np.ndarray:
             raise GLStateError(p, list(arg), "needs left != right, bottom != top, near != far (GL_INVALID_VALUE)")
         if kind == "frustum" and (n <= 0 or f <= 0):
             raise GLStateError(p, list(arg), "needs near > 0 and far > 0 (GL_INVALID_VALUE)")
-        return (ortho if kind == "ortho" else frustum)(l, r, b, t, n, f)
+        with np.errstate(over="ignore"):
+            return _finite_projection(p, arg, (ortho if kind == "ortho" else frustum)(l, r, b, t, n, f))
     if kind == "perspective":
         if not isinstance(arg, list) or len(arg) != 4:
             raise GLStateError(p, arg, "must be [fovy, aspect or null for the viewport's, near, far]")
@@ -154,7 +167,7 @@ def projection_matrix(path: str, proj, aspect_of_viewport: float) -> np.ndarray:
             raise GLStateError(f"{p}[1]", aspect, "aspect must be > 0")
         if near <= 0 or far <= 0 or near == far:
             raise GLStateError(p, list(arg), "needs near > 0, far > 0 and near != far")
-        return perspective(fovy, aspect, near, far)
+        return _finite_projection(p, arg, perspective(fovy, aspect, near, far))
     if kind == "matrix":
         return check_matrix(p, arg)
     raise GLStateError(path, kind, "unknown projection; allowed: ortho, frustum, perspective, matrix")
