@@ -65,7 +65,9 @@ def max_scene_bytes() -> int:
     return DEFAULT_MAX_SCENE_BYTES
 
 
-def show_bytes(n: float) -> str:
+def show_bytes(n: int) -> str:
+    if n >= 1 << 60:  # a 10⁴⁰⁰-slice sphere: no float holds the estimate
+        return f"more than {1 << 20} TiB"
     for unit, size in (("TiB", 1 << 40), ("GiB", 1 << 30), ("MiB", 1 << 20), ("KiB", 1 << 10)):
         if n >= size:
             return f"{n / size:.1f} {unit}"

@@ -108,9 +108,11 @@ def light_object(scene: Scene, obj: SceneObject, lights: list[ev.EyeLight]) -> L
         c = (ev.clamp(colors), np.zeros_like(colors))
         return LitObject(pos, normal, clip, mesh.triangles, colors, c, c)
     front_mat, back_mat = materials(scene, obj, colors)
-    front = tuple(map(ev.clamp, ev.light_vertices(pos, normal, lights, scene.light_model, front_mat)))
+    front = tuple(map(ev.clamp, _finite_lit(scene, obj, ev.light_vertices(pos, normal, lights, scene.light_model,
+                                                                          front_mat))))
     if scene.light_model.two_side:
-        back = tuple(map(ev.clamp, ev.light_vertices(pos, -normal, lights, scene.light_model, back_mat)))
+        back = tuple(map(ev.clamp, _finite_lit(scene, obj, ev.light_vertices(pos, -normal, lights, scene.light_model,
+                                                                             back_mat))))
     else:
         back = front  # one-sided lighting: back faces show the front colour
     return LitObject(pos, normal, clip, mesh.triangles, colors, front, back)
@@ -158,14 +160,25 @@ def _render(scene: Scene, method: str) -> Image:
                  edge.reshape(h, w))
 
 
+OVERFLOW_RULE = ("its lighting overflows float64 (a term beyond ±1.8e308): its material, the light colours, "
+                 "attenuation or distances multiply too far (docs/limits.md); use smaller values")
+
+
+def _finite_lit(scene: Scene, obj: SceneObject, colours: tuple) -> tuple:
+    """Unclamped lit colours. Once a term overflows, the sum is ±inf or NaN whatever the exact
+    sum was (+inf - inf may even come out +inf from BLAS): no clamp can give GL's answer back."""
+    if not all(np.isfinite(c).all() for c in colours):
+        i = scene.objects.index(obj)
+        raise GLStateError(f"objects[{i}]", obj.name, OVERFLOW_RULE)
+    return colours
+
+
 def _refuse_not_a_number(scene: Scene, values: np.ndarray, obj_of: np.ndarray) -> None:
-    """Overflow to ±inf still clamps to GL's answer; inf - inf or inf · 0 (NaN) has none."""
+    """The last guard: nothing but finite colours reaches a pixel."""
     bad = ~np.isfinite(values).all(axis=1)
     if bad.any():
         i = int(obj_of[np.argmax(bad)])
-        raise GLStateError(f"objects[{i}]", scene.objects[i].name,
-                           "its lit colour is not a number in float64: its material, light colours, attenuation "
-                           "or distances multiply beyond ±1.8e308 (docs/limits.md); use smaller values")
+        raise GLStateError(f"objects[{i}]", scene.objects[i].name, OVERFLOW_RULE)
 
 
 def _shade_per_vertex(lit, tris, frags: Fragments, pick) -> np.ndarray:
@@ -199,6 +212,6 @@ def _shade_per_pixel(scene, lit, tris, tri_obj, frags: Fragments, lights) -> np.
             front_mat, back_mat = materials(scene, obj, colors[sel])
             use_back = two_side and not front
             mat, n = (back_mat, -normal[sel]) if use_back else (front_mat, normal[sel])
-            prim, sec = ev.light_vertices(pos[sel], n, lights, scene.light_model, mat)
+            prim, sec = _finite_lit(scene, obj, ev.light_vertices(pos[sel], n, lights, scene.light_model, mat))
             out[sel] = color_sum(ev.clamp(prim), ev.clamp(sec))
     return out

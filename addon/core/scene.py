@@ -73,11 +73,13 @@ class Scene:
 
     def light_modelview(self, sl: SceneLight, path: str = "light.transform") -> np.ndarray:
         base = np.eye(4) if sl.specified_in == "eye" else self.view_matrix()
-        return _finite(path, sl.transform, base @ steps_matrix(path, sl.transform))
+        with np.errstate(all="ignore"):
+            return _finite(path, sl.transform, base @ steps_matrix(path, sl.transform))
 
     def object_modelview(self, obj: SceneObject, path: str | None = None) -> np.ndarray:
         path = path or f"objects[{obj.name}].transform"
-        return _finite(path, obj.transform, self.view_matrix() @ steps_matrix(path, obj.transform))
+        with np.errstate(all="ignore"):
+            return _finite(path, obj.transform, self.view_matrix() @ steps_matrix(path, obj.transform))
 
     def material_pair(self, name: str) -> st.MaterialPair:
         return self.materials.get(name, st.MaterialPair())
@@ -146,7 +148,9 @@ def scene_from_dict(data: dict) -> Scene:
     s.objects = _objects(data.get("objects", []), s.materials)
     proj = s.projection_matrix()
     for i, obj in enumerate(s.objects):
-        if not np.isfinite(proj @ s.object_modelview(obj, f"objects[{i}].transform")).all():
+        with np.errstate(all="ignore"):
+            mvp = proj @ s.object_modelview(obj, f"objects[{i}].transform")
+        if not np.isfinite(mvp).all():
             raise GLStateError(f"objects[{i}].transform", obj.transform,
                                "projection × modelview overflows float64; use smaller factors")
     _require_meshes(s.objects)

@@ -126,10 +126,11 @@ def steps_matrix(path: str, steps) -> np.ndarray:
         raise GLStateError(path, steps, "must be a list of transform steps")
     m = np.eye(4)
     for i, step in enumerate(steps):
-        one = step_matrix(f"{path}[{i}]", step)
-        if not np.isfinite(one).all():  # e.g. an axis so short its length underflows
-            raise GLStateError(f"{path}[{i}]", step, "its matrix is not finite in float64 (a length too close to 0)")
-        m = m @ one
+        with np.errstate(all="ignore"):  # overflow is refused below, with the path
+            one = step_matrix(f"{path}[{i}]", step)
+            if not np.isfinite(one).all():  # e.g. an axis so short its length underflows
+                raise GLStateError(f"{path}[{i}]", step, "its matrix is not finite in float64 (a length too close to 0)")
+            m = m @ one
         if not np.isfinite(m).all():
             raise GLStateError(path, steps, f"the product of its steps overflows float64 at step {i}; "
                                             "use smaller factors")

@@ -147,6 +147,11 @@ def object_matrix(scene: Scene, pl: Placement, obj) -> np.ndarray:
     rigid, else its whole modelview (Blender world = eye space)."""
     mv = scene.object_modelview(obj)
     path = f"objects[{obj.name}].transform"
+    if not np.isfinite(mv).all():  # the loader refuses these; a hand-built Scene may still hold one
+        raise UnsupportedError(path, "not finite", "the modelview holds inf or NaN")
+    if not pl.view_is_rigid and abs(np.linalg.det(scene.view_matrix()[:3, :3])) < 1e-300:
+        raise UnsupportedError("view", scene.view, "is singular: Blender cannot shade through a modelview with "
+                                                   "no inverse (unsupported)")
     if not np.allclose(mv[3], [0, 0, 0, 1], atol=0):
         raise UnsupportedError(path, "projective", "a modelview with a projective last row cannot be a Blender "
                                                    "object transform (unsupported)")
@@ -185,9 +190,17 @@ def light_placement(scene: Scene, pl: Placement, sl: SceneLight) -> LightPlaceme
     pos = pl.world_from_eye @ e.position
     spot = rot @ e.spot_direction  # unit or zero
     m = np.eye(4)
+    i = next(k for k, other in enumerate(scene.lights) if other is sl)
+    lost = not np.any(pos[:3]) if e.directional else pos[3] == 0
+    if lost and any(sl.light.position):  # the light was placed; its modelview (singular) lost it
+        where = f"lights[{i}].transform" if sl.transform else ("view" if sl.specified_in != "eye" else None)
+        if where is not None:
+            raise UnsupportedError(where, sl.transform if sl.transform else scene.view,
+                                   f"maps lights[{i}].position {list(sl.light.position)} to "
+                                   f"{[float(v) for v in e.position]}: a singular modelview (unsupported)")
     if e.directional:
         if not np.any(pos[:3]):
-            raise UnsupportedError(f"lights[{sl.light.index}].position", list(sl.light.position),
+            raise UnsupportedError(f"lights[{i}].position", list(sl.light.position),
                                    "a directional light needs a direction; (0, 0, 0, 0) has none (unsupported)")
         m[:3, :3] = frame_with_z(pos[:3])
     else:
