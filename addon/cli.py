@@ -9,8 +9,14 @@ from pathlib import Path
 DEFAULT_SCENE = Path(__file__).resolve().parent.parent / "presets" / "scenes" / "redbook-5-2-sphere.json"
 
 
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):
+        """One line, as every other refusal (argparse would print the usage first)."""
+        self.exit(2, f"error: {message} (see {self.prog} --help)\n")
+
+
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="python -m gl_lighting", description=__doc__)
+    p = _Parser(prog="python -m gl_lighting", description=__doc__)
     sub = p.add_subparsers(dest="command", required=True)
     r = sub.add_parser("render", help="render a scene file")
     r.add_argument("scene", type=Path)

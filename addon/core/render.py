@@ -196,6 +196,8 @@ def _shade_per_vertex(lit, tris, frags: Fragments, pick) -> np.ndarray:
 
 
 def _shade_per_pixel(scene, lit, tris, tri_obj, frags: Fragments, lights) -> np.ndarray:
+    if not lit:  # a scene of no objects: the clear colour only
+        return np.zeros((0, 4))
     pos = interpolate(frags, tris, np.vstack([o.eye_pos for o in lit]))
     normal = interpolate(frags, tris, np.vstack([o.eye_normal for o in lit]))
     if scene.normal_mode == "normalize":

@@ -213,7 +213,7 @@ def _objects(items, materials) -> list[SceneObject]:
             raise GLStateError(f"{path}.mesh", None, "is required")
         mesh_size(f"{path}.mesh", item["mesh"])  # validated, not built: the budget comes first
         material = item.get("material", "default")
-        if material != "default" and material not in materials:
+        if not isinstance(material, str) or (material != "default" and material not in materials):
             raise GLStateError(f"{path}.material", material,
                                "must name an entry of materials (or 'default', GL's initial material)")
         transform = item.get("transform", [])
@@ -273,7 +273,14 @@ def read_text(path: Path) -> str:
                                                            f"({limits.SCENE_FILE_ENV} raises the cap)")
     try:
         with open(path, "rb") as f:
-            raw = f.read(cap + 1)  # the file may have grown since stat
+            chunks, size = [], 0
+            while size <= cap:  # in pieces: read(cap + 1) would reserve the whole cap at once
+                chunk = f.read(1 << 20)
+                if not chunk:
+                    break
+                chunks.append(chunk)
+                size += len(chunk)
+            raw = b"".join(chunks)
     except OSError as e:
         raise GLStateError(where, "the file", f"cannot be read: {e.strerror}") from None
     if len(raw) > cap:
