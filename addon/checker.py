@@ -102,7 +102,7 @@ def prepare_out(out) -> Path:
 def _refuse_empty_meshes(scene_path, s) -> None:
     """An object without triangles draws nothing: there is nothing of it to compare."""
     for i, obj in enumerate(s.objects):
-        if mesh_size(f"objects[{i}].mesh", obj.mesh_spec)[1] == 0:
+        if mesh_size(f"objects[{i}].mesh", obj.mesh_spec, validated=True)[1] == 0:
             raise CheckError(f"objects[{i}].mesh = {obj.name!r}: has no triangles, so nothing of it is drawn to "
                              f"compare (in {scene_path}); remove it or give it triangles")
 
@@ -232,6 +232,12 @@ def check(scene_path, out_dir, engine: str = "cycles", method: str | None = None
     ok = report["overall"]["max_error_255"] <= tolerance and report["overall"]["pixels"] > 0
     report["ok"] = ok
     write_report(out, report)
+    if report["overall"]["pixels"] == 0:  # not a failed comparison: no comparison at all
+        where = ("--size", f"{s.viewport[0]}x{s.viewport[1]}") if size is not None else ("viewport", list(s.viewport))
+        raise CheckError(f"{where[0]} = {where[1]!r}: no interior pixel to compare (Blender covers "
+                         f"{report['coverage']['blender']} pixels, the reference {report['coverage']['reference']}; "
+                         "a pixel is compared where its 3x3 neighbourhood is covered in both): bring the objects "
+                         f"into view or enlarge the image (report: {out / 'report.json'})")
     return CheckResult(report, ok)
 
 

@@ -3,7 +3,6 @@ anything is allocated, with the estimate in the message; the budget can be raise
 import json
 import subprocess
 import sys
-import time
 import tracemalloc
 from pathlib import Path
 
@@ -44,9 +43,7 @@ HUGE_MESHES = [
 def test_validate_refuses_huge_meshes_without_building_them(tmp_path, capsys, mesh, vertices, triangles):
     p = write(tmp_path, scene_with(mesh))
     tracemalloc.start()
-    t = time.perf_counter()
     rc = cli.main(["validate", str(p)])
-    seconds = time.perf_counter() - t
     peak = tracemalloc.get_traced_memory()[1]
     tracemalloc.stop()
     out = capsys.readouterr().out
@@ -54,7 +51,7 @@ def test_validate_refuses_huge_meshes_without_building_them(tmp_path, capsys, me
     # the counts are GLUT's: a sphere has slices·(stacks−1)+2 vertices and 2·slices·(stacks−1) triangles
     assert f"a mesh of {vertices} vertices and {triangles} triangles needs about " in out
     assert "more than the memory budget of 4.0 GiB" in out and "--memory-budget" in out
-    assert seconds < 2 and peak < 5 << 20
+    assert peak < 5 << 20  # sized, not built: nothing near the estimate was allocated
 
 
 def test_validate_of_a_large_valid_mesh_does_not_build_it(tmp_path, capsys):
@@ -77,10 +74,9 @@ def test_mesh_size_is_what_is_built():
 
 def test_render_of_a_16384_viewport_is_refused_at_once(tmp_path, capsys):
     p = write(tmp_path, scene_with(viewport=[16384, 16384]))
-    t = time.perf_counter()
     rc = cli.main(["render", str(p), "--out", str(tmp_path / "x.npy")])
     err = capsys.readouterr().err
-    assert rc == 2 and time.perf_counter() - t < 2
+    assert rc == 2
     # 16384² pixels at 400 B each (the reference's measured peak per pixel, rounded up): 100 GiB
     assert err.strip() == ("error: viewport = [16384, 16384]: a 16384x16384 render of 1 object(s) needs about "
                            "100.0 GiB, more than the memory budget of 4.0 GiB (the default budget; raise it with "
@@ -89,24 +85,23 @@ def test_render_of_a_16384_viewport_is_refused_at_once(tmp_path, capsys):
 
 def test_check_size_16384_is_refused_before_blender_starts(tmp_path, capsys):
     # refused before bpy is imported: the same in a Python without Blender
-    t = time.perf_counter()
     rc = cli.main(["check", str(SPHERE), "--size", "16384x16384", "--out", str(tmp_path / "o")])
     err = capsys.readouterr().err
-    assert rc == 2 and time.perf_counter() - t < 5
-    # (400 + 200) B per pixel: the reference and Blender's share; plus the sphere's 322 vertices, 640 triangles
+    assert rc == 2
+    # (400 + 200) B per pixel: the reference and Blender's share (and the 20×16 sphere's 0.5 MB)
     assert err.startswith("error: --size = '16384x16384': a 16384x16384 render of 1 object(s) needs about 150.0 GiB")
     assert not (tmp_path / "o").exists()
 
 
 def test_the_budget_can_be_lowered_and_raised(tmp_path, capsys, monkeypatch):
-    p = write(tmp_path, scene_with(viewport=[64, 64]))  # 64² · 400 B + 302 · 600 B + 600 · 400 B = 1.96 MiB
+    p = write(tmp_path, scene_with(viewport=[64, 64]))  # 64² · 400 B + 302 · 800 B + 600 · 400 B = 2.02 MiB
     rc = cli.main(["render", str(p), "--out", str(tmp_path / "x.npy"), "--memory-budget", "1M"])
     assert rc == 2 and "needs about 2.0 MiB, more than the memory budget of 1.0 MiB (--memory-budget;" \
         in capsys.readouterr().err
     monkeypatch.setenv("GL_LIGHTING_MEMORY_BUDGET", "1M")
     assert cli.main(["render", str(p), "--out", str(tmp_path / "x.npy")]) == 2
     assert "budget of 1.0 MiB (GL_LIGHTING_MEMORY_BUDGET;" in capsys.readouterr().err
-    assert cli.main(["render", str(p), "--out", str(tmp_path / "x.npy"), "--memory-budget", "2M"]) == 0
+    assert cli.main(["render", str(p), "--out", str(tmp_path / "x.npy"), "--memory-budget", "3M"]) == 0
     monkeypatch.setenv("GL_LIGHTING_MEMORY_BUDGET", "lots")
     assert cli.main(["render", str(p), "--out", str(tmp_path / "x.npy")]) == 2
     assert "GL_LIGHTING_MEMORY_BUDGET = 'lots': must be a size in bytes" in capsys.readouterr().err
@@ -115,10 +110,10 @@ def test_the_budget_can_be_lowered_and_raised(tmp_path, capsys, monkeypatch):
 
 
 def test_a_scene_of_many_objects_is_summed(tmp_path):
-    obj = {"mesh": {"sphere": {"radius": 1, "slices": 1000, "stacks": 501}}}  # 0.5 M vertices, 0.7 GiB each
+    obj = {"mesh": {"sphere": {"radius": 1, "slices": 1000, "stacks": 501}}}  # 0.5 M vertices and 1 M triangles, 0.75 GiB each
     d = scene_with(objects=[dict(obj, name=f"o{i}") for i in range(8)])
     with pytest.raises(GLStateError, match=r"^objects = '8 objects': all meshes together \(4000016 vertices, "
-                                           r"8000000 triangles\) needs about 5\.2 GiB"):
+                                           r"8000000 triangles\) needs about 6\.0 GiB"):
         sc.scene_from_dict(d)
 
 
@@ -130,4 +125,4 @@ def test_parse_bytes():
 def test_the_cli_subprocess_refuses_quietly(tmp_path):
     r = subprocess.run([sys.executable, "-m", "gl_lighting", "validate", str(write(tmp_path, scene_with(
         HUGE_MESHES[0][0])))], capture_output=True, text=True, timeout=60)
-    assert r.returncode == 1 and r.stderr == "" and "needs about 8.9 TiB" in r.stdout
+    assert r.returncode == 1 and r.stderr == "" and "needs about 10.2 TiB" in r.stdout

@@ -19,9 +19,9 @@ DEFAULT_MAX_SCENE_BYTES = 64 << 20  # parsed JSON takes ~10x its text: 64 MiB of
 MAX_NESTING = 64  # a scene file's deepest natural value (an inline normal) is 6 levels down
 
 # peak bytes of the reference (measured: 378 B per covered pixel per pixel, 297 smooth, 225 flat;
-# ~1.1-1.5 kB per vertex of a grid mesh with its two triangles, load and render together)
+# 1.4-1.55 GB for a 10⁶-vertex grid mesh with its 2·10⁶ triangles, built and rendered)
 REFERENCE_BYTES_PER_PIXEL = 400
-BYTES_PER_VERTEX = 600
+BYTES_PER_VERTEX = 800
 BYTES_PER_TRIANGLE = 400
 # Blender's side of a check, per pixel, on top of the reference: Cycles' buffers, the EXR read back,
 # the comparison's float64 copies, the side-by-side (measured: a 2048² check of the sphere peaks at

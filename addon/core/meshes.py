@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import limits
-from .state import GLStateError, check_number, check_vector
+from .state import FLOAT_MAX, GLStateError, check_number, check_vector
 
 
 @dataclass
@@ -138,8 +138,11 @@ def mesh_from_spec(path: str, spec) -> Mesh:
     return build()
 
 
-def mesh_size(path: str, spec) -> tuple[int, int]:
-    """(vertices, triangles) of a valid spec, without building it (`validate` and the loader)."""
+def mesh_size(path: str, spec, validated: bool = False) -> tuple[int, int]:
+    """(vertices, triangles) of a spec, checked but not built (`validate` and the loader);
+    validated=True: a spec the loader already checked, only counted."""
+    if validated and isinstance(spec, dict) and "inline" in spec:
+        return len(spec["inline"]["positions"]), len(spec["inline"]["triangles"])
     vertices, triangles, _ = _plan(path, spec)
     return vertices, triangles
 
@@ -182,26 +185,53 @@ def _plan(path: str, spec):
 
 def _inline(p, arg) -> Mesh:
     _keys(p, arg, ("positions", "normals", "triangles"), ("colors",))
-    pos = [check_vector(f"{p}.positions[{i}]", v, 3) for i, v in enumerate(_list(f"{p}.positions", arg["positions"]))]
-    nrm = [check_vector(f"{p}.normals[{i}]", v, 3) for i, v in enumerate(_list(f"{p}.normals", arg["normals"]))]
+    pos = _vectors(f"{p}.positions", arg["positions"], 3)
+    nrm = _vectors(f"{p}.normals", arg["normals"], 3)
     if len(nrm) != len(pos):
         raise GLStateError(f"{p}.normals", f"{len(nrm)} normals", f"must have one normal per position ({len(pos)})")
-    tris = []
-    for i, t in enumerate(_list(f"{p}.triangles", arg["triangles"])):
-        if not isinstance(t, list) or len(t) != 3 or not all(isinstance(k, int) and not isinstance(k, bool) for k in t):
-            raise GLStateError(f"{p}.triangles[{i}]", t, "must be 3 vertex indices")
-        for k in t:
-            if not 0 <= k < len(pos):
-                raise GLStateError(f"{p}.triangles[{i}]", t, f"indices must be in [0, {len(pos) - 1}]")
-        tris.append(t)
+    tris = _indices(f"{p}.triangles", arg["triangles"], len(pos))
     colors = None
     if "colors" in arg:
-        cols = [check_vector(f"{p}.colors[{i}]", v, 4) for i, v in enumerate(_list(f"{p}.colors", arg["colors"]))]
-        if len(cols) != len(pos):
-            raise GLStateError(f"{p}.colors", f"{len(cols)} colours", f"must have one colour per position ({len(pos)})")
-        colors = np.array(cols, dtype=float).reshape(-1, 4)
-    return Mesh(np.array(pos, dtype=float).reshape(-1, 3), np.array(nrm, dtype=float).reshape(-1, 3),
-                np.array(tris, dtype=np.int64).reshape(-1, 3), colors)
+        colors = _vectors(f"{p}.colors", arg["colors"], 4)
+        if len(colors) != len(pos):
+            raise GLStateError(f"{p}.colors", f"{len(colors)} colours", f"must have one colour per position ({len(pos)})")
+    return Mesh(pos, nrm, tris, colors)
+
+
+def _vectors(path, value, n) -> np.ndarray:
+    """(len, n) floats. Checked as whole arrays when every item is a plain list of n numbers in
+    range (a 60 MiB inline mesh in seconds, not minutes); otherwise item by item, for the message."""
+    items = _list(path, value)
+    if all(type(v) is list and len(v) == n for v in items):
+        flat = [x for v in items for x in v]
+        if set(map(type, flat)) <= {int, float}:
+            try:
+                arr = np.array(flat, dtype=float)
+            except OverflowError:  # an int beyond float64: the item-by-item check names it
+                arr = None
+            if arr is not None and np.isfinite(arr).all() and np.abs(arr).max(initial=0.0) <= FLOAT_MAX:
+                return arr.reshape(-1, n)
+    return np.array([check_vector(f"{path}[{i}]", v, n) for i, v in enumerate(items)], dtype=float).reshape(-1, n)
+
+
+def _indices(path, value, count) -> np.ndarray:
+    items = _list(path, value)
+    if all(type(t) is list and len(t) == 3 for t in items):
+        flat = [k for t in items for k in t]
+        if set(map(type, flat)) <= {int}:
+            try:
+                arr = np.array(flat, dtype=np.int64)
+            except OverflowError:
+                arr = None
+            if arr is not None and (arr.size == 0 or (arr.min() >= 0 and arr.max() < count)):
+                return arr.reshape(-1, 3)
+    for i, t in enumerate(items):
+        if not isinstance(t, list) or len(t) != 3 or not all(isinstance(k, int) and not isinstance(k, bool) for k in t):
+            raise GLStateError(f"{path}[{i}]", t, "must be 3 vertex indices")
+        for k in t:
+            if not 0 <= k < count:
+                raise GLStateError(f"{path}[{i}]", t, f"indices must be in [0, {count - 1}]")
+    return np.array(items, dtype=np.int64).reshape(-1, 3)
 
 
 def _list(path, value):

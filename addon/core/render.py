@@ -72,7 +72,8 @@ def eye_lights(scene: Scene) -> list[ev.EyeLight]:
 def memory_estimate(scene: Scene, size=None) -> int:
     """Bytes the reference needs at its peak for this scene (limits: measured per pixel, vertex, triangle)."""
     w, h = size or scene.viewport
-    meshes = sum(limits.mesh_bytes(*mesh_size(f"objects[{i}].mesh", o.mesh_spec)) for i, o in enumerate(scene.objects))
+    meshes = sum(limits.mesh_bytes(*mesh_size(f"objects[{i}].mesh", o.mesh_spec, validated=True))
+                 for i, o in enumerate(scene.objects))
     return w * h * limits.REFERENCE_BYTES_PER_PIXEL + meshes
 
 

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import stat
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -159,7 +160,7 @@ def scene_from_dict(data: dict) -> Scene:
 
 def _require_meshes(objects) -> None:
     """The scene's meshes, built together, within the memory budget: the largest is named."""
-    sizes = [mesh_size(f"objects[{i}].mesh", o.mesh_spec) for i, o in enumerate(objects)]
+    sizes = [mesh_size(f"objects[{i}].mesh", o.mesh_spec, validated=True) for i, o in enumerate(objects)]
     if not sizes:
         return
     costs = [limits.mesh_bytes(v, t) for v, t in sizes]
@@ -297,6 +298,9 @@ def read_text(path: Path) -> str:
 
 def parse(path: Path, text: str):
     where = str(path)
+    depth = nesting(text)
+    if depth > limits.MAX_NESTING:  # before parsing: json (and every check after it) recurses
+        raise GLStateError(where, f"{depth} levels", f"is nested too deeply (at most {limits.MAX_NESTING})")
     try:
         data = json.loads(text)
     except json.JSONDecodeError as e:
@@ -305,21 +309,17 @@ def parse(path: Path, text: str):
         raise GLStateError(where, "deep nesting", f"is nested too deeply (at most {limits.MAX_NESTING} levels)") from None
     except ValueError as e:  # Python's 4300-digit cap on integers
         raise GLStateError(where, "a number", f"is not a usable JSON value: {e}") from None
-    _nesting(where, data)
     return data
 
 
-def _nesting(where: str, data) -> None:
-    """Refuses values nested beyond MAX_NESTING before anything recurses into them."""
-    stack = [(data, 1)]
-    while stack:
-        value, depth = stack.pop()
-        if depth > limits.MAX_NESTING:
-            raise GLStateError(where, f"{depth} levels", f"is nested too deeply (at most {limits.MAX_NESTING})")
-        if isinstance(value, list):
-            stack.extend((v, depth + 1) for v in value if isinstance(v, (list, dict)))
-        elif isinstance(value, dict):
-            stack.extend((v, depth + 1) for v in value.values() if isinstance(v, (list, dict)))
+_STRING = re.compile(r'"(?:[^"\\]|\\.)*"')
+
+
+def nesting(text: str) -> int:
+    """The deepest bracket nesting of JSON text, strings left out, counted on whole arrays."""
+    raw = np.frombuffer(_STRING.sub("", text).encode("utf-8", "replace"), dtype=np.uint8)
+    step = (np.isin(raw, (ord("["), ord("{"))).astype(np.int32) - np.isin(raw, (ord("]"), ord("}"))))
+    return int(np.cumsum(step).max(initial=0))
 
 
 def save(s: Scene, path: str | Path) -> None:
