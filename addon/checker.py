@@ -250,8 +250,11 @@ def check_blend(blend_path, out_dir, engine: str = "cycles", method: str | None 
     blend_path = Path(blend_path)
     if engine not in TOLERANCE_255:
         raise CheckError(f"--engine {engine}: not supported (supported: {', '.join(TOLERANCE_255)})")
-    if not blend_path.is_file():
+    if not blend_path.exists():
         raise FileNotFoundError(2, "no such file", str(blend_path))
+    if not blend_path.is_file():  # a directory or a FIFO (which Blender would wait on)
+        raise CheckError(f"{blend_path} = {'a directory' if blend_path.is_dir() else 'not a regular file'!r}: "
+                         "must be a .blend file")
     try:
         import bpy
     except ImportError as e:
@@ -267,7 +270,10 @@ def check_blend(blend_path, out_dir, engine: str = "cycles", method: str | None 
     with exact_render._quiet():  # Blender logs "Read blend: ..." on stdout
         # scripts off whatever the user's Auto Run says: a GL .blend needs none (its drivers are simple
         # expressions), and a file's text blocks and scripted drivers must not run because it was checked
-        bpy.ops.wm.open_mainfile(filepath=str(blend_path), load_ui=False, use_scripts=False)
+        try:
+            bpy.ops.wm.open_mainfile(filepath=str(blend_path), load_ui=False, use_scripts=False)
+        except RuntimeError as e:  # not a .blend, truncated, from a newer Blender
+            raise CheckError(f"{blend_path} = 'the file': Blender cannot open it: {one_line(e)}") from None
     scene = bpy.context.scene
     if size is not None:
         scene.render.resolution_x, scene.render.resolution_y = size
@@ -348,6 +354,11 @@ def main(args) -> int:
     return max(codes)
 
 
+def one_line(e) -> str:
+    """Blender's messages span lines ("Error: ...\n"); a refusal is one line."""
+    return "; ".join(line.strip() for line in str(e).splitlines() if line.strip())
+
+
 def report_dir_name(path) -> str:
     """A scene's folder under --out: its file name's stem, kept a single plain name inside --out
     ('..json' has the stem '.', '...json' the stem '..', which would write into --out's parent)."""
@@ -370,11 +381,11 @@ def _check_one(args, path, out) -> tuple[int, str]:
                            tolerance=args.tolerance, normal_source=args.normal_source,
                            allow_no_lights=args.allow_no_lights)
     except (CheckError, GLStateError) as e:
-        return 2, f"error: {e}"
+        return 2, f"error: {one_line(e)}"
     except FileNotFoundError as e:
         return 2, f"error: {e.filename}: no such file"
     except OSError as e:  # --out filling up, or a file-size limit, mid-check
         return 2, f"error: --out = {str(out)!r}: cannot be written: {e.strerror or e}"
     except RuntimeError as e:  # exact_render.RenderError and Blender's own failures
-        return 2, f"error: {e}"
+        return 2, f"error: {one_line(e)}"
     return (0 if result.ok else 1), result.summary()

@@ -2,6 +2,7 @@
 --out, report.json is strict JSON, and a singular view is blamed, not the light it hides."""
 import json
 import math
+import os
 from pathlib import Path
 
 import pytest
@@ -119,3 +120,18 @@ def test_check_blend_tolerance_and_out(tmp_path, capsys):
     (tmp_path / "file").write_text("")
     assert cli.main(["check", str(p), "--out", str(tmp_path / "file")]) == 2
     assert "exists and is not a directory" in capsys.readouterr().err
+
+
+def test_check_of_what_is_not_a_blend_file(tmp_path, capsys):
+    (tmp_path / "dir.blend").mkdir()
+    os.mkfifo(tmp_path / "fifo.blend")  # Blender would wait on it
+    (tmp_path / "junk.blend").write_bytes(bytes(range(256)) * 20)
+    (tmp_path / "cut.blend").write_bytes(b"BLENDER-v300")
+    expected = {"dir.blend": "= 'a directory': must be a .blend file",
+                "fifo.blend": "= 'not a regular file': must be a .blend file",
+                "junk.blend": "= 'the file': Blender cannot open it: Error: File format is not supported",
+                "cut.blend": "= 'the file': Blender cannot open it: Error: Loading "}
+    for name, message in expected.items():
+        assert cli.main(["check", str(tmp_path / name), "--out", str(tmp_path / "o")]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and err[0].startswith(f"error: {tmp_path / name} {message}"), err
