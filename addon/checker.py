@@ -171,7 +171,8 @@ def check(scene_path, out_dir, engine: str = "cycles", method: str | None = None
     _refuse_empty_meshes(scene_path, s)
     # Blender and the reference both hold the image: refused before Blender starts, not after minutes
     core_render.require_budget(s, "viewport" if size is None else "--size",
-                               None if size is None else f"{size[0]}x{size[1]}", limits.BLENDER_BYTES_PER_PIXEL)
+                               None if size is None else f"{size[0]}x{size[1]}", limits.BLENDER_BYTES_PER_PIXEL,
+                               limits.BLENDER_BYTES_PER_OBJECT)
     out = prepare_out(out_dir)
 
     t = time.perf_counter()
@@ -291,7 +292,8 @@ def check_blend(blend_path, out_dir, engine: str = "cycles", method: str | None 
         _refuse_flat_polygons(scene)
     _refuse_empty_meshes(blend_path, s)
     core_render.require_budget(s, "--size" if size else "render resolution",
-                               f"{s.viewport[0]}x{s.viewport[1]}", limits.BLENDER_BYTES_PER_PIXEL)
+                               f"{s.viewport[0]}x{s.viewport[1]}", limits.BLENDER_BYTES_PER_PIXEL,
+                               limits.BLENDER_BYTES_PER_OBJECT)
 
     # the .blend as saved: its own trees (brought up to date if its structure changed), rendered
     comp = compiler.compile_scene(scene, method=method)

@@ -126,3 +126,13 @@ def test_the_cli_subprocess_refuses_quietly(tmp_path):
     r = subprocess.run([sys.executable, "-m", "gl_lighting", "validate", str(write(tmp_path, scene_with(
         HUGE_MESHES[0][0])))], capture_output=True, text=True, timeout=60)
     assert r.returncode == 1 and r.stderr == "" and "needs about 10.2 TiB" in r.stdout
+
+
+def test_check_of_many_objects_counts_blender_objects(tmp_path, capsys):
+    # 30000 cubes: 0.7 GB for the reference, but 200 kB each in Blender (1000 cubes measured 171 MB)
+    d = scene_with(objects=[{"name": f"c{i}", "mesh": {"cube": {"size": 0.01}}} for i in range(30000)])
+    rc = cli.main(["check", str(write(tmp_path, d)), "--size", "16x16", "--out", str(tmp_path / "o")])
+    err = capsys.readouterr().err
+    assert rc == 2 and err.startswith("error: objects = '30000 objects': a 16x16 render of 30000 object(s) needs "
+                                      "about 6.3 GiB, more than the memory budget of 4.0 GiB"), err
+    assert sc.load(tmp_path / "scene.json")  # valid, and within the budget for the reference alone

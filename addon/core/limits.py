@@ -27,6 +27,8 @@ BYTES_PER_TRIANGLE = 400
 # the comparison's float64 copies, the side-by-side (measured: a 2048² check of the sphere peaks at
 # 1.6 GB from 0.45 GB at 256², ~290 B per pixel for everything together)
 BLENDER_BYTES_PER_PIXEL = 200
+# and per object: a Blender object, its mesh and modifier (measured: 1000 cubes add 171 MB to a check)
+BLENDER_BYTES_PER_OBJECT = 200_000
 
 _override: int | None = None
 

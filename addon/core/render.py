@@ -72,17 +72,25 @@ def eye_lights(scene: Scene) -> list[ev.EyeLight]:
 def memory_estimate(scene: Scene, size=None) -> int:
     """Bytes the reference needs at its peak for this scene (limits: measured per pixel, vertex, triangle)."""
     w, h = size or scene.viewport
-    meshes = sum(limits.mesh_bytes(*mesh_size(f"objects[{i}].mesh", o.mesh_spec, validated=True))
-                 for i, o in enumerate(scene.objects))
-    return w * h * limits.REFERENCE_BYTES_PER_PIXEL + meshes
+    return w * h * limits.REFERENCE_BYTES_PER_PIXEL + _mesh_bytes(scene)
 
 
-def require_budget(scene: Scene, path: str = "viewport", value=None, extra_per_pixel: int = 0) -> None:
-    """Refuses a render whose estimate exceeds the memory budget, before anything is allocated."""
+def _mesh_bytes(scene: Scene) -> int:
+    return sum(limits.mesh_bytes(*mesh_size(f"objects[{i}].mesh", o.mesh_spec, validated=True))
+               for i, o in enumerate(scene.objects))
+
+
+def require_budget(scene: Scene, path: str = "viewport", value=None, extra_per_pixel: int = 0,
+                   extra_per_object: int = 0) -> None:
+    """Refuses a render whose estimate exceeds the memory budget, before anything is allocated;
+    blamed on the image size (`path`) or on the objects, whichever costs more."""
     w, h = scene.viewport
-    estimate = memory_estimate(scene) + w * h * extra_per_pixel
-    limits.require(path, list(scene.viewport) if value is None else value, estimate,
-                   f"a {w}x{h} render of {len(scene.objects)} object(s)")
+    pixels = w * h * (limits.REFERENCE_BYTES_PER_PIXEL + extra_per_pixel)
+    objects = _mesh_bytes(scene) + len(scene.objects) * extra_per_object
+    what = f"a {w}x{h} render of {len(scene.objects)} object(s)"
+    if objects > pixels:
+        limits.require("objects", f"{len(scene.objects)} objects", pixels + objects, what)
+    limits.require(path, list(scene.viewport) if value is None else value, pixels + objects, what)
 
 
 def materials(scene: Scene, obj: SceneObject, colors) -> tuple[ev.FaceMaterial, ev.FaceMaterial]:
