@@ -76,6 +76,8 @@ def main(argv=None) -> int:
         print(f"error: {e}", file=sys.stderr)
         return 2
     except RuntimeError as e:  # checker.CheckError, exact_render.RenderError (demo)
+        if isinstance(e, RecursionError):  # a bug, not a refusal
+            raise
         print(f"error: {e}", file=sys.stderr)
         return 2
     except FileNotFoundError as e:

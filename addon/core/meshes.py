@@ -115,7 +115,7 @@ def _positive(path, value):
 
 def _count(path, value, lo):
     if isinstance(value, bool) or not isinstance(value, int) or value < lo:
-        raise GLStateError(path, value, f"must be a whole number >= {lo}")
+        raise GLStateError(path, value, f"must be a whole number >= {lo}", exact=True)
     return value
 
 
@@ -227,7 +227,7 @@ def _indices(path, value, count) -> np.ndarray:
                 return arr.reshape(-1, 3)
     for i, t in enumerate(items):
         if not isinstance(t, list) or len(t) != 3 or not all(isinstance(k, int) and not isinstance(k, bool) for k in t):
-            raise GLStateError(f"{path}[{i}]", t, "must be 3 vertex indices")
+            raise GLStateError(f"{path}[{i}]", t, "must be 3 vertex indices", exact=True)
         for k in t:
             if not 0 <= k < count:
                 raise GLStateError(f"{path}[{i}]", t, f"indices must be in [0, {count - 1}]")

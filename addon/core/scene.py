@@ -110,7 +110,7 @@ def scene_from_dict(data: dict) -> Scene:
     if data.get("format") != FORMAT:
         raise GLStateError("format", data.get("format"), f"must be {FORMAT!r}")
     if type(data.get("version")) is not int or data["version"] != VERSION:  # true == 1 in Python
-        raise GLStateError("version", data.get("version"), f"must be {VERSION}")
+        raise GLStateError("version", data.get("version"), f"must be {VERSION}", exact=True)
     s = Scene()
     if "description" in data:
         if not isinstance(data["description"], str):
@@ -120,7 +120,7 @@ def scene_from_dict(data: dict) -> Scene:
         vp = data["viewport"]
         if (not isinstance(vp, list) or len(vp) != 2
                 or not all(isinstance(v, int) and not isinstance(v, bool) and 1 <= v <= 16384 for v in vp)):
-            raise GLStateError("viewport", vp, "must be [width, height], whole numbers in [1, 16384]")
+            raise GLStateError("viewport", vp, "must be [width, height], whole numbers in [1, 16384]", exact=True)
         s.viewport = (vp[0], vp[1])
     if "projection" in data:
         s.projection = data["projection"]

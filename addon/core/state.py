@@ -25,18 +25,19 @@ COLOR_MATERIAL_MODES = ("emission", "ambient", "diffuse", "specular", "ambient_a
 class GLStateError(ValueError):
     """Invalid GL state. The message reads `path = value: rule`."""
 
-    def __init__(self, path: str, value, rule: str):
+    def __init__(self, path: str, value, rule: str, *, exact: bool = False):
+        """exact: floats as written (64.0), for rules about whole numbers; else a whole float
+        reads as the number it is (95, as a panel shows 95.000)."""
         self.path, self.value, self.rule = path, value, rule
-        super().__init__(f"{path} = {_show(value)}: {rule}")
+        super().__init__(f"{path} = {_show(value, exact)}: {rule}")
 
 
 MAX_SHOWN = 120  # characters of a value quoted in a message: a 10⁶-element list is not echoed back
 
 
-def _show(value) -> str:
-    """The value as the file wrote it (64.0 stays 64.0, so a whole-number rule is not puzzling),
-    cut to MAX_SHOWN characters with the size of what was left out."""
-    text = _text(value, MAX_SHOWN + 1, 0)
+def _show(value, exact: bool = False) -> str:
+    """The value cut to MAX_SHOWN characters, with the size of what was left out."""
+    text = _text(value, MAX_SHOWN + 1, 0, exact)
     if len(text) > MAX_SHOWN:
         text = text[:MAX_SHOWN - 3] + "..." + _size_note(value)
     return text
@@ -50,7 +51,7 @@ def _size_note(value) -> str:
     return ""
 
 
-def _text(value, budget: int, depth: int) -> str:
+def _text(value, budget: int, depth: int, exact: bool = False) -> str:
     """Builds at most about `budget` characters, so a huge or deeply nested value costs nothing."""
     if depth > 8:
         return "..."
@@ -60,7 +61,7 @@ def _text(value, budget: int, depth: int) -> str:
             if used > budget:
                 parts.append("...")
                 break
-            part = _text(v, budget - used, depth + 1)
+            part = _text(v, budget - used, depth + 1, exact)
             parts.append(part)
             used += len(part) + 2
         return "[" + ", ".join(parts) + "]"
@@ -70,7 +71,7 @@ def _text(value, budget: int, depth: int) -> str:
             if used > budget:
                 parts.append("...")
                 break
-            part = f"{_text(k, budget - used, depth + 1)}: {_text(v, budget - used, depth + 1)}"
+            part = f"{_text(k, budget - used, depth + 1, exact)}: {_text(v, budget - used, depth + 1, exact)}"
             parts.append(part)
             used += len(part) + 2
         return "{" + ", ".join(parts) + "}"
@@ -79,6 +80,8 @@ def _text(value, budget: int, depth: int) -> str:
     if isinstance(value, int) and not isinstance(value, bool) and abs(value) >= 10 ** 30:
         digits = len(str(abs(value))) if value.bit_length() < 20000 else int(value.bit_length() * 0.30103) + 1
         return f"{'-' if value < 0 else ''}a whole number of {digits} digits"
+    if isinstance(value, float) and value.is_integer() and abs(value) < 1e15 and not exact:
+        return str(int(value))
     return str(value)
 
 
@@ -262,7 +265,7 @@ def light_from_dict(path: str, data: dict, index: int, beyond_gl: bool) -> Light
     _unknown_keys(path, data, allowed)
     index = data.get("index", index)
     if isinstance(index, bool) or not isinstance(index, int) or index < 0:
-        raise GLStateError(f"{path}.index", index, "must be a whole number >= 0")
+        raise GLStateError(f"{path}.index", index, "must be a whole number >= 0", exact=True)
     if index >= MAX_GL_LIGHTS and not beyond_gl:
         raise GLStateError(f"{path}.index", index,
                            f"GL has lights 0..{MAX_GL_LIGHTS - 1}; set \"beyond_gl\": true to go past GL_MAX_LIGHTS")
