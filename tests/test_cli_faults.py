@@ -263,3 +263,16 @@ def test_version_true_is_not_1():
         sc.scene_from_dict(sphere(version=True))
     with pytest.raises(GLStateError, match=r"^version = 1.0: must be 1$"):
         sc.scene_from_dict(sphere(version=1.0))
+
+
+def test_atomic_writes_keep_ordinary_permissions(tmp_path, capsys):
+    old = os.umask(0o022)
+    try:
+        out = tmp_path / "x.png"
+        rc, _, err = render(capsys, write(tmp_path, sphere()), out)
+        assert rc == 0 and (out.stat().st_mode & 0o777) == 0o644  # as open() would make it, not mkstemp's 0600
+        out.chmod(0o640)
+        render(capsys, write(tmp_path, sphere()), out)
+        assert (out.stat().st_mode & 0o777) == 0o640  # a replaced file keeps its own
+    finally:
+        os.umask(old)

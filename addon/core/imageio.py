@@ -31,6 +31,16 @@ def write_png(path: str | Path, rgba: np.ndarray) -> None:
     write_atomic(Path(path), png)
 
 
+def _mode_for(path: Path) -> int:
+    """The replaced file's permissions, or a new file's (0666 less the umask)."""
+    try:
+        return path.stat().st_mode & 0o7777
+    except OSError:
+        umask = os.umask(0)
+        os.umask(umask)
+        return 0o666 & ~umask
+
+
 def write_atomic(path: Path, data: bytes) -> None:
     """Writes a temporary file beside `path` and renames it over: a full disk or a file-size
     limit leaves the old file (or none), never a partial one."""
@@ -38,6 +48,7 @@ def write_atomic(path: Path, data: bytes) -> None:
     try:
         with os.fdopen(fd, "wb") as f:
             f.write(data)
+        os.chmod(tmp, _mode_for(path))  # mkstemp's 0600 would make the image private
         os.replace(tmp, path)
     except BaseException:
         os.unlink(tmp)
