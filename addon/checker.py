@@ -24,6 +24,11 @@ from .core import compare, imageio, limits, render as core_render, scene as core
 from .core.meshes import mesh_size
 from .core.state import GLStateError
 
+
+def _show(text: str) -> str:
+    """An option's value as typed, cut short: a message does not echo 5000 characters back."""
+    return text if len(text) <= 60 else f"{text[:57]}... ({len(text)} characters)"
+
 # max error on interior pixels, per-pixel method: Cycles is the exact oracle (float32, samples
 # moved onto pixel centres); EEVEE is visual parity (its film stores half floats, 2^-11 relative)
 TOLERANCE_255 = {"cycles": 0.5, "eevee": 1.0}
@@ -41,7 +46,7 @@ METHOD_ALIASES = {"vertex": "smooth", "gouraud": "smooth"}
 def _method(name: str) -> str:
     name = METHOD_ALIASES.get(name, name)
     if name not in METHODS:
-        raise CheckError(f"--method {name}: must be one of {', '.join(METHODS)} (vertex = smooth)")
+        raise CheckError(f"--method {_show(name)}: must be one of {', '.join(METHODS)} (vertex = smooth)")
     return name
 
 
@@ -49,9 +54,9 @@ def parse_size(text: str) -> tuple[int, int]:
     try:
         w, h = (int(v) for v in text.lower().split("x"))
     except ValueError:
-        raise CheckError(f"--size {text}: must be WIDTHxHEIGHT, e.g. 128x128") from None
+        raise CheckError(f"--size {_show(text)}: must be WIDTHxHEIGHT, e.g. 128x128") from None
     if not (1 <= w <= 16384 and 1 <= h <= 16384):
-        raise CheckError(f"--size {text}: width and height must be in [1, 16384]")
+        raise CheckError(f"--size {_show(text)}: width and height must be in [1, 16384]")
     return w, h
 
 

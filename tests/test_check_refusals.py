@@ -56,3 +56,14 @@ def test_report_is_strict_json(tmp_path):
 def test_report_folder_names_stay_single_names():
     assert [checker.report_dir_name(n) for n in ("a/b.json", "..json", "...json", ".json", "x..json")] == \
         ["b", "___json", "____json", ".json", "x."]
+
+
+@pytest.mark.parametrize("option, value, rule", [
+    ("--size", "9" * 5000 + "x1", "must be WIDTHxHEIGHT"),
+    ("--method", "x" * 3000, "must be one of smooth, flat, pixel"),
+    ("--memory-budget", "9" * 400, "must be at most 2^60 bytes"),
+])
+def test_long_option_values_are_quoted_short(tmp_path, capsys, option, value, rule):
+    line = check(capsys, SPHERE, option, value, "--out", tmp_path / "o")
+    assert line.startswith(f"error: {option}") and rule in line and f"({len(value)} characters)" in line
+    assert len(line) < 250

@@ -40,7 +40,10 @@ def parse_bytes(path: str, text: str) -> int:
     m = re.fullmatch(r"\s*(\d+(?:\.\d+)?)\s*([kKmMgGtT]?)i?[bB]?\s*", str(text))
     if not m:
         raise GLStateError(path, text, "must be a size in bytes, e.g. 4G, 512M or 1000000")
-    value = int(float(m.group(1)) * _UNITS[m.group(2).lower()])
+    number = float(m.group(1))
+    if number > 1 << 60:  # beyond any machine (and float("9" * 400) is inf)
+        raise GLStateError(path, text, "must be at most 2^60 bytes")
+    value = int(number * _UNITS[m.group(2).lower()])
     if value <= 0:
         raise GLStateError(path, text, "must be > 0")
     return value
