@@ -20,8 +20,14 @@ from pathlib import Path
 
 import numpy as np
 
-from .core import compare, imageio, render as core_render, scene as core_scene
+from .core import compare, imageio, limits, render as core_render, scene as core_scene
+from .core.meshes import mesh_size
 from .core.state import GLStateError
+
+
+def _show(text: str) -> str:
+    """An option's value as typed, cut short: a message does not echo 5000 characters back."""
+    return text if len(text) <= 60 else f"{text[:57]}... ({len(text)} characters)"
 
 # max error on interior pixels, per-pixel method: Cycles is the exact oracle (float32, samples
 # moved onto pixel centres); EEVEE is visual parity (its film stores half floats, 2^-11 relative)
@@ -40,7 +46,7 @@ METHOD_ALIASES = {"vertex": "smooth", "gouraud": "smooth"}
 def _method(name: str) -> str:
     name = METHOD_ALIASES.get(name, name)
     if name not in METHODS:
-        raise CheckError(f"--method {name}: must be one of {', '.join(METHODS)} (vertex = smooth)")
+        raise CheckError(f"--method {_show(name)}: must be one of {', '.join(METHODS)} (vertex = smooth)")
     return name
 
 
@@ -48,17 +54,62 @@ def parse_size(text: str) -> tuple[int, int]:
     try:
         w, h = (int(v) for v in text.lower().split("x"))
     except ValueError:
-        raise CheckError(f"--size {text}: must be WIDTHxHEIGHT, e.g. 128x128") from None
+        raise CheckError(f"--size {_show(text)}: must be WIDTHxHEIGHT, e.g. 128x128") from None
     if not (1 <= w <= 16384 and 1 <= h <= 16384):
-        raise CheckError(f"--size {text}: width and height must be in [1, 16384]")
+        raise CheckError(f"--size {_show(text)}: width and height must be in [1, 16384]")
     return w, h
 
 
+def check_tolerance(value) -> float:
+    if value is None:
+        return None
+    if not (math.isfinite(value) and value > 0):
+        raise CheckError(f"--tolerance = {value}: must be a finite number > 0 (the max error in 1/255)")
+    return value
+
+
 def _stats(a, b, mask) -> dict:
-    d = compare.compare(a, b, mask).to_dict()
-    if math.isinf(d["psnr"]):
-        d["psnr"] = "inf"
-    return d
+    return compare.compare(a, b, mask).to_dict()
+
+
+def strict(value):
+    """The report as strict JSON: a non-finite number (an identical image's PSNR, a NaN from a
+    broken render) is null, never NaN or Infinity, which JSON does not have."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {k: strict(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [strict(v) for v in value]
+    if isinstance(value, np.generic):
+        return strict(value.item())
+    return value
+
+
+def write_report(out: Path, report: dict) -> None:
+    imageio.write_atomic(out / "report.json", (json.dumps(strict(report), indent=2, allow_nan=False) + "\n").encode())
+
+
+def prepare_out(out) -> Path:
+    """--out as a writable directory, before any rendering: refused with the reason otherwise."""
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise CheckError(f"--out = {str(out)!r}: exists and is not a directory (the check writes several files there)")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        imageio.write_atomic(out / ".gl_lighting-write-test", b"")
+        (out / ".gl_lighting-write-test").unlink()
+    except OSError as e:
+        raise CheckError(f"--out = {str(out)!r}: cannot be written: {e.strerror or e}") from None
+    return out
+
+
+def _refuse_empty_meshes(scene_path, s) -> None:
+    """An object without triangles draws nothing: there is nothing of it to compare."""
+    for i, obj in enumerate(s.objects):
+        if mesh_size(f"objects[{i}].mesh", obj.mesh_spec, validated=True)[1] == 0:
+            raise CheckError(f"objects[{i}].mesh = {obj.name!r}: has no triangles, so nothing of it is drawn to "
+                             f"compare (in {scene_path}); remove it or give it triangles")
 
 
 def heatmap(err_255: np.ndarray, compared: np.ndarray, covered: np.ndarray, tolerance: float) -> np.ndarray:
@@ -116,12 +167,18 @@ def check(scene_path, out_dir, engine: str = "cycles", method: str | None = None
     method = _method(method or s.shade_model)
     if engine not in TOLERANCE_255:
         raise CheckError(f"--engine {engine}: not supported (supported: {', '.join(TOLERANCE_255)})")
-    tolerance = TOLERANCE_255[engine] if tolerance is None else tolerance
+    tolerance = TOLERANCE_255[engine] if tolerance is None else check_tolerance(tolerance)
     if s.lighting and not s.gl_state().enabled_lights and not allow_no_lights:
         raise CheckError(f"{scene_path}: lights: no enabled GL light, so no lighting to check (the image is "
                          "emission + scene ambient only); add a light or pass --allow-no-lights")
     if not s.objects:
         raise CheckError(f"{scene_path}: objects: the scene draws nothing")
+    _refuse_empty_meshes(scene_path, s)
+    # Blender and the reference both hold the image: refused before Blender starts, not after minutes
+    core_render.require_budget(s, "viewport" if size is None else "--size",
+                               None if size is None else f"{size[0]}x{size[1]}", limits.BLENDER_BYTES_PER_PIXEL,
+                               limits.BLENDER_BYTES_PER_OBJECT)
+    out = prepare_out(out_dir)
 
     t = time.perf_counter()
     try:
@@ -135,8 +192,6 @@ def check(scene_path, out_dir, engine: str = "cycles", method: str | None = None
     if reset:
         bpy.ops.wm.read_homefile(use_empty=True)
 
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
     built = importer.build_scene(s, method=method, normal_source=normal_source, compile=False)
     seconds["build"] = built.seconds["build"]
     comp = compiler.compile_scene(built.scene, method=method, normal_source=normal_source, build=build)
@@ -182,7 +237,13 @@ def check(scene_path, out_dir, engine: str = "cycles", method: str | None = None
                          f"(black) to the tolerance {tolerance}/255 (white); dark blue = not compared")
     ok = report["overall"]["max_error_255"] <= tolerance and report["overall"]["pixels"] > 0
     report["ok"] = ok
-    (out / "report.json").write_text(json.dumps(report, indent=2) + "\n")
+    write_report(out, report)
+    if report["overall"]["pixels"] == 0:  # not a failed comparison: no comparison at all
+        where = ("--size", f"{s.viewport[0]}x{s.viewport[1]}") if size is not None else ("viewport", list(s.viewport))
+        raise CheckError(f"{where[0]} = {where[1]!r}: no interior pixel to compare (Blender covers "
+                         f"{report['coverage']['blender']} pixels, the reference {report['coverage']['reference']}; "
+                         "a pixel is compared where its 3x3 neighbourhood is covered in both): bring the objects "
+                         f"into view or enlarge the image (report: {out / 'report.json'})")
     return CheckResult(report, ok)
 
 
@@ -195,8 +256,11 @@ def check_blend(blend_path, out_dir, engine: str = "cycles", method: str | None 
     blend_path = Path(blend_path)
     if engine not in TOLERANCE_255:
         raise CheckError(f"--engine {engine}: not supported (supported: {', '.join(TOLERANCE_255)})")
-    if not blend_path.is_file():
+    if not blend_path.exists():
         raise FileNotFoundError(2, "no such file", str(blend_path))
+    if not blend_path.is_file():  # a directory or a FIFO (which Blender would wait on)
+        raise CheckError(f"{blend_path} = {'a directory' if blend_path.is_dir() else 'not a regular file'!r}: "
+                         "must be a .blend file")
     try:
         import bpy
     except ImportError as e:
@@ -206,11 +270,16 @@ def check_blend(blend_path, out_dir, engine: str = "cycles", method: str | None 
     from .blender.scene_io import exact_render, exporter
 
     exact_render.require_engine(engine)
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    tolerance = check_tolerance(tolerance)
+    out = prepare_out(out_dir)
     t = time.perf_counter()
     with exact_render._quiet():  # Blender logs "Read blend: ..." on stdout
-        bpy.ops.wm.open_mainfile(filepath=str(blend_path), load_ui=False)
+        # scripts off whatever the user's Auto Run says: a GL .blend needs none (its drivers are simple
+        # expressions), and a file's text blocks and scripted drivers must not run because it was checked
+        try:
+            bpy.ops.wm.open_mainfile(filepath=str(blend_path), load_ui=False, use_scripts=False)
+        except RuntimeError as e:  # not a .blend, truncated, from a newer Blender
+            raise CheckError(f"{blend_path} = 'the file': Blender cannot open it: {one_line(e)}") from None
     scene = bpy.context.scene
     if size is not None:
         scene.render.resolution_x, scene.render.resolution_y = size
@@ -226,6 +295,10 @@ def check_blend(blend_path, out_dir, engine: str = "cycles", method: str | None 
                          + (f"; {'; '.join(exported.warnings)}" if exported.warnings else ""))
     if method == "flat":
         _refuse_flat_polygons(scene)
+    _refuse_empty_meshes(blend_path, s)
+    core_render.require_budget(s, "--size" if size else "render resolution",
+                               f"{s.viewport[0]}x{s.viewport[1]}", limits.BLENDER_BYTES_PER_PIXEL,
+                               limits.BLENDER_BYTES_PER_OBJECT)
 
     # the .blend as saved: its own trees (brought up to date if its structure changed), rendered
     comp = compiler.compile_scene(scene, method=method)
@@ -246,7 +319,7 @@ def check_blend(blend_path, out_dir, engine: str = "cycles", method: str | None 
     result.report["blend_file"] = blend_report
     result.ok = result.ok and blend_report["ok"]
     result.report["ok"] = result.ok
-    (out / "report.json").write_text(json.dumps(result.report, indent=2) + "\n")
+    write_report(out, result.report)
     return result
 
 
@@ -272,13 +345,13 @@ def main(args) -> int:
 
     scenes = list(args.scene)
     several = len(scenes) > 1
-    if several and len({Path(p).stem for p in scenes}) < len(scenes):
+    if several and len({report_dir_name(p) for p in scenes}) < len(scenes):
         print("error: check: two scenes share a file name, so their reports would overwrite each other",
               file=sys.stderr)
         return 2
     codes = []
     for i, path in enumerate(scenes, 1):
-        out = Path(args.out) / Path(path).stem if several else Path(args.out)
+        out = Path(args.out) / report_dir_name(path) if several else Path(args.out)
         code, line = _check_one(args, path, out)
         prefix = f"[{i}/{len(scenes)}] " if several else ""
         print(prefix + line, file=sys.stderr if code == 2 else sys.stdout, flush=True)
@@ -286,6 +359,20 @@ def main(args) -> int:
     if several:
         print(f"{codes.count(0)} within tolerance, {codes.count(1)} beyond, {codes.count(2)} could not run")
     return max(codes)
+
+
+def one_line(e) -> str:
+    """Blender's messages span lines ("Error: ...\n"); a refusal is one line."""
+    return "; ".join(line.strip() for line in str(e).splitlines() if line.strip())
+
+
+def report_dir_name(path) -> str:
+    """A scene's folder under --out: its file name's stem, kept a single plain name inside --out
+    ('..json' has the stem '.', '...json' the stem '..', which would write into --out's parent)."""
+    stem = Path(path).stem
+    if stem.strip(".") == "":
+        stem = "_" + Path(path).name.replace(".", "_")
+    return stem
 
 
 def _check_one(args, path, out) -> tuple[int, str]:
@@ -301,9 +388,11 @@ def _check_one(args, path, out) -> tuple[int, str]:
                            tolerance=args.tolerance, normal_source=args.normal_source,
                            allow_no_lights=args.allow_no_lights)
     except (CheckError, GLStateError) as e:
-        return 2, f"error: {e}"
+        return 2, f"error: {one_line(e)}"
     except FileNotFoundError as e:
         return 2, f"error: {e.filename}: no such file"
+    except OSError as e:  # --out filling up, or a file-size limit, mid-check
+        return 2, f"error: --out = {str(out)!r}: cannot be written: {e.strerror or e}"
     except RuntimeError as e:  # exact_render.RenderError and Blender's own failures
-        return 2, f"error: {e}"
+        return 2, f"error: {one_line(e)}"
     return (0 if result.ok else 1), result.summary()

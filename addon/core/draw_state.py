@@ -82,6 +82,8 @@ def _placement(path: str, data: dict, where: str, transform: list) -> tuple[str,
 def _light_index(path: str, key: str, beyond_gl: bool) -> int:
     if not (isinstance(key, str) and key.isdigit() and (key == "0" or not key.startswith("0"))):
         raise GLStateError(path, key, "light keys are GL light numbers: \"0\" to \"7\"")
+    if len(key) > 3 or int(key) > st.MAX_BEYOND_GL_INDEX:
+        raise GLStateError(path, key, f"must be at most {st.MAX_BEYOND_GL_INDEX}, even beyond GL")
     index = int(key)
     if index >= st.MAX_GL_LIGHTS and not beyond_gl:
         raise GLStateError(path, key, f"GL has lights 0..{st.MAX_GL_LIGHTS - 1}; set \"beyond_gl\": true to go past GL_MAX_LIGHTS")

@@ -13,7 +13,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .state import GLStateError, check_number, check_range, check_vector
+from . import limits
+from .state import FLOAT_MAX, GLStateError, check_number, check_range, check_vector
 
 VERTEX_MATERIAL_CHANNELS = ("ambient", "diffuse", "specular", "emission", "shininess")
 
@@ -119,7 +120,7 @@ def _positive(path, value):
 
 def _count(path, value, lo):
     if isinstance(value, bool) or not isinstance(value, int) or value < lo:
-        raise GLStateError(path, value, f"must be a whole number >= {lo}")
+        raise GLStateError(path, value, f"must be a whole number >= {lo}", exact=True)
     return value
 
 
@@ -135,21 +136,42 @@ def _keys(path, spec, required, optional=()):
 
 
 def mesh_from_spec(path: str, spec) -> Mesh:
+    """The mesh, after its size is held to the memory budget (docs/limits.md)."""
+    vertices, triangles, build = _plan(path, spec)
+    limits.require(path, spec, limits.mesh_bytes(vertices, triangles),
+                   f"a mesh of {vertices} vertices and {triangles} triangles")
+    return build()
+
+
+def mesh_size(path: str, spec, validated: bool = False) -> tuple[int, int]:
+    """(vertices, triangles) of a spec, checked but not built (`validate` and the loader);
+    validated=True: a spec the loader already checked, only counted."""
+    if validated and isinstance(spec, dict) and "inline" in spec:
+        return len(spec["inline"]["positions"]), len(spec["inline"]["triangles"])
+    vertices, triangles, _ = _plan(path, spec)
+    return vertices, triangles
+
+
+def _plan(path: str, spec):
+    """Validates a spec; returns its vertex and triangle counts and a function that builds it."""
     if not isinstance(spec, dict) or len(spec) != 1:
         raise GLStateError(path, spec, "must be an object with one key: sphere, torus, cube, plane or inline")
     (kind, arg), = spec.items()
     p = f"{path}.{kind}"
     if kind == "sphere":
         _keys(p, arg, ("radius", "slices", "stacks"))
-        return sphere(_positive(f"{p}.radius", arg["radius"]), _count(f"{p}.slices", arg["slices"], 3),
-                      _count(f"{p}.stacks", arg["stacks"], 2))
+        r = _positive(f"{p}.radius", arg["radius"])
+        sl, st = _count(f"{p}.slices", arg["slices"], 3), _count(f"{p}.stacks", arg["stacks"], 2)
+        return sl * (st - 1) + 2, 2 * sl * (st - 1), lambda: sphere(r, sl, st)
     if kind == "torus":
         _keys(p, arg, ("inner", "outer", "sides", "rings"))
-        return torus(_positive(f"{p}.inner", arg["inner"]), _positive(f"{p}.outer", arg["outer"]),
-                     _count(f"{p}.sides", arg["sides"], 3), _count(f"{p}.rings", arg["rings"], 3))
+        inner, outer = _positive(f"{p}.inner", arg["inner"]), _positive(f"{p}.outer", arg["outer"])
+        sides, rings = _count(f"{p}.sides", arg["sides"], 3), _count(f"{p}.rings", arg["rings"], 3)
+        return sides * rings, 2 * sides * rings, lambda: torus(inner, outer, sides, rings)
     if kind == "cube":
         _keys(p, arg, ("size",))
-        return cube(_positive(f"{p}.size", arg["size"]))
+        size = _positive(f"{p}.size", arg["size"])
+        return 24, 12, lambda: cube(size)
     if kind == "plane":
         _keys(p, arg, ("size", "divisions"))
         w, h = check_vector(f"{p}.size", arg["size"], 2)
@@ -158,35 +180,28 @@ def mesh_from_spec(path: str, spec) -> Mesh:
         d = arg["divisions"]
         if not isinstance(d, list) or len(d) != 2:
             raise GLStateError(f"{p}.divisions", d, "must be [nx, ny]")
-        return plane(w, h, _count(f"{p}.divisions[0]", d[0], 1), _count(f"{p}.divisions[1]", d[1], 1))
+        nx, ny = _count(f"{p}.divisions[0]", d[0], 1), _count(f"{p}.divisions[1]", d[1], 1)
+        return (nx + 1) * (ny + 1), 2 * nx * ny, lambda: plane(w, h, nx, ny)
     if kind == "inline":
-        return _inline(p, arg)
+        mesh = _inline(p, arg)  # its size is the file's: the file-size cap bounds it
+        return len(mesh.positions), len(mesh.triangles), lambda: mesh
     raise GLStateError(path, kind, "unknown mesh; allowed: sphere, torus, cube, plane, inline")
 
 
 def _inline(p, arg) -> Mesh:
     _keys(p, arg, ("positions", "normals", "triangles"), ("colors", "materials"))
-    pos = [check_vector(f"{p}.positions[{i}]", v, 3) for i, v in enumerate(_list(f"{p}.positions", arg["positions"]))]
-    nrm = [check_vector(f"{p}.normals[{i}]", v, 3) for i, v in enumerate(_list(f"{p}.normals", arg["normals"]))]
+    pos = _vectors(f"{p}.positions", arg["positions"], 3)
+    nrm = _vectors(f"{p}.normals", arg["normals"], 3)
     if len(nrm) != len(pos):
         raise GLStateError(f"{p}.normals", f"{len(nrm)} normals", f"must have one normal per position ({len(pos)})")
-    tris = []
-    for i, t in enumerate(_list(f"{p}.triangles", arg["triangles"])):
-        if not isinstance(t, list) or len(t) != 3 or not all(isinstance(k, int) and not isinstance(k, bool) for k in t):
-            raise GLStateError(f"{p}.triangles[{i}]", t, "must be 3 vertex indices")
-        for k in t:
-            if not 0 <= k < len(pos):
-                raise GLStateError(f"{p}.triangles[{i}]", t, f"indices must be in [0, {len(pos) - 1}]")
-        tris.append(t)
+    tris = _indices(f"{p}.triangles", arg["triangles"], len(pos))
     colors = None
     if "colors" in arg:
-        cols = [check_vector(f"{p}.colors[{i}]", v, 4) for i, v in enumerate(_list(f"{p}.colors", arg["colors"]))]
-        if len(cols) != len(pos):
-            raise GLStateError(f"{p}.colors", f"{len(cols)} colours", f"must have one colour per position ({len(pos)})")
-        colors = np.array(cols, dtype=float).reshape(-1, 4)
+        colors = _vectors(f"{p}.colors", arg["colors"], 4)
+        if len(colors) != len(pos):
+            raise GLStateError(f"{p}.colors", f"{len(colors)} colours", f"must have one colour per position ({len(pos)})")
     materials = _vertex_materials(f"{p}.materials", arg["materials"], len(pos)) if "materials" in arg else None
-    return Mesh(np.array(pos, dtype=float).reshape(-1, 3), np.array(nrm, dtype=float).reshape(-1, 3),
-                np.array(tris, dtype=np.int64).reshape(-1, 3), colors, materials)
+    return Mesh(pos, nrm, tris, colors, materials)
 
 
 def _vertex_materials(p, arg, n: int) -> dict:
@@ -199,14 +214,50 @@ def _vertex_materials(p, arg, n: int) -> dict:
         out[face] = {}
         for ch, values in chans.items():
             q = f"{p}.{face}.{ch}"
-            values = _list(q, values)
+            if ch == "shininess":
+                values = np.array([check_range(f"{q}[{i}]", v, 0, 128) for i, v in enumerate(_list(q, values))])
+            else:
+                values = _vectors(q, values, 4)
             if len(values) != n:
                 raise GLStateError(q, f"{len(values)} values", f"must have one value per position ({n})")
-            if ch == "shininess":
-                out[face][ch] = np.array([check_range(f"{q}[{i}]", v, 0, 128) for i, v in enumerate(values)])
-            else:
-                out[face][ch] = np.array([check_vector(f"{q}[{i}]", v, 4) for i, v in enumerate(values)]).reshape(-1, 4)
+            out[face][ch] = values
     return out
+
+
+def _vectors(path, value, n) -> np.ndarray:
+    """(len, n) floats. Checked as whole arrays when every item is a plain list of n numbers in
+    range (a 60 MiB inline mesh in seconds, not minutes); otherwise item by item, for the message."""
+    items = _list(path, value)
+    if all(type(v) is list and len(v) == n for v in items):
+        flat = [x for v in items for x in v]
+        if set(map(type, flat)) <= {int, float}:
+            try:
+                arr = np.array(flat, dtype=float)
+            except OverflowError:  # an int beyond float64: the item-by-item check names it
+                arr = None
+            if arr is not None and np.isfinite(arr).all() and np.abs(arr).max(initial=0.0) <= FLOAT_MAX:
+                return arr.reshape(-1, n)
+    return np.array([check_vector(f"{path}[{i}]", v, n) for i, v in enumerate(items)], dtype=float).reshape(-1, n)
+
+
+def _indices(path, value, count) -> np.ndarray:
+    items = _list(path, value)
+    if all(type(t) is list and len(t) == 3 for t in items):
+        flat = [k for t in items for k in t]
+        if set(map(type, flat)) <= {int}:
+            try:
+                arr = np.array(flat, dtype=np.int64)
+            except OverflowError:
+                arr = None
+            if arr is not None and (arr.size == 0 or (arr.min() >= 0 and arr.max() < count)):
+                return arr.reshape(-1, 3)
+    for i, t in enumerate(items):
+        if not isinstance(t, list) or len(t) != 3 or not all(isinstance(k, int) and not isinstance(k, bool) for k in t):
+            raise GLStateError(f"{path}[{i}]", t, "must be 3 vertex indices", exact=True)
+        for k in t:
+            if not 0 <= k < count:
+                raise GLStateError(f"{path}[{i}]", t, f"indices must be in [0, {count - 1}]")
+    return np.array(items, dtype=np.int64).reshape(-1, 3)
 
 
 def _list(path, value):

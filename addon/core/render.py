@@ -15,9 +15,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import compare, evaluate as ev
+from . import compare, evaluate as ev, limits
+from .meshes import mesh_size
 from .raster import CULL_BACK, CULL_FRONT, Fragments, interpolate, provoking, rasterize
 from .scene import Scene, SceneObject
+from .state import GLStateError
 
 METHODS = ("smooth", "flat", "pixel")
 CULL_BITS = {None: 0, "back": CULL_BACK, "front": CULL_FRONT, "front_and_back": CULL_BACK | CULL_FRONT}
@@ -69,7 +71,39 @@ def eye_lights(scene: Scene) -> list[ev.EyeLight]:
     """The enabled lights of the scene's top-level state, in eye coordinates."""
     if not scene.lighting:
         return []
-    return [ev.eye_light(sl.light, scene.light_modelview(sl)) for sl in scene.lights if sl.light.enabled]
+    out = []
+    for i, sl in enumerate(scene.lights):
+        if sl.light.enabled:
+            e = ev.eye_light(sl.light, scene.light_modelview(sl, f"lights[{i}].transform"))
+            if not np.isfinite(e.position).all():
+                raise GLStateError(f"lights[{i}].position", list(sl.light.position),
+                                   "times its modelview overflows float64 in eye space; use smaller values")
+            out.append(e)
+    return out
+
+
+def memory_estimate(scene: Scene, size=None) -> int:
+    """Bytes the reference needs at its peak for this scene (limits: measured per pixel, vertex, triangle)."""
+    w, h = size or scene.viewport
+    return w * h * limits.REFERENCE_BYTES_PER_PIXEL + _mesh_bytes(scene)
+
+
+def _mesh_bytes(scene: Scene) -> int:
+    return sum(limits.mesh_bytes(*mesh_size(f"objects[{i}].mesh", o.mesh_spec, validated=True))
+               for i, o in enumerate(scene.objects))
+
+
+def require_budget(scene: Scene, path: str = "viewport", value=None, extra_per_pixel: int = 0,
+                   extra_per_object: int = 0) -> None:
+    """Refuses a render whose estimate exceeds the memory budget, before anything is allocated;
+    blamed on the image size (`path`) or on the objects, whichever costs more."""
+    w, h = scene.viewport
+    pixels = w * h * (limits.REFERENCE_BYTES_PER_PIXEL + extra_per_pixel)
+    objects = _mesh_bytes(scene) + len(scene.objects) * extra_per_object
+    what = f"a {w}x{h} render of {len(scene.objects)} object(s)"
+    if objects > pixels:
+        limits.require("objects", f"{len(scene.objects)} objects", pixels + objects, what)
+    limits.require(path, list(scene.viewport) if value is None else value, pixels + objects, what)
 
 
 def materials(scene: Scene, obj: SceneObject, colors, vertex: dict | None = None
@@ -87,9 +121,11 @@ def object_colors(obj: SceneObject, mesh) -> np.ndarray:
     return np.tile(np.array(obj.color, dtype=float), (len(mesh.positions), 1))
 
 
-def light_object(scene: Scene, obj: SceneObject, lights: list[ev.EyeLight]) -> LitObject:
+def light_object(scene: Scene, obj: SceneObject, lights: list[ev.EyeLight], index: int | None = None) -> LitObject:
     """`obj` lit with the top-level state of `scene` (for an object with its own state, pass
-    scene.as_drawn(obj))."""
+    scene.as_drawn(obj), and its index in the whole scene for messages)."""
+    if index is None:  # names are unique in a scene, and a one-state view keeps them
+        index = next((i for i, o in enumerate(scene.objects) if o.name == obj.name), 0)
     mesh = obj.mesh()
     mv = scene.object_modelview(obj)
     pos = ev.eye_positions(mesh.positions, mv)
@@ -101,9 +137,11 @@ def light_object(scene: Scene, obj: SceneObject, lights: list[ev.EyeLight]) -> L
         c = (ev.clamp(colors), np.zeros_like(colors))
         return LitObject(pos, normal, clip, mesh.triangles, colors, c, c, mesh.vertex_materials)
     front_mat, back_mat = materials(scene, obj, colors, mesh.vertex_materials)
-    front = tuple(map(ev.clamp, ev.light_vertices(pos, normal, lights, scene.light_model, front_mat)))
+    front = tuple(map(ev.clamp, _finite_lit(index, obj, ev.light_vertices(pos, normal, lights, scene.light_model,
+                                                                            front_mat))))
     if scene.light_model.two_side:
-        back = tuple(map(ev.clamp, ev.light_vertices(pos, -normal, lights, scene.light_model, back_mat)))
+        back = tuple(map(ev.clamp, _finite_lit(index, obj, ev.light_vertices(pos, -normal, lights, scene.light_model,
+                                                                               back_mat))))
     else:
         back = front  # one-sided lighting: back faces show the front colour
     return LitObject(pos, normal, clip, mesh.triangles, colors, front, back, mesh.vertex_materials)
@@ -136,6 +174,12 @@ def drawn_views(scene: Scene) -> list[Scene]:
 def render(scene: Scene, method=None) -> Image:
     """method: None (each object's shade model), one of METHODS for every object, or a
     sequence of them, one per object."""
+    require_budget(scene)
+    with np.errstate(over="ignore", invalid="ignore"):  # ±inf clamps to GL's answer; NaN is refused below
+        return _render(scene, method)
+
+
+def _render(scene: Scene, method) -> Image:
     views = drawn_views(scene)
     if method is None:
         methods = tuple(v.shade_model for v in views)
@@ -153,7 +197,7 @@ def render(scene: Scene, method=None) -> Image:
         if id(v) not in lights:
             lights[id(v)] = eye_lights(v)
     obj_lights = [lights[id(v)] for v in views]
-    lit = [light_object(v, obj, ls) for v, obj, ls in zip(views, scene.objects, obj_lights)]
+    lit = [light_object(v, obj, ls, i) for i, (v, obj, ls) in enumerate(zip(views, scene.objects, obj_lights))]
     w, h = scene.viewport
     offsets = np.cumsum([0] + [len(o.eye_pos) for o in lit])
     tris = np.vstack([o.tris + off for o, off in zip(lit, offsets)]) if lit else np.zeros((0, 3), np.int64)
@@ -178,6 +222,7 @@ def render(scene: Scene, method=None) -> Image:
             values[sel] = _shade_per_pixel(scene, views, lit, tris, tri_obj, frags.subset(sel), obj_lights)
         else:
             values[sel] = _shade_per_vertex(lit, tris, frags.subset(sel), provoking if m == "flat" else interpolate)
+    _refuse_not_a_number(scene, values, frag_obj)
     rgba[frags.pixel] = values
     object_id = np.full(h * w, -1)
     object_id[frags.pixel] = frag_obj
@@ -189,6 +234,26 @@ def render(scene: Scene, method=None) -> Image:
     front[frags.pixel] = frags.front
     return Image(rgba.reshape(h, w, 4).astype(np.float32), frags.coverage(), object_id.reshape(h, w),
                  edge.reshape(h, w), triangle.reshape(h, w), front.reshape(h, w), methods)
+
+
+OVERFLOW_RULE = ("its lighting overflows float64 (a term beyond ±1.8e308): its material, the light colours, "
+                 "attenuation or distances multiply too far (docs/limits.md); use smaller values")
+
+
+def _finite_lit(index: int, obj: SceneObject, colours: tuple) -> tuple:
+    """Unclamped lit colours. Once a term overflows, the sum is ±inf or NaN whatever the exact
+    sum was (+inf - inf may even come out +inf from BLAS): no clamp can give GL's answer back."""
+    if not all(np.isfinite(c).all() for c in colours):
+        raise GLStateError(f"objects[{index}]", obj.name, OVERFLOW_RULE)
+    return colours
+
+
+def _refuse_not_a_number(scene: Scene, values: np.ndarray, obj_of: np.ndarray) -> None:
+    """The last guard: nothing but finite colours reaches a pixel."""
+    bad = ~np.isfinite(values).all(axis=1)
+    if bad.any():
+        i = int(obj_of[np.argmax(bad)])
+        raise GLStateError(f"objects[{i}]", scene.objects[i].name, OVERFLOW_RULE)
 
 
 def _shade_per_vertex(lit, tris, frags: Fragments, pick) -> np.ndarray:
@@ -229,7 +294,7 @@ def _shade_per_pixel(scene, views, lit, tris, tri_obj, frags: Fragments, obj_lig
                                             {f: {c: v[rows] for c, v in ch.items()} for f, ch in vertex.items()})
             use_back = view.light_model.two_side and not front
             mat, n = (back_mat, -n) if use_back else (front_mat, n)
-            prim, sec = ev.light_vertices(pos[sel], n, obj_lights[i], view.light_model, mat)
+            prim, sec = _finite_lit(i, obj, ev.light_vertices(pos[sel], n, obj_lights[i], view.light_model, mat))
             out[sel] = color_sum(ev.clamp(prim), ev.clamp(sec))
     return out
 

@@ -6,15 +6,18 @@ so load → save → load gives an equal Scene.
 from __future__ import annotations
 
 import json
+import os
+import re
+import stat
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
 from . import draw_state as ds
-from . import state as st
+from . import limits, state as st
 from .draw_state import DrawState, SceneLight  # noqa: F401  (SceneLight: part of this module's API)
-from .meshes import Mesh, mesh_from_spec
+from .meshes import Mesh, mesh_from_spec, mesh_size
 from .state import GLStateError
 from .transforms import projection_matrix, steps_matrix
 
@@ -64,12 +67,15 @@ class Scene:
     def view_matrix(self) -> np.ndarray:
         return steps_matrix("view", self.view)
 
-    def light_modelview(self, sl: SceneLight) -> np.ndarray:
+    def light_modelview(self, sl: SceneLight, path: str = "light.transform") -> np.ndarray:
         base = np.eye(4) if sl.specified_in == "eye" else self.view_matrix()
-        return base @ steps_matrix("light.transform", sl.transform)
+        with np.errstate(all="ignore"):
+            return _finite(path, sl.transform, base @ steps_matrix(path, sl.transform))
 
-    def object_modelview(self, obj: SceneObject) -> np.ndarray:
-        return self.view_matrix() @ steps_matrix(f"objects[{obj.name}].transform", obj.transform)
+    def object_modelview(self, obj: SceneObject, path: str | None = None) -> np.ndarray:
+        path = path or f"objects[{obj.name}].transform"
+        with np.errstate(all="ignore"):
+            return _finite(path, obj.transform, self.view_matrix() @ steps_matrix(path, obj.transform))
 
     def material_pair(self, name: str) -> st.MaterialPair:
         return self.materials.get(name, st.MaterialPair())
@@ -98,6 +104,14 @@ class Scene:
                           self.normal_mode, self.color_material, self.lighting, self.beyond_gl)
 
 
+def _finite(path: str, steps, m: np.ndarray) -> np.ndarray:
+    """Each step is within float range; their product (with the view) may still overflow."""
+    if not np.isfinite(m).all():
+        raise GLStateError(path, steps, "the composed modelview overflows float64 (entries beyond ±1.8e308); "
+                                        "use smaller factors")
+    return m
+
+
 _TOP_KEYS = ("format", "version", "description", "viewport", "projection", "view", "clear_color", "lighting",
              "light_model", "shade_model", "normal_mode", "color_material", "beyond_gl", "lights", "materials",
              "objects", "front_face", "cull_face", "states")
@@ -111,8 +125,8 @@ def scene_from_dict(data: dict) -> Scene:
     if data.get("format") != FORMAT:
         raise GLStateError("format", data.get("format"), f"must be {FORMAT!r}")
     version = data.get("version")
-    if isinstance(version, bool) or version not in VERSIONS:
-        raise GLStateError("version", version, "must be " + " or ".join(map(str, VERSIONS)))
+    if type(version) is not int or version not in VERSIONS:  # true == 1 in Python
+        raise GLStateError("version", version, "must be " + " or ".join(map(str, VERSIONS)), exact=True)
     if version == 1:
         for key in _V2_KEYS:
             if key in data:
@@ -126,7 +140,7 @@ def scene_from_dict(data: dict) -> Scene:
         vp = data["viewport"]
         if (not isinstance(vp, list) or len(vp) != 2
                 or not all(isinstance(v, int) and not isinstance(v, bool) and 1 <= v <= 16384 for v in vp)):
-            raise GLStateError("viewport", vp, "must be [width, height], whole numbers in [1, 16384]")
+            raise GLStateError("viewport", vp, "must be [width, height], whole numbers in [1, 16384]", exact=True)
         s.viewport = (vp[0], vp[1])
     if "projection" in data:
         s.projection = data["projection"]
@@ -153,17 +167,39 @@ def scene_from_dict(data: dict) -> Scene:
         s.cull_face = ds.check_cull_face("cull_face", data["cull_face"])
     s.lights = _lights(data.get("lights", []), s.beyond_gl)
     st.check_lights("lights", [sl.light for sl in s.lights], s.beyond_gl)
-    for sl in s.lights:
-        s.light_modelview(sl)
+    for i, sl in enumerate(s.lights):
+        s.light_modelview(sl, f"lights[{i}].transform")
     s.materials = _materials(data.get("materials", {}))
     s.states = _states(data.get("states", {}), s.beyond_gl)
     s.objects = _objects(data.get("objects", []), s.materials, s.states, s.beyond_gl, version)
     for name in s.states:  # every named state resolves, used or not
         ds.resolve(f"states.{name}", s.base_state(), s.states[name], s.beyond_gl)
+    proj = s.projection_matrix()
     for i, obj in enumerate(s.objects):
         if isinstance(obj.state, dict):
             s.draw_state(obj, f"objects[{i}].state")
+        with np.errstate(all="ignore"):
+            mvp = proj @ s.object_modelview(obj, f"objects[{i}].transform")
+        if not np.isfinite(mvp).all():
+            raise GLStateError(f"objects[{i}].transform", obj.transform,
+                               "projection × modelview overflows float64; use smaller factors")
+    _require_meshes(s.objects)
     return s
+
+
+def _require_meshes(objects) -> None:
+    """The scene's meshes, built together, within the memory budget: the largest is named."""
+    sizes = [mesh_size(f"objects[{i}].mesh", o.mesh_spec, validated=True) for i, o in enumerate(objects)]
+    if not sizes:
+        return
+    costs = [limits.mesh_bytes(v, t) for v, t in sizes]
+    big = max(range(len(costs)), key=costs.__getitem__)
+    v, t = sizes[big]
+    limits.require(f"objects[{big}].mesh", objects[big].mesh_spec, costs[big],
+                   f"a mesh of {v} vertices and {t} triangles")
+    total_v, total_t = sum(v for v, _ in sizes), sum(t for _, t in sizes)
+    limits.require("objects", f"{len(objects)} objects", sum(costs),
+                   f"all meshes together ({total_v} vertices, {total_t} triangles)")
 
 
 def _lights(items, beyond_gl) -> list[SceneLight]:
@@ -213,9 +249,9 @@ def _objects(items, materials, states, beyond_gl, version) -> list[SceneObject]:
         names.add(name)
         if "mesh" not in item:
             raise GLStateError(f"{path}.mesh", None, "is required")
-        mesh_from_spec(f"{path}.mesh", item["mesh"])
+        mesh_size(f"{path}.mesh", item["mesh"])  # validated, not built: the budget comes first
         material = item.get("material", "default")
-        if material != "default" and material not in materials:
+        if not isinstance(material, str) or (material != "default" and material not in materials):
             raise GLStateError(f"{path}.material", material,
                                "must name an entry of materials (or 'default', GL's initial material)")
         transform = item.get("transform", [])
@@ -256,12 +292,78 @@ def scene_to_dict(s: Scene) -> dict:
 
 def load(path: str | Path) -> Scene:
     path = Path(path)
+    return scene_from_dict(parse(path, read_text(path)))
+
+
+def read_text(path: Path) -> str:
+    """A scene file's text: a regular file (a FIFO would block, /dev/zero never ends), at most
+    limits.max_scene_bytes() long, UTF-8 (RFC 8259; a UTF-8 byte-order mark is skipped)."""
+    where = str(path)
     try:
-        data = json.loads(path.read_text())
+        info = os.stat(path)
+    except FileNotFoundError:
+        raise
+    except OSError as e:
+        raise GLStateError(where, "the path", f"cannot be read: {e.strerror}") from None
+    if stat.S_ISDIR(info.st_mode):
+        raise GLStateError(where, "a directory", "must be a scene file (.json)")
+    if not stat.S_ISREG(info.st_mode):
+        raise GLStateError(where, "not a regular file", "must be a regular file (not a pipe, device or socket)")
+    cap = limits.max_scene_bytes()
+    if info.st_size > cap:
+        raise GLStateError(where, f"{info.st_size} bytes", f"a scene file may hold at most {cap} bytes "
+                                                           f"({limits.SCENE_FILE_ENV} raises the cap)")
+    try:
+        with open(path, "rb") as f:
+            chunks, size = [], 0
+            while size <= cap:  # in pieces: read(cap + 1) would reserve the whole cap at once
+                chunk = f.read(1 << 20)
+                if not chunk:
+                    break
+                chunks.append(chunk)
+                size += len(chunk)
+            raw = b"".join(chunks)
+    except OSError as e:
+        raise GLStateError(where, "the file", f"cannot be read: {e.strerror}") from None
+    if len(raw) > cap:
+        raise GLStateError(where, f"more than {cap} bytes", f"a scene file may hold at most {cap} bytes")
+    if raw[:2] in (b"\xff\xfe", b"\xfe\xff") or (len(raw) > 1 and b"\x00" in raw[:4]):
+        raise GLStateError(where, "UTF-16 or UTF-32 text", "scene files are UTF-8 (RFC 8259); save it as UTF-8")
+    try:
+        return raw.decode("utf-8-sig")
+    except UnicodeDecodeError as e:
+        line = raw[:e.start].count(b"\n") + 1
+        raise GLStateError(where, f"byte 0x{raw[e.start]:02x} on line {line}",
+                           "is not UTF-8 (scene files are UTF-8, RFC 8259; re-save it as UTF-8)") from None
+
+
+def parse(path: Path, text: str):
+    where = str(path)
+    depth = nesting(text)
+    if depth > limits.MAX_NESTING:  # before parsing: json (and every check after it) recurses
+        raise GLStateError(where, f"{depth} levels", f"is nested too deeply (at most {limits.MAX_NESTING})")
+    try:
+        data = json.loads(text)
     except json.JSONDecodeError as e:
-        raise GLStateError(str(path), f"line {e.lineno} column {e.colno}", f"is not valid JSON: {e.msg}") from None
-    return scene_from_dict(data)
+        raise GLStateError(where, f"line {e.lineno} column {e.colno}", f"is not valid JSON: {e.msg}") from None
+    except RecursionError:
+        raise GLStateError(where, "deep nesting", f"is nested too deeply (at most {limits.MAX_NESTING} levels)") from None
+    except ValueError as e:  # Python's 4300-digit cap on integers
+        raise GLStateError(where, "a number", f"is not a usable JSON value: {e}") from None
+    return data
+
+
+_STRING = re.compile(r'"(?:[^"\\]|\\.)*"')
+
+
+def nesting(text: str) -> int:
+    """The deepest bracket nesting of JSON text, strings left out, counted on whole arrays."""
+    raw = np.frombuffer(_STRING.sub("", text).encode("utf-8", "replace"), dtype=np.uint8)
+    step = (np.isin(raw, (ord("["), ord("{"))).astype(np.int32) - np.isin(raw, (ord("]"), ord("}"))))
+    return int(np.cumsum(step).max(initial=0))
 
 
 def save(s: Scene, path: str | Path) -> None:
-    Path(path).write_text(json.dumps(scene_to_dict(s), indent=2) + "\n")
+    from .imageio import write_atomic
+
+    write_atomic(Path(path), (json.dumps(scene_to_dict(s), indent=2) + "\n").encode())
