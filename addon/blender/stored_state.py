@@ -133,18 +133,110 @@ def _store(idblock, props: dict, name: str, value, default=None) -> None:
     ui.update(**kw)
 
 
-def _read(idblock, props: dict, name: str):
-    default = props[name][0]
-    value = idblock.get(name, default)
+# GL's rule for each ranged number (the rest need only be finite), and each enumerated value's choices
+_RANGES = {"gl_spot_exponent": (0.0, 128.0), "gl_front_shininess": (0.0, 128.0), "gl_back_shininess": (0.0, 128.0)}
+_CHOICES = {"gl_color_control": st.COLOR_CONTROLS, "gl_normal_mode": st.NORMAL_MODES,
+            "gl_shade_model": st.SHADE_MODELS, "gl_color_material_face": st.FACES,
+            "gl_color_material_mode": st.COLOR_MATERIAL_MODES}
+
+
+def id_path(idblock) -> str:
+    """Where a value lives, as the messages name it: objects['Light'], materials['Material'], scene."""
+    if isinstance(idblock, bpy.types.Scene):
+        return "scene"
+    kind = "materials" if isinstance(idblock, bpy.types.Material) else "objects"
+    return f"{kind}[{idblock.name!r}]"
+
+
+def _plain(value):
+    """An ID property as plain Python (arrays and groups come back as IDPropertyArray / Group)."""
+    if hasattr(value, "to_list"):
+        return value.to_list()
+    if hasattr(value, "to_dict"):
+        return value.to_dict()
+    return value
+
+
+def check_value(path: str, name: str, default, value):
+    """One stored value through the scene file's rules (core/state.py): the right type, finite,
+    within GL's range; the cleaned value, or GLStateError naming the path, the value and the rule.
+    Stored state is edited outside the panels (the Custom Properties panel, scripts, older files),
+    so it is read as untrusted as a scene file is."""
+    value = _plain(value)
     if isinstance(default, tuple):
-        return tuple(float(v) for v in value)
+        return st.check_vector(path, value, len(default))
     if isinstance(default, bool):
-        return bool(value)
+        if isinstance(value, int) and not isinstance(value, bool) and value in (0, 1):
+            return bool(value)  # the Custom Properties panel's own way of holding a toggle
+        return st.check_bool(path, value)
     if isinstance(default, int):
-        return int(value)
+        if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+            raise st.GLStateError(path, value, "must be a whole number >= 0")
+        return value
     if isinstance(default, float):
-        return float(value)
-    return str(value)
+        if name == "gl_spot_cutoff":
+            return st.check_cutoff(path, value)
+        if name.endswith("_attenuation"):
+            return st.check_attenuation(path, value)
+        if name in _RANGES:
+            return st.check_range(path, value, *_RANGES[name])
+        return st.check_number(path, value)
+    if not isinstance(value, str):
+        raise st.GLStateError(path, value, "must be a string: one of " + ", ".join(repr(c) for c in _CHOICES[name]))
+    return st.check_choice(path, value, _CHOICES[name])
+
+
+def _read(idblock, props: dict, name: str, default=None):
+    """The stored value (validated) or, when absent, the default."""
+    declared = props[name][0]
+    if name not in idblock:
+        value = declared if default is None else default
+        return tuple(float(v) for v in value) if isinstance(value, tuple) else value
+    return check_value(f"{id_path(idblock)}.{name}", name, declared, idblock[name])
+
+
+def _shown(read, fallback):
+    """What a panel shows: the stored value if GL accepts it, else `fallback` (GL's initial
+    value); the error itself is shown by the panels (stored_errors)."""
+    try:
+        return read()
+    except st.GLStateError:
+        return fallback
+
+
+def stored_errors(idblock) -> list[st.GLStateError]:
+    """Every stored GL value of `idblock` that GL's rules refuse (a GL light, material or scene)."""
+    props = props_of(idblock)
+    out = []
+    for name in props:
+        if name in idblock:
+            try:
+                check_value(f"{id_path(idblock)}.{name}", name, props[name][0], idblock[name])
+            except st.GLStateError as e:
+                out.append(e)
+    return out
+
+
+def props_of(idblock) -> dict:
+    """The declared GL values of an ID: a GL light's, a material's, a scene's or a camera's."""
+    if isinstance(idblock, bpy.types.Scene):
+        return SCENE_PROPS
+    if isinstance(idblock, bpy.types.Material):
+        return MATERIAL_PROPS
+    if idblock.get(GL_TAG) == "light":
+        return LIGHT_PROPS
+    if idblock.get(GL_TAG) == "camera":
+        return CAMERA_PROPS
+    return {}
+
+
+def write_value(idblock, name: str, value) -> None:
+    """Any declared GL value of a light, material, scene or camera, with its UI data."""
+    props = props_of(idblock)
+    if props is LIGHT_PROPS:
+        write_light_value(idblock, name, value)
+    else:
+        _store(idblock, props, name, value)
 
 
 # --- lights ---------------------------------------------------------------------------------
@@ -167,7 +259,7 @@ def light_defaults(index: int) -> dict:
 
 def write_light_value(obj, name: str, value) -> None:
     """One light value, with the UI data's default for the light's own index."""
-    index = int(obj.get("gl_index", 0)) if name != "gl_index" else int(value)
+    index = _shown(lambda: _read(obj, LIGHT_PROPS, "gl_index"), 0) if name != "gl_index" else int(value)
     _store(obj, LIGHT_PROPS, name, value, default=light_defaults(max(index, 0)).get(name))
 
 
@@ -187,12 +279,19 @@ def write_light(obj, light: st.Light, directional: bool, spot_direction_local) -
 
 
 def read_light_value(obj, name: str):
-    """One light value as stored, or GL's initial value for the light's index when absent."""
+    """One light value as stored (validated: GLStateError), or GL's initial value for the
+    light's index when absent."""
     if name in obj:
         return _read(obj, LIGHT_PROPS, name)
-    index = max(int(obj.get("gl_index", 0)), 0)
-    value = light_defaults(index)[name]
-    return tuple(float(v) for v in value) if isinstance(value, tuple) else value
+    return _read(obj, LIGHT_PROPS, name, default=light_defaults(_read(obj, LIGHT_PROPS, "gl_index"))[name])
+
+
+def shown_light_value(obj, name: str):
+    """The light value a panel shows: as stored if valid, else GL's initial value (never raises)."""
+    index = _shown(lambda: _read(obj, LIGHT_PROPS, "gl_index"), 0)
+    default = light_defaults(index)[name]
+    return _shown(lambda: read_light_value(obj, name),
+                  tuple(float(v) for v in default) if isinstance(default, tuple) else default)
 
 
 @dataclass(frozen=True)
@@ -208,15 +307,9 @@ class LightData:
 
 
 def read_light(obj) -> LightData:
-    path = f"objects[{obj.name!r}]"
-    r = {name: _read(obj, LIGHT_PROPS, name) for name in LIGHT_PROPS}
+    """A GL light's structure; every stored value is validated (GLStateError)."""
+    r = {name: read_light_value(obj, name) for name in LIGHT_PROPS}
     index = r["gl_index"]
-    if index < 0:
-        raise st.GLStateError(f"{path}.gl_index", index, "must be >= 0")
-    st.check_cutoff(f"{path}.gl_spot_cutoff", r["gl_spot_cutoff"])
-    st.check_range(f"{path}.gl_spot_exponent", r["gl_spot_exponent"], 0, 128)
-    for k in ("gl_constant_attenuation", "gl_linear_attenuation", "gl_quadratic_attenuation"):
-        st.check_attenuation(f"{path}.{k}", r[k])
     attenuated = (r["gl_constant_attenuation"], r["gl_linear_attenuation"], r["gl_quadratic_attenuation"]) != (1.0, 0.0, 0.0)
     return LightData(obj, index, r["gl_enabled"], r["gl_directional"], r["gl_spot_cutoff"] != 180.0, attenuated)
 
@@ -247,7 +340,25 @@ def write_material(mat, pair: st.MaterialPair) -> None:
 
 
 def read_material_value(mat, name: str):
+    """One material value as stored (validated: GLStateError), or glMaterial's initial value."""
     return _read(mat, MATERIAL_PROPS, name)
+
+
+def shown_material_value(mat, name: str):
+    """The material value a panel shows: as stored if valid, else glMaterial's initial value."""
+    default = MATERIAL_PROPS[name][0]
+    return _shown(lambda: read_material_value(mat, name),
+                  tuple(float(v) for v in default) if isinstance(default, tuple) else default)
+
+
+def read_material(mat) -> st.MaterialPair:
+    """The material's front and back glMaterial state; every stored value validated."""
+    faces = []
+    for face in FACES:
+        values = {ch: read_material_value(mat, f"gl_{face}_{ch}") for ch in MATERIAL_CHANNELS}
+        values["shininess"] = read_material_value(mat, f"gl_{face}_shininess")
+        faces.append(st.Material(**values))
+    return st.MaterialPair(*faces)
 
 
 def write_material_value(mat, name: str, value) -> None:
@@ -272,8 +383,7 @@ def ensure_material(mat) -> None:
 
 
 def material_shininess(mat, face: str) -> float:
-    value = _read(mat, MATERIAL_PROPS, f"gl_{face}_shininess")
-    return st.check_range(f"materials[{mat.name!r}].gl_{face}_shininess", value, 0, 128)
+    return read_material_value(mat, f"gl_{face}_shininess")
 
 
 # --- scene -------------------------------------------------------------------------------------
@@ -303,18 +413,21 @@ class SceneSettings:
 
 
 def read_scene(scene) -> SceneSettings:
+    """The scene's light model and flags; every stored value validated (GLStateError)."""
     r = {name: _read(scene, SCENE_PROPS, name) for name in SCENE_PROPS}
-    st.check_choice("scene.gl_color_control", r["gl_color_control"], st.COLOR_CONTROLS)
-    st.check_choice("scene.gl_normal_mode", r["gl_normal_mode"], st.NORMAL_MODES)
-    st.check_choice("scene.gl_color_material_face", r["gl_color_material_face"], st.FACES)
-    st.check_choice("scene.gl_color_material_mode", r["gl_color_material_mode"], st.COLOR_MATERIAL_MODES)
     cm = st.ColorMaterial(r["gl_color_material"], r["gl_color_material_face"], r["gl_color_material_mode"])
     return SceneSettings(r["gl_lighting"], r["gl_local_viewer"], r["gl_two_side"],
                          r["gl_color_control"] == "separate_specular", r["gl_normal_mode"], cm)
 
 
 def read_scene_value(scene, name: str):
+    """One scene value as stored (validated: GLStateError), or GL's initial value."""
     return _read(scene, SCENE_PROPS, name)
+
+
+def shown_scene_value(scene, name: str):
+    """The scene value a panel shows: as stored if valid, else GL's initial value."""
+    return _shown(lambda: read_scene_value(scene, name), SCENE_PROPS[name][0])
 
 
 def write_scene_value(scene, name: str, value) -> None:
@@ -331,11 +444,16 @@ def ensure_scene(scene) -> None:
 def scene_method(scene) -> str:
     """How the scene is compiled: "smooth" or "flat" (GL's own per-vertex lighting, by the scene's
     glShadeModel) unless scene["gl_method"] asks for "pixel" (a labelled deviation)."""
-    method = str(scene.get("gl_method", "vertex"))
+    method = _plain(scene.get("gl_method", "vertex"))
     st.check_choice("scene.gl_method", method, LIGHTING_METHODS)
     if method == "pixel":
         return "pixel"
-    return st.check_choice("scene.gl_shade_model", str(_read(scene, SCENE_PROPS, "gl_shade_model")), st.SHADE_MODELS)
+    return _read(scene, SCENE_PROPS, "gl_shade_model")
+
+
+def shown_scene_method(scene) -> str:
+    """The method a panel shows: scene_method(), or GL's own (smooth) when the stored one is invalid."""
+    return _shown(lambda: scene_method(scene), "smooth")
 
 
 def write_method(scene, method: str) -> None:
@@ -344,6 +462,11 @@ def write_method(scene, method: str) -> None:
     scene["gl_method"] = "pixel" if method == "pixel" else "vertex"
     if method != "pixel":
         _store(scene, SCENE_PROPS, "gl_shade_model", method)
+
+
+def read_eye_offset(obj) -> float:
+    """The camera's gl_eye_offset (validated: a finite number), 0 when absent."""
+    return _read(obj, CAMERA_PROPS, "gl_eye_offset")
 
 
 def write_camera(obj, eye_offset: float) -> None:

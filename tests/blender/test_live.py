@@ -117,20 +117,23 @@ def test_handler_catches_edits_made_outside_the_panels():
     assert l1.data.type == "SPOT" and l1.data.spot_size == pytest.approx(math.radians(50.0))
 
 
-def test_invalid_state_is_reported_not_compiled():
+def test_an_invalid_value_is_ignored_as_gl_ignores_it():
+    """Typed into the Custom Properties panel, a cutoff of 95 is GL_INVALID_VALUE: GL ignores the
+    call, so the previous cutoff (40) stays; the refusal is shown until a valid value is given."""
     built = imported()
     before = state(built)
     l1 = light(1)
     l1["gl_spot_cutoff"] = 95.0
     l1.update_tag()
     bpy.context.view_layer.update()
-    assert state(built) == before
-    assert "gl_spot_cutoff = 95: must be in [0, 90] or exactly 180 (GL_INVALID_VALUE)" in \
-        live_updates.errors[built.scene.name]
-    l1.gl_light.spot_cutoff = 40.0  # the panel can only set a valid value, which clears the error
+    assert state(built) == before and l1["gl_spot_cutoff"] == 40.0
+    shown = live_updates.scene_message(built.scene)
+    assert "objects['GL_LIGHT1'].gl_spot_cutoff = 95" in shown
+    assert "must be in [0, 90] or exactly 180 (GL_INVALID_VALUE)" in shown and "stays 40" in shown
+    l1.gl_light.spot_cutoff = 30.0  # a valid value clears the refusal
     l1.update_tag()
     bpy.context.view_layer.update()
-    assert built.scene.name not in live_updates.errors
+    assert live_updates.scene_message(built.scene) is None and l1["gl_spot_cutoff"] == 30.0
 
 
 def test_live_updates_can_be_turned_off():

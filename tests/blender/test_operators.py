@@ -175,11 +175,20 @@ def test_structural_recompile_keeps_user_links_to_the_gl_nodes():
     ("gl_linear_attenuation", -0.5, "gl_linear_attenuation = -0.5: must be >= 0 (GL_INVALID_VALUE)"),
     ("gl_spot_exponent", 129.0, "gl_spot_exponent = 129: must be in [0, 128] (GL_INVALID_VALUE)"),
 ])
-def test_bad_light_input_is_refused_and_nothing_is_half_applied(field, value, message):
+def test_bad_light_input_is_refused_and_nothing_is_half_applied(field, value, message, tmp_path):
     mats = [user_material("a"), bpy.data.materials.new("b")]
     select_only(mesh_with(mats[0]), mesh_with(mats[1], "b", (3, 0, 0)))
     l1 = add_lights()
-    l1[field] = value  # e.g. typed into the Custom Properties panel or set by a script
+    import gl_lighting
+
+    gl_lighting.unregister()  # set by a script in a session without the add-on, and saved: opened
+    try:                      # here, there is no valid value of this session to go back to
+        l1[field] = value
+        path = str(tmp_path / "bad.blend")
+        bpy.ops.wm.save_as_mainfile(filepath=path)
+    finally:
+        gl_lighting.register()
+    bpy.ops.wm.open_mainfile(filepath=path, load_ui=False)
     before = scene_snapshot()
     mesh_attrs = {o.name: sorted(a.name for a in o.data.attributes) for o in bpy.context.scene.objects
                   if o.type == "MESH"}

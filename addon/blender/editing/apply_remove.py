@@ -36,34 +36,15 @@ def objects_using(scene, mats) -> list:
             if any(s.material is not None and s.material.name in names for s in getattr(o, "material_slots", ()))]
 
 
-def _as_list(value):
-    try:
-        return list(value)
-    except TypeError:
-        return value
-
-
-def _check_material_values(mat) -> None:
-    path = f"materials[{mat.name!r}]"
-    for name, (default, _, _, _) in stored_state.MATERIAL_PROPS.items():
-        if name not in mat:
-            continue
-        if isinstance(default, tuple):
-            st.check_vector(f"{path}.{name}", _as_list(mat[name]), 4)
-        else:
-            st.check_range(f"{path}.{name}", mat[name], 0, 128)
-
-
 def validate(scene, mats) -> None:
     """Everything Apply will read, checked before anything is written (GLStateError)."""
-    stored_state.read_scene(scene)
-    for name in ("gl_ambient", "gl_clear_color"):
-        if name in scene:
-            st.check_vector(f"scene.{name}", _as_list(scene[name]), 4)
+    stored_state.read_scene(scene)  # every stored value, by the scene file's rules
     stored_state.scene_lights(scene)
     stored_state.scene_method(scene)
+    if scene.camera is not None:
+        stored_state.read_eye_offset(scene.camera)
     for m in mats:
-        _check_material_values(m)
+        stored_state.read_material(m)
     for o in objects_using(scene, mats):
         if o.type != "MESH":
             raise ApplyError(f"objects[{o.name!r}].type", o.type, "GL lighting needs mesh normals: only mesh "

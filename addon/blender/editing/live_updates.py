@@ -21,6 +21,15 @@ Keyframed structure (gl_enabled animated, say) is caught per frame by a frame_ch
 handler, also in an animation render, whose depsgraph does not write animated values back to the
 original data: the handler copies them first.
 
+An invalid VALUE typed into the Custom Properties panel (a cutoff of 95, a gl_index of "abc",
+a gl_enabled of "no") is what GL would refuse with GL_INVALID_VALUE / GL_INVALID_ENUM, and GL
+ignores such a call: the previous value stays. guard() does the same when the handler sees the
+edit: the last valid value of that property (remembered per ID) is written back, so the drivers
+and the render keep GL's state, and the refusal, in GL's words, stays shown in the panels
+(`refused`) until the property is next given a valid value. A value that was never valid in this
+session (a file saved by a script or without the add-on) has nothing to go back to: it is left
+as it is, shown as an error, and refused by Apply, the compiler and `check FILE.blend`.
+
 Python that writes ID properties directly (obj["gl_spot_cutoff"] = 30) does not tag the
 depsgraph; call refresh(scene) afterwards, or use the RNA properties (obj.gl_light.spot_cutoff).
 """
@@ -34,6 +43,8 @@ from ..nodegen import compiler
 from .. import stored_state
 
 errors: dict[str, str] = {}  # scene name -> the last compile error
+_valid: dict[tuple, dict] = {}  # (ID kind, ID name) -> {property: its last valid value}
+refused: dict[tuple, tuple] = {}  # (ID kind, ID name, property) -> (message, the value written back)
 _signatures: dict[str, tuple] = {}  # scene name -> the structure last compiled
 _busy = False
 stats = {"compiles": 0, "skipped": 0}  # for tests and the status line
@@ -82,6 +93,8 @@ def refresh(scene, force: bool = False):
     try:
         res = compiler.compile_scene(scene, method=stored_state.scene_method(scene))
         errors.pop(scene.name, None)
+        for idb in gl_ids(scene):
+            remember(idb)
         stats["compiles"] += 1
         return res
     except GLStateError as e:
@@ -90,6 +103,78 @@ def refresh(scene, force: bool = False):
     finally:
         _signatures[scene.name] = sig
         _busy = False
+
+
+def _id_key(idb) -> tuple:
+    return (type(idb).__name__, idb.name)
+
+
+def remember(idb) -> None:
+    """Record the valid GL values of `idb` as the ones an invalid edit goes back to."""
+    guard(idb, restore=False)
+
+
+def guard(idb, restore: bool = True) -> bool:
+    """GL ignores a call with an invalid value: put back the last valid value of every GL
+    property of `idb` that GL's rules refuse now (see the module docstring). Returns whether
+    anything was written back."""
+    props = stored_state.props_of(idb)
+    if not props:
+        return False
+    key = _id_key(idb)
+    memory = _valid.setdefault(key, {})
+    wrote = False
+    for name in props:
+        if name not in idb:
+            continue
+        try:
+            value = stored_state.check_value(f"{stored_state.id_path(idb)}.{name}", name, props[name][0], idb[name])
+        except GLStateError as e:
+            if restore and name in memory:
+                good = memory[name]
+                stored_state.write_value(idb, name, list(good) if isinstance(good, tuple) else good)
+                refused[key + (name,)] = (f"{e}; GL ignored it, {name} stays {_show(good)}", good)
+                wrote = True
+            continue
+        memory[name] = value
+        entry = refused.get(key + (name,))
+        if entry is not None and entry[1] != value:  # given a new valid value since
+            del refused[key + (name,)]
+    if wrote:
+        idb.update_tag()  # the drivers read the value written back on the next evaluation
+    return wrote
+
+
+def _show(value) -> str:
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_show(v) for v in value) + "]"
+    return repr(value) if isinstance(value, str) else f"{value:g}" if isinstance(value, float) else str(value)
+
+
+def gl_ids(scene) -> list:
+    """The scene and its GL lights, GL materials and camera: the IDs holding GL state."""
+    ids = [scene] + [o for o in scene.objects if stored_state.props_of(o)] + compiler.scene_materials(scene)
+    return list(dict.fromkeys(ids))
+
+
+def remember_all() -> None:
+    """The valid values of every scene's GL IDs (on load, on register): what an invalid edit goes back to."""
+    for scene in bpy.data.scenes:
+        for idb in gl_ids(scene):
+            remember(idb)
+
+
+def scene_message(scene) -> str | None:
+    """What the panels show besides invalid stored values: the last compile error, or the last
+    refused edit of one of the scene's GL IDs."""
+    if scene.name in errors:
+        return errors[scene.name]
+    ids = {_id_key(scene)} | {_id_key(o) for o in scene.objects} | \
+        {_id_key(m) for m in compiler.scene_materials(scene)}
+    for key, (message, _) in refused.items():
+        if key[:2] in ids:
+            return message
+    return None
 
 
 def mark_compiled(scene) -> None:
@@ -122,6 +207,12 @@ def on_depsgraph_update(scene, depsgraph):
     relevant = False
     for update in depsgraph.updates:
         idb = getattr(update.id, "original", update.id)
+        if isinstance(idb, (bpy.types.Object, bpy.types.Material, bpy.types.Scene)):
+            _busy = True
+            try:
+                guard(idb)
+            finally:
+                _busy = False
         if isinstance(idb, bpy.types.Object) and stored_state.is_gl_light(idb):
             relevant = True
             from .properties import sync_light_display
@@ -179,12 +270,19 @@ def on_frame_change(scene, depsgraph=None):
 def on_load_post(*_args):
     errors.clear()
     _signatures.clear()
+    _valid.clear()
+    refused.clear()
+    remember_all()
 
 
 def register():
     bpy.app.handlers.depsgraph_update_post.append(on_depsgraph_update)
     bpy.app.handlers.frame_change_post.append(on_frame_change)
     bpy.app.handlers.load_post.append(on_load_post)
+    try:
+        remember_all()
+    except AttributeError:  # bpy.data is not readable while Blender registers add-ons at start-up
+        pass
 
 
 def unregister():
@@ -195,6 +293,8 @@ def unregister():
             handlers.remove(fn)
     errors.clear()
     _signatures.clear()
+    _valid.clear()
+    refused.clear()
 
 
 classes = ()

@@ -144,7 +144,7 @@ class GL_LIGHTING_OT_setup_exact_render(bpy.types.Operator):
 def _free_index(scene, start: int = 0) -> int:
     from .. import stored_state
 
-    used = {int(o.get("gl_index", -1)) for o in scene.objects if stored_state.is_gl_light(o)}
+    used = {stored_state.shown_light_value(o, "gl_index") for o in scene.objects if stored_state.is_gl_light(o)}
     i = start
     while i in used:
         i += 1
@@ -185,7 +185,8 @@ class GL_LIGHTING_OT_light_add(bpy.types.Operator):
 
         scene = context.scene
         index = _free_index(scene) if self.index < 0 else self.index
-        if any(stored_state.is_gl_light(o) and int(o.get("gl_index", -1)) == index for o in scene.objects):
+        if any(stored_state.is_gl_light(o) and stored_state.shown_light_value(o, "gl_index") == index
+               for o in scene.objects):
             self.report({"ERROR"}, f"gl_index = {index}: GL_LIGHT{index} exists already; each GL light index may "
                                    "appear once")
             return {"CANCELLED"}
@@ -252,9 +253,9 @@ class GL_LIGHTING_OT_light_reset(bpy.types.Operator):
         from .. import stored_state
 
         obj = context.object
-        index = int(obj.get("gl_index", 0))
-        directional = bool(obj.get("gl_directional", False))
-        for name, value in stored_state.light_defaults(max(index, 0)).items():
+        index = stored_state.shown_light_value(obj, "gl_index")
+        directional = stored_state.shown_light_value(obj, "gl_directional")
+        for name, value in stored_state.light_defaults(index).items():
             if name not in ("gl_index", "gl_directional"):
                 stored_state.write_light_value(obj, name, value)
         stored_state.write_light_value(obj, "gl_directional", directional)

@@ -58,7 +58,7 @@ def _live():
 # --- lights -----------------------------------------------------------------------------------
 
 def light_structure(obj) -> tuple:
-    r = {n: stored_state.read_light_value(obj, n) for n in ("gl_index", "gl_enabled", "gl_directional", "gl_spot_cutoff",
+    r = {n: stored_state.shown_light_value(obj, n) for n in ("gl_index", "gl_enabled", "gl_directional", "gl_spot_cutoff",
                                                      "gl_constant_attenuation", "gl_linear_attenuation",
                                                      "gl_quadratic_attenuation")}
     attenuated = (r["gl_constant_attenuation"], r["gl_linear_attenuation"], r["gl_quadratic_attenuation"]) != \
@@ -73,8 +73,8 @@ def sync_light_display(obj) -> None:
     data = getattr(obj, "data", None)
     if obj.type != "LIGHT" or data is None or not stored_state.is_gl_light(obj):
         return
-    directional = stored_state.read_light_value(obj, "gl_directional")
-    cutoff = stored_state.read_light_value(obj, "gl_spot_cutoff")
+    directional = stored_state.shown_light_value(obj, "gl_directional")
+    cutoff = stored_state.shown_light_value(obj, "gl_spot_cutoff")
     kind = "SUN" if directional else ("SPOT" if cutoff != 180.0 else "POINT")
     if data.type != kind:
         data.type = kind
@@ -83,7 +83,7 @@ def sync_light_display(obj) -> None:
         size = apply_remove.spot_size_for(cutoff)
         if abs(data.spot_size - size) > 1e-7:
             data.spot_size = size
-    colour = tuple(min(max(c, 0.0), 1.0) for c in stored_state.read_light_value(obj, "gl_diffuse")[:3])
+    colour = tuple(min(max(c, 0.0), 1.0) for c in stored_state.shown_light_value(obj, "gl_diffuse")[:3])
     if any(abs(a - b) > 1e-7 for a, b in zip(data.color, colour)):
         data.color = colour
 
@@ -100,7 +100,7 @@ def _write_light(self, name, value, structural=False, display=False):
 
 def _light_float(name, lo=None, hi=None, structural=False, display=False):
     def get(self):
-        return float(stored_state.read_light_value(self.id_data, name))
+        return float(stored_state.shown_light_value(self.id_data, name))
 
     def set(self, value):
         _write_light(self, name, _clamp(value, lo, hi), structural, display)
@@ -109,7 +109,7 @@ def _light_float(name, lo=None, hi=None, structural=False, display=False):
 
 def _light_vector(name, size, display=False):
     def get(self):
-        return tuple(stored_state.read_light_value(self.id_data, name))[:size]
+        return tuple(stored_state.shown_light_value(self.id_data, name))[:size]
 
     def set(self, value):
         v = [_clamp(x) for x in value]
@@ -118,7 +118,7 @@ def _light_vector(name, size, display=False):
 
 
 def _get_index(self):
-    return int(stored_state.read_light_value(self.id_data, "gl_index"))
+    return int(stored_state.shown_light_value(self.id_data, "gl_index"))
 
 
 def _set_index(self, value):
@@ -126,7 +126,7 @@ def _set_index(self, value):
 
 
 def _get_enabled(self):
-    return bool(stored_state.read_light_value(self.id_data, "gl_enabled"))
+    return bool(stored_state.shown_light_value(self.id_data, "gl_enabled"))
 
 
 def _set_enabled(self, value):
@@ -134,7 +134,7 @@ def _set_enabled(self, value):
 
 
 def _get_type(self):
-    return 1 if stored_state.read_light_value(self.id_data, "gl_directional") else 0
+    return 1 if stored_state.shown_light_value(self.id_data, "gl_directional") else 0
 
 
 def _set_type(self, value):
@@ -142,12 +142,12 @@ def _set_type(self, value):
 
 
 def _get_spot(self):
-    return stored_state.read_light_value(self.id_data, "gl_spot_cutoff") != 180.0
+    return stored_state.shown_light_value(self.id_data, "gl_spot_cutoff") != 180.0
 
 
 def _set_spot(self, value):
     obj = self.id_data
-    current = stored_state.read_light_value(obj, "gl_spot_cutoff")
+    current = stored_state.shown_light_value(obj, "gl_spot_cutoff")
     if bool(value) == (current != 180.0):
         return
     if value:
@@ -159,7 +159,7 @@ def _set_spot(self, value):
 
 
 def _get_cutoff(self):
-    c = stored_state.read_light_value(self.id_data, "gl_spot_cutoff")
+    c = stored_state.shown_light_value(self.id_data, "gl_spot_cutoff")
     if c == 180.0:  # no cone: show the one that comes back when the spot is turned on
         return self.cone_memory if self.cone_remembered else DEFAULT_CONE
     return min(max(c, 0.0), 90.0)
@@ -167,7 +167,7 @@ def _get_cutoff(self):
 
 def _set_cutoff(self, value):
     value = _clamp(value, 0.0, 90.0)
-    if stored_state.read_light_value(self.id_data, "gl_spot_cutoff") == 180.0:
+    if stored_state.shown_light_value(self.id_data, "gl_spot_cutoff") == 180.0:
         self.cone_memory, self.cone_remembered = value, True  # the spot is off: remembered for later
         return
     _write_light(self, "gl_spot_cutoff", value, display=True)
@@ -232,7 +232,7 @@ class GLLightSettings(bpy.types.PropertyGroup):
 # --- materials --------------------------------------------------------------------------------
 
 def material_structure(mat) -> tuple:
-    return tuple(stored_state.read_material_value(mat, f"gl_{f}_shininess") == 0.0 for f in stored_state.FACES)
+    return tuple(stored_state.shown_material_value(mat, f"gl_{f}_shininess") == 0.0 for f in stored_state.FACES)
 
 
 def _write_material(self, face, channel, value):
@@ -249,7 +249,7 @@ def _material_prop(face, channel):
     name = f"gl_{face}_{channel}"
     if channel == "shininess":
         def get(self):
-            return float(stored_state.read_material_value(self.id_data, name))
+            return float(stored_state.shown_material_value(self.id_data, name))
 
         def set(self, value):
             _write_material(self, face, channel, _clamp(value, 0.0, 128.0))
@@ -257,7 +257,7 @@ def _material_prop(face, channel):
                              min=0.0, max=128.0, get=get, set=set)
 
     def get(self):
-        return tuple(stored_state.read_material_value(self.id_data, name))
+        return tuple(stored_state.shown_material_value(self.id_data, name))
 
     def set(self, value):
         _write_material(self, face, channel, [_clamp(v) for v in value])
@@ -270,7 +270,7 @@ def _same_as_front_update(self, context):
         mat = self.id_data
         before = material_structure(mat)
         for ch in stored_state.MATERIAL_CHANNELS + ("shininess",):
-            stored_state.write_material_value(mat, f"gl_back_{ch}", stored_state.read_material_value(mat, f"gl_front_{ch}"))
+            stored_state.write_material_value(mat, f"gl_back_{ch}", stored_state.shown_material_value(mat, f"gl_front_{ch}"))
         if material_structure(mat) != before:
             _live().structure_changed(mat)
 
@@ -291,11 +291,11 @@ GLMaterialSettings = type("GLMaterialSettings", (bpy.types.PropertyGroup,), {
 # --- the scene --------------------------------------------------------------------------------
 
 def scene_structure(scene) -> tuple:
-    return tuple(stored_state.read_scene_value(scene, n) for n in ("gl_lighting", "gl_local_viewer", "gl_two_side",
+    return tuple(stored_state.shown_scene_value(scene, n) for n in ("gl_lighting", "gl_local_viewer", "gl_two_side",
                                                             "gl_color_control", "gl_normal_mode",
                                                             "gl_color_material", "gl_color_material_face",
                                                             "gl_color_material_mode")) + \
-        (stored_state.scene_method(scene),)
+        (stored_state.shown_scene_method(scene),)
 
 
 def _write_scene(self, name, value, structural=True):
@@ -308,7 +308,7 @@ def _write_scene(self, name, value, structural=True):
 
 def _scene_bool(name):
     def get(self):
-        return bool(stored_state.read_scene_value(self.id_data, name))
+        return bool(stored_state.shown_scene_value(self.id_data, name))
 
     def set(self, value):
         _write_scene(self, name, bool(value))
@@ -317,7 +317,7 @@ def _scene_bool(name):
 
 def _scene_colour(name):
     def get(self):
-        return tuple(stored_state.read_scene_value(self.id_data, name))
+        return tuple(stored_state.shown_scene_value(self.id_data, name))
 
     def set(self, value):
         _write_scene(self, name, [_clamp(v) for v in value], structural=False)
@@ -326,7 +326,7 @@ def _scene_colour(name):
 
 def _scene_enum(name, values):
     def get(self):
-        v = stored_state.read_scene_value(self.id_data, name)
+        v = stored_state.shown_scene_value(self.id_data, name)
         return values.index(v) if v in values else 0
 
     def set(self, value):
@@ -335,7 +335,7 @@ def _scene_enum(name, values):
 
 
 def _get_separate(self):
-    return stored_state.read_scene_value(self.id_data, "gl_color_control") == "separate_specular"
+    return stored_state.shown_scene_value(self.id_data, "gl_color_control") == "separate_specular"
 
 
 def _set_separate(self, value):
@@ -343,7 +343,7 @@ def _set_separate(self, value):
 
 
 def _get_method(self):
-    return stored_state.LIGHTING_METHODS.index(str(self.id_data.get("gl_method", "vertex")))
+    return 1 if stored_state.shown_scene_method(self.id_data) == "pixel" else 0
 
 
 def _set_method(self, value):

@@ -356,11 +356,12 @@ class CompileResult:
 
 
 def material_key(mat, settings: stored_state.SceneSettings, lights, method: str, normal_source: str) -> StateKey:
+    pair = stored_state.read_material(mat)  # every value the drivers read, validated
     return StateKey(method=method, lighting=settings.lighting,
                     lights=tuple(_light_key(l) for l in lights), local_viewer=settings.local_viewer,
                     two_side=settings.two_side, separate_specular=settings.separate_specular,
-                    front_shininess_zero=stored_state.material_shininess(mat, "front") == 0.0,
-                    back_shininess_zero=stored_state.material_shininess(mat, "back") == 0.0,
+                    front_shininess_zero=pair.front.shininess == 0.0,
+                    back_shininess_zero=pair.back.shininess == 0.0,
                     normal_mode=settings.normal_mode, normal_source=normal_source,
                     color_material_face=settings.color_material.face if settings.color_material.enabled else "",
                     color_material_mode=settings.color_material.mode if settings.color_material.enabled else "",

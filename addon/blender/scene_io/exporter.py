@@ -66,7 +66,7 @@ def eye_matrix(scene) -> np.ndarray:
     out = np.eye(4)
     out[:3, :3] = _rotation(m[:3, :3])
     out[:3, 3] = m[:3, 3]
-    offset = float(cam.get("gl_eye_offset", 0.0)) if cam.data.type == "ORTHO" else 0.0
+    offset = stored_state.read_eye_offset(cam) if cam.data.type == "ORTHO" else 0.0
     back = np.eye(4)
     back[2, 3] = -offset
     return out @ back
@@ -95,16 +95,13 @@ def projection(scene) -> tuple[tuple[int, int], dict]:
     left, right = (-0.5 * w + dx) * pixsize, (0.5 * w + dx) * pixsize
     bottom, top = (-0.5 * ycor * h + dy) * pixsize, (0.5 * ycor * h + dy) * pixsize
     if ortho:
-        offset = float(scene.camera.get("gl_eye_offset", 0.0))
+        offset = stored_state.read_eye_offset(scene.camera)
         return (w, h), {"ortho": [left, right, bottom, top, near - offset, far - offset]}
     return (w, h), {"frustum": [left, right, bottom, top, near, far]}
 
 
 def _light(scene, obj, world_from_eye: np.ndarray) -> SceneLight:
-    r = {name: stored_state.read_light_value(obj, name) for name in stored_state.LIGHT_PROPS}
-    path = f"objects[{obj.name!r}]"
-    st.check_cutoff(f"{path}.gl_spot_cutoff", r["gl_spot_cutoff"])
-    st.check_range(f"{path}.gl_spot_exponent", r["gl_spot_exponent"], 0, 128)
+    r = {name: stored_state.read_light_value(obj, name) for name in stored_state.LIGHT_PROPS}  # validated
     m = _m(obj.matrix_world)
     rot = _rotation(m[:3, :3]) if abs(np.linalg.det(m[:3, :3])) > 0 else np.eye(3)
     d = np.array(r["gl_spot_direction"], dtype=np.float64)
@@ -126,21 +123,7 @@ def _light(scene, obj, world_from_eye: np.ndarray) -> SceneLight:
                      spot_cutoff=r["gl_spot_cutoff"], constant_attenuation=r["gl_constant_attenuation"],
                      linear_attenuation=r["gl_linear_attenuation"],
                      quadratic_attenuation=r["gl_quadratic_attenuation"])
-    for k in ("constant_attenuation", "linear_attenuation", "quadratic_attenuation"):
-        st.check_attenuation(f"{path}.gl_{k}", getattr(light, k))
     return SceneLight(light, where, [])
-
-
-def _material_pair(mat) -> st.MaterialPair:
-    faces = []
-    for face in stored_state.FACES:
-        values = {ch: stored_state.read_material_value(mat, f"gl_{face}_{ch}") for ch in stored_state.MATERIAL_CHANNELS}
-        path = f"materials[{mat.name!r}].gl_{face}"
-        for ch, v in values.items():
-            st.check_vector(f"{path}_{ch}", list(v), 4)
-        values["shininess"] = stored_state.material_shininess(mat, face)
-        faces.append(st.Material(**values))
-    return st.MaterialPair(*faces)
 
 
 def _vectors(collection, attr: str, n: int, width: int) -> np.ndarray:
@@ -254,7 +237,7 @@ def export_scene(scene=None, depsgraph=None) -> ExportResult:
                 continue
             name = "default" if mat.name == "GL default" else mat.name
             if name not in s.materials:
-                s.materials[name] = _material_pair(mat)
+                s.materials[name] = stored_state.read_material(mat)
                 res.materials[name] = mat.name
                 names[mat.name] = name
             oname = obj.name if len(gl_slots) == 1 else f"{obj.name}.{mat.name}"

@@ -15,7 +15,7 @@ def lights_by_index(scene) -> dict[int, list]:
     out: dict[int, list] = {}
     for o in scene.objects:
         if stored_state.is_gl_light(o):
-            out.setdefault(int(o.get("gl_index", 0)), []).append(o)
+            out.setdefault(stored_state.shown_light_value(o, "gl_index"), []).append(o)
     return out
 
 
@@ -28,12 +28,14 @@ def scene_error(scene) -> str | None:
     try:
         stored_state.read_scene(scene)
         stored_state.scene_lights(scene)
+        stored_state.scene_method(scene)
         for m in compiler.scene_materials(scene):
-            for face in stored_state.FACES:
-                stored_state.material_shininess(m, face)
+            stored_state.read_material(m)
+        if scene.camera is not None:
+            stored_state.read_eye_offset(scene.camera)
     except GLStateError as e:
         return str(e)
-    return live_updates.errors.get(scene.name)
+    return live_updates.scene_message(scene)
 
 
 @dataclass
