@@ -196,7 +196,7 @@ class MATERIAL_PT_gl_back(_GLMaterialSub, bpy.types.Panel):
         col = layout.column()
         col.active = not gm.back_same_as_front
         _material_face(col, gm, "back")
-        if not stored_state.read_scene_value(context.scene, "gl_two_side"):
+        if not stored_state.shown_scene_value(context.scene, "gl_two_side"):
             layout.label(text="Used only with Two-Sided lighting (Scene tab)", icon="INFO")
 
 
