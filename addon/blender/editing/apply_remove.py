@@ -19,7 +19,7 @@ import bpy
 import numpy as np
 
 from ...core import state as st
-from ..nodegen import compiler, per_vertex
+from ..nodegen import compiler, per_vertex, user_nodes
 from ..scene_io import space_mapping
 from .. import stored_state
 
@@ -37,15 +37,16 @@ def objects_using(scene, mats) -> list:
 
 
 def validate(scene, mats) -> None:
-    """Everything Apply will read, checked before anything is written (GLStateError)."""
-    stored_state.read_scene(scene)  # every stored value, by the scene file's rules
-    stored_state.scene_lights(scene)
+    """Everything Apply will read and write, checked before anything is written (GLStateError):
+    the scene's GL state and lights, every material the compile will wire (the chosen ones and the
+    scene's other GL materials), the objects whose meshes get attributes, what is shared with
+    other scenes."""
     stored_state.scene_method(scene)
     if scene.camera is not None:
         stored_state.read_eye_offset(scene.camera)
-    for m in mats:
-        stored_state.read_material(m)
-    for o in objects_using(scene, mats):
+    every = list(dict.fromkeys(list(mats) + compiler.scene_materials(scene)))
+    compiler.check_scene(scene, every)
+    for o in objects_using(scene, every):
         if o.type != "MESH":
             raise ApplyError(f"objects[{o.name!r}].type", o.type, "GL lighting needs mesh normals: only mesh "
                                                                      "objects can use a GL material")
@@ -105,7 +106,11 @@ def apply(scene, mats) -> compiler.CompileResult:
 
 
 def remove(scene, mats, keep_values: bool = True) -> list[str]:
-    """Restore `mats`; returns notes (user nodes deleted meanwhile, which cannot come back)."""
+    """Restore `mats`; returns notes (user nodes deleted meanwhile, which cannot come back).
+    Every material's record of the user's nodes is checked first: a damaged one is refused
+    (user_nodes.RecordError) before anything changes."""
+    for m in mats:
+        user_nodes.parse_record(m)
     notes = []
     for m in mats:
         if not stored_state.is_gl_material(m) and compiler.KEY_PROP not in m:
@@ -123,7 +128,7 @@ def remove(scene, mats, keep_values: bool = True) -> list[str]:
         if o.type != "MESH":
             continue
         if any(s.material is not None and s.material.name in still_gl for s in o.material_slots):
-            recompile = recompile or per_vertex.MODIFIER in o.modifiers  # its modifier still lights the others
+            recompile = recompile or per_vertex.our_modifier(o) is not None  # its modifier still lights the others
         else:
             remove_mesh_attributes(o)
             per_vertex.remove_modifier(o)

@@ -110,7 +110,10 @@ class GL_LIGHTING_OT_remove(bpy.types.Operator):
         if not mats:
             self.report({"WARNING"}, "no GL material to remove")
             return {"CANCELLED"}
-        notes = apply_remove.remove(context.scene, mats, keep_values=self.keep_values)
+        try:
+            notes = apply_remove.remove(context.scene, mats, keep_values=self.keep_values)
+        except GLStateError as e:
+            return _error(self, e)
         for n in notes:
             self.report({"WARNING"}, n)
         self.report({"INFO"}, f"GL lighting removed from {len(mats)} material(s)")

@@ -36,6 +36,7 @@ from dataclasses import dataclass, field
 import bpy
 
 from . import equation, per_vertex, user_nodes
+from ...core.state import GLStateError
 from .. import stored_state
 from .drivers import (COS_CUTOFF, LEN_D, ROT_ROWS, drive, drive_material_inputs, driven_nodes, prop_var,
                       quat_vars, transform_var)
@@ -404,6 +405,68 @@ def scene_mesh_objects(scene) -> list:
             and any(stored_state.is_gl_material(s.material) for s in o.material_slots)]
 
 
+def _other_scene_key(other, mat, normal_source: str):
+    """The key `mat` compiles to in another scene, or None if that scene's GL state is invalid."""
+    try:
+        settings = stored_state.read_scene(other)
+        lights = [l for l in stored_state.scene_lights(other) if l.enabled] if settings.lighting else []
+        return material_key(mat, settings, lights, stored_state.scene_method(other), normal_source)
+    except GLStateError:
+        return None
+
+
+def _uses(scene, mat) -> bool:
+    return any(sl.material == mat for o in scene.objects for sl in getattr(o, "material_slots", ()))
+
+
+def check_shared(scene, mats, keys: dict, method: str, normal_source: str = "gl") -> None:
+    """One material has one node tree, and one object one GL modifier: what this compile wires
+    must not change what another scene showing the same material or object renders. Allowed when
+    the tree is the same for both (the same key, and no scene's rig inside it: per vertex, or
+    unlit); else refused before anything changes (GLStateError), naming both scenes."""
+    for m in mats:
+        for other in bpy.data.scenes:
+            if other == scene or not _uses(other, m):
+                continue
+            theirs = _other_scene_key(other, m, normal_source)
+            ours = keys[m.name]
+            rig_inside = (method == "pixel" and ours.lighting) or (theirs is not None and theirs.method == "pixel"
+                                                                   and theirs.lighting)
+            if theirs is None or theirs != ours or rig_inside:
+                raise GLStateError(
+                    f"materials[{m.name!r}]", f"in scenes {scene.name!r} and {other.name!r}",
+                    f"one material has one node tree, and compiling it for scene {scene.name!r} "
+                    f"({ours.name()}) would change how scene {other.name!r} renders "
+                    f"({theirs.name() if theirs else 'invalid GL state'}); give each scene its own copy of the "
+                    "material (Object > Relations > Make Single User > Materials), or light both per vertex "
+                    "with the same GL state")
+    if method in per_vertex.METHODS:
+        names = {m.name for m in mats if keys[m.name].lighting}
+        for obj in scene.objects:
+            if obj.type != "MESH" or not any(sl.material is not None and sl.material.name in names
+                                             for sl in obj.material_slots):
+                continue
+            others = [s for s in obj.users_scene if s != scene]
+            if others:
+                raise GLStateError(
+                    f"objects[{obj.name!r}]", f"in scenes {scene.name!r} and {others[0].name!r}",
+                    "lit per vertex, an object's GL modifier reads one scene's lights and camera; give the "
+                    "other scene its own copy of the object (Object > Relations > Make Single User > Object)")
+
+
+def check_scene(scene, mats=None, method: str | None = None, normal_source: str = "gl") -> dict:
+    """Everything compile_scene() reads, validated before it writes anything: the scene's GL state,
+    its lights, every material's values and key, and what is shared with other scenes. Returns
+    {material name: StateKey} for `mats` (by default the scene's GL materials)."""
+    method = method or stored_state.scene_method(scene)
+    mats = scene_materials(scene) if mats is None else mats
+    settings = stored_state.read_scene(scene)
+    lights = [l for l in stored_state.scene_lights(scene) if l.enabled] if settings.lighting else []
+    keys = {m.name: material_key(m, settings, lights, method, normal_source) for m in mats}
+    check_shared(scene, mats, keys, method, normal_source)
+    return keys
+
+
 def compile_scene(scene, method: str | None = None, normal_source: str = "gl",
                   build: str = "specialised") -> CompileResult:
     """Compile every GL material of the scene; builds only groups whose key is new.
@@ -425,11 +488,8 @@ def compile_scene(scene, method: str | None = None, normal_source: str = "gl",
     lights = [l for l in stored_state.scene_lights(scene) if l.enabled] if settings.lighting else []
     res = CompileResult()
     mats = scene_materials(scene)
-    keys = {m.name: material_key(m, settings, lights, method, normal_source) for m in mats}
+    keys = check_scene(scene, mats, method, normal_source)
     lit_per_vertex = method in per_vertex.METHODS
-    if lit_per_vertex:
-        for obj in scene_mesh_objects(scene):
-            per_vertex.check_modifier_slot(obj)
     rig = None
     uber = build == "uber"
     if any(k.lighting for k in keys.values()):

@@ -317,19 +317,13 @@ def build_mesh_tree(tree, obj, entries, rig, domain: str) -> None:
 
 
 def _ours(mod) -> bool:
-    return mod.type == "NODES" and (mod.node_group is None or mod.node_group.get(stored_state.GL_TAG) == MESH_TAG)
+    """The add-on's modifier is known by its tree (tagged), never by its name: a user's modifier
+    called "GL lighting" is the user's, and ours takes a free name beside it."""
+    return mod.type == "NODES" and mod.node_group is not None and mod.node_group.get(stored_state.GL_TAG) == MESH_TAG
 
 
-def check_modifier_slot(obj) -> None:
-    """Refuse (before anything changes) an object whose modifier of our name is the user's."""
-    mod = obj.modifiers.get(MODIFIER)
-    if mod is None or _ours(mod):
-        return
-    if mod.type != "NODES":
-        raise ValueError(f"{obj.name}: modifier {MODIFIER!r} is not a Geometry Nodes modifier but the user's "
-                         f"{mod.type}; rename it so the per-vertex method can add its own")
-    raise ValueError(f"{obj.name}: modifier {MODIFIER!r} runs the user's node group {mod.node_group.name!r}; "
-                     "rename the modifier so the per-vertex method can add its own")
+def our_modifier(obj):
+    return next((m for m in obj.modifiers if _ours(m)), None)
 
 
 def _keep_last(obj, mod) -> bool:
@@ -348,10 +342,9 @@ def ensure_modifier(obj, entries, rig) -> bool:
     materials' keys or the rig changed. Returns whether anything changed."""
     domain = store_domain(obj, entries)
     text = _mesh_key_text(obj, entries, rig, domain)
-    check_modifier_slot(obj)
-    mod = obj.modifiers.get(MODIFIER)
+    mod = our_modifier(obj)
     tree = mod.node_group if mod is not None else None
-    if tree is not None and tree.get(MESH_KEY_PROP) == text:  # ours: check_modifier_slot passed
+    if tree is not None and tree.get(MESH_KEY_PROP) == text:
         return _keep_last(obj, mod)
     if tree is None:
         tree = bpy.data.node_groups.new(f"GL mesh {obj.name}", "GeometryNodeTree")
@@ -369,8 +362,8 @@ def ensure_modifier(obj, entries, rig) -> bool:
 
 def remove_modifier(obj) -> bool:
     """Drop the object's GL modifier and its tree (nothing of the user's is in either)."""
-    mod = obj.modifiers.get(MODIFIER)
-    if mod is None or not _ours(mod):
+    mod = our_modifier(obj)
+    if mod is None:
         return False
     tree = mod.node_group
     obj.modifiers.remove(mod)

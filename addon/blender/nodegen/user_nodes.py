@@ -9,13 +9,22 @@ active Material Output, names the add-on had to take, and the material's Cycles 
 sampling (the compiler turns it off). Remove (restore()) deletes the add-on's nodes and drivers
 and puts all of that back, so the tree compares equal node by node and link by link.
 
-The add-on's own nodes carry the custom property gl_lighting = "node"; the frame carries
-gl_lighting = "stash". Nodes the user adds to a GL material after Apply are left alone.
+The add-on's own nodes carry the custom property gl_managed = "node" AND one of the add-on's
+names (NODE_NAMES, which the stash frees); the frame carries gl_managed = "stash" and its own
+name. A node the user copies from one of ours (Shift+D copies custom properties, and the copy
+gets a new name) is therefore the user's, and survives every recompile and Remove, as do the
+nodes the user adds after Apply.
+
+The record is read back as untrusted (it is a custom property anyone can edit): restore()
+checks all of it (parse_record) before it changes anything, and a damaged record is refused
+with what is wrong, leaving the tree as it is.
 """
 from __future__ import annotations
 
 import json
+import math
 
+from ...core.state import GLStateError
 from .. import stored_state
 
 STASH_PROP = "gl_original_nodes"
@@ -23,19 +32,82 @@ STASH_FRAME = "GL original nodes"
 STASH_LABEL = "Original nodes (GL Lighting)"
 NODE_TAG = "node"
 FRAME_TAG = "stash"
+NODE_NAMES = ("GL lighting", "GL scene", "GL emission", "GL output")  # = compiler.MATERIAL_NODES
 
 
 def is_gl_node(node) -> bool:
-    return node.get(stored_state.GL_TAG) in (NODE_TAG, FRAME_TAG)
+    tag = node.get(stored_state.GL_TAG)
+    return (tag == NODE_TAG and node.name in NODE_NAMES) or (tag == FRAME_TAG and node.name == STASH_FRAME)
 
 
 def user_nodes(tree) -> list:
     return [n for n in tree.nodes if not is_gl_node(n)]
 
 
-def record(mat) -> dict | None:
+class RecordError(GLStateError):
+    pass
+
+
+def _short(value):
+    text = value if isinstance(value, str) else json.dumps(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def parse_record(mat) -> dict | None:
+    """The material's record of the user's nodes, checked whole before anything uses it; None if
+    there is none. A damaged record (edited by hand, cut short) is a RecordError saying what."""
     text = mat.get(STASH_PROP)
-    return json.loads(text) if text else None
+    if text is None:
+        return None
+    path = f"materials[{mat.name!r}].{STASH_PROP}"
+    if not isinstance(text, str):
+        raise RecordError(path, _short(stored_state._plain(text)), "must be the JSON text Apply wrote")
+    try:
+        rec = json.loads(text)
+    except ValueError as e:
+        raise RecordError(path, _short(text), f"is not valid JSON ({e})") from None
+
+    def fail(where, value, rule):
+        raise RecordError(f"{path}{where}", _short(value), rule)
+
+    def name_or_none(where, value):
+        if value is not None and not isinstance(value, str):
+            fail(where, value, "must be a node name or null")
+
+    if not isinstance(rec, dict):
+        fail("", rec, "must be a JSON object")
+    for key, kind in (("nodes", dict), ("links", list), ("renamed", dict)):
+        if not isinstance(rec.get(key), kind):
+            fail(f".{key}", rec.get(key), f"must be a JSON {'object' if kind is dict else 'array'}")
+    for name, info in rec["nodes"].items():
+        where = f".nodes[{name!r}]"
+        if not isinstance(info, dict):
+            fail(where, info, "must be an object with parent and location")
+        name_or_none(f"{where}.parent", info.get("parent"))
+        loc = info.get("location")
+        if not (isinstance(loc, list) and len(loc) == 2 and all(
+                isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in loc)):
+            fail(f"{where}.location", loc, "must be a list of 2 finite numbers")
+    for i, link in enumerate(rec["links"]):
+        if not (isinstance(link, list) and len(link) == 5 and all(isinstance(v, str) for v in link[:4])
+                and isinstance(link[4], bool)):
+            fail(f".links[{i}]", link, "must be [from node, from socket, to node, to socket, muted]")
+    for current, original in rec["renamed"].items():
+        if not isinstance(original, str):
+            fail(f".renamed[{current!r}]", original, "must be a node name")
+    name_or_none(".active_output", rec.get("active_output"))
+    name_or_none(".frame", rec.get("frame"))
+    sampling = rec.get("emission_sampling")
+    cycles = getattr(mat, "cycles", None)
+    if sampling is not None and cycles is not None:
+        items = [i.identifier for i in cycles.bl_rna.properties["emission_sampling"].enum_items]
+        if sampling not in items:
+            fail(".emission_sampling", sampling, "must be one of " + ", ".join(items))
+    return rec
+
+
+def record(mat) -> dict | None:
+    return parse_record(mat)
 
 
 def _socket(sockets, identifier: str):
@@ -61,7 +133,7 @@ def stash(mat, reserved_names=()) -> bool:
         if not (is_gl_node(link.from_node) or is_gl_node(link.to_node)):
             rec["links"].append([link.from_node.name, link.from_socket.identifier, link.to_node.name,
                                  link.to_socket.identifier, bool(link.is_muted)])
-    for name in reserved_names:
+    for name in tuple(reserved_names) + (STASH_FRAME,):  # the frame's name is ours too
         n = tree.nodes.get(name)
         if n is not None and not is_gl_node(n):
             n.name = f"{name} (user)"
@@ -141,8 +213,8 @@ def restore(mat) -> list[str]:
     """Remove the add-on's nodes and give the user's back as they were; returns the names of
     recorded nodes that no longer exist (deleted by the user meanwhile)."""
     tree = mat.node_tree
+    rec = parse_record(mat)  # all of it checked before anything changes
     remove_gl_nodes(mat)
-    rec = record(mat)
     missing = []
     if rec is None:
         return missing
@@ -151,11 +223,13 @@ def restore(mat) -> list[str]:
         if n is None:
             missing.append(name)
             continue
-        parent = tree.nodes.get(info["parent"]) if info["parent"] else None
+        parent = tree.nodes.get(info["parent"]) if info.get("parent") else None
+        if parent is not None and (parent.bl_idname != "NodeFrame" or parent == n):
+            parent = None  # only a frame can hold a node
         if n.parent != parent:
             n.parent = parent
         n.location = info["location"]
-    for n in [n for n in tree.nodes if n.get(stored_state.GL_TAG) == FRAME_TAG]:
+    for n in [n for n in tree.nodes if n.get(stored_state.GL_TAG) == FRAME_TAG and n.name == STASH_FRAME]:
         for child in [c for c in tree.nodes if c.parent == n]:  # nodes the user put in the frame since
             child.parent = None
         tree.nodes.remove(n)
