@@ -28,7 +28,7 @@ def registered(addon):
     yield addon
 
 
-def factory(method="pixel"):
+def factory(method="pixel", before_apply=None):
     """The factory startup file, lit the artist's way: 'Light' made a GL spot (cutoff 8) aimed
     at the default Cube, its 'Material' given a highlight, Apply on the whole scene."""
     bpy.ops.wm.read_homefile(use_factory_startup=True)
@@ -44,6 +44,8 @@ def factory(method="pixel"):
     g.spot, g.spot_cutoff, g.spot_exponent = True, 8.0, 2.0
     g.diffuse, g.specular = (0.8, 0.7, 0.6, 1.0), (0.6, 0.6, 0.6, 1.0)
     scene.gl_state.method = method.upper() if method == "pixel" else "VERTEX"
+    if before_apply is not None:
+        before_apply()
     prepare_evaluated_ids(scene)
     assert bpy.ops.gl_lighting.apply(scope="SCENE") == {"FINISHED"}
     m = bpy.data.materials["Material"].gl_material

@@ -49,8 +49,11 @@ class RecordError(GLStateError):
 
 
 def _short(value):
+    """A value as quoted in a message: whole if short, else its first characters."""
     text = value if isinstance(value, str) else json.dumps(value)
-    return text if len(text) <= 60 else text[:57] + "..."
+    if len(text) <= 60:
+        return value
+    return text[:57] + "..."
 
 
 def parse_record(mat) -> dict | None:
@@ -173,7 +176,7 @@ def remove_gl_nodes(mat) -> list:
     between them and the user's nodes, as (gl node name, socket name, user node, socket
     identifier, direction) so that a rebuild can restore them."""
     tree = mat.node_tree
-    gl = [n for n in tree.nodes if n.get(stored_state.GL_TAG) == NODE_TAG]
+    gl = [n for n in tree.nodes if is_gl_node(n) and n.get(stored_state.GL_TAG) == NODE_TAG]
     names = {n.name for n in gl}
     kept = []
     for link in tree.links:

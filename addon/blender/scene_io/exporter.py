@@ -26,6 +26,7 @@ hidden objects) is listed in ExportResult.warnings.
 """
 from __future__ import annotations
 
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 import bpy
@@ -158,9 +159,16 @@ def _mesh_parts(obj, depsgraph) -> list[tuple[int, dict]]:
             normals = _vectors(normal_attr.data, "vector", len(me.vertices), 3)
             vert_of = None
         else:
-            corner = _vectors(me.corner_normals, "vector", len(me.loops), 3)
             loop_vert = np.empty(len(me.loops), dtype=np.int64)
             me.loops.foreach_get("vertex_index", loop_vert)
+            # the normals the trees read: Apply's gl_normal as the modifiers before ours left it
+            # (interpolated over a subdivision or a bevel), else Blender's own corner normals
+            if normal_attr is not None and normal_attr.domain == "CORNER":
+                corner = _vectors(normal_attr.data, "vector", len(me.loops), 3)
+            elif normal_attr is not None and normal_attr.domain == "POINT":
+                corner = _vectors(normal_attr.data, "vector", len(me.vertices), 3)[loop_vert]
+            else:
+                corner = _vectors(me.corner_normals, "vector", len(me.loops), 3)
             # one GL vertex per distinct (vertex, normal), in order of first use by the triangles
             keys = np.concatenate([loop_vert[:, None].astype(np.float64), corner], axis=1)[tri_l.ravel()]
             _, first, inverse = np.unique(keys, axis=0, return_index=True, return_inverse=True)
@@ -191,12 +199,38 @@ def _mesh_parts(obj, depsgraph) -> list[tuple[int, dict]]:
         ev.to_mesh_clear()
 
 
+@contextmanager
+def render_settings(scene):
+    """The modifier stacks as Cycles renders them, for the duration: each modifier shown as it
+    is in renders, subdivision at its render level (Simplify's cap included). A default
+    Subdivision Surface shows level 1 in the viewport and renders level 2, and the GL state
+    checked must be the one rendered. Everything is put back afterwards."""
+    saved = []
+    cap = scene.render.simplify_subdivision_render if scene.render.use_simplify else None
+    try:
+        for obj in scene.objects:
+            for mod in getattr(obj, "modifiers", ()):
+                values = {"show_viewport": mod.show_render}
+                if mod.type in ("SUBSURF", "MULTIRES"):
+                    values["levels"] = mod.render_levels if cap is None else min(mod.render_levels, cap)
+                old = {k: getattr(mod, k) for k in values}
+                if old != values:
+                    saved.append((mod, old))
+                    for k, v in values.items():
+                        setattr(mod, k, v)
+        yield
+    finally:
+        for mod, old in reversed(saved):
+            for k, v in old.items():
+                setattr(mod, k, v)
+
+
 def export_scene(scene=None, depsgraph=None) -> ExportResult:
     scene = scene or bpy.context.scene
     if scene.camera is None or scene.camera.type != "CAMERA":
         raise UnsupportedError("scene.camera", None if scene.camera is None else scene.camera.name,
                                "a GL frame needs a camera (the projection and the view come from it)")
-    depsgraph = depsgraph or bpy.context.evaluated_depsgraph_get()
+    (depsgraph or bpy.context.evaluated_depsgraph_get()).update()  # world matrices of parented objects
     viewport, proj = projection(scene)
     world_from_eye = eye_matrix(scene)
     s = Scene(viewport=viewport, projection=proj, view=[{"matrix": np.linalg.inv(world_from_eye).tolist()}])
@@ -215,39 +249,42 @@ def export_scene(scene=None, depsgraph=None) -> ExportResult:
     s.beyond_gl = any(sl.light.index >= st.MAX_GL_LIGHTS for sl in s.lights) or len(s.lights) > st.MAX_GL_LIGHTS
     s.lights.sort(key=lambda sl: sl.light.index)
     names = {}
-    for obj in scene.objects:
-        slots = [sl.material for sl in getattr(obj, "material_slots", ())]
-        gl_slots = [i for i, m in enumerate(slots) if stored_state.is_gl_material(m)]
-        if not gl_slots:
-            if obj.type == "MESH":
-                res.warnings.append(f"objects[{obj.name!r}]: no GL material, left out")
-            continue
-        if obj.type != "MESH":
-            raise UnsupportedError(f"objects[{obj.name!r}].type", obj.type, "GL lighting needs mesh normals: only "
-                                                                               "mesh objects can be exported")
-        if obj.hide_render or not obj.visible_get():
-            res.warnings.append(f"objects[{obj.name!r}]: hidden, left out")
-            continue
-        matrix = _m(obj.matrix_world)
-        for slot, spec in _mesh_parts(obj, depsgraph):
-            mat = slots[slot] if slot < len(slots) else None
-            if not stored_state.is_gl_material(mat):
-                res.warnings.append(f"objects[{obj.name!r}]: faces with material slot {slot} have no GL material, "
-                                    "left out")
+    with render_settings(scene):  # the meshes as Cycles renders them
+        graph = depsgraph or bpy.context.evaluated_depsgraph_get()
+        graph.update()
+        for obj in scene.objects:
+            slots = [sl.material for sl in getattr(obj, "material_slots", ())]
+            gl_slots = [i for i, m in enumerate(slots) if stored_state.is_gl_material(m)]
+            if not gl_slots:
+                if obj.type == "MESH":
+                    res.warnings.append(f"objects[{obj.name!r}]: no GL material, left out")
                 continue
-            name = "default" if mat.name == "GL default" else mat.name
-            if name not in s.materials:
-                s.materials[name] = stored_state.read_material(mat)
-                res.materials[name] = mat.name
-                names[mat.name] = name
-            oname = obj.name if len(gl_slots) == 1 else f"{obj.name}.{mat.name}"
-            colour = (1.0, 1.0, 1.0, 1.0)
-            cols = spec.get("colors")
-            if cols is not None and np.all(np.asarray(cols) == np.asarray(cols)[0]):
-                colour = tuple(float(c) for c in cols[0])
-                del spec["colors"]
-            s.objects.append(SceneObject(oname, {"inline": spec}, name, [{"matrix": matrix.tolist()}], colour))
-            res.objects[oname] = (obj.name, mat.name)
+            if obj.type != "MESH":
+                raise UnsupportedError(f"objects[{obj.name!r}].type", obj.type, "GL lighting needs mesh normals: only "
+                                                                                   "mesh objects can be exported")
+            if obj.hide_render or not obj.visible_get():
+                res.warnings.append(f"objects[{obj.name!r}]: hidden, left out")
+                continue
+            matrix = _m(obj.matrix_world)
+            for slot, spec in _mesh_parts(obj, graph):
+                mat = slots[slot] if slot < len(slots) else None
+                if not stored_state.is_gl_material(mat):
+                    res.warnings.append(f"objects[{obj.name!r}]: faces with material slot {slot} have no GL material, "
+                                        "left out")
+                    continue
+                name = "default" if mat.name == "GL default" else mat.name
+                if name not in s.materials:
+                    s.materials[name] = stored_state.read_material(mat)
+                    res.materials[name] = mat.name
+                    names[mat.name] = name
+                oname = obj.name if len(gl_slots) == 1 else f"{obj.name}.{mat.name}"
+                colour = (1.0, 1.0, 1.0, 1.0)
+                cols = spec.get("colors")
+                if cols is not None and np.all(np.asarray(cols) == np.asarray(cols)[0]):
+                    colour = tuple(float(c) for c in cols[0])
+                    del spec["colors"]
+                s.objects.append(SceneObject(oname, {"inline": spec}, name, [{"matrix": matrix.tolist()}], colour))
+                res.objects[oname] = (obj.name, mat.name)
     s.description = f"exported from Blender scene {scene.name!r}"
     return res
 

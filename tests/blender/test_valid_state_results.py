@@ -1,0 +1,46 @@
+"""Valid state renders GL's answer, and what is checked is what Cycles renders: a Subdivision
+Surface at its render level, linked duplicates of different scales under GL_NORMALIZE, a GL
+material given to a curve (which GL cannot light: said in the panel and by the checker). From
+the factory startup file, looked at in the same session."""
+import json
+
+import pytest
+
+from blender_helpers import require_bpy
+
+bpy = require_bpy()
+
+from gl_lighting import cli  # noqa: E402
+from gl_lighting.blender.editing.panels import status  # noqa: E402
+from gl_lighting.blender.scene_io import exporter  # noqa: E402
+from test_stored_state_checks import factory, render_against  # noqa: E402
+
+
+@pytest.fixture(autouse=True)
+def registered(addon):
+    yield addon
+
+
+def subdivided():
+    cube = bpy.data.objects["Cube"]
+    mod = cube.modifiers.new("Subdivision", "SUBSURF")  # Blender's default: level 1 shown, 2 rendered
+    assert (mod.levels, mod.render_levels) == (1, 2)
+
+
+@pytest.mark.parametrize("method", ["vertex", "pixel"])
+def test_a_default_subdivision_is_checked_at_its_render_level(tmp_path, capsys, method):
+    scene, light, mat = factory(method=method, before_apply=subdivided)
+    scene.render.resolution_x, scene.render.resolution_y = 128, 96
+    exported = exporter.export_scene(scene)
+    mod = bpy.data.objects["Cube"].modifiers["Subdivision"]
+    assert mod.levels == 1 and mod.show_viewport  # the user's settings are back
+    tris = sum(len(o.mesh_spec["inline"]["triangles"]) for o in exported.scene.objects)
+    assert tris == 6 * 16 * 2  # level 2: each face in 4 x 4 quads, two triangles each
+    stats, _, _ = render_against(scene, exported.scene, "smooth" if method == "vertex" else "pixel")
+    assert stats.pixels > 400 and stats.max_error_255 <= 0.5
+    path = tmp_path / "subdivided.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(path))
+    capsys.readouterr()
+    assert cli.main(["check", str(path), "--out", str(tmp_path / "out")]) == 0, capsys.readouterr()
+    report = json.loads((tmp_path / "out" / "report.json").read_text())
+    assert report["blend_file"]["max_error_255"] <= 0.5
