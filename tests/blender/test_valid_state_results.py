@@ -44,3 +44,29 @@ def test_a_default_subdivision_is_checked_at_its_render_level(tmp_path, capsys, 
     assert cli.main(["check", str(path), "--out", str(tmp_path / "out")]) == 0, capsys.readouterr()
     report = json.loads((tmp_path / "out" / "report.json").read_text())
     assert report["blend_file"]["max_error_255"] <= 0.5
+
+
+def test_linked_duplicates_of_different_scales_under_gl_normalize():
+    """GL_NORMALIZE per pixel folds 1/|n·M⁻¹| into the normal per vertex, which depends on each
+    object's M; Alt+D duplicates share the mesh, so it is computed per object."""
+    def smooth_and_duplicated():
+        cube = bpy.data.objects["Cube"]
+        mat = cube.active_material
+        bpy.data.objects.remove(cube)
+        bpy.ops.mesh.primitive_uv_sphere_add(segments=16, ring_count=8, location=(-1.2, 0.0, 0.0))
+        ball = bpy.context.object
+        ball.data.shade_smooth()
+        ball.data.materials.append(mat)
+        ball.scale = (0.8, 0.8, 0.8)
+        twin = bpy.data.objects.new("Sphere twin", ball.data)  # what Alt+D makes: the same mesh
+        bpy.context.collection.objects.link(twin)
+        twin.location, twin.scale = (1.3, 0.5, 0.0), (0.4, 1.3, 0.9)
+        bpy.context.scene.gl_state.normal_mode = "NORMALIZE"
+
+    scene, light, mat = factory(method="pixel", before_apply=smooth_and_duplicated)
+    light.gl_light.spot = False  # light both
+    scene.render.resolution_x, scene.render.resolution_y = 128, 96
+    exported = exporter.export_scene(scene)
+    assert sorted(o.name for o in exported.scene.objects) == ["Sphere", "Sphere twin"]
+    stats, ref, mask = render_against(scene, exported.scene, "pixel")
+    assert stats.pixels > 700 and stats.max_error_255 <= 0.5

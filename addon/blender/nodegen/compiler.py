@@ -525,6 +525,11 @@ def compile_scene(scene, method: str | None = None, normal_source: str = "gl",
                        dict.fromkeys(s.material for s in obj.material_slots if stored_state.is_gl_material(s.material))]
             if per_vertex.ensure_modifier(obj, entries, rig):
                 res.rewired.append(obj.name)
+        elif any(k.lighting and k.lights and k.normal_mode == "normalize" and k.normal_source == "gl"
+                 for k in (keys[m.name] for m in (sl.material for sl in obj.material_slots)
+                           if stored_state.is_gl_material(m))):
+            if per_vertex.ensure_unit_normal_modifier(obj):  # GL_NORMALIZE's weights, per object
+                res.rewired.append(obj.name)
         elif per_vertex.remove_modifier(obj):
             res.rewired.append(obj.name)
     res.seconds = time.perf_counter() - t0

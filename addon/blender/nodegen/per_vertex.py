@@ -360,6 +360,64 @@ def ensure_modifier(obj, entries, rig) -> bool:
     return True
 
 
+def _new_tree_for(obj):
+    tree = bpy.data.node_groups.new(f"GL mesh {obj.name}", "GeometryNodeTree")
+    tree[stored_state.GL_TAG] = MESH_TAG
+    tree["gl_object"] = obj.name
+    return tree
+
+
+def build_unit_normal_tree(tree, domain: str) -> None:
+    """GL_NORMALIZE per pixel: gl_normal_unit = n / |n·M⁻¹| with this object's own M
+    (space_mapping.unit_normal_weights, evaluated per object). A value baked into the mesh at
+    Apply holds one object's M, and linked duplicates share the mesh whatever their scale."""
+    tree.animation_data_clear()
+    tree.nodes.clear()
+    tree.interface.clear()
+    b = Builder(tree)
+    b.add_input("Geometry", "NodeSocketGeometry")
+    b.add_output("Geometry", "NodeSocketGeometry")
+    with b.frame("GL_NORMALIZE", "unit "):
+        m = b.node("GeometryNodeObjectInfo", "self", "M (this object)", transform_space="ORIGINAL")
+        b.link(b.node("GeometryNodeSelfObject", "self object", "self object").outputs[0], m.inputs["Object"])
+        inv_t = _matrix_node(b, "FunctionNodeTransposeMatrix",
+                             _matrix_node(b, "FunctionNodeInvertMatrix", m.outputs["Transform"], "M^-1", "M⁻¹"),
+                             "M^-T", "M⁻ᵀ")
+        n, _ = _named_attribute(b, stored_state.ATTR_NORMAL, "FLOAT_VECTOR", "normal attribute", "n")
+        length = b.vmath("LENGTH", _transform(b, "FunctionNodeTransformDirection", n, inv_t, "n M^-1",
+                                              "n·M⁻¹"), name="|n M^-1|")
+        unit = b.scale(n, b.math("DIVIDE", 1.0, length, name="1/|n M^-1|"), name="unit", label="n / |n·M⁻¹|")
+        store = b.node("GeometryNodeStoreNamedAttribute", "store unit normal", stored_state.ATTR_NORMAL_UNIT,
+                       data_type="FLOAT_VECTOR", domain=domain)
+        store.inputs["Name"].default_value = stored_state.ATTR_NORMAL_UNIT
+        b.link(b.group_input("Geometry"), store.inputs["Geometry"])
+        b.link(unit, b.enabled(store.inputs, "Value"))
+    b.group_output("Geometry", store.outputs["Geometry"])
+    b.layout()
+
+
+def ensure_unit_normal_modifier(obj) -> bool:
+    """The object's GL modifier computing gl_normal_unit (per pixel, GL_NORMALIZE), last in the
+    stack; rebuilt only when what it stores changed. Returns whether anything changed."""
+    attr = obj.data.attributes.get(stored_state.ATTR_NORMAL)
+    domain = attr.domain if attr is not None else "CORNER"
+    text = json.dumps({"object": obj.name, "unit_normals": domain}, sort_keys=True)
+    mod = our_modifier(obj)
+    tree = mod.node_group if mod is not None else None
+    if tree is not None and tree.get(MESH_KEY_PROP) == text:
+        return _keep_last(obj, mod)
+    if tree is None:
+        tree = _new_tree_for(obj)
+    build_unit_normal_tree(tree, domain)
+    tree[MESH_KEY_PROP] = text
+    if mod is None:
+        mod = obj.modifiers.new(MODIFIER, "NODES")
+    mod.node_group = tree
+    mod.show_in_editmode = True
+    _keep_last(obj, mod)
+    return True
+
+
 def remove_modifier(obj) -> bool:
     """Drop the object's GL modifier and its tree (nothing of the user's is in either)."""
     mod = our_modifier(obj)
