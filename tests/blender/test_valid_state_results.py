@@ -70,3 +70,22 @@ def test_linked_duplicates_of_different_scales_under_gl_normalize():
     assert sorted(o.name for o in exported.scene.objects) == ["Sphere", "Sphere twin"]
     stats, ref, mask = render_against(scene, exported.scene, "pixel")
     assert stats.pixels > 700 and stats.max_error_255 <= 0.5
+
+
+def test_a_gl_material_given_to_a_curve_is_said_in_the_panel_and_by_the_checker(tmp_path, capsys):
+    scene, light, mat = factory(method="vertex")
+    bpy.ops.curve.primitive_bezier_curve_add(location=(0.0, 0.0, 1.5))
+    curve = bpy.context.object
+    curve.name = "Curve"
+    curve.data.bevel_depth = 0.2  # a curve that renders as a surface
+    curve.data.materials.append(mat)
+    bpy.context.view_layer.update()
+    shown = status.scene_error(scene)
+    assert shown.startswith("objects['Curve'].type = 'CURVE': GL lighting needs mesh normals: it renders black")
+    path = tmp_path / "curve.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(path))
+    capsys.readouterr()
+    assert cli.main(["check", str(path), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["error: objects['Curve'].type = 'CURVE': GL lighting needs mesh normals: only mesh objects "
+                   "can be exported"]

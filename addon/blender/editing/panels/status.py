@@ -23,8 +23,21 @@ def duplicate_indices(scene) -> dict[int, list]:
     return {i: objs for i, objs in lights_by_index(scene).items() if len(objs) > 1}
 
 
+NOT_A_MESH = ("GL lighting needs mesh normals: it renders black; convert it to a mesh (Object > Convert > "
+              "Mesh) or give it another material")
+
+
+def non_mesh_error(scene) -> str | None:
+    """An object that is not a mesh wearing a GL material (a curve given one after Apply, say):
+    the trees read mesh attributes it has not got."""
+    for o in scene.objects:
+        if o.type != "MESH" and any(stored_state.is_gl_material(s.material) for s in getattr(o, "material_slots", ())):
+            return str(GLStateError(f"objects[{o.name!r}].type", o.type, NOT_A_MESH))
+    return None
+
+
 def scene_error(scene) -> str | None:
-    """The first reason the scene's GL state cannot compile, in GL's words, or None."""
+    """The first reason the scene's GL state cannot compile or render, in GL's words, or None."""
     try:
         stored_state.read_scene(scene)
         stored_state.scene_lights(scene)
@@ -35,7 +48,7 @@ def scene_error(scene) -> str | None:
             stored_state.read_eye_offset(scene.camera)
     except GLStateError as e:
         return str(e)
-    return live_updates.scene_message(scene)
+    return non_mesh_error(scene) or live_updates.scene_message(scene)
 
 
 @dataclass
