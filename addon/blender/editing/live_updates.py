@@ -279,6 +279,9 @@ def register():
     bpy.app.handlers.depsgraph_update_post.append(on_depsgraph_update)
     bpy.app.handlers.frame_change_post.append(on_frame_change)
     bpy.app.handlers.load_post.append(on_load_post)
+    # undo and redo bring back a file state: what was valid then is what an edit goes back to
+    bpy.app.handlers.undo_post.append(on_load_post)
+    bpy.app.handlers.redo_post.append(on_load_post)
     try:
         remember_all()
     except AttributeError:  # bpy.data is not readable while Blender registers add-ons at start-up
@@ -286,7 +289,8 @@ def register():
 
 
 def unregister():
-    for handlers, fn in ((bpy.app.handlers.load_post, on_load_post),
+    for handlers, fn in ((bpy.app.handlers.redo_post, on_load_post), (bpy.app.handlers.undo_post, on_load_post),
+                         (bpy.app.handlers.load_post, on_load_post),
                          (bpy.app.handlers.frame_change_post, on_frame_change),
                          (bpy.app.handlers.depsgraph_update_post, on_depsgraph_update)):
         while fn in handlers:

@@ -73,8 +73,12 @@ def sync_light_display(obj) -> None:
     data = getattr(obj, "data", None)
     if obj.type != "LIGHT" or data is None or not stored_state.is_gl_light(obj):
         return
-    directional = stored_state.shown_light_value(obj, "gl_directional")
-    cutoff = stored_state.shown_light_value(obj, "gl_spot_cutoff")
+    try:  # a value GL refuses changes nothing, on screen either
+        directional = stored_state.read_light_value(obj, "gl_directional")
+        cutoff = stored_state.read_light_value(obj, "gl_spot_cutoff")
+        diffuse = stored_state.read_light_value(obj, "gl_diffuse")
+    except st.GLStateError:
+        return
     kind = "SUN" if directional else ("SPOT" if cutoff != 180.0 else "POINT")
     if data.type != kind:
         data.type = kind
@@ -83,7 +87,7 @@ def sync_light_display(obj) -> None:
         size = apply_remove.spot_size_for(cutoff)
         if abs(data.spot_size - size) > 1e-7:
             data.spot_size = size
-    colour = tuple(min(max(c, 0.0), 1.0) for c in stored_state.shown_light_value(obj, "gl_diffuse")[:3])
+    colour = tuple(min(max(c, 0.0), 1.0) for c in diffuse[:3])
     if any(abs(a - b) > 1e-7 for a, b in zip(data.color, colour)):
         data.color = colour
 
