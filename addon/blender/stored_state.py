@@ -76,6 +76,9 @@ SCENE_PROPS = {
                        None, None),
 }
 
+# scene["gl_method"] has no UI data of its own (the Lit menu shows it); checked like the rest
+SCENE_AND_METHOD = dict(SCENE_PROPS, gl_method=("vertex", "How the scene is lit: 'vertex' or 'pixel'", None, None))
+
 CAMERA_PROPS = {
     "gl_eye_offset": (0.0, "How far the GL eye lies in front of this camera (orthographic near <= 0)", None, None),
 }
@@ -93,6 +96,28 @@ ATTR_COLOR = "gl_color"              # POINT (or CORNER) FLOAT_COLOR: the curren
 # vertex per GL vertex (the importer); "blender" = Blender's own corner normals, written by
 # Apply (editing/apply_remove.py) as CORNER attributes, refreshed by every Apply and removed by Remove
 MESH_NORMALS_PROP = "gl_normals"
+
+
+# what the trees and the exporter can read, per attribute: data types and domains
+_ATTRIBUTE_RULES = {ATTR_NORMAL: (("FLOAT_VECTOR",), ("POINT", "CORNER")),
+                    ATTR_NORMAL_UNIT: (("FLOAT_VECTOR",), ("POINT", "CORNER")),
+                    ATTR_COLOR: (("FLOAT_COLOR", "BYTE_COLOR"), ("POINT", "CORNER"))}
+
+
+def check_mesh_attributes(obj) -> None:
+    """The GL attributes of a mesh object's mesh are of a kind the trees and the exporter read
+    (a user's own attribute of the same name, say a FLOAT gl_color, is refused by name)."""
+    me = obj.data
+    for name, (types, domains) in _ATTRIBUTE_RULES.items():
+        a = me.attributes.get(name)
+        if a is None:
+            continue
+        path = f"meshes[{me.name!r}].attributes[{name!r}]"
+        if a.data_type not in types:
+            raise st.GLStateError(f"{path}.data_type", a.data_type, "must be " + " or ".join(types)
+                                  + " (rename your attribute: the GL trees read this name)")
+        if a.domain not in domains:
+            raise st.GLStateError(f"{path}.domain", a.domain, "must be " + " or ".join(domains))
 
 
 # GL's hard upper limits that an ID property's UI data can hold (the cutoff's rule, [0, 90] or
@@ -137,7 +162,7 @@ def _store(idblock, props: dict, name: str, value, default=None) -> None:
 _RANGES = {"gl_spot_exponent": (0.0, 128.0), "gl_front_shininess": (0.0, 128.0), "gl_back_shininess": (0.0, 128.0)}
 _CHOICES = {"gl_color_control": st.COLOR_CONTROLS, "gl_normal_mode": st.NORMAL_MODES,
             "gl_shade_model": st.SHADE_MODELS, "gl_color_material_face": st.FACES,
-            "gl_color_material_mode": st.COLOR_MATERIAL_MODES}
+            "gl_color_material_mode": st.COLOR_MATERIAL_MODES, "gl_method": ("vertex", "pixel")}
 
 
 def id_path(idblock) -> str:
@@ -218,9 +243,10 @@ def stored_errors(idblock) -> list[st.GLStateError]:
 
 
 def props_of(idblock) -> dict:
-    """The declared GL values of an ID: a GL light's, a material's, a scene's or a camera's."""
+    """The declared GL values of an ID: a GL light's, a material's, a scene's (with the method)
+    or a camera's."""
     if isinstance(idblock, bpy.types.Scene):
-        return SCENE_PROPS
+        return SCENE_AND_METHOD
     if isinstance(idblock, bpy.types.Material):
         return MATERIAL_PROPS
     if idblock.get(GL_TAG) == "light":
@@ -235,6 +261,8 @@ def write_value(idblock, name: str, value) -> None:
     props = props_of(idblock)
     if props is LIGHT_PROPS:
         write_light_value(idblock, name, value)
+    elif name == "gl_method":
+        idblock[name] = value
     else:
         _store(idblock, props, name, value)
 

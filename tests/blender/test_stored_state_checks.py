@@ -202,3 +202,33 @@ def test_an_integer_toggle_is_a_toggle():
     light["gl_enabled"] = 2
     with pytest.raises(st.GLStateError, match=r"objects\['Light'\].gl_enabled = 2: must be true or false"):
         stored_state.read_light(light)
+
+
+@pytest.mark.parametrize("name, bad, rule", [
+    ("gl_method", "phong", "must be one of 'vertex', 'pixel'"),
+    ("gl_normal_mode", "normalise", "must be one of 'none', 'rescale', 'normalize'"),
+    ("gl_two_side", "yes", "must be true or false"),
+    ("gl_ambient", [0.1, 0.2], "must be a list of 4 numbers"),
+])
+def test_a_bad_scene_value_typed_in_is_ignored_and_shown(name, bad, rule):
+    scene, light, mat = factory()
+    before = {k: stored_state._plain(scene[k]) for k in scene.keys() if k.startswith("gl_")}
+    custom_property_edit(scene, name, bad)
+    assert {k: stored_state._plain(scene[k]) for k in scene.keys() if k.startswith("gl_")} == before
+    shown = status.scene_error(scene)
+    assert shown.startswith(f"scene.{name} = ") and rule in shown, shown
+
+
+def test_a_users_attribute_of_a_gl_name_and_another_kind_is_refused_by_name(tmp_path, capsys):
+    scene, light, mat = factory(method="vertex")
+    me = bpy.data.objects["Cube"].data
+    me.attributes.remove(me.attributes["gl_color"])
+    me.attributes.new("gl_color", "FLOAT", "POINT")  # the user's own, by chance of the same name
+    message = "meshes['Cube'].attributes['gl_color'].data_type = 'FLOAT': must be FLOAT_COLOR or BYTE_COLOR"
+    with pytest.raises(RuntimeError, match=message.replace("[", r"\[").replace("]", r"\]")):
+        bpy.ops.gl_lighting.apply(scope="SCENE")
+    path = tmp_path / "attr.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(path))
+    capsys.readouterr()
+    assert cli.main(["check", str(path), "--out", str(tmp_path / "out")]) == 2
+    assert capsys.readouterr().err.startswith("error: " + message)

@@ -157,3 +157,25 @@ def test_a_material_shared_by_two_scenes_is_never_compiled_wrong_for_either():
     compiler.compile_scene(other)
     stats, _, _ = render_against(scene, intended, "smooth")
     assert stats.max_error_255 <= 0.5
+
+
+def test_a_duplicated_object_gets_its_own_gl_modifier_tree():
+    """Shift+D on a lit object copies our modifier with the original's tree: the copy gets a tree
+    of its own (rebuilding the shared one for the copy would change the original), and a second
+    compile rebuilds nothing."""
+    scene, light, mat = factory(method="vertex")
+    cube = bpy.data.objects["Cube"]
+    twin = cube.copy()  # what Shift+D makes (the mesh copied too: Duplicate Data's default)
+    twin.data = cube.data.copy()
+    twin.name = "Cube twin"
+    scene.collection.objects.link(twin)
+    twin.location.x += 2.5
+    assert per_vertex.our_modifier(twin).node_group == per_vertex.our_modifier(cube).node_group
+    first = compiler.compile_scene(scene)
+    a, b = per_vertex.our_modifier(cube).node_group, per_vertex.our_modifier(twin).node_group
+    assert a != b and a["gl_object"] == "Cube" and b["gl_object"] == "Cube twin"
+    assert "Cube twin" in first.rewired and "Cube" not in first.rewired
+    assert compiler.compile_scene(scene).rewired == []
+    intended = exporter.export_scene(scene).scene
+    stats, _, _ = render_against(scene, intended, "smooth")
+    assert stats.pixels > 300 and stats.max_error_255 <= 0.5

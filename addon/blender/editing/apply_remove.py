@@ -53,6 +53,7 @@ def validate(scene, mats) -> None:
         if o.mode == "EDIT":
             raise ApplyError(f"objects[{o.name!r}].mode", "EDIT", "leave Edit Mode first (mesh attributes cannot "
                                                                    "be written while the mesh is being edited)")
+        stored_state.check_mesh_attributes(o)
 
 
 def ensure_mesh_attributes(obj) -> None:

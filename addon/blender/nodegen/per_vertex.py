@@ -343,21 +343,36 @@ def ensure_modifier(obj, entries, rig) -> bool:
     domain = store_domain(obj, entries)
     text = _mesh_key_text(obj, entries, rig, domain)
     mod = our_modifier(obj)
-    tree = mod.node_group if mod is not None else None
+    tree = _own_tree(obj, mod)
     if tree is not None and tree.get(MESH_KEY_PROP) == text:
         return _keep_last(obj, mod)
     if tree is None:
-        tree = bpy.data.node_groups.new(f"GL mesh {obj.name}", "GeometryNodeTree")
-        tree[stored_state.GL_TAG] = MESH_TAG
-        tree["gl_object"] = obj.name
+        tree = _new_tree_for(obj)
     build_mesh_tree(tree, obj, entries, rig, domain)
     tree[MESH_KEY_PROP] = text
+    _use_tree(obj, mod, tree)
+    return True
+
+
+def _use_tree(obj, mod, tree) -> None:
     if mod is None:
         mod = obj.modifiers.new(MODIFIER, "NODES")
+    old = mod.node_group
     mod.node_group = tree
     mod.show_in_editmode = True
+    if old is not None and old != tree and old.users == 0:  # an object renamed since: its old tree
+        bpy.data.node_groups.remove(old)
     _keep_last(obj, mod)
-    return True
+
+
+def _own_tree(obj, mod):
+    """The modifier's tree if it is this object's own. A duplicated object (Shift+D) copies our
+    modifier with the original's tree: rebuilding that for the copy would change the original,
+    so the copy gets a tree of its own."""
+    tree = mod.node_group if mod is not None else None
+    if tree is None or (tree.get("gl_object") == obj.name and tree.users == 1):
+        return tree
+    return None
 
 
 def _new_tree_for(obj):
@@ -403,18 +418,14 @@ def ensure_unit_normal_modifier(obj) -> bool:
     domain = attr.domain if attr is not None else "CORNER"
     text = json.dumps({"object": obj.name, "unit_normals": domain}, sort_keys=True)
     mod = our_modifier(obj)
-    tree = mod.node_group if mod is not None else None
+    tree = _own_tree(obj, mod)
     if tree is not None and tree.get(MESH_KEY_PROP) == text:
         return _keep_last(obj, mod)
     if tree is None:
         tree = _new_tree_for(obj)
     build_unit_normal_tree(tree, domain)
     tree[MESH_KEY_PROP] = text
-    if mod is None:
-        mod = obj.modifiers.new(MODIFIER, "NODES")
-    mod.node_group = tree
-    mod.show_in_editmode = True
-    _keep_last(obj, mod)
+    _use_tree(obj, mod, tree)
     return True
 
 

@@ -265,6 +265,7 @@ def export_scene(scene=None, depsgraph=None) -> ExportResult:
             if obj.hide_render or not obj.visible_get():
                 res.warnings.append(f"objects[{obj.name!r}]: hidden, left out")
                 continue
+            stored_state.check_mesh_attributes(obj)
             matrix = _m(obj.matrix_world)
             for slot, spec in _mesh_parts(obj, graph):
                 mat = slots[slot] if slot < len(slots) else None
