@@ -32,6 +32,19 @@ from ..core import state as st
 classes = ()  # nothing to register: the data model is ID properties (see above)
 
 GL_TAG = "gl_managed"  # what the add-on made an ID or node for; not "gl_lighting", the scene's GL_LIGHTING flag
+OWN_NAME = "gl_own_name"  # the name the add-on gave a node group it made
+
+
+def tag_own(idblock, tag: str) -> None:
+    """Tag a node group the add-on made, with its name: a copy the user makes (Duplicate copies
+    custom properties, and the copy gets a new name) is then the user's, never reused or deleted."""
+    idblock[GL_TAG] = tag
+    idblock[OWN_NAME] = idblock.name
+
+
+def is_own(idblock, tag: str | None = None) -> bool:
+    """Made by the add-on (and not a user's copy of it); groups from before the name was kept count."""
+    return (tag is None or idblock.get(GL_TAG) == tag) and idblock.get(OWN_NAME, idblock.name) == idblock.name
 
 # name: (default, description, soft_min, soft_max); arrays are RGBA or XYZ
 LIGHT_PROPS = {

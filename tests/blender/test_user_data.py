@@ -179,3 +179,20 @@ def test_a_duplicated_object_gets_its_own_gl_modifier_tree():
     intended = exporter.export_scene(scene).scene
     stats, _, _ = render_against(scene, intended, "smooth")
     assert stats.pixels > 300 and stats.max_error_255 <= 0.5
+
+
+def test_a_users_copy_of_a_gl_node_group_is_never_reused_nor_deleted():
+    """Duplicating a data-block copies its custom properties (the tag, the state key): the copy,
+    with its new name, is the user's."""
+    scene, light, mat = factory(method="pixel")
+    ours = mat.node_tree.nodes[compiler.MATERIAL_NODE].node_tree
+    mine = ours.copy()  # the data-block menu's Duplicate
+    mine.nodes.new("ShaderNodeMath").label = "my edit"
+    name, our_name = mine.name, ours.name
+    assert name != our_name and mine.get(stored_state.GL_TAG) == "lighting"
+    assert bpy.ops.gl_lighting.remove(scope="SCENE") == {"FINISHED"}
+    assert name in bpy.data.node_groups and our_name not in bpy.data.node_groups  # ours, unused, went
+    assert bpy.ops.gl_lighting.apply(scope="SCENE") == {"FINISHED"}
+    used = mat.node_tree.nodes[compiler.MATERIAL_NODE].node_tree
+    assert used.name != name and not any(n.label == "my edit" for n in used.nodes)
+    assert any(n.label == "my edit" for n in bpy.data.node_groups[name].nodes)

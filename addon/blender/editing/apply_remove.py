@@ -108,10 +108,15 @@ def apply(scene, mats) -> compiler.CompileResult:
 
 def remove(scene, mats, keep_values: bool = True) -> list[str]:
     """Restore `mats`; returns notes (user nodes deleted meanwhile, which cannot come back).
-    Every material's record of the user's nodes is checked first: a damaged one is refused
-    (user_nodes.RecordError) before anything changes."""
+    Every material's record of the user's nodes, and the state the recompile for the scene's
+    other GL materials reads, are checked first: a damaged record or an invalid state is refused
+    (GLStateError) before anything changes."""
     for m in mats:
         user_nodes.parse_record(m)
+    remaining = [m for m in compiler.scene_materials(scene) if m not in mats]
+    if remaining and any(per_vertex.our_modifier(o) is not None for o in objects_using(scene, mats)
+                         if o.type == "MESH"):
+        compiler.check_scene(scene, remaining)  # the recompile below for the others must not fail midway
     notes = []
     for m in mats:
         if not stored_state.is_gl_material(m) and compiler.KEY_PROP not in m:
@@ -136,7 +141,8 @@ def remove(scene, mats, keep_values: bool = True) -> list[str]:
     if recompile:
         compiler.compile_scene(scene)
     for g in list(bpy.data.node_groups):
-        if g.get(stored_state.GL_TAG) in ("lighting", "rig", per_vertex.MESH_TAG) and g.users == 0:
+        if g.get(stored_state.GL_TAG) in ("lighting", "rig", per_vertex.MESH_TAG) and stored_state.is_own(g) \
+                and g.users == 0:
             bpy.data.node_groups.remove(g)
     return notes
 

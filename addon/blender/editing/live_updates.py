@@ -275,13 +275,20 @@ def on_load_post(*_args):
     remember_all()
 
 
+@persistent
+def on_undo_redo(*_args):
+    """Undo and redo bring back a file state: what was valid then is what an edit goes back to."""
+    _valid.clear()
+    refused.clear()
+    remember_all()
+
+
 def register():
     bpy.app.handlers.depsgraph_update_post.append(on_depsgraph_update)
     bpy.app.handlers.frame_change_post.append(on_frame_change)
     bpy.app.handlers.load_post.append(on_load_post)
-    # undo and redo bring back a file state: what was valid then is what an edit goes back to
-    bpy.app.handlers.undo_post.append(on_load_post)
-    bpy.app.handlers.redo_post.append(on_load_post)
+    bpy.app.handlers.undo_post.append(on_undo_redo)
+    bpy.app.handlers.redo_post.append(on_undo_redo)
     try:
         remember_all()
     except AttributeError:  # bpy.data is not readable while Blender registers add-ons at start-up
@@ -289,7 +296,7 @@ def register():
 
 
 def unregister():
-    for handlers, fn in ((bpy.app.handlers.redo_post, on_load_post), (bpy.app.handlers.undo_post, on_load_post),
+    for handlers, fn in ((bpy.app.handlers.redo_post, on_undo_redo), (bpy.app.handlers.undo_post, on_undo_redo),
                          (bpy.app.handlers.load_post, on_load_post),
                          (bpy.app.handlers.frame_change_post, on_frame_change),
                          (bpy.app.handlers.depsgraph_update_post, on_depsgraph_update)):

@@ -72,18 +72,22 @@ class GL_LIGHTING_OT_apply(bpy.types.Operator):
         if not mats and not bare:
             self.report({"ERROR"}, f"scope {self.scope}: no material to apply GL lighting to")
             return {"CANCELLED"}
+        made = []
         try:
             apply_remove.validate(scene, mats)  # everything, before anything is written
             for o in bare:
                 if o.mode == "EDIT":
                     raise apply_remove.ApplyError(f"objects[{o.name!r}].mode", "EDIT", "leave Edit Mode first")
-            mats += [apply_remove.new_material_for(o) for o in bare]
-            res = apply_remove.apply(scene, mats)
+            made = [(o, apply_remove.new_material_for(o)) for o in bare]
+            res = apply_remove.apply(scene, mats + [m for _, m in made])
         except GLStateError as e:
+            for o, m in made:  # the new materials' checks failed: take them back, nothing is half-applied
+                o.data.materials.pop()
+                bpy.data.materials.remove(m)
             return _error(self, e)
         live_updates.mark_compiled(scene)
         built = sum(1 for g in res.groups.values() if g["created"])
-        self.report({"INFO"}, f"GL lighting on {len(mats)} material(s): {len(res.groups)} group(s), {built} built, "
+        self.report({"INFO"}, f"GL lighting on {len(mats) + len(made)} material(s): {len(res.groups)} group(s), {built} built, "
                               f"{len(res.rewired)} rewired")
         return {"FINISHED"}
 

@@ -60,7 +60,7 @@ def build_lighting_group(key: StateKey):
     key = key.canonical()
     tree = bpy.data.node_groups.new(key.name(), "ShaderNodeTree")
     tree[KEY_PROP] = key.to_json()
-    tree[stored_state.GL_TAG] = "lighting"
+    stored_state.tag_own(tree, "lighting")
     tree.description = f"GL 2.1 fixed-function lighting, per pixel, for the state key {key.to_json()}"
     b = Builder(tree)
     equation.add_group_sockets(b, group_inputs(key))
@@ -159,7 +159,7 @@ def find_group(key: StateKey, tree_type: str = "ShaderNodeTree"):
     (the per-pixel lighting group or the per-vertex shade group; the per-vertex geometry group)."""
     text = key.canonical().to_json()
     for g in bpy.data.node_groups:
-        if g.get(KEY_PROP) == text and g.bl_idname == tree_type:
+        if g.get(KEY_PROP) == text and g.bl_idname == tree_type and stored_state.is_own(g, "lighting"):
             return g
     return None
 
@@ -275,14 +275,14 @@ def build_rig(tree, scene, lights: list[stored_state.LightData], local_viewer: b
 def ensure_rig(scene, lights, local_viewer: bool, tree_type: str = "ShaderNodeTree") -> tuple[object, bool]:
     """The scene's rig for shader trees (per pixel) or geometry trees (per vertex, flat)."""
     text = _rig_key_text(scene, lights, local_viewer)
-    rig = next((g for g in bpy.data.node_groups if g.get(stored_state.GL_TAG) == "rig" and g.get("gl_scene") == scene.name
+    rig = next((g for g in bpy.data.node_groups if stored_state.is_own(g, "rig") and g.get("gl_scene") == scene.name
                 and BUILD_PROP not in g and g.bl_idname == tree_type), None)
     if rig is not None and rig.get(RIG_PROP) == text:
         return rig, False
     if rig is None:
         suffix = " mesh" if tree_type == "GeometryNodeTree" else ""
         rig = bpy.data.node_groups.new(f"GL scene {scene.name}{suffix}", tree_type)
-        rig[stored_state.GL_TAG] = "rig"
+        stored_state.tag_own(rig, "rig")
         rig["gl_scene"] = scene.name
     build_rig(rig, scene, lights, local_viewer)
     rig[RIG_PROP] = text

@@ -109,7 +109,7 @@ def build_mesh_group(key: StateKey):
         raise ValueError(f"method {key.method!r}: the geometry group is for {' and '.join(METHODS)}")
     tree = bpy.data.node_groups.new(key.name().replace("GL ", "GL mesh ", 1), "GeometryNodeTree")
     tree[KEY_PROP] = key.to_json()
-    tree[stored_state.GL_TAG] = "lighting"
+    stored_state.tag_own(tree, "lighting")
     tree.description = f"GL 2.1 fixed-function lighting per vertex ({key.method}) for the state key {key.to_json()}"
     b = Builder(tree)
     equation.add_group_sockets(b, equation.group_inputs(key), outputs=[(o, "NodeSocketColor") for o in outputs(key)])
@@ -210,7 +210,7 @@ def build_shade_group(key: StateKey):
     key = key.canonical()
     tree = bpy.data.node_groups.new(key.name() + " shade", "ShaderNodeTree")
     tree[KEY_PROP] = key.to_json()
-    tree[stored_state.GL_TAG] = "lighting"
+    stored_state.tag_own(tree, "lighting")
     tree.description = f"GL colours computed per vertex ({key.method}), for the state key {key.to_json()}"
     b = Builder(tree)
     b.add_output("Color", "NodeSocketColor", "the clamped GL colour (primary + secondary)")
@@ -319,7 +319,7 @@ def build_mesh_tree(tree, obj, entries, rig, domain: str) -> None:
 def _ours(mod) -> bool:
     """The add-on's modifier is known by its tree (tagged), never by its name: a user's modifier
     called "GL lighting" is the user's, and ours takes a free name beside it."""
-    return mod.type == "NODES" and mod.node_group is not None and mod.node_group.get(stored_state.GL_TAG) == MESH_TAG
+    return mod.type == "NODES" and mod.node_group is not None and stored_state.is_own(mod.node_group, MESH_TAG)
 
 
 def our_modifier(obj):
@@ -377,7 +377,7 @@ def _own_tree(obj, mod):
 
 def _new_tree_for(obj):
     tree = bpy.data.node_groups.new(f"GL mesh {obj.name}", "GeometryNodeTree")
-    tree[stored_state.GL_TAG] = MESH_TAG
+    stored_state.tag_own(tree, MESH_TAG)
     tree["gl_object"] = obj.name
     return tree
 

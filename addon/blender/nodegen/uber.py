@@ -62,7 +62,7 @@ def build_uber_group(method: str = "pixel"):
     lit key, given the uber rig's values (module docstring)."""
     tree = bpy.data.node_groups.new(f"GL {method} uber", "ShaderNodeTree")
     tree[BUILD_PROP] = _uber_build_text(method)
-    tree[stored_state.GL_TAG] = "lighting"
+    stored_state.tag_own(tree, "lighting")
     tree.description = "GL 2.1 fixed-function lighting, per pixel, every feature on (the uber baseline)"
     b = Builder(tree)
     add_group_sockets(b, uber_group_inputs())
@@ -164,7 +164,7 @@ def build_uber_group(method: str = "pixel"):
 
 def ensure_uber_group(method: str = "pixel") -> tuple[object, bool]:
     text = _uber_build_text(method)
-    g = next((g for g in bpy.data.node_groups if g.get(BUILD_PROP) == text and g.get(stored_state.GL_TAG) == "lighting"),
+    g = next((g for g in bpy.data.node_groups if g.get(BUILD_PROP) == text and stored_state.is_own(g, "lighting")),
              None)
     return (g, False) if g is not None else (build_uber_group(method), True)
 
@@ -245,13 +245,13 @@ def build_uber_rig(tree, scene, lights: list[stored_state.LightData], settings: 
 
 def ensure_uber_rig(scene, lights, settings: stored_state.SceneSettings) -> tuple[object, bool]:
     text = _uber_rig_text(scene, lights, settings)
-    rig = next((g for g in bpy.data.node_groups if g.get(stored_state.GL_TAG) == "rig" and g.get("gl_scene") == scene.name
+    rig = next((g for g in bpy.data.node_groups if stored_state.is_own(g, "rig") and g.get("gl_scene") == scene.name
                 and BUILD_PROP in g), None)
     if rig is not None and rig.get(RIG_PROP) == text:
         return rig, False
     if rig is None:
         rig = bpy.data.node_groups.new(f"GL scene {scene.name} uber", "ShaderNodeTree")
-        rig[stored_state.GL_TAG] = "rig"
+        stored_state.tag_own(rig, "rig")
         rig[BUILD_PROP] = "uber"
         rig["gl_scene"] = scene.name
     build_uber_rig(rig, scene, lights, settings)
