@@ -96,6 +96,14 @@ def _shared():
     other["gl_method"] = "pixel"
 
 
+def _bare_mesh_in_two_scenes():
+    me = bpy.data.meshes.new("bare")
+    me.from_pydata([(0, 0, 2), (1, 0, 2), (0, 1, 2)], [], [(0, 1, 2)])
+    obj = bpy.data.objects.new("bare", me)
+    bpy.context.scene.collection.objects.link(obj)
+    bpy.data.scenes.new("Other").collection.objects.link(obj)
+
+
 def _record_damaged():
     _mat()[user_nodes.STASH_PROP] = _mat()[user_nodes.STASH_PROP][:40]
 
@@ -121,6 +129,7 @@ STATES = {
     "no camera": (lambda: setattr(bpy.context.scene, "camera", None), None, None),
     "curve with a GL material": (_curve, None, None),
     "material shared with a per-pixel scene": (_shared, None, None),
+    "a bare mesh also in another scene": (_bare_mesh_in_two_scenes, None, None),
 }
 
 

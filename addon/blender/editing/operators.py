@@ -72,18 +72,21 @@ class GL_LIGHTING_OT_apply(bpy.types.Operator):
         if not mats and not bare:
             self.report({"ERROR"}, f"scope {self.scope}: no material to apply GL lighting to")
             return {"CANCELLED"}
+        from ..nodegen import compiler, per_vertex
+        from .. import stored_state
+
         made = []
         try:
             apply_remove.validate(scene, mats)  # everything, before anything is written
-            for o in bare:
+            for o in bare:  # and what the new materials will need
                 if o.mode == "EDIT":
                     raise apply_remove.ApplyError(f"objects[{o.name!r}].mode", "EDIT", "leave Edit Mode first")
-            made = [(o, apply_remove.new_material_for(o)) for o in bare]
-            res = apply_remove.apply(scene, mats + [m for _, m in made])
+                if stored_state.scene_method(scene) in per_vertex.METHODS:
+                    compiler.check_one_scene(scene, o)
+                stored_state.check_mesh_attributes(o)
+            made = [apply_remove.new_material_for(o) for o in bare]
+            res = apply_remove.apply(scene, mats + made)
         except GLStateError as e:
-            for o, m in made:  # the new materials' checks failed: take them back, nothing is half-applied
-                o.data.materials.pop()
-                bpy.data.materials.remove(m)
             return _error(self, e)
         live_updates.mark_compiled(scene)
         built = sum(1 for g in res.groups.values() if g["created"])

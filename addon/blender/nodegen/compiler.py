@@ -446,12 +446,18 @@ def check_shared(scene, mats, keys: dict, method: str, normal_source: str = "gl"
             if obj.type != "MESH" or not any(sl.material is not None and sl.material.name in names
                                              for sl in obj.material_slots):
                 continue
-            others = [s for s in obj.users_scene if s != scene]
-            if others:
-                raise GLStateError(
-                    f"objects[{obj.name!r}]", f"in scenes {scene.name!r} and {others[0].name!r}",
-                    "lit per vertex, an object's GL modifier reads one scene's lights and camera; give the "
-                    "other scene its own copy of the object (Object > Relations > Make Single User > Object)")
+            check_one_scene(scene, obj)
+
+
+def check_one_scene(scene, obj) -> None:
+    """Lit per vertex, an object's GL modifier reads one scene's rig: the object may not be in
+    another scene too (GLStateError)."""
+    others = [s for s in obj.users_scene if s != scene]
+    if others:
+        raise GLStateError(
+            f"objects[{obj.name!r}]", f"in scenes {scene.name!r} and {others[0].name!r}",
+            "lit per vertex, an object's GL modifier reads one scene's lights and camera; give the "
+            "other scene its own copy of the object (Object > Relations > Make Single User > Object)")
 
 
 def check_scene(scene, mats=None, method: str | None = None, normal_source: str = "gl") -> dict:
