@@ -93,3 +93,10 @@ def tree_snapshot(tree):
                             tuple((v.name, v.type, v.targets[0].id.name if v.targets[0].id else None,
                                    v.targets[0].data_path, v.targets[0].transform_type) for v in d.variables)))
     return {"nodes": nodes, "links": sorted(links), "active_output": active, "drivers": sorted(drivers)}
+
+
+def id_props(idb, prefix: str = "") -> dict:
+    """An ID's custom properties (those starting with `prefix`) as plain Python values."""
+    def plain(v):
+        return v.to_list() if hasattr(v, "to_list") else v.to_dict() if hasattr(v, "to_dict") else v
+    return {k: plain(idb[k]) for k in idb.keys() if k.startswith(prefix)}

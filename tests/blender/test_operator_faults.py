@@ -4,20 +4,14 @@ bad state (wrong-typed and out-of-range stored values, a damaged record of the u
 user's modifier of our name, Edit Mode, no camera, a GL material on a curve, a material shared
 with a scene lit otherwise), the file's data is snapshotted before and after: IDs, their custom
 properties, node trees (nodes, links, drivers), modifiers, mesh attributes."""
-import math
-
 import pytest
 
-from blender_helpers import require_bpy, tree_snapshot
+from blender_helpers import id_props, require_bpy, tree_snapshot
 
 bpy = require_bpy()
 
-from gl_lighting.blender import stored_state  # noqa: E402
 from gl_lighting.blender.nodegen import user_nodes  # noqa: E402
 from test_stored_state_checks import factory  # noqa: E402
-
-PRESET = __import__("pathlib").Path(__file__).resolve().parents[2] / "presets" / "scenes" / "redbook-5-3-spotlight.json"
-
 
 @pytest.fixture(autouse=True)
 def registered(addon):
@@ -25,7 +19,7 @@ def registered(addon):
 
 
 def _plain(idb):
-    return {k: stored_state._plain(idb[k]) for k in idb.keys()}
+    return id_props(idb)
 
 
 def _round(values):

@@ -2,25 +2,20 @@
 Properties panel that GL would refuse changes nothing in the render (GL ignores the call, the
 previous value stays), the panels show the refusal in GL's words, and a file holding such a
 value is refused by Apply and by `check FILE.blend` with the path. From the factory startup file."""
-import json
-import math
+from types import SimpleNamespace
 
-import numpy as np
 import pytest
 
-from blender_helpers import require_bpy
+from blender_helpers import id_props, require_bpy
 
 bpy = require_bpy()
 
 from gl_lighting import cli  # noqa: E402
 from gl_lighting.blender import stored_state  # noqa: E402
-from gl_lighting.blender.editing import live_updates  # noqa: E402
 from gl_lighting.blender.editing.panels import property_tabs, sidebar, status  # noqa: E402
 from gl_lighting.blender.scene_io import exact_render, exporter  # noqa: E402
-from gl_lighting.core import compare, render, state as st  # noqa: E402
+from gl_lighting.core import compare, render, scene as sc, state as st  # noqa: E402
 from test_addon_ui import draw  # noqa: E402  (the fake layout that checks every name against RNA)
-
-from types import SimpleNamespace
 
 
 @pytest.fixture(autouse=True)
@@ -100,20 +95,14 @@ def test_an_invalid_value_typed_in_changes_nothing_in_the_render(target, name, b
     path = "objects['Light']" if target == "Light" else "materials['Material']"
     shown = status.scene_error(scene)
     assert shown.startswith(f"{path}.{name} = {bad:g}: must be in [") and f"stays {good:g}" in shown
-    # the reference of what was typed would differ: the test has teeth
-    d = dict(json.loads(json.dumps(_as_dict(intended))))
+    # the reference of the nearest valid value to what was typed differs: the test has teeth
+    d = sc.scene_to_dict(intended)
     if target == "Light":
         d["lights"][0]["spot_cutoff"] = 90.0
     else:
         d["materials"]["Material"]["front"]["shininess"] = 128.0
-    from gl_lighting.core import scene as sc
     other = render.render(sc.scene_from_dict(d), "pixel")
     assert compare.compare(other.rgba, ref.rgba, mask).max_error_255 > 5.0
-
-
-def _as_dict(s):
-    from gl_lighting.core import scene as sc
-    return sc.scene_to_dict(s)
 
 
 @pytest.mark.parametrize("name, bad, rule", [
@@ -124,9 +113,9 @@ def _as_dict(s):
 ])
 def test_a_wrong_typed_light_value_is_ignored_and_shown(name, bad, rule):
     scene, light, mat = factory()
-    before = {k: stored_state._plain(light[k]) for k in light.keys() if k.startswith("gl_")}
+    before = id_props(light, "gl_")
     custom_property_edit(light, name, bad)
-    assert {k: stored_state._plain(light[k]) for k in light.keys() if k.startswith("gl_")} == before
+    assert id_props(light, "gl_") == before
     assert stored_state.read_light(light).enabled  # never "no" read as True: the valid value came back
     assert f"objects['Light'].{name} = " in status.scene_error(scene) and rule in status.scene_error(scene)
 
@@ -212,9 +201,9 @@ def test_an_integer_toggle_is_a_toggle():
 ])
 def test_a_bad_scene_value_typed_in_is_ignored_and_shown(name, bad, rule):
     scene, light, mat = factory()
-    before = {k: stored_state._plain(scene[k]) for k in scene.keys() if k.startswith("gl_")}
+    before = id_props(scene, "gl_")
     custom_property_edit(scene, name, bad)
-    assert {k: stored_state._plain(scene[k]) for k in scene.keys() if k.startswith("gl_")} == before
+    assert id_props(scene, "gl_") == before
     shown = status.scene_error(scene)
     assert shown.startswith(f"scene.{name} = ") and rule in shown, shown
 

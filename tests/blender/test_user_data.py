@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from blender_helpers import require_bpy, tree_snapshot
+from blender_helpers import id_props, require_bpy, tree_snapshot
 
 bpy = require_bpy()
 
@@ -94,6 +94,7 @@ def test_a_users_modifier_called_gl_lighting_is_left_alone(tmp_path, capsys):
 DAMAGES = [
     ("not JSON", lambda text: text[: len(text) // 2], "is not valid JSON"),
     ("a list", lambda text: "[]", "must be a JSON object"),
+    ("nested", lambda text: "[" * 100000 + "]" * 100000, "is not valid JSON"),
     ("location", lambda text: _edit(text, lambda r: r["nodes"][next(iter(r["nodes"]))].update(location="here")),
      "location = 'here': must be a list of 2 finite numbers"),
     ("links", lambda text: _edit(text, lambda r: r["links"].append(["a", "b"])), "must be [from node, from socket"),
@@ -112,8 +113,7 @@ def _edit(text, change):
 def data_snapshot():
     """What Remove could change: every material's tree and custom properties, every object's
     modifiers and mesh attributes, the node groups."""
-    def plain(idb):
-        return {k: stored_state._plain(idb[k]) for k in idb.keys()}
+    plain = id_props
     return {"materials": {m.name: (tree_snapshot(m.node_tree), plain(m)) for m in bpy.data.materials},
             "objects": {o.name: ([(md.name, md.type, getattr(md, "node_group", None) and md.node_group.name)
                                   for md in o.modifiers],

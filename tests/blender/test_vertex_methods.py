@@ -157,13 +157,15 @@ def test_switching_methods_adds_and_removes_the_modifier():
     assert compare.compare(blender.rgba, ref.rgba, mask).max_error_255 < EXACT
 
 
-def test_a_user_modifier_named_like_ours_is_refused_not_replaced():
+def test_a_user_modifier_named_like_ours_is_left_alone():
+    """Ours is known by its tree, not its name: the user's keeps its name, type and place."""
     built, *_ = build_and_render(scene_dict(objects=ball([])), method="pixel")
     obj = built.objects[0]
     obj.modifiers.new(per_vertex.MODIFIER, "SUBSURF")
-    with pytest.raises(ValueError, match="not a Geometry Nodes modifier"):
-        compiler.compile_scene(built.scene, method="smooth")
+    compiler.compile_scene(built.scene, method="smooth")
     assert obj.modifiers[per_vertex.MODIFIER].type == "SUBSURF"
+    ours = per_vertex.our_modifier(obj)
+    assert ours is not None and ours.name != per_vertex.MODIFIER and obj.modifiers[-1] == ours
 
 
 def test_geometry_groups_emit_only_what_the_key_needs():

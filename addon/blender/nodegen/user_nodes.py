@@ -67,8 +67,8 @@ def parse_record(mat) -> dict | None:
         raise RecordError(path, _short(stored_state._plain(text)), "must be the JSON text Apply wrote")
     try:
         rec = json.loads(text)
-    except ValueError as e:
-        raise RecordError(path, _short(text), f"is not valid JSON ({e})") from None
+    except (ValueError, RecursionError) as e:
+        raise RecordError(path, _short(text), f"is not valid JSON ({e or 'nested too deeply'})") from None
 
     def fail(where, value, rule):
         raise RecordError(f"{path}{where}", _short(value), rule)
