@@ -106,9 +106,10 @@ def test_a_zero_view_is_blamed_not_the_light(tmp_path, capsys):
     p.write_text(json.dumps(d))
     assert cli.main(["check", str(p), "--method", "pixel", "--size", "24x24", "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err.strip()
+    # the objects are placed first, so the view is blamed for them (not the light's position)
     assert err.startswith("error: view = [{'matrix': [[0, 0, 0, 0], [0, 0, 0, 0], [0, 0, 0, 0], [0, 0, 0, 0]]}]: "
-                          "maps lights[0].position "), err
-    assert "a singular modelview (unsupported)" in err
+                          "is singular"), err
+    assert "lights[0].position" not in err.split(":")[0] and "(unsupported)" in err
 
 
 def test_check_blend_tolerance_and_out(tmp_path, capsys):

@@ -153,18 +153,15 @@ def test_a_refused_import_changes_nothing(scene_file, changes):
     assert data_snapshot() == before
 
 
-def test_refused_when_the_compile_after_it_would_fail(scene_file):
+def test_a_users_modifier_named_like_ours_is_no_obstacle(scene_file):
     """The Cube's Material made a GL material, and a Subdivision modifier of the user's holding the
-    per-vertex modifier's name: the compile the import ends with would stop there, so it is
-    refused up front."""
+    per-vertex modifier's name: ours is known by its tree, so the import goes ahead and the
+    user's modifier keeps its name, type and place."""
     cube = bpy.data.objects["Cube"]
     stored_state.ensure_material(cube.active_material)
-    cube.modifiers.new("GL lighting", "SUBSURF")
-    before = data_snapshot()
-    with pytest.raises(RuntimeError, match=r"objects\['Cube'\]\.modifiers = 'GL lighting': modifier 'GL lighting' is "
-                                           r"not a Geometry Nodes modifier but the user's SUBSURF"):
-        bpy.ops.import_scene.gl_lighting(filepath=str(scene_file()))
-    assert data_snapshot() == before
+    mine = cube.modifiers.new("GL lighting", "SUBSURF")
+    assert bpy.ops.import_scene.gl_lighting(filepath=str(scene_file())) == {"FINISHED"}
+    assert cube.modifiers[0] == mine and mine.name == "GL lighting" and mine.type == "SUBSURF"
 
 
 def test_a_failure_while_writing_is_rolled_back(scene_file):

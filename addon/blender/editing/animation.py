@@ -40,7 +40,7 @@ def _bool(id_name):
 
 def _cutoff_at(idb, frame) -> float:
     fc = find_fcurve(idb, '["gl_spot_cutoff"]', 0)
-    return float(fc.evaluate(frame)) if fc is not None else stored_state.read_light_value(idb, "gl_spot_cutoff")
+    return float(fc.evaluate(frame)) if fc is not None else stored_state.shown_light_value(idb, "gl_spot_cutoff")
 
 
 def _cone_at(idb, frame) -> float:

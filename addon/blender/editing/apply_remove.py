@@ -19,7 +19,7 @@ import bpy
 import numpy as np
 
 from ...core import state as st
-from ..nodegen import compiler, per_vertex
+from ..nodegen import compiler, per_vertex, user_nodes
 from ..scene_io import space_mapping
 from .. import stored_state
 
@@ -36,41 +36,24 @@ def objects_using(scene, mats) -> list:
             if any(s.material is not None and s.material.name in names for s in getattr(o, "material_slots", ()))]
 
 
-def _as_list(value):
-    try:
-        return list(value)
-    except TypeError:
-        return value
-
-
-def _check_material_values(mat) -> None:
-    path = f"materials[{mat.name!r}]"
-    for name, (default, _, _, _) in stored_state.MATERIAL_PROPS.items():
-        if name not in mat:
-            continue
-        if isinstance(default, tuple):
-            st.check_vector(f"{path}.{name}", _as_list(mat[name]), 4)
-        else:
-            st.check_range(f"{path}.{name}", mat[name], 0, 128)
-
-
 def validate(scene, mats) -> None:
-    """Everything Apply will read, checked before anything is written (GLStateError)."""
-    stored_state.read_scene(scene)
-    for name in ("gl_ambient", "gl_clear_color"):
-        if name in scene:
-            st.check_vector(f"scene.{name}", _as_list(scene[name]), 4)
-    stored_state.scene_lights(scene)
+    """Everything Apply will read and write, checked before anything is written (GLStateError):
+    the scene's GL state and lights, every material the compile will wire (the chosen ones and the
+    scene's other GL materials), the objects whose meshes get attributes, what is shared with
+    other scenes."""
     stored_state.scene_method(scene)
-    for m in mats:
-        _check_material_values(m)
-    for o in objects_using(scene, mats):
+    if scene.camera is not None:
+        stored_state.read_eye_offset(scene.camera)
+    every = list(dict.fromkeys(list(mats) + compiler.scene_materials(scene)))
+    compiler.check_scene(scene, every)
+    for o in objects_using(scene, every):
         if o.type != "MESH":
             raise ApplyError(f"objects[{o.name!r}].type", o.type, "GL lighting needs mesh normals: only mesh "
                                                                      "objects can use a GL material")
         if o.mode == "EDIT":
             raise ApplyError(f"objects[{o.name!r}].mode", "EDIT", "leave Edit Mode first (mesh attributes cannot "
                                                                    "be written while the mesh is being edited)")
+        stored_state.check_mesh_attributes(o)
 
 
 def ensure_mesh_attributes(obj) -> None:
@@ -125,7 +108,16 @@ def apply(scene, mats, progress=None) -> compiler.CompileResult:
 
 
 def remove(scene, mats, keep_values: bool = True) -> list[str]:
-    """Restore `mats`; returns notes (user nodes deleted meanwhile, which cannot come back)."""
+    """Restore `mats`; returns notes (user nodes deleted meanwhile, which cannot come back).
+    Every material's record of the user's nodes, and the state the recompile for the scene's
+    other GL materials reads, are checked first: a damaged record or an invalid state is refused
+    (GLStateError) before anything changes."""
+    for m in mats:
+        user_nodes.parse_record(m)
+    remaining = [m for m in compiler.scene_materials(scene) if m not in mats]
+    if remaining and any(per_vertex.our_modifier(o) is not None for o in objects_using(scene, mats)
+                         if o.type == "MESH"):
+        compiler.check_scene(scene, remaining)  # the recompile below for the others must not fail midway
     notes = []
     for m in mats:
         if not stored_state.is_gl_material(m) and compiler.KEY_PROP not in m:
@@ -143,14 +135,15 @@ def remove(scene, mats, keep_values: bool = True) -> list[str]:
         if o.type != "MESH":
             continue
         if any(s.material is not None and s.material.name in still_gl for s in o.material_slots):
-            recompile = recompile or per_vertex.MODIFIER in o.modifiers  # its modifier still lights the others
+            recompile = recompile or per_vertex.our_modifier(o) is not None  # its modifier still lights the others
         else:
             remove_mesh_attributes(o)
             per_vertex.remove_modifier(o)
     if recompile:
         compiler.compile_scene(scene)
     for g in list(bpy.data.node_groups):
-        if g.get(stored_state.GL_TAG) in ("lighting", "rig", per_vertex.MESH_TAG) and g.users == 0:
+        if g.get(stored_state.GL_TAG) in ("lighting", "rig", per_vertex.MESH_TAG) and stored_state.is_own(g) \
+                and g.users == 0:
             bpy.data.node_groups.remove(g)
     return notes
 

@@ -48,7 +48,7 @@ class GL_LIGHTING_OT_compile(bpy.types.Operator):
     bl_options = {"REGISTER", "UNDO"}
 
     def execute(self, context):
-        from ..nodegen import compiler
+        from ..nodegen import compiler, disposal
         from .. import stored_state
 
         from . import progress
@@ -59,6 +59,7 @@ class GL_LIGHTING_OT_compile(bpy.types.Operator):
         feedback = progress.CompileProgress(context.scene)
         res = None
         try:
+            disposal.sweep()  # safe here, not in a handler (nodegen/disposal.py)
             res = compiler.compile_scene(context.scene, method=stored_state.scene_method(context.scene),
                                          progress=feedback)
         except GLStateError as e:
@@ -109,16 +110,26 @@ class GL_LIGHTING_OT_apply(bpy.types.Operator):
             return {"CANCELLED"}
         feedback = progress.CompileProgress(scene)
         res = None
+        from ..nodegen import compiler, disposal, per_vertex
+        from .. import stored_state
+
+        made, added = [], None
         try:
             apply_remove.validate(scene, mats)  # everything, before anything is written
-            for o in bare:
+            for o in bare:  # and what the new materials will need
                 if o.mode == "EDIT":
                     raise apply_remove.ApplyError(f"objects[{o.name!r}].mode", "EDIT", "leave Edit Mode first")
+                if stored_state.scene_method(scene) in per_vertex.METHODS:
+                    compiler.check_one_scene(scene, o)
+                stored_state.check_mesh_attributes(o)
             if self.add_light and _needs_a_light(scene):
-                _add_light_from_viewer(context)
-            mats += [apply_remove.new_material_for(o) for o in bare]
-            res = apply_remove.apply(scene, mats, progress=feedback)
+                added = _add_light_from_viewer(context)
+            made = [apply_remove.new_material_for(o) for o in bare]
+            disposal.sweep()
+            res = apply_remove.apply(scene, mats + made, progress=feedback)
         except GLStateError as e:
+            if added is not None:  # nothing half-applied: the light added for this Apply goes too
+                bpy.data.objects.remove(added)
             return _error(self, e)
         finally:
             feedback.finish(res)
@@ -131,10 +142,10 @@ class GL_LIGHTING_OT_apply(bpy.types.Operator):
             self.report({"WARNING"}, "every GL light is disabled: only emission and ambient light show")
         built = sum(1 for g in res.groups.values() if g["created"])
         if not built and not res.rewired:
-            self.report({"INFO"}, f"GL lighting on {len(mats)} material(s) is up to date: nothing to rebuild")
+            self.report({"INFO"}, f"GL lighting on {len(mats) + len(made)} material(s) is up to date: nothing to rebuild")
         else:
-            self.report({"INFO"}, f"GL lighting on {len(mats)} material(s): {len(res.groups)} group(s), {built} built, "
-                                  f"{len(res.rewired)} rewired in {res.seconds:.2f} s")
+            self.report({"INFO"}, f"GL lighting on {len(mats) + len(made)} material(s): {len(res.groups)} group(s), "
+                                  f"{built} built, {len(res.rewired)} rewired in {res.seconds:.2f} s")
         return {"FINISHED"}
 
 
@@ -157,7 +168,7 @@ def _needs_a_light(scene) -> bool:
     return _lights_state(scene) == "none"
 
 
-def _add_light_from_viewer(context) -> None:
+def _add_light_from_viewer(context):
     """GL's initial GL_LIGHT0 as GL places it: directional along eye-space (0, 0, 1), i.e. from
     the camera; the selection and the active object are kept (Apply's scope was read from them)."""
     view_layer = context.view_layer
@@ -172,6 +183,7 @@ def _add_light_from_viewer(context) -> None:
     for o in selected:
         o.select_set(True)
     view_layer.objects.active = active
+    return light
 
 
 class GL_LIGHTING_OT_remove(bpy.types.Operator):
@@ -196,7 +208,10 @@ class GL_LIGHTING_OT_remove(bpy.types.Operator):
         if not mats:
             self.report({"WARNING"}, f"scope {self.scope}: none of these materials has GL lighting, nothing to remove")
             return {"CANCELLED"}
-        notes = apply_remove.remove(context.scene, mats, keep_values=self.keep_values)
+        try:
+            notes = apply_remove.remove(context.scene, mats, keep_values=self.keep_values)
+        except GLStateError as e:
+            return _error(self, e)
         for n in notes:
             self.report({"WARNING"}, n)
         self.report({"INFO"}, f"GL lighting removed from {len(mats)} material(s)")
@@ -298,7 +313,7 @@ class GL_LIGHTING_OT_fix_color_management(bpy.types.Operator):
 def _free_index(scene, start: int = 0) -> int:
     from .. import stored_state
 
-    used = {int(o.get("gl_index", -1)) for o in scene.objects if stored_state.is_gl_light(o)}
+    used = {stored_state.shown_light_value(o, "gl_index") for o in scene.objects if stored_state.is_gl_light(o)}
     i = start
     while i in used:
         i += 1
@@ -339,7 +354,8 @@ class GL_LIGHTING_OT_light_add(bpy.types.Operator):
 
         scene = context.scene
         index = _free_index(scene) if self.index < 0 else self.index
-        if any(stored_state.is_gl_light(o) and int(o.get("gl_index", -1)) == index for o in scene.objects):
+        if any(stored_state.is_gl_light(o) and stored_state.shown_light_value(o, "gl_index") == index
+               for o in scene.objects):
             self.report({"ERROR"}, f"gl_index = {index}: GL_LIGHT{index} exists already; each GL light index may "
                                    "appear once")
             return {"CANCELLED"}
@@ -413,9 +429,9 @@ class GL_LIGHTING_OT_light_reset(bpy.types.Operator):
         from .. import stored_state
 
         obj = context.object
-        index = int(obj.get("gl_index", 0))
-        directional = bool(obj.get("gl_directional", False))
-        for name, value in stored_state.light_defaults(max(index, 0)).items():
+        index = stored_state.shown_light_value(obj, "gl_index")
+        directional = stored_state.shown_light_value(obj, "gl_directional")
+        for name, value in stored_state.light_defaults(index).items():
             if name not in ("gl_index", "gl_directional"):
                 stored_state.write_light_value(obj, name, value)
         stored_state.write_light_value(obj, "gl_directional", directional)

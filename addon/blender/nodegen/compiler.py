@@ -35,7 +35,8 @@ from dataclasses import dataclass, field
 
 import bpy
 
-from . import equation, per_vertex, user_nodes
+from . import disposal, equation, per_vertex, user_nodes
+from ...core.state import GLStateError
 from .. import stored_state
 from .drivers import (COS_CUTOFF, LEN_D, ROT_ROWS, drive, drive_material_inputs, driven_nodes, prop_var,
                       quat_vars, revive, transform_var)
@@ -60,7 +61,7 @@ def build_lighting_group(key: StateKey):
     key = key.canonical()
     tree = bpy.data.node_groups.new(key.name(), "ShaderNodeTree")
     tree[KEY_PROP] = key.to_json()
-    tree[stored_state.GL_TAG] = "lighting"
+    stored_state.tag_own(tree, "lighting")
     tree.description = f"GL 2.1 fixed-function lighting, per pixel, for the state key {key.to_json()}"
     b = Builder(tree)
     equation.add_group_sockets(b, group_inputs(key))
@@ -159,7 +160,7 @@ def find_group(key: StateKey, tree_type: str = "ShaderNodeTree"):
     (the per-pixel lighting group or the per-vertex shade group; the per-vertex geometry group)."""
     text = key.canonical().to_json()
     for g in bpy.data.node_groups:
-        if g.get(KEY_PROP) == text and g.bl_idname == tree_type:
+        if g.get(KEY_PROP) == text and g.bl_idname == tree_type and stored_state.is_own(g, "lighting"):
             return g
     return None
 
@@ -180,11 +181,12 @@ def ensure_group(key: StateKey, build=None, tree_type: str = "ShaderNodeTree", f
 
 
 def group_index() -> dict:
-    """(key text, tree type) -> group, for every group carrying a key (the first of each, as find_group)."""
+    """(key text, tree type) -> group, for every group of ours carrying a key (the first of each,
+    as find_group: a user's copy carries the key too, and is the user's)."""
     out = {}
     for g in bpy.data.node_groups:
         text = g.get(KEY_PROP)
-        if text is not None:
+        if text is not None and stored_state.is_own(g, "lighting"):
             out.setdefault((text, g.bl_idname), g)
     return out
 
@@ -292,7 +294,7 @@ def ensure_rig(scene, lights, local_viewer: bool, tree_type: str = "ShaderNodeTr
     """(rig, rebuilt, relink): the scene's rig for shader trees (per pixel) or geometry trees (per
     vertex, flat); relink: the trees using it must link it again (a new tree, or new outputs)."""
     text = _rig_key_text(scene, lights, local_viewer)
-    rig = next((g for g in bpy.data.node_groups if g.get(stored_state.GL_TAG) == "rig" and g.get("gl_scene") == scene.name
+    rig = next((g for g in bpy.data.node_groups if stored_state.is_own(g, "rig") and g.get("gl_scene") == scene.name
                 and BUILD_PROP not in g and g.bl_idname == tree_type), None)
     if rig is not None and rig.get(RIG_PROP) == text:
         return rig, False, False
@@ -302,15 +304,17 @@ def ensure_rig(scene, lights, local_viewer: bool, tree_type: str = "ShaderNodeTr
     if rig is None:
         suffix = " mesh" if tree_type == "GeometryNodeTree" else ""
         rig = bpy.data.node_groups.new(f"GL scene {scene.name}{suffix}", tree_type)
-        rig[stored_state.GL_TAG] = "rig"
+        stored_state.tag_own(rig, "rig")
         rig["gl_scene"] = scene.name
     relinked = build_rig(rig, scene, lights, local_viewer)
     rig[RIG_PROP] = text
     if old is not None:  # the caller relinks its users (by socket name: a new tree's sockets are new)
         old.user_remap(rig)
         name = old.name
-        bpy.data.node_groups.remove(old)
+        old.name = f"{name[:50]} (retired)"
+        disposal.retire(old)
         rig.name = name
+        stored_state.tag_own(rig, "rig")  # under the name it now has: a group renamed since is a user's
         relinked = True
     return rig, True, relinked
 
@@ -410,11 +414,12 @@ class CompileResult:
 
 
 def material_key(mat, settings: stored_state.SceneSettings, lights, method: str, normal_source: str) -> StateKey:
+    pair = stored_state.read_material(mat)  # every value the drivers read, validated
     return StateKey(method=method, lighting=settings.lighting,
                     lights=tuple(_light_key(l) for l in lights), local_viewer=settings.local_viewer,
                     two_side=settings.two_side, separate_specular=settings.separate_specular,
-                    front_shininess_zero=stored_state.material_shininess(mat, "front") == 0.0,
-                    back_shininess_zero=stored_state.material_shininess(mat, "back") == 0.0,
+                    front_shininess_zero=pair.front.shininess == 0.0,
+                    back_shininess_zero=pair.back.shininess == 0.0,
                     normal_mode=settings.normal_mode, normal_source=normal_source,
                     color_material_face=settings.color_material.face if settings.color_material.enabled else "",
                     color_material_mode=settings.color_material.mode if settings.color_material.enabled else "",
@@ -472,10 +477,78 @@ def _driven_trees(scene, rig, mats) -> list:
     trees = [rig] if rig is not None else []
     trees += [m.node_tree for m in mats if m.node_tree is not None]
     for obj in scene_mesh_objects(scene):
-        mod = obj.modifiers.get(per_vertex.MODIFIER)
-        if mod is not None and mod.node_group is not None and mod.node_group.get(stored_state.GL_TAG) == per_vertex.MESH_TAG:
+        mod = per_vertex.our_modifier(obj)
+        if mod is not None:
             trees.append(mod.node_group)
     return trees
+
+
+def _other_scene_key(other, mat, normal_source: str):
+    """The key `mat` compiles to in another scene, or None if that scene's GL state is invalid."""
+    try:
+        settings = stored_state.read_scene(other)
+        lights = [l for l in stored_state.scene_lights(other) if l.enabled] if settings.lighting else []
+        return material_key(mat, settings, lights, stored_state.scene_method(other), normal_source)
+    except GLStateError:
+        return None
+
+
+def _uses(scene, mat) -> bool:
+    return any(sl.material == mat for o in scene.objects for sl in getattr(o, "material_slots", ()))
+
+
+def check_shared(scene, mats, keys: dict, method: str, normal_source: str = "gl") -> None:
+    """One material has one node tree, and one object one GL modifier: what this compile wires
+    must not change what another scene showing the same material or object renders. Allowed when
+    the tree is the same for both (the same key, and no scene's rig inside it: per vertex, or
+    unlit); else refused before anything changes (GLStateError), naming both scenes."""
+    for m in mats:
+        for other in bpy.data.scenes:
+            if other == scene or not _uses(other, m):
+                continue
+            theirs = _other_scene_key(other, m, normal_source)
+            ours = keys[m.name]
+            rig_inside = (method == "pixel" and ours.lighting) or (theirs is not None and theirs.method == "pixel"
+                                                                   and theirs.lighting)
+            if theirs is None or theirs != ours or rig_inside:
+                raise GLStateError(
+                    f"materials[{m.name!r}]", f"in scenes {scene.name!r} and {other.name!r}",
+                    f"one material has one node tree, and compiling it for scene {scene.name!r} "
+                    f"({ours.name()}) would change how scene {other.name!r} renders "
+                    f"({theirs.name() if theirs else 'invalid GL state'}); give each scene its own copy of the "
+                    "material (Object > Relations > Make Single User > Materials), or light both per vertex "
+                    "with the same GL state")
+    if method in per_vertex.METHODS:
+        names = {m.name for m in mats if keys[m.name].lighting}
+        for obj in scene.objects:
+            if obj.type != "MESH" or not any(sl.material is not None and sl.material.name in names
+                                             for sl in obj.material_slots):
+                continue
+            check_one_scene(scene, obj)
+
+
+def check_one_scene(scene, obj) -> None:
+    """Lit per vertex, an object's GL modifier reads one scene's rig: the object may not be in
+    another scene too (GLStateError)."""
+    others = [s for s in obj.users_scene if s != scene]
+    if others:
+        raise GLStateError(
+            f"objects[{obj.name!r}]", f"in scenes {scene.name!r} and {others[0].name!r}",
+            "lit per vertex, an object's GL modifier reads one scene's lights and camera; give the "
+            "other scene its own copy of the object (Object > Relations > Make Single User > Object)")
+
+
+def check_scene(scene, mats=None, method: str | None = None, normal_source: str = "gl") -> dict:
+    """Everything compile_scene() reads, validated before it writes anything: the scene's GL state,
+    its lights, every material's values and key, and what is shared with other scenes. Returns
+    {material name: StateKey} for `mats` (by default the scene's GL materials)."""
+    method = method or stored_state.scene_method(scene)
+    mats = scene_materials(scene) if mats is None else mats
+    settings = stored_state.read_scene(scene)
+    lights = [l for l in stored_state.scene_lights(scene) if l.enabled] if settings.lighting else []
+    keys = {m.name: material_key(m, settings, lights, method, normal_source) for m in mats}
+    check_shared(scene, mats, keys, method, normal_source)
+    return keys
 
 
 def compile_scene(scene, method: str | None = None, normal_source: str = "gl",
@@ -500,11 +573,8 @@ def compile_scene(scene, method: str | None = None, normal_source: str = "gl",
     lights = [l for l in stored_state.scene_lights(scene) if l.enabled] if settings.lighting else []
     res = CompileResult()
     mats = scene_materials(scene)
-    keys = {m.name: material_key(m, settings, lights, method, normal_source) for m in mats}
+    keys = check_scene(scene, mats, method, normal_source)
     lit_per_vertex = method in per_vertex.METHODS
-    if lit_per_vertex:
-        for obj in scene_mesh_objects(scene):
-            per_vertex.check_modifier_slot(obj)
     rig = None
     uber = build == "uber"
     if any(k.lighting for k in keys.values()):
@@ -546,7 +616,12 @@ def compile_scene(scene, method: str | None = None, normal_source: str = "gl",
                        dict.fromkeys(s.material for s in obj.material_slots if stored_state.is_gl_material(s.material))]
             if per_vertex.ensure_modifier(obj, entries, rig, relink=res.rig_relink):
                 res.rewired.append(obj.name)
-        elif per_vertex.remove_modifier(obj):
+        elif any(k.lighting and k.lights and k.normal_mode == "normalize" and k.normal_source == "gl"
+                 for k in (keys[m.name] for m in (sl.material for sl in obj.material_slots)
+                           if stored_state.is_gl_material(m))):
+            if per_vertex.ensure_unit_normal_modifier(obj):  # GL_NORMALIZE's weights, per object
+                res.rewired.append(obj.name)
+        elif per_vertex.remove_modifier(obj, dispose=disposal.retire):
             res.rewired.append(obj.name)
     for tree in _driven_trees(scene, rig, mats):
         revive(tree)

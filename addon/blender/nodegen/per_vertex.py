@@ -31,7 +31,7 @@ import json
 
 import bpy
 
-from . import equation
+from . import disposal, equation
 from .. import stored_state
 from .drivers import drive_material_inputs
 from .key import KEY_PROP, StateKey
@@ -111,7 +111,7 @@ def build_mesh_group(key: StateKey):
         raise ValueError(f"method {key.method!r}: the geometry group is for {' and '.join(METHODS)}")
     tree = bpy.data.node_groups.new(key.name().replace("GL ", "GL mesh ", 1), "GeometryNodeTree")
     tree[KEY_PROP] = key.to_json()
-    tree[stored_state.GL_TAG] = "lighting"
+    stored_state.tag_own(tree, "lighting")
     tree.description = f"GL 2.1 fixed-function lighting per vertex ({key.method}) for the state key {key.to_json()}"
     b = Builder(tree)
     equation.add_group_sockets(b, equation.group_inputs(key), outputs=[(o, "NodeSocketColor") for o in outputs(key)])
@@ -212,7 +212,7 @@ def build_shade_group(key: StateKey):
     key = key.canonical()
     tree = bpy.data.node_groups.new(key.name() + " shade", "ShaderNodeTree")
     tree[KEY_PROP] = key.to_json()
-    tree[stored_state.GL_TAG] = "lighting"
+    stored_state.tag_own(tree, "lighting")
     tree.description = f"GL colours computed per vertex ({key.method}), for the state key {key.to_json()}"
     b = Builder(tree)
     b.add_output("Color", "NodeSocketColor", "the clamped GL colour (primary + secondary)")
@@ -360,19 +360,13 @@ def build_mesh_tree(tree, obj, entries, rig, domain: str) -> None:
 
 
 def _ours(mod) -> bool:
-    return mod.type == "NODES" and (mod.node_group is None or mod.node_group.get(stored_state.GL_TAG) == MESH_TAG)
+    """The add-on's modifier is known by its tree (tagged), never by its name: a user's modifier
+    called "GL lighting" is the user's, and ours takes a free name beside it."""
+    return mod.type == "NODES" and mod.node_group is not None and stored_state.is_own(mod.node_group, MESH_TAG)
 
 
-def check_modifier_slot(obj) -> None:
-    """Refuse (before anything changes) an object whose modifier of our name is the user's."""
-    mod = obj.modifiers.get(MODIFIER)
-    if mod is None or _ours(mod):
-        return
-    if mod.type != "NODES":
-        raise ValueError(f"{obj.name}: modifier {MODIFIER!r} is not a Geometry Nodes modifier but the user's "
-                         f"{mod.type}; rename it so the per-vertex method can add its own")
-    raise ValueError(f"{obj.name}: modifier {MODIFIER!r} runs the user's node group {mod.node_group.name!r}; "
-                     "rename the modifier so the per-vertex method can add its own")
+def our_modifier(obj):
+    return next((m for m in obj.modifiers if _ours(m)), None)
 
 
 def _keep_last(obj, mod) -> bool:
@@ -392,35 +386,106 @@ def ensure_modifier(obj, entries, rig, relink: bool = False) -> bool:
     gone). Returns whether anything changed."""
     domain = store_domain(obj, entries)
     text = _mesh_key_text(obj, entries, rig, domain)
-    check_modifier_slot(obj)
-    mod = obj.modifiers.get(MODIFIER)
-    tree = mod.node_group if mod is not None else None
-    if tree is not None and tree.get(MESH_KEY_PROP) == text and not relink:  # ours: check_modifier_slot passed
+    mod = our_modifier(obj)
+    tree = _own_tree(obj, mod)
+    if tree is not None and tree.get(MESH_KEY_PROP) == text and not relink:
         return _keep_last(obj, mod)
     layout = _layout_text(obj, entries, rig, domain)
     if tree is None:
-        tree = bpy.data.node_groups.new(f"GL mesh {obj.name}", "GeometryNodeTree")
-        tree[stored_state.GL_TAG] = MESH_TAG
-        tree["gl_object"] = obj.name
+        tree = _new_tree_for(obj)
     if not (tree.get(MESH_LAYOUT_PROP) == layout and retarget_mesh_tree(tree, entries, rig)):
         build_mesh_tree(tree, obj, entries, rig, domain)
     tree[MESH_KEY_PROP] = text
     tree[MESH_LAYOUT_PROP] = layout
-    if mod is None:
-        mod = obj.modifiers.new(MODIFIER, "NODES")
-    mod.node_group = tree
-    mod.show_in_editmode = True
-    _keep_last(obj, mod)
+    _use_tree(obj, mod, tree)
     return True
 
 
-def remove_modifier(obj) -> bool:
-    """Drop the object's GL modifier and its tree (nothing of the user's is in either)."""
-    mod = obj.modifiers.get(MODIFIER)
-    if mod is None or not _ours(mod):
+def _use_tree(obj, mod, tree) -> None:
+    if mod is None:
+        mod = obj.modifiers.new(MODIFIER, "NODES")
+    old = mod.node_group
+    mod.node_group = tree
+    mod.show_in_editmode = True
+    if old is not None and old != tree and old.users == 0:  # an object renamed since: its old tree
+        disposal.retire(old)  # not removed inside a compile (disposal.py)
+    _keep_last(obj, mod)
+
+
+def _own_tree(obj, mod):
+    """The modifier's tree if it is this object's own. A duplicated object (Shift+D) copies our
+    modifier with the original's tree: rebuilding that for the copy would change the original,
+    so the copy gets a tree of its own."""
+    tree = mod.node_group if mod is not None else None
+    if tree is None or (tree.get("gl_object") == obj.name and tree.users == 1):
+        return tree
+    return None
+
+
+def _new_tree_for(obj):
+    tree = bpy.data.node_groups.new(f"GL mesh {obj.name}", "GeometryNodeTree")
+    stored_state.tag_own(tree, MESH_TAG)
+    tree["gl_object"] = obj.name
+    return tree
+
+
+def build_unit_normal_tree(tree, domain: str) -> None:
+    """GL_NORMALIZE per pixel: gl_normal_unit = n / |n·M⁻¹| with this object's own M
+    (space_mapping.unit_normal_weights, evaluated per object). A value baked into the mesh at
+    Apply holds one object's M, and linked duplicates share the mesh whatever their scale."""
+    tree.animation_data_clear()
+    tree.nodes.clear()
+    tree.interface.clear()
+    b = Builder(tree)
+    b.add_input("Geometry", "NodeSocketGeometry")
+    b.add_output("Geometry", "NodeSocketGeometry")
+    with b.frame("GL_NORMALIZE", "unit "):
+        m = b.node("GeometryNodeObjectInfo", "self", "M (this object)", transform_space="ORIGINAL")
+        b.link(b.node("GeometryNodeSelfObject", "self object", "self object").outputs[0], m.inputs["Object"])
+        inv_t = _matrix_node(b, "FunctionNodeTransposeMatrix",
+                             _matrix_node(b, "FunctionNodeInvertMatrix", m.outputs["Transform"], "M^-1", "M⁻¹"),
+                             "M^-T", "M⁻ᵀ")
+        n, _ = _named_attribute(b, stored_state.ATTR_NORMAL, "FLOAT_VECTOR", "normal attribute", "n")
+        length = b.vmath("LENGTH", _transform(b, "FunctionNodeTransformDirection", n, inv_t, "n M^-1",
+                                              "n·M⁻¹"), name="|n M^-1|")
+        unit = b.scale(n, b.math("DIVIDE", 1.0, length, name="1/|n M^-1|"), name="unit", label="n / |n·M⁻¹|")
+        store = b.node("GeometryNodeStoreNamedAttribute", "store unit normal", stored_state.ATTR_NORMAL_UNIT,
+                       data_type="FLOAT_VECTOR", domain=domain)
+        store.inputs["Name"].default_value = stored_state.ATTR_NORMAL_UNIT
+        b.link(b.group_input("Geometry"), store.inputs["Geometry"])
+        b.link(unit, b.enabled(store.inputs, "Value"))
+    b.group_output("Geometry", store.outputs["Geometry"])
+    b.layout()
+
+
+def ensure_unit_normal_modifier(obj) -> bool:
+    """The object's GL modifier computing gl_normal_unit (per pixel, GL_NORMALIZE), last in the
+    stack; rebuilt only when what it stores changed. Returns whether anything changed."""
+    attr = obj.data.attributes.get(stored_state.ATTR_NORMAL)
+    domain = attr.domain if attr is not None else "CORNER"
+    text = json.dumps({"object": obj.name, "unit_normals": domain}, sort_keys=True)
+    mod = our_modifier(obj)
+    tree = _own_tree(obj, mod)
+    if tree is not None and tree.get(MESH_KEY_PROP) == text:
+        return _keep_last(obj, mod)
+    if tree is None:
+        tree = _new_tree_for(obj)
+    build_unit_normal_tree(tree, domain)
+    tree[MESH_KEY_PROP] = text
+    if MESH_LAYOUT_PROP in tree:  # not a lighting tree any more: nothing to retarget in place
+        del tree[MESH_LAYOUT_PROP]
+    _use_tree(obj, mod, tree)
+    return True
+
+
+def remove_modifier(obj, dispose=None) -> bool:
+    """Drop the object's GL modifier and its tree (nothing of the user's is in either); a compile
+    passes disposal.retire for the tree."""
+    mod = our_modifier(obj)
+    if mod is None:
         return False
     tree = mod.node_group
     obj.modifiers.remove(mod)
     if tree is not None and tree.users == 0:
-        bpy.data.node_groups.remove(tree)
+        (dispose or bpy.data.node_groups.remove)(tree)
     return True

@@ -124,19 +124,13 @@ def _light_model_differences(scene, s: Scene) -> list[str]:
 def _check_scene_compiles(scene, method: str) -> list:
     """What compile_scene will read of the user's GL state, read now, so that it cannot fail
     after the import has written: the scene's settings, its GL lights (valid, unique indices),
-    its GL materials' shininess, the per-vertex modifier slots. Returns the GL lights."""
+    its GL materials' shininess. (A user's own modifier named like ours is no obstacle: ours is
+    known by its tree.) Returns the GL lights."""
     stored_state.read_scene(scene)
     lights = stored_state.scene_lights(scene)
     for mat in compiler.scene_materials(scene):
         for face in stored_state.FACES:
             stored_state.material_shininess(mat, face)
-    if method in per_vertex.METHODS:
-        for obj in compiler.scene_mesh_objects(scene):
-            try:
-                per_vertex.check_modifier_slot(obj)
-            except ValueError as e:
-                raise ImportRefused(f"objects[{obj.name!r}].modifiers", per_vertex.MODIFIER,
-                                    str(e).split(": ", 1)[-1]) from None
     return lights
 
 

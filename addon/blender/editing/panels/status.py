@@ -15,7 +15,7 @@ def lights_by_index(scene) -> dict[int, list]:
     out: dict[int, list] = {}
     for o in scene.objects:
         if stored_state.is_gl_light(o):
-            out.setdefault(int(o.get("gl_index", 0)), []).append(o)
+            out.setdefault(stored_state.shown_light_value(o, "gl_index"), []).append(o)
     return out
 
 
@@ -23,17 +23,32 @@ def duplicate_indices(scene) -> dict[int, list]:
     return {i: objs for i, objs in lights_by_index(scene).items() if len(objs) > 1}
 
 
+NOT_A_MESH = ("GL lighting needs mesh normals: it renders black; convert it to a mesh (Object > Convert > "
+              "Mesh) or give it another material")
+
+
+def non_mesh_error(scene) -> str | None:
+    """An object that is not a mesh wearing a GL material (a curve given one after Apply, say):
+    the trees read mesh attributes it has not got."""
+    for o in scene.objects:
+        if o.type != "MESH" and any(stored_state.is_gl_material(s.material) for s in getattr(o, "material_slots", ())):
+            return str(GLStateError(f"objects[{o.name!r}].type", o.type, NOT_A_MESH))
+    return None
+
+
 def scene_error(scene) -> str | None:
-    """The first reason the scene's GL state cannot compile, in GL's words, or None."""
+    """The first reason the scene's GL state cannot compile or render, in GL's words, or None."""
     try:
         stored_state.read_scene(scene)
         stored_state.scene_lights(scene)
+        stored_state.scene_method(scene)
         for m in compiler.scene_materials(scene):
-            for face in stored_state.FACES:
-                stored_state.material_shininess(m, face)
+            stored_state.read_material(m)
+        if scene.camera is not None:
+            stored_state.read_eye_offset(scene.camera)
     except GLStateError as e:
         return str(e)
-    return live_updates.errors.get(scene.name)
+    return non_mesh_error(scene) or live_updates.scene_message(scene)
 
 
 @dataclass
