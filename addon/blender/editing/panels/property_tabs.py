@@ -15,6 +15,7 @@ from bpy.app.translations import pgettext_iface as iface_
 
 from ... import stored_state
 from ...registration import register_classes, unregister_classes
+from .. import presets_menu
 from . import colour_status, status
 
 # --- Light tab ----------------------------------------------------------------------------------
@@ -68,6 +69,10 @@ def _view(layout, idblock, group, attr, id_name, **kw):
 
 class DATA_PT_gl_light(_LightTab, bpy.types.Panel):
     bl_label = "GL Light"
+
+    def draw_header_preset(self, context):
+        if stored_state.is_gl_light(context.object):
+            presets_menu.draw_header_menu(self.layout, "lights")
 
     def draw_header(self, context):
         obj = context.object
@@ -183,6 +188,9 @@ def _material_face(layout, mat, face):
 
 class MATERIAL_PT_gl_material(_MaterialTab, bpy.types.Panel):
     bl_label = "GL Material"
+
+    def draw_header_preset(self, context):
+        presets_menu.draw_header_menu(self.layout, "materials")
 
     def draw(self, context):
         layout = self.layout
