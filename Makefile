@@ -5,7 +5,7 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 SUDO   := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: demo test bench chart stability extension osmesa clean
+.PHONY: demo test bench chart stability extension osmesa tracing clean
 
 $(STAMP): pyproject.toml
 	@$(PYTHON) -c 'import sys; sys.exit(sys.version_info < (3, 11))' || \
@@ -22,14 +22,23 @@ osmesa:
 	  { $(SUDO) apt-get update -qq && $(SUDO) DEBIAN_FRONTEND=noninteractive \
 	    apt-get install -y -qq libosmesa6 libegl1 libegl-mesa0 libgl1-mesa-dri; }
 
+# apitrace (capture and dump GL calls), Xvfb (an X server without a screen) and freeglut:
+# the legacy-program tests build C programs, run them on Mesa under Xvfb and capture them
+tracing:
+	@{ command -v apitrace >/dev/null && command -v glretrace >/dev/null && command -v xvfb-run >/dev/null && \
+	   [ -e /usr/include/GL/freeglut.h ] && [ -e /usr/include/GL/glu.h ] && command -v gcc >/dev/null; } || \
+	  { $(SUDO) apt-get update -qq && $(SUDO) DEBIAN_FRONTEND=noninteractive \
+	    apt-get install -y -qq apitrace xvfb xauth freeglut3-dev libglu1-mesa-dev gcc libgl1-mesa-dri; }
+
 demo: $(STAMP)
 	$(PY) -m gl_lighting demo
 
-test: $(STAMP) osmesa
+test: $(STAMP) osmesa tracing
 	GL_LIGHTING_REQUIRE_MESA=1 GL_LIGHTING_REQUIRE_EEVEE=1 $(PY) -m pytest -q
 
-bench: $(STAMP) osmesa
+bench: $(STAMP) osmesa tracing
 	$(PY) tests/bench/bench_reference.py
+	$(PY) tests/bench/bench_trace_import.py
 
 # every method's speed against its accuracy, and the specialised vs uber trees as lights are
 # added: docs/chart-*.png with the raw numbers beside them (docs/chart-*.csv); several minutes

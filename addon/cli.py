@@ -39,6 +39,13 @@ def _parser() -> argparse.ArgumentParser:
     c.add_argument("--normal-source", choices=["gl", "blender"], default="gl",
                    help="gl = the scene's normals (exact); blender = Blender's interpolated unit Normal")
     c.add_argument("--allow-no-lights", action="store_true", help="check a lit scene without any enabled light")
+    t = sub.add_parser("import-trace", help="a frame of an apitrace capture of a legacy GL program -> a scene file")
+    t.add_argument("trace", type=Path, help="TRACE.trace, written by `apitrace trace`")
+    t.add_argument("--out", type=Path, required=True, help="SCENE.json (version 2, one object per draw)")
+    t.add_argument("--frame", type=int, default=None,
+                   help="frame number, from 0 (default: the first frame that draws anything); frames end at "
+                        "SwapBuffers, or glFlush/glFinish in a single-buffered program")
+    t.add_argument("--call", type=int, default=None, help="import the frame holding call N, up to call N")
     d = sub.add_parser("demo", help="render the bundled default scene")
     d.add_argument("--out", type=Path, default=Path("build/demo"), help="directory for the report and images")
     return p
@@ -59,6 +66,8 @@ def main(argv=None) -> int:
             return checker.main(args)
         if args.command == "demo":
             return _demo(args.out)
+        if args.command == "import-trace":
+            return _import_trace(args)
     except GLStateError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
@@ -82,6 +91,19 @@ def _render(scene_path: Path, method, out: Path) -> int:
     label = " (per-pixel: a deviation from GL's per-vertex lighting)" if shown == "pixel" else ""
     print(f"rendered {scene_path.name} with the reference, {shown}{label}, "
           f"{s.viewport[0]}x{s.viewport[1]} in {time.perf_counter() - t0:.2f} s -> {out}")
+    return 0
+
+
+def _import_trace(args) -> int:
+    from .core.trace import TraceError
+    from .core.trace.importer import import_to_file
+
+    try:
+        result = import_to_file(args.trace, args.out, args.frame, args.call)
+    except TraceError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    print(result.summary(args.out))
     return 0
 
 

@@ -1,0 +1,84 @@
+"""Vertex arrays in client memory (GL 2.1 §2.8), their data read from apitrace's blobs.
+
+apitrace records a pointer into client memory as a fake gl*Pointer call just before each draw
+that uses it, with the bytes the draw reads as a blob. DrawArrays, DrawElements,
+DrawRangeElements and ArrayElement are GL's ArrayElement sequences (§2.8): each enabled array
+gives the colour, normal and vertex of element i; integer colours and normals map to [-1, 1]
+or [0, 1] as Table 2.9 says.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import TraceError
+
+DTYPES = {"GL_FLOAT": "<f4", "GL_DOUBLE": "<f8", "GL_INT": "<i4", "GL_UNSIGNED_INT": "<u4", "GL_SHORT": "<i2",
+          "GL_UNSIGNED_SHORT": "<u2", "GL_BYTE": "i1", "GL_UNSIGNED_BYTE": "u1"}
+POINTERS = {"glVertexPointer": "GL_VERTEX_ARRAY", "glNormalPointer": "GL_NORMAL_ARRAY",
+            "glColorPointer": "GL_COLOR_ARRAY", "glTexCoordPointer": "GL_TEXTURE_COORD_ARRAY",
+            "glSecondaryColorPointer": "GL_SECONDARY_COLOR_ARRAY", "glFogCoordPointer": "GL_FOG_COORD_ARRAY",
+            "glEdgeFlagPointer": "GL_EDGE_FLAG_ARRAY", "glIndexPointer": "GL_INDEX_ARRAY"}
+
+
+@dataclass
+class ClientArray:
+    size: int
+    dtype: str
+    stride: int
+    data: bytes | None  # None: the pointer is not client memory the trace holds
+    call_no: int
+
+    def fetch(self, index: np.ndarray, normalized: bool) -> np.ndarray:
+        """(len(index), size) float64 values of the elements `index`."""
+        dt = np.dtype(self.dtype)
+        stride = self.stride or self.size * dt.itemsize
+        raw = np.frombuffer(self.data, dtype=np.uint8)
+        need = int(index.max()) * stride + self.size * dt.itemsize if len(index) else 0
+        if need > len(raw):
+            raise TraceError(f"call {self.call_no}: the array's blob holds {len(raw)} bytes, "
+                             f"the draw reads {need}")
+        offsets = index[:, None] * stride + np.arange(self.size * dt.itemsize)[None, :]
+        values = raw[offsets].copy().view(dt).reshape(len(index), self.size).astype(np.float64)
+        if normalized and dt.kind in "iu":
+            bits = 8 * dt.itemsize
+            if dt.kind == "u":
+                values /= 2.0 ** bits - 1
+            else:
+                values = (2 * values + 1) / (2.0 ** bits - 1)
+        return values
+
+
+def pointer(call, blobs) -> tuple[str, ClientArray]:
+    """The array a gl*Pointer call sets."""
+    a = call.args
+    if call.name == "glNormalPointer":
+        size, dtype = 3, a.get("type")
+    else:
+        size, dtype = a.get("size", 1), a.get("type", "GL_UNSIGNED_BYTE")
+    data = blobs.read(call, a["pointer"]) if _is_blob(a.get("pointer")) else None
+    return POINTERS[call.name], ClientArray(int(size), DTYPES.get(dtype, "<f4"), int(a.get("stride", 0)), data,
+                                            call.no)
+
+
+def _is_blob(value) -> bool:
+    from .values import Blob
+    return isinstance(value, Blob)
+
+
+def indices(call, blobs) -> np.ndarray:
+    """The element numbers of a DrawElements / DrawRangeElements call."""
+    a = call.args
+    value, dtype, count = a.get("indices"), a.get("type"), int(a.get("count", 0))
+    if isinstance(value, list):
+        return np.array(value[:count], dtype=np.int64)
+    if not _is_blob(value):
+        raise TraceError(f"call {call.no} {call.name}: its indices are not client memory in the trace "
+                         f"(an element array buffer is not read by this import)")
+    data = blobs.read(call, value)
+    dt = np.dtype(DTYPES.get(dtype, "<u4"))
+    if len(data) < count * dt.itemsize:
+        raise TraceError(f"call {call.no} {call.name}: its index blob holds {len(data)} bytes, "
+                         f"{count} indices need {count * dt.itemsize}")
+    return np.frombuffer(data, dtype=dt, count=count).astype(np.int64)

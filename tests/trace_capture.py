@@ -1,0 +1,99 @@
+"""Real legacy programs through real GL: build a C program with gcc and freeglut, run it on
+Mesa (LIBGL_ALWAYS_SOFTWARE=1: llvmpipe) under Xvfb, capture it with `apitrace trace`, and read
+back the frame it drew (trace_programs/readback.h, compiled in with -include, reads the colour
+buffer at the program's own glutSwapBuffers / glFlush / glFinish).
+
+Missing tools -> `ToolsUnavailable`, which the tests turn into a skip naming the packages
+(`make test` installs them: the Makefile's `tracing` target).
+"""
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+PROGRAMS = Path(__file__).resolve().parent / "trace_programs"
+READBACK = PROGRAMS / "readback.h"
+INSTALL_HINT = "install apitrace, xvfb and freeglut3-dev (Debian/Ubuntu: make tracing)"
+
+
+class ToolsUnavailable(RuntimeError):
+    pass
+
+
+def check_tools() -> None:
+    missing = [t for t in ("gcc", "apitrace", "xvfb-run") if not shutil.which(t)]
+    if not Path("/usr/include/GL/freeglut.h").exists() and not Path("/usr/include/GL/glut.h").exists():
+        missing.append("freeglut3-dev")
+    if missing:
+        raise ToolsUnavailable(f"{', '.join(missing)} missing: {INSTALL_HINT}")
+
+
+def build(source: Path, out_dir: Path, readback: bool = True) -> Path:
+    exe = out_dir / source.stem
+    cmd = ["gcc", "-O1", "-w", *(["-include", str(READBACK)] if readback else []), str(source), "-o", str(exe),
+           "-lglut", "-lGLU", "-lGL", "-lm"]
+    r = subprocess.run(cmd, capture_output=True, text=True)
+    if r.returncode != 0:
+        raise RuntimeError(f"gcc failed for {source.name}:\n{r.stderr}")
+    return exe
+
+
+@dataclass
+class Capture:
+    trace: Path
+    image: np.ndarray | None  # (H, W, 4) float32 in [0, 1], row 0 = top; None without readback
+
+
+def capture(exe: Path, out_dir: Path, timeout: float = 60, args=()) -> Capture:
+    """Run `exe` under Xvfb on Mesa's software rasteriser, traced by apitrace."""
+    trace = out_dir / (exe.name + ".trace")
+    image_file = out_dir / (exe.name + ".rgba")
+    for p in (trace, image_file):
+        if p.exists():
+            p.unlink()
+    env = dict(os.environ, LIBGL_ALWAYS_SOFTWARE="1", GL_READBACK=str(image_file))
+    env.pop("DISPLAY", None)
+    cmd = ["xvfb-run", "-a", "-s", "-screen 0 1024x768x24", "apitrace", "trace", "-o", str(trace), str(exe), *args]
+    try:
+        subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=timeout, cwd=out_dir)
+    except subprocess.TimeoutExpired:
+        pass  # a program that never exits (glutMainLoop without the readback): its trace is still flushed
+    if not trace.exists():
+        raise RuntimeError(f"apitrace wrote no trace for {exe.name}")
+    return Capture(trace, read_readback(image_file) if image_file.exists() else None)
+
+
+def read_readback(path: Path) -> np.ndarray:
+    data = path.read_bytes()
+    header, _, pixels = data.partition(b"\n")
+    kind, w, h = header.split()
+    assert kind == b"RGBA8"
+    w, h = int(w), int(h)
+    img = np.frombuffer(pixels, dtype=np.uint8, count=w * h * 4).reshape(h, w, 4)
+    return (img[::-1].astype(np.float32) / 255.0)  # GL's bottom row first -> row 0 = top
+
+
+def import_trace(trace: Path, out: Path, *extra) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "gl_lighting", "import-trace", str(trace), "--out", str(out),
+                           *map(str, extra)], capture_output=True, text=True)
+
+
+def compare_with_gl(scene_path: Path, gl_image: np.ndarray):
+    """(Stats, reference Image, mask): the reference render of the imported scene against the
+    frame GL drew, in 8-bit units, on the interior pixels (render.comparable)."""
+    from gl_lighting.core import compare, imageio, render, scene
+
+    s = scene.load(scene_path)
+    ref = render.render(s)
+    gl_cov = np.any(np.abs(gl_image[..., :3] - np.asarray(s.clear_color[:3], dtype=np.float32)) > 0.5 / 255, axis=2)
+    mask = render.comparable(ref, ref.coverage)
+    ref8 = imageio.to_8bit(ref.rgba).astype(np.float64) / 255.0
+    gl8 = np.round(gl_image * 255.0) / 255.0
+    stats = compare.compare(ref8, gl8, mask)
+    return stats, ref, mask, gl_cov
