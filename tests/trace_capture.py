@@ -84,16 +84,45 @@ def import_trace(trace: Path, out: Path, *extra) -> subprocess.CompletedProcess:
                            *map(str, extra)], capture_output=True, text=True)
 
 
-def compare_with_gl(scene_path: Path, gl_image: np.ndarray):
-    """(Stats, reference Image, mask): the reference render of the imported scene against the
-    frame GL drew, in 8-bit units, on the interior pixels (render.comparable)."""
+@dataclass
+class Comparison:
+    stats: object  # compare.Stats over `mask`
+    ref: object  # the reference render.Image
+    mask: np.ndarray
+    flat_ties: int  # flat-shaded pixels GL gave to the neighbouring triangle (left out of `mask`)
+    coverage_mismatch: int  # interior pixels one image covers and the other does not
+
+
+def compare_with_gl(scene_path: Path, gl_image: np.ndarray) -> Comparison:
+    """The reference render of the imported scene against the frame GL drew, rounded to 8 bits,
+    on the interior pixels (render.comparable: compare.interior_mask minus flat-shaded pixel
+    centres on an edge). A flat-shaded pixel whose centre lies within float32 precision of an
+    edge may go to either triangle; one that is off by more than 1/255 but equals (within
+    1/255) the flat colour of an adjacent triangle of its 3x3 neighbourhood is that tie, and is
+    counted instead of compared."""
     from gl_lighting.core import compare, imageio, render, scene
 
     s = scene.load(scene_path)
     ref = render.render(s)
-    gl_cov = np.any(np.abs(gl_image[..., :3] - np.asarray(s.clear_color[:3], dtype=np.float32)) > 0.5 / 255, axis=2)
+    ref8 = imageio.to_8bit(ref.rgba)[..., :3].astype(np.int64)
+    gl8 = np.round(gl_image[..., :3] * 255.0).astype(np.int64)
+    clear8 = np.round(np.asarray(s.clear_color[:3]) * 255.0).astype(np.int64)
+    gl_cov = np.any(gl8 != clear8, axis=2) | ref.coverage  # an object drawn in the clear colour still covers
     mask = render.comparable(ref, ref.coverage)
-    ref8 = imageio.to_8bit(ref.rgba).astype(np.float64) / 255.0
-    gl8 = np.round(gl_image * 255.0) / 255.0
-    stats = compare.compare(ref8, gl8, mask)
-    return stats, ref, mask, gl_cov
+    flat = np.array([m == "flat" for m in ref.methods] + [False])[ref.object_id]
+    err = np.abs(ref8 - gl8).max(axis=2)
+    ties = 0
+    h, w = err.shape
+    for y, x in np.argwhere(mask & flat & (err > 1)):
+        for dy in (-1, 0, 1):
+            for dx in (-1, 0, 1):
+                yy, xx = y + dy, x + dx
+                if (0 <= yy < h and 0 <= xx < w and ref.triangle[yy, xx] != ref.triangle[y, x]
+                        and ref.triangle[yy, xx] >= 0 and np.abs(ref8[yy, xx] - gl8[y, x]).max() <= 1):
+                    mask[y, x] = False
+            if not mask[y, x]:
+                break
+        ties += not mask[y, x]
+    interior = compare.interior_mask(ref.coverage)
+    stats = compare.compare(ref8 / 255.0, gl8 / 255.0, mask)
+    return Comparison(stats, ref, mask, ties, int((interior & ~gl_cov).sum()))

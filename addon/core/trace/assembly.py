@@ -3,9 +3,13 @@
 Scene files draw GL_TRIANGLES, whose flat-shading colour is the last vertex's. GL's provoking
 vertex (§2.14.7, Table 2.2) is vertex 3i for independent triangles, i+2 for strips and fans,
 4i for quads, 2i+2 for quad strips and 1 for a polygon (one-based), so each triangle is
-rotated (which keeps its winding) to end at that vertex. A quad is split along the diagonal
-through its provoking vertex, as Mesa's draw module splits quads and quad strips, so smooth
-interpolation follows the same two triangles as the frame GL drew.
+rotated (which keeps its winding) to end at that vertex.
+
+How a quad is split is the implementation's choice (§2.6.1); smooth interpolation shows it.
+Mesa splits each quad along the diagonal from its first to its third boundary vertex (v0-v2 of
+a GL_QUADS quad, v2i-v2i+3 of a GL_QUAD_STRIP quad), measured against Mesa in
+tests/test_trace_programs.py. A flat-shaded quad has one colour, so GL_QUADS are then split
+through the provoking vertex instead, which the scene needs last in both triangles.
 """
 from __future__ import annotations
 
@@ -17,7 +21,7 @@ POINT_MODES = ("GL_POINTS",)
 MODES = TRIANGLE_MODES + LINE_MODES + POINT_MODES
 
 
-def triangles(mode: str, n: int) -> np.ndarray:
+def triangles(mode: str, n: int, flat: bool = False) -> np.ndarray:
     """(T, 3) vertex numbers of the triangles `n` vertices of `mode` make; an incomplete last
     primitive makes nothing, as in GL."""
     if mode == "GL_TRIANGLES":
@@ -33,7 +37,9 @@ def triangles(mode: str, n: int) -> np.ndarray:
     if mode == "GL_QUADS":
         q = 4 * np.arange(n // 4)
         a, b, c, d = q, q + 1, q + 2, q + 3
-        return np.stack([np.stack([a, b, d], 1), np.stack([b, c, d], 1)], 1).reshape(-1, 3).astype(np.int64)
+        if flat:  # one colour per quad: split through the provoking vertex d, which ends both
+            return np.stack([np.stack([a, b, d], 1), np.stack([b, c, d], 1)], 1).reshape(-1, 3).astype(np.int64)
+        return np.stack([np.stack([a, b, c], 1), np.stack([a, c, d], 1)], 1).reshape(-1, 3).astype(np.int64)
     if mode == "GL_QUAD_STRIP":
         q = 2 * np.arange(max(n // 2 - 1, 0))
         a, b, c, d = q, q + 1, q + 3, q + 2  # the quad's boundary; c provokes

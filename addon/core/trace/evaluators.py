@@ -5,7 +5,8 @@ A map of order n over [u1, u2] is p(u) = Σ B_i^(n-1)(u') R_i with u' = (u - u1)
 and Bernstein polynomials B; a 2D map is the tensor product. With GL_AUTO_NORMAL and a
 MAP2_VERTEX map, the normal is m = ∂p/∂u × ∂p/∂v normalised (for MAP2_VERTEX_4, the
 derivatives of the homogeneous point are taken as Mesa does: ∂p/∂u·w − p·∂w/∂u, the same
-direction as the derivative of p/w). EvalMesh2 in GL_FILL is a GL_QUAD_STRIP per grid row.
+direction as the derivative of p/w). EvalMesh2 in GL_FILL is a GL_QUAD_STRIP per grid row in
+the spec, drawn by Mesa as a GL_TRIANGLE_STRIP (machine.Machine._glEvalMesh2).
 Evaluated values are used for the vertex but do not change the current colour or normal.
 """
 from __future__ import annotations

@@ -166,7 +166,7 @@ class Machine:
             self._begin_mode("GL_POLYGON", call)
             for x, y in ((x1, y1), (x2, y1), (x2, y2), (x1, y2)):
                 self.vertex((x, y, 0.0, 1.0), self.lt.normal, self.lt.color, call)
-            self._end(call)
+            self._glEnd(call)
 
     def set_color(self, color: tuple) -> None:
         self.lt.color = color
@@ -214,7 +214,7 @@ class Machine:
             self.left.add("lines" if self.poly_mode[f] == "GL_LINE" else "points", no)
         if len(fill) == 2:
             return
-        tris = assembly.triangles(mode, len(pos))
+        tris = assembly.triangles(mode, len(pos), self.lt.shade_model == "flat")
         if not len(tris):
             return
         self.left.draw(no, self.enabled, self.depth)
@@ -574,6 +574,10 @@ class Machine:
             self.lt.material, self.lt.material_version = saved_material
 
     def _glEvalMesh2(self, call):
+        """§5.1 defines GL_FILL as a GL_QUAD_STRIP per row; Mesa (vbo_exec_EvalMesh2) draws a
+        GL_TRIANGLE_STRIP of the same vertices, which splits each cell along the other
+        diagonal (and provokes flat shading per triangle): the strip Mesa draws is used, the
+        frame GL drew being what the import must match."""
         mode, i1, i2, j1, j2 = list(call.args.values())
         if not self.recording:
             return
@@ -582,7 +586,7 @@ class Machine:
                 self.left.add("lines" if mode == "GL_LINE" else "points", call.no)
             return
         for j in range(int(j1), int(j2)):
-            self._begin_mode("GL_QUAD_STRIP", call)
+            self._begin_mode("GL_TRIANGLE_STRIP", call)
             for i in range(int(i1), int(i2) + 1):
                 self.eval_coord(call, list(evl.grid_coord(self.grid2, i, j)))
                 self.eval_coord(call, list(evl.grid_coord(self.grid2, i, j + 1)))
