@@ -1,0 +1,113 @@
+"""import-trace on real legacy programs: each tests/trace_programs/*.c is built with gcc and
+freeglut, run on Mesa under Xvfb, captured with apitrace, and the frame it drew (read back by
+readback.h at its own glutSwapBuffers / glFlush) is held against the reference render of the
+imported scene: at most 1/255 on the interior pixels. The expected image is real GL's, never
+the import's own output."""
+import json
+import os
+
+import numpy as np
+import pytest
+
+import trace_capture as tc
+
+PROGRAMS = sorted(p.stem for p in tc.PROGRAMS.glob("*.c"))
+TOLERANCE_255 = 1.0
+
+
+@pytest.fixture(scope="module")
+def work(tmp_path_factory):
+    try:
+        tc.check_tools()
+    except tc.ToolsUnavailable as e:
+        if os.environ.get("GL_LIGHTING_REQUIRE_MESA") == "1":
+            pytest.fail(f"the legacy-program tests are required here (GL_LIGHTING_REQUIRE_MESA=1): {e}")
+        pytest.skip(str(e))
+    return tmp_path_factory.mktemp("trace_programs")
+
+
+@pytest.fixture(scope="module")
+def captured(work):
+    """program -> Capture, built and run once per module."""
+    cache = {}
+
+    def get(name):
+        if name not in cache:
+            exe = tc.build(tc.PROGRAMS / f"{name}.c", work)
+            cache[name] = tc.capture(exe, work)
+            assert cache[name].image is not None, f"{name} wrote no readback"
+        return cache[name]
+
+    return get
+
+
+@pytest.mark.parametrize("name", PROGRAMS)
+def test_reference_of_imported_frame_matches_gl(name, captured, work):
+    cap = captured(name)
+    out = work / f"{name}.json"
+    r = tc.import_trace(cap.trace, out)
+    assert r.returncode == 0, r.stderr
+    assert "left out: nothing" in r.stdout, r.stdout
+    c = tc.compare_with_gl(out, cap.image)
+    print(f"{name}: max {c.stats.max_error_255:.3f}/255 over {c.stats.pixels} pixels, "
+          f"{c.flat_ties} flat edge ties")
+    assert c.stats.pixels > 2000
+    assert c.coverage_mismatch == 0
+    assert c.flat_ties <= 0.002 * c.stats.pixels
+    assert c.stats.max_error_255 <= TOLERANCE_255 + 1e-9  # whole 8-bit steps, through /255 and *255
+
+
+def test_state_changed_between_draws_is_kept(captured, work):
+    cap = captured("spheres_lists")
+    out = work / "spheres_lists.state.json"
+    assert tc.import_trace(cap.trace, out).returncode == 0
+    s = json.loads(out.read_text())
+    states = list(s["states"].values())
+    assert s["shade_model"] == "flat"  # the first draw: the flat sphere of the nested list
+    # the torus: GL_LIGHT1 enabled and placed (in eye space: after gluLookAt from z = 5 and
+    # glTranslatef(1, 0.6, 0), glLight(GL_POSITION, (-1, 1, 2, 1)) is at (0, 1.6, -3, 1))
+    torus = [st for st in states if st.get("lights", {}).get("1", {}).get("enabled")]
+    assert len(torus) == 1 and torus[0]["shade_model"] == "smooth"
+    assert np.allclose(torus[0]["lights"]["1"]["position"], [-1 + 1, 1 + 0.6, 2 - 5, 1])
+    assert np.allclose(torus[0]["lights"]["1"]["spot_direction"], [0.5, -0.5, -1.0])
+    cube = [st for st in states if st.get("normal_mode") == "normalize"]
+    assert cube and cube[0]["color_material"] == {"face": "front", "mode": "diffuse"}
+    assert any(st.get("lighting") is False for st in states)  # the unlit helper strip
+    l1 = [l for l in s["lights"] if l["index"] == 1][0]
+    assert l1["specified_in"] == "eye" and l1["enabled"] is False  # off for the first draw
+    assert l1["spot_cutoff"] == 35 and l1["linear_attenuation"] == pytest.approx(0.2)
+
+
+def test_primitives_keep_gl_provoking_vertex(captured, work):
+    """Hand-checked against Table 2.2: flat-shaded GL_TRIANGLE_STRIP triangle i shows vertex
+    i+2's colour, GL_POLYGON the first vertex's."""
+    cap = captured("primitives_flat")
+    out = work / "primitives_flat.p.json"
+    assert tc.import_trace(cap.trace, out).returncode == 0
+    s = json.loads(out.read_text())
+    strip, polygon = s["objects"][1]["mesh"]["inline"], s["objects"][5]["mesh"]["inline"]
+    assert [t[2] for t in strip["triangles"]] == [2, 3, 4, 5]
+    assert all(t[2] == 0 for t in polygon["triangles"]) and len(polygon["triangles"]) == 4
+    lit = s["objects"][-1]["mesh"]["inline"]  # glMaterial between glVertex calls
+    assert lit["materials"]["front"]["diffuse"][0] == [0.2, 0.3, 1.0, 1.0]
+    assert lit["materials"]["front"]["diffuse"][2] == [1.0, 0.8, 0.2, 1.0]
+
+
+def test_single_buffered_frame_ends_at_glflush(captured, work):
+    cap = captured("primitives_flat")
+    dump = tc.subprocess.run(["apitrace", "dump", "--grep=glFlush", str(cap.trace)], capture_output=True, text=True)
+    flush = int([l for l in dump.stdout.splitlines() if "glFlush" in l][0].split()[0])
+    r = tc.import_trace(cap.trace, work / "f.json")
+    assert r.returncode == 0 and r.stdout.startswith(f"frame 0 (calls 2-{flush}):"), r.stdout
+    r = tc.import_trace(cap.trace, work / "f.json", "--frame", "2")  # frame 1: the readback after it
+    assert r.returncode == 2 and "error: --frame 2: the trace has 2 frames" in r.stderr
+
+
+def test_call_limits_the_frame(captured, work):
+    cap = captured("primitives_flat")
+    out = work / "upto.json"
+    dump = tc.subprocess.run(["apitrace", "dump", "--grep=glBegin", str(cap.trace)], capture_output=True, text=True)
+    third = int([l for l in dump.stdout.splitlines() if "glBegin" in l][2].split()[0])
+    r = tc.import_trace(cap.trace, out, "--call", third - 1)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.split(": ")[1].startswith("2 draws")
