@@ -86,8 +86,10 @@ def test_primitives_keep_gl_provoking_vertex(captured, work):
     assert tc.import_trace(cap.trace, out).returncode == 0
     s = json.loads(out.read_text())
     strip, polygon = s["objects"][1]["mesh"]["inline"], s["objects"][5]["mesh"]["inline"]
-    assert [t[2] for t in strip["triangles"]] == [2, 3, 4, 5]
-    assert all(t[2] == 0 for t in polygon["triangles"]) and len(polygon["triangles"]) == 4
+    # the program's colours per vertex k: colors[k % 8] (red, green, blue, yellow, cyan, magenta, ...)
+    rgb = [[1, 0, 0], [0, 1, 0], [0, 0, 1], [1, 1, 0], [0, 1, 1], [1, 0, 1]]
+    assert [strip["colors"][t[2]][:3] for t in strip["triangles"]] == rgb[2:6]
+    assert [polygon["colors"][t[2]][:3] for t in polygon["triangles"]] == [rgb[0]] * 4
     lit = s["objects"][-1]["mesh"]["inline"]  # glMaterial between glVertex calls
     assert lit["materials"]["front"]["diffuse"][0] == [0.2, 0.3, 1.0, 1.0]
     assert lit["materials"]["front"]["diffuse"][2] == [1.0, 0.8, 0.2, 1.0]

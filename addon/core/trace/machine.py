@@ -76,6 +76,7 @@ class Draw:
     projection: np.ndarray
     viewport: tuple
     state: dict
+    shared: bool = False  # vertices already written once each (an array draw's elements)
 
 
 def _floats(call: Call) -> list:
@@ -198,7 +199,7 @@ class Machine:
         col = np.array([v[2] for v in verts], dtype=float)
         self.draw(no, mode, pos, nrm, col, [v[3] for v in verts])
 
-    def draw(self, no, mode, pos, nrm, col, mats) -> None:
+    def draw(self, no, mode, pos, nrm, col, mats, stream=None) -> None:
         """Record a primitive of the frame with the state it was drawn with."""
         if not self.recording:
             return
@@ -214,12 +215,14 @@ class Machine:
             self.left.add("lines" if self.poly_mode[f] == "GL_LINE" else "points", no)
         if len(fill) == 2:
             return
-        tris = assembly.triangles(mode, len(pos), self.lt.shade_model == "flat")
+        tris = assembly.triangles(mode, len(pos) if stream is None else len(stream), self.lt.shade_model == "flat")
         if not len(tris):
             return
+        if stream is not None:
+            tris = stream[tris]
         self.left.draw(no, self.enabled, self.depth)
         self.draws.append(Draw(no, pos, nrm, col, mats, tris, self.mx.modelview.copy(), self.mx.projection.copy(),
-                               self.viewport, self.state()))
+                               self.viewport, self.state(), stream is not None))
 
     def state(self) -> dict:
         e = self.enabled
@@ -406,19 +409,23 @@ class Machine:
     def _array_draw(self, call, mode, index):
         if self.compiling is None and not self.recording:
             return
-        pos, nrm, col = self._fetch(index, call)
-        if pos is None:
-            return
-        self._synthetic(Call(call.no, "__arrays", "", {"mode": mode, "pos": pos, "nrm": nrm, "col": col}))
+        self._synthetic(self._arrays_call(call, mode, index))
+
+    def _arrays_call(self, call, mode, index) -> Call:
+        """An array draw with its data: each element fetched once, `stream` its order (§2.8)."""
+        elements, stream = np.unique(index, return_inverse=True)
+        pos, nrm, col = self._fetch(elements, call)
+        return Call(call.no, "__arrays", "", {"mode": mode, "pos": pos, "nrm": nrm, "col": col,
+                                              "stream": stream.reshape(-1)})
 
     def _resolved(self, call: Call) -> Call:
         """The call as a display list keeps it: array draws with their data (§5.4)."""
         name = call.name
-        if name in ("glDrawArrays", "glDrawElements", "glDrawRangeElements", "glArrayElement"):
-            index = self._indices(call)
-            pos, nrm, col = self._fetch(index, call)
-            return Call(call.no, "__arrays", "", {"mode": call.args.get("mode"), "pos": pos, "nrm": nrm,
-                                                  "col": col, "element": name == "glArrayElement"})
+        if name in ("glDrawArrays", "glDrawElements", "glDrawRangeElements"):
+            return self._arrays_call(call, call.args.get("mode"), self._indices(call))
+        if name == "glArrayElement":
+            pos, nrm, col = self._fetch(self._indices(call), call)
+            return Call(call.no, "__arrays", "", {"pos": pos, "nrm": nrm, "col": col, "element": True})
         return call
 
     def _indices(self, call) -> np.ndarray:
@@ -466,7 +473,7 @@ class Machine:
         else:
             col = np.tile(self.lt.color, (n, 1)) if col is None else col
             mats = [self.lt.material] * n
-        self.draw(call.no, a["mode"], pos, nrm, col, mats)
+        self.draw(call.no, a["mode"], pos, nrm, col, mats, a["stream"])
 
     # --- display lists (§5.4) ---
     def _glNewList(self, call):

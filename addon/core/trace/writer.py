@@ -139,12 +139,29 @@ def _tracked(state: dict) -> set:
     return {(f, c) for f in faces for c in chans}
 
 
+def _shared(d: Draw) -> tuple[np.ndarray, list, np.ndarray, np.ndarray, np.ndarray]:
+    """Vertices equal in every attribute written once (an indexed glDrawElements mesh, or a
+    strip's repeated corners): (positions, materials, normals, colours, triangles)."""
+    if d.shared:
+        return d.positions, d.materials, d.normals, d.colors, d.triangles
+    ids = {}
+    mat_id = np.array([ids.setdefault(id(m), len(ids)) for m in d.materials], dtype=float)[:, None]
+    rows = np.hstack([d.positions, d.normals, d.colors, mat_id])
+    _, first, inverse = np.unique(rows, axis=0, return_index=True, return_inverse=True)
+    inverse = inverse.reshape(-1)
+    return (d.positions[first], [d.materials[i] for i in first], d.normals[first], d.colors[first],
+            inverse[d.triangles])
+
+
 def _mesh(d: Draw) -> tuple[dict, dict]:
-    w = d.positions[:, 3:4]
-    pos = d.positions[:, :3] / np.where(w == 0, 1.0, w)
-    mesh = {"positions": pos.tolist(), "normals": d.normals.tolist(), "triangles": d.triangles.tolist()}
-    if not np.all(d.colors == d.colors[0]):
-        mesh["colors"] = d.colors.tolist()
+    positions, materials, normals, colors, triangles = _shared(d)
+    w = positions[:, 3:4]
+    pos = positions[:, :3] / np.where(w == 0, 1.0, w)
+    mesh = {"positions": pos.tolist(), "normals": normals.tolist(), "triangles": triangles.tolist()}
+    if not np.all(colors == colors[0]):
+        mesh["colors"] = colors.tolist()
+    d = Draw(d.call_no, positions, normals, colors, materials, triangles, d.modelview, d.projection, d.viewport,
+             d.state)
     first = d.materials[0]
     material = {f: {ch: _plain(first[f][ch]) for ch in VERTEX_MATERIAL_CHANNELS} for f in ("front", "back")}
     if any(m is not first for m in d.materials):
@@ -162,16 +179,44 @@ def _mesh(d: Draw) -> tuple[dict, dict]:
     return mesh, material
 
 
+def check(data: dict) -> None:
+    """The scene loader's validation of everything but the inline vertex lists (which it checks
+    one number at a time: seconds for a frame of teapots), and those checked with numpy: finite
+    values, one normal (and colour) per position, triangle indices in range."""
+    light = dict(data, objects=[])
+    placeholder = {"positions": [[0.0, 0.0, 0.0]], "normals": [[0.0, 0.0, 1.0]], "triangles": [[0, 0, 0]]}
+    for i, o in enumerate(data["objects"]):
+        mesh = o["mesh"]["inline"]
+        n = len(mesh["positions"])
+        for key, width in (("positions", 3), ("normals", 3), ("colors", 4)):
+            if key in mesh:
+                a = np.asarray(mesh[key], dtype=float).reshape(-1, width)
+                if len(a) != n or not np.all(np.isfinite(a)):
+                    raise scene_mod.GLStateError(f"objects[{i}].mesh.inline.{key}", f"{len(a)} rows",
+                                                 f"must be {n} finite rows of {width} (an import bug)")
+        tris = np.asarray(mesh["triangles"], dtype=np.int64).reshape(-1, 3)
+        if len(tris) and (tris.min() < 0 or tris.max() >= n):
+            raise scene_mod.GLStateError(f"objects[{i}].mesh.inline.triangles", "out of range", "an import bug")
+        small = dict(placeholder)
+        if "materials" in mesh:
+            small["materials"] = {f: {ch: v[:1] for ch, v in chans.items()} for f, chans in mesh["materials"].items()}
+        light["objects"].append(dict(o, mesh={"inline": small}))
+    scene_mod.scene_from_dict(light)
+
+
 def write_atomic(data: dict, out: Path) -> None:
-    """Validate with the scene loader, then write to a temporary file and rename it: a failed
-    import leaves no file (and no half-written one)."""
-    scene_mod.scene_from_dict(data)
+    """Validate (check), then write to a temporary file and rename it: a failed import leaves
+    no file (and no half-written one)."""
+    check(data)
     out = Path(out)
     fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent or ".")
     try:
         with os.fdopen(fd, "w") as f:
-            json.dump(data, f)
+            f.write(json.dumps(data))  # dumps: the C encoder (json.dump streams in Python)
             f.write("\n")
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)  # mkstemp's 0600 is not what a plain open() would give
         os.replace(tmp, out)
     except BaseException:
         if os.path.exists(tmp):
