@@ -113,3 +113,28 @@ def test_call_limits_the_frame(captured, work):
     r = tc.import_trace(cap.trace, out, "--call", third - 1)
     assert r.returncode == 0, r.stderr
     assert r.stdout.split(": ")[1].startswith("2 draws")
+
+
+def test_colour_material_as_mesa_draws_it_by_hand(captured, work):
+    """colour_material.c's rectangles face a directional light on +z (N·L = 1); the global
+    ambient 0.2 times the material ambient 0.2 adds 0.04, GL_LIGHT0's ambient is 0. By hand:
+    - CM enabled over a current colour (0.9, 0.2, 0.2), no glColor after: Mesa lights with the
+      glMaterial diffuse 0.5 (GL 2.1 §2.14.3 would track the current colour at once: a departure
+      of Mesa the import follows) -> 0.54;
+    - glColor(0.2, 0.9, 0.2) after enabling -> 0.04 + c;
+    - disabled after glColor(0.3, 0.3, 0.8): the material keeps it -> 0.04 + c;
+    - GL_AMBIENT_AND_DIFFUSE tracking (0.8, 0.6, 0.1): 0.2 c + c = 1.2 c;
+    - disabled after the fan's last glColor(0.6, 0.1, 0.6): 1.2 c.
+    Both the frame Mesa drew and the reference of the import show these values."""
+    cap = captured("colour_material")
+    out = work / "colour_material.hand.json"
+    assert tc.import_trace(cap.trace, out).returncode == 0
+    from gl_lighting.core import render, scene
+
+    ref = render.render(scene.load(out)).rgba
+    expected = {(-1.4, 0.5): [0.54] * 3, (-0.5, 0.5): [0.24, 0.94, 0.24], (1.3, 0.5): [0.34, 0.34, 0.84],
+                (-1.4, -0.5): [0.96, 0.72, 0.12], (0.4, -0.5): [0.72, 0.12, 0.72]}
+    for (x, y), rgb in expected.items():
+        row, col = int((1 - y) / 2 * 100), int((x + 2) / 4 * 200)  # glOrtho(-2, 2, -1, 1), 200 x 100
+        assert np.allclose(cap.image[row, col, :3], rgb, atol=0.5 / 255 + 1e-6), (x, y, cap.image[row, col])
+        assert np.allclose(ref[row, col, :3], rgb, atol=1e-6), (x, y, ref[row, col])

@@ -135,12 +135,21 @@ class Lighting:
             self.material[face][channel] = value
             self.material_version += 1
 
-    def color_material(self, call, enabled: bool) -> None:
+    def color_material(self, call) -> bool:
         face, mode = list(call.args.values())[:2]
         if face in CM_FACE_NAMES and mode in CM_MODES:
             self.cm_face, self.cm_mode = CM_FACE_NAMES[face], CM_MODES[mode]
-            if enabled:
-                self.track_color()
+            return True
+        return False
+
+    def tracked_value(self):
+        """The value the tracked material holds (what Mesa lights with until the next glColor);
+        None when ambient and diffuse are both tracked and differ (one colour cannot hold it)."""
+        face = "back" if self.cm_face == "back" else "front"
+        m = self.material[face]
+        if self.cm_mode == "ambient_and_diffuse":
+            return m["diffuse"] if m["ambient"] == m["diffuse"] else None
+        return m[self.cm_mode]
 
     def track_color(self) -> None:
         """§2.14.3: with GL_COLOR_MATERIAL enabled the tracked material values follow the

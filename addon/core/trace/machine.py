@@ -112,6 +112,8 @@ class Machine:
         self.draws: list[Draw] = []
         self.left = LeftOut()
         self.depth_of_lists = 0
+        # GL_COLOR_MATERIAL enabled (or re-aimed) and no glColor since: see _glEnable
+        self.cm_fresh = False
 
     # --- the dispatch ---
     def execute(self, call: Call) -> None:
@@ -172,12 +174,26 @@ class Machine:
     def set_color(self, color: tuple) -> None:
         self.lt.color = color
         if "GL_COLOR_MATERIAL" in self.enabled:
+            self.cm_fresh = False
             self.lt.track_color()
+
+    def lit_color(self, color, call_no):
+        """The colour a vertex's tracked material sees: the current colour, except right after
+        glEnable(GL_COLOR_MATERIAL), where Mesa lights with the material's own value until the
+        next glColor (see _glEnable)."""
+        if not (self.cm_fresh and "GL_LIGHTING" in self.enabled):
+            return color
+        value = self.lt.tracked_value()
+        if value is None:
+            if self.recording:
+                self.left.add("colour material enabled over differing ambient and diffuse", call_no)
+            return color
+        return value
 
     def vertex(self, pos, normal, color, call) -> None:
         if self.prim is None:
             return  # a vertex outside glBegin/glEnd does nothing (§2.6.3)
-        self.prim[2].append((pos, normal, color, self.lt.material))
+        self.prim[2].append((pos, normal, self.lit_color(color, call.no), self.lt.material))
 
     def _glBegin(self, call):
         self._begin_mode(call.arg(0), call)
@@ -239,11 +255,16 @@ class Machine:
 
     # --- state calls ---
     def _glEnable(self, call, on=True):
+        """glEnable(GL_COLOR_MATERIAL): GL 2.1 (§2.14.3) has the tracked material follow the
+        current colour at all times, so enabling would set it to the current colour at once;
+        Mesa (measured: tests/test_trace_programs.py, colour_material_*) sets it at the next
+        glColor only, and lights with the glMaterial value until then. The import follows the
+        frame Mesa drew."""
         cap = call.arg(0)
         if on:
+            if cap == "GL_COLOR_MATERIAL" and cap not in self.enabled:
+                self.cm_fresh = True
             self.enabled.add(cap)
-            if cap == "GL_COLOR_MATERIAL":
-                self.lt.track_color()
         else:
             self.enabled.discard(cap)
 
@@ -315,7 +336,8 @@ class Machine:
     _glMaterialfv = _glMateriali = _glMaterialiv = _glMaterialf
 
     def _glColorMaterial(self, call):
-        self.lt.color_material(call, "GL_COLOR_MATERIAL" in self.enabled)
+        if self.lt.color_material(call) and "GL_COLOR_MATERIAL" in self.enabled:
+            self.cm_fresh = True
 
     def _glUseProgram(self, call):
         prog = call.arg(0)
@@ -471,7 +493,7 @@ class Machine:
                 mats.append(self.lt.material)
             self.lt.color, self.lt.material, self.lt.material_version = saved
         else:
-            col = np.tile(self.lt.color, (n, 1)) if col is None else col
+            col = np.tile(self.lit_color(self.lt.color, call.no), (n, 1)) if col is None else col
             mats = [self.lt.material] * n
         self.draw(call.no, a["mode"], pos, nrm, col, mats, a["stream"])
 
