@@ -118,9 +118,10 @@ def test_call_limits_the_frame(captured, work):
 def test_colour_material_as_mesa_draws_it_by_hand(captured, work):
     """colour_material.c's rectangles face a directional light on +z (N·L = 1); the global
     ambient 0.2 times the material ambient 0.2 adds 0.04, GL_LIGHT0's ambient is 0. By hand:
-    - CM enabled over a current colour (0.9, 0.2, 0.2), no glColor after: Mesa lights with the
-      glMaterial diffuse 0.5 (GL 2.1 §2.14.3 would track the current colour at once: a departure
-      of Mesa the import follows) -> 0.54;
+    - CM enabled over a current colour (0.9, 0.2, 0.2) with the diffuse set by glMaterial since
+      the last draw, no glColor after: Mesa lights with the glMaterial diffuse 0.5 (GL 2.1
+      §2.14.3 would track the current colour at once: a departure of Mesa the import follows,
+      machine.Machine._glEnable) -> 0.54;
     - glColor(0.2, 0.9, 0.2) after enabling -> 0.04 + c;
     - disabled after glColor(0.3, 0.3, 0.8): the material keeps it -> 0.04 + c;
     - GL_AMBIENT_AND_DIFFUSE tracking (0.8, 0.6, 0.1): 0.2 c + c = 1.2 c;

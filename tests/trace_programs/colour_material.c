@@ -1,5 +1,6 @@
 /* GL_COLOR_MATERIAL as programs of the period use it: enabled with a colour already current
- * (Mesa lights with the glMaterial value until the next glColor), glColor after enabling,
+ * over a diffuse glMaterial just set (Mesa lights with that glMaterial value until the next
+ * glColor), glColor after enabling,
  * glColor between vertices, GL_AMBIENT_AND_DIFFUSE on both faces, and the material keeping
  * the last tracked colour once disabled. Lit rectangles facing a light on the z axis, so each
  * value can be worked out by hand. Single-buffered. */

@@ -64,6 +64,7 @@ class Lighting:
                       "color_control": "single"}
         self.material = {"front": default_material(), "back": default_material()}
         self.material_version = 0  # bumped on every change, so vertices share one snapshot per change
+        self.pending: set = set()  # (face, channel) set by glMaterial since the last draw (Mesa: _glEnable)
         self.cm_face, self.cm_mode = "front_and_back", "ambient_and_diffuse"
         self.shade_model = "smooth"
         self.color = (1.0, 1.0, 1.0, 1.0)
@@ -128,6 +129,7 @@ class Lighting:
                 v = _vector(value, 4, integer)
             for f in FACES[face]:
                 self._write_material(f, channel, v)
+                self.pending.add((f, channel))
 
     def _write_material(self, face: str, channel: str, value) -> None:
         if self.material[face][channel] != value:
@@ -142,23 +144,17 @@ class Lighting:
             return True
         return False
 
-    def tracked_value(self):
-        """The value the tracked material holds (what Mesa lights with until the next glColor);
-        None when ambient and diffuse are both tracked and differ (one colour cannot hold it)."""
-        face = "back" if self.cm_face == "back" else "front"
-        m = self.material[face]
-        if self.cm_mode == "ambient_and_diffuse":
-            return m["diffuse"] if m["ambient"] == m["diffuse"] else None
-        return m[self.cm_mode]
-
-    def track_color(self) -> None:
-        """§2.14.3: with GL_COLOR_MATERIAL enabled the tracked material values follow the
-        current colour (and keep the last one when it is disabled)."""
+    def tracked(self) -> set:
         faces = ("front", "back") if self.cm_face == "front_and_back" else (self.cm_face,)
         channels = ("ambient", "diffuse") if self.cm_mode == "ambient_and_diffuse" else (self.cm_mode,)
-        for f in faces:
-            for ch in channels:
-                self._write_material(f, ch, self.color)
+        return {(f, ch) for f in faces for ch in channels}
+
+    def track_color(self, skip=frozenset()) -> None:
+        """§2.14.3: with GL_COLOR_MATERIAL enabled the tracked material values follow the
+        current colour (and keep the last one when it is disabled). `skip`: (face, channel)
+        pairs left as they are (Mesa on glEnable: machine.Machine._glEnable)."""
+        for f, ch in self.tracked() - set(skip):
+            self._write_material(f, ch, self.color)
 
     def snapshot(self) -> "Lighting":
         return copy.deepcopy(self)

@@ -112,7 +112,7 @@ class Machine:
         self.draws: list[Draw] = []
         self.left = LeftOut()
         self.depth_of_lists = 0
-        # GL_COLOR_MATERIAL enabled (or re-aimed) and no glColor since: see _glEnable
+        # GL_COLOR_MATERIAL enabled and no glColor (or glColorMaterial) since: see _glEnable
         self.cm_fresh = False
 
     # --- the dispatch ---
@@ -137,6 +137,8 @@ class Machine:
         if self.mx.call(call):
             return
         if IGNORED.match(name):
+            if name.startswith(("glGet", "glFlush", "glFinish", "glReadPixels")) or "SwapBuffers" in name:
+                self.lt.pending = set()  # Mesa flushes its current values there
             return
         if self.recording:
             self.left.add(f"other: {name}", call.no)
@@ -177,23 +179,10 @@ class Machine:
             self.cm_fresh = False
             self.lt.track_color()
 
-    def lit_color(self, color, call_no):
-        """The colour a vertex's tracked material sees: the current colour, except right after
-        glEnable(GL_COLOR_MATERIAL), where Mesa lights with the material's own value until the
-        next glColor (see _glEnable)."""
-        if not (self.cm_fresh and "GL_LIGHTING" in self.enabled):
-            return color
-        value = self.lt.tracked_value()
-        if value is None:
-            if self.recording:
-                self.left.add("colour material enabled over differing ambient and diffuse", call_no)
-            return color
-        return value
-
     def vertex(self, pos, normal, color, call) -> None:
         if self.prim is None:
             return  # a vertex outside glBegin/glEnd does nothing (§2.6.3)
-        self.prim[2].append((pos, normal, self.lit_color(color, call.no), self.lt.material))
+        self.prim[2].append((pos, normal, color, self.lt.material))
 
     def _glBegin(self, call):
         self._begin_mode(call.arg(0), call)
@@ -201,22 +190,24 @@ class Machine:
     def _begin_mode(self, mode, call):
         if mode not in assembly.MODES:
             raise TraceError(f"call {call.no} glBegin({mode}): not a GL primitive")
-        self.prim = (mode, call.no, [])
+        self.prim = (mode, call.no, [], self.lt.color)
 
     def _glEnd(self, call):
         if self.prim is None:
             return
-        mode, no, verts = self.prim
+        mode, no, verts, begin_color = self.prim
         self.prim = None
         if not verts:
             return
         pos = np.array([v[0] for v in verts], dtype=float)
         nrm = np.array([v[1] for v in verts], dtype=float)
         col = np.array([v[2] for v in verts], dtype=float)
-        self.draw(no, mode, pos, nrm, col, [v[3] for v in verts])
+        own = bool(np.any(col != np.asarray(begin_color)))
+        self.draw(no, mode, pos, nrm, col, [v[3] for v in verts], own_colors=own)
 
-    def draw(self, no, mode, pos, nrm, col, mats, stream=None) -> None:
-        """Record a primitive of the frame with the state it was drawn with."""
+    def draw(self, no, mode, pos, nrm, col, mats, stream=None, own_colors=False) -> None:
+        """Record a primitive of the frame with the state it was drawn with. `own_colors`: the
+        draw gave its vertices colours (glColor inside glBegin/glEnd, or a colour array)."""
         if not self.recording:
             return
         if self.program is not None:
@@ -237,8 +228,11 @@ class Machine:
         if stream is not None:
             tris = stream[tris]
         self.left.draw(no, self.enabled, self.depth)
+        state = self.state()
+        if state["color_material"] and self.cm_fresh and not own_colors:
+            state["color_material"] = None  # Mesa lights with the material it holds (see _glEnable)
         self.draws.append(Draw(no, pos, nrm, col, mats, tris, self.mx.modelview.copy(), self.mx.projection.copy(),
-                               self.viewport, self.state(), stream is not None))
+                               self.viewport, state, stream is not None))
 
     def state(self) -> dict:
         e = self.enabled
@@ -256,14 +250,18 @@ class Machine:
     # --- state calls ---
     def _glEnable(self, call, on=True):
         """glEnable(GL_COLOR_MATERIAL): GL 2.1 (§2.14.3) has the tracked material follow the
-        current colour at all times, so enabling would set it to the current colour at once;
-        Mesa (measured: tests/test_trace_programs.py, colour_material_*) sets it at the next
-        glColor only, and lights with the glMaterial value until then. The import follows the
-        frame Mesa drew."""
+        current colour at all times, so enabling sets it to the current colour at once. Mesa
+        (measured by hand: tests/trace_programs/colour_material.c, and single-call variants)
+        does so except for a tracked value glMaterial set since the last draw (or glGet),
+        which keeps its glMaterial value until the next glColor or glColorMaterial; a draw
+        without colours of its own in between is lit with it. The import follows the frame
+        Mesa drew: such a draw gets colour material off, with the material Mesa holds."""
         cap = call.arg(0)
         if on:
             if cap == "GL_COLOR_MATERIAL" and cap not in self.enabled:
-                self.cm_fresh = True
+                kept = self.lt.tracked() & self.lt.pending
+                self.lt.track_color(skip=kept)
+                self.cm_fresh = bool(kept)
             self.enabled.add(cap)
         else:
             self.enabled.discard(cap)
@@ -337,7 +335,8 @@ class Machine:
 
     def _glColorMaterial(self, call):
         if self.lt.color_material(call) and "GL_COLOR_MATERIAL" in self.enabled:
-            self.cm_fresh = True
+            self.lt.track_color()
+            self.cm_fresh = False
 
     def _glUseProgram(self, call):
         prog = call.arg(0)
@@ -429,6 +428,7 @@ class Machine:
         return pos, nrm, col
 
     def _array_draw(self, call, mode, index):
+        self.lt.pending = set()
         if self.compiling is None and not self.recording:
             return
         self._synthetic(self._arrays_call(call, mode, index))
@@ -493,9 +493,9 @@ class Machine:
                 mats.append(self.lt.material)
             self.lt.color, self.lt.material, self.lt.material_version = saved
         else:
-            col = np.tile(self.lit_color(self.lt.color, call.no), (n, 1)) if col is None else col
+            col = np.tile(self.lt.color, (n, 1)) if col is None else col
             mats = [self.lt.material] * n
-        self.draw(call.no, a["mode"], pos, nrm, col, mats, a["stream"])
+        self.draw(call.no, a["mode"], pos, nrm, col, mats, a["stream"], own_colors=a["col"] is not None)
 
     # --- display lists (§5.4) ---
     def _glNewList(self, call):
