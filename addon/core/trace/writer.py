@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import tempfile
 from pathlib import Path
 
@@ -157,9 +158,11 @@ def _mesh(d: Draw) -> tuple[dict, dict]:
     positions, materials, normals, colors, triangles = _shared(d)
     w = positions[:, 3:4]
     pos = positions[:, :3] / np.where(w == 0, 1.0, w)
-    mesh = {"positions": pos.tolist(), "normals": normals.tolist(), "triangles": triangles.tolist()}
+    # numpy arrays until written (write_atomic formats them at float32 precision)
+    mesh = {"positions": pos, "normals": np.asarray(normals, dtype=float),
+            "triangles": np.asarray(triangles, dtype=np.int64)}
     if not np.all(colors == colors[0]):
-        mesh["colors"] = colors.tolist()
+        mesh["colors"] = np.asarray(colors, dtype=float)
     d = Draw(d.call_no, positions, normals, colors, materials, triangles, d.modelview, d.projection, d.viewport,
              d.state)
     first = d.materials[0]
@@ -204,6 +207,34 @@ def check(data: dict) -> None:
     scene_mod.scene_from_dict(light)
 
 
+_ARRAYS = {"positions": "%.9g", "normals": "%.9g", "colors": "%.9g", "triangles": "%d"}
+
+
+def _format(a: np.ndarray, fmt: str) -> str:
+    """A JSON list of rows. Nine significant digits hold a float32 exactly (GL's own precision:
+    the trace's values are float32), and %-formatting is four times faster than json's
+    shortest-repr of the float64 they widen to."""
+    if not len(a):
+        return "[]"
+    row = "[" + ",".join([fmt] * a.shape[1]) + "]"
+    return ("[" + ",".join([row] * len(a)) + "]") % tuple(a.ravel().tolist())
+
+
+def encode(data: dict) -> str:
+    """The scene as JSON text, inline mesh arrays (numpy) formatted by _format."""
+    texts = []
+    objects = []
+    for o in data["objects"]:
+        mesh = dict(o["mesh"]["inline"])
+        for key, fmt in _ARRAYS.items():
+            if isinstance(mesh.get(key), np.ndarray):
+                texts.append(_format(mesh[key], fmt))
+                mesh[key] = f"@@array{len(texts) - 1}@@"
+        objects.append(dict(o, mesh={"inline": mesh}))
+    text = json.dumps(dict(data, objects=objects))
+    return re.sub(r'"@@array(\d+)@@"', lambda m: texts[int(m.group(1))], text)
+
+
 def write_atomic(data: dict, out: Path) -> None:
     """Validate (check), then write to a temporary file and rename it: a failed import leaves
     no file (and no half-written one)."""
@@ -212,7 +243,7 @@ def write_atomic(data: dict, out: Path) -> None:
     fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent or ".")
     try:
         with os.fdopen(fd, "w") as f:
-            f.write(json.dumps(data))  # dumps: the C encoder (json.dump streams in Python)
+            f.write(encode(data))
             f.write("\n")
         umask = os.umask(0)
         os.umask(umask)
