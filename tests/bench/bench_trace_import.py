@@ -15,22 +15,32 @@ import trace_capture as tc  # noqa: E402
 from gl_lighting.core.trace import dump, importer  # noqa: E402
 
 
-def measure(trace: Path, out: Path, repeat: int = 3) -> dict:
+def measure(trace: Path, out: Path, repeat: int = 5) -> dict:
+    """Best of `repeat` imports; apitrace's own time is what its dump runs take inside it."""
+    real = dump._run_dump
+    spent = [0.0]
+
+    def timed(*args, **kwargs):
+        t = time.perf_counter()
+        try:
+            return real(*args, **kwargs)
+        finally:
+            spent[0] += time.perf_counter() - t
+
     best = None
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        calls = dump.read_calls(trace)
-        t1 = time.perf_counter()
-        blobs = dump.Blobs(trace, calls[-1].no) if any("blob(" in c.rest for c in calls) else None
-        t2 = time.perf_counter()
-        if blobs:
-            blobs.close()
-        result = importer.import_to_file(trace, out)
-        t3 = time.perf_counter()
-        dump_s = (t1 - t0) + (t2 - t1)
-        row = {"calls": len(calls), "dump_s": dump_s, "work_s": (t3 - t2) - dump_s, "total_s": t3 - t2,
-               "triangles": result.counts["triangles"], "draws": result.counts["draws"]}
-        best = row if best is None or row["total_s"] < best["total_s"] else best
+    dump._run_dump = timed
+    try:
+        for _ in range(repeat):
+            spent[0] = 0.0
+            t0 = time.perf_counter()
+            result = importer.import_to_file(trace, out)
+            total = time.perf_counter() - t0
+            calls = result.last_call + 1
+            row = {"calls": calls, "dump_s": spent[0], "work_s": total - spent[0], "total_s": total,
+                   "triangles": result.counts["triangles"], "draws": result.counts["draws"]}
+            best = row if best is None or row["total_s"] < best["total_s"] else best
+    finally:
+        dump._run_dump = real
     return best
 
 

@@ -27,17 +27,19 @@ class Map:
     points: np.ndarray  # (uorder, k) or (uorder, vorder, k)
 
 
-def _bernstein(order: int, t: float) -> tuple[np.ndarray, np.ndarray]:
-    """B_i^(order-1)(t) and its derivative, i = 0..order-1."""
+def _bernstein(order: int, t) -> tuple[np.ndarray, np.ndarray]:
+    """B_i^(order-1)(t) and its derivative for every t: two (len(t), order) arrays."""
+    t = np.atleast_1d(np.asarray(t, dtype=float))[:, None]
     n = order - 1
-    i = np.arange(order)
+    i = np.arange(order)[None, :]
     b = np.array([comb(n, k) for k in range(order)], dtype=float) * t ** i * (1 - t) ** (n - i)
     if n == 0:
-        return b, np.zeros(1)
-    lower = np.array([comb(n - 1, k) for k in range(n)], dtype=float) * t ** np.arange(n) * (1 - t) ** (n - 1 - np.arange(n))
-    d = np.zeros(order)
-    d[:-1] -= n * lower
-    d[1:] += n * lower
+        return b, np.zeros_like(b)
+    k = np.arange(n)[None, :]
+    lower = np.array([comb(n - 1, j) for j in range(n)], dtype=float) * t ** k * (1 - t) ** (n - 1 - k)
+    d = np.zeros_like(b)
+    d[:, :-1] -= n * lower
+    d[:, 1:] += n * lower
     return b, d
 
 
@@ -61,31 +63,34 @@ def map_from_call(call) -> tuple[str, Map] | None:
     return target, Map((float(u1), float(v1)), (float(u2), float(v2)), flat[idx])
 
 
-def eval1(m: Map, u: float) -> np.ndarray:
-    t = (u - m.lo[0]) / (m.hi[0] - m.lo[0])
-    b, _ = _bernstein(len(m.points), t)
+def eval1(m: Map, u) -> np.ndarray:
+    """(len(u), k) values of a 1D map."""
+    b, _ = _bernstein(len(m.points), (np.atleast_1d(u) - m.lo[0]) / (m.hi[0] - m.lo[0]))
     return b @ m.points
 
 
-def eval2(m: Map, u: float, v: float, derivatives: bool = False):
+def eval2(m: Map, u, v, derivatives: bool = False):
+    """(len(u), k) values of a 2D map at the pairs (u[i], v[i]), and with `derivatives` the
+    partial derivatives ∂p/∂u, ∂p/∂v."""
     du_len, dv_len = m.hi[0] - m.lo[0], m.hi[1] - m.lo[1]
-    bu, du = _bernstein(m.points.shape[0], (u - m.lo[0]) / du_len)
-    bv, dv = _bernstein(m.points.shape[1], (v - m.lo[1]) / dv_len)
-    p = np.einsum("i,j,ijk->k", bu, bv, m.points)
+    bu, du = _bernstein(m.points.shape[0], (np.atleast_1d(u) - m.lo[0]) / du_len)
+    bv, dv = _bernstein(m.points.shape[1], (np.atleast_1d(v) - m.lo[1]) / dv_len)
+    p = np.einsum("ni,nj,ijk->nk", bu, bv, m.points)
     if not derivatives:
         return p
-    pu = np.einsum("i,j,ijk->k", du, bv, m.points) / du_len
-    pv = np.einsum("i,j,ijk->k", bu, dv, m.points) / dv_len
+    pu = np.einsum("ni,nj,ijk->nk", du, bv, m.points) / du_len
+    pv = np.einsum("ni,nj,ijk->nk", bu, dv, m.points) / dv_len
     return p, pu, pv
 
 
 def auto_normal(p: np.ndarray, pu: np.ndarray, pv: np.ndarray) -> np.ndarray:
-    if len(p) == 4:
-        pu = pu[:3] * p[3] - p[:3] * pu[3]
-        pv = pv[:3] * p[3] - p[:3] * pv[3]
-    m = np.cross(pu[:3], pv[:3])
-    n = np.linalg.norm(m)
-    return m / n if n > 0 else m
+    """(K, 3) unit normals m / |m|, m = ∂p/∂u × ∂p/∂v, for (K, 3) or (K, 4) points."""
+    if p.shape[1] == 4:
+        pu = pu[:, :3] * p[:, 3:] - p[:, :3] * pu[:, 3:]
+        pv = pv[:, :3] * p[:, 3:] - p[:, :3] * pv[:, 3:]
+    m = np.cross(pu[:, :3], pv[:, :3])
+    n = np.linalg.norm(m, axis=1, keepdims=True)
+    return np.divide(m, n, out=np.zeros_like(m), where=n > 0)
 
 
 def grid_coord(grid: tuple, i: float, j: float | None = None) -> tuple:
