@@ -29,6 +29,8 @@ class ClientArray:
     stride: int
     data: bytes | None  # None: the pointer is not client memory the trace holds
     call_no: int
+    buffer: int = 0  # a buffer object (GL 1.5 §2.9) the pointer is an offset into; 0: client memory
+    offset: int = 0
 
     def fetch(self, index: np.ndarray, normalized: bool) -> np.ndarray:
         """(len(index), size) float64 values of the elements `index`."""
@@ -50,16 +52,33 @@ class ClientArray:
         return values
 
 
-def pointer(call, blobs) -> tuple[str, ClientArray]:
-    """The array a gl*Pointer call sets."""
+def offset_of(value) -> int:
+    """A pointer argument read as an offset into a buffer object (NULL = 0)."""
+    from .values import Pointer
+    if value is None:
+        return 0
+    if isinstance(value, Pointer):
+        return value.address
+    if isinstance(value, int):
+        return value
+    raise TraceError(f"cannot read {value!r} as a buffer offset")
+
+
+def pointer(call, blobs, array_buffer: int = 0) -> tuple[str, ClientArray]:
+    """The array a gl*Pointer call sets: client memory (a blob), or an offset into the buffer
+    object bound to GL_ARRAY_BUFFER (§2.9.1: the pointer is then an offset)."""
     a = call.args
-    if call.name == "glNormalPointer":
+    if call.name.startswith("glNormalPointer"):
         size, dtype = 3, a.get("type")
     else:
         size, dtype = a.get("size", 1), a.get("type", "GL_UNSIGNED_BYTE")
-    data = blobs.read(call, a["pointer"]) if _is_blob(a.get("pointer")) else None
-    return POINTERS[call.name], ClientArray(int(size), DTYPES.get(dtype, "<f4"), int(a.get("stride", 0)), data,
-                                            call.no)
+    name = call.name[:-3] if call.name.endswith(("ARB", "EXT")) else call.name
+    arr = ClientArray(int(size), DTYPES.get(dtype, "<f4"), int(a.get("stride", 0)), None, call.no)
+    if array_buffer:
+        arr.buffer, arr.offset = array_buffer, offset_of(a.get("pointer"))
+    elif _is_blob(a.get("pointer")):
+        arr.data = blobs.read(call, a["pointer"])
+    return POINTERS[name], arr
 
 
 def _is_blob(value) -> bool:
@@ -67,16 +86,20 @@ def _is_blob(value) -> bool:
     return isinstance(value, Blob)
 
 
-def indices(call, blobs) -> np.ndarray:
-    """The element numbers of a DrawElements / DrawRangeElements call."""
+def indices(call, blobs, element_buffer: bytes | None = None) -> np.ndarray:
+    """The element numbers of a DrawElements / DrawRangeElements call: client memory (a blob),
+    or, with a buffer bound to GL_ELEMENT_ARRAY_BUFFER, at an offset into its data."""
     a = call.args
     value, dtype, count = a.get("indices"), a.get("type"), int(a.get("count", 0))
     if isinstance(value, list):
         return np.array(value[:count], dtype=np.int64)
-    if not _is_blob(value):
-        raise TraceError(f"call {call.no} {call.name}: its indices are not client memory in the trace "
-                         f"(an element array buffer is not read by this import)")
-    data = blobs.read(call, value)
+    if element_buffer is not None:
+        data = bytes(element_buffer[offset_of(value):])
+    elif not _is_blob(value):
+        raise TraceError(f"call {call.no} {call.name}: its indices are neither client memory in the trace "
+                         f"nor in a buffer object")
+    else:
+        data = blobs.read(call, value)
     dt = np.dtype(DTYPES.get(dtype, "<u4"))
     if len(data) < count * dt.itemsize:
         raise TraceError(f"call {call.no} {call.name}: its index blob holds {len(data)} bytes, "

@@ -6,10 +6,12 @@ vertex (§2.14.7, Table 2.2) is vertex 3i for independent triangles, i+2 for str
 rotated (which keeps its winding) to end at that vertex.
 
 How a quad is split is the implementation's choice (§2.6.1); smooth interpolation shows it.
-Mesa splits each quad along the diagonal from its first to its third boundary vertex (v0-v2 of
-a GL_QUADS quad, v2i-v2i+3 of a GL_QUAD_STRIP quad), measured against Mesa in
-tests/test_trace_programs.py. A flat-shaded quad has one colour, so GL_QUADS are then split
-through the provoking vertex instead, which the scene needs last in both triangles.
+Mesa (measured: tests/trace_programs/quad_splits.c) splits a GL_QUAD_STRIP quad along the
+diagonal through its provoking vertex (v2i-v2i+3) always, and a GL_QUADS quad from v0 to v2
+when drawn by glBegin/glEnd or glDrawArrays, but through its provoking vertex (v1-v3) when
+drawn indexed (glDrawElements) or from a display list (`through_provoking`). A flat-shaded
+quad has one colour, so it is always split through the provoking vertex, which the scene needs
+last in both triangles.
 """
 from __future__ import annotations
 
@@ -21,7 +23,7 @@ POINT_MODES = ("GL_POINTS",)
 MODES = TRIANGLE_MODES + LINE_MODES + POINT_MODES
 
 
-def triangles(mode: str, n: int, flat: bool = False) -> np.ndarray:
+def triangles(mode: str, n: int, through_provoking: bool = False) -> np.ndarray:
     """(T, 3) vertex numbers of the triangles `n` vertices of `mode` make; an incomplete last
     primitive makes nothing, as in GL."""
     if mode == "GL_TRIANGLES":
@@ -37,7 +39,7 @@ def triangles(mode: str, n: int, flat: bool = False) -> np.ndarray:
     if mode == "GL_QUADS":
         q = 4 * np.arange(n // 4)
         a, b, c, d = q, q + 1, q + 2, q + 3
-        if flat:  # one colour per quad: split through the provoking vertex d, which ends both
+        if through_provoking:  # the diagonal through the provoking vertex d, which ends both
             return np.stack([np.stack([a, b, d], 1), np.stack([b, c, d], 1)], 1).reshape(-1, 3).astype(np.int64)
         return np.stack([np.stack([a, b, c], 1), np.stack([a, c, d], 1)], 1).reshape(-1, 3).astype(np.int64)
     if mode == "GL_QUAD_STRIP":

@@ -36,10 +36,11 @@ IGNORED = re.compile(r"^(glX|wgl|egl|CGL|glGet|glIs|glGen|glDelete|glFlush|glFin
                      r"glAreTexturesResident|glActiveTexture|glClientActiveTexture|glSelectBuffer|glInitNames|"
                      r"glPushName|glPopName|glLoadName|glPassThrough|glDebugMessage|glObjectLabel|"
                      r"glPushDebugGroup|glPopDebugGroup|glTexCoordPointer|glLockArrays|glUnlockArrays|"
-                     r"glPushClientAttrib|glPopClientAttrib|glSampleCoverage|glColorTable|glFrameTerminator)")
+                     r"glPushClientAttrib|glPopClientAttrib|glSampleCoverage|glColorTable|glFrameTerminator|glUnmapBuffer)")
 NOT_LISTED = re.compile(r"^(glGen|glIs|glGet|glDelete|glFlush|glFinish|glReadPixels|glPixelStore|glRenderMode|"
                         r"glSelectBuffer|glFeedbackBuffer|glEnableClientState|glDisableClientState|"
-                        r"glPushClientAttrib|glPopClientAttrib|glX|wgl|egl|CGL|glNewList)|Pointer")
+                        r"glPushClientAttrib|glPopClientAttrib|glX|wgl|egl|CGL|glNewList|glBindBuffer|glBufferData|"
+                        r"glBufferSubData|glMapBuffer|glUnmapBuffer)|Pointer")
 
 ATTRIB_GROUPS = {  # glPushAttrib bits -> the parts of the state they save (§6.1.14, Table 6.x)
     "GL_CURRENT_BIT": ("color", "normal"), "GL_LIGHTING_BIT": ("lights", "touched", "model", "material",
@@ -100,6 +101,8 @@ class Machine:
         self.frame_clear = None  # the clear colour of the frame's last colour clear
         self.client_enabled: set[str] = set()
         self.client: dict[str, arrays.ClientArray] = {}
+        self.buffers: dict[int, bytearray] = {}  # buffer objects (GL 1.5 §2.9), their data
+        self.bound = {"GL_ARRAY_BUFFER": 0, "GL_ELEMENT_ARRAY_BUFFER": 0}
         self.lists: dict[int, list] = {}
         self.compiling: tuple | None = None  # (list number, execute too, calls)
         self.list_base = 0
@@ -205,9 +208,10 @@ class Machine:
         own = bool(np.any(col != np.asarray(begin_color)))
         self.draw(no, mode, pos, nrm, col, [v[3] for v in verts], own_colors=own)
 
-    def draw(self, no, mode, pos, nrm, col, mats, stream=None, own_colors=False) -> None:
+    def draw(self, no, mode, pos, nrm, col, mats, stream=None, own_colors=False, indexed=False) -> None:
         """Record a primitive of the frame with the state it was drawn with. `own_colors`: the
-        draw gave its vertices colours (glColor inside glBegin/glEnd, or a colour array)."""
+        draw gave its vertices colours (glColor inside glBegin/glEnd, or a colour array);
+        `indexed`: drawn by glDrawElements (Mesa then splits quads otherwise: assembly)."""
         if not self.recording:
             return
         if self.program is not None:
@@ -222,7 +226,8 @@ class Machine:
             self.left.add("lines" if self.poly_mode[f] == "GL_LINE" else "points", no)
         if len(fill) == 2:
             return
-        tris = assembly.triangles(mode, len(pos) if stream is None else len(stream), self.lt.shade_model == "flat")
+        through = self.lt.shade_model == "flat" or indexed or self.depth_of_lists > 0
+        tris = assembly.triangles(mode, len(pos) if stream is None else len(stream), through)
         if not len(tris):
             return
         if stream is not None:
@@ -309,13 +314,21 @@ class Machine:
         self.clear_color = tuple(float(v) for v in call.args.values())
 
     def _glClear(self, call):
+        """A colour clear inside the frame erases what was drawn before it: those draws are
+        dropped (and counted); a depth-only clear between draws lets later draws cover earlier
+        ones, which one depth buffer cannot hold (counted)."""
         mask = call.arg(0)
         mask = mask if isinstance(mask, tuple) else (mask,)
-        if "GL_COLOR_BUFFER_BIT" in mask and self.recording:
+        if not self.recording:
+            return
+        if "GL_COLOR_BUFFER_BIT" in mask:
             if self.draws:
-                self.left.add("glClear between draws", call.no)
+                self.left.add("draws erased by a later glClear", self.draws[0].call_no, len(self.draws))
+                self.draws = []
             self.frame_clear = self.clear_color
-        if "GL_ACCUM_BUFFER_BIT" in mask and self.recording:
+        elif "GL_DEPTH_BUFFER_BIT" in mask and self.draws:
+            self.left.add("depth cleared between draws", call.no)
+        if "GL_ACCUM_BUFFER_BIT" in mask:
             self.left.add("accumulation", call.no)
 
     def _glLightf(self, call):
@@ -405,19 +418,61 @@ class Machine:
 
     # --- vertex arrays (§2.8) ---
     def _pointer(self, call):
-        key, arr = arrays.pointer(call, self.blobs)
+        key, arr = arrays.pointer(call, self.blobs, self.bound["GL_ARRAY_BUFFER"])
         self.client[key] = arr
 
     _glVertexPointer = _glNormalPointer = _glColorPointer = _pointer
+    _glVertexPointerEXT = _glNormalPointerEXT = _glColorPointerEXT = _pointer
+
+    # --- buffer objects (GL 1.5 §2.9): their data from glBufferData / glBufferSubData blobs ---
+    def _glBindBuffer(self, call):
+        target, buffer = call.arg(0), call.arg(1)
+        if target in self.bound:
+            self.bound[target] = int(buffer or 0)
+
+    _glBindBufferARB = _glBindBuffer
+
+    def _glBufferData(self, call):
+        a = list(call.args.values())
+        target, size, data = a[0], int(a[1]), a[2]
+        name = self.bound.get(target, 0)
+        if not name:
+            return
+        from .values import Blob
+        self.buffers[name] = bytearray(self.blobs.read(call, data)) if isinstance(data, Blob) else bytearray(size)
+
+    _glBufferDataARB = _glBufferData
+
+    def _glBufferSubData(self, call):
+        a = list(call.args.values())
+        target, offset, size, data = a[0], int(a[1]), int(a[2]), a[3]
+        name = self.bound.get(target, 0)
+        from .values import Blob
+        if name in self.buffers and isinstance(data, Blob):
+            self.buffers[name][offset:offset + size] = self.blobs.read(call, data)[:size]
+
+    _glBufferSubDataARB = _glBufferSubData
+
+    def _glMapBuffer(self, call):
+        if self.recording:
+            self.left.add("glMapBuffer (mapped buffer writes are not read)", call.no)
+
+    _glMapBufferARB = _glMapBufferRange = _glMapBuffer
 
     def _fetch(self, index: np.ndarray, call):
         def get(key, normalized):
             if key not in self.client_enabled:
                 return None
             arr = self.client.get(key)
+            if arr is not None and arr.buffer:
+                if arr.buffer not in self.buffers:
+                    raise TraceError(f"call {call.no} {call.name}: {key} points into buffer {arr.buffer}, "
+                                     f"which glBufferData never filled")
+                from dataclasses import replace
+                arr = replace(arr, data=bytes(self.buffers[arr.buffer][arr.offset:]))
             if arr is None or arr.data is None:
-                raise TraceError(f"call {call.no} {call.name}: {key} is enabled but its data is not client "
-                                 f"memory in the trace (buffer objects are not read by this import)")
+                raise TraceError(f"call {call.no} {call.name}: {key} is enabled but its data is neither "
+                                 f"client memory in the trace nor a buffer object")
             return arr.fetch(index, normalized)
 
         pos, nrm, col = get("GL_VERTEX_ARRAY", False), get("GL_NORMAL_ARRAY", True), get("GL_COLOR_ARRAY", True)
@@ -438,7 +493,8 @@ class Machine:
         elements, stream = np.unique(index, return_inverse=True)
         pos, nrm, col = self._fetch(elements, call)
         return Call(call.no, "__arrays", "", {"mode": mode, "pos": pos, "nrm": nrm, "col": col,
-                                              "stream": stream.reshape(-1)})
+                                              "stream": stream.reshape(-1),
+                                              "indexed": call.name != "glDrawArrays"})
 
     def _resolved(self, call: Call) -> Call:
         """The call as a display list keeps it: array draws with their data (§5.4)."""
@@ -456,7 +512,8 @@ class Machine:
             return np.arange(int(a["first"]), int(a["first"]) + int(a["count"]), dtype=np.int64)
         if call.name == "glArrayElement":
             return np.array([int(call.arg(0))], dtype=np.int64)
-        return arrays.indices(call, self.blobs)
+        element = self.bound["GL_ELEMENT_ARRAY_BUFFER"]
+        return arrays.indices(call, self.blobs, self.buffers.get(element) if element else None)
 
     def _glDrawArrays(self, call):
         self._array_draw(call, call.args["mode"], self._indices(call))
@@ -495,7 +552,8 @@ class Machine:
         else:
             col = np.tile(self.lt.color, (n, 1)) if col is None else col
             mats = [self.lt.material] * n
-        self.draw(call.no, a["mode"], pos, nrm, col, mats, a["stream"], own_colors=a["col"] is not None)
+        self.draw(call.no, a["mode"], pos, nrm, col, mats, a["stream"], own_colors=a["col"] is not None,
+                  indexed=a["indexed"])
 
     # --- display lists (§5.4) ---
     def _glNewList(self, call):
