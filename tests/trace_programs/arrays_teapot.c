@@ -1,8 +1,10 @@
-/* Vertex arrays in client memory: glDrawArrays on an interleaved (strided) array with
+/* Vertex arrays in client memory: glInterleavedArrays and glMultiDrawArrays; glDrawArrays on
+ * an interleaved (strided) array with
  * colours under GL_COLOR_MATERIAL, glDrawElements with unsigned-byte indices, glDrawRangeElements,
  * glArrayElement inside glBegin, all compiled into display lists called with glCallLists;
  * a glutSolidTeapot with culling and glPushAttrib/glPopAttrib around a state change; the
  * GL_SEPARATE_SPECULAR_COLOR light model. Double-buffered. */
+#define GL_GLEXT_PROTOTYPES
 #include <GL/glut.h>
 
 static GLfloat inter[] = { /* x y z  r g b a */
@@ -13,6 +15,13 @@ static GLfloat pyr_v[] = {0, 0.6f, 0,  -0.5f, -0.3f, 0.5f,  0.5f, -0.3f, 0.5f,  
 static GLfloat pyr_n[] = {0, 1, 0,  -0.6f, 0.3f, 0.7f,  0.6f, 0.3f, 0.7f,  0.6f, 0.3f, -0.7f,  -0.6f, 0.3f, -0.7f};
 static GLubyte pyr_i[] = {0, 1, 2, 0, 2, 3, 0, 3, 4, 0, 4, 1};
 static GLushort fan_i[] = {0, 1, 2, 3, 4, 1};
+static GLfloat c4f_n3f_v3f[] = { /* two quads of a roof, GL_C4F_N3F_V3F */
+    1, 0.5f, 0, 1,  0, 0.7f, 0.7f,  -0.6f, 0.0f, 0.3f,   1, 1, 0, 1,  0, 0.7f, 0.7f,  0.6f, 0.0f, 0.3f,
+    0, 1, 0.5f, 1,  0, 0.7f, 0.7f,  0.6f, 0.3f, 0.0f,    0, 0.5f, 1, 1,  0, 0.7f, 0.7f,  -0.6f, 0.3f, 0.0f,
+    1, 0, 1, 1,  0, 0.7f, -0.7f,  -0.6f, 0.3f, 0.0f,     1, 0, 0, 1,  0, 0.7f, -0.7f,  0.6f, 0.3f, 0.0f,
+    1, 1, 1, 1,  0, 0.7f, -0.7f,  0.6f, 0.0f, -0.3f,     0, 0, 1, 1,  0, 0.7f, -0.7f,  -0.6f, 0.0f, -0.3f};
+static GLint roof_first[] = {0, 4};
+static GLsizei roof_count[] = {4, 4};
 
 static void init(void)
 {
@@ -88,6 +97,18 @@ static void display(void)
     glPushMatrix();
     glTranslatef(1.3, -0.9, 0.0);
     glutSolidSphere(0.3, 12, 8);
+    glPopMatrix();
+
+    glPushMatrix();                    /* interleaved arrays, drawn twice by glMultiDrawArrays */
+    glTranslatef(-1.3, -1.0, 0.0);
+    glRotatef(30, 1, 0, 0);
+    glInterleavedArrays(GL_C4F_N3F_V3F, 0, c4f_n3f_v3f);
+    glEnable(GL_COLOR_MATERIAL);
+    glMultiDrawArrays(GL_QUADS, roof_first, roof_count, 2);
+    glDisable(GL_COLOR_MATERIAL);
+    glDisableClientState(GL_COLOR_ARRAY);
+    glDisableClientState(GL_NORMAL_ARRAY);
+    glDisableClientState(GL_VERTEX_ARRAY);
     glPopMatrix();
     glutSwapBuffers();
 }

@@ -105,3 +105,49 @@ def indices(call, blobs, element_buffer: bytes | None = None) -> np.ndarray:
         raise TraceError(f"call {call.no} {call.name}: its index blob holds {len(data)} bytes, "
                          f"{count} indices need {count * dt.itemsize}")
     return np.frombuffer(data, dtype=dt, count=count).astype(np.int64)
+
+
+# glInterleavedArrays formats (§2.8, Table 2.5): texture coordinates, colour (size, type),
+# normal, vertex size; components in that order, floats 4 bytes, GL_UNSIGNED_BYTE colours 4
+INTERLEAVED = {
+    "GL_V2F": (0, None, False, 2), "GL_V3F": (0, None, False, 3),
+    "GL_C4UB_V2F": (0, (4, "GL_UNSIGNED_BYTE"), False, 2), "GL_C4UB_V3F": (0, (4, "GL_UNSIGNED_BYTE"), False, 3),
+    "GL_C3F_V3F": (0, (3, "GL_FLOAT"), False, 3), "GL_N3F_V3F": (0, None, True, 3),
+    "GL_C4F_N3F_V3F": (0, (4, "GL_FLOAT"), True, 3), "GL_T2F_V3F": (2, None, False, 3),
+    "GL_T4F_V4F": (4, None, False, 4), "GL_T2F_C4UB_V3F": (2, (4, "GL_UNSIGNED_BYTE"), False, 3),
+    "GL_T2F_C3F_V3F": (2, (3, "GL_FLOAT"), False, 3), "GL_T2F_N3F_V3F": (2, None, True, 3),
+    "GL_T2F_C4F_N3F_V3F": (2, (4, "GL_FLOAT"), True, 3), "GL_T4F_C4F_N3F_V4F": (4, (4, "GL_FLOAT"), True, 4),
+}
+
+
+def interleaved(call, blobs, array_buffer: int = 0) -> tuple[dict, set]:
+    """glInterleavedArrays: the arrays it sets ({key: ClientArray}) and the ones it enables
+    (it disables the others, §2.8)."""
+    a = list(call.args.values())
+    fmt, stride, ptr = a[0], int(a[1]), a[2]
+    if fmt not in INTERLEAVED:
+        raise TraceError(f"call {call.no} glInterleavedArrays({fmt}): not a GL format")
+    tex, color, normal, vsize = INTERLEAVED[fmt]
+    csize = 0 if color is None else (4 if color[1] == "GL_UNSIGNED_BYTE" else 4 * color[0])
+    total = 4 * tex + csize + (12 if normal else 0) + 4 * vsize
+    stride = stride or total
+    data, buffer, base = None, 0, 0
+    if array_buffer:
+        buffer, base = array_buffer, offset_of(ptr)
+    elif _is_blob(ptr):
+        data = blobs.read(call, ptr)
+    out, offset = {}, 4 * tex
+
+    def array(size, dtype, off):
+        arr = ClientArray(size, DTYPES[dtype], stride, None if data is None else data[off:], call.no, buffer,
+                          base + off)
+        return arr
+
+    if color is not None:
+        out["GL_COLOR_ARRAY"] = array(color[0], color[1], offset)
+        offset += csize
+    if normal:
+        out["GL_NORMAL_ARRAY"] = array(3, "GL_FLOAT", offset)
+        offset += 12
+    out["GL_VERTEX_ARRAY"] = array(vsize, "GL_FLOAT", offset)
+    return out, set(out) | ({"GL_TEXTURE_COORD_ARRAY"} if tex else set())

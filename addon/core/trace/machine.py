@@ -40,7 +40,7 @@ IGNORED = re.compile(r"^(glX|wgl|egl|CGL|glGet|glIs|glGen|glDelete|glFlush|glFin
 NOT_LISTED = re.compile(r"^(glGen|glIs|glGet|glDelete|glFlush|glFinish|glReadPixels|glPixelStore|glRenderMode|"
                         r"glSelectBuffer|glFeedbackBuffer|glEnableClientState|glDisableClientState|"
                         r"glPushClientAttrib|glPopClientAttrib|glX|wgl|egl|CGL|glNewList|glBindBuffer|glBufferData|"
-                        r"glBufferSubData|glMapBuffer|glUnmapBuffer)|Pointer")
+                        r"glBufferSubData|glMapBuffer|glUnmapBuffer|glInterleavedArrays)|Pointer")
 
 ATTRIB_GROUPS = {  # glPushAttrib bits -> the parts of the state they save (§6.1.14, Table 6.x)
     "GL_CURRENT_BIT": ("color", "normal"), "GL_LIGHTING_BIT": ("lights", "touched", "model", "material",
@@ -424,6 +424,22 @@ class Machine:
     _glVertexPointer = _glNormalPointer = _glColorPointer = _pointer
     _glVertexPointerEXT = _glNormalPointerEXT = _glColorPointerEXT = _pointer
 
+    def _glInterleavedArrays(self, call):
+        arrs, enabled = arrays.interleaved(call, self.blobs, self.bound["GL_ARRAY_BUFFER"])
+        self.client.update(arrs)
+        for key in ("GL_VERTEX_ARRAY", "GL_NORMAL_ARRAY", "GL_COLOR_ARRAY", "GL_TEXTURE_COORD_ARRAY",
+                    "GL_INDEX_ARRAY", "GL_EDGE_FLAG_ARRAY"):
+            (self.client_enabled.add if key in enabled else self.client_enabled.discard)(key)
+
+    def _glMultiDrawArrays(self, call):
+        """§2.8: DrawArrays once per (first, count) pair."""
+        a = list(call.args.values())
+        mode, firsts, counts, n = a[0], a[1], a[2], int(a[3])
+        for first, count in list(zip(firsts, counts))[:n]:
+            self._array_draw(call, mode, np.arange(int(first), int(first) + int(count), dtype=np.int64))
+
+    _glMultiDrawArraysEXT = _glMultiDrawArrays
+
     # --- buffer objects (GL 1.5 §2.9): their data from glBufferData / glBufferSubData blobs ---
     def _glBindBuffer(self, call):
         target, buffer = call.arg(0), call.arg(1)
@@ -494,13 +510,19 @@ class Machine:
         pos, nrm, col = self._fetch(elements, call)
         return Call(call.no, "__arrays", "", {"mode": mode, "pos": pos, "nrm": nrm, "col": col,
                                               "stream": stream.reshape(-1),
-                                              "indexed": call.name != "glDrawArrays"})
+                                              "indexed": call.name in ("glDrawElements", "glDrawRangeElements")})
 
     def _resolved(self, call: Call) -> Call:
         """The call as a display list keeps it: array draws with their data (§5.4)."""
         name = call.name
         if name in ("glDrawArrays", "glDrawElements", "glDrawRangeElements"):
             return self._arrays_call(call, call.args.get("mode"), self._indices(call))
+        if name in ("glMultiDrawArrays", "glMultiDrawArraysEXT"):
+            a = list(call.args.values())
+            parts = [self._arrays_call(Call(call.no, "glDrawArrays", "", {}), a[0],
+                                       np.arange(int(f), int(f) + int(c), dtype=np.int64))
+                     for f, c in list(zip(a[1], a[2]))[:int(a[3])]]
+            return Call(call.no, "__group", "", {"calls": parts})
         if name == "glArrayElement":
             pos, nrm, col = self._fetch(self._indices(call), call)
             return Call(call.no, "__arrays", "", {"pos": pos, "nrm": nrm, "col": col, "element": True})
@@ -534,6 +556,10 @@ class Machine:
 
     def _synthetic(self, call):
         a = call.args
+        if "calls" in a:
+            for c in a["calls"]:
+                self._synthetic(c)
+            return
         if a.get("element"):
             return self._element(a["pos"], a["nrm"], a["col"], call)
         pos = a["pos"]
