@@ -101,8 +101,8 @@ def test_single_buffered_frame_ends_at_glflush(captured, work):
     flush = int([l for l in dump.stdout.splitlines() if "glFlush" in l][0].split()[0])
     r = tc.import_trace(cap.trace, work / "f.json")
     assert r.returncode == 0 and r.stdout.startswith(f"frame 0 (calls 2-{flush}):"), r.stdout
-    r = tc.import_trace(cap.trace, work / "f.json", "--frame", "2")  # frame 1: the readback after it
-    assert r.returncode == 2 and "error: --frame 2: the trace has 2 frames" in r.stderr
+    r = tc.import_trace(cap.trace, work / "f.json", "--frame", "1")  # the readback after it is no frame
+    assert r.returncode == 2 and "error: --frame 1: the trace has 1 frame (0 to 0)" in r.stderr
 
 
 def test_call_limits_the_frame(captured, work):
@@ -139,3 +139,29 @@ def test_colour_material_as_mesa_draws_it_by_hand(captured, work):
         row, col = int((1 - y) / 2 * 100), int((x + 2) / 4 * 200)  # glOrtho(-2, 2, -1, 1), 200 x 100
         assert np.allclose(cap.image[row, col, :3], rgb, atol=0.5 / 255 + 1e-6), (x, y, cap.image[row, col])
         assert np.allclose(ref[row, col, :3], rgb, atol=1e-6), (x, y, ref[row, col])
+
+
+def test_frames_of_an_animation(work):
+    """animation.c, built without the readback, draws three frames, turning its torus by 30
+    degrees about z per frame (glRotatef(30 k, 0, 0, 1) then glRotatef(50, 1, 0, 0)) and
+    setting its colour to (0.2 + 0.3 k, 0.5, 0.8 - 0.3 k): --frame k sees frame k's values."""
+    exe = tc.build(tc.PROGRAMS / "animation.c", work, readback=False)
+    anim_dir = work / "anim"
+    anim_dir.mkdir(exist_ok=True)
+    cap = tc.capture(exe, anim_dir)
+    default = tc.import_trace(cap.trace, anim_dir / "default.json")
+    assert default.returncode == 0 and default.stdout.startswith("frame 0 "), default.stdout + default.stderr
+    for k in range(3):
+        out = anim_dir / f"frame{k}.json"
+        r = tc.import_trace(cap.trace, out, "--frame", k)
+        assert r.returncode == 0 and r.stdout.startswith(f"frame {k} "), r.stderr
+        s = json.loads(out.read_text())
+        m = np.array(s["objects"][0]["transform"][0]["matrix"])
+        a, b = np.radians(30 * k), np.radians(50)
+        rz = np.array([[np.cos(a), -np.sin(a), 0], [np.sin(a), np.cos(a), 0], [0, 0, 1]])
+        rx = np.array([[1, 0, 0], [0, np.cos(b), -np.sin(b)], [0, np.sin(b), np.cos(b)]])
+        assert np.allclose(m[:3, :3], rz @ rx, atol=1e-6)
+        material = s["materials"][s["objects"][0]["material"]]["front"]
+        assert np.allclose(material["diffuse"], [0.2 + 0.3 * k, 0.5, 0.8 - 0.3 * k, 1], atol=1e-6)
+    r = tc.import_trace(cap.trace, anim_dir / "past.json", "--frame", 3)
+    assert r.returncode == 2 and "the trace has 3 frames (0 to 2)" in r.stderr

@@ -11,10 +11,13 @@ DRAWS = re.compile(r"^(glBegin|glDraw|glMultiDraw|glCallList|glEvalMesh|glRect|g
 
 
 def frame_ends(calls) -> list[int]:
-    """Indices into `calls` of each frame's last call (the last frame may end at the trace's end)."""
+    """Indices into `calls` of each frame's last call. Calls after the last SwapBuffers make
+    a last, unfinished frame only if they draw (a program killed mid-frame); the context
+    teardown after a program's last frame is no frame."""
     swap = [i for i, c in enumerate(calls) if SWAP.match(c.name)]
     ends = swap or [i for i, c in enumerate(calls) if c.name in ("glFlush", "glFinish")]
-    if not ends or ends[-1] != len(calls) - 1:
+    tail = range(ends[-1] + 1 if ends else 0, len(calls))
+    if not ends or (len(tail) and any(DRAWS.match(calls[i].name) for i in tail)):
         ends.append(len(calls) - 1)
     return ends
 
