@@ -110,6 +110,7 @@ class Machine:
         self.grid1, self.grid2 = (1, 0.0, 1.0), (1, 0.0, 1.0, 1, 0.0, 1.0)
         self.prim = None  # (mode, call number, [vertices]) between glBegin and glEnd
         self.program = None  # (call number, name) of a bound shader program
+        self.arb_programs: dict[str, int | None] = {}  # GL_*_PROGRAM_ARB -> the glEnable's call
         self.attrib_stack = []
         self.recording = False
         self.draws: list[Draw] = []
@@ -217,6 +218,10 @@ class Machine:
         if self.program is not None:
             raise TraceError(f"call {no} draws with a shader program bound ({self.program[1]} at call "
                              f"{self.program[0]}): only the fixed-function pipeline is imported")
+        for cap, at in self.arb_programs.items():
+            if at is not None:
+                raise TraceError(f"call {no} draws with an assembly program (glEnable({cap}) at call {at}): "
+                                 f"only the fixed-function pipeline is imported")
         if mode in assembly.LINE_MODES:
             return self.left.add("lines", no)
         if mode in assembly.POINT_MODES:
@@ -262,6 +267,8 @@ class Machine:
         without colours of its own in between is lit with it. The import follows the frame
         Mesa drew: such a draw gets colour material off, with the material Mesa holds."""
         cap = call.arg(0)
+        if cap in ("GL_VERTEX_PROGRAM_ARB", "GL_FRAGMENT_PROGRAM_ARB"):
+            self.arb_programs[cap] = call.no if on else None
         if on:
             if cap == "GL_COLOR_MATERIAL" and cap not in self.enabled:
                 kept = self.lt.tracked() & self.lt.pending
@@ -358,7 +365,7 @@ class Machine:
     _glUseProgramObjectARB = _glUseProgram
 
     def _glBindProgramARB(self, call):
-        pass  # counted where it matters: a draw with GL_VERTEX_PROGRAM_ARB / GL_FRAGMENT_PROGRAM_ARB enabled
+        pass  # refused where it matters: a draw with GL_VERTEX_PROGRAM_ARB / GL_FRAGMENT_PROGRAM_ARB enabled
 
     def _glPushAttrib(self, call):
         mask = call.arg(0)
