@@ -53,6 +53,30 @@ int main(int argc, char **argv)
 }
 """
 
+ARB_PROGRAM = r"""
+#define GL_GLEXT_PROTOTYPES
+#include <GL/glut.h>
+#include <GL/glext.h>
+#include <string.h>
+static void display(void)
+{
+    static const char fp[] = "!!ARBfp1.0\nMOV result.color, fragment.color;\nEND\n";
+    GLuint prog;
+    glClear(GL_COLOR_BUFFER_BIT);
+    glGenProgramsARB(1, &prog);
+    glBindProgramARB(GL_FRAGMENT_PROGRAM_ARB, prog);
+    glProgramStringARB(GL_FRAGMENT_PROGRAM_ARB, GL_PROGRAM_FORMAT_ASCII_ARB, (GLsizei)strlen(fp), fp);
+    glEnable(GL_FRAGMENT_PROGRAM_ARB);
+    glRectf(-0.5, -0.5, 0.5, 0.5);
+    glutSwapBuffers();
+}
+int main(int argc, char **argv)
+{
+    glutInit(&argc, argv); glutInitDisplayMode(GLUT_DOUBLE | GLUT_RGB); glutInitWindowSize(64, 64);
+    glutCreateWindow("x"); glutDisplayFunc(display); glutMainLoop(); return 0;
+}
+"""
+
 NO_GL = r"""
 #include <GL/glx.h>
 #include <stdio.h>
@@ -134,6 +158,15 @@ def test_a_frame_drawn_with_shaders_is_refused(work):
     dump = subprocess.run(["apitrace", "dump", "--grep=glUseProgram", str(cap.trace)], capture_output=True, text=True)
     use = int([l for l in dump.stdout.splitlines() if "glUseProgram" in l][0].split()[0])
     _refused(r, out, f"glUseProgram at call {use}")
+
+
+def test_a_frame_drawn_with_an_assembly_program_is_refused(work):
+    cap = _program(work, "arbfp", ARB_PROGRAM)
+    out = work / "arbfp.json"
+    r = tc.import_trace(cap.trace, out)
+    dump = subprocess.run(["apitrace", "dump", "--grep=glEnable", str(cap.trace)], capture_output=True, text=True)
+    enable = int([l for l in dump.stdout.splitlines() if "GL_FRAGMENT_PROGRAM_ARB" in l][0].split()[0])
+    _refused(r, out, f"glEnable(GL_FRAGMENT_PROGRAM_ARB) at call {enable}")
 
 
 def test_truncated_trace(extras, work):
