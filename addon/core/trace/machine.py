@@ -3,8 +3,8 @@
 Every call is executed in order, from the first call of the trace (state carries over frames);
 draws are recorded only inside the frame being imported. What each draw saw is snapshotted at
 the draw (GL is a state machine: §2.14 lighting, §2.11 matrices, §3.5.1 culling, §2.14.7 shade
-model). Display lists (§5.4) hold the calls compiled between glNewList and glEndList; vertex
-array draws inside a list are resolved when compiled, as GL dereferences the arrays then.
+model). The calls of each part of GL live in mixins: array_calls (§2.8, §2.9), list_calls
+(§5.4), eval_calls (§5.1), attribs (§6.1.14).
 """
 from __future__ import annotations
 
@@ -19,6 +19,10 @@ from .dump import Call
 from .leftout import LeftOut
 from .lighting import CM_FACE_NAMES, Lighting
 from .matrices import MatrixStacks
+from .array_calls import ArrayCalls
+from .attribs import AttribCalls
+from .eval_calls import EvalCalls
+from .list_calls import ListCalls
 
 _FAMILY = re.compile(r"^(glColor|glVertex|glNormal|glEvalCoord|glEvalPoint|glRect|glTexCoord|glSecondaryColor|"
                      r"glIndex|glRasterPos|glWindowPos|glMultiTexCoord|glFogCoord|glEdgeFlag)([1-4]?)"
@@ -41,27 +45,6 @@ NOT_LISTED = re.compile(r"^(glGen|glIs|glGet|glDelete|glFlush|glFinish|glReadPix
                         r"glSelectBuffer|glFeedbackBuffer|glEnableClientState|glDisableClientState|"
                         r"glPushClientAttrib|glPopClientAttrib|glX|wgl|egl|CGL|glNewList|glBindBuffer|glBufferData|"
                         r"glBufferSubData|glMapBuffer|glUnmapBuffer|glInterleavedArrays)|Pointer")
-
-ATTRIB_GROUPS = {  # glPushAttrib bits -> the parts of the state they save (§6.1.14, Table 6.x)
-    "GL_CURRENT_BIT": ("color", "normal"), "GL_LIGHTING_BIT": ("lights", "touched", "model", "material",
-                                                               "material_version", "cm_face", "cm_mode",
-                                                               "shade_model"),
-    "GL_POLYGON_BIT": ("front_face", "cull_mode", "poly_mode"), "GL_TRANSFORM_BIT": ("matrix_mode",),
-    "GL_VIEWPORT_BIT": ("viewport",), "GL_EVAL_BIT": ("maps1", "maps2", "grid1", "grid2"),
-    "GL_DEPTH_BUFFER_BIT": ("depth",), "GL_COLOR_BUFFER_BIT": ("clear_color",)}
-ATTRIB_CAPS = {"GL_LIGHTING_BIT": lambda c: c in ("GL_LIGHTING", "GL_COLOR_MATERIAL") or c.startswith("GL_LIGHT"),
-               "GL_POLYGON_BIT": lambda c: c in ("GL_CULL_FACE", "GL_POLYGON_SMOOTH", "GL_POLYGON_STIPPLE")
-               or c.startswith("GL_POLYGON_OFFSET"),
-               "GL_TRANSFORM_BIT": lambda c: c in ("GL_NORMALIZE", "GL_RESCALE_NORMAL") or c.startswith("GL_CLIP_PLANE"),
-               "GL_EVAL_BIT": lambda c: c.startswith(("GL_MAP1", "GL_MAP2")) or c == "GL_AUTO_NORMAL",
-               "GL_DEPTH_BUFFER_BIT": lambda c: c == "GL_DEPTH_TEST",
-               "GL_COLOR_BUFFER_BIT": lambda c: c in ("GL_BLEND", "GL_ALPHA_TEST", "GL_COLOR_LOGIC_OP", "GL_DITHER"),
-               "GL_FOG_BIT": lambda c: c == "GL_FOG",
-               "GL_TEXTURE_BIT": lambda c: c.startswith("GL_TEXTURE"),
-               "GL_SCISSOR_BIT": lambda c: c == "GL_SCISSOR_TEST",
-               "GL_STENCIL_BUFFER_BIT": lambda c: c == "GL_STENCIL_TEST",
-               "GL_ENABLE_BIT": lambda c: True}
-
 
 @dataclass
 class Draw:
@@ -87,7 +70,7 @@ def _floats(call: Call) -> list:
     return vals
 
 
-class Machine:
+class Machine(AttribCalls, ArrayCalls, ListCalls, EvalCalls):
     def __init__(self, blobs=None):
         self.blobs = blobs
         self.mx = MatrixStacks()
@@ -367,47 +350,6 @@ class Machine:
     def _glBindProgramARB(self, call):
         pass  # refused where it matters: a draw with GL_VERTEX_PROGRAM_ARB / GL_FRAGMENT_PROGRAM_ARB enabled
 
-    def _glPushAttrib(self, call):
-        mask = call.arg(0)
-        mask = mask if isinstance(mask, tuple) else (mask,)
-        if "GL_ALL_ATTRIB_BITS" in mask or mask == (0xFFFFFFFF,):
-            mask = tuple(ATTRIB_CAPS) + tuple(ATTRIB_GROUPS)
-        saved = {}
-        for bit in mask:
-            for attr in ATTRIB_GROUPS.get(bit, ()):
-                saved[attr] = self._get(attr)
-        caps = [ATTRIB_CAPS[b] for b in mask if b in ATTRIB_CAPS]
-        self.attrib_stack.append((saved, caps, set(self.enabled)))
-
-    def _glPopAttrib(self, call):
-        if not self.attrib_stack:
-            return
-        saved, caps, enabled = self.attrib_stack.pop()
-        for attr, value in saved.items():
-            self._set(attr, value)
-        for cap in set(self.enabled) | enabled:
-            if any(f(cap) for f in caps):
-                (self.enabled.add if cap in enabled else self.enabled.discard)(cap)
-
-    _LT = ("color", "normal", "lights", "touched", "model", "material", "material_version", "cm_face", "cm_mode",
-           "shade_model")
-
-    def _get(self, attr):
-        import copy
-        if attr in self._LT:
-            return copy.copy(getattr(self.lt, attr))
-        if attr == "matrix_mode":
-            return self.mx.mode
-        return copy.copy(getattr(self, attr))
-
-    def _set(self, attr, value):
-        if attr in self._LT:
-            setattr(self.lt, attr, value)
-        elif attr == "matrix_mode":
-            self.mx.mode = value
-        else:
-            setattr(self, attr, value)
-
     # --- pixels and other drawing a scene cannot hold ---
     def _glBitmap(self, call):
         if self.recording:
@@ -422,323 +364,3 @@ class Machine:
     def _glAccum(self, call):
         if self.recording:
             self.left.add("accumulation", call.no)
-
-    # --- vertex arrays (§2.8) ---
-    def _pointer(self, call):
-        key, arr = arrays.pointer(call, self.blobs, self.bound["GL_ARRAY_BUFFER"])
-        self.client[key] = arr
-
-    _glVertexPointer = _glNormalPointer = _glColorPointer = _pointer
-    _glVertexPointerEXT = _glNormalPointerEXT = _glColorPointerEXT = _pointer
-
-    def _glInterleavedArrays(self, call):
-        arrs, enabled = arrays.interleaved(call, self.blobs, self.bound["GL_ARRAY_BUFFER"])
-        self.client.update(arrs)
-        for key in ("GL_VERTEX_ARRAY", "GL_NORMAL_ARRAY", "GL_COLOR_ARRAY", "GL_TEXTURE_COORD_ARRAY",
-                    "GL_INDEX_ARRAY", "GL_EDGE_FLAG_ARRAY"):
-            (self.client_enabled.add if key in enabled else self.client_enabled.discard)(key)
-
-    def _glMultiDrawArrays(self, call):
-        """§2.8: DrawArrays once per (first, count) pair."""
-        a = list(call.args.values())
-        mode, firsts, counts, n = a[0], a[1], a[2], int(a[3])
-        for first, count in list(zip(firsts, counts))[:n]:
-            self._array_draw(call, mode, np.arange(int(first), int(first) + int(count), dtype=np.int64))
-
-    _glMultiDrawArraysEXT = _glMultiDrawArrays
-
-    # --- buffer objects (GL 1.5 §2.9): their data from glBufferData / glBufferSubData blobs ---
-    def _glBindBuffer(self, call):
-        target, buffer = call.arg(0), call.arg(1)
-        if target in self.bound:
-            self.bound[target] = int(buffer or 0)
-
-    _glBindBufferARB = _glBindBuffer
-
-    def _glBufferData(self, call):
-        a = list(call.args.values())
-        target, size, data = a[0], int(a[1]), a[2]
-        name = self.bound.get(target, 0)
-        if not name:
-            return
-        from .values import Blob
-        self.buffers[name] = bytearray(self.blobs.read(call, data)) if isinstance(data, Blob) else bytearray(size)
-
-    _glBufferDataARB = _glBufferData
-
-    def _glBufferSubData(self, call):
-        a = list(call.args.values())
-        target, offset, size, data = a[0], int(a[1]), int(a[2]), a[3]
-        name = self.bound.get(target, 0)
-        from .values import Blob
-        if name in self.buffers and isinstance(data, Blob):
-            self.buffers[name][offset:offset + size] = self.blobs.read(call, data)[:size]
-
-    _glBufferSubDataARB = _glBufferSubData
-
-    def _glMapBuffer(self, call):
-        if self.recording:
-            self.left.add("glMapBuffer (mapped buffer writes are not read)", call.no)
-
-    _glMapBufferARB = _glMapBufferRange = _glMapBuffer
-
-    def _fetch(self, index: np.ndarray, call):
-        def get(key, normalized):
-            if key not in self.client_enabled:
-                return None
-            arr = self.client.get(key)
-            if arr is not None and arr.buffer:
-                if arr.buffer not in self.buffers:
-                    raise TraceError(f"call {call.no} {call.name}: {key} points into buffer {arr.buffer}, "
-                                     f"which glBufferData never filled")
-                from dataclasses import replace
-                arr = replace(arr, data=bytes(self.buffers[arr.buffer][arr.offset:]))
-            if arr is None or arr.data is None:
-                raise TraceError(f"call {call.no} {call.name}: {key} is enabled but its data is neither "
-                                 f"client memory in the trace nor a buffer object")
-            return arr.fetch(index, normalized)
-
-        pos, nrm, col = get("GL_VERTEX_ARRAY", False), get("GL_NORMAL_ARRAY", True), get("GL_COLOR_ARRAY", True)
-        if pos is not None and pos.shape[1] < 4:
-            pos = np.hstack([pos, np.tile([0.0, 1.0][pos.shape[1] - 2:], (len(pos), 1))])
-        if col is not None and col.shape[1] == 3:
-            col = np.hstack([col, np.ones((len(col), 1))])
-        return pos, nrm, col
-
-    def _array_draw(self, call, mode, index):
-        self.lt.pending = set()
-        if self.compiling is None and not self.recording:
-            return
-        self._synthetic(self._arrays_call(call, mode, index))
-
-    def _arrays_call(self, call, mode, index) -> Call:
-        """An array draw with its data: each element fetched once, `stream` its order (§2.8)."""
-        elements, stream = np.unique(index, return_inverse=True)
-        pos, nrm, col = self._fetch(elements, call)
-        return Call(call.no, "__arrays", "", {"mode": mode, "pos": pos, "nrm": nrm, "col": col,
-                                              "stream": stream.reshape(-1),
-                                              "indexed": call.name in ("glDrawElements", "glDrawRangeElements")})
-
-    def _resolved(self, call: Call) -> Call:
-        """The call as a display list keeps it: array draws with their data (§5.4)."""
-        name = call.name
-        if name in ("glDrawArrays", "glDrawElements", "glDrawRangeElements"):
-            return self._arrays_call(call, call.args.get("mode"), self._indices(call))
-        if name in ("glMultiDrawArrays", "glMultiDrawArraysEXT"):
-            a = list(call.args.values())
-            parts = [self._arrays_call(Call(call.no, "glDrawArrays", "", {}), a[0],
-                                       np.arange(int(f), int(f) + int(c), dtype=np.int64))
-                     for f, c in list(zip(a[1], a[2]))[:int(a[3])]]
-            return Call(call.no, "__group", "", {"calls": parts})
-        if name == "glArrayElement":
-            pos, nrm, col = self._fetch(self._indices(call), call)
-            return Call(call.no, "__arrays", "", {"pos": pos, "nrm": nrm, "col": col, "element": True})
-        return call
-
-    def _indices(self, call) -> np.ndarray:
-        a = call.args
-        if call.name == "glDrawArrays":
-            return np.arange(int(a["first"]), int(a["first"]) + int(a["count"]), dtype=np.int64)
-        if call.name == "glArrayElement":
-            return np.array([int(call.arg(0))], dtype=np.int64)
-        element = self.bound["GL_ELEMENT_ARRAY_BUFFER"]
-        return arrays.indices(call, self.blobs, self.buffers.get(element) if element else None)
-
-    def _glDrawArrays(self, call):
-        self._array_draw(call, call.args["mode"], self._indices(call))
-
-    _glDrawElements = _glDrawRangeElements = _glDrawArrays
-
-    def _glArrayElement(self, call):
-        pos, nrm, col = self._fetch(self._indices(call), call)
-        self._element(pos, nrm, col, call)
-
-    def _element(self, pos, nrm, col, call):
-        if col is not None:
-            self.set_color(tuple(col[0]))
-        if nrm is not None:
-            self.lt.normal = tuple(nrm[0])
-        if pos is not None:
-            self.vertex(tuple(pos[0]), self.lt.normal, self.lt.color, call)
-
-    def _synthetic(self, call):
-        a = call.args
-        if "calls" in a:
-            for c in a["calls"]:
-                self._synthetic(c)
-            return
-        if a.get("element"):
-            return self._element(a["pos"], a["nrm"], a["col"], call)
-        pos = a["pos"]
-        if pos is None or not self.recording:
-            return
-        n = len(pos)
-        nrm = a["nrm"] if a["nrm"] is not None else np.tile(self.lt.normal, (n, 1))
-        col = a["col"]
-        if col is not None and "GL_COLOR_MATERIAL" in self.enabled:
-            saved = (self.lt.color, self.lt.material, self.lt.material_version)
-            mats = []
-            for c in col:
-                self.set_color(tuple(c))
-                mats.append(self.lt.material)
-            self.lt.color, self.lt.material, self.lt.material_version = saved
-        else:
-            col = np.tile(self.lt.color, (n, 1)) if col is None else col
-            mats = [self.lt.material] * n
-        self.draw(call.no, a["mode"], pos, nrm, col, mats, a["stream"], own_colors=a["col"] is not None,
-                  indexed=a["indexed"])
-
-    # --- display lists (§5.4) ---
-    def _glNewList(self, call):
-        self.compiling = (int(call.arg(0)), call.arg(1) == "GL_COMPILE_AND_EXECUTE", [])
-
-    def _glEndList(self, call):
-        if self.compiling is not None:
-            number, _, calls = self.compiling
-            self.lists[number] = calls
-            self.compiling = None
-
-    def _glListBase(self, call):
-        self.list_base = int(call.arg(0))
-
-    def _glCallList(self, call):
-        self.call_list(int(call.arg(0)), call)
-
-    def call_list(self, number, call):
-        if number not in self.lists:
-            return
-        if self.depth_of_lists >= 64:  # GL_MAX_LIST_NESTING
-            return
-        self.depth_of_lists += 1
-        try:
-            for c in self.lists[number]:
-                self._run(c)
-        finally:
-            self.depth_of_lists -= 1
-
-    def _glCallLists(self, call):
-        a = call.args
-        lists = a.get("lists")
-        n, kind = int(a.get("n", 0)), a.get("type")
-        if isinstance(lists, list):
-            numbers = lists[:n]
-        elif isinstance(lists, str):
-            numbers = [ord(ch) for ch in lists[:n]]
-        else:
-            from .values import Blob
-            if not isinstance(lists, Blob):
-                raise TraceError(f"call {call.no} glCallLists: cannot read its list numbers ({lists!r})")
-            data = self.blobs.read(call, lists)
-            dt = {"GL_UNSIGNED_BYTE": "u1", "GL_BYTE": "i1", "GL_UNSIGNED_SHORT": "<u2", "GL_SHORT": "<i2",
-                  "GL_UNSIGNED_INT": "<u4", "GL_INT": "<i4", "GL_FLOAT": "<f4"}.get(kind, "u1")
-            numbers = np.frombuffer(data, dtype=dt, count=n).tolist()
-        for k in numbers:
-            self.call_list(self.list_base + int(k), call)
-
-    # --- evaluators (§5.1) ---
-    def _glMap1f(self, call):
-        got = evl.map_from_call(call)
-        if got:
-            target, m = got
-            (self.maps1 if call.name.startswith("glMap1") else self.maps2)[target] = m
-
-    _glMap1d = _glMap2f = _glMap2d = _glMap1f
-
-    def _glMapGrid1f(self, call):
-        un, u1, u2 = list(call.args.values())
-        self.grid1 = (int(un), float(u1), float(u2))
-
-    _glMapGrid1d = _glMapGrid1f
-
-    def _glMapGrid2f(self, call):
-        un, u1, u2, vn, v1, v2 = list(call.args.values())
-        self.grid2 = (int(un), float(u1), float(u2), int(vn), float(v1), float(v2))
-
-    _glMapGrid2d = _glMapGrid2f
-
-    def eval_points(self, coords: np.ndarray):
-        """(positions (K, 4), normals (K, 3), colours (K, 4) or None) of EvalCoord at each row
-        of `coords` ((K, 1) or (K, 2)), or None without an enabled vertex map (§5.1)."""
-        e = self.enabled
-        two = coords.shape[1] == 2
-        maps, prefix = (self.maps2, "GL_MAP2_") if two else (self.maps1, "GL_MAP1_")
-
-        def active(kind):
-            return maps.get(prefix + kind) if prefix + kind in e else None
-
-        def value(m):
-            return evl.eval2(m, coords[:, 0], coords[:, 1]) if two else evl.eval1(m, coords[:, 0])
-
-        vmap = active("VERTEX_4") or active("VERTEX_3")
-        if vmap is None:
-            return None
-        k = len(coords)
-        cmap = active("COLOR_4")
-        colors = value(cmap) if cmap is not None else None
-        if two and "GL_AUTO_NORMAL" in e:
-            p, pu, pv = evl.eval2(vmap, coords[:, 0], coords[:, 1], derivatives=True)
-            normals = evl.auto_normal(p, pu, pv)
-        else:
-            p = value(vmap)
-            nmap = active("NORMAL")
-            normals = value(nmap) if nmap is not None else np.tile(self.lt.normal, (k, 1))
-        pos = p if p.shape[1] == 4 else np.hstack([p, np.ones((k, 1))])
-        return pos, normals, colors
-
-    def eval_coord(self, call, coords):
-        got = self.eval_points(np.array([coords], dtype=float))
-        if got is None:
-            return  # no vertex map enabled: EvalCoord does nothing (§5.1)
-        pos, normals, colors = got
-        color = self.lt.color
-        saved = (self.lt.color, self.lt.material, self.lt.material_version, self.cm_fresh)
-        if colors is not None:
-            color = tuple(float(x) for x in colors[0])
-            self.set_color(color)
-        self.vertex(tuple(pos[0]), tuple(normals[0]), color, call)
-        if colors is not None:  # the evaluated colour is not the current colour afterwards
-            self.lt.color, self.lt.material, self.lt.material_version, self.cm_fresh = saved
-
-    def _glEvalMesh2(self, call):
-        """§5.1 defines GL_FILL as a GL_QUAD_STRIP per row; Mesa (vbo_exec_EvalMesh2) draws a
-        GL_TRIANGLE_STRIP of the same vertices, which splits each cell along the other
-        diagonal (and provokes flat shading per triangle): the strip Mesa draws is used, the
-        frame GL drew being what the import must match. The grid is evaluated at once."""
-        mode, i1, i2, j1, j2 = (int(v) if not isinstance(v, str) else v for v in call.args.values())
-        self.lt.pending = set()
-        if not self.recording:
-            return
-        if mode != "GL_FILL":
-            self.left.add("lines" if mode == "GL_LINE" else "points", call.no)
-            return
-        if j2 <= j1 or i2 < i1:
-            return
-        i, j = np.meshgrid(np.arange(i1, i2 + 1), np.arange(j1, j2 + 1))  # (rows of v, columns of u)
-        un, u1, u2, vn, v1, v2 = self.grid2
-        coords = np.stack([i * (u2 - u1) / un + u1, j * (v2 - v1) / vn + v1], axis=-1).reshape(-1, 2)
-        got = self.eval_points(coords)
-        if got is None:
-            return
-        pos, normals, colors = got
-        cols = i2 - i1 + 1
-        strip_index = np.arange(cols)
-        for row in range(j2 - j1):
-            lo, hi = row * cols + strip_index, (row + 1) * cols + strip_index
-            order = np.stack([lo, hi], axis=1).reshape(-1)  # (u_i, v_j), (u_i, v_j+1), ...
-            col = colors[order] if colors is not None else np.tile(self.lt.color, (len(order), 1))
-            if colors is not None and "GL_COLOR_MATERIAL" in self.enabled:
-                saved = (self.lt.color, self.lt.material, self.lt.material_version, self.cm_fresh)
-                mats = []
-                for c in col:
-                    self.set_color(tuple(c))
-                    mats.append(self.lt.material)
-                self.lt.color, self.lt.material, self.lt.material_version, self.cm_fresh = saved
-            else:
-                mats = [self.lt.material] * len(order)
-            self.draw(call.no, "GL_TRIANGLE_STRIP", pos[order], normals[order], col, mats,
-                      own_colors=colors is not None)
-
-    def _glEvalMesh1(self, call):
-        if self.recording:
-            mode = call.arg(0)
-            self.left.add("points" if mode == "GL_POINT" else "lines", call.no)
