@@ -8,7 +8,7 @@ import copy
 ATTRIB_GROUPS = {  # glPushAttrib bits -> the parts of the state they save (§6.1.14, Table 6.x)
     "GL_CURRENT_BIT": ("color", "normal"), "GL_LIGHTING_BIT": ("lights", "touched", "model", "material",
                                                                "material_version", "cm_face", "cm_mode",
-                                                               "shade_model"),
+                                                               "shade_model", "cm_fresh"),
     "GL_POLYGON_BIT": ("front_face", "cull_mode", "poly_mode"), "GL_TRANSFORM_BIT": ("matrix_mode",),
     "GL_VIEWPORT_BIT": ("viewport",), "GL_EVAL_BIT": ("maps1", "maps2", "grid1", "grid2"),
     "GL_DEPTH_BUFFER_BIT": ("depth",), "GL_COLOR_BUFFER_BIT": ("clear_color",)}
