@@ -64,10 +64,11 @@ class Draw:
 
 
 def _floats(call: Call) -> list:
-    vals = list(call.args.values())
-    if len(vals) == 1 and isinstance(vals[0], list):
-        vals = vals[0]
-    return vals
+    """The numbers of a call, its vector arguments flattened (glColor3fv(v), glRectfv(v1, v2))."""
+    out = []
+    for v in call.args.values():
+        out.extend(v if isinstance(v, list) else [v])
+    return out
 
 
 class Machine(AttribCalls, ArrayCalls, ListCalls, EvalCalls):
