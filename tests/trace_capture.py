@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import os
 import shutil
+import signal
 import subprocess
 import sys
 from dataclasses import dataclass
@@ -60,10 +61,15 @@ def capture(exe: Path, out_dir: Path, timeout: float = 60, args=()) -> Capture:
     env = dict(os.environ, LIBGL_ALWAYS_SOFTWARE="1", GL_READBACK=str(image_file))
     env.pop("DISPLAY", None)
     cmd = ["xvfb-run", "-a", "-s", "-screen 0 1024x768x24", "apitrace", "trace", "-o", str(trace), str(exe), *args]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env, cwd=out_dir,
+                            start_new_session=True)
     try:
-        subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=timeout, cwd=out_dir)
+        proc.communicate(timeout=timeout)
     except subprocess.TimeoutExpired:
-        pass  # a program that never exits (glutMainLoop without the readback): its trace is still flushed
+        # a program that never exits (glutMainLoop without the readback): stop the whole group it
+        # started (xvfb-run, Xvfb, apitrace, the program); apitrace flushes the trace on SIGTERM
+        os.killpg(proc.pid, signal.SIGTERM)
+        proc.communicate()
     if not trace.exists():
         raise RuntimeError(f"apitrace wrote no trace for {exe.name}")
     return Capture(trace, read_readback(image_file) if image_file.exists() else None)
