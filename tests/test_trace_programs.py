@@ -165,3 +165,68 @@ def test_frames_of_an_animation(work):
         assert np.allclose(material["diffuse"], [0.2 + 0.3 * k, 0.5, 0.8 - 0.3 * k, 1], atol=1e-6)
     r = tc.import_trace(cap.trace, anim_dir / "past.json", "--frame", 3)
     assert r.returncode == 2 and "the trace has 3 frames (0 to 2)" in r.stderr
+
+
+GL_ENUM = {"front": "GL_FRONT", "back": "GL_BACK", "front_and_back": "GL_FRONT_AND_BACK", "ccw": "GL_CCW",
+           "cw": "GL_CW", "smooth": "GL_SMOOTH", "flat": "GL_FLAT"}
+LIGHT_KEYS = {"ambient": "GL_AMBIENT", "diffuse": "GL_DIFFUSE", "specular": "GL_SPECULAR", "position": "GL_POSITION",
+              "spot_direction": "GL_SPOT_DIRECTION", "spot_exponent": "GL_SPOT_EXPONENT",
+              "spot_cutoff": "GL_SPOT_CUTOFF", "constant_attenuation": "GL_CONSTANT_ATTENUATION",
+              "linear_attenuation": "GL_LINEAR_ATTENUATION", "quadratic_attenuation": "GL_QUADRATIC_ATTENUATION"}
+
+
+@pytest.mark.parametrize("name", [p for p in PROGRAMS if p != "animation"])
+def test_state_of_draws_matches_glretrace(name, captured, work):
+    """The import's state machine against real GL's own state at the same call: glretrace -D
+    replays the trace on Mesa and dumps every GL parameter. At the first, a middle and the last
+    draw the frame makes directly (not from a display list compiled earlier): the modelview and
+    projection, every light's parameters in eye space, the light model, the material (where
+    colour material does not track it), shade model, facing, culling and the normal mode."""
+    from gl_lighting.core.trace import dump, importer
+
+    cap = captured(name)
+    result = importer.import_frame(cap.trace)
+    direct = [d for d in result.draws if not d.listed]
+    assert direct, name
+    picks = {direct[0].call_no: direct[0], direct[len(direct) // 2].call_no: direct[len(direct) // 2],
+             direct[-1].call_no: direct[-1]}
+    calls = dump.read_calls(cap.trace)
+    at = {c.no: i for i, c in enumerate(calls)}
+    for no, d in picks.items():
+        # the state after the draw: after its glEnd (glGet fails between glBegin and glEnd)
+        i = at[no]
+        while calls[i].name == "glBegin" or (calls[at[no]].name == "glBegin" and calls[i].name != "glEnd"):
+            i += 1
+        gl = tc.gl_state(cap.trace, calls[i].no)
+        where = f"{name} call {no}"
+        assert np.allclose(np.array(gl["GL_MODELVIEW_MATRIX"]).reshape(4, 4).T, d.modelview, atol=1e-5), where
+        assert np.allclose(np.array(gl["GL_PROJECTION_MATRIX"]).reshape(4, 4).T, d.projection, atol=1e-5), where
+        st = d.state
+        assert (gl["GL_LIGHTING"] == "GL_TRUE") == st["lighting"], where
+        assert gl["GL_SHADE_MODEL"] == GL_ENUM[st["shade_model"]], where
+        assert gl["GL_FRONT_FACE"] == GL_ENUM[st["front_face"]], where
+        assert (gl["GL_CULL_FACE"] == "GL_TRUE") == (st["cull_face"] is not None), where
+        if st["cull_face"]:
+            assert gl["GL_CULL_FACE_MODE"] == GL_ENUM[st["cull_face"]], where
+        assert (gl["GL_NORMALIZE"] == "GL_TRUE") == (st["normal_mode"] == "normalize"), where
+        model = st["light_model"]
+        assert np.allclose(gl["GL_LIGHT_MODEL_AMBIENT"], model["ambient"]), where
+        assert (gl["GL_LIGHT_MODEL_TWO_SIDE"] == "GL_TRUE") == model["two_side"], where
+        assert (gl["GL_LIGHT_MODEL_LOCAL_VIEWER"] == "GL_TRUE") == model["local_viewer"], where
+        for i, light in st["lights"].items():
+            if f"GL_LIGHT{i}" not in gl:
+                continue
+            for key, gl_key in LIGHT_KEYS.items():
+                assert np.allclose(gl[f"GL_LIGHT{i}"][gl_key], light[key], atol=1e-5), (where, i, key)
+        tracked = set()
+        if st["color_material"]:
+            cm = st["color_material"]
+            faces = ("front", "back") if cm["face"] == "front_and_back" else (cm["face"],)
+            chans = ("ambient", "diffuse") if cm["mode"] == "ambient_and_diffuse" else (cm["mode"],)
+            tracked = {(f, c) for f in faces for c in chans}
+        material = d.materials[-1]  # the material current at the draw's last vertex
+        for face in ("front", "back"):
+            for ch in ("ambient", "diffuse", "specular", "emission", "shininess"):
+                if (face, ch) not in tracked:
+                    assert np.allclose(gl[GL_ENUM[face]][f"GL_{ch.upper()}"], material[face][ch], atol=1e-5), \
+                        (where, face, ch)

@@ -132,3 +132,17 @@ def compare_with_gl(scene_path: Path, gl_image: np.ndarray) -> Comparison:
     interior = compare.interior_mask(ref.coverage)
     stats = compare.compare(ref8 / 255.0, gl8 / 255.0, mask)
     return Comparison(stats, ref, mask, ties, int((interior & ~gl_cov).sum()))
+
+
+def gl_state(trace: Path, call_no: int, timeout: float = 120) -> dict:
+    """Real GL's whole state at a call: `glretrace -D CALL` replaying the trace on Mesa under
+    Xvfb (its JSON "parameters": lights in eye space, materials, matrices, enables)."""
+    import json
+
+    env = dict(os.environ, LIBGL_ALWAYS_SOFTWARE="1")
+    env.pop("DISPLAY", None)
+    r = subprocess.run(["xvfb-run", "-a", "-s", "-screen 0 1024x768x24", "glretrace", "-D", str(call_no), str(trace)],
+                       capture_output=True, text=True, env=env, timeout=timeout)
+    if r.returncode != 0 or not r.stdout.strip():
+        raise RuntimeError(f"glretrace -D {call_no} failed: {r.stderr[-500:]}")
+    return json.loads(r.stdout, strict=False)["parameters"]  # strict=False: raw newlines in shader strings

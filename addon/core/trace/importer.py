@@ -17,6 +17,7 @@ class Result:
     counts: dict
     left: object  # LeftOut
     scene: dict
+    draws: list  # machine.Draw, as written (one object each)
 
     def summary(self, out) -> str:
         c = self.counts
@@ -45,7 +46,7 @@ def import_frame(trace: str | Path, frame: int | None = None, call: int | None =
                          f"({m.left.summary()})")
     clear = m.frame_clear if m.frame_clear is not None else m.clear_color
     data, counts = writer.scene_dict(draws, clear, f"{trace.name}, frame {f}, calls {calls[start].no}-{calls[end].no}")
-    return Result(f, calls[start].no, calls[end].no, counts, m.left, data)
+    return Result(f, calls[start].no, calls[end].no, counts, m.left, data, draws)
 
 
 def import_to_file(trace, out, frame=None, call=None) -> Result:

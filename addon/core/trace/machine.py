@@ -61,6 +61,7 @@ class Draw:
     viewport: tuple
     state: dict
     shared: bool = False  # vertices already written once each (an array draw's elements)
+    listed: bool = False  # drawn from a display list (call_no is the compiled call's)
 
 
 def _floats(call: Call) -> list:
@@ -226,7 +227,7 @@ class Machine(AttribCalls, ArrayCalls, ListCalls, EvalCalls):
         if state["color_material"] and self.cm_fresh and not own_colors:
             state["color_material"] = None  # Mesa lights with the material it holds (see _glEnable)
         self.draws.append(Draw(no, pos, nrm, col, mats, tris, self.mx.modelview.copy(), self.mx.projection.copy(),
-                               self.viewport, state, stream is not None))
+                               self.viewport, state, stream is not None, self.depth_of_lists > 0))
 
     def state(self) -> dict:
         e = self.enabled
