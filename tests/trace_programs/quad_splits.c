@@ -1,6 +1,8 @@
 /* How Mesa splits quads, shown by smooth colours (lighting off): the same colour-per-vertex
  * quad and quad strip drawn by glBegin/glEnd, from a display list, by glDrawArrays, by
- * glDrawElements and by glDrawArrays from a display list. Single-buffered. */
+ * glDrawElements, by glMultiDrawElements and by glDrawArrays from a display list.
+ * Single-buffered. */
+#define GL_GLEXT_PROTOTYPES
 #include <GL/glut.h>
 
 static GLfloat quad_v[] = {0, 0, 0.8f, 0, 0.8f, 0.8f, 0, 0.8f};
@@ -50,6 +52,14 @@ static void display(void)
     arrays(GL_QUADS, 4, 1.0, -0.9, 0);
     glEndList();
     glCallList(l + 1);
+    {
+        const GLvoid *lists[1] = {quad_i};
+        GLsizei counts[1] = {4};
+        glPushMatrix();
+        glTranslatef(2.0, 0.1, 0);
+        glMultiDrawElements(GL_QUADS, counts, GL_UNSIGNED_BYTE, lists, 1);
+        glPopMatrix();
+    }
 
     glVertexPointer(2, GL_FLOAT, 0, strip_v);
     glColorPointer(3, GL_FLOAT, 0, strip_c);
@@ -67,7 +77,7 @@ static void reshape(int w, int h)
     glViewport(0, 0, w, h);
     glMatrixMode(GL_PROJECTION);
     glLoadIdentity();
-    glOrtho(-2.1, 2.1, -1.1, 1.1, -1, 1);
+    glOrtho(-2.1, 3.1, -1.1, 1.1, -1, 1);
     glMatrixMode(GL_MODELVIEW);
 }
 
@@ -75,7 +85,7 @@ int main(int argc, char **argv)
 {
     glutInit(&argc, argv);
     glutInitDisplayMode(GLUT_SINGLE | GLUT_RGB | GLUT_DEPTH);
-    glutInitWindowSize(240, 120);
+    glutInitWindowSize(300, 120);
     glutCreateWindow(argv[0]);
     glEnable(GL_DEPTH_TEST);
     glutDisplayFunc(display);

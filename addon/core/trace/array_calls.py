@@ -33,10 +33,23 @@ class ArrayCalls:
         """§2.8: DrawArrays once per (first, count) pair."""
         a = list(call.args.values())
         mode, firsts, counts, n = a[0], a[1], a[2], int(a[3])
+        firsts, counts = (v if isinstance(v, list) else [v] for v in (firsts, counts))  # &4: one element
         for first, count in list(zip(firsts, counts))[:n]:
             self._array_draw(call, mode, np.arange(int(first), int(first) + int(count), dtype=np.int64))
 
     _glMultiDrawArraysEXT = _glMultiDrawArrays
+
+    def _multi_elements(self, call) -> list:
+        """§2.8: glMultiDrawElements is DrawElements once per (count, indices) pair."""
+        element = self.bound["GL_ELEMENT_ARRAY_BUFFER"]
+        n = int(call.args.get("drawcount", call.args.get("primcount", 0)))
+        return [arrays.indices(call, self.blobs, self.buffers.get(element) if element else None, k) for k in range(n)]
+
+    def _glMultiDrawElements(self, call):
+        for index in self._multi_elements(call):
+            self._array_draw(call, call.args["mode"], index)
+
+    _glMultiDrawElementsEXT = _glMultiDrawElements
 
     # --- buffer objects (GL 1.5 §2.9): their data from glBufferData / glBufferSubData blobs ---
     def _glBindBuffer(self, call):
@@ -105,7 +118,8 @@ class ArrayCalls:
         pos, nrm, col = self._fetch(elements, call)
         return Call(call.no, "__arrays", "", {"mode": mode, "pos": pos, "nrm": nrm, "col": col,
                                               "stream": stream.reshape(-1),
-                                              "indexed": call.name in ("glDrawElements", "glDrawRangeElements")})
+                                              "indexed": call.name in ("glDrawElements", "glDrawRangeElements",
+                                                                         "glMultiDrawElements")})
 
     def _resolved(self, call: Call) -> Call:
         """The call as a display list keeps it: array draws with their data (§5.4)."""
@@ -114,9 +128,13 @@ class ArrayCalls:
             return self._arrays_call(call, call.args.get("mode"), self._indices(call))
         if name in ("glMultiDrawArrays", "glMultiDrawArraysEXT"):
             a = list(call.args.values())
+            firsts, counts = (v if isinstance(v, list) else [v] for v in (a[1], a[2]))
             parts = [self._arrays_call(Call(call.no, "glDrawArrays", "", {}), a[0],
                                        np.arange(int(f), int(f) + int(c), dtype=np.int64))
-                     for f, c in list(zip(a[1], a[2]))[:int(a[3])]]
+                     for f, c in list(zip(firsts, counts))[:int(a[3])]]
+            return Call(call.no, "__group", "", {"calls": parts})
+        if name in ("glMultiDrawElements", "glMultiDrawElementsEXT"):
+            parts = [self._arrays_call(call, call.args["mode"], index) for index in self._multi_elements(call)]
             return Call(call.no, "__group", "", {"calls": parts})
         if name == "glArrayElement":
             pos, nrm, col = self._fetch(self._indices(call), call)

@@ -86,11 +86,17 @@ def _is_blob(value) -> bool:
     return isinstance(value, Blob)
 
 
-def indices(call, blobs, element_buffer: bytes | None = None) -> np.ndarray:
+def indices(call, blobs, element_buffer: bytes | None = None, part: int | None = None) -> np.ndarray:
     """The element numbers of a DrawElements / DrawRangeElements call: client memory (a blob),
-    or, with a buffer bound to GL_ELEMENT_ARRAY_BUFFER, at an offset into its data."""
+    or, with a buffer bound to GL_ELEMENT_ARRAY_BUFFER, at an offset into its data. `part`:
+    the draw of a glMultiDrawElements (its counts and indices are lists)."""
     a = call.args
-    value, dtype, count = a.get("indices"), a.get("type"), int(a.get("count", 0))
+    value, dtype, count = a.get("indices"), a.get("type"), a.get("count", 0)
+    if part is not None:  # apitrace prints a one-element array as a pointer to it: &4, &blob(4)
+        value = value if isinstance(value, list) else [value]
+        count = count if isinstance(count, list) else [count]
+        value, count = value[part], count[part]
+    count = int(count)
     if isinstance(value, list):
         return np.array(value[:count], dtype=np.int64)
     if element_buffer is not None:
@@ -99,7 +105,7 @@ def indices(call, blobs, element_buffer: bytes | None = None) -> np.ndarray:
         raise TraceError(f"call {call.no} {call.name}: its indices are neither client memory in the trace "
                          f"nor in a buffer object")
     else:
-        data = blobs.read(call, value)
+        data = blobs.read(call, value, part)
     dt = np.dtype(DTYPES.get(dtype, "<u4"))
     if len(data) < count * dt.itemsize:
         raise TraceError(f"call {call.no} {call.name}: its index blob holds {len(data)} bytes, "

@@ -110,10 +110,16 @@ class Blobs:
             if m and "blob(" in line:
                 self._files[int(m.group(1))] = re.findall(r'blob\("([^"]+)"\)', line)
 
-    def read(self, call: Call, blob: Blob) -> bytes:
+    def read(self, call: Call, blob: Blob, index: int | None = None) -> bytes:
+        """The bytes of `blob`, an argument of `call`; `index`: which of the call's blobs it
+        is, in the order apitrace prints them (glMultiDrawElements has one per draw)."""
         names = self._files.get(call.no, [])
         if blob.file:
             names = [blob.file]
+        elif index is not None:
+            if index >= len(names):
+                raise TraceError(f"call {call.no} {call.name}: its blob {index} was not written by apitrace dump --blobs")
+            names = names[index:index + 1]
         for name in names:
             path = os.path.join(self.dir, name)
             try:
