@@ -175,7 +175,7 @@ LIGHT_KEYS = {"ambient": "GL_AMBIENT", "diffuse": "GL_DIFFUSE", "specular": "GL_
               "linear_attenuation": "GL_LINEAR_ATTENUATION", "quadratic_attenuation": "GL_QUADRATIC_ATTENUATION"}
 
 
-@pytest.mark.parametrize("name", [p for p in PROGRAMS if p != "animation"])
+@pytest.mark.parametrize("name", PROGRAMS)
 def test_state_of_draws_matches_glretrace(name, captured, work):
     """The import's state machine against real GL's own state at the same call: glretrace -D
     replays the trace on Mesa and dumps every GL parameter. At the first, a middle and the last
