@@ -212,3 +212,11 @@ def test_unreadable_blob(extras, work, monkeypatch):
     with pytest.raises(TraceError, match=r"call \d+ gl\w+Pointer: cannot read its blob"):
         importer.import_to_file(extras.trace, out)
     assert not out.exists()
+
+
+def test_out_is_a_folder(extras, work):
+    folder = work / "a_folder.json"
+    folder.mkdir(exist_ok=True)
+    r = tc.import_trace(extras.trace, folder)
+    assert r.returncode == 2 and "is a folder" in r.stderr, r.stderr
+    assert folder.is_dir() and not list(folder.iterdir())

@@ -36,7 +36,13 @@ def import_frame(trace: str | Path, frame: int | None = None, call: int | None =
         for i in range(end + 1):
             if i == start:
                 m.recording = True
-            m.execute(calls[i])
+            try:
+                m.execute(calls[i])
+            except TraceError:
+                raise
+            except (ValueError, TypeError, KeyError, IndexError) as e:  # a call whose arguments GL would refuse
+                c = calls[i]
+                raise TraceError(f"call {c.no} {c.name}: cannot be replayed ({type(e).__name__}: {e})") from e
     finally:
         if blobs is not None:
             blobs.close()
@@ -53,6 +59,11 @@ def import_to_file(trace, out, frame=None, call=None) -> Result:
     out = Path(out)
     if not out.parent.is_dir():
         raise TraceError(f"--out {out}: the folder {out.parent} does not exist")
+    if out.is_dir():
+        raise TraceError(f"--out {out}: is a folder, not a file")
     result = import_frame(trace, frame, call)
-    writer.write_atomic(result.scene, out)
+    try:
+        writer.write_atomic(result.scene, out)
+    except OSError as e:
+        raise TraceError(f"--out {out}: cannot be written ({e.strerror})") from None
     return result
