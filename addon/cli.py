@@ -54,7 +54,7 @@ def _parser() -> argparse.ArgumentParser:
     t.add_argument("--call", type=int, default=None, help="import the frame holding call N, up to call N")
     d = sub.add_parser("demo", help="render the bundled default scene")
     d.add_argument("--out", type=Path, default=Path("build/demo"), help="directory for the report and images")
-    for command in (r, v, c, d):
+    for command in (r, v, c, t, d):
         command.add_argument("--memory-budget", default=None, metavar="SIZE",
                              help="refuse work estimated to need more memory than this, e.g. 8G (default: "
                                   "$GL_LIGHTING_MEMORY_BUDGET, else 4G; docs/limits.md)")
