@@ -5,7 +5,7 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 SUDO   := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: demo test bench chart stability extension osmesa clean
+.PHONY: demo test bench chart stability figures extension osmesa clean
 
 $(STAMP): pyproject.toml
 	@$(PYTHON) -c 'import sys; sys.exit(sys.version_info < (3, 11))' || \
@@ -39,6 +39,10 @@ chart: $(STAMP) osmesa
 # every method over the edge cases of presets/stability: docs/stability.md (and .csv)
 stability: $(STAMP) osmesa
 	$(PY) tests/bench/stability.py --out docs
+
+# the user guide's figures (docs/figures/*.png), rendered headless from the factory startup file
+figures: $(STAMP)
+	$(PY) docs/figures/make_figures.py --out docs/figures
 
 # the extension zip, built and validated by Blender's own blender_ext.py (standard library only):
 # no venv; tools/build_extension.py finds the tool in $(BLENDER_EXT), a Blender binary or a bpy install
