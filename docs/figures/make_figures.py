@@ -37,19 +37,15 @@ class Figure:
 
 # --- Blender, the artist's way -----------------------------------------------------------------
 
-_REGISTERED = []
-
-
 def factory_file():
     """Blender's factory startup file (the Cube with its 'Material', the 'Light', the 'Camera'),
     with the add-on registered, as a new user has it after installing the extension."""
     import bpy
 
-    if not _REGISTERED:
+    if not hasattr(bpy.types.Scene, "gl_state"):  # registered once (the tests register it themselves)
         import gl_lighting
 
         gl_lighting.register()
-        _REGISTERED.append(gl_lighting)
     bpy.ops.wm.read_homefile(use_factory_startup=True)
     bpy.context.view_layer.update()  # what the UI has done long before the first click
     return bpy
