@@ -41,28 +41,11 @@ def factory(method="pixel", before_apply=None):
     scene.gl_state.method = method.upper() if method == "pixel" else "VERTEX"
     if before_apply is not None:
         before_apply()
-    prepare_evaluated_ids(scene)
     assert bpy.ops.gl_lighting.apply(scope="SCENE") == {"FINISHED"}
     m = bpy.data.materials["Material"].gl_material
     m.front_specular, m.front_shininess = (0.7, 0.7, 0.7, 1.0), 5.0
     bpy.context.view_layer.update()
     return scene, light, bpy.data.materials["Material"]
-
-
-def prepare_evaluated_ids(scene):
-    """Issue 10's first defect (drivers reading IDs the depsgraph evaluated before their GL values
-    were written are flagged invalid for the session) is fixed on its own branch; until it lands,
-    the GL values are written and the IDs tagged before Apply, which is exact (its repro's 'tag')."""
-    for o in scene.objects:
-        if stored_state.is_gl_light(o):
-            o.update_tag()
-        for slot in getattr(o, "material_slots", ()):
-            if slot.material is not None:
-                stored_state.ensure_material(slot.material)
-                slot.material.update_tag()
-    stored_state.ensure_scene(scene)
-    scene.update_tag()
-    bpy.context.view_layer.update()
 
 
 def custom_property_edit(idb, name, value):

@@ -73,9 +73,9 @@ def issues(scene) -> list[tuple[str, str]]:
     when it shows GL's values. Settings this Blender lacks are skipped."""
     out = []
     for path, wanted, label in PASSTHROUGH + ALWAYS:
-        current = get(scene, path)
-        if wanted is KEEP:
+        if wanted is KEEP:  # not read at all: reading some unset settings makes Blender log a warning
             continue
+        current = get(scene, path)
         if current is None or not differs(current, wanted):
             continue
         if path.endswith("view_transform"):

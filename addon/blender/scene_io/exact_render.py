@@ -57,11 +57,11 @@ _EGL: dict = {}
 
 
 def egl_status() -> tuple[bool, str]:
-    """(usable, detail): can an EGL display be initialised here (Mesa surfaceless, an EGL
+    """(usable, detail): can an EGL display be initialized here (Mesa surfaceless, an EGL
     device, or the default display)? Blender without a GPU renders EEVEE through EGL (Mesa
     llvmpipe on a CPU); when EGL is missing it does not raise but ABORTS the process (epoxy:
     "Couldn't find current GLX or EGL context"), so EEVEE renders are refused up front instead.
-    Checked once per process with ctypes; the display is left initialised (Blender may share it)."""
+    Checked once per process with ctypes; the display is left initialized (Blender may share it)."""
     if _EGL:
         return _EGL["ok"], _EGL["detail"]
     import ctypes
@@ -93,7 +93,7 @@ def egl_status() -> tuple[bool, str]:
                 break
             tried.append(f"{name}: EGL error {lib.eglGetError():#x}")
         if not ok:
-            detail = "no EGL display could be initialised (" + "; ".join(tried) + ")"
+            detail = "no EGL display could be initialized (" + "; ".join(tried) + ")"
     except (OSError, AttributeError) as e:
         detail = f"libEGL could not be loaded ({e})"
     _EGL.update(ok=ok, detail=detail)
