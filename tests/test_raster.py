@@ -1,6 +1,8 @@
 """The rasteriser against coverage, barycentrics and depths worked out by hand (GL 2.1 §2.11-2.12,
 §3.5-3.6).  Pixel centres of a W-wide viewport sit at window x = c + 0.5, NDC x = (2c + 1)/W - 1;
 `y` below is the GL window row (0 = bottom), image row = H - 1 - y."""
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -342,3 +344,19 @@ def test_bands_and_overdraw_do_not_change_the_result(monkeypatch):
         assert np.array_equal(getattr(ref, name), getattr(got, name)), name
     brute = brute_force(clip, tris, 32, 24)
     assert [int(t) for t in ref.tri] == [brute[p][0] for p in sorted(brute)]
+
+
+def test_sphere_coverage_equals_mesa_at_odd_sizes(gl):
+    """At odd sizes the sphere's meridians at y = 0 run within rounding of a row of pixel centres
+    (window y 62.49999999999999 against 62.5 at 125 x 125): a bounding box cut from the vertices
+    left those samples to neither neighbour (7 holes at 125, 2 to 6 at the others); real GL
+    covers every one."""
+    from gl_lighting.core import render, scene as sc
+
+    s = sc.load(Path(__file__).resolve().parents[1] / "presets" / "scenes" / "redbook-5-2-sphere.json")
+    for size in (61, 63, 125, 127):
+        s.viewport = (size, size)
+        mesa = gl.triangle_ids(s) >= 0
+        ours = render.render(s).coverage
+        assert not (mesa & ~ours).any(), f"{size}: {(mesa & ~ours).sum()} pixels Mesa covers and the reference does not"
+        assert not (ours & ~mesa).any(), size

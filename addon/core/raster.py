@@ -121,6 +121,7 @@ def _groups(sizes: np.ndarray, limit: int):
 # |offset|) pixels of where the edge test flips: edges where that could exceed 5e-8 are
 # always settled exactly.
 _TRUST = 1e-6
+BOX_MARGIN = 1e-6  # pixels: far beyond the ~1e-13 rounding of window coordinates
 _SAFE = 1e8
 
 
@@ -186,10 +187,14 @@ def rasterize(clip: np.ndarray, tris: np.ndarray, width: int, height: int, front
 
     def highest(v):
         return np.maximum(np.maximum(v[0], v[1]), v[2])
-    c0 = np.clip(np.ceil(lowest(wx) - 0.5), 0, width)
-    c1 = np.clip(np.floor(highest(wx) - 0.5), -1, width - 1) + 1
-    r0 = np.clip(np.ceil(lowest(wy) - 0.5), 0, height)
-    r1 = np.clip(np.floor(highest(wy) - 0.5), -1, height - 1)
+    # The box is only a cull, so it is widened by BOX_MARGIN: a sample within rounding of a
+    # vertex's row or column (an edge through pixel centres, as a sphere's meridian at y = 0 in
+    # an odd-sized viewport) is then settled by the edge functions, which neighbours share bit
+    # for bit, and not by the vertices, which decide it for one neighbour only (holes, seen).
+    c0 = np.clip(np.ceil(lowest(wx) - 0.5 - BOX_MARGIN), 0, width)
+    c1 = np.clip(np.floor(highest(wx) - 0.5 + BOX_MARGIN), -1, width - 1) + 1
+    r0 = np.clip(np.ceil(lowest(wy) - 0.5 - BOX_MARGIN), 0, height)
+    r1 = np.clip(np.floor(highest(wy) - 0.5 + BOX_MARGIN), -1, height - 1)
     nrow = np.where(ok & (c1 > c0), np.maximum(r1 - r0 + 1, 0), 0).astype(np.intp)
 
     # Row spans: exactly the samples that testing E_i at every pixel centre of the box would
