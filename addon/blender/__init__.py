@@ -18,9 +18,11 @@ propagates.
 
 def _modules():
     from . import stored_state
-    from .editing import animation, live_updates, operators, panels, presets_menu, properties
+    from .editing import (animation, file_operators, light_operators, live_updates, operators, panels, presets_menu,
+                          properties, render_operators)
 
-    return (stored_state, properties, operators, presets_menu, panels, live_updates, animation)
+    return (stored_state, properties, light_operators, operators, render_operators, file_operators, presets_menu,
+            panels, live_updates, animation)
 
 
 def register():

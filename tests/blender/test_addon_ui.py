@@ -167,12 +167,14 @@ def test_duplicate_index_is_flagged_with_gl_words():
 # --- registration ------------------------------------------------------------------------------
 
 def test_every_module_registers_its_classes():
-    from gl_lighting.blender.editing import operators, properties
+    from gl_lighting.blender.editing import file_operators, light_operators, operators, properties, render_operators
 
-    for cls in properties.classes + operators.classes + ui_props.classes + sidebar.classes:
+    ops = operators.classes + light_operators.classes + render_operators.classes + file_operators.classes
+    for cls in properties.classes + ops + ui_props.classes + sidebar.classes:
         assert cls.is_registered, cls
-    for op in operators.classes:
-        assert {"REGISTER", "UNDO"} <= op.bl_options, op.bl_idname
+    for op in ops:
+        if issubclass(op, bpy.types.Operator):  # (the file handler is no operator)
+            assert {"REGISTER", "UNDO"} <= op.bl_options, op.bl_idname
     assert bpy.app.handlers.depsgraph_update_post.count(live_updates.on_depsgraph_update) == 1
     assert hasattr(bpy.types.Object, "gl_light") and hasattr(bpy.types.Scene, "gl_state")
 

@@ -11,7 +11,7 @@ from blender_helpers import require_bpy
 
 bpy = require_bpy()
 
-from gl_lighting.blender.editing import operators, properties  # noqa: E402
+from gl_lighting.blender.editing import light_operators, properties  # noqa: E402
 from gl_lighting.blender.editing.panels import status  # noqa: E402
 from gl_lighting.blender.scene_io import exact_render  # noqa: E402
 
@@ -30,9 +30,9 @@ class MenuLayout:
 
 
 def test_add_menu_has_gl_light(factory_startup):
-    assert operators._menu_light_add in bpy.types.VIEW3D_MT_light_add._dyn_ui_initialize()
+    assert light_operators._menu_light_add in bpy.types.VIEW3D_MT_light_add._dyn_ui_initialize()
     layout = MenuLayout()
-    operators._menu_light_add(type("Menu", (), {"layout": layout})(), bpy.context)
+    light_operators._menu_light_add(type("Menu", (), {"layout": layout})(), bpy.context)
     assert layout.ops == [("gl_lighting.light_add", "GL Light")]
     assert bpy.ops.gl_lighting.light_add() == {"FINISHED"}
     assert bpy.context.object.name == "GL_LIGHT0" and bpy.context.object["gl_index"] == 0
