@@ -94,6 +94,12 @@ SCENE_AND_METHOD = dict(SCENE_PROPS, gl_method=("vertex", "How the scene is lit:
 
 CAMERA_PROPS = {
     "gl_eye_offset": (0.0, "How far the GL eye lies in front of this camera (orthographic near <= 0)", None, None),
+    # written only for projections that are no glFrustum/glOrtho (space_mapping.projection_camera);
+    # when present they replace gl_eye_offset's (0, 0, -offset) and (0, 0, 1)
+    "gl_eye_position": ((0.0, 0.0, 0.0), "The GL eye (eye space's origin, the local viewer) in this camera's "
+                        "own frame", None, None),
+    "gl_eye_axis": ((0.0, 0.0, 1.0), "GL eye space's +Z (the infinite viewer) in this camera's own frame",
+                    None, None),
 }
 
 # scene["gl_method"]: "vertex" = GL's own (per vertex, smooth or flat by gl_shade_model), the default;
@@ -517,9 +523,14 @@ def read_eye_offset(obj) -> float:
     return _read(obj, CAMERA_PROPS, "gl_eye_offset")
 
 
-def write_camera(obj, eye_offset: float) -> None:
+def write_camera(obj, eye_offset: float, eye_position=None, eye_axis=None) -> None:
+    """The camera's GL eye: `eye_offset` in front of it, or (a general projection) at
+    `eye_position` with +Z along `eye_axis`, both in the camera's own frame."""
     obj[GL_TAG] = "camera"
     _store(obj, CAMERA_PROPS, "gl_eye_offset", eye_offset)
+    if eye_position is not None:
+        _store(obj, CAMERA_PROPS, "gl_eye_position", tuple(eye_position))
+        _store(obj, CAMERA_PROPS, "gl_eye_axis", tuple(eye_axis))
 
 
 def register():

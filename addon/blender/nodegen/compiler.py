@@ -38,8 +38,8 @@ import bpy
 from . import disposal, equation, per_vertex, user_nodes
 from ...core.state import GLStateError
 from .. import stored_state
-from .drivers import (COS_CUTOFF, LEN_D, ROT_ROWS, drive, drive_material_inputs, driven_nodes, prop_var,
-                      quat_vars, revive, transform_var)
+from .drivers import (COS_CUTOFF, LEN_D, ROT_ROWS, camera_eye, drive, drive_material_inputs, driven_nodes, eye_vars,
+                      prop_var, quat_vars, rotated, revive, transform_var)
 from .equation import group_inputs, material_sockets, rig_sockets, uses_pow
 from .key import KEY_PROP, LightKey, StateKey
 from .builder import Builder, count_nodes
@@ -206,17 +206,24 @@ def _light_key(l: stored_state.LightData) -> LightKey:
 
 def _eye_by_drivers(b: Builder, vector, cam, local_viewer: bool) -> None:
     """The eye in world space from the camera's world transform: GL's +Z axis of eye space is the
-    camera's +Z axis; a local viewer sits gl_eye_offset along it from the camera's origin."""
+    camera's +Z axis; a local viewer sits gl_eye_offset along it from the camera's origin. A
+    camera of a general projection holds the GL eye itself (gl_eye_position, gl_eye_axis)."""
     if cam is None:
         b.group_output("Eye position" if local_viewer else "Eye axis", (0.0, 0.0, 0.0 if local_viewer else 1.0))
         return
     q = quat_vars(cam)
     axis = [row[2] for row in ROT_ROWS]
     if not local_viewer:
-        b.group_output("Eye axis", vector("eye axis", axis, q))
+        if "gl_eye_axis" in cam:
+            b.group_output("Eye axis", vector("eye axis", rotated("a"), dict(q, **eye_vars(cam, "gl_eye_axis"))))
+        else:
+            b.group_output("Eye axis", vector("eye axis", axis, q))
         return
     variables = dict(q, **{f"l{a}": transform_var(cam, f"LOC_{a.upper()}") for a in "xyz"})
-    if "gl_eye_offset" in cam:
+    if "gl_eye_position" in cam:
+        variables.update(eye_vars(cam, "gl_eye_position"))
+        exprs = [f"l{a} + {r}" for a, r in zip("xyz", rotated("p"))]
+    elif "gl_eye_offset" in cam:
         variables["o"] = prop_var(cam, '["gl_eye_offset"]')
         exprs = [f"l{a} - o*{axis[k]}" for k, a in enumerate("xyz")]  # in front = along −Z
     else:
@@ -241,18 +248,8 @@ def build_rig(tree, scene, lights: list[stored_state.LightData], local_viewer: b
         cam = scene.camera
         if b.tree.bl_idname == "GeometryNodeTree":  # no Vector Transform: the camera's transform by drivers
             _eye_by_drivers(b, vector, cam, local_viewer)
-        elif local_viewer:
-            offset = b.node("ShaderNodeValue", "eye offset", "eye offset")
-            if cam is not None and "gl_eye_offset" in cam:
-                drive(offset.outputs[0], "default_value", None, "v", {"v": prop_var(cam, '["gl_eye_offset"]')})
-            else:
-                offset.outputs[0].default_value = 0.0
-            eye = b.transform(b.combine(0.0, 0.0, offset, name="eye in camera"), "POINT", "CAMERA", "WORLD",
-                              name="eye", label="GL eye (world)")
-            b.group_output("Eye position", eye)
-        else:  # GL's (0, 0, 1) in eye space; Cycles' camera space looks along +Z
-            b.group_output("Eye axis", b.transform((0.0, 0.0, -1.0), "VECTOR", "CAMERA", "WORLD",
-                                                   name="eye axis", label="eye +Z (world)"))
+        else:
+            b.group_output("Eye position" if local_viewer else "Eye axis", camera_eye(b, vector, cam, local_viewer))
     for l, lk in zip(lights, keys):
         o, p = l.obj, f"L{l.index} "
         with b.frame(f"GL_LIGHT{l.index}", p):

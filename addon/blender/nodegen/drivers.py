@@ -138,3 +138,36 @@ def drive_material_inputs(node, mat, sockets) -> None:
                 drive(sock, "default_value", k, "v", {"v": prop_var(mat, f'["{prop}"][{k}]')})
         else:  # the shininess; never negative: no 0 to a negative power
             drive(sock, "default_value", None, "max(v, 0)", {"v": prop_var(mat, f'["{prop}"]')})
+
+
+def eye_vars(cam, prop: str) -> dict:
+    """Driver variables for a camera's gl_eye_position / gl_eye_axis (x, y, z)."""
+    letter = "p" if prop == "gl_eye_position" else "a"
+    return {f"{letter}{c}": prop_var(cam, f'["{prop}"][{k}]') for k, c in enumerate("xyz")}
+
+
+def rotated(letter: str) -> list[str]:
+    """R(q)·(lx, ly, lz) for the variables of _eye_vars, one expression per component."""
+    return [" + ".join(f"{row[k]}*{letter}{c}" for k, c in enumerate("xyz")) for row in ROT_ROWS]
+
+
+def camera_eye(b, vector, cam, local_viewer: bool):
+    """The GL eye in world space for shader trees, node-native (Vector Transform, camera → world
+    of the render camera; Cycles' camera space looks along +Z, the object's frame along −Z):
+    the local viewer's position, or the infinite viewer's +Z axis."""
+    general = cam is not None and "gl_eye_position" in cam
+    if local_viewer:
+        if general:
+            local = vector("eye in camera", ["px", "py", "-pz"], eye_vars(cam, "gl_eye_position"))
+        else:
+            offset = b.node("ShaderNodeValue", "eye offset", "eye offset")
+            if cam is not None and "gl_eye_offset" in cam:
+                drive(offset.outputs[0], "default_value", None, "v", {"v": prop_var(cam, '["gl_eye_offset"]')})
+            else:
+                offset.outputs[0].default_value = 0.0
+            local = b.combine(0.0, 0.0, offset, name="eye in camera")
+        return b.transform(local, "POINT", "CAMERA", "WORLD", name="eye", label="GL eye (world)")
+    # GL's (0, 0, 1) in eye space
+    local = vector("eye axis in camera", ["ax", "ay", "-az"], eye_vars(cam, "gl_eye_axis")) if general \
+        else (0.0, 0.0, -1.0)
+    return b.transform(local, "VECTOR", "CAMERA", "WORLD", name="eye axis", label="eye +Z (world)")

@@ -15,7 +15,7 @@ import json
 import bpy
 
 from .. import stored_state
-from .drivers import COS_CUTOFF, LEN_D, ROT_ROWS, driven_nodes, drive, prop_var, quat_vars, transform_var
+from .drivers import COS_CUTOFF, LEN_D, ROT_ROWS, camera_eye, driven_nodes, drive, prop_var, quat_vars, transform_var
 from .equation import COLOUR, add_group_sockets, light_sockets
 from .key import LightKey
 from .builder import Builder
@@ -191,15 +191,8 @@ def build_uber_rig(tree, scene, lights: list[stored_state.LightData], settings: 
     with b.frame("GL_LIGHT_MODEL", "model "):
         b.group_output("Scene ambient", rgb("ambient", scene, "gl_ambient"))
         cam = scene.camera
-        offset = b.node("ShaderNodeValue", "eye offset", "eye offset")
-        if cam is not None and "gl_eye_offset" in cam:
-            drive(offset.outputs[0], "default_value", None, "v", {"v": prop_var(cam, '["gl_eye_offset"]')})
-        else:
-            offset.outputs[0].default_value = 0.0
-        b.group_output("Eye position", b.transform(b.combine(0.0, 0.0, offset, name="eye in camera"), "POINT",
-                                                   "CAMERA", "WORLD", name="eye", label="GL eye (world)"))
-        b.group_output("Eye axis", b.transform((0.0, 0.0, -1.0), "VECTOR", "CAMERA", "WORLD", name="eye axis",
-                                               label="eye +Z (world)"))
+        b.group_output("Eye position", camera_eye(b, vector, cam, True))
+        b.group_output("Eye axis", camera_eye(b, vector, cam, False))
         for flag, on in zip(UBER_FLAGS, (settings.local_viewer, settings.two_side, settings.separate_specular,
                                          settings.normal_mode == "rescale", settings.normal_mode == "normalize")):
             b.group_output(flag, value(flag, constant=1.0 if on else 0.0))

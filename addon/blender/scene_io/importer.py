@@ -72,8 +72,11 @@ def make_camera(collection, pl: space_mapping.Placement, cp: space_mapping.Camer
     data.clip_start, data.clip_end = cp.clip_start, cp.clip_end
     obj = bpy.data.objects.new(name, data)
     collection.objects.link(obj)
-    obj.matrix_world = Matrix(pl.camera_matrix(cp.eye_offset).tolist())
-    stored_state.write_camera(obj, cp.eye_offset)
+    obj.matrix_world = Matrix(pl.camera_matrix(cp).tolist())
+    if cp.general:
+        stored_state.write_camera(obj, cp.eye_offset, cp.eye_position, cp.eye_axis)
+    else:
+        stored_state.write_camera(obj, cp.eye_offset)
     return obj
 
 

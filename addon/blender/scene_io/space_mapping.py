@@ -83,6 +83,141 @@ def frustum_of(proj: np.ndarray, path: str = "projection") -> Frustum:
     return f
 
 
+SKEW_TOL = 1e-9
+FAR_AT_INFINITY = 1e12  # clip_end when GL's far plane is at or beyond infinity
+
+
+@dataclass
+class ProjectionCamera:
+    """A projection as a Blender camera: `frustum` is the camera's own glFrustum/glOrtho in its
+    local frame (looking along −Z, +Y up), `camera_from_eye` takes GL eye coordinates to that
+    frame. Its 3×3 part is orthogonal; det −1 (a mirroring projection) is carried by mirroring
+    Blender's world instead (Placement.mirrored), since a Blender camera cannot mirror."""
+    frustum: Frustum
+    camera_from_eye: np.ndarray
+    general: bool  # not a plain glFrustum/glOrtho: the GL eye is not the camera's own (gl_eye_position/axis)
+
+
+def _rq(m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """m = U·Q with U upper triangular and Q orthogonal (by a QR of the flipped transpose)."""
+    flip = np.flipud(np.eye(3))
+    q, r = np.linalg.qr((flip @ m).T)
+    return flip @ r.T @ flip, flip @ q.T
+
+
+def _depths(path, pz: np.ndarray, axis: np.ndarray, beta: float, scale: float, perspective: bool):
+    """The camera depths d (along the view axis from the camera's origin) of GL's near (z_ndc = −1)
+    and far (z_ndc = +1) planes (§2.11: clip volume −w ≤ z ≤ w). z_ndc along the axis is
+    κ + β/(scale·d) (perspective) or κ·d + β (orthographic), with κ from the z row's component
+    along the axis; the planes must be perpendicular to it, as Blender's clip_start/clip_end are."""
+    kappa = float(pz @ axis)
+    if np.linalg.norm(pz - kappa * axis) > SKEW_TOL * max(np.linalg.norm(pz), 1.0):
+        raise UnsupportedError(path, "matrix", "its near and far planes (z_ndc = ±1) are oblique to the view "
+                                               "direction; Blender clips on planes perpendicular to it (unsupported)")
+    if perspective:  # z_ndc = κ − |β|/(scale·d) rises from −∞ at d = 0+ towards κ
+        kappa /= scale
+        if kappa <= -1:
+            raise UnsupportedError(path, "matrix", "puts every point in front of the eye before its near plane "
+                                                   "(z_ndc < −1 for all w > 0): GL draws nothing")
+        near = abs(beta) / (scale * (kappa + 1))
+        far = abs(beta) / (scale * (kappa - 1)) if kappa > 1 else FAR_AT_INFINITY * near
+        return near, far
+    return (-1 - beta) / kappa, (1 - beta) / kappa
+
+
+def projection_camera(proj: np.ndarray, path: str = "projection") -> ProjectionCamera:
+    """The Blender camera that draws what GL draws with the projection P (GL 2.1 §2.11: clip
+    coordinates P·e, the volume −w ≤ x, y, z ≤ w with w > 0, window coordinates from x/w, y/w,
+    attributes interpolated linearly in eye space, i.e. perspective-correct, §3.5.1 eq. 3.9).
+
+    A glFrustum/glOrtho matrix is that camera itself (frustum_of). Any other P is decomposed:
+    the eye-space points that land on one pixel form a line, and all those lines share one
+    point, the centre c = P⁻¹·(0, 0, 1, 0) (x = y = w = 0 there): a finite centre is a
+    perspective camera at c, a direction (w row (0, 0, 0, d), d > 0) an orthographic one. With
+    the rows x, y, w of P (first three columns) written as U·Q (RQ: U upper triangular, Q
+    orthogonal, signs so that U's diagonal is +, +, −), Q is the camera's orientation, and U
+    is glFrustum's own x, y, w rows (focal lengths, centre shifts) when U has no skew. The
+    depth z_ndc = z/w only has to order points along each line as GL_LESS does and put the
+    near and far planes where GL clips.
+
+    What no Blender camera can do is refused with the reason: a skew (the image's x and y axes
+    not perpendicular), near/far planes oblique to the view direction, a depth that runs
+    towards a perspective camera (GL keeps the farthest surface, a camera ray the nearest), a
+    singular P (depth constant along lines of sight, or a collapsed image), and projections
+    under which GL draws nothing. Lighting is untouched: it happens in eye space, and the
+    camera only moves relative to it rigidly (camera_from_eye is orthogonal); the GL eye
+    (the local viewer's position, the infinite viewer's +Z) is kept on the camera as
+    gl_eye_position/gl_eye_axis for the rig."""
+    p = np.asarray(proj, dtype=float)
+    try:
+        f = frustum_of(p, path)
+        back = np.eye(4)
+        if f.ortho and f.near < 1e-6:  # a Blender camera cannot see behind itself: step back
+            offset = 1.0 - f.near
+            back[2, 3] = -offset
+            f = Frustum(True, f.left, f.right, f.bottom, f.top, f.near + offset, f.far + offset)
+        return ProjectionCamera(f, back, False)
+    except UnsupportedError:
+        pass
+    if not np.isfinite(p).all():
+        raise UnsupportedError(path, "not finite", "the projection holds inf or NaN")
+    p = p / np.abs(p).max()
+    if abs(np.linalg.det(p)) < 1e-12:
+        raise UnsupportedError(path, "matrix", "is singular: GL's window depth is then constant along lines of "
+                                               "sight (it keeps the first triangle drawn, a camera the nearest) or "
+                                               "the image collapses to a line (unsupported)")
+    pw, pz = p[3, :3], p[2, :3]
+    if np.linalg.norm(pw) <= 1e-12:  # parallel projection: w = p33 everywhere
+        if p[3, 3] <= 0:
+            raise UnsupportedError(path, "matrix", "gives every point w <= 0 (its last row is (0, 0, 0, w <= 0)): "
+                                                   "GL clips everything and draws nothing")
+        p = p / p[3, 3]
+        a, b = p[0, :3], p[1, :3]
+        if abs(a @ b) > SKEW_TOL * np.linalg.norm(a) * np.linalg.norm(b):
+            raise UnsupportedError(path, "matrix", "skews the image (its x and y rows are not perpendicular in "
+                                                   "eye space); a Blender camera has no skew (unsupported)")
+        ray = np.cross(a, b)
+        view = ray * np.sign(p[2, :3] @ ray) / np.linalg.norm(ray)  # z_ndc grows along the view: GL_LESS
+        rot = np.vstack([a / np.linalg.norm(a), b / np.linalg.norm(b), -view])
+        near, far = _depths(path, p[2, :3], view, p[2, 3], 1.0, False)
+        back = near - 1.0 if near < 1e-6 else 0.0  # a Blender camera cannot see behind itself: step back
+        origin = view * back
+        near, far = near - back, far - back
+        n = np.eye(4)
+        n[:3, :3], n[:3, 3] = rot, -rot @ origin
+        # x_ndc = a·e + p03 = |a|·(X_cam − (l + r)/2) with r − l = 2/|a|
+        centre = [-(p[k, :3] @ origin + p[k, 3]) / np.linalg.norm(p[k, :3]) for k in (0, 1)]
+        half = [1 / np.linalg.norm(a), 1 / np.linalg.norm(b)]
+        f = Frustum(True, centre[0] - half[0], centre[0] + half[0], centre[1] - half[1], centre[1] + half[1],
+                    near, far)
+        return ProjectionCamera(f, n, True)
+    m3, m = p[[0, 1, 3], :3], p[[0, 1, 3], 3]
+    if abs(np.linalg.det(m3)) < 1e-12:
+        raise UnsupportedError(path, "matrix", "has parallel lines of sight while w varies across them (its x, y "
+                                               "and w rows share a null direction): neither a perspective nor an "
+                                               "orthographic camera (unsupported)")
+    centre = -np.linalg.solve(m3, m)  # x = y = w = 0 there
+    beta = float(p[2, :3] @ centre + p[2, 3])  # z_clip at the centre; z_ndc = κ + β/(|pw|·d)
+    if beta > 0:
+        raise UnsupportedError(path, "matrix", "has its depth running towards the centre of projection (far "
+                                               "plane nearer than the near one): GL_LESS keeps the farthest "
+                                               "surface, a camera ray sees the nearest (unsupported)")
+    u, q = _rq(m3)
+    d = np.diag(np.sign([u[0, 0], u[1, 1], -u[2, 2]]))
+    u, q = u @ d, d @ q
+    k = u / -u[2, 2]  # glFrustum's rows: [[2n/(r−l), 0, (r+l)/(r−l)], [0, 2n/(t−b), (t+b)/(t−b)], [0, 0, −1]]
+    if abs(k[0, 1]) > SKEW_TOL * max(k[0, 0], k[1, 1]):
+        raise UnsupportedError(path, "matrix", "skews the image (its x and y image axes are not perpendicular); "
+                                               "a Blender camera has no skew (unsupported)")
+    view = pw / np.linalg.norm(pw)  # w grows along the view
+    near, far = _depths(path, pz, view, beta, np.linalg.norm(pw), True)
+    n = np.eye(4)
+    n[:3, :3], n[:3, 3] = q, -q @ centre
+    f = Frustum(False, near * (k[0, 2] - 1) / k[0, 0], near * (k[0, 2] + 1) / k[0, 0],
+                near * (k[1, 2] - 1) / k[1, 1], near * (k[1, 2] + 1) / k[1, 1], near, far)
+    return ProjectionCamera(f, n, True)
+
+
 @dataclass
 class CameraParams:
     ortho: bool
@@ -96,6 +231,19 @@ class CameraParams:
     eye_offset: float  # the camera sits this far behind the GL eye (along the eye's +Z)
     resolution: tuple[int, int]
     pixel_aspect: tuple[float, float]
+    # GL eye coordinates -> the camera's local frame (4 rows); orthogonal, det −1 when mirrored
+    camera_from_eye: tuple = ((1.0, 0.0, 0.0, 0.0), (0.0, 1.0, 0.0, 0.0), (0.0, 0.0, 1.0, 0.0), (0.0, 0.0, 0.0, 1.0))
+    general: bool = False  # the GL eye is stored on the camera (eye_position, eye_axis)
+
+    @property
+    def eye_position(self) -> tuple[float, float, float]:
+        """The GL eye (eye space's origin) in the camera's local frame."""
+        return tuple(float(v) for v in np.array(self.camera_from_eye)[:3, 3])
+
+    @property
+    def eye_axis(self) -> tuple[float, float, float]:
+        """GL eye space's +Z (the infinite viewer) in the camera's local frame."""
+        return tuple(float(v) for v in np.array(self.camera_from_eye)[:3, 2])
 
 
 LENS = 50.0
@@ -104,42 +252,58 @@ LENS = 50.0
 def camera_params(scene: Scene) -> CameraParams:
     """Blender's viewplane (BKE_camera_params_compute_viewplane, Cycles' blender_camera_viewplane)
     with sensor_fit HORIZONTAL: width at distance 1 = sensor_width / lens (perspective) or
-    ortho_scale; height = width · (H/W) · pixel_aspect_y / pixel_aspect_x; shifts in widths."""
+    ortho_scale; height = width · (H/W) · pixel_aspect_y / pixel_aspect_x; shifts in widths.
+    The frustum is projection_camera's, in the camera's own frame."""
     w, h = scene.viewport
-    f = frustum_of(scene.projection_matrix())
+    pc = projection_camera(scene.projection_matrix())
+    f = pc.frustum
     width, height = f.right - f.left, f.top - f.bottom
     ycor = (height * w) / (width * h)  # GL's pixels are not square when the frustum's aspect is not the viewport's
     aspect = (1.0, ycor) if ycor >= 1 else (1.0 / ycor, 1.0)
     if max(aspect) > 200:
         raise UnsupportedError("projection", [f.left, f.right, f.bottom, f.top],
                                f"stretches pixels by {max(aspect):.4g}; Blender's pixel aspect stops at 200 (unsupported)")
-    offset = 0.0
+    n = tuple(tuple(float(v) for v in row) for row in pc.camera_from_eye)
+    offset = 0.0 if pc.general else -float(pc.camera_from_eye[2, 3])
+    shift = ((f.right + f.left) / (2 * width), (f.top + f.bottom) / (2 * width))
     if f.ortho:
-        if f.near < 1e-6:  # a Blender camera cannot see behind itself: step back
-            offset = 1.0 - f.near
-        return CameraParams(True, LENS, 36.0, width, (f.right + f.left) / (2 * width), (f.top + f.bottom) / (2 * width),
-                            f.near + offset, f.far + offset, offset, (w, h), aspect)
+        return CameraParams(True, LENS, 36.0, width, *shift, f.near, f.far, offset, (w, h), aspect, n, pc.general)
     plane = width / f.near  # viewplane width at distance 1
-    return CameraParams(False, LENS, LENS * plane, 0.0, (f.right + f.left) / (2 * width),
-                        (f.top + f.bottom) / (2 * width), f.near, f.far, 0.0, (w, h), aspect)
+    return CameraParams(False, LENS, LENS * plane, 0.0, *shift, f.near, f.far, 0.0, (w, h), aspect, n, pc.general)
+
+
+MIRROR_X = np.diag([-1.0, 1.0, 1.0, 1.0])
 
 
 @dataclass
 class Placement:
-    world_from_eye: np.ndarray  # 4×4 rigid
+    world_from_eye: np.ndarray  # 4×4 orthogonal: rigid, times MIRROR_X when mirrored
     view_is_rigid: bool
+    mirrored: bool = False  # the projection mirrors the image: Blender's world is GL's, mirrored in eye x
 
-    def camera_matrix(self, eye_offset: float) -> np.ndarray:
-        back = np.eye(4)
-        back[2, 3] = eye_offset
-        return self.world_from_eye @ back
+    def camera_matrix(self, cp: CameraParams) -> np.ndarray:
+        """The camera's matrix_world: world_from_eye · eye_from_camera, a rotation and translation
+        (a mirroring camera_from_eye meets the mirrored world: the product is proper)."""
+        n = np.array(cp.camera_from_eye)
+        inv = np.eye(4)
+        inv[:3, :3] = n[:3, :3].T
+        inv[:3, 3] = -n[:3, :3].T @ n[:3, 3]
+        return self.world_from_eye @ inv
 
 
 def placement(scene: Scene) -> Placement:
+    """Blender's world frame: GL's world when the view is rigid, else eye space; mirrored in eye x
+    when the projection mirrors the image (GL's window winding then flips, GL 2.1 §2.14.1 eq.
+    2.6), so that Cycles' Backfacing, corrected by det(M) < 0 as the trees do, is GL's facing and
+    lighting (dot products and lengths only) is unchanged."""
     v = scene.view_matrix()
-    if is_rigid(v):
-        return Placement(rigid_inverse(v), True)
-    return Placement(np.eye(4), False)
+    try:
+        pc = projection_camera(scene.projection_matrix())
+        mirrored = bool(np.linalg.det(pc.camera_from_eye[:3, :3]) < 0)
+    except UnsupportedError:  # camera_params says why
+        mirrored = False
+    base = (rigid_inverse(v), True) if is_rigid(v) else (np.eye(4), False)
+    return Placement(base[0] @ MIRROR_X if mirrored else base[0], base[1], mirrored)
 
 
 def object_matrix(scene: Scene, pl: Placement, obj) -> np.ndarray:

@@ -1,0 +1,149 @@
+"""Cycles against the reference under projections that are no glFrustum/glOrtho call: GL's initial
+identity projection (piglit and ANGLE draw their lighting tests under it), glLoadMatrix of a
+frustum, a frustum looking from elsewhere than the eye, a mirrored projection (window winding
+flipped: front faces), an orthographic box with its near plane behind the eye, seeded random
+projective matrices; and the refusals, with their reasons (space_mapping.projection_camera).
+
+Tolerance: 0.5/255 on interior pixels (measured ~1e-3/255: float32)."""
+import numpy as np
+import pytest
+
+from blender_helpers import build_and_render, lit_fraction, require_bpy, scene_dict
+
+bpy = require_bpy()
+
+from gl_lighting.core import render, scene as sc, transforms as T  # noqa: E402
+from gl_lighting.blender.scene_io import importer  # noqa: E402
+from gl_lighting.blender.scene_io.space_mapping import UnsupportedError  # noqa: E402
+
+TOL = 0.5  # /255
+
+# piglit's lighting tests: identity modelview and projection, a sphere of radius 0.8 at the
+# origin. Under the identity the near plane (z_ndc = -1) is z_eye = -1, in front of the eye, and
+# the far plane z_eye = +1 behind it: GL_LESS keeps the smallest z, the hemisphere facing away
+# from the viewer's +Z, whose triangles are clockwise in the window (back faces).
+PIGLIT_LIGHTS = [
+    {"index": 0, "position": [0.3, 0.6, -1.0, 0.0], "diffuse": [0.6, 0.5, 0.4, 1.0],
+     "specular": [0.5, 0.5, 0.5, 1.0]},
+    {"index": 1, "position": [-1.0, -0.5, -2.0, 1.0], "diffuse": [0.3, 0.2, 0.4, 1.0],
+     "specular": [0.3, 0.3, 0.4, 1.0], "linear_attenuation": 0.2},
+]
+PIGLIT = dict(projection={"matrix": np.eye(4).tolist()}, view=[], lights=PIGLIT_LIGHTS,
+              objects=[{"name": "sphere", "mesh": {"sphere": {"radius": 0.8, "slices": 24, "stacks": 16}},
+                        "material": "m"}], viewport=[64, 64])
+
+PLANE = [{"name": "plane", "mesh": {"plane": {"size": [3.0, 3.0], "divisions": [4, 4]}}, "material": "m",
+          "transform": [{"rotate": [110.0, 1.0, 0.3, 0.0]}]}]
+FRUSTUM = T.frustum(-0.3, 0.5, -0.2, 0.4, 1.0, 20.0)
+MIRROR_X = np.diag([-1.0, 1.0, 1.0, 1.0])
+
+
+def matrix(m):
+    return {"matrix": np.asarray(m, dtype=float).tolist()}
+
+
+def random_projection(seed):
+    """A projective matrix the reference accepts and a camera can be: a glFrustum or glOrtho
+    times a small rigid motion, sometimes mirrored, times a positive factor."""
+    rng = np.random.default_rng(seed)
+    l, b = rng.uniform(-0.6, -0.2, 2)
+    r, t = rng.uniform(0.2, 0.6, 2)
+    if seed % 3 == 2:
+        base = T.ortho(4 * l, 4 * r, 4 * b, 4 * t, rng.uniform(-6, 0.5), rng.uniform(8, 12))
+    else:
+        base = T.frustum(l, r, b, t, rng.uniform(0.5, 1.5), rng.uniform(15, 25))
+    axis = rng.normal(size=3)
+    motion = T.rotate(rng.uniform(-8, 8), *axis) @ T.translate(*rng.uniform(-0.3, 0.3, 3))
+    mirror = np.diag([-1.0 if seed % 2 else 1.0, 1.0, 1.0, 1.0])
+    return rng.uniform(0.5, 3.0) * (mirror @ base @ motion)
+
+
+CASES = {
+    "identity-piglit": PIGLIT,
+    "identity-piglit-local-viewer": dict(PIGLIT, light_model={"local_viewer": True, "ambient": [0.1, 0.1, 0.1, 1]}),
+    "identity-piglit-two-sided": dict(PIGLIT, light_model={"two_side": True, "ambient": [0.1, 0.1, 0.1, 1]}),
+    "frustum-as-matrix": dict(projection=matrix(FRUSTUM), viewport=[96, 72]),
+    "frustum-from-elsewhere": dict(projection=matrix(FRUSTUM @ T.rotate(12.0, 0.3, 1.0, 0.2)
+                                                    @ T.translate(0.4, -0.2, 0.5)),
+                                   light_model={"local_viewer": True}, viewport=[96, 72]),
+    "rolled-frustum": dict(projection=matrix(T.rotate(25.0, 0.0, 0.0, 1.0) @ T.perspective(40.0, 1.0, 1.0, 20.0))),
+    "mirrored-x-two-sided": dict(projection=matrix(MIRROR_X @ T.perspective(40.0, 1.0, 1.0, 20.0)),
+                                 light_model={"two_side": True, "ambient": [0.1, 0.1, 0.1, 1]}, objects=PLANE),
+    "mirrored-x-ball": dict(projection=matrix(MIRROR_X @ T.perspective(40.0, 1.0, 1.0, 20.0)),
+                            light_model={"two_side": True, "local_viewer": True}),
+    "ortho-near-behind-rotated": dict(projection=matrix(T.ortho(-2.0, 1.5, -1.2, 2.0, -5.0, 10.0)
+                                                        @ T.rotate(15.0, 1.0, 1.0, 0.0)),
+                                      light_model={"local_viewer": True}, viewport=[96, 80]),
+    **{f"random-{seed}": dict(projection=matrix(random_projection(seed)),
+                              light_model={"local_viewer": bool(seed % 2), "two_side": seed % 4 == 1,
+                                           "ambient": [0.1, 0.1, 0.1, 1]}) for seed in range(6)},
+}
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_matches_reference(name):
+    built, blender, ref, mask, stats = build_and_render(scene_dict(**CASES[name]))
+    print(name, stats)
+    assert stats.pixels > 300, "too few interior pixels to mean anything"
+    assert stats.max_error_255 <= TOL, stats
+    assert lit_fraction(ref, mask) > 0.3
+
+
+@pytest.mark.parametrize("name", ["identity-piglit", "identity-piglit-local-viewer", "frustum-from-elsewhere",
+                                  "mirrored-x-two-sided"])
+def test_matches_reference_per_vertex(name):
+    """The per-vertex trees read the GL eye through drivers (the geometry rig), not Vector Transform."""
+    built, blender, ref, mask, stats = build_and_render(scene_dict(**CASES[name]), method="smooth")
+    print(name, stats)
+    assert stats.pixels > 300
+    assert stats.max_error_255 <= TOL, stats
+
+
+def test_identity_shows_the_far_hemisphere_as_back_faces():
+    """Under the identity GL keeps z < 0 (GL_LESS on z_ndc = z_eye): with two-sided lighting the
+    visible triangles are lit as back faces, by the back material, with the normal flipped."""
+    d = scene_dict(**CASES["identity-piglit-two-sided"])
+    built, blender, ref, mask, stats = build_and_render(d)
+    cam = built.camera
+    assert tuple(cam["gl_eye_axis"]) == pytest.approx((0.0, 0.0, -1.0))  # the camera looks along GL's +Z
+    assert stats.max_error_255 <= TOL
+    one_sided = render.render(sc.scene_from_dict(scene_dict(**PIGLIT)), "pixel")
+    assert np.abs(ref.rgba[..., :3][mask] - one_sided.rgba[..., :3][mask]).max() > 0.05  # back colours differ
+
+
+def test_mirrored_projection_shows_the_other_face():
+    """diag(-1, 1, 1, 1)·P flips the window winding (§2.14.1 eq. 2.6): the side of the plane facing
+    the viewer is GL's back face under the mirror and its front face without; Blender's world is
+    mirrored for it (Placement.mirrored) and its image matches the reference either way."""
+    built, blender, ref, mask, stats = build_and_render(scene_dict(**CASES["mirrored-x-two-sided"]))
+    assert built.placement.mirrored and stats.max_error_255 <= TOL
+    plain = render.render(sc.scene_from_dict(scene_dict(**dict(CASES["mirrored-x-two-sided"],
+                                                               projection={"perspective": [40.0, 1.0, 1.0, 20.0]}))),
+                          "pixel")
+    both = mask & plain.coverage[:, ::-1]
+    assert both.sum() > 300
+    front_unlit = [0.05 + 0.2 * (0.1 + 0.05), 0.2 * 0.15, 0.2 * 0.15]  # e + a_cm·(a_cs + LIGHT0's ambient)
+    assert np.abs(ref.rgba[..., :3][mask] - front_unlit).max() < 1e-6
+    assert np.abs(ref.rgba[..., :3][both] - plain.rgba[:, ::-1, :3][both]).max(axis=1).min() > 0.02
+
+
+REFUSED = {
+    "skew": (T.frustum(-0.3, 0.5, -0.2, 0.4, 1.0, 20.0) @ np.array([[1, 0.3, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0],
+                                                                     [0, 0, 0, 1.0]]), "skews the image"),
+    "cabinet": (np.array([[1, 0, 0.5, 0], [0, 1, 0.0, 0], [0, 0, -0.2, 0], [0, 0, 0, 1.0]]) / 3,
+                "oblique to the view direction"),
+    "far-nearer-than-near": (T.frustum(-0.5, 0.5, -0.5, 0.5, 20.0, 1.0), "farthest surface"),
+    "singular": (np.diag([1.0, 1.0, 0.0, 1.0]), "is singular"),
+    "nothing-visible": (np.diag([1.0, 1.0, 1.0, -1.0]), "draws nothing"),
+}
+
+
+@pytest.mark.parametrize("name", list(REFUSED))
+def test_refused_with_the_reason(name):
+    m, reason = REFUSED[name]
+    s = sc.scene_from_dict(scene_dict(projection=matrix(m)))
+    before = {k: len(getattr(bpy.data, k)) for k in ("objects", "cameras", "meshes", "materials")}
+    with pytest.raises(UnsupportedError, match=reason) as e:
+        importer.build_scene(s)
+    assert e.value.path == "projection"
+    assert {k: len(getattr(bpy.data, k)) for k in before} == before  # nothing half-written
