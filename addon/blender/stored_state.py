@@ -523,6 +523,17 @@ def read_eye_offset(obj) -> float:
     return _read(obj, CAMERA_PROPS, "gl_eye_offset")
 
 
+def read_eye_frame(obj):
+    """(gl_eye_position, gl_eye_axis) of a camera of a general projection (validated; the axis
+    not zero), or None for a camera whose GL eye is gl_eye_offset in front of it."""
+    if "gl_eye_position" not in obj and "gl_eye_axis" not in obj:
+        return None
+    pos, axis = _read(obj, CAMERA_PROPS, "gl_eye_position"), _read(obj, CAMERA_PROPS, "gl_eye_axis")
+    if not any(axis):
+        raise st.GLStateError(f"{id_path(obj)}.gl_eye_axis", list(axis), "must not be zero (GL eye space's +Z)")
+    return pos, axis
+
+
 def write_camera(obj, eye_offset: float, eye_position=None, eye_axis=None) -> None:
     """The camera's GL eye: `eye_offset` in front of it, or (a general projection) at
     `eye_position` with +Z along `eye_axis`, both in the camera's own frame."""

@@ -71,6 +71,8 @@ CASES = {
                                  light_model={"two_side": True, "ambient": [0.1, 0.1, 0.1, 1]}, objects=PLANE),
     "mirrored-x-ball": dict(projection=matrix(MIRROR_X @ T.perspective(40.0, 1.0, 1.0, 20.0)),
                             light_model={"two_side": True, "local_viewer": True}),
+    "mirrored-ortho": dict(projection={"ortho": [2.0, -2.0, -2.0, 2.0, -1.0, 10.0]},
+                           light_model={"two_side": True, "ambient": [0.1, 0.1, 0.1, 1]}),
     "ortho-near-behind-rotated": dict(projection=matrix(T.ortho(-2.0, 1.5, -1.2, 2.0, -5.0, 10.0)
                                                         @ T.rotate(15.0, 1.0, 1.0, 0.0)),
                                       light_model={"local_viewer": True}, viewport=[96, 80]),
@@ -147,3 +149,20 @@ def test_refused_with_the_reason(name):
         importer.build_scene(s)
     assert e.value.path == "projection"
     assert {k: len(getattr(bpy.data, k)) for k in before} == before  # nothing half-written
+
+
+@pytest.mark.parametrize("name", ["identity-piglit-local-viewer", "identity-piglit-two-sided", "frustum-from-elsewhere",
+                                  "mirrored-x-ball"])
+def test_export_reads_the_gl_eye_back(name):
+    """Export writes the camera's own box seen from the GL eye (gl_eye_position, gl_eye_axis) as a
+    matrix projection: the exported scene's reference image is the imported one's."""
+    from gl_lighting.blender.scene_io import exporter
+    from gl_lighting.core import compare
+
+    d = scene_dict(**CASES[name])
+    importer.build_scene(sc.scene_from_dict(d), method="pixel")
+    out = exporter.export_scene(bpy.context.scene).scene
+    assert "matrix" in out.projection
+    a, b = render.render(sc.scene_from_dict(d), "pixel"), render.render(out, "pixel")
+    mask = render.comparable(a, b.coverage, "pixel")
+    assert mask.sum() > 300 and compare.compare(b.rgba, a.rgba, mask).max_error_255 < 0.05

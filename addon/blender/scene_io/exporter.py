@@ -35,6 +35,8 @@ import numpy as np
 from ...core import state as st
 from ...core.scene import Scene, SceneLight, SceneObject
 from .. import stored_state
+from ...core import transforms
+from . import space_mapping
 from .space_mapping import UnsupportedError
 
 
@@ -67,10 +69,23 @@ def eye_matrix(scene) -> np.ndarray:
     out = np.eye(4)
     out[:3, :3] = _rotation(m[:3, :3])
     out[:3, 3] = m[:3, 3]
-    offset = stored_state.read_eye_offset(cam) if cam.data.type == "ORTHO" else 0.0
-    back = np.eye(4)
-    back[2, 3] = -offset
-    return out @ back
+    return out @ _camera_from_eye(cam)
+
+
+def _camera_from_eye(cam) -> np.ndarray:
+    """camera_from_eye: the GL eye frame in the camera's, gl_eye_offset in front of it, or (a general
+    projection, space_mapping.projection_camera) at gl_eye_position with +Z along gl_eye_axis
+    (its x and y axes are free: lighting only sees the origin and +Z, and the projection
+    written takes the same frame, so the image is the camera's)."""
+    frame = stored_state.read_eye_frame(cam)
+    out = np.eye(4)
+    if frame is None:
+        out[2, 3] = -(stored_state.read_eye_offset(cam) if cam.data.type == "ORTHO" else 0.0)
+        return out
+    pos, axis = frame
+    out[:3, :3] = space_mapping.frame_with_z(np.array(axis, dtype=np.float64))
+    out[:3, 3] = pos
+    return out
 
 
 def projection(scene) -> tuple[tuple[int, int], dict]:
@@ -95,6 +110,9 @@ def projection(scene) -> tuple[tuple[int, int], dict]:
     dx, dy = float(cam.shift_x) * viewfac, float(cam.shift_y) * viewfac
     left, right = (-0.5 * w + dx) * pixsize, (0.5 * w + dx) * pixsize
     bottom, top = (-0.5 * ycor * h + dy) * pixsize, (0.5 * ycor * h + dy) * pixsize
+    if stored_state.read_eye_frame(scene.camera) is not None:  # the camera's own box, seen from the GL eye
+        own = (transforms.ortho if ortho else transforms.frustum)(left, right, bottom, top, near, far)
+        return (w, h), {"matrix": (own @ _camera_from_eye(scene.camera)).tolist()}
     if ortho:
         offset = stored_state.read_eye_offset(scene.camera)
         return (w, h), {"ortho": [left, right, bottom, top, near - offset, far - offset]}

@@ -150,7 +150,8 @@ def projection_camera(proj: np.ndarray, path: str = "projection") -> ProjectionC
     gl_eye_position/gl_eye_axis for the rig."""
     p = np.asarray(proj, dtype=float)
     try:
-        f = frustum_of(p, path)
+        with np.errstate(divide="ignore", invalid="ignore"):  # a singular matrix is refused below
+            f = frustum_of(p, path)
         back = np.eye(4)
         if f.ortho and f.near < 1e-6:  # a Blender camera cannot see behind itself: step back
             offset = 1.0 - f.near

@@ -1,0 +1,139 @@
+"""space_mapping.projection_camera (bpy-free): projections as a Blender camera plus an orthogonal
+motion of the eye, against matrices worked out by hand from GL 2.1 §2.11 (clip coordinates P·e,
+the volume −w ≤ x, y, z ≤ w, window x/w, y/w) and glFrustum/glOrtho's own definitions."""
+import numpy as np
+import pytest
+
+from gl_lighting.blender.scene_io import space_mapping as sm
+from gl_lighting.core import scene as sc, transforms as T
+
+FRUSTUM = T.frustum(-0.3, 0.5, -0.2, 0.4, 1.0, 20.0)
+MIRROR_X = np.diag([-1.0, 1.0, 1.0, 1.0])
+
+
+def frustum_tuple(f):
+    return (f.ortho, f.left, f.right, f.bottom, f.top, f.near, f.far)
+
+
+def test_identity_is_an_ortho_box_seen_from_behind_its_near_plane():
+    """P = I: z_ndc = z_eye, so the near plane (z_ndc = −1) is z_eye = −1 and the far plane
+    z_eye = +1, and GL_LESS keeps the smallest z_eye: lines of sight run along +Z. The camera
+    looks along +Z from z = −2 (its near plane 1 in front, its far plane 3), its image x is eye
+    x, so its frame is (x, y, −z): a mirror, met by mirroring Blender's world."""
+    pc = sm.projection_camera(np.eye(4))
+    assert pc.general
+    assert frustum_tuple(pc.frustum) == pytest.approx((True, -1, 1, -1, 1, 1, 3))
+    assert pc.camera_from_eye == pytest.approx(np.array([[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, -1, -2], [0, 0, 0, 1]]))
+
+
+def test_identity_camera_params_and_placement():
+    s = sc.scene_from_dict({"format": "gl-lighting-scene", "version": 1, "viewport": [64, 64],
+                            "projection": {"matrix": np.eye(4).tolist()}, "view": [],
+                            "objects": [{"name": "s", "mesh": {"sphere": {"radius": 0.8, "slices": 8, "stacks": 6}}}]})
+    cp = sm.camera_params(s)
+    assert (cp.ortho, cp.ortho_scale, cp.shift_x, cp.shift_y, cp.clip_start, cp.clip_end) == \
+        pytest.approx((True, 2.0, 0.0, 0.0, 1.0, 3.0))
+    assert cp.eye_position == pytest.approx((0, 0, -2)) and cp.eye_axis == pytest.approx((0, 0, -1))
+    pl = sm.placement(s)
+    assert pl.mirrored and pl.world_from_eye == pytest.approx(MIRROR_X)
+    # a half turn about y, at z = −2: a proper camera looking along world +Z
+    assert pl.camera_matrix(cp) == pytest.approx(np.array([[-1, 0, 0, 0], [0, 1, 0, 0], [0, 0, -1, -2],
+                                                           [0, 0, 0, 1]]))
+
+
+def test_a_frustum_given_as_a_matrix_is_that_frustum():
+    pc = sm.projection_camera(FRUSTUM)
+    assert not pc.general
+    assert frustum_tuple(pc.frustum) == pytest.approx((False, -0.3, 0.5, -0.2, 0.4, 1.0, 20.0))
+    assert pc.camera_from_eye == pytest.approx(np.eye(4))
+
+
+def test_a_positive_factor_changes_nothing():
+    """Clip coordinates scaled by k > 0 give the same window coordinates and clip the same."""
+    a, b = sm.projection_camera(FRUSTUM @ T.translate(0.4, -0.2, 0.5)), \
+        sm.projection_camera(3.7 * (FRUSTUM @ T.translate(0.4, -0.2, 0.5)))
+    assert frustum_tuple(a.frustum) == pytest.approx(frustum_tuple(b.frustum))
+    assert a.camera_from_eye == pytest.approx(b.camera_from_eye)
+
+
+def test_a_frustum_after_a_translation_is_a_camera_elsewhere():
+    """P = F·T(t): the centre of projection is −t, the eye lies at t in the camera's frame."""
+    pc = sm.projection_camera(FRUSTUM @ T.translate(0.4, -0.2, 0.5))
+    assert frustum_tuple(pc.frustum) == pytest.approx((False, -0.3, 0.5, -0.2, 0.4, 1.0, 20.0))
+    assert pc.camera_from_eye == pytest.approx(T.translate(0.4, -0.2, 0.5))
+
+
+def test_a_rolled_projection_is_a_rolled_camera():
+    """R_z(25°)·gluPerspective(40, 1, 1, 20) = gluPerspective·R_z(25°): its x, y block is f·I."""
+    pc = sm.projection_camera(T.rotate(25.0, 0, 0, 1) @ T.perspective(40.0, 1.0, 1.0, 20.0))
+    f = 1 / np.tan(np.radians(20.0))
+    assert frustum_tuple(pc.frustum) == pytest.approx((False, -1 / f, 1 / f, -1 / f, 1 / f, 1.0, 20.0))
+    assert pc.camera_from_eye == pytest.approx(T.rotate(25.0, 0, 0, 1))
+
+
+def test_a_mirrored_frustum_is_a_mirrored_eye():
+    """diag(−1, 1, 1, 1)·glFrustum(l, r, …): x_ndc = −(2n/(r−l)·x + (r+l)/(r−l)·z)/(−z), which is
+    glFrustum(−r, −l, …) of X = −x: the camera frame mirrors eye x (det −1)."""
+    pc = sm.projection_camera(MIRROR_X @ FRUSTUM)
+    assert frustum_tuple(pc.frustum) == pytest.approx((False, -0.5, 0.3, -0.2, 0.4, 1.0, 20.0))
+    assert pc.camera_from_eye == pytest.approx(MIRROR_X)
+
+
+def test_an_ortho_box_behind_the_eye_after_a_rotation():
+    """glOrtho(−2, 1.5, −1.2, 2, −5, 10)·R: the camera turned by R, stepped back 6 (near 1,
+    far 16), as glOrtho alone is (1 − near)."""
+    r = T.rotate(15.0, 1.0, 1.0, 0.0)
+    pc = sm.projection_camera(T.ortho(-2.0, 1.5, -1.2, 2.0, -5.0, 10.0) @ r)
+    assert frustum_tuple(pc.frustum) == pytest.approx((True, -2.0, 1.5, -1.2, 2.0, 1.0, 16.0))
+    assert pc.camera_from_eye == pytest.approx(T.translate(0, 0, -6) @ r)
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_window_coordinates_and_depth_order_are_gls(seed):
+    """For points inside GL's clip volume: the camera's window x, y equal P's, and its depth
+    orders points along a line of sight as P's z_ndc does (GL_LESS)."""
+    rng = np.random.default_rng(seed)
+    base = (T.ortho(-2, 1.5, -1, 2, rng.uniform(-5, 1), 10) if seed % 3 == 0
+            else T.frustum(-0.4, 0.3, -0.2, 0.5, rng.uniform(0.5, 2), 30))
+    p = rng.uniform(0.5, 3) * (np.diag([(-1) ** seed, 1, 1, 1]) @ base @ T.rotate(rng.uniform(-40, 40), *rng.normal(size=3))
+                               @ T.translate(*rng.uniform(-1, 1, 3)))
+    pc = sm.projection_camera(p)
+    f = pc.frustum
+    q = (T.ortho if f.ortho else T.frustum)(f.left, f.right, f.bottom, f.top, f.near, f.far) @ pc.camera_from_eye
+    ndc = rng.uniform(-1, 1, (500, 3))
+    e = (np.linalg.inv(p) @ np.c_[ndc, np.ones(500)].T).T
+    e /= e[:, 3:]
+    got = (q @ e.T).T
+    assert (got[:, 3] > 0).all() and (np.abs(got[:, 2] / got[:, 3]) <= 1 + 1e-9).all()
+    assert got[:, :2] / got[:, 3:] == pytest.approx(ndc[:, :2], abs=1e-9)
+    # along each line of sight (fixed x, y) z_ndc of both rises together
+    near, far = ndc.copy(), ndc.copy()
+    near[:, 2], far[:, 2] = -0.5, 0.5
+    zs = []
+    for pts in (near, far):
+        e = (np.linalg.inv(p) @ np.c_[pts, np.ones(500)].T).T
+        c = (q @ (e / e[:, 3:]).T).T
+        zs.append(c[:, 2] / c[:, 3])
+    assert (zs[1] > zs[0]).all()
+
+
+REFUSED = {
+    "skew": (FRUSTUM @ np.array([[1, 0.3, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1.0]]), "skews the image"),
+    "skewed ortho": (np.array([[1, 0.3, 0, 0], [0, 1, 0, 0], [0, 0, -0.2, 0], [0, 0, 0, 1.0]]), "skews the image"),
+    "cabinet": (np.array([[1, 0, 0.5, 0], [0, 1, 0, 0], [0, 0, -0.2, 0], [0, 0, 0, 1.0]]), "oblique"),
+    "oblique near plane": (np.array([[1, 0, 0, 0], [0, 1, 0, 0], [0.3, 0, -1.1, -2.1], [0, 0, -1, 0]]), "oblique"),
+    "far nearer than near": (T.frustum(-0.5, 0.5, -0.5, 0.5, 20.0, 1.0), "keeps the farthest"),
+    "singular": (np.diag([1.0, 1.0, 0.0, 1.0]), "is singular"),
+    "w <= 0": (np.diag([1.0, 1.0, 1.0, -1.0]), "draws nothing"),
+    "before the near plane": (np.array([[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 2, -1], [0, 0, -1, 0]]), "draws nothing"),
+    "parallel lines, varying w": (np.array([[0, 0, 0, 1.0], [0, 1, 0, 0], [0, 0, 1, 0], [1, 0, 0, 0]]),
+                                  "parallel lines of sight"),
+}
+
+
+@pytest.mark.parametrize("name", list(REFUSED))
+def test_what_no_camera_can_do_is_refused_with_the_reason(name):
+    m, reason = REFUSED[name]
+    with pytest.raises(sm.UnsupportedError, match=reason) as e:
+        sm.projection_camera(m)
+    assert e.value.path == "projection"
