@@ -137,3 +137,21 @@ def test_what_no_camera_can_do_is_refused_with_the_reason(name):
     with pytest.raises(sm.UnsupportedError, match=reason) as e:
         sm.projection_camera(m)
     assert e.value.path == "projection"
+
+
+def test_oblique_planes_that_clip_nothing_hold_every_vertex():
+    """A cabinet projection (x_ndc = x + z/2, z_ndc = −z/10): lines of sight along (−1/2, 0, 1)
+    (a×b of its x and y rows), its near/far planes z = ±10 oblique to them. With every vertex
+    inside (|z| < 10) GL clips nothing, so the camera's range only has to hold them: depths
+    along the view v = (1/2, 0, −1)/|·| (z_ndc grows along it), plus and minus 1, stepped back
+    so the near plane is at 1."""
+    cab = np.array([[1.0, 0, 0.5, 0], [0, 1.0, 0, 0], [0, 0, -0.1, 0], [0, 0, 0, 1.0]])
+    pts = np.array([[0.0, 0.0, -2.0], [1.0, 0.5, 3.0], [-1.0, 0.0, 0.0]])
+    pc = sm.projection_camera(cab, points=pts)
+    v = np.array([0.5, 0.0, -1.0]) / np.sqrt(1.25)
+    d = pts @ v
+    assert pc.frustum.ortho and pc.frustum.near == pytest.approx(1.0)
+    assert pc.frustum.far - pc.frustum.near == pytest.approx(d.max() - d.min() + 2.0)
+    assert pc.camera_from_eye[2, :3] == pytest.approx(-v)  # the camera's +Z is −v
+    with pytest.raises(sm.UnsupportedError, match="oblique"):
+        sm.projection_camera(cab, points=np.vstack([pts, [0.0, 0.0, -12.0]]))  # past the far plane

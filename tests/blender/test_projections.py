@@ -36,6 +36,9 @@ PLANE = [{"name": "plane", "mesh": {"plane": {"size": [3.0, 3.0], "divisions": [
           "transform": [{"rotate": [110.0, 1.0, 0.3, 0.0]}]}]
 FRUSTUM = T.frustum(-0.3, 0.5, -0.2, 0.4, 1.0, 20.0)
 MIRROR_X = np.diag([-1.0, 1.0, 1.0, 1.0])
+# a cabinet projection: x_ndc = (x + z/2)/3, parallel lines of sight along (−1/2, 0, 1), near and
+# far planes z = const, oblique to them; around the ball (eye z ≈ −5.5) GL clips nothing
+CABINET = np.array([[1.0, 0.0, 0.5, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, -0.1, 0.0], [0.0, 0.0, 0.0, 3.0]]) / 3
 
 
 def matrix(m):
@@ -71,6 +74,8 @@ CASES = {
                                  light_model={"two_side": True, "ambient": [0.1, 0.1, 0.1, 1]}, objects=PLANE),
     "mirrored-x-ball": dict(projection=matrix(MIRROR_X @ T.perspective(40.0, 1.0, 1.0, 20.0)),
                             light_model={"two_side": True, "local_viewer": True}),
+    "cabinet-clipping-nothing": dict(projection=matrix(CABINET @ T.translate(0.0, 0.0, 5.48)),
+                                     light_model={"local_viewer": True}),
     "mirrored-ortho": dict(projection={"ortho": [2.0, -2.0, -2.0, 2.0, -1.0, 10.0]},
                            light_model={"two_side": True, "ambient": [0.1, 0.1, 0.1, 1]}),
     "ortho-near-behind-rotated": dict(projection=matrix(T.ortho(-2.0, 1.5, -1.2, 2.0, -5.0, 10.0)
@@ -132,8 +137,8 @@ def test_mirrored_projection_shows_the_other_face():
 REFUSED = {
     "skew": (T.frustum(-0.3, 0.5, -0.2, 0.4, 1.0, 20.0) @ np.array([[1, 0.3, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0],
                                                                      [0, 0, 0, 1.0]]), "skews the image"),
-    "cabinet": (np.array([[1, 0, 0.5, 0], [0, 1, 0.0, 0], [0, 0, -0.2, 0], [0, 0, 0, 1.0]]) / 3,
-                "oblique to the view direction"),
+    "cabinet-cutting-the-ball": (np.diag([1.0, 1.0, 60.0, 1.0]) @ CABINET @ T.translate(0.0, 0.0, 5.48),
+                                 "oblique to the view direction and cut the scene's objects"),
     "far-nearer-than-near": (T.frustum(-0.5, 0.5, -0.5, 0.5, 20.0, 1.0), "farthest surface"),
     "singular": (np.diag([1.0, 1.0, 0.0, 1.0]), "is singular"),
     "nothing-visible": (np.diag([1.0, 1.0, 1.0, -1.0]), "draws nothing"),

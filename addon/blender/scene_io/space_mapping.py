@@ -105,15 +105,23 @@ def _rq(m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return flip @ r.T @ flip, flip @ q.T
 
 
-def _depths(path, pz: np.ndarray, axis: np.ndarray, beta: float, scale: float, perspective: bool):
+def _depths(path, pz: np.ndarray, axis: np.ndarray, beta: float, scale: float, perspective: bool,
+            depths=lambda: None):
     """The camera depths d (along the view axis from the camera's origin) of GL's near (z_ndc = −1)
     and far (z_ndc = +1) planes (§2.11: clip volume −w ≤ z ≤ w). z_ndc along the axis is
     κ + β/(scale·d) (perspective) or κ·d + β (orthographic), with κ from the z row's component
-    along the axis; the planes must be perpendicular to it, as Blender's clip_start/clip_end are."""
+    along the axis; the planes must be perpendicular to it, as Blender's clip_start/clip_end are.
+    Oblique planes clip nothing when every vertex lies inside them (`depths`: the vertices' camera
+    depths, from `depths()`, None otherwise): the clip range then just holds them all."""
     kappa = float(pz @ axis)
     if np.linalg.norm(pz - kappa * axis) > SKEW_TOL * max(np.linalg.norm(pz), 1.0):
-        raise UnsupportedError(path, "matrix", "its near and far planes (z_ndc = ±1) are oblique to the view "
-                                               "direction; Blender clips on planes perpendicular to it (unsupported)")
+        depths = depths()
+        if depths is None:
+            raise UnsupportedError(path, "matrix", "its near and far planes (z_ndc = ±1) are oblique to the view "
+                                                   "direction and cut the scene's objects; Blender clips on planes "
+                                                   "perpendicular to it (unsupported)")
+        lo, hi = float(depths.min()), float(depths.max())
+        return (0.5 * lo, 2.0 * hi) if perspective else (lo - 1.0, hi + 1.0)
     if perspective:  # z_ndc = κ − |β|/(scale·d) rises from −∞ at d = 0+ towards κ
         kappa /= scale
         if kappa <= -1:
@@ -125,7 +133,37 @@ def _depths(path, pz: np.ndarray, axis: np.ndarray, beta: float, scale: float, p
     return (-1 - beta) / kappa, (1 - beta) / kappa
 
 
-def projection_camera(proj: np.ndarray, path: str = "projection") -> ProjectionCamera:
+class _lazy:
+    """Eye points computed on first use (only oblique planes need them)."""
+
+    def __init__(self, make):
+        self.make, self.value = make, None
+
+    def get(self) -> np.ndarray:
+        if self.value is None:
+            self.value = self.make()
+        return self.value
+
+
+def _points(points) -> np.ndarray:
+    return points.get() if isinstance(points, _lazy) else points
+
+
+def _inside(p: np.ndarray, points: np.ndarray | None) -> bool:
+    """Every point (eye space, N×3) strictly inside GL's clip volume in z and w (§2.11): then GL
+    clips no triangle against near or far (the volume is a convex cone in clip space)."""
+    if isinstance(points, _lazy):
+        points = points.get()
+    if points is None or not len(points):
+        return False
+    if not np.isfinite(points).all():
+        return False
+    c = np.c_[points, np.ones(len(points))] @ p.T
+    return bool(((c[:, 3] > 0) & (np.abs(c[:, 2]) < c[:, 3])).all())
+
+
+def projection_camera(proj: np.ndarray, path: str = "projection",
+                      points: np.ndarray | None = None) -> ProjectionCamera:
     """The Blender camera that draws what GL draws with the projection P (GL 2.1 §2.11: clip
     coordinates P·e, the volume −w ≤ x, y, z ≤ w with w > 0, window coordinates from x/w, y/w,
     attributes interpolated linearly in eye space, i.e. perspective-correct, §3.5.1 eq. 3.9).
@@ -144,7 +182,8 @@ def projection_camera(proj: np.ndarray, path: str = "projection") -> ProjectionC
     not perpendicular), near/far planes oblique to the view direction, a depth that runs
     towards a perspective camera (GL keeps the farthest surface, a camera ray the nearest), a
     singular P (depth constant along lines of sight, or a collapsed image), and projections
-    under which GL draws nothing. Lighting is untouched: it happens in eye space, and the
+    under which GL draws nothing. Oblique near/far planes are met when `points` (every vertex,
+    in eye space) lie inside them: GL clips nothing there, and the camera's range holds them. Lighting is untouched: it happens in eye space, and the
     camera only moves relative to it rigidly (camera_from_eye is orthogonal); the GL eye
     (the local viewer's position, the infinite viewer's +Z) is kept on the camera as
     gl_eye_position/gl_eye_axis for the rig."""
@@ -163,6 +202,8 @@ def projection_camera(proj: np.ndarray, path: str = "projection") -> ProjectionC
     if not np.isfinite(p).all():
         raise UnsupportedError(path, "not finite", "the projection holds inf or NaN")
     p = p / np.abs(p).max()
+    if callable(points):
+        points = _lazy(points)
     if abs(np.linalg.det(p)) < 1e-12:
         raise UnsupportedError(path, "matrix", "is singular: GL's window depth is then constant along lines of "
                                                "sight (it keeps the first triangle drawn, a camera the nearest) or "
@@ -180,7 +221,8 @@ def projection_camera(proj: np.ndarray, path: str = "projection") -> ProjectionC
         ray = np.cross(a, b)
         view = ray * np.sign(p[2, :3] @ ray) / np.linalg.norm(ray)  # z_ndc grows along the view: GL_LESS
         rot = np.vstack([a / np.linalg.norm(a), b / np.linalg.norm(b), -view])
-        near, far = _depths(path, p[2, :3], view, p[2, 3], 1.0, False)
+        near, far = _depths(path, p[2, :3], view, p[2, 3], 1.0, False,
+                            lambda: _points(points) @ view if _inside(p, points) else None)
         back = near - 1.0 if near < 1e-6 else 0.0  # a Blender camera cannot see behind itself: step back
         origin = view * back
         near, far = near - back, far - back
@@ -211,7 +253,8 @@ def projection_camera(proj: np.ndarray, path: str = "projection") -> ProjectionC
         raise UnsupportedError(path, "matrix", "skews the image (its x and y image axes are not perpendicular); "
                                                "a Blender camera has no skew (unsupported)")
     view = pw / np.linalg.norm(pw)  # w grows along the view
-    near, far = _depths(path, pz, view, beta, np.linalg.norm(pw), True)
+    near, far = _depths(path, pz, view, beta, np.linalg.norm(pw), True,
+                        lambda: (_points(points) - centre) @ view if _inside(p, points) else None)
     n = np.eye(4)
     n[:3, :3], n[:3, 3] = q, -q @ centre
     f = Frustum(False, near * (k[0, 2] - 1) / k[0, 0], near * (k[0, 2] + 1) / k[0, 0],
@@ -250,13 +293,25 @@ class CameraParams:
 LENS = 50.0
 
 
+def eye_points(scene: Scene) -> np.ndarray:
+    """Every vertex of the scene's objects in eye space (N×3), for oblique clip planes."""
+    parts = [np.zeros((0, 3))]
+    for obj in scene.objects:
+        mv = scene.object_modelview(obj)
+        pos = np.asarray(obj.mesh().positions, dtype=float)
+        h = np.c_[pos, np.ones(len(pos))] @ mv.T
+        with np.errstate(all="ignore"):  # a projective modelview is refused with its path elsewhere
+            parts.append(h[:, :3] / h[:, 3:])
+    return np.vstack(parts)
+
+
 def camera_params(scene: Scene) -> CameraParams:
     """Blender's viewplane (BKE_camera_params_compute_viewplane, Cycles' blender_camera_viewplane)
     with sensor_fit HORIZONTAL: width at distance 1 = sensor_width / lens (perspective) or
     ortho_scale; height = width · (H/W) · pixel_aspect_y / pixel_aspect_x; shifts in widths.
     The frustum is projection_camera's, in the camera's own frame."""
     w, h = scene.viewport
-    pc = projection_camera(scene.projection_matrix())
+    pc = projection_camera(scene.projection_matrix(), points=lambda: eye_points(scene))
     f = pc.frustum
     width, height = f.right - f.left, f.top - f.bottom
     ycor = (height * w) / (width * h)  # GL's pixels are not square when the frustum's aspect is not the viewport's
@@ -299,7 +354,7 @@ def placement(scene: Scene) -> Placement:
     lighting (dot products and lengths only) is unchanged."""
     v = scene.view_matrix()
     try:
-        pc = projection_camera(scene.projection_matrix())
+        pc = projection_camera(scene.projection_matrix(), points=lambda: eye_points(scene))
         mirrored = bool(np.linalg.det(pc.camera_from_eye[:3, :3]) < 0)
     except UnsupportedError:  # camera_params says why
         mirrored = False
