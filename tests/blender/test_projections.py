@@ -171,3 +171,34 @@ def test_export_reads_the_gl_eye_back(name):
     a, b = render.render(sc.scene_from_dict(d), "pixel"), render.render(out, "pixel")
     mask = render.comparable(a, b.coverage, "pixel")
     assert mask.sum() > 300 and compare.compare(b.rgba, a.rgba, mask).max_error_255 < 0.05
+
+
+@pytest.mark.parametrize("name", ["identity-piglit", "identity-piglit-local-viewer", "frustum-from-elsewhere"])
+def test_uber_build_reads_the_gl_eye_too(name):
+    """The uber rig takes the GL eye from gl_eye_position/gl_eye_axis as the specialised rigs do."""
+    from gl_lighting.blender.nodegen import compiler
+    from gl_lighting.blender.scene_io import exact_render
+    from gl_lighting.core import compare
+
+    s = sc.scene_from_dict(scene_dict(**CASES[name]))
+    built = importer.build_scene(s, method="pixel", compile=False)
+    compiler.compile_scene(built.scene, method="pixel", build="uber")
+    got = exact_render.render(built.scene).rgba
+    ref = render.render(s, "pixel")
+    mask = render.comparable(ref, got[..., 3] > 0, "pixel")
+    assert mask.sum() > 300 and compare.compare(got, ref.rgba, mask).max_error_255 <= TOL
+
+
+def test_the_checker_runs_an_identity_projection_scene(tmp_path, capsys):
+    """`check` on a piglit-style scene file (identity modelview and projection) passes."""
+    import json
+
+    from gl_lighting import cli
+
+    path = tmp_path / "piglit.json"
+    path.write_text(json.dumps(scene_dict(**PIGLIT)))
+    assert cli.main(["check", str(path), "--method", "pixel", "--out", str(tmp_path / "o")]) == 0, \
+        capsys.readouterr().err
+    report = json.loads((tmp_path / "o" / "report.json").read_text())
+    assert report["ok"] and report["overall"]["max_error_255"] <= TOL
+    assert report["camera"]["general"] is True
