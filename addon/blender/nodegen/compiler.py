@@ -38,7 +38,7 @@ import bpy
 from . import disposal, equation, per_vertex, user_nodes
 from ...core.state import GLStateError
 from .. import stored_state
-from .drivers import (COS_CUTOFF, LEN_D, ROT_ROWS, camera_eye, drive, drive_material_inputs, driven_nodes, eye_vars,
+from .drivers import (COS_CUTOFF, LEN_D, ROT_ROWS, camera_eye, drive_material_inputs, driven_nodes, eye_vars,
                       prop_var, quat_vars, rotated, revive, transform_var)
 from .equation import group_inputs, material_sockets, rig_sockets, uses_pow
 from .key import KEY_PROP, LightKey, StateKey

@@ -147,7 +147,7 @@ def eye_vars(cam, prop: str) -> dict:
 
 
 def rotated(letter: str) -> list[str]:
-    """R(q)·(lx, ly, lz) for the variables of _eye_vars, one expression per component."""
+    """R(q)·(lx, ly, lz) for the variables of eye_vars, one expression per component."""
     return [" + ".join(f"{row[k]}*{letter}{c}" for k, c in enumerate("xyz")) for row in ROT_ROWS]
 
 
@@ -155,9 +155,8 @@ def camera_eye(b, vector, cam, local_viewer: bool):
     """The GL eye in world space for shader trees, node-native (Vector Transform, camera → world
     of the render camera; Cycles' camera space looks along +Z, the object's frame along −Z):
     the local viewer's position, or the infinite viewer's +Z axis."""
-    general = cam is not None and "gl_eye_position" in cam
     if local_viewer:
-        if general:
+        if cam is not None and "gl_eye_position" in cam:
             local = vector("eye in camera", ["px", "py", "-pz"], eye_vars(cam, "gl_eye_position"))
         else:
             offset = b.node("ShaderNodeValue", "eye offset", "eye offset")
@@ -168,6 +167,6 @@ def camera_eye(b, vector, cam, local_viewer: bool):
             local = b.combine(0.0, 0.0, offset, name="eye in camera")
         return b.transform(local, "POINT", "CAMERA", "WORLD", name="eye", label="GL eye (world)")
     # GL's (0, 0, 1) in eye space
-    local = vector("eye axis in camera", ["ax", "ay", "-az"], eye_vars(cam, "gl_eye_axis")) if general \
-        else (0.0, 0.0, -1.0)
+    local = vector("eye axis in camera", ["ax", "ay", "-az"], eye_vars(cam, "gl_eye_axis")) \
+        if cam is not None and "gl_eye_axis" in cam else (0.0, 0.0, -1.0)
     return b.transform(local, "VECTOR", "CAMERA", "WORLD", name="eye axis", label="eye +Z (world)")

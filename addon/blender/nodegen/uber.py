@@ -15,7 +15,7 @@ import json
 import bpy
 
 from .. import stored_state
-from .drivers import COS_CUTOFF, LEN_D, ROT_ROWS, camera_eye, driven_nodes, drive, prop_var, quat_vars, transform_var
+from .drivers import COS_CUTOFF, LEN_D, ROT_ROWS, camera_eye, driven_nodes, prop_var, quat_vars, transform_var
 from .equation import COLOUR, add_group_sockets, light_sockets
 from .key import LightKey
 from .builder import Builder
