@@ -88,33 +88,43 @@ def test_an_ortho_box_behind_the_eye_after_a_rotation():
     assert pc.camera_from_eye == pytest.approx(T.translate(0, 0, -6) @ r)
 
 
-@pytest.mark.parametrize("seed", range(20))
+@pytest.mark.parametrize("seed", range(24))
 def test_window_coordinates_and_depth_order_are_gls(seed):
     """For points inside GL's clip volume: the camera's window x, y equal P's, and its depth
-    orders points along a line of sight as P's z_ndc does (GL_LESS)."""
+    orders points along a line of sight as P's z_ndc does (GL_LESS). Mirrors in x, y or both."""
     rng = np.random.default_rng(seed)
     base = (T.ortho(-2, 1.5, -1, 2, rng.uniform(-5, 1), 10) if seed % 3 == 0
             else T.frustum(-0.4, 0.3, -0.2, 0.5, rng.uniform(0.5, 2), 30))
-    p = rng.uniform(0.5, 3) * (np.diag([(-1) ** seed, 1, 1, 1]) @ base @ T.rotate(rng.uniform(-40, 40), *rng.normal(size=3))
+    flip = np.diag([(-1) ** seed, (-1) ** (seed // 2), 1, 1])
+    p = rng.uniform(0.5, 3) * (flip @ base @ T.rotate(rng.uniform(-40, 40), *rng.normal(size=3))
                                @ T.translate(*rng.uniform(-1, 1, 3)))
     pc = sm.projection_camera(p)
     f = pc.frustum
     q = (T.ortho if f.ortho else T.frustum)(f.left, f.right, f.bottom, f.top, f.near, f.far) @ pc.camera_from_eye
+    inv = np.linalg.inv(p)
+
+    def eye(ndc):  # the eye point GL maps to these NDC, with clip w > 0
+        e = (inv @ np.c_[ndc, np.ones(len(ndc))].T).T
+        return e / e[:, 3:]
+
     ndc = rng.uniform(-1, 1, (500, 3))
-    e = (np.linalg.inv(p) @ np.c_[ndc, np.ones(500)].T).T
-    e /= e[:, 3:]
+    e = eye(ndc)
+    assert ((p @ e.T).T[:, 3] > 0).all()
     got = (q @ e.T).T
     assert (got[:, 3] > 0).all() and (np.abs(got[:, 2] / got[:, 3]) <= 1 + 1e-9).all()
     assert got[:, :2] / got[:, 3:] == pytest.approx(ndc[:, :2], abs=1e-9)
-    # along each line of sight (fixed x, y) z_ndc of both rises together
-    near, far = ndc.copy(), ndc.copy()
+    near, far = ndc.copy(), ndc.copy()  # along each line of sight z_ndc of both rises together
     near[:, 2], far[:, 2] = -0.5, 0.5
-    zs = []
-    for pts in (near, far):
-        e = (np.linalg.inv(p) @ np.c_[pts, np.ones(500)].T).T
-        c = (q @ (e / e[:, 3:]).T).T
-        zs.append(c[:, 2] / c[:, 3])
+    zs = [(lambda c: c[:, 2] / c[:, 3])((q @ eye(pts).T).T) for pts in (near, far)]
     assert (zs[1] > zs[0]).all()
+
+
+def test_minus_p_draws_nothing():
+    """−glFrustum(…, n, f): w = z_eye, so only points behind the eye (z = d > 0) have w > 0, and
+    there z_ndc = (f+n)/(f−n) + 2fn/((f−n)·d) > 1: beyond the far plane. −glOrtho: w = −1."""
+    for m in (-FRUSTUM, -T.ortho(-1, 1, -1, 1, 1, 10)):
+        with pytest.raises(sm.UnsupportedError, match="draws nothing"):
+            sm.projection_camera(m)
 
 
 REFUSED = {

@@ -241,7 +241,11 @@ def projection_camera(proj: np.ndarray, path: str = "projection",
                                                "orthographic camera (unsupported)")
     centre = -np.linalg.solve(m3, m)  # x = y = w = 0 there
     beta = float(p[2, :3] @ centre + p[2, 3])  # z_clip at the centre; z_ndc = κ + β/(|pw|·d)
-    if beta > 0:
+    if beta > 0:  # z_ndc = κ + β/(|pw|·d) falls from +∞ towards κ along each line
+        kappa = float(pz @ pw) / float(pw @ pw)
+        if kappa >= 1:
+            raise UnsupportedError(path, "matrix", "puts every point in front of the eye beyond its far plane "
+                                                   "(z_ndc > 1 for all w > 0): GL draws nothing")
         raise UnsupportedError(path, "matrix", "has its depth running towards the centre of projection (far "
                                                "plane nearer than the near one): GL_LESS keeps the farthest "
                                                "surface, a camera ray sees the nearest (unsupported)")
