@@ -76,6 +76,9 @@ CASES = {
                             light_model={"two_side": True, "local_viewer": True}),
     "cabinet-clipping-nothing": dict(projection=matrix(CABINET @ T.translate(0.0, 0.0, 5.48)),
                                      light_model={"local_viewer": True}),
+    "mirrored-y-two-sided": dict(projection=matrix(np.diag([1.0, -1.0, 1.0, 1.0]) @ FRUSTUM),
+                                 light_model={"two_side": True, "ambient": [0.1, 0.1, 0.1, 1]}, objects=PLANE,
+                                 viewport=[96, 72]),
     "mirrored-ortho": dict(projection={"ortho": [2.0, -2.0, -2.0, 2.0, -1.0, 10.0]},
                            light_model={"two_side": True, "ambient": [0.1, 0.1, 0.1, 1]}),
     "ortho-near-behind-rotated": dict(projection=matrix(T.ortho(-2.0, 1.5, -1.2, 2.0, -5.0, 10.0)
@@ -202,3 +205,15 @@ def test_the_checker_runs_an_identity_projection_scene(tmp_path, capsys):
     report = json.loads((tmp_path / "o" / "report.json").read_text())
     assert report["ok"] and report["overall"]["max_error_255"] <= TOL
     assert report["camera"]["general"] is True
+
+
+def test_identity_projection_in_eevee():
+    """EEVEE (visual parity, 1/255: half floats) draws the identity projection too."""
+    from gl_lighting.blender.scene_io import exact_render
+
+    ok, detail = exact_render.egl_status()
+    if not ok:
+        pytest.skip(detail)
+    built, blender, ref, mask, stats = build_and_render(scene_dict(**CASES["identity-piglit-two-sided"]),
+                                                        engine="eevee")
+    assert stats.pixels > 300 and stats.max_error_255 <= 1.0, stats
