@@ -119,6 +119,16 @@ def test_window_coordinates_and_depth_order_are_gls(seed):
     assert (zs[1] > zs[0]).all()
 
 
+def test_an_infinite_far_plane():
+    """glFrustum's limit f → ∞ (shadow volumes): z row (0, 0, −1, −2n), so z_ndc = 1 − 2n/d
+    never reaches 1; the near plane stays at n, clip_end goes far (FAR_AT_INFINITY × n)."""
+    m = T.frustum(-0.3, 0.5, -0.2, 0.4, 1.0, 20.0)
+    m[2] = [0.0, 0.0, -1.0, -2.0]
+    pc = sm.projection_camera(m)
+    assert frustum_tuple(pc.frustum) == pytest.approx((False, -0.3, 0.5, -0.2, 0.4, 1.0, sm.FAR_AT_INFINITY))
+    assert pc.camera_from_eye == pytest.approx(np.eye(4))
+
+
 def test_minus_p_draws_nothing():
     """−glFrustum(…, n, f): w = z_eye, so only points behind the eye (z = d > 0) have w > 0, and
     there z_ndc = (f+n)/(f−n) + 2fn/((f−n)·d) > 1: beyond the far plane. −glOrtho: w = −1."""

@@ -69,6 +69,8 @@ CASES = {
     "frustum-from-elsewhere": dict(projection=matrix(FRUSTUM @ T.rotate(12.0, 0.3, 1.0, 0.2)
                                                     @ T.translate(0.4, -0.2, 0.5)),
                                    light_model={"local_viewer": True}, viewport=[96, 72]),
+    "infinite-far": dict(projection=matrix(np.vstack([FRUSTUM[:2], [[0.0, 0.0, -1.0, -2.0]], FRUSTUM[3:]])),
+                         viewport=[96, 72]),
     "rolled-frustum": dict(projection=matrix(T.rotate(25.0, 0.0, 0.0, 1.0) @ T.perspective(40.0, 1.0, 1.0, 20.0))),
     "mirrored-x-two-sided": dict(projection=matrix(MIRROR_X @ T.perspective(40.0, 1.0, 1.0, 20.0)),
                                  light_model={"two_side": True, "ambient": [0.1, 0.1, 0.1, 1]}, objects=PLANE),

@@ -183,10 +183,12 @@ def projection_camera(proj: np.ndarray, path: str = "projection",
     towards a perspective camera (GL keeps the farthest surface, a camera ray the nearest), a
     singular P (depth constant along lines of sight, or a collapsed image), and projections
     under which GL draws nothing. Oblique near/far planes are met when `points` (every vertex,
-    in eye space) lie inside them: GL clips nothing there, and the camera's range holds them. Lighting is untouched: it happens in eye space, and the
-    camera only moves relative to it rigidly (camera_from_eye is orthogonal); the GL eye
-    (the local viewer's position, the infinite viewer's +Z) is kept on the camera as
-    gl_eye_position/gl_eye_axis for the rig."""
+    in eye space, or a callable giving them) lie inside them: GL clips nothing there, and the
+    camera's range holds them.
+
+    Lighting is untouched: it happens in eye space, and the camera only moves relative to it
+    rigidly (camera_from_eye is orthogonal); the GL eye (the local viewer's position, the
+    infinite viewer's +Z) is kept on the camera as gl_eye_position/gl_eye_axis for the rigs."""
     p = np.asarray(proj, dtype=float)
     try:
         with np.errstate(divide="ignore", invalid="ignore"):  # a singular matrix is refused below
