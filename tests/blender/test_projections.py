@@ -219,3 +219,21 @@ def test_identity_projection_in_eevee():
     built, blender, ref, mask, stats = build_and_render(scene_dict(**CASES["identity-piglit-two-sided"]),
                                                         engine="eevee")
     assert stats.pixels > 300 and stats.max_error_255 <= 1.0, stats
+
+
+def test_a_damaged_gl_eye_is_named():
+    """A camera's gl_eye_axis edited to zero (or to text) is reported with its path, as every
+    stored GL value is; the status line says so."""
+    from gl_lighting.blender import stored_state
+    from gl_lighting.blender.editing.panels import status
+    from gl_lighting.core.state import GLStateError
+
+    built = importer.build_scene(sc.scene_from_dict(scene_dict(**PIGLIT)), method="pixel")
+    cam = built.camera
+    cam["gl_eye_axis"] = (0.0, 0.0, 0.0)
+    with pytest.raises(GLStateError, match="gl_eye_axis.*must not be zero"):
+        stored_state.read_eye_frame(cam)
+    assert "gl_eye_axis" in status.scene_error(built.scene)
+    cam["gl_eye_axis"] = "up"
+    with pytest.raises(GLStateError, match="gl_eye_axis"):
+        stored_state.read_eye_frame(cam)

@@ -44,6 +44,7 @@ def validate(scene, mats) -> None:
     stored_state.scene_method(scene)
     if scene.camera is not None:
         stored_state.read_eye_offset(scene.camera)
+        stored_state.read_eye_frame(scene.camera)
     every = list(dict.fromkeys(list(mats) + compiler.scene_materials(scene)))
     compiler.check_scene(scene, every)
     for o in objects_using(scene, every):

@@ -46,6 +46,7 @@ def scene_error(scene) -> str | None:
             stored_state.read_material(m)
         if scene.camera is not None:
             stored_state.read_eye_offset(scene.camera)
+            stored_state.read_eye_frame(scene.camera)
     except GLStateError as e:
         return str(e)
     return non_mesh_error(scene) or live_updates.scene_message(scene)
