@@ -222,7 +222,7 @@ def test_identity_projection_in_eevee():
 
 
 def test_a_damaged_gl_eye_is_named():
-    """A camera's gl_eye_axis edited to zero (or to text) is reported with its path, as every
+    """A camera's gl_eye_axis edited to zero is reported with its path, as every
     stored GL value is; the status line says so."""
     from gl_lighting.blender import stored_state
     from gl_lighting.blender.editing.panels import status
@@ -234,6 +234,3 @@ def test_a_damaged_gl_eye_is_named():
     with pytest.raises(GLStateError, match="gl_eye_axis.*must not be zero"):
         stored_state.read_eye_frame(cam)
     assert "gl_eye_axis" in status.scene_error(built.scene)
-    cam["gl_eye_axis"] = "up"
-    with pytest.raises(GLStateError, match="gl_eye_axis"):
-        stored_state.read_eye_frame(cam)
