@@ -234,3 +234,23 @@ def test_a_damaged_gl_eye_is_named():
     with pytest.raises(GLStateError, match="gl_eye_axis.*must not be zero"):
         stored_state.read_eye_frame(cam)
     assert "gl_eye_axis" in status.scene_error(built.scene)
+
+
+@pytest.mark.parametrize("name", ["identity-piglit-two-sided", "mirrored-x-ball"])
+def test_check_a_saved_blend_of_a_general_projection(tmp_path, capsys, name):
+    """`check FILE.blend`: the GL state read back (a matrix projection from the camera's GL eye)
+    and the .blend as saved both match the reference."""
+    import json
+
+    from gl_lighting import cli
+
+    importer.build_scene(sc.scene_from_dict(scene_dict(**CASES[name])), method="pixel")
+    blend = tmp_path / "general.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(blend))
+    capsys.readouterr()
+    assert cli.main(["check", str(blend), "--method", "pixel", "--out", str(tmp_path / "o")]) == 0, \
+        capsys.readouterr().err
+    report = json.loads((tmp_path / "o" / "report.json").read_text())
+    assert report["ok"] and report["overall"]["max_error_255"] <= TOL and report["overall"]["pixels"] > 300
+    assert report["blend_file"]["ok"] and report["blend_file"]["max_error_255"] <= TOL
+    assert "matrix" in sc.load(tmp_path / "o" / "scene.json").projection
