@@ -15,6 +15,15 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"error: {message} (see {self.prog} --help)\n")
 
 
+def _engines(text: str) -> str:
+    """One engine, or (with --materials) several separated by commas."""
+    bad = [e for e in text.split(",") if e.strip() not in ("cycles", "eevee")]
+    if bad or not text.strip():
+        raise argparse.ArgumentTypeError(f"invalid engine {text!r} (choose from cycles, eevee; several "
+                                         "separated by commas with --materials)")
+    return text
+
+
 def _parser() -> argparse.ArgumentParser:
     p = _Parser(prog="python -m gl_lighting", description=__doc__)
     sub = p.add_subparsers(dest="command", required=True)
@@ -29,9 +38,9 @@ def _parser() -> argparse.ArgumentParser:
     v = sub.add_parser("validate", help="check scene files against GL's rules (the meshes are sized, not built)")
     v.add_argument("scenes", type=Path, nargs="+")
     c = sub.add_parser("check", help="render a scene in Blender (bpy) and compare it with the reference")
-    c.add_argument("scene", type=Path, nargs="+", help="scene files (.json), or .blend files authored with the add-on's panels "
+    c.add_argument("scene", type=Path, nargs="*", help="scene files (.json), or .blend files authored with the add-on's panels "
                                             "(its GL state is read back into OUT/scene.json and checked)")
-    c.add_argument("--engine", choices=["cycles", "eevee"], default="cycles",
+    c.add_argument("--engine", type=_engines, default="cycles",
                    help="Blender's render engine: cycles = the exact oracle (CPU); eevee = visual parity "
                         "(half-float film; on a machine without a GPU it runs on Mesa llvmpipe)")
     c.add_argument("--method", default=None, metavar="smooth|vertex|flat|pixel",
@@ -45,6 +54,14 @@ def _parser() -> argparse.ArgumentParser:
     c.add_argument("--normal-source", choices=["gl", "blender"], default="gl",
                    help="gl = the scene's normals (exact); blender = Blender's interpolated unit Normal")
     c.add_argument("--allow-no-lights", action="store_true", help="check a lit scene without any enabled light")
+    c.add_argument("--materials", type=Path, default=None, metavar="LIBRARY",
+                   help="check a material library instead of scenes: a presets file, a folder of them, a .mtl or a "
+                        ".blend; every material on the --sphere under the --rig, by each --method and --engine "
+                        "(comma-separated); OUT/summary.json and OUT/contact_sheet.png (docs/libraries.md)")
+    c.add_argument("--rig", default=None, metavar="FILE[:RIG]", help="with --materials: a lights presets file "
+                   "(default: presets/lights/standard.json, teapots.c's light)")
+    c.add_argument("--sphere", default=None, metavar="FILE[:NAME]", help="with --materials: a spheres presets file "
+                   "(default: presets/spheres/standard.json)")
     t = sub.add_parser("import-trace", help="a frame of an apitrace capture of a legacy GL program -> a scene file")
     t.add_argument("trace", type=Path, help="TRACE.trace, written by `apitrace trace`")
     t.add_argument("--out", type=Path, required=True, help="SCENE.json (version 2, one object per draw)")
@@ -75,6 +92,14 @@ def main(argv=None) -> int:
             return _validate(args.scenes)
         if args.command == "check":
             from . import checker
+
+            if args.materials is not None:
+                from . import library_check
+
+                return library_check.main(args)
+            if not args.scene:
+                print("error: check: give one or more scene files, or --materials LIBRARY", file=sys.stderr)
+                return 2
 
             return checker.main(args)
         if args.command == "demo":

@@ -10,6 +10,8 @@ with its placement), so a bad value is refused with its path, the value and GL's
      "title": ..., "source": ..., "notes": [...],
      "materials": {name: {"front": {...}, "back": {...}}}      (kind "materials")
      "rigs": {name: {"description", "light_model"?, "lights": [...]}}  (kind "lights")
+     "spheres": {name: {"description", "radius", "slices", "stacks", "tile": [w, h]}}  (kind "spheres":
+         the sphere a library check puts each material on, and the pixels of its tile)
 """
 from __future__ import annotations
 
@@ -23,9 +25,12 @@ from .state import GLStateError
 
 FORMAT = "gl-lighting-presets"
 VERSION = 1
-KINDS = ("materials", "lights")
-_TOP = ("format", "version", "kind", "title", "source", "notes", "materials", "rigs")
+KINDS = ("materials", "lights", "spheres")
+_ITEMS = {"materials": "materials", "lights": "rigs", "spheres": "spheres"}  # kind -> the key holding its entries
+_TOP = ("format", "version", "kind", "title", "source", "notes", "materials", "rigs", "spheres")
 _RIG = ("description", "light_model", "lights")
+_SPHERE = ("description", "radius", "slices", "stacks", "tile")
+TILE_RANGE = (8, 1024)  # a tile's width and height in pixels
 
 
 @dataclass
@@ -37,6 +42,20 @@ class LightRig:
 
 
 @dataclass
+class Sphere:
+    """A gluSphere-style UV sphere (core.meshes.sphere) and the tile, in pixels, it is rendered at."""
+    name: str
+    description: str
+    radius: float
+    slices: int
+    stacks: int
+    tile: tuple  # (width, height)
+
+    def mesh_spec(self) -> dict:
+        return {"sphere": {"radius": self.radius, "slices": self.slices, "stacks": self.stacks}}
+
+
+@dataclass
 class PresetFile:
     kind: str
     title: str
@@ -44,6 +63,7 @@ class PresetFile:
     notes: list = field(default_factory=list)
     materials: dict = field(default_factory=dict)  # name -> state.MaterialPair
     rigs: dict = field(default_factory=dict)  # name -> LightRig
+    spheres: dict = field(default_factory=dict)  # name -> Sphere
     raw: dict = field(default_factory=dict)  # the validated file, as written (for saving back)
 
 
@@ -73,16 +93,13 @@ def presets_from_dict(data) -> PresetFile:
     if not isinstance(notes, list) or not all(isinstance(n, str) for n in notes):
         raise GLStateError("notes", notes, "must be a list of strings")
     out = PresetFile(kind, _text("title", data.get("title")), _text("source", data.get("source")), notes, raw=data)
-    other = "rigs" if kind == "materials" else "materials"
-    if other in data:
-        raise GLStateError(other, "...", f"a {kind!r} file holds {kind if kind == 'materials' else 'rigs'} only")
-    if kind == "materials":
-        items = st._require_dict("materials", data.get("materials"))
-        out.materials = {_name(f"materials.{k}", k): st.material_pair_from_dict(f"materials.{k}", v)
-                         for k, v in items.items()}
-    else:
-        items = st._require_dict("rigs", data.get("rigs"))
-        out.rigs = {_name(f"rigs.{k}", k): _rig(f"rigs.{k}", k, v) for k, v in items.items()}
+    for other in set(_ITEMS.values()) - {_ITEMS[kind]}:
+        if other in data:
+            raise GLStateError(other, "...", f"a {kind!r} file holds {_ITEMS[kind]} only")
+    key = _ITEMS[kind]
+    items = st._require_dict(key, data.get(key))
+    read = {"materials": lambda p, k, v: st.material_pair_from_dict(p, v), "lights": _rig, "spheres": _sphere}[kind]
+    setattr(out, key, {_name(f"{key}.{k}", k): read(f"{key}.{k}", k, v) for k, v in items.items()})
     return out
 
 
@@ -99,6 +116,26 @@ def _rig(path: str, name: str, data) -> LightRig:
         st.light_model_from_dict(f"{path}.light_model", model)
     return LightRig(name, _text(f"{path}.description", data.get("description"), required=False), lights,
                     dict(model) if model is not None else None)
+
+
+def _count(path: str, value, lo: int, hi: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
+        raise GLStateError(path, value, f"must be a whole number in [{lo}, {hi}]")
+    return value
+
+
+def _sphere(path: str, name: str, data) -> Sphere:
+    data = st._require_dict(path, data)
+    st._unknown_keys(path, data, _SPHERE)
+    radius = st.check_number(f"{path}.radius", data.get("radius"))
+    if radius <= 0:
+        raise GLStateError(f"{path}.radius", data.get("radius"), "must be > 0")
+    tile = data.get("tile")
+    if not isinstance(tile, list) or len(tile) != 2:
+        raise GLStateError(f"{path}.tile", tile, "must be [width, height] in pixels")
+    return Sphere(name, _text(f"{path}.description", data.get("description"), required=False), radius,
+                  _count(f"{path}.slices", data.get("slices"), 3, 256), _count(f"{path}.stacks", data.get("stacks"), 2, 256),
+                  tuple(_count(f"{path}.tile[{i}]", v, *TILE_RANGE) for i, v in enumerate(tile)))
 
 
 def load(path: str | Path) -> PresetFile:
