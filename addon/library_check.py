@@ -69,6 +69,8 @@ def _load_json(lib: Library, path: Path) -> None:
     try:
         f = presets.load(path)
     except GLStateError as e:
+        if e.path == str(path):  # the file itself (not JSON, unreadable) is already named
+            raise
         raise GLStateError(f"{path}: {e.path}", e.value, e.rule) from None
     if f.kind != "materials":
         raise GLStateError(f"{path}: kind", f.kind, "a material library holds presets files of kind 'materials'")
@@ -366,7 +368,7 @@ def check_library(library, out_dir, methods=("smooth",), engines=("cycles",), ri
         "rig": {"file": str(rig_path), "name": rig_entry.name, "description": rig_entry.description},
         "sphere": {"file": str(sphere_path), "name": sph.name, "radius": sph.radius, "slices": sph.slices,
                    "stacks": sph.stacks, "tile": list(sph.tile)},
-        "methods": methods, "engines": engines, "layout": layout,
+        "methods": methods, "engines": engines, "layout": layout, "grid": [cols, rows],
         "counts": {"materials": len(names), "results": len(results), "within": len(results) - len(beyond),
                    "beyond": len(beyond)},
         "worst": max(results, key=lambda r: r["max_error_255"]) if results else None,
