@@ -193,4 +193,7 @@ def _demo(out: Path) -> int:
     result = checker.check(DEFAULT_SCENE, out)  # GL's own look: the scene's GL_SMOOTH, per vertex
     print(result.summary())
     print(f"report: {out / 'report.json'}\nside by side (Blender | reference | difference): {out / 'side_by_side.png'}")
-    return 0 if result.ok else 1
+    from . import library_check
+
+    library_ok = library_check.demo(out / "library")  # the bundled material library, small tiles
+    return 0 if result.ok and library_ok else 1

@@ -476,6 +476,14 @@ def main(args) -> int:
     return 0 if ok else 1
 
 
+def demo(out: Path) -> bool:
+    """`demo`'s second part: the bundled teapots table on the small sphere, per vertex, by Cycles."""
+    summary, ok = check_library(PRESETS / "materials" / "redbook-teapots.json", out,
+                                sphere=f"{DEFAULT_SPHERE}:small")
+    print(summary_line(summary))
+    return ok
+
+
 def summary_line(summary: dict) -> str:
     c, worst = summary["counts"], summary["worst"]
     return (f"{'ok  ' if summary['ok'] else 'FAIL'} {Path(summary['library']).name}: {c['materials']} materials x "

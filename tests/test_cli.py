@@ -70,3 +70,7 @@ def test_validate_and_demo(tmp_path):
         assert (tmp_path / "demo" / "redbook-5-2-sphere.png").stat().st_size > 1000
     else:  # the checker: a report and the side-by-side
         assert "report: " in r.stdout and (tmp_path / "demo" / "side_by_side.png").stat().st_size > 1000
+        # and the bundled material library, pointing at its contact sheet
+        sheet = tmp_path / "demo" / "library" / "contact_sheet.png"
+        assert f"contact sheet (reference | Blender): {sheet}" in r.stdout and sheet.stat().st_size > 1000
+        assert "redbook-teapots.json: 24 materials x smooth x cycles: 24 within tolerance, 0 beyond" in r.stdout
