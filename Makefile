@@ -5,7 +5,7 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 SUDO   := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: demo test bench chart stability extension osmesa tracing clean
+.PHONY: demo test bench chart stability extension assets osmesa tracing clean
 
 $(STAMP): pyproject.toml
 	@$(PYTHON) -c 'import sys; sys.exit(sys.version_info < (3, 11))' || \
@@ -54,6 +54,11 @@ stability: $(STAMP) osmesa
 DIST ?= dist
 extension:
 	$(PYTHON) tools/build_extension.py --output-dir $(DIST)
+
+# the asset library: dist/gl_lighting_assets.blend (every bundled GL material an asset, in a catalog per
+# presets file, previewed with the GL look) and dist/blender_assets.cats.txt; docs/libraries.md
+assets: $(STAMP)
+	$(PY) tools/build_assets.py --out $(DIST)
 
 clean:
 	rm -rf $(VENV) build dist

@@ -314,7 +314,10 @@ def check_library(library, out_dir, methods=("smooth",), engines=("cycles",), ri
     if layout not in LAYOUTS:
         raise CheckError(f"layout = {layout!r}: must be one of {', '.join(LAYOUTS)}")
     rig_path, rig_file, rig_entry = _pick("--rig", rig, DEFAULT_RIG, "lights", "rigs")
-    sphere_path, _, sph = _pick("--sphere", sphere, DEFAULT_SPHERE, "spheres", "spheres")
+    if isinstance(sphere, presets.Sphere):  # given by a caller (the asset build's preview size)
+        sphere_path, sph = f"(given: {sphere.name})", sphere
+    else:
+        sphere_path, _, sph = _pick("--sphere", sphere, DEFAULT_SPHERE, "spheres", "spheres")
     rig_raw = rig_file.raw["rigs"][rig_entry.name]
     try:
         import bpy  # noqa: F401

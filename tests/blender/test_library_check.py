@@ -25,12 +25,12 @@ SMALL = f"{ROOT / 'spheres' / 'standard.json'}:small"
 TILE = 40  # the 'small' sphere's tile
 
 
-def lone_sphere(front: dict, back: dict | None = None, radius=1.0, slices=20, stacks=11) -> sc.Scene:
+def lone_sphere(front: dict, back: dict | None = None, radius=1.0, slices=20, stacks=11, size=TILE) -> sc.Scene:
     """teapots.c's light and light model (the standard rig) on one sphere at the origin, framed
-    by glOrtho(-1.1, 1.1, -1.1, 1.1) at TILE x TILE pixels: what each tile of the sheet must show."""
+    by glOrtho(-1.1, 1.1, -1.1, 1.1) at size x size pixels: what each tile of the sheet must show."""
     m = 1.1 * radius
     return sc.scene_from_dict({
-        "format": "gl-lighting-scene", "version": 2, "viewport": [TILE, TILE],
+        "format": "gl-lighting-scene", "version": 2, "viewport": [size, size],
         "projection": {"ortho": [-m, m, -m, m, -3.0, 3.0]},
         "light_model": {"ambient": [0.2, 0.2, 0.2, 1.0], "local_viewer": False}, "normal_mode": "normalize",
         "lights": [{"index": 0, "ambient": [0, 0, 0, 1], "diffuse": [1, 1, 1, 1], "position": [0.0, 3.0, 3.0, 0.0],

@@ -95,6 +95,7 @@ def refresh(scene, force: bool = False):
     feedback = progress.CompileProgress(scene)
     res = None
     try:
+        adopt_new_meshes(scene)
         res = compiler.compile_scene(scene, method=stored_state.scene_method(scene), progress=feedback)
         errors.pop(scene.name, None)
         for idb in gl_ids(scene):
@@ -108,6 +109,24 @@ def refresh(scene, force: bool = False):
         feedback.finish(res)
         _signatures[scene.name] = sig
         _busy = False
+
+
+def adopt_new_meshes(scene) -> list:
+    """A mesh given a GL material other than by Apply (a material dropped from the Asset Browser
+    or appended, a slot set by a script) gets what Apply gives it before the compile: the normal
+    and colour attributes the trees read (apply_remove.ensure_mesh_attributes), and the scene
+    the values its rig reads. A mesh in Edit Mode is left until it leaves it (its attributes
+    would be overwritten by the edit mesh)."""
+    from . import apply_remove
+
+    new = [o for o in apply_remove.objects_using(scene, compiler.scene_materials(scene))
+           if o.type == "MESH" and o.mode != "EDIT" and o.data.library is None
+           and o.data.attributes.get(stored_state.ATTR_NORMAL) is None]
+    if new:
+        stored_state.ensure_scene(scene)
+    for o in new:
+        apply_remove.ensure_mesh_attributes(o)
+    return new
 
 
 def _id_key(idb) -> tuple:

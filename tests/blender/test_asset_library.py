@@ -1,0 +1,116 @@
+"""The asset library (tools/build_assets.py): built at a tiny preview size into a temporary
+folder, then read as Blender reads it: every material an asset in its presets file's catalog,
+its GL values the file's, its preview the GL look (held to the test's own reference of a lone
+sphere); and what an artist does with it from the factory startup file, in one session: a GL
+material taken from the library (appended, as the Asset Browser's default import does, or
+linked) and put on the Cube renders as GL draws it once the scene has a GL light."""
+import json
+import uuid
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from blender_helpers import require_bpy
+from test_artist_session import render_error, use_as_gl_light
+from test_library_check import lone_sphere
+
+bpy = require_bpy()
+
+from gl_lighting import asset_library  # noqa: E402
+from gl_lighting.blender import stored_state  # noqa: E402
+from gl_lighting.core import render  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[2] / "presets"
+PREVIEW = 24
+TABLES = {stem: json.loads((ROOT / "materials" / f"{stem}.json").read_text())["materials"]
+          for stem in ("redbook-teapots", "redbook-material-c")}
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory, addon):
+    out = tmp_path_factory.mktemp("assets")
+    result = asset_library.build(out, preview=PREVIEW)
+    return out, result
+
+
+@pytest.fixture(autouse=True)
+def _registered(addon):
+    yield addon
+
+
+def catalogs(path: Path) -> dict:
+    """blender_assets.cats.txt as Blender's format has it: 'VERSION 1', then UUID:path:simple name."""
+    lines = [l for l in path.read_text().splitlines() if l and not l.startswith("#")]
+    assert lines[0] == "VERSION 1"
+    out = {}
+    for line in lines[1:]:
+        cid, cpath, simple = line.split(":")
+        uuid.UUID(cid)
+        out[cid] = (cpath, simple)
+    return out
+
+
+def test_the_build_writes_the_blend_and_a_catalog_per_presets_file(built):
+    out, result = built
+    assert (out / "gl_lighting_assets.blend").is_file() and result["materials"] == 36
+    cats = catalogs(out / "blender_assets.cats.txt")
+    assert sorted(p for p, _ in cats.values()) == ["GL lighting/redbook-material-c", "GL lighting/redbook-teapots"]
+    assert sorted(s for _, s in cats.values()) == ["GL lighting-redbook-material-c", "GL lighting-redbook-teapots"]
+
+
+def test_every_material_is_an_asset_in_its_catalog_with_its_values_and_a_gl_preview(built):
+    out, _ = built
+    path = out / "gl_lighting_assets.blend"
+    with bpy.data.libraries.load(str(path), assets_only=True) as (src, _dst):
+        assets = list(src.materials)
+    assert sorted(assets) == sorted(n for t in TABLES.values() for n in t)
+    cats = {p.rsplit("/", 1)[1]: cid for cid, (p, _) in catalogs(out / "blender_assets.cats.txt").items()}
+    bpy.ops.wm.open_mainfile(filepath=str(path), load_ui=False, use_scripts=False)
+    for stem, table in TABLES.items():
+        for name, faces in table.items():
+            mat = bpy.data.materials[name]
+            assert mat.asset_data is not None and mat.asset_data.catalog_id == cats[stem], name
+            assert "GL lighting" in [t.name for t in mat.asset_data.tags]
+            assert stored_state.is_gl_material(mat)
+            front = stored_state.read_material(mat).front
+            for ch in ("ambient", "diffuse", "specular"):
+                assert getattr(front, ch) == pytest.approx(tuple(faces["front"][ch]), abs=1e-7), (name, ch)
+            assert front.shininess == pytest.approx(faces["front"]["shininess"], rel=1e-7)
+            prev = mat.preview
+            assert prev is not None and prev.is_image_custom and tuple(prev.image_size) == (PREVIEW, PREVIEW)
+            assert tuple(prev.icon_size) == (32, 32)
+    # the preview is the GL look: the test's own reference of the material on a lone sphere at the
+    # preview's size (the standard sphere: 32 x 17), 8-bit, rows from the bottom as Blender keeps them
+    for name in ("emerald", "ruby", "yellow rubber", "coloured ambient, emission"):
+        faces = TABLES["redbook-teapots"].get(name) or TABLES["redbook-material-c"][name]
+        ref = render.render(lone_sphere(faces["front"], faces.get("back"), slices=32, stacks=17, size=PREVIEW),
+                            "smooth")
+        px = np.empty(PREVIEW * PREVIEW, np.int32)
+        bpy.data.materials[name].preview.image_pixels.foreach_get(px)
+        img = px.view(np.uint8).reshape(PREVIEW, PREVIEW, 4)[::-1].astype(int)
+        inside = render.compare.interior_mask(ref.coverage)
+        expect = np.floor(np.clip(ref.rgba[..., :3], 0, 1) * 255 + 0.5)
+        assert inside.sum() > 150
+        assert np.abs(img[..., :3] - expect)[inside].max() <= 1, name
+        assert (img[..., 3][inside] == 255).all() and (img[..., 3][~ref.coverage] == 0).all()
+
+
+@pytest.mark.parametrize("link", [False, True], ids=["append", "link"])
+def test_a_material_from_the_library_on_the_factory_cube_renders_as_gl(built, factory_startup, link):
+    out, _ = built
+    light, cube = bpy.data.objects["Light"], bpy.data.objects["Cube"]
+    bpy.context.view_layer.update()
+    use_as_gl_light(light)
+    with bpy.data.libraries.load(str(out / "gl_lighting_assets.blend"), link=link, assets_only=True) as (_s, dst):
+        dst.materials = ["ruby"]
+    mat = dst.materials[0]
+    # what the Asset Browser brings: the material alone, no lights, cameras or objects of the library
+    assert {o.name for o in bpy.data.objects} == {"Cube", "Light", "Camera"}
+    assert (mat.library is not None) == link
+    cube.material_slots[0].material = mat  # a drop on the object: its active slot
+    bpy.context.view_layer.update()
+    assert [m.type for m in cube.modifiers] == ["NODES"]  # the per-vertex modifier, given by the live handler
+    ruby = TABLES["redbook-teapots"]["ruby"]["front"]
+    assert stored_state.read_material(mat).front.diffuse == pytest.approx(tuple(ruby["diffuse"]), abs=1e-7)
+    assert render_error(bpy.context.scene) <= 0.5
