@@ -319,12 +319,14 @@ def check_library(library, out_dir, methods=("smooth",), engines=("cycles",), ri
     else:
         sphere_path, _, sph = _pick("--sphere", sphere, DEFAULT_SPHERE, "spheres", "spheres")
     rig_raw = rig_file.raw["rigs"][rig_entry.name]
+    t = time.perf_counter()
     try:
         import bpy  # noqa: F401
     except ImportError as e:
         raise CheckError(f"the check needs Blender's Python module: pip install bpy ({e})") from None
     from .blender.scene_io import exact_render
 
+    import_seconds = time.perf_counter() - t
     for engine in engines:
         exact_render.require_engine(engine)
     t = time.perf_counter()
@@ -343,7 +345,7 @@ def check_library(library, out_dir, methods=("smooth",), engines=("cycles",), ri
                                checker.limits.BLENDER_BYTES_PER_PIXEL, checker.limits.BLENDER_BYTES_PER_OBJECT)
     out = checker.prepare_out(out_dir)
 
-    seconds = {"load": load_seconds, "build_compile": 0.0, "reference": 0.0, "render": 0.0, "compare": 0.0}
+    seconds = {"import_bpy": import_seconds, "load": load_seconds, "build_compile": 0.0, "reference": 0.0, "render": 0.0, "compare": 0.0}
     runs: list[Rendered] = []
     for method in methods:
         if layout == "grid":
