@@ -55,10 +55,10 @@ def tracked(*patterns):
 
 def test_zip_holds_the_addon_scenes_and_license_and_no_test_data(built_zip):
     """Exactly: the add-on's sources, presets/scenes, the preset libraries (presets/materials,
-    presets/lights), LICENSE, README, the manifest and the shim."""
+    presets/lights, and presets/spheres: the library check's), LICENSE, README, the manifest and the shim."""
     names = set(zipfile.ZipFile(built_zip).namelist())
     expected = (tracked("addon/*.py") | tracked("presets/scenes/*.json") | tracked("presets/materials/*.json")
-                | tracked("presets/lights/*.json")
+                | tracked("presets/lights/*.json") | tracked("presets/spheres/*.json")
                 | {"LICENSE", "README.md", "blender_manifest.toml", "__init__.py"})
     assert names == expected, (sorted(names - expected), sorted(expected - names))
     assert not any(n.startswith(("presets/stability/", "tests/", "tools/")) for n in names)
