@@ -114,3 +114,17 @@ def test_a_material_from_the_library_on_the_factory_cube_renders_as_gl(built, fa
     ruby = TABLES["redbook-teapots"]["ruby"]["front"]
     assert stored_state.read_material(mat).front.diffuse == pytest.approx(tuple(ruby["diffuse"]), abs=1e-7)
     assert render_error(bpy.context.scene) <= 0.5
+
+
+def test_a_material_dropped_before_there_is_a_gl_light_renders_once_one_is_made(built, factory_startup):
+    out, _ = built
+    light, cube = bpy.data.objects["Light"], bpy.data.objects["Cube"]
+    bpy.context.view_layer.update()
+    with bpy.data.libraries.load(str(out / "gl_lighting_assets.blend"), assets_only=True) as (_s, dst):
+        dst.materials = ["gold"]
+    cube.material_slots[0].material = dst.materials[0]
+    bpy.context.view_layer.update()
+    use_as_gl_light(light)
+    bpy.context.view_layer.update()
+    assert [m.type for m in cube.modifiers] == ["NODES"]
+    assert render_error(bpy.context.scene) <= 0.5
