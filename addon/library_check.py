@@ -175,7 +175,7 @@ def _list(option: str, text, allowed, aliases=None) -> list[str]:
 
 # --- the scene --------------------------------------------------------------------------------
 
-def position_independent(rig_file: presets.PresetFile, rig: presets.LightRig) -> bool:
+def position_independent(rig: presets.LightRig) -> bool:
     """Whether every sphere on a grid is lit as one at the origin: directional lights only (no
     attenuation, no cone position) and an infinite viewer (GL 2.1 §2.14.1: VP and the half
     vector then do not depend on the vertex's position)."""
@@ -189,8 +189,9 @@ def grid_shape(n: int) -> tuple[int, int]:
 
 
 def scene_dict(rig_raw: dict, sphere: presets.Sphere, materials: dict, cols: int = 1, rows: int = 1) -> dict:
-    """A scene file: the spheres on a cols x rows grid, one tile each, in row-major order, under
-    glOrtho framing each tile at MARGIN times the radius."""
+    """A scene file: the spheres on a cols x rows grid centred on the eye's axis, one tile each,
+    in row-major order, under glOrtho framing each tile at MARGIN times the radius (one sphere:
+    at the origin, as the rig's lights expect the object)."""
     w, h = sphere.tile
     mx = MARGIN * sphere.radius * max(1.0, w / h)
     my = MARGIN * sphere.radius * max(1.0, h / w)
@@ -201,9 +202,9 @@ def scene_dict(rig_raw: dict, sphere: presets.Sphere, materials: dict, cols: int
     for k, name in enumerate(materials):
         row, col = divmod(k, cols)
         objects.append({"name": f"sphere {k}", "material": name, "mesh": sphere.mesh_spec(),
-                        "transform": [{"translate": [(2 * col + 1) * mx, (2 * (rows - row) - 1) * my, 0.0]}]})
+                        "transform": [{"translate": [(2 * col + 1 - cols) * mx, (rows - 2 * row - 1) * my, 0.0]}]})
     return {"format": "gl-lighting-scene", "version": 2, "viewport": [cols * w, rows * h],
-            "projection": {"ortho": [0.0, 2 * mx * cols, 0.0, 2 * my * rows, -depth, depth]},
+            "projection": {"ortho": [-mx * cols, mx * cols, -my * rows, my * rows, -depth, depth]},
             "light_model": model, "normal_mode": "normalize", "lights": rig_raw["lights"],
             "materials": {name: presets.material_preset_dict(pair) for name, pair in materials.items()},
             "objects": objects}
@@ -334,8 +335,8 @@ def check_library(library, out_dir, methods=("smooth",), engines=("cycles",), ri
     load_seconds = time.perf_counter() - t
     names = list(lib.materials)
     if layout == "auto":
-        layout = "grid" if position_independent(rig_file, rig_entry) else "swap"
-    elif layout == "grid" and not position_independent(rig_file, rig_entry):
+        layout = "grid" if position_independent(rig_entry) else "swap"
+    elif layout == "grid" and not position_independent(rig_entry):
         raise CheckError(f"--rig {rig_path}:{rig_entry.name}: has positional lights or a local viewer, so spheres "
                          "on a grid are lit differently; use the swap layout")
     cols, rows = grid_shape(len(names)) if layout == "grid" else (1, 1)

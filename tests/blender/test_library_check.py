@@ -220,3 +220,24 @@ def test_bad_rig_sphere_and_method_are_refused_before_anything_is_written(tmp_pa
         assert cli.main(["check", "--materials", str(TEAPOTS), "--out", str(out), *extra]) == 2
         assert message in capsys.readouterr().err
         assert not out.exists()
+
+
+def test_the_swap_layout_agrees_with_the_grid(tmp_path):
+    """One sphere re-rendered per material (values swapped in) against the grid, whose tiles the
+    tests above hold to their own reference: the same results, material by material."""
+    grid, ok_grid = library_check.check_library(TEAPOTS, tmp_path / "g", sphere=SMALL, layout="grid")
+    swap, ok_swap = library_check.check_library(TEAPOTS, tmp_path / "s", sphere=SMALL, layout="swap")
+    assert ok_grid and ok_swap and (grid["layout"], swap["layout"]) == ("grid", "swap")
+    for g, s in zip(grid["results"], swap["results"]):
+        assert g["material"] == s["material"] and g["pixels"] == s["pixels"]
+        assert abs(g["max_error_255"] - s["max_error_255"]) < 0.01, g["material"]
+
+
+def test_a_rig_with_a_positional_light_is_checked_one_sphere_at_a_time(tmp_path):
+    """Example 5-3's spotlight at (-2, 2, 1): spheres on a grid would each see it from elsewhere."""
+    rig = f"{ROOT / 'lights' / 'redbook.json'}:Example 5-3 spotlight"
+    summary, ok = library_check.check_library(TEAPOTS, tmp_path / "o", sphere=SMALL, rig=rig)
+    assert ok and summary["layout"] == "swap" and summary["counts"]["within"] == 24
+    assert all(r["pixels"] > 500 for r in summary["results"])
+    with pytest.raises(library_check.CheckError, match="positional lights or a local viewer"):
+        library_check.check_library(TEAPOTS, tmp_path / "p", sphere=SMALL, rig=rig, layout="grid")
