@@ -51,7 +51,6 @@ def main() -> int:
             wall, summary = whole_command(args.sphere, Path(tmp) / f"cmd{i}")
             walls.append(wall)
             runs.append(summary["seconds"])
-        s = runs[0]
         print(f"whole command, {summary['counts']['materials']} materials, {summary['layout']} layout, "
               f"tile {summary['sphere']['tile'][0]}x{summary['sphere']['tile'][1]}: median {statistics.median(walls):.2f} s "
               f"wall (runs: {', '.join(f'{w:.2f}' for w in walls)}); worst max error "
