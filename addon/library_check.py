@@ -321,6 +321,10 @@ def check_library(library, out_dir, methods=("smooth",), engines=("cycles",), ri
         sphere_path, _, sph = _pick("--sphere", sphere, DEFAULT_SPHERE, "spheres", "spheres")
     rig_raw = rig_file.raw["rigs"][rig_entry.name]
     t = time.perf_counter()
+    is_blend = Path(library).suffix.lower() == ".blend"
+    lib = None if is_blend else load_library(library)  # refused, if it is, whether or not bpy is here
+    load_seconds = time.perf_counter() - t
+    t = time.perf_counter()
     try:
         import bpy  # noqa: F401
     except ImportError as e:
@@ -330,9 +334,10 @@ def check_library(library, out_dir, methods=("smooth",), engines=("cycles",), ri
     import_seconds = time.perf_counter() - t
     for engine in engines:
         exact_render.require_engine(engine)
-    t = time.perf_counter()
-    lib = load_library(library)
-    load_seconds = time.perf_counter() - t
+    if is_blend:  # read with Blender
+        t = time.perf_counter()
+        lib = load_library(library)
+        load_seconds = time.perf_counter() - t
     names = list(lib.materials)
     if layout == "auto":
         layout = "grid" if position_independent(rig_entry) else "swap"
