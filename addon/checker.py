@@ -199,13 +199,16 @@ def check(scene_path, out_dir, engine: str = "cycles", method: str | None = None
     rendered = exact_render.render(built.scene, str(out / "blender.exr"), engine=engine, keep=True)
     seconds["render"], seconds["read"] = rendered.seconds, rendered.read_seconds
 
+    # per-draw state: each object by its own shade model (flat edge ties left out for flat ones only)
+    per_draw = method != "pixel" and any(s.draw_state(o) != s.base_state() for o in s.objects)
+    ref_method = None if per_draw else method
     t = time.perf_counter()
-    ref = core_render.render(s, method)
+    ref = core_render.render(s, ref_method)
     seconds["reference"] = time.perf_counter() - t
 
     t = time.perf_counter()
     covered = ref.coverage & rendered.coverage
-    mask = core_render.comparable(ref, rendered.coverage, method)
+    mask = core_render.comparable(ref, rendered.coverage, ref_method)
     edge_ties = int(compare.interior_mask(covered).sum() - mask.sum())  # flat: pixel centres on an edge
     report = {
         "scene": str(scene_path), "engine": engine, "method": method, "size": list(s.viewport),
@@ -225,6 +228,14 @@ def check(scene_path, out_dir, engine: str = "cycles", method: str | None = None
         report["objects"][obj.name] = dict(_stats(rendered.rgba, ref.rgba, m), material=mat.name,
                                            state_key=comp.keys[mat.name].to_json(),
                                            group=mat.node_tree.nodes[compiler.MATERIAL_NODE].node_tree.name)
+        if per_draw:
+            d = s.draw_state(obj)
+            report["objects"][obj.name]["draw_state"] = {
+                "shade_model": d.shade_model, "lighting": d.lighting, "normal_mode": d.normal_mode,
+                "two_side": d.light_model.two_side, "local_viewer": d.light_model.local_viewer,
+                "color_control": d.light_model.color_control, "front_face": d.front_face,
+                "color_material": [d.color_material.face, d.color_material.mode] if d.color_material.enabled else None,
+                "lights": [sl.light.index for sl in d.lights if sl.light.enabled]}
     seconds["compare"] = time.perf_counter() - t
     err = np.abs(rendered.rgba[..., :3].astype(np.float64) - ref.rgba[..., :3]).max(axis=-1) * 255.0
     t = time.perf_counter()

@@ -18,9 +18,9 @@ propagates.
 
 def _modules():
     from . import stored_state
-    from .editing import animation, live_updates, operators, panels, presets_menu, properties
+    from .editing import animation, draw_state_props, live_updates, operators, panels, presets_menu, properties
 
-    return (stored_state, properties, operators, presets_menu, panels, live_updates, animation)
+    return (stored_state, properties, draw_state_props, operators, presets_menu, panels, live_updates, animation)
 
 
 def register():

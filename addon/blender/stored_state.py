@@ -89,6 +89,29 @@ SCENE_PROPS = {
                        None, None),
 }
 
+# Per-object draw state (a scene file's per-draw state override, docs/scene-format.md): on a mesh
+# object, each property present replaces the scene's value for that object's draw; an absent one
+# is "as the scene". Light enables are per GL light number (gl_light<i>_enabled).
+OBJECT_PROPS = {
+    "gl_lighting": (True, "glEnable(GL_LIGHTING) for this object's draw", None, None),
+    "gl_shade_model": ("smooth", "glShadeModel for this object's draw: 'smooth' or 'flat'", None, None),
+    "gl_normal_mode": ("none", "this draw's 'none', 'rescale' (GL_RESCALE_NORMAL) or 'normalize' (GL_NORMALIZE)",
+                       None, None),
+    "gl_color_material": (False, "glEnable(GL_COLOR_MATERIAL) for this object's draw", None, None),
+    "gl_color_material_face": ("front_and_back", "this draw's glColorMaterial face", None, None),
+    "gl_color_material_mode": ("ambient_and_diffuse", "this draw's glColorMaterial mode", None, None),
+    "gl_two_side": (False, "GL_LIGHT_MODEL_TWO_SIDE for this object's draw", None, None),
+    "gl_local_viewer": (False, "GL_LIGHT_MODEL_LOCAL_VIEWER for this object's draw", None, None),
+    "gl_color_control": ("single", "this draw's GL_LIGHT_MODEL_COLOR_CONTROL", None, None),
+    "gl_ambient": ((0.2, 0.2, 0.2, 1.0), "GL_LIGHT_MODEL_AMBIENT for this object's draw", None, None),
+    "gl_front_face": ("ccw", "glFrontFace for this object's draw: 'ccw' or 'cw'", None, None),
+    "gl_cull_face": ("none", "GL_CULL_FACE / glCullFace for this object's draw: 'none', 'front', 'back' or "
+                     "'front_and_back'", None, None),
+}
+for _i in range(st.MAX_GL_LIGHTS):
+    OBJECT_PROPS[f"gl_light{_i}_enabled"] = (True, f"glEnable(GL_LIGHT{_i}) for this object's draw", None, None)
+CULL_CHOICES = ("none", "front", "back", "front_and_back")
+
 # scene["gl_method"] has no UI data of its own (the Lit menu shows it); checked like the rest
 SCENE_AND_METHOD = dict(SCENE_PROPS, gl_method=("vertex", "How the scene is lit: 'vertex' or 'pixel'", None, None))
 
@@ -181,7 +204,8 @@ def _store(idblock, props: dict, name: str, value, default=None) -> None:
 _RANGES = {"gl_spot_exponent": (0.0, 128.0), "gl_front_shininess": (0.0, 128.0), "gl_back_shininess": (0.0, 128.0)}
 _CHOICES = {"gl_color_control": st.COLOR_CONTROLS, "gl_normal_mode": st.NORMAL_MODES,
             "gl_shade_model": st.SHADE_MODELS, "gl_color_material_face": st.FACES,
-            "gl_color_material_mode": st.COLOR_MATERIAL_MODES, "gl_method": ("vertex", "pixel")}
+            "gl_color_material_mode": st.COLOR_MATERIAL_MODES, "gl_method": ("vertex", "pixel"),
+            "gl_front_face": ("ccw", "cw"), "gl_cull_face": CULL_CHOICES}
 
 
 def id_path(idblock) -> str:
@@ -272,6 +296,8 @@ def props_of(idblock) -> dict:
         return LIGHT_PROPS
     if idblock.get(GL_TAG) == "camera":
         return CAMERA_PROPS
+    if getattr(idblock, "type", None) == "MESH":
+        return OBJECT_PROPS
     return {}
 
 
@@ -510,6 +536,61 @@ def write_method(scene, method: str) -> None:
     scene.update_tag()
     if method != "pixel":
         _store(scene, SCENE_PROPS, "gl_shade_model", method)
+
+
+# --- per-object draw state ----------------------------------------------------------------------
+
+def read_object_state(obj) -> dict:
+    """The object's draw-state overrides: {property: validated value} for those present (absent =
+    as the scene). Validated as a scene file's override is (GLStateError naming the object, the
+    property, the value and the rule)."""
+    return {name: check_value(f"{id_path(obj)}.{name}", name, OBJECT_PROPS[name][0], obj[name])
+            for name in OBJECT_PROPS if name in obj}
+
+
+def write_object_value(obj, name: str, value) -> None:
+    """One draw-state override on a mesh object (None: back to "as the scene")."""
+    if name not in OBJECT_PROPS:
+        raise st.GLStateError(f"{id_path(obj)}.{name}", value, "not a per-object draw-state property")
+    if value is None:
+        if name in obj:
+            del obj[name]
+            obj.update_tag()
+        return
+    check_value(f"{id_path(obj)}.{name}", name, OBJECT_PROPS[name][0], value)
+    _store(obj, OBJECT_PROPS, name, value)
+
+
+def clear_object_state(obj) -> None:
+    for name in OBJECT_PROPS:
+        if name in obj:
+            del obj[name]
+    obj.update_tag()
+
+
+@dataclass(frozen=True)
+class ObjectDraw:
+    """What one object's draw compiles with: the scene's settings refined by its overrides."""
+
+    settings: SceneSettings
+    shade_model: str
+    enabled: dict  # GL light index -> enabled for this draw (only overrides)
+    ambient: bool  # the light model ambient is the object's own (gl_ambient)
+    front_face: str
+    cull_face: str
+
+
+def object_draw(obj, settings: SceneSettings, scene_shade: str) -> ObjectDraw:
+    o = read_object_state(obj)
+    cm = settings.color_material
+    cm = st.ColorMaterial(o.get("gl_color_material", cm.enabled), o.get("gl_color_material_face", cm.face),
+                          o.get("gl_color_material_mode", cm.mode))
+    sep = settings.separate_specular if "gl_color_control" not in o else o["gl_color_control"] == "separate_specular"
+    s = SceneSettings(o.get("gl_lighting", settings.lighting), o.get("gl_local_viewer", settings.local_viewer),
+                      o.get("gl_two_side", settings.two_side), sep, o.get("gl_normal_mode", settings.normal_mode), cm)
+    enabled = {i: o[f"gl_light{i}_enabled"] for i in range(st.MAX_GL_LIGHTS) if f"gl_light{i}_enabled" in o}
+    return ObjectDraw(s, o.get("gl_shade_model", scene_shade), enabled, "gl_ambient" in o,
+                      o.get("gl_front_face", "ccw"), o.get("gl_cull_face", "none"))
 
 
 def read_eye_offset(obj) -> float:

@@ -1,5 +1,8 @@
-"""Until the Blender layer builds per-draw state, importing a scene that uses it is refused with
-the path, before anything is written; a version 2 file without per-draw state imports as before."""
+"""The import builds per-object draw state from a version 2 file (shade model, normal mode,
+lighting, colour material, the light model, light enables, front face) as the objects' own ID
+properties, and refuses with the path, before anything is written, what Blender does not build
+yet: face culling, a light re-specified between draws or only some draws have, per-vertex
+glMaterial, and per-object state lit per pixel."""
 import copy
 
 import pytest
@@ -8,6 +11,7 @@ from blender_helpers import require_bpy, scene_dict
 
 bpy = require_bpy()
 
+from gl_lighting.blender import stored_state  # noqa: E402
 from gl_lighting.blender.scene_io import importer  # noqa: E402
 from gl_lighting.blender.scene_io.space_mapping import UnsupportedError  # noqa: E402
 from gl_lighting.core import scene as sc  # noqa: E402
@@ -20,19 +24,48 @@ def _v2(**changes):
     return d
 
 
-@pytest.mark.parametrize("change, path", [
-    (lambda d: d["objects"][0].update(state={"shade_model": "flat"}), "objects[0].state"),
-    (lambda d: d.update(cull_face="back"), "cull_face"),
-    (lambda d: d.update(front_face="cw"), "front_face"),
+LIGHT_2 = {"2": {"enabled": True, "diffuse": [0.5, 0.5, 0.5, 1.0]}}
+MOVED_0 = {"0": {"transform": [{"rotate": [60.0, 0.0, 1.0, 0.0]}]}}
+COLOURED_1 = {"1": {"diffuse": [0.1, 0.9, 0.1, 1.0]}}
+PER_VERTEX_MATERIAL = {"inline": {"positions": [[-1, -1, 0], [1, -1, 0], [1, 1, 0]], "normals": [[0, 0, 1]] * 3,
+                                  "triangles": [[0, 1, 2]], "materials": {"front": {"shininess": [1.0, 2.0, 3.0]}}}}
+
+
+@pytest.mark.parametrize("change, path, method", [
+    (lambda d: d.update(cull_face="back"), "cull_face", None),
+    (lambda d: d["objects"][0].update(state={"cull_face": "front"}), "objects[0].state.cull_face", None),
+    (lambda d: d["objects"][0].update(state={"lights": LIGHT_2}), "objects[0].state.lights.2", None),
+    (lambda d: d["objects"][0].update(state={"lights": MOVED_0}), "objects[0].state.lights.0", None),
+    (lambda d: d["objects"][0].update(state={"lights": COLOURED_1}), "objects[0].state.lights.1", None),
+    (lambda d: d["objects"][0].update(mesh=PER_VERTEX_MATERIAL), "objects[0].mesh.inline.materials", None),
+    (lambda d: d["objects"][0].update(state={"normal_mode": "normalize"}), "objects[0].state",
+     "pixel"),
 ])
-def test_per_draw_scene_refused_before_anything_is_written(change, path):
+def test_what_blender_does_not_build_is_refused_before_anything_is_written(change, path, method):
     d = _v2()
     change(d)
     before = {k: len(getattr(bpy.data, k)) for k in ("objects", "meshes", "materials", "cameras", "lights", "worlds")}
     with pytest.raises(UnsupportedError) as e:
-        importer.build_scene(sc.scene_from_dict(d))
-    assert e.value.path == path and "not built in Blender yet" in str(e.value)
+        importer.build_scene(sc.scene_from_dict(d), method=method)
+    assert e.value.path == path and ("not built in Blender yet" in str(e.value) or "per vertex only" in str(e.value))
     assert before == {k: len(getattr(bpy.data, k)) for k in before}
+
+
+def test_object_state_is_written_on_the_object():
+    d = _v2(states={"faceted": {"shade_model": "flat", "light_model": {"two_side": True},
+                                "lights": {"1": {"enabled": False}}}})
+    d["objects"][0]["state"] = "faceted"
+    built = importer.build_scene(sc.scene_from_dict(d))
+    obj = built.objects[0]
+    assert (obj["gl_shade_model"], bool(obj["gl_two_side"]), bool(obj["gl_light1_enabled"])) == ("flat", True, False)
+    assert stored_state.read_scene_value(built.scene, "gl_shade_model") == "smooth"
+    assert {k for k in obj.keys() if k in stored_state.OBJECT_PROPS} == {"gl_shade_model", "gl_two_side",
+                                                                        "gl_light1_enabled"}
+
+
+def test_a_top_level_front_face_goes_on_every_object():
+    built = importer.build_scene(sc.scene_from_dict(_v2(front_face="cw")))
+    assert [o["gl_front_face"] for o in built.objects] == ["cw"]
 
 
 def test_a_state_equal_to_the_top_level_imports():

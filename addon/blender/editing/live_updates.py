@@ -65,8 +65,14 @@ def signature(scene) -> tuple:
     camera = scene.camera.name if scene.camera else None
     # the meshes wearing GL materials: per vertex, each needs its modifier (a new object given
     # a GL material, or a material swapped on a slot, is a structural change)
-    meshes = tuple((o.name, tuple(s.material.name for s in o.material_slots if s.material is not None))
-                   for o in compiler.scene_mesh_objects(scene))
+    # and each one's own draw state (stored_state.OBJECT_PROPS): its keys and its tree's stores
+    try:
+        meshes = tuple((o.name, tuple(s.material.name for s in o.material_slots if s.material is not None),
+                        repr(sorted((n, True if n == "gl_ambient" else v)  # its colour is driven: a number
+                                    for n, v in stored_state.read_object_state(o).items())))
+                       for o in compiler.scene_mesh_objects(scene))
+    except GLStateError as e:
+        return ("invalid", str(e))
     try:
         method = stored_state.scene_method(scene)
     except GLStateError as e:

@@ -35,7 +35,7 @@ from dataclasses import dataclass, field
 
 import bpy
 
-from . import disposal, equation, per_vertex, user_nodes
+from . import disposal, draw_keys, equation, per_vertex, user_nodes
 from ...core.state import GLStateError
 from .. import stored_state
 from .drivers import (COS_CUTOFF, LEN_D, ROT_ROWS, drive, drive_material_inputs, driven_nodes, prop_var,
@@ -208,10 +208,14 @@ def _eye_by_drivers(b: Builder, vector, cam, local_viewer: bool) -> None:
     """The eye in world space from the camera's world transform: GL's +Z axis of eye space is the
     camera's +Z axis; a local viewer sits gl_eye_offset along it from the camera's origin."""
     if cam is None:
-        b.group_output("Eye position" if local_viewer else "Eye axis", (0.0, 0.0, 0.0 if local_viewer else 1.0))
+        for lv in ((True, False) if local_viewer == "both" else (local_viewer,)):
+            b.group_output("Eye position" if lv else "Eye axis", (0.0, 0.0, 0.0 if lv else 1.0))
         return
     q = quat_vars(cam)
     axis = [row[2] for row in ROT_ROWS]
+    if local_viewer == "both":
+        _eye_by_drivers(b, vector, cam, True)
+        local_viewer = False
     if not local_viewer:
         b.group_output("Eye axis", vector("eye axis", axis, q))
         return
@@ -547,8 +551,38 @@ def check_scene(scene, mats=None, method: str | None = None, normal_source: str 
     settings = stored_state.read_scene(scene)
     lights = [l for l in stored_state.scene_lights(scene) if l.enabled] if settings.lighting else []
     keys = {m.name: material_key(m, settings, lights, method, normal_source) for m in mats}
+    per_object = object_draws(scene, method, normal_source)
+    if per_object is not None:
+        keys.update(shade_keys(per_object, [m for m in mats if m.name in keys]))
     check_shared(scene, mats, keys, method, normal_source)
     return keys
+
+
+def object_draws(scene, method: str, normal_source: str):
+    """Each object's draw keys (draw_keys.py) when any object has draw state of its own, else None
+    (a one-state scene compiles as it always has). Per pixel, a material has one tree and so one
+    key: an object whose own state would change it is refused."""
+    objects = scene_mesh_objects(scene)
+    if not any(draw_keys.has_overrides(o) for o in objects):
+        return None
+    objs = draw_keys.object_keys(scene, objects, method, normal_source)
+    if method == "pixel":
+        settings = stored_state.read_scene(scene)
+        lights = [l for l in stored_state.scene_lights(scene) if l.enabled] if settings.lighting else []
+        for o in objs:
+            for name, key in o.keys.items():
+                mat = bpy.data.materials[name]
+                if key != material_key(mat, settings, lights, method, normal_source) or o.draw.ambient \
+                        or o.draw.front_face != "ccw":
+                    raise GLStateError(f"{stored_state.id_path(o.obj)}", "own GL draw state",
+                                       "lit per pixel, a material has one tree for every object wearing it: "
+                                       "per-object draw state is compiled per vertex only (Lit: GL smooth / flat)")
+    return objs
+
+
+def shade_keys(objs, mats) -> dict:
+    """{material name: the key of its shade group} over the objects wearing it."""
+    return {m.name: draw_keys.shade_key([o.keys[m.name] for o in objs if m.name in o.keys]) for m in mats}
 
 
 def compile_scene(scene, method: str | None = None, normal_source: str = "gl",
@@ -575,14 +609,18 @@ def compile_scene(scene, method: str | None = None, normal_source: str = "gl",
     mats = scene_materials(scene)
     keys = check_scene(scene, mats, method, normal_source)
     lit_per_vertex = method in per_vertex.METHODS
+    draws = object_draws(scene, method, normal_source) if lit_per_vertex else None
+    viewer = settings.local_viewer
+    if draws is not None:
+        lights, viewer = draw_keys.rig_lights(draws), draw_keys.rig_viewers(draws)
     rig = None
     uber = build == "uber"
-    if any(k.lighting for k in keys.values()):
+    if any(k.lighting for k in keys.values()) or (draws and any(k.lighting for o in draws for k in o.keys.values())):
         if uber:
             rig, res.rig_rebuilt, res.rig_relink = ensure_uber_rig(scene, lights, settings)
         else:
             rig, res.rig_rebuilt, res.rig_relink = ensure_rig(
-                scene, lights, settings.local_viewer, "GeometryNodeTree" if lit_per_vertex else "ShaderNodeTree")
+                scene, lights, viewer, "GeometryNodeTree" if lit_per_vertex else "ShaderNodeTree")
         res.rig = rig.name
     mesh_groups = {}
     found = group_index()
@@ -591,8 +629,10 @@ def compile_scene(scene, method: str | None = None, normal_source: str = "gl",
     for m in mats:
         key = keys[m.name]
         if lit_per_vertex:
-            mesh_groups[m.name], created = ensure_group(key, per_vertex.build_mesh_group, "GeometryNodeTree", found)
-            _record(res, mesh_groups[m.name], created, key.to_json())
+            if draws is None:  # else each object's own keys' groups (below)
+                mesh_groups[m.name], created = ensure_group(key, per_vertex.build_mesh_group, "GeometryNodeTree",
+                                                            found)
+                _record(res, mesh_groups[m.name], created, key.to_json())
             group, created = ensure_group(key, per_vertex.build_shade_group, found=found)
             material_rig = None
         elif uber and key.lighting:
@@ -609,9 +649,21 @@ def compile_scene(scene, method: str | None = None, normal_source: str = "gl",
             res.rewired.append(m.name)
         res.keys[m.name] = key
         step()
+    draw_of = {o.obj.name: o for o in draws} if draws is not None else {}
     for obj in objects:
         step()
-        if lit_per_vertex:
+        if lit_per_vertex and obj.name in draw_of:
+            o = draw_of[obj.name]
+            entries = []
+            for m in o.keys:
+                group, created = ensure_group(o.keys[m], per_vertex.build_mesh_group, "GeometryNodeTree", found)
+                _record(res, group, created, o.keys[m].to_json())
+                entries.append((bpy.data.materials[m], group, o.keys[m]))
+            draw = {"stores": {m: per_vertex.outputs(keys[m]) for m in o.keys}, "cw": o.draw.front_face == "cw",
+                    "ambient": o.draw.ambient}
+            if per_vertex.ensure_modifier(obj, entries, rig, relink=res.rig_relink, draw=draw):
+                res.rewired.append(obj.name)
+        elif lit_per_vertex:
             entries = [(m, mesh_groups[m.name], keys[m.name]) for m in
                        dict.fromkeys(s.material for s in obj.material_slots if stored_state.is_gl_material(s.material))]
             if per_vertex.ensure_modifier(obj, entries, rig, relink=res.rig_relink):

@@ -32,9 +32,13 @@ def light_sockets(lk: LightKey) -> list[tuple[str, str]]:
     return out
 
 
-def rig_sockets(lights: tuple[LightKey, ...], local_viewer: bool) -> list[tuple[str, str]]:
-    out = [("Scene ambient", COLOUR),
-           ("Eye position" if local_viewer else "Eye axis", "NodeSocketVector")]
+def rig_sockets(lights: tuple[LightKey, ...], local_viewer) -> list[tuple[str, str]]:
+    """local_viewer: True, False or "both" (objects of both kinds, per-object draw state)."""
+    out = [("Scene ambient", COLOUR)]
+    if local_viewer == "both":
+        out += [("Eye position", "NodeSocketVector"), ("Eye axis", "NodeSocketVector")]
+    else:
+        out.append(("Eye position" if local_viewer else "Eye axis", "NodeSocketVector"))
     for lk in lights:
         out += light_sockets(lk)
     return out

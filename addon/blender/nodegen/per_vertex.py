@@ -33,7 +33,7 @@ import bpy
 
 from . import disposal, equation
 from .. import stored_state
-from .drivers import drive_material_inputs
+from .drivers import drive, drive_material_inputs, prop_var
 from .key import KEY_PROP, StateKey
 from .builder import Builder
 from .retarget import retarget
@@ -272,10 +272,32 @@ def store_domain(obj, entries) -> str:
     return "POINT"
 
 
-def _mesh_key_text(obj, entries, rig, domain: str) -> str:
-    return json.dumps({"object": obj.name, "rig": rig.name if rig else None, "domain": domain,
-                       "materials": [[m.name, group.name, key.to_json()] for m, group, key in entries]},
-                      sort_keys=True)
+def _mesh_key_text(obj, entries, rig, domain: str, draw: dict | None = None) -> str:
+    d = {"object": obj.name, "rig": rig.name if rig else None, "domain": domain,
+         "materials": [[m.name, group.name, key.to_json()] for m, group, key in entries]}
+    if draw is not None:  # the object's own draw state (draw_keys.py); absent for one-state scenes
+        d["draw"] = draw
+    return json.dumps(d, sort_keys=True)
+
+
+def _swap_face(name: str) -> str:
+    return name.replace("Front", "Back") if name.startswith("Front") else name.replace("Back", "Front")
+
+
+def store_sources(key: StateKey, stores: list[str], cw: bool) -> list[tuple[str, str | None]]:
+    """(attribute output, the key's output stored there, or None for 0) for an object whose
+    material's shade group reads `stores` (draw_keys.shade_key). glFrontFace(GL_CW): GL's front
+    is the face Cycles calls back (two-sided, the colours swap faces); one-sided, GL lights both
+    faces with the front material, so the back colours are the front ones; a secondary colour the
+    key does not compute is 0."""
+    have = outputs(key)
+    out = []
+    for name in stores:
+        src = _swap_face(name) if cw and key.needs_back else name
+        if src not in have and src.startswith("Back"):
+            src = _swap_face(src)
+        out.append((name, src if src in have else None))
+    return out
 
 
 def _layout_text(obj, entries, rig, domain: str) -> str:
@@ -319,9 +341,11 @@ def retarget_mesh_tree(tree, entries, rig) -> bool:
     return True
 
 
-def build_mesh_tree(tree, obj, entries, rig, domain: str) -> None:
+def build_mesh_tree(tree, obj, entries, rig, domain: str, draw: dict | None = None) -> None:
     """(Re)fill the object's modifier tree: for each GL material of the object, its key's group
-    fed by the rig and the material's values, stored on that material's faces."""
+    fed by the rig and the material's values, stored on that material's faces. `draw` (objects
+    with their own draw state, draw_keys.py): {"stores": {material: outputs its shade group
+    reads}, "cw": glFrontFace(GL_CW), "ambient": the light model ambient is the object's own}."""
     tree.animation_data_clear()
     tree.nodes.clear()
     tree.interface.clear()
@@ -337,8 +361,13 @@ def build_mesh_tree(tree, obj, entries, rig, domain: str) -> None:
             if key.lighting:
                 if rig_node is None:
                     rig_node = b.node("GeometryNodeGroup", "rig", rig.name, node_tree=rig)
+                own_ambient = draw is not None and draw.get("ambient")
                 for name, _ in equation.group_inputs(key):
-                    if name in rig_node.outputs:
+                    if name == "Scene ambient" and own_ambient:
+                        for k in range(3):  # GL_LIGHT_MODEL_AMBIENT of this draw: the object's own
+                            drive(node.inputs[name], "default_value", k, "v",
+                                  {"v": prop_var(obj, f'["gl_ambient"][{k}]')})
+                    elif name in rig_node.outputs:
                         b.link(rig_node.outputs[name], node.inputs[name])
                 drive_material_inputs(node, mat, equation.material_sockets(key))
             selection = None
@@ -346,14 +375,20 @@ def build_mesh_tree(tree, obj, entries, rig, domain: str) -> None:
                 sel = b.node("GeometryNodeMaterialSelection", "selection", f"faces of {mat.name}")
                 sel.inputs["Material"].default_value = mat
                 selection = sel.outputs[0]
-            for name in outputs(key):
+            pairs = [(n, n) for n in outputs(key)] if draw is None else \
+                store_sources(key, draw["stores"][mat.name], draw.get("cw", False))
+            for name, src in pairs:
                 store = b.node("GeometryNodeStoreNamedAttribute", f"store {name}", attribute_name(name),
                                data_type="FLOAT_COLOR", domain=domain)
                 store.inputs["Name"].default_value = attribute_name(name)
                 b.link(geometry, store.inputs["Geometry"])
                 if selection is not None:
                     b.link(selection, store.inputs["Selection"])
-                b.link(node.outputs[name], b.enabled(store.inputs, "Value"))
+                value = b.enabled(store.inputs, "Value")
+                if src is None:
+                    value.default_value = (0.0, 0.0, 0.0, 0.0)
+                else:
+                    b.link(node.outputs[src], value)
                 geometry = store.outputs["Geometry"]
     b.group_output("Geometry", geometry)
     b.layout()
@@ -380,12 +415,12 @@ def _keep_last(obj, mod) -> bool:
     return True
 
 
-def ensure_modifier(obj, entries, rig, relink: bool = False) -> bool:
+def ensure_modifier(obj, entries, rig, relink: bool = False, draw: dict | None = None) -> bool:
     """The object's GL modifier (last in the stack) and its tree, rebuilt only when its
     materials' keys or the rig changed, or the rig's outputs did (relink: their links are
-    gone). Returns whether anything changed."""
+    gone). `draw`: the object's own draw state (build_mesh_tree). Returns whether anything changed."""
     domain = store_domain(obj, entries)
-    text = _mesh_key_text(obj, entries, rig, domain)
+    text = _mesh_key_text(obj, entries, rig, domain, draw)
     mod = our_modifier(obj)
     tree = _own_tree(obj, mod)
     if tree is not None and tree.get(MESH_KEY_PROP) == text and not relink:
@@ -393,9 +428,11 @@ def ensure_modifier(obj, entries, rig, relink: bool = False) -> bool:
     layout = _layout_text(obj, entries, rig, domain)
     if tree is None:
         tree = _new_tree_for(obj)
-    if not (tree.get(MESH_LAYOUT_PROP) == layout and retarget_mesh_tree(tree, entries, rig)):
-        build_mesh_tree(tree, obj, entries, rig, domain)
+    if draw is not None or not (tree.get(MESH_LAYOUT_PROP) == layout and retarget_mesh_tree(tree, entries, rig)):
+        build_mesh_tree(tree, obj, entries, rig, domain, draw)
     tree[MESH_KEY_PROP] = text
+    if draw is not None:  # its stores are not outputs(key): never retargeted in place
+        layout = ""
     tree[MESH_LAYOUT_PROP] = layout
     _use_tree(obj, mod, tree)
     return True

@@ -35,6 +35,7 @@ import numpy as np
 from ...core import state as st
 from ...core.scene import Scene, SceneLight, SceneObject
 from .. import stored_state
+from . import draw_state_io
 from .space_mapping import UnsupportedError
 
 
@@ -284,8 +285,12 @@ def export_scene(scene=None, depsgraph=None) -> ExportResult:
                 if cols is not None and np.all(np.asarray(cols) == np.asarray(cols)[0]):
                     colour = tuple(float(c) for c in cols[0])
                     del spec["colors"]
-                s.objects.append(SceneObject(oname, {"inline": spec}, name, [{"matrix": matrix.tolist()}], colour))
+                state = draw_state_io.override(stored_state.read_object_state(obj), settings.color_material,
+                                               {sl.light.index for sl in s.lights})
+                s.objects.append(SceneObject(oname, {"inline": spec}, name, [{"matrix": matrix.tolist()}], colour,
+                                             state))
                 res.objects[oname] = (obj.name, mat.name)
+    s.states = draw_state_io.name_states(s.objects)
     s.description = f"exported from Blender scene {scene.name!r}"
     return res
 

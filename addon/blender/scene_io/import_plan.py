@@ -24,7 +24,7 @@ from ...core.meshes import Mesh
 from ...core.scene import Scene, SceneLight, SceneObject
 from .. import stored_state
 from ..nodegen import compiler, per_vertex
-from . import space_mapping
+from . import draw_state_io, space_mapping
 from .space_mapping import UnsupportedError
 
 LIGHT_MODEL_CHOICES = ("FILE", "KEEP", "AUTO")
@@ -60,6 +60,7 @@ class PlannedObject:
     source: SceneObject
     mesh: Mesh
     matrix_world: np.ndarray
+    draw_state: dict = field(default_factory=dict)  # the object's own draw-state properties
 
 
 @dataclass
@@ -80,21 +81,27 @@ class ImportPlan:
     notes: list[str] = field(default_factory=list)  # what the import leaves as it was, for the report
 
 
-PER_DRAW_LATER = ("per-draw state is checked by the reference and against Mesa, but not built in Blender yet; "
-                  "give every object the top-level state")
+PER_VERTEX_MATERIAL_LATER = ("per-vertex glMaterial is checked by the reference and against Mesa, but not built in "
+                             "Blender yet; give the object one material")
 
 
-def _check_single_state(s: Scene) -> None:
-    """Per-draw state (scene format version 2) is refused, with its path, until Blender builds it."""
-    for key in ("front_face", "cull_face"):
-        if getattr(s, key) != getattr(Scene(), key):
-            raise UnsupportedError(key, getattr(s, key), PER_DRAW_LATER)
-    base = s.base_state()
+def _object_states(s: Scene, final: dict, method: str) -> list[dict]:
+    """Each object's draw-state properties (draw_state_io.py); what Blender does not build yet
+    is refused with its path before anything is written."""
+    draw_state_io.check_top_level(s)
+    out = []
     for i, obj in enumerate(s.objects):
-        if obj.state is not None and s.draw_state(obj) != base:
-            raise UnsupportedError(f"objects[{i}].state", obj.state, PER_DRAW_LATER)
         if obj.mesh().vertex_materials:
-            raise UnsupportedError(f"objects[{i}].mesh.inline.materials", "per-vertex glMaterial", PER_DRAW_LATER)
+            raise UnsupportedError(f"objects[{i}].mesh.inline.materials", "per-vertex glMaterial",
+                                   PER_VERTEX_MATERIAL_LATER)
+        props = draw_state_io.object_props(s, i, obj, lambda k: final.get(k, k))
+        if props and method == "pixel" and set(props) != {"gl_shade_model"}:
+            raise UnsupportedError(f"objects[{i}].state", obj.state,
+                                   "per-object draw state is built per vertex only (method 'smooth' or 'flat'), "
+                                   "not per pixel")
+        props.pop("gl_shade_model", None) if method == "pixel" else None
+        out.append(props)
+    return out
 
 
 def _check_triangles(path: str, mesh: Mesh) -> None:
@@ -172,7 +179,6 @@ def plan(s: Scene, scene, options: ImportOptions = ImportOptions(), method: str 
     if collection != scene.collection and collection not in scene.collection.children_recursive:
         raise ImportRefused("collection", collection.name, f"is not in scene {scene.name!r}")
 
-    _check_single_state(s)
     objects = []
     pl = space_mapping.placement(s)
     for i, obj in enumerate(s.objects):
@@ -190,11 +196,14 @@ def plan(s: Scene, scene, options: ImportOptions = ImportOptions(), method: str 
         method = method or stored_state.scene_method(scene)
     existing = _check_scene_compiles(scene, method)
     final = _indices(s, existing, options.light_clash)
+    states = _object_states(s, final, method)
 
     p = ImportPlan(s, scene, options, collection, method, write_model,
                    set_camera=options.set_camera or scene.camera is None,
                    set_world=options.set_world or scene.world is None, placement=pl, camera_params=cp,
                    objects=objects)
+    for planned, props in zip(p.objects, states):
+        planned.draw_state = props
     for sl, lp in zip(s.lights, placements):
         p.lights.append(PlannedLight(dataclasses.replace(sl.light, index=final[sl.light.index]), sl, lp))
     p.remapped = {old: new for old, new in final.items() if old != new}

@@ -196,6 +196,8 @@ def write(p: ImportPlan, *, normal_source: str = "gl", compile: bool = True) -> 
             coll.objects.link(bobj)
             _set_matrix(bobj, planned.matrix_world)
             bobj[stored_state.GL_TAG] = "object"
+            for name, value in planned.draw_state.items():
+                stored_state.write_object_value(bobj, name, value)
             res.objects.append(bobj)
         res.seconds["build"] = time.perf_counter() - t0
         if compile:

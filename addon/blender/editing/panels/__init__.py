@@ -3,9 +3,9 @@
 and unregistered in reverse. An error is never swallowed: what was registered is undone and
 the error propagates."""
 from ...registration import register_modules, unregister_modules
-from . import property_tabs, sidebar
+from . import draw_state_tab, property_tabs, sidebar
 
-_MODULES = (property_tabs, sidebar)
+_MODULES = (property_tabs, draw_state_tab, sidebar)
 
 
 def register():

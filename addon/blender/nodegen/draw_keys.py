@@ -1,0 +1,111 @@
+"""Per-object draw state → state keys: one key per (object's draw state, material).
+
+GL uses whatever state is current at each draw (docs/scene-format.md, "Per-draw state"), and an
+object's overrides live on the object (stored_state.OBJECT_PROPS). Lit per vertex, each object
+already has its own GL modifier and tree, so its state goes there: the object's tree uses the
+geometry group of the key its own state gives with each of its materials. Groups stay one per
+distinct key, so the node count depends on the distinct states, not on the number of objects.
+
+A material's shade group only reads the colours the object's tree stored (primary, secondary,
+and two-sided the back ones, picked by Backfacing); a material worn by objects of different
+states gets the shade group of the union of what they store (shade_key), and each object's
+tree fills what its own key does not compute (stores()): one-sided, the back colours are the
+front ones (GL lights both faces with the front material), and no secondary colour is 0.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+from ...core.state import GLStateError
+from .. import stored_state
+from .key import LightKey, StateKey
+from . import per_vertex
+
+
+@dataclass(frozen=True)
+class ObjectKeys:
+    obj: object
+    draw: stored_state.ObjectDraw
+    keys: dict  # material name -> StateKey
+    lights: tuple  # LightData enabled for this draw (empty when unlit)
+
+
+def _light_key(l) -> LightKey:
+    return LightKey(l.index, l.directional, l.spot, l.attenuated and not l.directional)
+
+
+def key_for(mat, s: stored_state.SceneSettings, lights, method: str, normal_source: str) -> StateKey:
+    pair = stored_state.read_material(mat)
+    return StateKey(method=method, lighting=s.lighting, lights=tuple(_light_key(l) for l in lights),
+                    local_viewer=s.local_viewer, two_side=s.two_side, separate_specular=s.separate_specular,
+                    front_shininess_zero=pair.front.shininess == 0.0, back_shininess_zero=pair.back.shininess == 0.0,
+                    normal_mode=s.normal_mode, normal_source=normal_source,
+                    color_material_face=s.color_material.face if s.color_material.enabled else "",
+                    color_material_mode=s.color_material.mode if s.color_material.enabled else "",
+                    ).canonical()
+
+
+def object_keys(scene, objects, method: str, normal_source: str) -> list[ObjectKeys]:
+    """Every object's draw and keys, validated (GLStateError naming the object and property)."""
+    settings = stored_state.read_scene(scene)
+    all_lights = stored_state.scene_lights(scene)
+    shade = stored_state.read_scene_value(scene, "gl_shade_model")
+    out = []
+    for obj in objects:
+        draw = stored_state.object_draw(obj, settings, shade)
+        path = stored_state.id_path(obj)
+        known = {l.index for l in all_lights}
+        for index in draw.enabled:
+            if index not in known:
+                raise GLStateError(f"{path}.gl_light{index}_enabled", draw.enabled[index],
+                                   f"the scene has no GL_LIGHT{index} (a GL light object with gl_index {index})")
+        if draw.cull_face != "none":
+            raise GLStateError(f"{path}.gl_cull_face", draw.cull_face,
+                               "face culling per object is not built in Blender yet (Cycles has no per-object "
+                               "culling; the per-vertex tree does not delete culled faces yet); use 'none'")
+        lights = tuple(l for l in all_lights if draw.enabled.get(l.index, l.enabled)) if draw.settings.lighting else ()
+        obj_method = method if method == "pixel" else draw.shade_model
+        keys = {m.name: key_for(m, draw.settings, lights, obj_method, normal_source)
+                for m in dict.fromkeys(s.material for s in obj.material_slots if stored_state.is_gl_material(s.material))}
+        out.append(ObjectKeys(obj, draw, keys, lights))
+    return out
+
+
+def has_overrides(obj) -> bool:
+    return any(name in obj for name in stored_state.OBJECT_PROPS)
+
+
+def shade_key(keys: list[StateKey]) -> StateKey:
+    """The key of a material's shade group: its one key when every object wearing it has the
+    same, else one whose outputs are the union of theirs (module docstring)."""
+    keys = list(dict.fromkeys(keys))
+    if len(keys) == 1:
+        return keys[0]
+    want = set()
+    for k in keys:
+        want |= set(per_vertex.outputs(k))
+    for k in keys:
+        if set(per_vertex.outputs(k)) == want:
+            return k
+    lit = [k for k in keys if k.lighting and k.lights] or [k for k in keys if k.lighting]
+    base = lit[0]
+    return replace(base, two_side=any(k.needs_back for k in keys),
+                   separate_specular=any("Front secondary" in per_vertex.outputs(k) for k in keys)).canonical()
+
+
+def rig_viewers(objs: list[ObjectKeys]):
+    """What eye the per-vertex rig must give: True (local viewer), False (eye axis) or "both"."""
+    viewers = {k.local_viewer for o in objs for k in o.keys.values() if k.lighting and k.lights}
+    if len(viewers) == 2:
+        return "both"
+    return viewers.pop() if viewers else False
+
+
+def rig_lights(objs: list[ObjectKeys]) -> list:
+    """The lights any draw enables, by index: what the rig provides."""
+    seen = {}
+    for o in objs:
+        if any(k.lighting for k in o.keys.values()):
+            for l in o.lights:
+                seen.setdefault(l.index, l)
+    return [seen[i] for i in sorted(seen)]

@@ -1,0 +1,111 @@
+"""Per-draw state between scene files (docs/scene-format.md, "Per-draw state") and the objects'
+draw-state properties (stored_state.OBJECT_PROPS), both ways, bpy-free.
+
+Import: an object gets a property for each field where the state it was drawn with differs
+from the file's top level (what the Blender scene holds); "as the scene" is no property.
+Refused, with the path, whatever the Blender layer does not build yet: face culling, a light
+re-specified for one draw (another position, spot direction or colour) and a light only some
+draws have.
+
+Export: each object's overrides become a state override; objects with the same overrides
+share one named state (`s0`, `s1`, ...), so a thousand objects of three states write three.
+"""
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+
+from ...core import state as st
+from ...core.scene import Scene, SceneObject
+from .space_mapping import UnsupportedError
+
+NOT_YET = "not built in Blender yet"
+
+
+def _refuse(path: str, value, what: str):
+    raise UnsupportedError(path, value, f"{what}: checked by the reference and against Mesa, but {NOT_YET}")
+
+
+def check_top_level(s: Scene) -> None:
+    if s.cull_face is not None:
+        _refuse("cull_face", s.cull_face, "face culling")
+
+
+def object_props(s: Scene, index: int, obj: SceneObject, light_index=lambda i: i) -> dict:
+    """{property: value} of the object's own draw state (absent = as the scene); light_index
+    maps the file's GL light numbers to those imported (a clash remapped)."""
+    base, d = s.base_state(), s.draw_state(obj, f"objects[{index}].state")
+    path = f"objects[{index}].state"
+    if d.cull_face is not None:
+        _refuse(f"{path}.cull_face", d.cull_face, "face culling")
+    out = {}
+    for name in ("lighting", "shade_model", "normal_mode"):
+        if getattr(d, name) != getattr(base, name):
+            out[f"gl_{name}"] = getattr(d, name)
+    if d.front_face != "ccw":
+        out["gl_front_face"] = d.front_face
+    if d.color_material != base.color_material:
+        out["gl_color_material"] = d.color_material.enabled
+        if d.color_material.enabled:
+            out["gl_color_material_face"] = d.color_material.face
+            out["gl_color_material_mode"] = d.color_material.mode
+    lm, blm = d.light_model, base.light_model
+    for name in ("two_side", "local_viewer", "color_control"):
+        if getattr(lm, name) != getattr(blm, name):
+            out[f"gl_{name}"] = getattr(lm, name)
+    if tuple(lm.ambient) != tuple(blm.ambient):
+        out["gl_ambient"] = tuple(lm.ambient)
+    top = {sl.light.index: sl for sl in base.lights}
+    for sl in d.lights:
+        i = sl.light.index
+        if i not in top:
+            _refuse(f"{path}.lights.{i}", "a light only some draws have", "a GL light the top level does not list")
+        t = top[i]
+        if replace(sl.light, enabled=t.light.enabled) != t.light or (sl.specified_in, sl.transform) != (
+                t.specified_in, t.transform):
+            _refuse(f"{path}.lights.{i}", "re-specified for this draw", "a light re-specified between draws")
+        if sl.light.enabled != t.light.enabled:
+            out[f"gl_light{light_index(i)}_enabled"] = sl.light.enabled
+    return out
+
+
+def override(props: dict, scene_cm: st.ColorMaterial, light_numbers) -> dict | None:
+    """A scene file's state override from an object's validated properties (read_object_state)."""
+    o = {}
+    for name in ("lighting", "shade_model", "normal_mode", "front_face"):
+        if f"gl_{name}" in props:
+            o[name] = props[f"gl_{name}"]
+    if "gl_cull_face" in props:
+        o["cull_face"] = None if props["gl_cull_face"] == "none" else props["gl_cull_face"]
+    if any(k in props for k in ("gl_color_material", "gl_color_material_face", "gl_color_material_mode")):
+        on = props.get("gl_color_material", scene_cm.enabled)
+        o["color_material"] = {"face": props.get("gl_color_material_face", scene_cm.face),
+                               "mode": props.get("gl_color_material_mode", scene_cm.mode)} if on else None
+    lm = {name: props[f"gl_{name}"] for name in ("two_side", "local_viewer", "color_control") if f"gl_{name}" in props}
+    if "gl_ambient" in props:
+        lm["ambient"] = list(props["gl_ambient"])
+    if lm:
+        o["light_model"] = lm
+    lights = {}
+    for i in range(st.MAX_GL_LIGHTS):
+        if f"gl_light{i}_enabled" in props:
+            if i not in light_numbers:
+                raise UnsupportedError(f"gl_light{i}_enabled", props[f"gl_light{i}_enabled"],
+                                       f"the scene has no GL_LIGHT{i}")
+            lights[str(i)] = {"enabled": props[f"gl_light{i}_enabled"]}
+    if lights:
+        o["lights"] = lights
+    return o or None
+
+
+def name_states(objects: list[SceneObject]) -> dict:
+    """Objects' inline overrides as named states (equal overrides share one); returns `states`."""
+    states, names = {}, {}
+    for obj in objects:
+        if isinstance(obj.state, dict):
+            text = json.dumps(obj.state, sort_keys=True)
+            if text not in names:
+                names[text] = f"s{len(names)}"
+                states[names[text]] = obj.state
+            obj.state = names[text]
+    return states
