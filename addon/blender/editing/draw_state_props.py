@@ -47,7 +47,7 @@ def _choice(name: str, values: tuple, labels: tuple):
     """An enum over a stored string (or bool) value: item 0 is As Scene."""
     items = [SCENE] + [(str(v).upper(), label, f"{name} = {v!r}") for v, label in zip(values, labels)]
 
-    def get(self):
+    def getter(self):
         obj = self.id_data
         if name not in obj:
             return 0
@@ -57,10 +57,10 @@ def _choice(name: str, values: tuple, labels: tuple):
             return 0
         return values.index(v) + 1 if v in values else 0
 
-    def set(self, index):
+    def setter(self, index):
         _write(self.id_data, name, None if index == 0 else values[index - 1])
-    return EnumProperty(name=name, items=[(i, l, d, n) for n, (i, l, d) in enumerate(items)], get=get, set=set,
-                        options=set())
+    return EnumProperty(name=name, items=[(i, l, d, n) for n, (i, l, d) in enumerate(items)], get=getter,
+                        set=setter, options=set())
 
 
 _ON_OFF = ((True, False), ("On", "Off"))
