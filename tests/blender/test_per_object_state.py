@@ -190,3 +190,22 @@ def test_groups_depend_on_the_distinct_states_not_on_the_objects(n):
     shade = [g for g in groups if g.endswith(" shade")]
     assert len(mesh) == 3 and len(shade) == 1, groups
     assert any(" flat " in g for g in mesh) and any("unlit" in g for g in mesh)
+
+
+def test_check_compares_each_object_by_its_own_state(tmp_path):
+    """`python -m gl_lighting check` of a per-draw scene: the reference lights and rasterises each
+    object with its own state; the report lists each object's state."""
+    import json
+
+    from gl_lighting import checker
+
+    d = _two_quads({"shade_model": "flat", "light_model": {"two_side": True}})
+    path = tmp_path / "per_draw.json"
+    path.write_text(json.dumps(d))
+    res = checker.check(str(path), str(tmp_path / "out"))
+    assert res.ok, res.report["overall"]
+    objects = res.report["objects"]
+    assert objects["a"]["draw_state"]["shade_model"] == "smooth" and not objects["a"]["draw_state"]["two_side"]
+    assert objects["b"]["draw_state"]["shade_model"] == "flat" and objects["b"]["draw_state"]["two_side"]
+    assert objects["a"]["pixels"] > 50 and objects["b"]["pixels"] > 50
+    assert res.report["overall"]["max_error_255"] <= TOLERANCE_255
