@@ -209,3 +209,14 @@ def test_check_compares_each_object_by_its_own_state(tmp_path):
     assert objects["b"]["draw_state"]["shade_model"] == "flat" and objects["b"]["draw_state"]["two_side"]
     assert objects["a"]["pixels"] > 50 and objects["b"]["pixels"] > 50
     assert res.report["overall"]["max_error_255"] <= TOLERANCE_255
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_random_per_draw_scene_in_eevee(seed):
+    """EEVEE, the second engine, within its own tolerance (1/255)."""
+    s = sc.scene_from_dict(supported_per_draw_scene(seed))
+    importer.build_scene(s)
+    e = exact_render.render(bpy.context.scene, engine="eevee")
+    ref = render.render(s, None)
+    stats = compare.compare(e.rgba, ref.rgba, render.comparable(ref, e.coverage, None))
+    assert stats.max_error_255 <= 1.0, (seed, stats)
