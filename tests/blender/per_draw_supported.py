@@ -1,7 +1,7 @@
-"""random_per_draw_scene restricted to the per-draw state the Blender layer builds: no face
-culling, no per-vertex glMaterial, light overrides only switching a top-level light on or off
-(the rest of each random state is kept: shade model, normal mode, lighting, colour material,
-the light model's flags and ambient, front face)."""
+"""random_per_draw_scene restricted to the per-draw state the Blender layer builds: no per-vertex
+glMaterial, light overrides only switching a top-level light on or off (the rest of each random
+state is kept: shade model, normal mode, lighting, colour material, the light model's flags and
+ambient, front face, face culling)."""
 import copy
 
 import random_scenes
@@ -9,7 +9,6 @@ import random_scenes
 
 def _supported_override(o: dict, indices: set) -> dict:
     o = copy.deepcopy(o)
-    o.pop("cull_face", None)
     lights = {k: {"enabled": v["enabled"]} for k, v in o.get("lights", {}).items()
               if int(k) in indices and "enabled" in v}
     o.pop("lights", None)
@@ -20,7 +19,6 @@ def _supported_override(o: dict, indices: set) -> dict:
 
 def supported_per_draw_scene(seed: int) -> dict:
     d = random_scenes.random_per_draw_scene(seed)
-    d.pop("cull_face", None)
     indices = {light.get("index", i) for i, light in enumerate(d["lights"])}
     d["states"] = {name: _supported_override(o, indices) for name, o in d.get("states", {}).items()}
     for obj in d["objects"]:

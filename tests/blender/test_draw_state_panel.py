@@ -157,3 +157,20 @@ def test_saved_file_with_object_states_renders_the_same_without_the_add_on(facto
         assert np.abs(exact_render.render(bpy.context.scene).rgba - before).max() > 0.01
     finally:
         gl_lighting.register()
+
+
+def test_culling_front_faces_of_the_factory_cube_shows_its_inside(factory_startup):
+    """glCullFace(GL_FRONT) on the Cube: the faces toward the camera go (the tree deletes them),
+    the inside of the far faces shows, lit one-sided with the front material, as the reference."""
+    _light, cube = _factory_gl_cube()
+    scene = bpy.context.scene
+    lit_before = lit_corners(cube)
+    cube.gl_draw.cull_face = "FRONT"
+    bpy.context.view_layer.update()
+    assert cube["gl_cull_face"] == "front"
+    me = cube.evaluated_get(bpy.context.evaluated_depsgraph_get()).data
+    assert 0 < len(me.polygons) < len(cube.data.polygons) and len(lit_before) == len(cube.data.loops)
+    assert render_error(scene, method=None) <= TOLERANCE
+    cube.gl_draw.cull_face = "SCENE"
+    bpy.context.view_layer.update()
+    assert len(cube.evaluated_get(bpy.context.evaluated_depsgraph_get()).data.polygons) == len(cube.data.polygons)

@@ -1,8 +1,8 @@
 """The import builds per-object draw state from a version 2 file (shade model, normal mode,
 lighting, colour material, the light model, light enables, front face) as the objects' own ID
 properties, and refuses with the path, before anything is written, what Blender does not build
-yet: face culling, a light re-specified between draws or only some draws have, per-vertex
-glMaterial, and per-object state lit per pixel."""
+yet: a light re-specified between draws or only some draws have, per-vertex glMaterial,
+culling under a projection given as a matrix, and per-object state lit per pixel."""
 import copy
 
 import pytest
@@ -24,6 +24,7 @@ def _v2(**changes):
     return d
 
 
+MATRIX = [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, -21.0 / 19.0, -40.0 / 19.0], [0.0, 0.0, -1.0, 0.0]]
 LIGHT_2 = {"2": {"enabled": True, "diffuse": [0.5, 0.5, 0.5, 1.0]}}
 MOVED_0 = {"0": {"transform": [{"rotate": [60.0, 0.0, 1.0, 0.0]}]}}
 COLOURED_1 = {"1": {"diffuse": [0.1, 0.9, 0.1, 1.0]}}
@@ -32,8 +33,9 @@ PER_VERTEX_MATERIAL = {"inline": {"positions": [[-1, -1, 0], [1, -1, 0], [1, 1, 
 
 
 @pytest.mark.parametrize("change, path, method", [
-    (lambda d: d.update(cull_face="back"), "cull_face", None),
-    (lambda d: d["objects"][0].update(state={"cull_face": "front"}), "objects[0].state.cull_face", None),
+    (lambda d: d.update(cull_face="back", projection={"matrix": MATRIX}), "cull_face", None),
+    (lambda d: d.update(projection={"matrix": MATRIX}) or d["objects"][0].update(state={"cull_face": "front"}),
+     "objects[0].state.cull_face", None),
     (lambda d: d["objects"][0].update(state={"lights": LIGHT_2}), "objects[0].state.lights.2", None),
     (lambda d: d["objects"][0].update(state={"lights": MOVED_0}), "objects[0].state.lights.0", None),
     (lambda d: d["objects"][0].update(state={"lights": COLOURED_1}), "objects[0].state.lights.1", None),
@@ -63,9 +65,9 @@ def test_object_state_is_written_on_the_object():
                                                                         "gl_light1_enabled"}
 
 
-def test_a_top_level_front_face_goes_on_every_object():
-    built = importer.build_scene(sc.scene_from_dict(_v2(front_face="cw")))
-    assert [o["gl_front_face"] for o in built.objects] == ["cw"]
+def test_a_top_level_front_face_and_culling_go_on_every_object():
+    built = importer.build_scene(sc.scene_from_dict(_v2(front_face="cw", cull_face="front")))
+    assert [(o["gl_front_face"], o["gl_cull_face"]) for o in built.objects] == [("cw", "front")]
 
 
 def test_a_state_equal_to_the_top_level_imports():

@@ -22,11 +22,14 @@ TOLERANCE_255 = 0.5
 N_SEEDS = 40
 
 
-def _render_error(s):
+def _render_error(s, exact_coverage=True):
     blender = exact_render.render(bpy.context.scene)
     ref = render.render(s, None)
     mask = render.comparable(ref, blender.coverage, None)
-    assert int((blender.coverage != ref.coverage).sum()) == 0
+    if exact_coverage:
+        assert int((blender.coverage != ref.coverage).sum()) == 0
+    else:  # culled neighbours: a pixel centre on the edge to a culled triangle is GL's tie rule's
+        assert not (mask & (blender.coverage != ref.coverage)).any()
     return compare.compare(blender.rgba, ref.rgba, mask), mask
 
 
@@ -35,7 +38,7 @@ def test_random_per_draw_scene_matches_the_reference(seed):
     d = supported_per_draw_scene(seed)
     s = sc.scene_from_dict(d)
     built = importer.build_scene(s)
-    stats, mask = _render_error(s)
+    stats, mask = _render_error(s, exact_coverage=not any(s.draw_state(o).cull_face for o in s.objects))
     assert mask.sum() > 50
     assert stats.max_error_255 <= TOLERANCE_255, (seed, stats)
     # every object that draws with a state of its own carries it, and only those
@@ -47,7 +50,7 @@ def test_random_per_draw_scene_matches_the_reference(seed):
 def _differs(s, obj):
     a, b = s.draw_state(obj), s.base_state()
     return any(getattr(a, f) != getattr(b, f) for f in ("lighting", "shade_model", "normal_mode", "color_material",
-                                                          "light_model", "front_face")) or \
+                                                          "light_model", "front_face", "cull_face")) or \
         [sl.light.enabled for sl in a.lights] != [sl.light.enabled for sl in b.lights]
 
 
@@ -74,8 +77,10 @@ def test_the_random_scenes_exercise_mixed_states():
         base = [sl.light.enabled for sl in s.base_state().lights]
         if any([sl.light.enabled for sl in d.lights] != base for d in states):
             seen.add("light enables")
+        if any(d.cull_face for d in states):
+            seen.add("culling")
     assert seen == {"shared material, different states", "flat and smooth", "unlit", "cw",
-                    "two-sided and one-sided", "light enables"}
+                    "two-sided and one-sided", "light enables", "culling"}
 
 
 def _two_quads(state_b, color_b=(1.0, 1.0, 1.0, 1.0)):
@@ -154,8 +159,33 @@ def test_an_invalid_object_value_is_refused_naming_it_and_nothing_changes():
     assert "gl_light7_enabled" in str(e.value) and "GL_LIGHT7" in str(e.value)
 
 
-def test_culling_is_refused_with_the_property():
-    importer.build_scene(sc.scene_from_dict(_two_quads(None)))
+@pytest.mark.parametrize("state, transform, drawn", [
+    ({"cull_face": "back"}, [], True),               # the quad faces the eye: counter-clockwise, front
+    ({"cull_face": "front"}, [], False),
+    ({"cull_face": "back", "front_face": "cw"}, [], False),  # counter-clockwise is now the back
+    ({"cull_face": "front"}, [{"scale": [-1.0, 1.0, 1.0]}], True),  # mirrored: clockwise in the window
+    ({"cull_face": "front_and_back"}, [], False),
+])
+def test_culling_per_object_by_hand(state, transform, drawn):
+    """GL_CULL_FACE per draw: quad 'b' (normal +z, seen from the eye at z = 5) is counter-clockwise
+    in the window unless mirrored; what GL culls is not drawn at all, and 'a' always is."""
+    d = _two_quads(state)
+    d["objects"][1]["transform"] += transform
+    s = sc.scene_from_dict(d)
+    importer.build_scene(s)
+    blender = exact_render.render(bpy.context.scene)
+    ref = render.render(s, None)
+    b_pixels = int((blender.coverage & (ref.object_id != 0) & (blender.coverage)).sum())
+    a_pixels = int((blender.coverage & (ref.object_id == 0)).sum())
+    assert a_pixels > 200
+    assert (b_pixels > 200) == drawn and (drawn or b_pixels == 0), b_pixels
+    assert int((blender.coverage != ref.coverage).sum()) == 0
+    stats, _ = _render_error(s)
+    assert stats.max_error_255 <= TOLERANCE_255
+
+
+def test_culling_per_pixel_is_refused_with_the_property():
+    importer.build_scene(sc.scene_from_dict(_two_quads(None)), method="pixel")
     b = bpy.data.objects["b"]
     b["gl_cull_face"] = "back"
     with pytest.raises(GLStateError) as e:

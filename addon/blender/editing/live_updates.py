@@ -62,7 +62,8 @@ def signature(scene) -> tuple:
                      for m in compiler.scene_materials(scene))
     except GLStateError as e:
         return ("invalid", str(e))
-    camera = scene.camera.name if scene.camera else None
+    # its kind too: an object's culling tree tests facing by the eye's position or axis
+    camera = (scene.camera.name, getattr(scene.camera.data, "type", None)) if scene.camera else None
     # the meshes wearing GL materials: per vertex, each needs its modifier (a new object given
     # a GL material, or a material swapped on a slot, is a structural change)
     # and each one's own draw state (stored_state.OBJECT_PROPS): its keys and its tree's stores

@@ -615,7 +615,8 @@ def compile_scene(scene, method: str | None = None, normal_source: str = "gl",
         lights, viewer = draw_keys.rig_lights(draws), draw_keys.rig_viewers(draws)
     rig = None
     uber = build == "uber"
-    if any(k.lighting for k in keys.values()) or (draws and any(k.lighting for o in draws for k in o.keys.values())):
+    if any(k.lighting for k in keys.values()) or (draws and any(
+            k.lighting or o.draw.cull_face != "none" for o in draws for k in o.keys.values())):
         if uber:
             rig, res.rig_rebuilt, res.rig_relink = ensure_uber_rig(scene, lights, settings)
         else:
@@ -661,6 +662,9 @@ def compile_scene(scene, method: str | None = None, normal_source: str = "gl",
                 entries.append((bpy.data.materials[m], group, o.keys[m]))
             draw = {"stores": {m: per_vertex.outputs(keys[m]) for m in o.keys}, "cw": o.draw.front_face == "cw",
                     "ambient": o.draw.ambient}
+            if o.draw.cull_face != "none":
+                draw["cull"] = o.draw.cull_face
+                draw["ortho"] = scene.camera is not None and scene.camera.data.type == "ORTHO"
             if per_vertex.ensure_modifier(obj, entries, rig, relink=res.rig_relink, draw=draw):
                 res.rewired.append(obj.name)
         elif lit_per_vertex:

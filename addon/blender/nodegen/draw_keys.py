@@ -59,10 +59,10 @@ def object_keys(scene, objects, method: str, normal_source: str) -> list[ObjectK
             if index not in known:
                 raise GLStateError(f"{path}.gl_light{index}_enabled", draw.enabled[index],
                                    f"the scene has no GL_LIGHT{index} (a GL light object with gl_index {index})")
-        if draw.cull_face != "none":
+        if draw.cull_face != "none" and method == "pixel":
             raise GLStateError(f"{path}.gl_cull_face", draw.cull_face,
-                               "face culling per object is not built in Blender yet (Cycles has no per-object "
-                               "culling; the per-vertex tree does not delete culled faces yet); use 'none'")
+                               "face culling is built per vertex only (the object's GL modifier deletes the "
+                               "culled faces); lit per pixel, use 'none'")
         lights = tuple(l for l in all_lights if draw.enabled.get(l.index, l.enabled)) if draw.settings.lighting else ()
         obj_method = method if method == "pixel" else draw.shade_model
         keys = {m.name: key_for(m, draw.settings, lights, obj_method, normal_source)
@@ -95,6 +95,8 @@ def shade_key(keys: list[StateKey]) -> StateKey:
 
 def rig_viewers(objs: list[ObjectKeys]):
     """What eye the per-vertex rig must give: True (local viewer), False (eye axis) or "both"."""
+    if any(o.draw.cull_face not in ("none", "front_and_back") for o in objs):
+        return "both"  # culling reads the eye: its position (perspective) or axis (orthographic)
     viewers = {k.local_viewer for o in objs for k in o.keys.values() if k.lighting and k.lights}
     if len(viewers) == 2:
         return "both"

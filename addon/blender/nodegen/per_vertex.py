@@ -390,8 +390,47 @@ def build_mesh_tree(tree, obj, entries, rig, domain: str, draw: dict | None = No
                 else:
                     b.link(node.outputs[src], value)
                 geometry = store.outputs["Geometry"]
+    if draw is not None and draw.get("cull"):
+        if rig_node is None:
+            rig_node = b.node("GeometryNodeGroup", "rig", rig.name, node_tree=rig)
+        geometry = _cull(b, geometry, rig_node, draw["cull"], draw.get("cw", False), draw.get("ortho", False))
     b.group_output("Geometry", geometry)
     b.layout()
+
+
+def _cull(b: Builder, geometry, rig_node, cull: str, cw: bool, ortho: bool):
+    """GL_CULL_FACE for this draw: the faces GL culls are deleted (they write nothing, depth
+    included). GL's facing is the sign of the window-space area (§2.14.1, eq. 2.6); under a
+    glFrustum it is the sign of N·(E − P), under a glOrtho of N·ẑ_eye, with N the face's winding
+    normal in world space (det M · M⁻ᵀ n, so a mirroring M flips it as it flips the winding)."""
+    with b.frame("GL_CULL_FACE", "cull "):
+        delete = b.node("GeometryNodeDeleteGeometry", "delete culled", f"cull {cull}", domain="FACE")
+        b.link(geometry, delete.inputs["Geometry"])
+        if cull == "front_and_back":
+            delete.inputs["Selection"].default_value = True
+            return delete.outputs["Geometry"]
+        m = b.node("GeometryNodeObjectInfo", "self", "M (this object)", transform_space="ORIGINAL")
+        b.link(b.node("GeometryNodeSelfObject", "self object", "self object").outputs[0], m.inputs["Object"])
+        matrix = m.outputs["Transform"]
+        inv_t = _matrix_node(b, "FunctionNodeTransposeMatrix",
+                             _matrix_node(b, "FunctionNodeInvertMatrix", matrix, "M^-1", "M⁻¹"), "M^-T", "M⁻ᵀ")
+        det = _matrix_node(b, "FunctionNodeMatrixDeterminant", matrix, "det M", "det M")
+        n = b.scale(_transform(b, "FunctionNodeTransformDirection",
+                               b.node("GeometryNodeInputNormal", "face normal", "face normal (winding)").outputs["Normal"],
+                               inv_t, "n M^-T", "M⁻ᵀ n"), det, name="winding normal", label="N (world)")
+        if ortho:
+            towards = rig_node.outputs["Eye axis"]
+        else:
+            p = _transform(b, "FunctionNodeTransformPoint", b.node("GeometryNodeInputPosition", "position",
+                                                                    "face centre").outputs[0], matrix, "P world", "P")
+            towards = b.vmath("SUBTRACT", rig_node.outputs["Eye position"], p, name="E - P", label="E − P")
+        facing = b.vmath("DOT_PRODUCT", n, towards, name="facing", label="> 0: counter-clockwise in the window")
+        # GL's front: counter-clockwise (GL_CCW) or clockwise (GL_CW); which faces go
+        front_is_ccw = not cw
+        cull_ccw = (cull == "front") == front_is_ccw
+        test = "GREATER_THAN" if cull_ccw else "LESS_THAN"
+        b.link(b.math(test, facing, 0.0, name="culled", label=f"culled ({cull})"), delete.inputs["Selection"])
+        return delete.outputs["Geometry"]
 
 
 def _ours(mod) -> bool:

@@ -3,9 +3,9 @@ draw-state properties (stored_state.OBJECT_PROPS), both ways, bpy-free.
 
 Import: an object gets a property for each field where the state it was drawn with differs
 from the file's top level (what the Blender scene holds); "as the scene" is no property.
-Refused, with the path, whatever the Blender layer does not build yet: face culling, a light
-re-specified for one draw (another position, spot direction or colour) and a light only some
-draws have.
+Refused, with the path, whatever the Blender layer does not build yet: a light re-specified for
+one draw (another position, spot direction or colour), a light only some draws have, and
+culling under a projection given as a matrix.
 
 Export: each object's overrides become a state override; objects with the same overrides
 share one named state (`s0`, `s1`, ...), so a thousand objects of three states write three.
@@ -27,8 +27,15 @@ def _refuse(path: str, value, what: str):
 
 
 def check_top_level(s: Scene) -> None:
-    if s.cull_face is not None:
-        _refuse("cull_face", s.cull_face, "face culling")
+    """Culling is built from the camera's kind (glFrustum: the eye's position; glOrtho: its axis),
+    so a projection given as a matrix is refused where anything culls."""
+    if "ortho" in s.projection or "frustum" in s.projection or "perspective" in s.projection:
+        return
+    culls = [("cull_face", s.cull_face)] if s.cull_face is not None else []
+    culls += [(f"objects[{i}].state.cull_face", s.draw_state(o).cull_face) for i, o in enumerate(s.objects)
+              if s.draw_state(o).cull_face is not None]
+    if culls:
+        _refuse(culls[0][0], culls[0][1], f"face culling under a {next(iter(s.projection))!r} projection")
 
 
 def object_props(s: Scene, index: int, obj: SceneObject, light_index=lambda i: i) -> dict:
@@ -36,9 +43,9 @@ def object_props(s: Scene, index: int, obj: SceneObject, light_index=lambda i: i
     maps the file's GL light numbers to those imported (a clash remapped)."""
     base, d = s.base_state(), s.draw_state(obj, f"objects[{index}].state")
     path = f"objects[{index}].state"
-    if d.cull_face is not None:
-        _refuse(f"{path}.cull_face", d.cull_face, "face culling")
     out = {}
+    if d.cull_face is not None:  # a top-level glCullFace goes on every object, as glFrontFace does
+        out["gl_cull_face"] = d.cull_face
     for name in ("lighting", "shade_model", "normal_mode"):
         if getattr(d, name) != getattr(base, name):
             out[f"gl_{name}"] = getattr(d, name)

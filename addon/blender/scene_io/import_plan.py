@@ -88,7 +88,6 @@ PER_VERTEX_MATERIAL_LATER = ("per-vertex glMaterial is checked by the reference 
 def _object_states(s: Scene, final: dict, method: str) -> list[dict]:
     """Each object's draw-state properties (draw_state_io.py); what Blender does not build yet
     is refused with its path before anything is written."""
-    draw_state_io.check_top_level(s)
     out = []
     for i, obj in enumerate(s.objects):
         if obj.mesh().vertex_materials:
@@ -179,6 +178,7 @@ def plan(s: Scene, scene, options: ImportOptions = ImportOptions(), method: str 
     if collection != scene.collection and collection not in scene.collection.children_recursive:
         raise ImportRefused("collection", collection.name, f"is not in scene {scene.name!r}")
 
+    draw_state_io.check_top_level(s)  # before the camera: culling needs a glFrustum or glOrtho
     objects = []
     pl = space_mapping.placement(s)
     for i, obj in enumerate(s.objects):
