@@ -174,3 +174,19 @@ def test_culling_front_faces_of_the_factory_cube_shows_its_inside(factory_startu
     cube.gl_draw.cull_face = "SCENE"
     bpy.context.view_layer.update()
     assert len(cube.evaluated_get(bpy.context.evaluated_depsgraph_get()).data.polygons) == len(cube.data.polygons)
+
+
+def test_an_invalid_value_typed_in_custom_properties_is_ignored_as_gl_ignores_it(factory_startup):
+    """glShadeModel(GL_FACETED) is GL_INVALID_ENUM and changes nothing: typed into the Custom
+    Properties panel, the last valid value is written back and the refusal is shown."""
+    from gl_lighting.blender.editing import live_updates
+
+    _light, cube = _factory_gl_cube()
+    cube.gl_draw.shade_model = "FLAT"
+    bpy.context.view_layer.update()
+    cube["gl_shade_model"] = "faceted"
+    cube.update_tag()
+    bpy.context.view_layer.update()
+    assert cube["gl_shade_model"] == "flat"
+    message = live_updates.scene_message(bpy.context.scene)
+    assert message and "objects['Cube'].gl_shade_model" in message and "faceted" in message

@@ -98,7 +98,8 @@ def _object_states(s: Scene, final: dict, method: str) -> list[dict]:
             raise UnsupportedError(f"objects[{i}].state", obj.state,
                                    "per-object draw state is built per vertex only (method 'smooth' or 'flat'), "
                                    "not per pixel")
-        props.pop("gl_shade_model", None) if method == "pixel" else None
+        if method == "pixel":  # per pixel there is no shade model to keep, as for the scene's
+            props.pop("gl_shade_model", None)
         out.append(props)
     return out
 
