@@ -12,7 +12,7 @@ $(STAMP): pyproject.toml
 	  { echo "error: PYTHON=$(PYTHON) is older than 3.11; run e.g. make PYTHON=python3.13"; exit 1; }
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
-	$(PY) -m pip install -q -e '.[test,chart,blender]'
+	$(PY) -m pip install -q -e '.[test,chart,blender,dask]'
 	touch $@
 
 # Debian's libosmesa6: Mesa's real fixed-function pipeline, for the conformance tests;

@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import reporting
 from .core import compare, imageio, limits, render as core_render, scene as core_scene
 from .core.meshes import mesh_size
 from .core.state import GLStateError
@@ -155,9 +156,14 @@ class CheckResult:
 
 def check(scene_path, out_dir, engine: str = "cycles", method: str | None = None, size=None,
           tolerance: float | None = None, normal_source: str = "gl", allow_no_lights: bool = False,
-          reset: bool = True, build: str = "specialised") -> CheckResult:
-    """build="uber": compile the all-features baseline group instead of the specialised one
-    (compiler.compile_scene; the benchmark's comparison)."""
+          reset: bool = False, build: str = "specialised") -> CheckResult:
+    """Check one scene file into out_dir (report.json, side_by_side.png, blender.exr).
+
+    reset=False (the default, for scripts in a user's session): the scene is built in a scene of
+    its own, removed afterwards with everything the check added; the open file is left as it was.
+    reset=True: the file is replaced by an empty one first (what the command line and the batch
+    workers do: their file is their own). build="uber": compile the all-features baseline group
+    instead of the specialised one (compiler.compile_scene; the benchmark's comparison)."""
     seconds = {}
     t = time.perf_counter()
     s = core_scene.load(scene_path)
@@ -191,8 +197,20 @@ def check(scene_path, out_dir, engine: str = "cycles", method: str | None = None
     exact_render.require_engine(engine)  # before any work: a Blender without EGL aborts in EEVEE
     if reset:
         bpy.ops.wm.read_homefile(use_empty=True)
+        return _check_in(bpy.context.scene, scene_path, s, out, engine, method, size, tolerance, normal_source,
+                         build, seconds)
+    from .blender.scene_io import scratch
 
-    built = importer.build_scene(s, method=method, normal_source=normal_source, compile=False)
+    with scratch.scratch_scene() as target:
+        return _check_in(target, scene_path, s, out, engine, method, size, tolerance, normal_source, build, seconds)
+
+
+def _check_in(target, scene_path, s, out, engine, method, size, tolerance, normal_source, build, seconds):
+    """check()'s Blender part, building into the Blender scene `target`."""
+    from .blender.nodegen import compiler
+    from .blender.scene_io import exact_render, importer
+
+    built = importer.build_scene(s, target, method=method, normal_source=normal_source, compile=False)
     seconds["build"] = built.seconds["build"]
     comp = compiler.compile_scene(built.scene, method=method, normal_source=normal_source, build=build)
     seconds["compile"] = comp.seconds
@@ -208,7 +226,7 @@ def check(scene_path, out_dir, engine: str = "cycles", method: str | None = None
     mask = core_render.comparable(ref, rendered.coverage, method)
     edge_ties = int(compare.interior_mask(covered).sum() - mask.sum())  # flat: pixel centres on an edge
     report = {
-        "scene": str(scene_path), "engine": engine, "method": method, "size": list(s.viewport),
+        "scene": reporting.relative(scene_path, out), "engine": engine, "method": method, "size": list(s.viewport),
         "normal_source": normal_source, "build": build, "tolerance_255": tolerance,
         "overall": _stats(rendered.rgba, ref.rgba, mask),
         "coverage": {"blender": int(rendered.coverage.sum()), "reference": int(ref.coverage.sum()),
@@ -237,6 +255,8 @@ def check(scene_path, out_dir, engine: str = "cycles", method: str | None = None
                          f"(black) to the tolerance {tolerance}/255 (white); dark blue = not compared")
     ok = report["overall"]["max_error_255"] <= tolerance and report["overall"]["pixels"] > 0
     report["ok"] = ok
+    report["files"] = {"blender": "blender.exr", "side_by_side": "side_by_side.png"}
+    reporting.stamp(report, out, {"scene": scene_path})
     write_report(out, report)
     if report["overall"]["pixels"] == 0:  # not a failed comparison: no comparison at all
         where = ("--size", f"{s.viewport[0]}x{s.viewport[1]}") if size is not None else ("viewport", list(s.viewport))
@@ -315,7 +335,10 @@ def check_blend(blend_path, out_dir, engine: str = "cycles", method: str | None 
 
     result = check(scene_json, out, engine=engine, method=method, tolerance=tolerance,
                    allow_no_lights=allow_no_lights, reset=True)
-    result.report["source"] = str(blend_path)
+    result.report["source"] = reporting.relative(blend_path, out)
+    blend_report["path"] = reporting.relative(blend_path, out)
+    result.report["inputs"]["blend"] = {"path": blend_report["path"], "sha256": reporting.sha256_file(blend_path)}
+    result.report["files"]["blend_file"] = "blend_file.exr"
     result.report["blend_file"] = blend_report
     result.ok = result.ok and blend_report["ok"]
     result.report["ok"] = result.ok
@@ -339,26 +362,10 @@ def _refuse_flat_polygons(scene) -> None:
 
 
 def main(args) -> int:
-    """The `check` command (args from cli.py): one scene into --out, or several, each into
-    --out/<scene name>/ with a progress line per scene and a closing count."""
-    import sys
+    """The `check` command (args from cli.py): batch.runner runs its tasks."""
+    from .batch import runner
 
-    scenes = list(args.scene)
-    several = len(scenes) > 1
-    if several and len({report_dir_name(p) for p in scenes}) < len(scenes):
-        print("error: check: two scenes share a file name, so their reports would overwrite each other",
-              file=sys.stderr)
-        return 2
-    codes = []
-    for i, path in enumerate(scenes, 1):
-        out = Path(args.out) / report_dir_name(path) if several else Path(args.out)
-        code, line = _check_one(args, path, out)
-        prefix = f"[{i}/{len(scenes)}] " if several else ""
-        print(prefix + line, file=sys.stderr if code == 2 else sys.stdout, flush=True)
-        codes.append(code)
-    if several:
-        print(f"{codes.count(0)} within tolerance, {codes.count(1)} beyond, {codes.count(2)} could not run")
-    return max(codes)
+    return runner.main(args)
 
 
 def one_line(e) -> str:
@@ -375,24 +382,28 @@ def report_dir_name(path) -> str:
     return stem
 
 
-def _check_one(args, path, out) -> tuple[int, str]:
+def check_task(task) -> tuple[int, str, dict | None]:
+    """One batch task (batch.tasks.Task) in this process's Blender, its file replaced by an empty
+    one: (exit code, the line to show, the report or None)."""
+    path, out = task.input, Path(task.out)
     try:
-        size = parse_size(args.size) if args.size else None
         if Path(path).suffix.lower() == ".blend":
-            if args.normal_source != "gl":
+            if task.normal_source != "gl":
                 raise CheckError("--normal-source: a .blend is checked with the normals its trees use (gl)")
-            result = check_blend(path, out, engine=args.engine, method=args.method, size=size,
-                                 tolerance=args.tolerance, allow_no_lights=args.allow_no_lights)
+            result = check_blend(path, out, engine=task.engine, method=task.method, size=task.size,
+                                 tolerance=task.tolerance, allow_no_lights=task.allow_no_lights)
         else:
-            result = check(path, out, engine=args.engine, method=args.method, size=size,
-                           tolerance=args.tolerance, normal_source=args.normal_source,
-                           allow_no_lights=args.allow_no_lights)
+            result = check(path, out, engine=task.engine, method=task.method, size=task.size,
+                           tolerance=task.tolerance, normal_source=task.normal_source,
+                           allow_no_lights=task.allow_no_lights, reset=True)
     except (CheckError, GLStateError) as e:
-        return 2, f"error: {one_line(e)}"
+        return 2, f"error: {one_line(e)}", None
     except FileNotFoundError as e:
-        return 2, f"error: {e.filename}: no such file"
+        return 2, f"error: {e.filename}: no such file", None
     except OSError as e:  # --out filling up, or a file-size limit, mid-check
-        return 2, f"error: --out = {str(out)!r}: cannot be written: {e.strerror or e}"
+        return 2, f"error: --out = {str(out)!r}: cannot be written: {e.strerror or e}", None
     except RuntimeError as e:  # exact_render.RenderError and Blender's own failures
-        return 2, f"error: {one_line(e)}"
-    return (0 if result.ok else 1), result.summary()
+        if isinstance(e, RecursionError):
+            raise
+        return 2, f"error: {one_line(e)}", None
+    return (0 if result.ok else 1), result.summary(), result.report

@@ -9,6 +9,16 @@ from pathlib import Path
 DEFAULT_SCENE = Path(__file__).resolve().parent.parent / "presets" / "scenes" / "redbook-5-2-sphere.json"
 
 
+CHECK_EPILOG = """\
+exit status:
+  0  every check within tolerance
+  1  some check beyond tolerance (and none that could not run)
+  2  some check could not run (a refusal, a missing file, a worker that died twice), or bad options
+
+Several tasks (inputs x methods x engines) write OUT/<scene>/[<method>-<engine>/]report.json
+and OUT/summary.json, one row per task (docs/report.schema.json)."""
+
+
 class _Parser(argparse.ArgumentParser):
     def error(self, message):
         """One line, as every other refusal (argparse would print the usage first)."""
@@ -28,16 +38,18 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--out", type=Path, required=True, help="OUT.png (8-bit) or OUT.npy (float32 H×W×4, row 0 = top)")
     v = sub.add_parser("validate", help="check scene files against GL's rules (the meshes are sized, not built)")
     v.add_argument("scenes", type=Path, nargs="+")
-    c = sub.add_parser("check", help="render a scene in Blender (bpy) and compare it with the reference")
-    c.add_argument("scene", type=Path, nargs="+", help="scene files (.json), or .blend files authored with the add-on's panels "
-                                            "(its GL state is read back into OUT/scene.json and checked)")
-    c.add_argument("--engine", choices=["cycles", "eevee"], default="cycles",
-                   help="Blender's render engine: cycles = the exact oracle (CPU); eevee = visual parity "
-                        "(half-float film; on a machine without a GPU it runs on Mesa llvmpipe)")
-    c.add_argument("--method", default=None, metavar="smooth|vertex|flat|pixel",
-                   help="default: the scene's shade_model (a .blend: the method it compiles). smooth (= vertex): "
-                        "GL's per-vertex lighting, colours interpolated; flat: the provoking vertex's colour; "
-                        "pixel: per-pixel lighting, a labelled deviation from GL")
+    c = sub.add_parser("check", help="render scenes in Blender (bpy) and compare them with the reference",
+                       formatter_class=argparse.RawDescriptionHelpFormatter, epilog=CHECK_EPILOG)
+    c.add_argument("scene", nargs="+", metavar="INPUT",
+                   help="scene files (.json), .blend files authored with the add-on's panels (GL state read back "
+                        "into OUT/scene.json and checked), folders of them, or glob patterns ('scenes/**/*.json')")
+    c.add_argument("--engine", default=None, metavar="cycles|eevee[,...]",
+                   help="Blender's render engine(s), comma-separated: cycles = the exact oracle (CPU, the default); "
+                        "eevee = visual parity (half-float film; on a machine without a GPU it runs on Mesa llvmpipe)")
+    c.add_argument("--method", default=None, metavar="smooth|vertex|flat|pixel[,...]",
+                   help="method(s), comma-separated; default: the scene's shade_model (a .blend: the method it "
+                        "compiles). smooth (= vertex): GL's per-vertex lighting, colours interpolated; flat: the "
+                        "provoking vertex's colour; pixel: per-pixel lighting, a labelled deviation from GL")
     c.add_argument("--size", default=None, help="WIDTHxHEIGHT to render instead of the scene's viewport")
     c.add_argument("--out", type=Path, required=True, help="directory for report.json, side_by_side.png, blender.exr")
     c.add_argument("--tolerance", type=float, default=None, help="max error in 1/255 on interior pixels "
@@ -45,6 +57,19 @@ def _parser() -> argparse.ArgumentParser:
     c.add_argument("--normal-source", choices=["gl", "blender"], default="gl",
                    help="gl = the scene's normals (exact); blender = Blender's interpolated unit Normal")
     c.add_argument("--allow-no-lights", action="store_true", help="check a lit scene without any enabled light")
+    c.add_argument("--jobs", type=int, default=1, metavar="N",
+                   help="run on N local worker processes (Dask), each importing bpy once (default 1: in this process)")
+    c.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="send the tasks to a running Dask scheduler (tcp://host:8786) instead; its workers need "
+                        "gl_lighting and bpy importable")
+    c.add_argument("--task-timeout", type=float, default=None, metavar="SECONDS",
+                   help="with --jobs > 1 or --scheduler: a task running longer ends its worker and is retried once "
+                        "(default 600; 0: no limit)")
+    c.add_argument("--resume", type=Path, default=None, metavar="DIR",
+                   help="skip tasks whose report is in DIR (an earlier --out) with unchanged inputs: the scene's "
+                        "content, method, engine, size, tolerance and the project's version")
+    c.add_argument("--junit", type=Path, default=None, metavar="FILE",
+                   help="also write JUnit XML: a test case per scene x method x engine, failures with the figures")
     t = sub.add_parser("import-trace", help="a frame of an apitrace capture of a legacy GL program -> a scene file")
     t.add_argument("trace", type=Path, help="TRACE.trace, written by `apitrace trace`")
     t.add_argument("--out", type=Path, required=True, help="SCENE.json (version 2, one object per draw)")

@@ -1,0 +1,118 @@
+"""A run's tasks: the inputs (files, folders, globs) expanded and crossed with the methods and
+engines asked for, each with its own report folder and a key for --resume."""
+from __future__ import annotations
+
+import glob
+import hashlib
+import json
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+from ..checker import METHODS, METHOD_ALIASES, TOLERANCE_255, CheckError, _show, report_dir_name
+from ..reporting import sha256_file
+from ..version import VERSION
+
+SUFFIXES = (".json", ".blend")
+
+
+@dataclass(frozen=True)
+class Task:
+    index: int
+    input: str            # the path as given (or as found in a folder or glob)
+    out: str              # this task's report folder
+    method: str | None    # None: the scene's shade model (a .blend: the method it compiles)
+    engine: str
+    size: tuple | None
+    tolerance: float | None
+    normal_source: str
+    allow_no_lights: bool
+    key: str              # sha256 over what decides the result (for --resume)
+    frame: int | None = None
+
+    def label(self) -> str:
+        return f"{Path(self.input).name} {self.method or 'default'} {self.engine}"
+
+    def to_dict(self) -> dict:
+        return {"key": self.key, "input": self.input, "method": self.method, "engine": self.engine,
+                "size": list(self.size) if self.size else None, "frame": self.frame}
+
+
+def split_list(option: str, text: str | None, allowed, aliases=None) -> list:
+    """--method smooth,flat / --engine cycles,eevee: each name checked, duplicates dropped."""
+    if text is None:
+        return [None]
+    names = []
+    for name in (n.strip() for n in text.split(",")):
+        name = (aliases or {}).get(name, name)
+        if name not in allowed:
+            raise CheckError(f"{option} = {_show(text)!r}: {_show(name)!r} is not one of {', '.join(allowed)}"
+                             + (" (vertex = smooth)" if option == "--method" else ""))
+        if name not in names:
+            names.append(name)
+    return names
+
+
+def expand_inputs(inputs) -> list[Path]:
+    """Files as given; a folder: its *.json and *.blend files (not recursive); anything else with
+    glob characters: a pattern (** recursive). Order kept, repeats dropped. A pattern matching
+    nothing, or a folder without scenes, is an error naming it; a missing plain file is left to
+    its task (reported as could not run, as before)."""
+    found = []
+    for text in map(str, inputs):
+        p = Path(text)
+        if p.is_dir():
+            hits = sorted(q for q in p.iterdir() if q.suffix.lower() in SUFFIXES and q.is_file())
+            if not hits:
+                raise CheckError(f"{text} = 'a folder': holds no scene file (*.json) or .blend file")
+        elif glob.has_magic(text) and not p.exists():
+            hits = sorted(Path(h) for h in glob.glob(text, recursive=True))
+            hits = [h for h in hits if h.suffix.lower() in SUFFIXES and h.is_file()]
+            if not hits:
+                raise CheckError(f"{text} = 'a pattern': matches no scene file (*.json) or .blend file")
+        else:
+            hits = [p]
+        for h in hits:
+            if h not in found:
+                found.append(h)
+    return found
+
+
+def task_key(path: Path, method, engine, size, tolerance, normal_source, allow_no_lights) -> str:
+    try:
+        content = sha256_file(path)
+    except OSError:  # a missing or unreadable input: it never matches a stored result
+        content = None
+    fields = {"sha256": content, "method": method, "engine": engine, "size": list(size) if size else None,
+              "tolerance": tolerance, "normal_source": normal_source, "allow_no_lights": allow_no_lights,
+              "gl_lighting": VERSION}
+    return hashlib.sha256(json.dumps(fields, sort_keys=True).encode()).hexdigest()
+
+
+def make_tasks(args, size) -> list[Task]:
+    """The tasks of `check` (args from cli.py). Report folders: --out itself for one task;
+    --out/<scene name>/ for several inputs; /<method>-<engine>/ below that for a matrix."""
+    from ..checker import check_tolerance
+
+    methods = split_list("--method", args.method, METHODS, METHOD_ALIASES)
+    engines = split_list("--engine", args.engine, tuple(TOLERANCE_255))
+    engines = ["cycles" if e is None else e for e in engines]
+    tolerance = check_tolerance(args.tolerance)
+    paths = expand_inputs(args.scene)
+    if len(paths) > 1 and len({report_dir_name(p) for p in paths}) < len(paths):
+        raise CheckError("check: two scenes share a file name, so their reports would overwrite each other")
+    matrix = len(methods) * len(engines) > 1
+    tasks = []
+    for path in paths:
+        base = Path(args.out) / report_dir_name(path) if len(paths) > 1 else Path(args.out)
+        for method in methods:
+            for engine in engines:
+                out = base / f"{method or 'default'}-{engine}" if matrix else base
+                tasks.append(Task(len(tasks), str(path), str(out), method, engine, size, tolerance,
+                                  args.normal_source, args.allow_no_lights,
+                                  task_key(path, method, engine, size, tolerance, args.normal_source,
+                                           args.allow_no_lights)))
+    return tasks
+
+
+def task_dict(t: Task) -> dict:
+    return asdict(t)
