@@ -110,17 +110,28 @@ def run_dask(tasks, jobs, scheduler, timeout, emit) -> None:
 
 
 def _stream(client, tasks, timeout, emit, as_completed) -> None:
+    """At most one task per worker thread is out at a time (refilled as results come in, so
+    workers that join or leave are used as they are): a worker that dies holds only the task it
+    was running, whatever the scheduler's queuing settings."""
+    from .warmup import ImportBpy
+
+    client.register_plugin(ImportBpy())
     run = uuid.uuid4().hex[:8]  # keys unique on a scheduler shared by several runs
     meta = {}
     done = as_completed()
+    waiting = [(task, 1) for task in tasks]
 
-    def submit(task, attempt):
-        f = client.submit(run_on_dask_worker, task, timeout, key=f"gl-check-{run}-{task.index}-{attempt}", pure=False)
-        meta[f.key] = (task, attempt)
-        done.add(f)
+    def refill():
+        slots = max(1, sum(client.nthreads().values())) - len(meta)
+        while waiting and slots > 0:
+            task, attempt = waiting.pop(0)
+            f = client.submit(run_on_dask_worker, task, timeout, key=f"gl-check-{run}-{task.index}-{attempt}",
+                              pure=False)
+            meta[f.key] = (task, attempt)
+            done.add(f)
+            slots -= 1
 
-    for task in tasks:
-        submit(task, 1)
+    refill()
     for f in done:
         task, attempt = meta.pop(f.key)
         try:
@@ -129,10 +140,13 @@ def _stream(client, tasks, timeout, emit, as_completed) -> None:
             reason = f"{type(e).__name__}: {one_line(e) or 'no message'}"
             f.release()
             if attempt == 1:
-                submit(task, 2)
+                waiting.insert(0, (task, 2))
+                refill()
                 continue
-            row = error_row(task, f"its worker died or hung on both attempts (the task was retried once); {reason}",
+            limit = f" or ran it past --task-timeout {timeout:g} s" if timeout else ""
+            row = error_row(task, f"its worker died{limit} on both attempts (the task was retried once); {reason}",
                             attempt)
         f.release()
         row["attempts"] = attempt
         emit(task, row)
+        refill()

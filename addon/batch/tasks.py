@@ -60,7 +60,7 @@ def expand_inputs(inputs) -> list[Path]:
     found = []
     for text in map(str, inputs):
         p = Path(text)
-        if p.is_dir():
+        if p.is_dir() and p.suffix.lower() not in SUFFIXES:  # 'x.blend/' is refused by its task, as before
             hits = sorted(q for q in p.iterdir() if q.suffix.lower() in SUFFIXES and q.is_file())
             if not hits:
                 raise CheckError(f"{text} = 'a folder': holds no scene file (*.json) or .blend file")

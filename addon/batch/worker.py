@@ -64,13 +64,13 @@ def run_task(task: Task, timeout: float | None = None, worker: str | None = None
 
 
 def run_on_dask_worker(task: Task, timeout: float | None = None) -> dict:
-    try:
-        from distributed import get_worker
+    from distributed import get_worker
 
-        name = get_worker().address
-    except (ImportError, ValueError):
-        name = None
-    return run_task(task, timeout, worker=name)
+    worker = get_worker()
+    if worker.state.nthreads != 1:  # one Blender per process, used from one thread
+        return error_row(task, f"the Dask worker {worker.address} runs {worker.state.nthreads} threads; start "
+                               "workers for checks with --nthreads 1 (one bpy each, used from one thread)", 1)
+    return run_task(task, timeout, worker=worker.address)
 
 
 def stored_report(task: Task, resume_dir, out_root) -> dict | None:

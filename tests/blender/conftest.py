@@ -38,3 +38,14 @@ def factory_startup():
     names = {o.name for o in bpy.data.objects}
     assert {"Cube", "Light", "Camera"} <= names and bpy.data.objects["Cube"].active_material.name == "Material"
     yield bpy
+
+
+@pytest.fixture(autouse=True)
+def reports_follow_the_schema(request):
+    """Every report.json and summary.json a test leaves in its tmp_path follows docs/report.schema.json."""
+    yield
+    tmp = request.node.funcargs.get("tmp_path") if hasattr(request.node, "funcargs") else None
+    if tmp is not None:
+        from report_schema import validate_tree
+
+        validate_tree(tmp)
