@@ -10,6 +10,7 @@ reported as could not run, with the reason; every other result stands."""
 from __future__ import annotations
 
 import sys
+import tempfile
 import time
 import uuid
 from pathlib import Path
@@ -34,6 +35,8 @@ def main(args) -> int:
             raise CheckError(f"--task-timeout = {args.task_timeout}: must be a number of seconds >= 0 (0: none)")
         if args.resume is not None and not Path(args.resume).is_dir():
             raise CheckError(f"--resume = {str(args.resume)!r}: is not a folder (give the --out of an earlier run)")
+        if args.junit is not None:
+            _writable("--junit", Path(args.junit))
         if len(tasks) > 1:
             prepare_out(args.out)
     except CheckError as e:
@@ -75,6 +78,17 @@ def main(args) -> int:
     if args.junit is not None:
         outputs.write_junit(args.junit, rows, time.perf_counter() - t0)
     return max(r["code"] for r in rows)
+
+
+def _writable(option: str, path: Path) -> None:
+    """Refused before any rendering, not after the whole run."""
+    if path.is_dir():
+        raise CheckError(f"{option} = {str(path)!r}: is a directory; give a file name, e.g. junit.xml")
+    try:
+        with tempfile.NamedTemporaryFile(dir=path.parent or ".", prefix=f".{path.name}."):
+            pass
+    except OSError as e:
+        raise CheckError(f"{option} = {str(path)!r}: cannot be written: {e.strerror or e}") from None
 
 
 def run_dask(tasks, jobs, scheduler, timeout, emit) -> None:

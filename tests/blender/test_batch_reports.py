@@ -105,3 +105,20 @@ def test_check_from_a_script_keeps_the_open_file(factory_startup, tmp_path):
     assert after == before
     assert bpy.context.scene.name == "Scene" and tuple(cube.location) == (0.5, -1.0, 2.0)
     assert cube.active_material.name == "Material" and bpy.context.scene.camera.name == "Camera"
+
+
+def test_bad_batch_options_are_refused_before_rendering(tmp_path, capsys):
+    out = tmp_path / "out"
+    cases = [(["--method", "smooth,phong"], "--method = 'smooth,phong': 'phong' is not one of smooth, flat, pixel"),
+             (["--engine", "cycles,workbench"], "--engine = 'cycles,workbench': 'workbench' is not one of cycles, eevee"),
+             (["--jobs", "0"], "--jobs = 0: must be at least 1"),
+             (["--junit", str(tmp_path)], f"--junit = {str(tmp_path)!r}: is a directory"),
+             (["--junit", str(tmp_path / "no" / "j.xml")], "cannot be written: No such file or directory"),
+             (["--resume", str(tmp_path / "none")], "is not a folder")]
+    for extra, message in cases:
+        assert cli.main(["check", str(SPHERE), str(SPIN), "--out", str(out), *extra]) == 2
+        err = capsys.readouterr().err
+        assert message in err, (extra, err)
+    assert not out.exists()
+    assert cli.main(["check", str(tmp_path / "*.json"), "--out", str(out)]) == 2
+    assert "= 'a pattern': matches no scene file" in capsys.readouterr().err
