@@ -45,8 +45,9 @@ def split_list(option: str, text: str | None, allowed, aliases=None) -> list:
     for name in (n.strip() for n in text.split(",")):
         name = (aliases or {}).get(name, name)
         if name not in allowed:
-            raise CheckError(f"{option} = {_show(text)!r}: {_show(name)!r} is not one of {', '.join(allowed)}"
-                             + (" (vertex = smooth)" if option == "--method" else ""))
+            which = f"{_show(name)!r} " if "," in text else ""
+            raise CheckError(f"{option} = {_show(text)!r}: {which}must be one of {', '.join(allowed)}"
+                             + (" (vertex = smooth)" if option == "--method" else "") + ", or a comma-separated list")
         if name not in names:
             names.append(name)
     return names
@@ -78,10 +79,12 @@ def expand_inputs(inputs) -> list[Path]:
 
 
 def task_key(path: Path, method, engine, size, tolerance, normal_source, allow_no_lights) -> str:
-    try:
-        content = sha256_file(path)
-    except OSError:  # a missing or unreadable input: it never matches a stored result
-        content = None
+    content = None  # a missing or unreadable input, or not a regular file (a FIFO is never read here)
+    if path.is_file():
+        try:
+            content = sha256_file(path)
+        except OSError:
+            pass
     fields = {"sha256": content, "method": method, "engine": engine, "size": list(size) if size else None,
               "tolerance": tolerance, "normal_source": normal_source, "allow_no_lights": allow_no_lights,
               "gl_lighting": VERSION}

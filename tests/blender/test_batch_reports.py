@@ -109,8 +109,8 @@ def test_check_from_a_script_keeps_the_open_file(factory_startup, tmp_path):
 
 def test_bad_batch_options_are_refused_before_rendering(tmp_path, capsys):
     out = tmp_path / "out"
-    cases = [(["--method", "smooth,phong"], "--method = 'smooth,phong': 'phong' is not one of smooth, flat, pixel"),
-             (["--engine", "cycles,workbench"], "--engine = 'cycles,workbench': 'workbench' is not one of cycles, eevee"),
+    cases = [(["--method", "smooth,phong"], "--method = 'smooth,phong': 'phong' must be one of smooth, flat, pixel"),
+             (["--engine", "cycles,workbench"], "--engine = 'cycles,workbench': 'workbench' must be one of cycles, eevee"),
              (["--jobs", "0"], "--jobs = 0: must be at least 1"),
              (["--junit", str(tmp_path)], f"--junit = {str(tmp_path)!r}: is a directory"),
              (["--junit", str(tmp_path / "no" / "j.xml")], "cannot be written: No such file or directory"),
