@@ -70,3 +70,11 @@ def test_validate_and_demo(tmp_path):
         assert (tmp_path / "demo" / "redbook-5-2-sphere.png").stat().st_size > 1000
     else:  # the checker: a report and the side-by-side
         assert "report: " in r.stdout and (tmp_path / "demo" / "side_by_side.png").stat().st_size > 1000
+
+
+def test_check_help_gives_the_exit_codes():
+    r = run("check", "--help")
+    assert r.returncode == 0
+    text = " ".join(r.stdout.split())
+    assert "0 every check within tolerance" in text and "1 some check beyond tolerance" in text
+    assert "2 some check could not run" in text and "--jobs N" in text and "--scheduler ADDRESS" in text
