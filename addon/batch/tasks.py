@@ -45,9 +45,10 @@ def split_list(option: str, text: str | None, allowed, aliases=None) -> list:
     for name in (n.strip() for n in text.split(",")):
         name = (aliases or {}).get(name, name)
         if name not in allowed:
-            which = f"{_show(name)!r} " if "," in text else ""
-            raise CheckError(f"{option} = {_show(text)!r}: {which}must be one of {', '.join(allowed)}"
-                             + (" (vertex = smooth)" if option == "--method" else "") + ", or a comma-separated list")
+            alias = " (vertex = smooth)" if option == "--method" else ""
+            if "," not in text:  # one name: the refusal as before there were lists
+                raise CheckError(f"{option} {_show(name)}: must be one of {', '.join(allowed)}{alias}")
+            raise CheckError(f"{option} = {_show(text)!r}: {_show(name)!r} must be one of {', '.join(allowed)}{alias}")
         if name not in names:
             names.append(name)
     return names
