@@ -92,7 +92,7 @@ def main(argv=None) -> int:
     from .core.state import GLStateError
 
     try:
-        limits.set_memory_budget(None if args.memory_budget is None
+        limits.set_memory_budget(None if getattr(args, "memory_budget", None) is None  # import-trace has none
                                  else limits.parse_bytes("--memory-budget", args.memory_budget))
         if args.command == "render":
             return _render(args.scene, args.method, args.out)
