@@ -12,7 +12,7 @@ $(STAMP): pyproject.toml
 	  { echo "error: PYTHON=$(PYTHON) is older than 3.11; run e.g. make PYTHON=python3.13"; exit 1; }
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
-	$(PY) -m pip install -q -e '.[test,chart,blender]'
+	$(PY) -m pip install -q -e '.[test,chart,blender,dask]'
 	touch $@
 
 # Debian's libosmesa6: Mesa's real fixed-function pipeline, for the conformance tests;
@@ -39,6 +39,7 @@ test: $(STAMP) osmesa tracing
 bench: $(STAMP) osmesa tracing
 	$(PY) tests/bench/bench_reference.py
 	$(PY) tests/bench/bench_trace_import.py
+	$(PY) tests/bench/bench_batch.py
 
 # every method's speed against its accuracy, and the specialised vs uber trees as lights are
 # added: docs/chart-*.png with the raw numbers beside them (docs/chart-*.csv); several minutes

@@ -375,6 +375,7 @@ def check_library(library, out_dir, methods=("smooth",), engines=("cycles",), ri
     beyond = [r for r in results if not r["ok"]]
     seconds["total"] = time.perf_counter() - t_start
     summary = {
+        "kind": "library",  # not a check report (docs/report.schema.json): docs/libraries.md describes it
         "library": lib.path, "files": lib.files, "materials": names,
         "rig": {"file": str(rig_path), "name": rig_entry.name, "description": rig_entry.description},
         "sphere": {"file": str(sphere_path), "name": sph.name, "radius": sph.radius, "slices": sph.slices,
@@ -470,7 +471,7 @@ def main(args) -> int:
         return 2
     try:
         summary, ok = check_library(args.materials, args.out, methods=args.method or "smooth",
-                                    engines=args.engine, rig=args.rig, sphere=args.sphere, tolerance=args.tolerance)
+                                    engines=args.engine or "cycles", rig=args.rig, sphere=args.sphere, tolerance=args.tolerance)
     except (CheckError, GLStateError) as e:
         print(f"error: {checker.one_line(e)}", file=sys.stderr)
         return 2

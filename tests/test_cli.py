@@ -74,3 +74,11 @@ def test_validate_and_demo(tmp_path):
         sheet = tmp_path / "demo" / "library" / "contact_sheet.png"
         assert f"contact sheet (reference | Blender): {sheet}" in r.stdout and sheet.stat().st_size > 1000
         assert "redbook-teapots.json: 24 materials x smooth x cycles: 24 within tolerance, 0 beyond" in r.stdout
+
+
+def test_check_help_gives_the_exit_codes():
+    r = run("check", "--help")
+    assert r.returncode == 0
+    text = " ".join(r.stdout.split())
+    assert "0 every check within tolerance" in text and "1 some check beyond tolerance" in text
+    assert "2 some check could not run" in text and "--jobs N" in text and "--scheduler ADDRESS" in text
