@@ -341,17 +341,24 @@ def retarget_mesh_tree(tree, entries, rig) -> bool:
     return True
 
 
-def build_mesh_tree(tree, obj, entries, rig, domain: str, draw: dict | None = None) -> None:
-    """(Re)fill the object's modifier tree: for each GL material of the object, its key's group
-    fed by the rig and the material's values, stored on that material's faces. `draw` (objects
-    with their own draw state, draw_keys.py): {"stores": {material: outputs its shade group
-    reads}, "cw": glFrontFace(GL_CW), "ambient": the light model ambient is the object's own}."""
+def _geometry_builder(tree) -> Builder:
+    """An object's modifier tree emptied (nodes, drivers, sockets) down to one Geometry input and
+    output: what build_mesh_tree and build_unit_normal_tree start from."""
     tree.animation_data_clear()
     tree.nodes.clear()
     tree.interface.clear()
     b = Builder(tree)
     b.add_input("Geometry", "NodeSocketGeometry")
     b.add_output("Geometry", "NodeSocketGeometry")
+    return b
+
+
+def build_mesh_tree(tree, obj, entries, rig, domain: str, draw: dict | None = None) -> None:
+    """(Re)fill the object's modifier tree: for each GL material of the object, its key's group
+    fed by the rig and the material's values, stored on that material's faces. `draw` (objects
+    with their own draw state, draw_keys.py): {"stores": {material: outputs its shade group
+    reads}, "cw": glFrontFace(GL_CW), "ambient": the light model ambient is the object's own}."""
+    b = _geometry_builder(tree)
     geometry = b.group_input("Geometry")
     several = _several_materials(obj)
     rig_node = None
@@ -509,12 +516,7 @@ def build_unit_normal_tree(tree, domain: str) -> None:
     """GL_NORMALIZE per pixel: gl_normal_unit = n / |n·M⁻¹| with this object's own M
     (space_mapping.unit_normal_weights, evaluated per object). A value baked into the mesh at
     Apply holds one object's M, and linked duplicates share the mesh whatever their scale."""
-    tree.animation_data_clear()
-    tree.nodes.clear()
-    tree.interface.clear()
-    b = Builder(tree)
-    b.add_input("Geometry", "NodeSocketGeometry")
-    b.add_output("Geometry", "NodeSocketGeometry")
+    b = _geometry_builder(tree)
     with b.frame("GL_NORMALIZE", "unit "):
         m = b.node("GeometryNodeObjectInfo", "self", "M (this object)", transform_space="ORIGINAL")
         b.link(b.node("GeometryNodeSelfObject", "self object", "self object").outputs[0], m.inputs["Object"])
