@@ -99,24 +99,27 @@ class Comparison:
     coverage_mismatch: int  # interior pixels one image covers and the other does not
 
 
-def compare_with_gl(scene_path: Path, gl_image: np.ndarray) -> Comparison:
-    """The reference render of the imported scene against the frame GL drew, rounded to 8 bits,
-    on the interior pixels (render.comparable: compare.interior_mask minus flat-shaded pixel
-    centres on an edge). A flat-shaded pixel whose centre lies within float32 precision of an
-    edge may go to either triangle; one that is off by more than 1/255 but equals (within
-    1/255) the flat colour of an adjacent triangle of its 3x3 neighbourhood is that tie, and is
-    counted instead of compared."""
+def compare_with_gl(scene_path, gl_image: np.ndarray, image: np.ndarray | None = None) -> Comparison:
+    """The reference render of the imported scene (or `image`, another render of it: Blender's,
+    (H, W, 4) with alpha = coverage) against the frame GL drew, rounded to 8 bits, on the
+    interior pixels (render.comparable: compare.interior_mask minus flat-shaded pixel centres on
+    an edge). A flat-shaded pixel whose centre lies within float32 precision of an edge may go
+    to either triangle; one that is off by more than 1/255 but equals (within 1/255) the flat
+    colour of an adjacent triangle of its 3x3 neighbourhood is that tie, and is counted instead
+    of compared. `scene_path`: a scene file, or the Scene itself."""
     from gl_lighting.core import compare, imageio, render, scene
 
-    s = scene.load(scene_path)
+    s = scene_path if isinstance(scene_path, scene.Scene) else scene.load(scene_path)
     ref = render.render(s)
     ref8 = imageio.to_8bit(ref.rgba)[..., :3].astype(np.int64)
+    img8 = ref8 if image is None else imageio.to_8bit(image)[..., :3].astype(np.int64)
+    coverage = ref.coverage if image is None else ref.coverage & (image[..., 3] > 0)
     gl8 = np.round(gl_image[..., :3] * 255.0).astype(np.int64)
     clear8 = np.round(np.asarray(s.clear_color[:3]) * 255.0).astype(np.int64)
     gl_cov = np.any(gl8 != clear8, axis=2) | ref.coverage  # an object drawn in the clear colour still covers
-    mask = render.comparable(ref, ref.coverage)
+    mask = render.comparable(ref, coverage)
     flat = np.array([m == "flat" for m in ref.methods] + [False])[ref.object_id]
-    err = np.abs(ref8 - gl8).max(axis=2)
+    err = np.abs(img8 - gl8).max(axis=2)
     ties = 0
     h, w = err.shape
     for y, x in np.argwhere(mask & flat & (err > 1)):
@@ -129,8 +132,8 @@ def compare_with_gl(scene_path: Path, gl_image: np.ndarray) -> Comparison:
             if not mask[y, x]:
                 break
         ties += not mask[y, x]
-    interior = compare.interior_mask(ref.coverage)
-    stats = compare.compare(ref8 / 255.0, gl8 / 255.0, mask)
+    interior = compare.interior_mask(coverage)
+    stats = compare.compare(img8 / 255.0, gl8 / 255.0, mask)
     return Comparison(stats, ref, mask, ties, int((interior & ~gl_cov).sum()))
 
 

@@ -19,10 +19,10 @@ propagates.
 def _modules():
     from . import stored_state
     from .editing import (animation, draw_state_props, file_operators, light_operators, live_updates, operators,
-                          panels, presets_menu, properties, render_operators)
+                          panels, presets_menu, properties, render_operators, trace_operators)
 
     return (stored_state, properties, draw_state_props, light_operators, operators, render_operators, file_operators,
-            presets_menu, panels, live_updates, animation)
+            trace_operators, presets_menu, panels, live_updates, animation)
 
 
 def register():

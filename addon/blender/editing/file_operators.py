@@ -25,17 +25,9 @@ LIGHT_CLASHES = (("REMAP", "Next Free Index", "A light whose GL_LIGHTi is taken 
                                       "changed"))
 
 
-class GL_LIGHTING_OT_import_scene(bpy.types.Operator, ImportHelper):
-    """Import a gl_lighting scene file (JSON) into the active collection and compile its materials"""
-
-    bl_idname = "import_scene.gl_lighting"
-    bl_label = "Import GL Lighting Scene"
-    bl_options = {"REGISTER", "UNDO"}
-    filename_ext = ".json"
-    filter_glob: StringProperty(default="*.json", options={"HIDDEN"})
-    # several files from the file browser, or dropped on the viewport (FileHandler)
-    directory: StringProperty(subtype="DIR_PATH", options={"HIDDEN", "SKIP_SAVE"})
-    files: CollectionProperty(type=bpy.types.OperatorFileListElement, options={"HIDDEN", "SKIP_SAVE"})
+class SceneImportOptions:
+    """What an import into the user's file may change besides adding objects (import_plan.ImportOptions),
+    shared by the scene-file and the trace import."""
 
     set_camera: BoolProperty(name="Set Active Camera", default=False,
                              description="Make the imported GL camera the scene's camera (a scene without a camera "
@@ -52,6 +44,34 @@ class GL_LIGHTING_OT_import_scene(bpy.types.Operator, ImportHelper):
                               description="What to do with a light whose GL_LIGHTi is taken by a GL light in this "
                                           "file")
 
+    OPTION_NAMES = ("set_camera", "set_resolution", "set_world", "light_model", "light_clash")
+
+    def import_options(self, context):
+        from ..scene_io import import_plan
+
+        return import_plan.ImportOptions(collection=context.collection, set_camera=self.set_camera,
+                                         set_resolution=self.set_resolution, set_world=self.set_world,
+                                         light_model=self.light_model, light_clash=self.light_clash)
+
+    def draw_options(self, layout, names=()):
+        layout.use_property_split = True
+        layout.use_property_decorate = False
+        for name in (*names, *self.OPTION_NAMES):
+            layout.prop(self, name)
+
+
+class GL_LIGHTING_OT_import_scene(bpy.types.Operator, ImportHelper, SceneImportOptions):
+    """Import a gl_lighting scene file (JSON) into the active collection and compile its materials"""
+
+    bl_idname = "import_scene.gl_lighting"
+    bl_label = "Import GL Lighting Scene"
+    bl_options = {"REGISTER", "UNDO"}
+    filename_ext = ".json"
+    filter_glob: StringProperty(default="*.json", options={"HIDDEN"})
+    # several files from the file browser, or dropped on the viewport (FileHandler)
+    directory: StringProperty(subtype="DIR_PATH", options={"HIDDEN", "SKIP_SAVE"})
+    files: CollectionProperty(type=bpy.types.OperatorFileListElement, options={"HIDDEN", "SKIP_SAVE"})
+
     def invoke(self, context, event):
         if self.properties.is_property_set("filepath"):  # dropped on the viewport: options first
             try:
@@ -62,11 +82,7 @@ class GL_LIGHTING_OT_import_scene(bpy.types.Operator, ImportHelper):
         return super().invoke(context, event)
 
     def draw(self, context):
-        layout = self.layout
-        layout.use_property_split = True
-        layout.use_property_decorate = False
-        for name in ("set_camera", "set_resolution", "set_world", "light_model", "light_clash"):
-            layout.prop(self, name)
+        self.draw_options(self.layout)
 
     def paths(self) -> list[str]:
         if self.files and self.directory:
@@ -75,11 +91,9 @@ class GL_LIGHTING_OT_import_scene(bpy.types.Operator, ImportHelper):
 
     def execute(self, context):
         from ...core import scene as core_scene
-        from ..scene_io import import_plan, importer, rollback
+        from ..scene_io import importer, rollback
 
-        options = import_plan.ImportOptions(collection=context.collection, set_camera=self.set_camera,
-                                            set_resolution=self.set_resolution, set_world=self.set_world,
-                                            light_model=self.light_model, light_clash=self.light_clash)
+        options = self.import_options(context)
         results = []
         try:
             _check_formats(self.paths())
@@ -89,19 +103,29 @@ class GL_LIGHTING_OT_import_scene(bpy.types.Operator, ImportHelper):
                     results.append(_named(path, importer.build_scene, s, context.scene, options=options))
         except (GLStateError, OSError) as e:
             return _error(self, e)
-        _select(context, [o for r in results for o in (*r.objects, *(o.parent for o in r.objects if o.parent),
-                                                         *r.lights, r.camera)])
+        select_imported(context, results)
         for r in results:
-            for old, new in r.remapped.items():
-                self.report({"WARNING"}, f"GL_LIGHT{old} of the file imported as GL_LIGHT{new} (GL_LIGHT{old} is "
-                                         "taken in this file)")
-            for note in r.notes:
-                self.report({"INFO"}, note)
+            report_result(self, r)
         objects = sum(len(r.objects) for r in results)
         lights = sum(len(r.lights) for r in results)
         self.report({"INFO"}, f"imported {objects} object(s), {lights} GL light(s) and a camera into collection "
                               f"{context.collection.name!r}")
         return {"FINISHED"}
+
+
+def report_result(op, r) -> None:
+    """An import's remapped light indices (warnings) and what it kept or changed besides the new objects."""
+    for old, new in r.remapped.items():
+        op.report({"WARNING"}, f"GL_LIGHT{old} of the file imported as GL_LIGHT{new} (GL_LIGHT{old} is "
+                               "taken in this file)")
+    for note in r.notes:
+        op.report({"INFO"}, note)
+
+
+def select_imported(context, results) -> None:
+    """The imported objects (with their shear parents), GL lights and cameras selected."""
+    _select(context, [o for r in results for o in (*r.objects, *(o.parent for o in r.objects if o.parent),
+                                                     *r.lights, r.camera)])
 
 
 def _named(path: str, fn, *args, **kw):

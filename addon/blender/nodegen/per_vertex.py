@@ -422,8 +422,7 @@ def _cull(b: Builder, geometry, rig_node, cull: str, cw: bool, ortho: bool):
         inv_t = _matrix_node(b, "FunctionNodeTransposeMatrix",
                              _matrix_node(b, "FunctionNodeInvertMatrix", matrix, "M^-1", "M⁻¹"), "M^-T", "M⁻ᵀ")
         det = _matrix_node(b, "FunctionNodeMatrixDeterminant", matrix, "det M", "det M")
-        n = b.scale(_transform(b, "FunctionNodeTransformDirection",
-                               b.node("GeometryNodeInputNormal", "face normal", "face normal (winding)").outputs["Normal"],
+        n = b.scale(_transform(b, "FunctionNodeTransformDirection", _winding_normal(b, geometry),
                                inv_t, "n M^-T", "M⁻ᵀ n"), det, name="winding normal", label="N (world)")
         if ortho:
             towards = rig_node.outputs["Eye axis"]
@@ -438,6 +437,23 @@ def _cull(b: Builder, geometry, rig_node, cull: str, cw: bool, ortho: bool):
         test = "GREATER_THAN" if cull_ccw else "LESS_THAN"
         b.link(b.math(test, facing, 0.0, name="culled", label=f"culled ({cull})"), delete.inputs["Selection"])
         return delete.outputs["Geometry"]
+
+
+def _winding_normal(b: Builder, geometry):
+    """Each face's normal by its winding (the right-hand rule over its corners), in object space.
+    On a mesh with custom normals (the importer's, the GL normals) Blender's Normal input gives
+    those on the face domain too, which point against the winding of a GL_CW front face (GLUT's
+    teapot): so it is read from a copy without them (Set Mesh Normal, Remove Custom), at the
+    same face index."""
+    plain = b.node("GeometryNodeSetMeshNormal", "winding mesh", "without custom normals", mode="SHARPNESS")
+    plain.inputs["Remove Custom"].default_value = True
+    b.link(geometry, plain.inputs["Mesh"])
+    sample = b.node("GeometryNodeSampleIndex", "face normal", "face normal (winding)", domain="FACE",
+                    data_type="FLOAT_VECTOR")
+    b.link(plain.outputs["Mesh"], sample.inputs["Geometry"])
+    b.link(b.node("GeometryNodeInputNormal", "normal", "normal").outputs["Normal"], sample.inputs["Value"])
+    b.link(b.node("GeometryNodeInputIndex", "face index", "face index").outputs["Index"], sample.inputs["Index"])
+    return sample.outputs["Value"]
 
 
 def _ours(mod) -> bool:
