@@ -100,6 +100,5 @@ def load_frame(trace: str | Path, frame: int | None = None, call: int | None = N
             data["projection"] = {kind: known[1]}
     else:
         kind = next(iter(proj), "matrix")
-    writer.check(data)
-    scene = core_scene.scene_from_dict(json.loads(writer.encode(data)))
+    scene = core_scene.scene_from_dict(json.loads(writer.encode(data)))  # every check of the loader
     return TraceFrame(scene, result, zero, kind)
