@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .parallel import in_chunks
 from .state import ColorMaterial, Light, LightModel, Material
 
 
@@ -183,8 +184,8 @@ def light_vertices(pos: np.ndarray, normal: np.ndarray, lights: list[EyeLight], 
     pos, normal = np.asarray(pos, dtype=float), np.asarray(normal, dtype=float)
     batch = _LightBatch.of(lights) if lights else None
     scene_ambient = np.array(model.ambient[:3])
-    for lo in range(0, n_vert, CHUNK):
-        hi = min(lo + CHUNK, n_vert)
+
+    def chunk(lo, hi):
         a, d, s, e = (_chunk_of(c, lo, hi) for c in (mat.ambient, mat.diffuse, mat.specular, mat.emission))
         prim = e + a * scene_ambient[:, None]
         if batch is not None:
@@ -197,6 +198,7 @@ def light_vertices(pos: np.ndarray, normal: np.ndarray, lights: list[EyeLight], 
             else:
                 prim += s * spe
         out[0, :3, lo:hi] = prim
+    in_chunks(chunk, n_vert, CHUNK)
     out[0, 3] = mat.alpha
     out[1, 3] = 1.0  # c_sec's alpha is 1 (§2.14.1); it never reaches a pixel (the colour sum adds RGB)
     return out[0].T, out[1].T
@@ -242,7 +244,8 @@ def _light_sums(pos: np.ndarray, normal: np.ndarray, b: _LightBatch, local_viewe
             r = b.spot_rows
             s = b.spot_direction[r]
             cos_spot = np.maximum(-(s[:, 0] * vp[r, 0] + s[:, 1] * vp[r, 1] + s[:, 2] * vp[r, 2]) * inv_d[r], 0.0)
-            factor[r] *= _power(cos_spot, b.spot_exponent[r]) * (cos_spot >= b.cos_cutoff[r])  # eq. 2.5
+            for j, row in enumerate(r):  # eq. 2.5
+                factor[row] *= _power(cos_spot[j], b.spot_exponent[row, 0]) * (cos_spot[j] >= b.cos_cutoff[row])
         n_vp = (vp[:, 0] * normal[0] + vp[:, 1] * normal[1] + vp[:, 2] * normal[2]) * inv_d
         if eye is None:
             vp_e = vp[:, 2] * inv_d
@@ -263,19 +266,42 @@ def _add_terms(sums, n_vp, vp_e, vp_len2, factor, n_e, e_len2, shininess: float,
     ndh = np.maximum(n_vp + n_e, 0.0) * ((h_len2 > 1e-24) / np.sqrt(np.maximum(h_len2, 1e-24)))
     ndl = np.maximum(n_vp, 0.0)
     lit = ndl > 0.0  # f_i of eq. 2.2
-    coef = lit * 1.0 if shininess == 0.0 else _power(ndh, np.float64(shininess)) * lit  # 0⁰ = 1
+    coef = _power(ndh, shininess) * lit
     sums[0] += colours[0] @ factor  # (3,1) when the factor is constant per light, as for directional lights
     sums[1] += colours[1] @ (factor * ndl)
     sums[2] += colours[2] @ (factor * coef)
 
 
-def _power(base: np.ndarray, exponent: np.ndarray) -> np.ndarray:
-    """base ≥ 0 to the exponent, with 0⁰ = 1 (§2.1.1). Bases below 10^(-300/exponent) are raised
-    to that floor, so results stay ≥ 1e-300: pow of 0 or results in the denormal range run
-    10 to 40 times slower, and an error of 1e-300 is no error at all."""
-    with np.errstate(divide="ignore"):
-        floor = np.where(exponent > 0, 10.0 ** (-300.0 / np.maximum(exponent, 1e-300)), 0.0)
-    return np.power(np.maximum(base, floor), exponent)
+def _power(base: np.ndarray, exponent) -> np.ndarray:
+    """base ≥ 0 to a scalar exponent ≥ 0, with 0⁰ = 1 (§2.1.1), without libm's scalar pow
+    (14 ns an element here; it was 40 % of the lighting's time).
+
+    Bases below 10^(-300/exponent) are first raised to that floor, so every result, and every
+    partial power on the way, stays ≥ 1e-300: no denormals (10 to 40 times slower), and an error
+    of 1e-300 is none. An integer exponent k (GL's shininess and spot exponents usually are) goes
+    by binary powering: at most 2·log₂k products, each rounded once, so the relative error is
+    about (k-1)·2⁻⁵³ at most (1.4e-14 at GL's largest, 128). Any other goes as exp(e·ln b): ln b is within
+    one ulp, so e·ln b = y is off by at most (|y| + 1)·2⁻⁵², and exp by one more ulp; results
+    lie in [1e-300, 1] (bases ≤ 1: cosines) where |y| ≤ 691, a relative error below 1.6e-13.
+    GL asks for about 1e-5 (§2.1.1)."""
+    e = float(exponent)
+    if e == 0.0:
+        return np.ones_like(base)
+    b = np.maximum(base, 10.0 ** (-300.0 / e))
+    k = int(e)
+    if k != e or k > 1 << 16:
+        with np.errstate(divide="ignore"):  # a floor of 0 (tiny e): ln 0 = -inf, and exp gives 0
+            np.log(b, out=b)
+        b *= e
+        return np.exp(b, out=b)
+    out = None
+    while True:  # b holds base^(2^i); out collects the set bits of k
+        if k & 1:
+            out = b.copy() if out is None else np.multiply(out, b, out=out)
+        k >>= 1
+        if not k:
+            return out
+        np.multiply(b, b, out=b)
 
 
 def clamp(colors: np.ndarray) -> np.ndarray:

@@ -13,6 +13,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .parallel import in_chunks
+
 # About this many samples are processed at once (a band of rows of the image, see below).
 # Small enough for the temporaries to stay in cache: numpy is several times faster on 32k-
 # element arrays than on 1M-element ones, for a little more Python overhead.
@@ -354,11 +356,20 @@ def rasterize(clip: np.ndarray, tris: np.ndarray, width: int, height: int, front
 
 def interpolate(frags: Fragments, tris: np.ndarray, values: np.ndarray) -> np.ndarray:
     """(N, C) per-vertex values -> (K, C) per fragment, perspective-correct."""
-    corners = np.asarray(tris, dtype=np.int64).reshape(-1, 3)[frags.tri]
+    tris = np.asarray(tris, dtype=np.int64).reshape(-1, 3)
     values = np.asarray(values, dtype=np.float64)
-    b = frags.bary
-    # three gathers and products: several times faster than einsum over a (K, 3, C) gather
-    return b[:, 0:1] * values[corners[:, 0]] + b[:, 1:2] * values[corners[:, 1]] + b[:, 2:3] * values[corners[:, 2]]
+    out = np.empty((len(frags.tri), values.shape[1]))
+
+    def chunk(lo, hi):
+        # three gathers and products, in place: several times faster than einsum over a
+        # (K, 3, C) gather, and a chunk's temporaries stay in cache
+        corners = tris.take(frags.tri[lo:hi], 0)
+        b, o = frags.bary[lo:hi], out[lo:hi]
+        np.multiply(b[:, 0:1], values.take(corners[:, 0], 0), out=o)
+        for k in (1, 2):
+            o += b[:, k:k + 1] * values.take(corners[:, k], 0)
+    in_chunks(chunk, len(out), CHUNK // 2)
+    return out
 
 
 def provoking(frags: Fragments, tris: np.ndarray, values: np.ndarray) -> np.ndarray:

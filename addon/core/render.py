@@ -208,7 +208,8 @@ def _render(scene: Scene, method) -> Image:
     frags = rasterize(clip, tris, w, h, cw if cw is not None and cw.any() else None,
                       cull if cull is not None and cull.any() else None)
 
-    rgba = np.broadcast_to(np.array(scene.clear_color, dtype=np.float64), (h * w, 4)).copy()
+    rgba = np.empty((h * w, 4), np.float32)
+    rgba[:] = np.array(scene.clear_color, dtype=np.float64)
     frag_obj = tri_obj[frags.tri]
     values = np.empty((len(frags.pixel), 4))
     for m in set(methods):
@@ -221,18 +222,21 @@ def _render(scene: Scene, method) -> Image:
             sel = sel & ~per_vertex
             values[sel] = _shade_per_pixel(scene, views, lit, tris, tri_obj, frags.subset(sel), obj_lights)
         else:
-            values[sel] = _shade_per_vertex(lit, tris, frags.subset(sel), provoking if m == "flat" else interpolate)
+            whole = len(set(methods)) == 1  # every fragment: no subset copies
+            values[slice(None) if whole else sel] = _shade_per_vertex(
+                lit, tris, frags if whole else frags.subset(sel), provoking if m == "flat" else interpolate)
     _refuse_not_a_number(scene, values, frag_obj)
     rgba[frags.pixel] = values
     object_id = np.full(h * w, -1)
     object_id[frags.pixel] = frag_obj
     edge = np.zeros(h * w, dtype=bool)
-    edge[frags.pixel] = frags.bary.min(axis=1) < EDGE_BARY
+    b = frags.bary
+    edge[frags.pixel] = np.minimum(np.minimum(b[:, 0], b[:, 1]), b[:, 2]) < EDGE_BARY
     triangle = np.full(h * w, -1)
     triangle[frags.pixel] = frags.tri
     front = np.zeros(h * w, dtype=bool)
     front[frags.pixel] = frags.front
-    return Image(rgba.reshape(h, w, 4).astype(np.float32), frags.coverage(), object_id.reshape(h, w),
+    return Image(rgba.reshape(h, w, 4), frags.coverage(), object_id.reshape(h, w),
                  edge.reshape(h, w), triangle.reshape(h, w), front.reshape(h, w), methods)
 
 
@@ -250,6 +254,8 @@ def _finite_lit(index: int, obj: SceneObject, colours: tuple) -> tuple:
 
 def _refuse_not_a_number(scene: Scene, values: np.ndarray, obj_of: np.ndarray) -> None:
     """The last guard: nothing but finite colours reaches a pixel."""
+    if np.isfinite(values.sum()):  # one pass when all is well (a sum of finite [0, 1] values is finite)
+        return
     bad = ~np.isfinite(values).all(axis=1)
     if bad.any():
         i = int(obj_of[np.argmax(bad)])
@@ -257,17 +263,27 @@ def _refuse_not_a_number(scene: Scene, values: np.ndarray, obj_of: np.ndarray) -
 
 
 def _shade_per_vertex(lit, tris, frags: Fragments, pick) -> np.ndarray:
-    """Front and back (primary, secondary) colours, interpolated or provoked in one pass."""
+    """Front and back colours, interpolated or provoked in one pass. The colour sum (§3.9) is
+    taken at the vertices: it is linear, so interpolating primary + secondary equals summing
+    the interpolated colours (to rounding), and it halves what is interpolated."""
     if not lit or not len(frags.pixel):
         return np.zeros((0, 4))
     two_faces = any(o.back is not o.front for o in lit)
-    columns = [np.vstack([np.hstack(o.front) for o in lit])]
+    columns = [np.vstack([_vertex_sum(*o.front) for o in lit])]
     if two_faces:
-        columns.append(np.vstack([np.hstack(o.back) for o in lit]))
-    values = pick(frags, tris, np.hstack(columns))  # (K, 8) or (K, 16)
+        columns.append(np.vstack([_vertex_sum(*o.back) for o in lit]))
+    values = pick(frags, tris, np.hstack(columns))  # (K, 4) or (K, 8)
     if two_faces:
-        values = np.where(frags.front[:, None], values[:, :8], values[:, 8:])
-    return color_sum(values[:, :4], values[:, 4:8])
+        values = np.where(frags.front[:, None], values[:, :4], values[:, 4:])
+    rgb = values[:, :3]
+    np.minimum(np.maximum(rgb, 0.0, out=rgb), 1.0, out=rgb)  # np.clip, without its overhead
+    return values
+
+
+def _vertex_sum(primary: np.ndarray, secondary: np.ndarray) -> np.ndarray:
+    out = primary.copy()
+    out[:, :3] += secondary[:, :3]
+    return out
 
 
 def _shade_per_pixel(scene, views, lit, tris, tri_obj, frags: Fragments, obj_lights) -> np.ndarray:

@@ -1,14 +1,21 @@
-"""Speed of the reference against its aims, measured side by side in one run.
+"""Speed of the reference against Mesa llvmpipe (OSMesa), measured side by side in one run.
 
-    .venv/bin/python tests/bench/bench_reference.py        (or: make bench)
+    .venv/bin/python tests/bench/bench_reference.py [--runs N]     (or: make bench)
 
-1. Per-vertex lighting throughput in vertex·lights per second (aim: ≥ 20 M).
-2. Whole-image time at 512×512 for a scene of ≥ 20k triangles, next to Mesa llvmpipe's time for
-   the same scene (aim: within 5×). Both go from a loaded Scene to a float image in memory.
-Timings are the median of several runs after one warm-up.
+Each case times the reference and llvmpipe on the same work, interleaved (reference, Mesa,
+reference, Mesa, ...) after one warm-up each, so both see the same load; the ratio is taken per
+pair and its median and spread (min–max over the pairs) printed. Aims (issue 14):
+1. a 512² image of the 20k-triangle bench sphere, smooth: within 3× of llvmpipe;
+2. the same sphere at 1920×1080 with 8 mixed lights, smooth: within 5×;
+3. per-vertex lighting, 8 mixed lights, 1M vertices: within 3× of llvmpipe's vertex path (the
+   vertices drawn as GL_POINTS from a VBO, all outside the view volume, so llvmpipe lights and
+   clips them and rasterises nothing; its fetch, modelview and clip test are counted in).
+Images go from a loaded Scene to a float image in memory on both sides. No time is asserted.
 """
 from __future__ import annotations
 
+import argparse
+import ctypes
 import statistics
 import sys
 import time
@@ -22,83 +29,135 @@ from gl_lighting.core import evaluate as ev  # noqa: E402
 from gl_lighting.core import render, state as st  # noqa: E402
 from gl_lighting.core.scene import scene_from_dict  # noqa: E402
 
-RUNS = 7
+MIXED = [dict(position=[1, 1, 1, 0]), dict(position=[2, 1, 3, 1]),
+         dict(position=[-2, 2, 1, 1], spot_cutoff=45, spot_exponent=2, constant_attenuation=1.5,
+              linear_attenuation=0.5, quadratic_attenuation=0.2),
+         dict(position=[0, 0, 1, 0], spot_cutoff=60, spot_exponent=10),
+         dict(position=[0, 3, 0, 1], quadratic_attenuation=0.1), dict(position=[-1, 0, 1, 0]),
+         dict(position=[1, -2, 2, 1], spot_cutoff=30, linear_attenuation=0.3), dict(position=[0, -1, 1, 0])]
+for i, light in enumerate(MIXED):
+    light.update(diffuse=[0.3 + 0.05 * i, 0.4, 0.5 - 0.04 * i, 1], specular=[0.4, 0.4, 0.4, 1])
 
 
-def median_time(fn, runs=RUNS) -> float:
-    fn()
-    times = []
-    for _ in range(runs):
-        t = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t)
-    return statistics.median(times)
-
-
-def mixed_lights(k: int) -> list[ev.EyeLight]:
-    kinds = [dict(position=(1, 1, 1, 0)), dict(position=(2, 1, 3, 1)),
-             dict(position=(-2, 2, 1, 1), spot_cutoff=45, spot_exponent=2, constant_attenuation=1.5,
-                  linear_attenuation=0.5, quadratic_attenuation=0.2),
-             dict(position=(0, 0, 1, 0), spot_cutoff=60, spot_exponent=10),
-             dict(position=(0, 3, 0, 1), quadratic_attenuation=0.1), dict(position=(-1, 0, 1, 0)),
-             dict(position=(1, -2, 2, 1), spot_cutoff=30, linear_attenuation=0.3), dict(position=(0, -1, 1, 0))]
-    return [ev.eye_light(st.Light(**kinds[i % len(kinds)]), np.eye(4)) for i in range(k)]
-
-
-def vertex_throughput():
-    rng = np.random.default_rng(7)
-    n = 1_000_000
-    pos = rng.normal(size=(n, 3)) - [0, 0, 5]
-    normal = ev._normalise(rng.normal(size=(n, 3)))
-    mat = ev.face_material(st.Material(specular=(1, 1, 1, 1), shininess=30), "front", st.ColorMaterial())
-    print(f"per-vertex lighting, {n:,} vertices (aim >= 20 M vertex·lights/s)")
-    rows = []
-    for label, lights, model in [
-        ("1 directional light", [ev.eye_light(st.Light(position=(1, 1, 1, 0)), np.eye(4))], st.LightModel()),
-        ("8 mixed lights", mixed_lights(8), st.LightModel()),
-        ("8 mixed lights, local viewer", mixed_lights(8), st.LightModel(local_viewer=True)),
-    ]:
-        t = median_time(lambda: ev.light_vertices(pos, normal, lights, model, mat), runs=5)
-        rate = n * len(lights) / t
-        rows.append((label, rate))
-        print(f"  {label:32s} {t * 1e3:8.1f} ms   {rate / 1e6:6.1f} M vertex·lights/s   {rate / 20e6:5.2f}x the aim")
-    return rows
-
-
-def big_scene() -> dict:
-    return {"format": "gl-lighting-scene", "version": 1, "viewport": [512, 512],
+def sphere_scene(viewport, lights) -> dict:
+    return {"format": "gl-lighting-scene", "version": 1, "viewport": list(viewport),
             "projection": {"perspective": [40.0, None, 1.0, 20.0]},
             "view": [{"look_at": {"eye": [0, 0, 4], "center": [0, 0, 0], "up": [0, 1, 0]}}],
-            "light_model": {"local_viewer": True},
-            "lights": [{"position": [1, 1, 1, 0]},
-                       {"position": [-2, 2, 1, 1], "diffuse": [0.5, 0.5, 1, 1], "specular": [1, 1, 1, 1],
-                        "spot_cutoff": 45, "spot_exponent": 2, "constant_attenuation": 1.5,
-                        "linear_attenuation": 0.5, "quadratic_attenuation": 0.2}],
+            "light_model": {"local_viewer": True}, "lights": lights,
             "materials": {"shiny": {"front": {"specular": [1, 1, 1, 1], "shininess": 50}}},
             "objects": [{"name": "sphere", "material": "shiny",
                          "mesh": {"sphere": {"radius": 1.2, "slices": 128, "stacks": 80}}}]}
 
 
-def image_times():
-    s = scene_from_dict(big_scene())
-    tris = len(s.objects[0].mesh().triangles)
-    print(f"\nwhole image, 512x512, sphere of {tris:,} triangles, 2 lights (aim: reference within 5x of llvmpipe)")
-    ref = {m: median_time(lambda m=m: render.render(s, m)) for m in ("smooth", "flat", "pixel")}
+TWO_LIGHTS = [{"position": [1, 1, 1, 0]},
+              {"position": [-2, 2, 1, 1], "diffuse": [0.5, 0.5, 1, 1], "specular": [1, 1, 1, 1],
+               "spot_cutoff": 45, "spot_exponent": 2, "constant_attenuation": 1.5,
+               "linear_attenuation": 0.5, "quadratic_attenuation": 0.2}]
+
+
+class VertexPath:
+    """n random vertices lit by llvmpipe (GL_POINTS from a VBO, projected outside the view) and
+    by the reference (light_vertices on the same eye-space data), 8 mixed lights."""
+
+    def __init__(self, gl, n=1_000_000):
+        rng = np.random.default_rng(7)
+        self.pos = rng.normal(size=(n, 3)) - [0, 0, 5]
+        self.normal = ev._normalise(rng.normal(size=(n, 3)))
+        self.n = n
+        self.scene = scene_from_dict(sphere_scene((64, 64), MIXED))
+        self.lights = render.eye_lights(self.scene)
+        self.mat = render.materials(self.scene, self.scene.objects[0], None)[0]
+        if gl is not None:
+            self._upload(gl)
+
+    def reference(self):
+        ev.light_vertices(self.pos, self.normal, self.lights, self.scene.light_model, self.mat)
+
+    def _upload(self, gl):
+        import mesa_gl
+        GL = mesa_gl.GL
+        self.gl, self.GL = gl, GL
+        data = np.ascontiguousarray(np.hstack([self.pos, self.normal]), dtype=np.float32)
+        self.vbo = GL.glGenBuffers(1)
+        GL.glBindBuffer(GL.GL_ARRAY_BUFFER, self.vbo)
+        GL.glBufferData(GL.GL_ARRAY_BUFFER, data.nbytes, data, GL.GL_STATIC_DRAW)
+        GL.glBindBuffer(GL.GL_ARRAY_BUFFER, 0)
+
+    def mesa(self):
+        gl, GL = self.gl, self.GL
+        gl._make_current(64, 64)
+        GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, 0)
+        GL.glUseProgram(0)
+        gl._common_state(self.scene, "smooth", True)
+        gl._object_state(self.scene, self.scene.objects[0])
+        GL.glLoadIdentity()  # the data is in eye space already
+        GL.glMatrixMode(GL.GL_PROJECTION)
+        GL.glLoadMatrixd(np.array([[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [3, 0, 0, 1]], float))  # x = 3w
+        GL.glBindBuffer(GL.GL_ARRAY_BUFFER, self.vbo)
+        GL.glDisableClientState(GL.GL_COLOR_ARRAY)
+        GL.glEnableClientState(GL.GL_VERTEX_ARRAY)
+        GL.glEnableClientState(GL.GL_NORMAL_ARRAY)
+        GL.glVertexPointer(3, GL.GL_FLOAT, 24, ctypes.c_void_p(0))
+        GL.glNormalPointer(GL.GL_FLOAT, 24, ctypes.c_void_p(12))
+        GL.glDrawArrays(GL.GL_POINTS, 0, self.n)
+        GL.glFinish()
+        GL.glDisableClientState(GL.GL_NORMAL_ARRAY)
+        GL.glBindBuffer(GL.GL_ARRAY_BUFFER, 0)
+
+
+def side_by_side(ref, mesa, runs):
+    """(reference times, Mesa times), interleaved after one warm-up each."""
+    ref(), mesa and mesa()
+    tr, tm = [], []
+    for _ in range(runs):
+        for fn, out in ((ref, tr), (mesa, tm)):
+            if fn is None:
+                continue
+            t = time.perf_counter()
+            fn()
+            out.append(time.perf_counter() - t)
+    return tr, tm
+
+
+def spread(xs, scale=1.0, fmt="{:.1f}"):
+    return f"{fmt.format(statistics.median(xs) * scale)} ({fmt.format(min(xs) * scale)}–{fmt.format(max(xs) * scale)})"
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--runs", type=int, default=7)
+    args = ap.parse_args()
     try:
         import mesa_gl
-
         gl = mesa_gl.context()
-        mesa = median_time(lambda: gl.render(s))
-        renderer = gl.renderer
+        print(f"Mesa: {gl.renderer}")
     except Exception as e:  # no OSMesa here: say so, keep the reference numbers
-        mesa, renderer = None, f"unavailable ({e})"
-    print(f"  Mesa ({renderer}): " + (f"{mesa * 1e3:.1f} ms" if mesa else ""))
-    for m, t in ref.items():
-        ratio = f"   {t / mesa:5.2f}x llvmpipe" if mesa else ""
-        print(f"  reference {m:6s} {t * 1e3:8.1f} ms{ratio}")
-    return ref, mesa
+        gl = None
+        print(f"Mesa unavailable ({e}): reference times only")
+
+    vp = VertexPath(gl)
+    cases = [("512x512 sphere, 2 lights, smooth", 3.0, scene_from_dict(sphere_scene((512, 512), TWO_LIGHTS))),
+             ("1920x1080 sphere, 8 mixed lights, smooth", 5.0, scene_from_dict(sphere_scene((1920, 1080), MIXED))),
+             (f"per-vertex lighting, {vp.n:,} vertices, 8 mixed lights", 3.0, None)]
+    print(f"median (min–max) over {args.runs} interleaved pairs; ratio = reference / llvmpipe per pair")
+    for label, aim, scene in cases:
+        if scene is None:
+            ref, mesa = vp.reference, (vp.mesa if gl else None)
+        else:
+            ref = lambda s=scene: render.render(s, "smooth")  # noqa: E731
+            mesa = (lambda s=scene: gl.render(s, "smooth")) if gl else None
+        tr, tm = side_by_side(ref, mesa, args.runs)
+        line = f"  {label:52s} reference {spread(tr, 1e3)} ms"
+        if tm:
+            ratios = [a / b for a, b in zip(tr, tm)]
+            line += f"   llvmpipe {spread(tm, 1e3)} ms   ratio {spread(ratios, fmt='{:.2f}')}x (aim {aim:g}x)"
+        if scene is None:
+            rates = [vp.n * len(vp.lights) / t / 1e6 for t in tr]
+            line += f"\n  {'':52s} reference {spread(rates)} M vertex·lights/s"
+            if tm:
+                line += f", llvmpipe {spread([vp.n * len(vp.lights) / t / 1e6 for t in tm])} M"
+        print(line, flush=True)
 
 
 if __name__ == "__main__":
-    vertex_throughput()
-    image_times()
+    main()
