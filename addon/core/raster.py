@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .parallel import in_chunks
+from .parallel import in_chunks, map_threads
 
 # About this many samples are processed at once (a band of rows of the image, see below).
 # Small enough for the temporaries to stay in cache: numpy is several times faster on 32k-
@@ -320,8 +320,9 @@ def rasterize(clip: np.ndarray, tris: np.ndarray, width: int, height: int, front
     key = b_first[pair] + np.arange(len(pair)) - np.repeat(np.cumsum(n_bands) - n_bands, n_bands)
     order = np.argsort(key.astype(np.int16 if height // rows < 1 << 15 else np.intp), kind="stable")
     pair, ends = pair[order], np.searchsorted(key[order], np.arange(-(-height // rows)), "right")
-    fragments = [band(pair[a:b], max(height - (k + 1) * rows, 0), height - k * rows)
-                 for k, (a, b) in enumerate(zip(np.r_[0, ends[:-1]], ends)) if b > a]
+    bands = [(pair[a:b], max(height - (k + 1) * rows, 0), height - k * rows)
+             for k, (a, b) in enumerate(zip(np.r_[0, ends[:-1]], ends)) if b > a]
+    fragments = map_threads(lambda item: band(*item), bands)  # bands share nothing but inputs
     pix, depth, t = (np.concatenate(f) for f in zip(*fragments)) if fragments else \
         (np.zeros(0, np.intp), np.zeros(0), np.zeros(0, np.intp))
 
@@ -329,8 +330,9 @@ def rasterize(clip: np.ndarray, tris: np.ndarray, width: int, height: int, front
     # renormalised: perspective correction.  Clipped pieces then map theirs (linear in clip
     # space) onto the source triangle.
     bary = np.empty((3, len(t)))                                # returned transposed
-    for ka in range(0, len(t), CHUNK):
-        tk, pk = t[ka:ka + CHUNK], pix[ka:ka + CHUNK]
+
+    def weights(ka, kb):
+        tk, pk = t[ka:kb], pix[ka:kb]
         row = pk // width
         px, y = (pk - row * width) + 0.5, (height - 0.5) - row
         b = []
@@ -346,7 +348,8 @@ def rasterize(clip: np.ndarray, tris: np.ndarray, width: int, height: int, front
         total += b[2]
         np.divide(1.0, total, out=total)
         for i in range(3):
-            np.multiply(b[i], total, out=bary[i, ka:ka + CHUNK])
+            np.multiply(b[i], total, out=bary[i, ka:kb])
+    in_chunks(weights, len(t), CHUNK)
     bary = bary.T
     if len(maps):
         clipped = np.flatnonzero(piece[t] >= 0)

@@ -275,9 +275,9 @@ def _shade_per_vertex(lit, tris, frags: Fragments, pick) -> np.ndarray:
     values = pick(frags, tris, np.hstack(columns))  # (K, 4) or (K, 8)
     if two_faces:
         values = np.where(frags.front[:, None], values[:, :4], values[:, 4:])
-    rgb = values[:, :3]
-    np.minimum(np.maximum(rgb, 0.0, out=rgb), 1.0, out=rgb)  # np.clip, without its overhead
-    return values
+    # alpha too (it is a clamped vertex alpha interpolated, in [0, 1] but for rounding): the
+    # whole contiguous array goes ~10x faster than its (K, 3) view; np.clip costs more
+    return np.minimum(np.maximum(values, 0.0, out=values), 1.0, out=values)
 
 
 def _vertex_sum(primary: np.ndarray, secondary: np.ndarray) -> np.ndarray:
