@@ -227,14 +227,15 @@ def _check_in(target, scene_path, s, out, engine, method, size, tolerance, norma
     t = time.perf_counter()
     covered = ref.coverage & rendered.coverage
     mask = core_render.comparable(ref, rendered.coverage, ref_method)
-    edge_ties = int(compare.interior_mask(covered).sum() - mask.sum())  # flat: pixel centres on an edge
+    left_out = core_render.excluded(ref, rendered.coverage, ref_method)  # by rule: flat edges, face seams
     report = {
         "scene": reporting.relative(scene_path, out), "engine": engine, "method": method, "size": list(s.viewport),
         "normal_source": normal_source, "build": build, "tolerance_255": tolerance,
         "overall": _stats(rendered.rgba, ref.rgba, mask),
         "coverage": {"blender": int(rendered.coverage.sum()), "reference": int(ref.coverage.sum()),
                      "differ": int((rendered.coverage != ref.coverage).sum()), "interior": int(mask.sum()),
-                     "edge_ties_excluded": edge_ties},
+                     "edge_ties_excluded": int(left_out["flat_edge"].sum()),
+                     "seam_ties_excluded": int(left_out["face_seam"].sum())},
         "objects": {},
         "compile": comp.to_dict(),
         "camera": {k: (list(v) if isinstance(v, tuple) else v) for k, v in vars(built.camera_params).items()},

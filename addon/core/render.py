@@ -48,22 +48,41 @@ class Image:
     triangle: np.ndarray | None = None  # (H,W) int: the triangle drawn, in all objects' order; -1 none
     front: np.ndarray | None = None  # (H,W) bool: that triangle faced front
     methods: tuple = ()  # the method of each object
+    # (H,W) bool: the pixel centre lies on an edge (as `edge`) that faces of different colours
+    # share, as at a cube's edges: which face shows there is up to each rasteriser's tie rule
+    seam: np.ndarray | None = None
 
 
 EDGE_BARY = 1e-5
+SEAM_COLOUR = 1e-9  # vertex colours (or, per pixel, normals) closer than this are one colour
+
+
+def excluded(ref: "Image", coverage: np.ndarray, method: str | None = None) -> dict[str, np.ndarray]:
+    """The pixels interior to both coverages (compare.interior_mask) that a comparison with the
+    reference image `ref` leaves out, by rule; the rules never overlap:
+    - "flat_edge": where an object is flat shaded (`method`, or by default each object's own),
+      a pixel centre on a triangle edge, where the rasteriser's tie rule picks which flat colour
+      shows;
+    - "face_seam": elsewhere, a pixel centre on an edge shared by faces of different colours
+      (Image.seam, a cube's edges): GL's rule for samples on an edge (§3.5.1) is only that
+      neighbours do not both take them, so the reference, Mesa and Blender can show either."""
+    interior = compare.interior_mask(ref.coverage & coverage)
+    flat = np.zeros_like(interior)
+    if method == "flat":
+        flat = ref.edge
+    elif method is None and "flat" in ref.methods:
+        by_object = np.array([m == "flat" for m in ref.methods] + [False])  # index -1: nothing drawn
+        flat = ref.edge & by_object[ref.object_id]
+    seam = ref.seam if ref.seam is not None else np.zeros_like(interior)
+    return {"flat_edge": interior & flat, "face_seam": interior & seam & ~flat}
 
 
 def comparable(ref: "Image", coverage: np.ndarray, method: str | None = None) -> np.ndarray:
     """The pixels where another render can be held to the reference image `ref`: interior to
-    both coverages (compare.interior_mask), and where an object is flat shaded (`method`, or
-    by default each object's own) not on a triangle edge, where the rasteriser's tie rule picks
-    which flat colour shows."""
+    both coverages, less those `excluded` names."""
     mask = compare.interior_mask(ref.coverage & coverage)
-    if method == "flat":
-        mask &= ~ref.edge
-    elif method is None and "flat" in ref.methods:
-        flat = np.array([m == "flat" for m in ref.methods] + [False])  # index -1: nothing drawn
-        mask &= ~(ref.edge & flat[ref.object_id])
+    for rule in excluded(ref, coverage, method).values():
+        mask &= ~rule
     return mask
 
 
@@ -236,8 +255,41 @@ def _render(scene: Scene, method) -> Image:
     triangle[frags.pixel] = frags.tri
     front = np.zeros(h * w, dtype=bool)
     front[frags.pixel] = frags.front
+    seam = np.zeros(h * w, dtype=bool)
+    seam[frags.pixel] = _on_seams(lit, tris, clip, frags, [m == "pixel" for m in methods])
     return Image(rgba.reshape(h, w, 4), frags.coverage(), object_id.reshape(h, w),
-                 edge.reshape(h, w), triangle.reshape(h, w), front.reshape(h, w), methods)
+                 edge.reshape(h, w), triangle.reshape(h, w), front.reshape(h, w), methods, seam.reshape(h, w))
+
+
+def _on_seams(lit, tris, clip, frags: Fragments, per_pixel: list[bool]) -> np.ndarray:
+    """(K,) bool: the fragment's sample lies within EDGE_BARY of an edge of its triangle that
+    another triangle shares (the same two clip-space points) with other colours at its ends:
+    the front and back vertex colours, and for objects lit per pixel the eye normals too."""
+    near = frags.bary < EDGE_BARY  # (K, 3): near the edge opposite corner i
+    if not len(tris) or not near.any():
+        return np.zeros(len(frags.pixel), bool)
+    attrs = [np.vstack([_vertex_sum(*o.front) for o in lit])]
+    if any(o.back is not o.front for o in lit):
+        attrs.append(np.vstack([_vertex_sum(*o.back) for o in lit]))
+    if any(per_pixel):
+        attrs.append(np.vstack([o.eye_normal * p for o, p in zip(lit, per_pixel)]))
+    attr = np.hstack(attrs)
+    _, point = np.unique(np.ascontiguousarray(clip).view(np.dtype((np.void, 32))).ravel(), return_inverse=True)
+    # half-edge i of triangle t (opposite corner i) at row i * T + t; its ends ordered by point
+    a = np.concatenate([tris[:, (i + 1) % 3] for i in range(3)])
+    b = np.concatenate([tris[:, (i + 2) % 3] for i in range(3)])
+    swap = point[a] > point[b]
+    a, b = np.where(swap, b, a), np.where(swap, a, b)
+    key = point[a] * (point.max() + 1) + point[b]
+    order = np.argsort(key, kind="stable")
+    k, ends = key[order], np.hstack([attr[a[order]], attr[b[order]]])
+    first = np.flatnonzero(np.r_[True, k[1:] != k[:-1]])
+    group = np.cumsum(np.r_[True, k[1:] != k[:-1]]) - 1
+    differs = (np.abs(ends - ends[first[group]]) > SEAM_COLOUR).any(axis=1)
+    seam_edge = np.zeros(len(key), bool)
+    seam_edge[order] = np.bincount(group, differs, len(first))[group] > 0
+    t = frags.tri
+    return (near & np.stack([seam_edge[i * len(tris) + t] for i in range(3)], axis=1)).any(axis=1)
 
 
 OVERFLOW_RULE = ("its lighting overflows float64 (a term beyond ±1.8e308): its material, the light colours, "
