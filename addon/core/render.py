@@ -264,32 +264,65 @@ def _render(scene: Scene, method) -> Image:
 def _on_seams(lit, tris, clip, frags: Fragments, per_pixel: list[bool]) -> np.ndarray:
     """(K,) bool: the fragment's sample lies within EDGE_BARY of an edge of its triangle that
     another triangle shares (the same two clip-space points) with other colours at its ends:
-    the front and back vertex colours, and for objects lit per pixel the eye normals too."""
-    near = frags.bary < EDGE_BARY  # (K, 3): near the edge opposite corner i
-    if not len(tris) or not near.any():
-        return np.zeros(len(frags.pixel), bool)
+    the front and back vertex colours, and for objects lit per pixel the eye normals too.
+    Only edges between points that several vertices share can be such edges (a mesh whose
+    vertices are all distinct points, as a smooth sphere's, costs one pass over its vertices)."""
+    out = np.zeros(len(frags.pixel), bool)
+    if not len(tris) or not len(out):
+        return out
+    point, shared = _points(clip)
+    a = np.concatenate([tris[:, (i + 1) % 3] for i in range(3)])  # half-edge i of triangle t: row i T + t
+    b = np.concatenate([tris[:, (i + 2) % 3] for i in range(3)])
+    cand = np.flatnonzero(shared[a] & shared[b])
+    if not len(cand):
+        return out
+    pa, pb = point[a[cand]], point[b[cand]]
+    key = np.minimum(pa, pb) * (point.max() + 1) + np.maximum(pa, pb)
+    order = np.argsort(key, kind="stable")
+    cand, key = cand[order], key[order]  # half-edges sharing two points are now runs
+    swap = point[a[cand]] > point[b[cand]]
+    ends = (np.where(swap, b[cand], a[cand]), np.where(swap, a[cand], b[cand]))  # ordered by point
+    starts = np.r_[True, key[1:] != key[:-1]]
+    group = np.cumsum(starts) - 1
+    first = np.flatnonzero(starts)[group]  # each half-edge's run's first
     attrs = [np.vstack([_vertex_sum(*o.front) for o in lit])]
     if any(o.back is not o.front for o in lit):
         attrs.append(np.vstack([_vertex_sum(*o.back) for o in lit]))
     if any(per_pixel):
         attrs.append(np.vstack([o.eye_normal * p for o, p in zip(lit, per_pixel)]))
-    attr = np.hstack(attrs)
-    _, point = np.unique(np.ascontiguousarray(clip).view(np.dtype((np.void, 32))).ravel(), return_inverse=True)
-    # half-edge i of triangle t (opposite corner i) at row i * T + t; its ends ordered by point
-    a = np.concatenate([tris[:, (i + 1) % 3] for i in range(3)])
-    b = np.concatenate([tris[:, (i + 2) % 3] for i in range(3)])
-    swap = point[a] > point[b]
-    a, b = np.where(swap, b, a), np.where(swap, a, b)
-    key = point[a] * (point.max() + 1) + point[b]
-    order = np.argsort(key, kind="stable")
-    k, ends = key[order], np.hstack([attr[a[order]], attr[b[order]]])
-    first = np.flatnonzero(np.r_[True, k[1:] != k[:-1]])
-    group = np.cumsum(np.r_[True, k[1:] != k[:-1]]) - 1
-    differs = (np.abs(ends - ends[first[group]]) > SEAM_COLOUR).any(axis=1)
-    seam_edge = np.zeros(len(key), bool)
-    seam_edge[order] = np.bincount(group, differs, len(first))[group] > 0
-    t = frags.tri
-    return (near & np.stack([seam_edge[i * len(tris) + t] for i in range(3)], axis=1)).any(axis=1)
+    differs = np.zeros(len(cand), bool)
+    for attr in attrs:
+        for end in ends:
+            v = attr[end]
+            differs |= (np.abs(v - v[first]) > SEAM_COLOUR).any(axis=1)
+    seam_edge = np.zeros(len(a), bool)
+    seam_edge[cand] = (np.bincount(group, differs) > 0)[group]
+    if seam_edge.any():
+        for i in range(3):  # near the edge opposite corner i, and that edge a seam
+            out |= (frags.bary[:, i] < EDGE_BARY) & seam_edge[i * len(tris) + frags.tri]
+    return out
+
+
+def _points(clip: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per vertex, an id of its clip-space point (equal bits, equal id) and whether other
+    vertices share it. The rows are hashed to 64 bits to be sorted fast; a collision, found by
+    comparing each row with one of its id's, falls back to sorting the rows themselves."""
+    clip = np.ascontiguousarray(clip, dtype=np.float64)
+    bits, h = clip.view(np.uint64), np.zeros(len(clip), np.uint64)
+    for col in range(4):  # splitmix64's finaliser over the four coordinates' bits
+        h ^= bits[:, col]
+        h ^= h >> np.uint64(30)
+        h *= np.uint64(0xBF58476D1CE4E5B9)
+        h ^= h >> np.uint64(27)
+        h *= np.uint64(0x94D049BB133111EB)
+        h ^= h >> np.uint64(31)
+    _, point, count = np.unique(h, return_inverse=True, return_counts=True)
+    some = np.empty(len(count), np.intp)
+    some[point] = np.arange(len(point))  # a vertex of each id
+    if not (clip == clip[some[point]]).all():
+        _, point, count = np.unique(clip.view(np.dtype((np.void, 32))).ravel(), return_inverse=True,
+                                    return_counts=True)
+    return point.ravel(), count[point.ravel()] > 1
 
 
 OVERFLOW_RULE = ("its lighting overflows float64 (a term beyond ±1.8e308): its material, the light colours, "
