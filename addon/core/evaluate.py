@@ -235,24 +235,39 @@ def _light_sums(pos: np.ndarray, normal: np.ndarray, b: _LightBatch, local_viewe
         _add_terms(sums, b.dir_vp @ normal, vp_e, vp_len2, b.dir_spot, n_e, e_len2, shininess, b.dir_colours)
     if len(b.xyz):
         vp = b.xyz - pos[None]  # (L,3,n): unnormalised vertex-to-light vectors
-        d2 = vp[:, 0] ** 2 + vp[:, 1] ** 2 + vp[:, 2] ** 2
+        d2 = _dot(vp, vp)
         d = np.sqrt(d2)
         inv_d = (d > 0) / np.maximum(d, 1e-300)  # 0 at the light itself: the zero-vector policy
-        denom = b.k[0] + b.k[1] * d + b.k[2] * d2
-        factor = (denom > 0) / np.maximum(denom, 1e-300)  # attenuation; 0 where the denominator is 0
+        denom = b.k[1] * d
+        denom += b.k[0]
+        d2 *= b.k[2]
+        denom += d2
+        factor = (denom > 0) / np.maximum(denom, 1e-300, out=denom)  # attenuation; 0 where the denominator is 0
         if len(b.spot_rows):
             r = b.spot_rows
-            s = b.spot_direction[r]
-            cos_spot = np.maximum(-(s[:, 0] * vp[r, 0] + s[:, 1] * vp[r, 1] + s[:, 2] * vp[r, 2]) * inv_d[r], 0.0)
+            cos_spot = _dot(b.spot_direction[r], vp[r])
+            cos_spot *= -inv_d[r]
+            np.maximum(cos_spot, 0.0, out=cos_spot)
             for j, row in enumerate(r):  # eq. 2.5
                 factor[row] *= _power(cos_spot[j], b.spot_exponent[row, 0]) * (cos_spot[j] >= b.cos_cutoff[row])
-        n_vp = (vp[:, 0] * normal[0] + vp[:, 1] * normal[1] + vp[:, 2] * normal[2]) * inv_d
+        n_vp = _dot(vp, normal[None])
+        n_vp *= inv_d
         if eye is None:
             vp_e = vp[:, 2] * inv_d
         else:
-            vp_e = (vp[:, 0] * eye[0] + vp[:, 1] * eye[1] + vp[:, 2] * eye[2]) * inv_d
+            vp_e = _dot(vp, eye[None])
+            vp_e *= inv_d
         _add_terms(sums, n_vp, vp_e, inv_d > 0, factor, n_e, e_len2, shininess, b.colours)
     return sums
+
+
+def _dot(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Σₖ u[:, k] v[:, k] of (L,3,n) arrays (or broadcasting ones), summed x, y, z in that order."""
+    out = u[:, 0] * v[:, 0]
+    t = u[:, 1] * v[:, 1]
+    out += t
+    out += np.multiply(u[:, 2], v[:, 2], out=t)
+    return out
 
 
 def _add_terms(sums, n_vp, vp_e, vp_len2, factor, n_e, e_len2, shininess: float, colours: np.ndarray) -> None:
@@ -261,15 +276,22 @@ def _add_terms(sums, n_vp, vp_e, vp_len2, factor, n_e, e_len2, shininess: float,
     The half vector is never built: with unit VP̂ and e (the eye direction),
     n·ĥ = (n·VP̂ + n·e) / ‖VP̂ + e‖ and ‖VP̂ + e‖² = ‖VP̂‖² + 2 VP̂·e + ‖e‖², where each ‖·‖² is 1,
     or 0 for the zero vectors of the zero-length policy."""
-    h_len2 = vp_len2 + 2.0 * vp_e + e_len2
+    h_len2 = 2.0 * vp_e
+    h_len2 += vp_len2
+    h_len2 = h_len2 + e_len2  # (lights, 1) + (n,) for directional lights and a local viewer
     # a half vector shorter than 1e-12 counts as zero: n·h would be all rounding error
-    ndh = np.maximum(n_vp + n_e, 0.0) * ((h_len2 > 1e-24) / np.sqrt(np.maximum(h_len2, 1e-24)))
-    ndl = np.maximum(n_vp, 0.0)
+    inv_h = (h_len2 > 1e-24) / np.sqrt(np.maximum(h_len2, 1e-24, out=h_len2), out=h_len2)
+    ndh = n_vp + n_e
+    np.maximum(ndh, 0.0, out=ndh)
+    ndh *= inv_h
+    ndl = np.maximum(n_vp, 0.0, out=n_vp)
     lit = ndl > 0.0  # f_i of eq. 2.2
-    coef = _power(ndh, shininess) * lit
+    coef = _power(ndh, shininess)
+    coef *= lit
+    coef *= factor
     sums[0] += colours[0] @ factor  # (3,1) when the factor is constant per light, as for directional lights
     sums[1] += colours[1] @ (factor * ndl)
-    sums[2] += colours[2] @ (factor * coef)
+    sums[2] += colours[2] @ coef
 
 
 def _power(base: np.ndarray, exponent) -> np.ndarray:
@@ -297,11 +319,14 @@ def _power(base: np.ndarray, exponent) -> np.ndarray:
     out = None
     while True:  # b holds base^(2^i); out collects the set bits of k
         if k & 1:
-            out = b.copy() if out is None else np.multiply(out, b, out=out)
+            if out is None:
+                out = b  # b is squared into a new array below
+            else:
+                out *= b
         k >>= 1
         if not k:
             return out
-        np.multiply(b, b, out=b)
+        b = b * b if b is out else np.multiply(b, b, out=b)
 
 
 def clamp(colors: np.ndarray) -> np.ndarray:
