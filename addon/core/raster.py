@@ -333,7 +333,7 @@ def rasterize(clip: np.ndarray, tris: np.ndarray, width: int, height: int, front
 
     def weights(ka, kb):
         tk, pk = t[ka:kb], pix[ka:kb]
-        row = pk // width
+        row = np.floor(pk / width)  # exact: pk / width is at least 1/width below the next integer
         px, y = (pk - row * width) + 0.5, (height - 0.5) - row
         b = []
         for i in range(3):
