@@ -6,22 +6,35 @@ output (or return their own) run side by side; small pieces also keep their temp
 from __future__ import annotations
 
 import os
+import threading
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
 _POOL: ThreadPoolExecutor | None = None
+_LOCK = threading.Lock()
+_NAME = "gl-reference"
+
+
+def _cores() -> int:
+    """The cores this process may run on (a container's or taskset's limit, not the host's)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
 
 
 def map_threads(fn, items: list) -> list:
     """[fn(item) for item in items], spread over the cores, each under the caller's np.errstate
     (numpy keeps it per thread). The first error raised is raised here."""
     global _POOL
-    workers = os.cpu_count() or 1
-    if len(items) < 2 or workers < 2:
+    workers = _cores()
+    # inside a pool thread already, work goes serially: waiting on the pool from it could deadlock
+    if len(items) < 2 or workers < 2 or threading.current_thread().name.startswith(_NAME):
         return [fn(item) for item in items]
-    if _POOL is None:
-        _POOL = ThreadPoolExecutor(workers, thread_name_prefix="gl-reference")
+    with _LOCK:
+        if _POOL is None:
+            _POOL = ThreadPoolExecutor(workers, thread_name_prefix=_NAME)
     err = np.geterr()
 
     def run(item):
