@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import compare, evaluate as ev, limits
+from . import compare, evaluate as ev, limits, seams
 from .meshes import mesh_size
 from .raster import CULL_BACK, CULL_FRONT, Fragments, interpolate, provoking, rasterize
 from .scene import Scene, SceneObject
@@ -256,73 +256,11 @@ def _render(scene: Scene, method) -> Image:
     front = np.zeros(h * w, dtype=bool)
     front[frags.pixel] = frags.front
     seam = np.zeros(h * w, dtype=bool)
-    seam[frags.pixel] = _on_seams(lit, tris, clip, frags, [m == "pixel" for m in methods])
+    if len(frags.pixel):
+        seam[frags.pixel] = seams.on_seams(_seam_colours(lit, [m == "pixel" for m in methods]), tris, clip, frags,
+                                           EDGE_BARY, SEAM_COLOUR)
     return Image(rgba.reshape(h, w, 4), frags.coverage(), object_id.reshape(h, w),
                  edge.reshape(h, w), triangle.reshape(h, w), front.reshape(h, w), methods, seam.reshape(h, w))
-
-
-def _on_seams(lit, tris, clip, frags: Fragments, per_pixel: list[bool]) -> np.ndarray:
-    """(K,) bool: the fragment's sample lies within EDGE_BARY of an edge of its triangle that
-    another triangle shares (the same two clip-space points) with other colours at its ends:
-    the front and back vertex colours, and for objects lit per pixel the eye normals too.
-    Only edges between points that several vertices share can be such edges (a mesh whose
-    vertices are all distinct points, as a smooth sphere's, costs one pass over its vertices)."""
-    out = np.zeros(len(frags.pixel), bool)
-    if not len(tris) or not len(out):
-        return out
-    point, shared = _points(clip)
-    a = np.concatenate([tris[:, (i + 1) % 3] for i in range(3)])  # half-edge i of triangle t: row i T + t
-    b = np.concatenate([tris[:, (i + 2) % 3] for i in range(3)])
-    cand = np.flatnonzero(shared[a] & shared[b])
-    if not len(cand):
-        return out
-    pa, pb = point[a[cand]], point[b[cand]]
-    key = np.minimum(pa, pb) * (point.max() + 1) + np.maximum(pa, pb)
-    order = np.argsort(key, kind="stable")
-    cand, key = cand[order], key[order]  # half-edges sharing two points are now runs
-    swap = point[a[cand]] > point[b[cand]]
-    ends = (np.where(swap, b[cand], a[cand]), np.where(swap, a[cand], b[cand]))  # ordered by point
-    starts = np.r_[True, key[1:] != key[:-1]]
-    group = np.cumsum(starts) - 1
-    first = np.flatnonzero(starts)[group]  # each half-edge's run's first
-    attrs = [np.vstack([_vertex_sum(*o.front) for o in lit])]
-    if any(o.back is not o.front for o in lit):
-        attrs.append(np.vstack([_vertex_sum(*o.back) for o in lit]))
-    if any(per_pixel):
-        attrs.append(np.vstack([o.eye_normal * p for o, p in zip(lit, per_pixel)]))
-    differs = np.zeros(len(cand), bool)
-    for attr in attrs:
-        for end in ends:
-            v = attr[end]
-            differs |= (np.abs(v - v[first]) > SEAM_COLOUR).any(axis=1)
-    seam_edge = np.zeros(len(a), bool)
-    seam_edge[cand] = (np.bincount(group, differs) > 0)[group]
-    if seam_edge.any():
-        for i in range(3):  # near the edge opposite corner i, and that edge a seam
-            out |= (frags.bary[:, i] < EDGE_BARY) & seam_edge[i * len(tris) + frags.tri]
-    return out
-
-
-def _points(clip: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Per vertex, an id of its clip-space point (equal bits, equal id) and whether other
-    vertices share it. The rows are hashed to 64 bits to be sorted fast; a collision, found by
-    comparing each row with one of its id's, falls back to sorting the rows themselves."""
-    clip = np.ascontiguousarray(clip, dtype=np.float64)
-    bits, h = clip.view(np.uint64), np.zeros(len(clip), np.uint64)
-    for col in range(4):  # splitmix64's finaliser over the four coordinates' bits
-        h ^= bits[:, col]
-        h ^= h >> np.uint64(30)
-        h *= np.uint64(0xBF58476D1CE4E5B9)
-        h ^= h >> np.uint64(27)
-        h *= np.uint64(0x94D049BB133111EB)
-        h ^= h >> np.uint64(31)
-    _, point, count = np.unique(h, return_inverse=True, return_counts=True)
-    some = np.empty(len(count), np.intp)
-    some[point] = np.arange(len(point))  # a vertex of each id
-    if not (clip == clip[some[point]]).all():
-        _, point, count = np.unique(clip.view(np.dtype((np.void, 32))).ravel(), return_inverse=True,
-                                    return_counts=True)
-    return point.ravel(), count[point.ravel()] > 1
 
 
 OVERFLOW_RULE = ("its lighting overflows float64 (a term beyond ±1.8e308): its material, the light colours, "
@@ -363,6 +301,17 @@ def _shade_per_vertex(lit, tris, frags: Fragments, pick) -> np.ndarray:
     # alpha too (it is a clamped vertex alpha interpolated, in [0, 1] but for rounding): the
     # whole contiguous array goes ~10x faster than its (K, 3) view; np.clip costs more
     return np.minimum(np.maximum(values, 0.0, out=values), 1.0, out=values)
+
+
+def _seam_colours(lit, per_pixel: list[bool]) -> np.ndarray:
+    """Per vertex, what a face shows near it: its front and back colours, and for objects lit
+    per pixel its eye normal too."""
+    attrs = [np.vstack([_vertex_sum(*o.front) for o in lit])]
+    if any(o.back is not o.front for o in lit):
+        attrs.append(np.vstack([_vertex_sum(*o.back) for o in lit]))
+    if any(per_pixel):
+        attrs.append(np.vstack([o.eye_normal * p for o, p in zip(lit, per_pixel)]))
+    return np.hstack(attrs)
 
 
 def _vertex_sum(primary: np.ndarray, secondary: np.ndarray) -> np.ndarray:
