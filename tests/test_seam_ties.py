@@ -23,13 +23,17 @@ TURN_Y = [[1, 0, 1, 0], [0, 1, 0, 0], [-1, 0, 1, 0], [0, 0, 0, 1]]  # the same e
 
 
 def cube_scene(matrix, mesh=None):
-    return scene_from_dict({
+    return scene_from_dict(cube_dict(matrix, mesh))
+
+
+def cube_dict(matrix, mesh=None) -> dict:
+    return {
         "format": "gl-lighting-scene", "version": 1, "viewport": [31, 31],
         "projection": {"ortho": [-1.5, 1.5, -1.5, 1.5, -10, 10]}, "normal_mode": "normalize",
         "lights": [{"position": [1, 2, 3, 0]}, {"position": [-3, -1, 2, 0], "diffuse": [0.2, 0.6, 0.9, 1]}],
         "materials": {"m": {"front": {"diffuse": [0.8, 0.5, 0.3, 1]}}},
         "objects": [{"name": "cube", "material": "m", "mesh": mesh or {"cube": {"size": 1.0}},
-                     "transform": [{"matrix": matrix}]}]})
+                     "transform": [{"matrix": matrix}]}]}
 
 
 def pixels(mask):
