@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from gl_lighting.core import compare, render
+from gl_lighting.core import compare, render, seams
 from gl_lighting.core.scene import scene_from_dict
 
 ROW, COLS = 15, range(10, 21)  # the edge's pixels, worked out above
@@ -95,3 +95,13 @@ def test_a_shared_edge_of_one_colour_is_no_seam():
         ref = render.render(cube_scene(identity, mesh), "smooth")
         assert ref.edge[10:21, 10:21].any()
         assert not ref.seam.any()
+
+
+def test_points_are_told_apart_by_every_bit():
+    """Equal clip rows share an id; rows differing in signs only (a sphere's (x, y) and (-x, -y),
+    which a linear hash of the bits confuses) or in the sign of a zero do not."""
+    rows = np.array([[0.25, -0.5, 0.75, 1.0], [-0.25, 0.5, 0.75, 1.0], [0.25, -0.5, 0.75, 1.0],
+                     [0.0, 1.0, 2.0, 3.0], [-0.0, 1.0, 2.0, 3.0], [1e-300, 2.0, 3.0, 4.0]])
+    point, shared = seams._points(rows)
+    assert point[0] == point[2] and len(set(point.tolist())) == 5
+    assert shared.tolist() == [True, False, True, False, False, False]

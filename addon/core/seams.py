@@ -14,8 +14,9 @@ def on_seams(colour: np.ndarray, tris: np.ndarray, clip: np.ndarray, frags: Frag
              same: float) -> np.ndarray:
     """(K,) bool: the fragment's sample lies within `near` (in barycentrics) of an edge of its
     triangle that another triangle shares (the same two clip-space points) with other colours
-    at its ends: `colour` (N, C) per vertex, equal within `same`. Only edges between points that several vertices share can be such edges (a mesh whose
-    vertices are all distinct points, as a smooth sphere's, costs one pass over its vertices)."""
+    at its ends: `colour` (N, C) per vertex, equal within `same`. Only edges between points
+    that several vertices share can be such edges, so a mesh whose vertices are all distinct
+    points (a smooth sphere's) costs one pass over its vertices."""
     out = np.zeros(len(frags.pixel), bool)
     if not len(tris) or not len(out):
         return out
@@ -25,17 +26,16 @@ def on_seams(colour: np.ndarray, tris: np.ndarray, clip: np.ndarray, frags: Frag
     cand = np.flatnonzero(shared[a] & shared[b])
     if not len(cand):
         return out
-    pa, pb = point[a[cand]], point[b[cand]]
-    key = np.minimum(pa, pb) * (point.max() + 1) + np.maximum(pa, pb)
+    in_order = point[a] <= point[b]
+    lo, hi = np.where(in_order, a, b)[cand], np.where(in_order, b, a)[cand]  # its ends, ordered by point
+    key = point[lo] * (point.max() + 1) + point[hi]
     order = np.argsort(key, kind="stable")
-    cand, key = cand[order], key[order]  # half-edges sharing two points are now runs
-    swap = point[a[cand]] > point[b[cand]]
-    ends = (np.where(swap, b[cand], a[cand]), np.where(swap, a[cand], b[cand]))  # ordered by point
+    cand, key, lo, hi = cand[order], key[order], lo[order], hi[order]  # half-edges of one edge: runs
     starts = np.r_[True, key[1:] != key[:-1]]
     group = np.cumsum(starts) - 1
     first = np.flatnonzero(starts)[group]  # each half-edge's run's first
     differs = np.zeros(len(cand), bool)
-    for end in ends:
+    for end in (lo, hi):
         v = colour[end]
         differs |= (np.abs(v - v[first]) > same).any(axis=1)
     seam_edge = np.zeros(len(a), bool)

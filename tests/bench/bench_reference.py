@@ -120,7 +120,8 @@ def side_by_side(ref, mesa, runs):
 
 
 def spread(xs, scale=1.0, fmt="{:.1f}"):
-    return f"{fmt.format(statistics.median(xs) * scale)} ({fmt.format(min(xs) * scale)}–{fmt.format(max(xs) * scale)})"
+    med, lo, hi = (fmt.format(v * scale) for v in (statistics.median(xs), min(xs), max(xs)))
+    return f"{med} ({lo}–{hi})"
 
 
 def main():
