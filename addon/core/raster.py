@@ -13,6 +13,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .parallel import in_chunks, map_threads
+
 # About this many samples are processed at once (a band of rows of the image, see below).
 # Small enough for the temporaries to stay in cache: numpy is several times faster on 32k-
 # element arrays than on 1M-element ones, for a little more Python overhead.
@@ -318,8 +320,9 @@ def rasterize(clip: np.ndarray, tris: np.ndarray, width: int, height: int, front
     key = b_first[pair] + np.arange(len(pair)) - np.repeat(np.cumsum(n_bands) - n_bands, n_bands)
     order = np.argsort(key.astype(np.int16 if height // rows < 1 << 15 else np.intp), kind="stable")
     pair, ends = pair[order], np.searchsorted(key[order], np.arange(-(-height // rows)), "right")
-    fragments = [band(pair[a:b], max(height - (k + 1) * rows, 0), height - k * rows)
-                 for k, (a, b) in enumerate(zip(np.r_[0, ends[:-1]], ends)) if b > a]
+    bands = [(pair[a:b], max(height - (k + 1) * rows, 0), height - k * rows)
+             for k, (a, b) in enumerate(zip(np.r_[0, ends[:-1]], ends)) if b > a]
+    fragments = map_threads(lambda item: band(*item), bands)  # bands share nothing but inputs
     pix, depth, t = (np.concatenate(f) for f in zip(*fragments)) if fragments else \
         (np.zeros(0, np.intp), np.zeros(0), np.zeros(0, np.intp))
 
@@ -327,9 +330,10 @@ def rasterize(clip: np.ndarray, tris: np.ndarray, width: int, height: int, front
     # renormalised: perspective correction.  Clipped pieces then map theirs (linear in clip
     # space) onto the source triangle.
     bary = np.empty((3, len(t)))                                # returned transposed
-    for ka in range(0, len(t), CHUNK):
-        tk, pk = t[ka:ka + CHUNK], pix[ka:ka + CHUNK]
-        row = pk // width
+
+    def weights(ka, kb):
+        tk, pk = t[ka:kb], pix[ka:kb]
+        row = np.floor(pk / width)  # exact: pk / width is at least 1/width below the next integer
         px, y = (pk - row * width) + 0.5, (height - 0.5) - row
         b = []
         for i in range(3):
@@ -344,7 +348,8 @@ def rasterize(clip: np.ndarray, tris: np.ndarray, width: int, height: int, front
         total += b[2]
         np.divide(1.0, total, out=total)
         for i in range(3):
-            np.multiply(b[i], total, out=bary[i, ka:ka + CHUNK])
+            np.multiply(b[i], total, out=bary[i, ka:kb])
+    in_chunks(weights, len(t), CHUNK)
     bary = bary.T
     if len(maps):
         clipped = np.flatnonzero(piece[t] >= 0)
@@ -354,11 +359,20 @@ def rasterize(clip: np.ndarray, tris: np.ndarray, width: int, height: int, front
 
 def interpolate(frags: Fragments, tris: np.ndarray, values: np.ndarray) -> np.ndarray:
     """(N, C) per-vertex values -> (K, C) per fragment, perspective-correct."""
-    corners = np.asarray(tris, dtype=np.int64).reshape(-1, 3)[frags.tri]
+    tris = np.asarray(tris, dtype=np.int64).reshape(-1, 3)
     values = np.asarray(values, dtype=np.float64)
-    b = frags.bary
-    # three gathers and products: several times faster than einsum over a (K, 3, C) gather
-    return b[:, 0:1] * values[corners[:, 0]] + b[:, 1:2] * values[corners[:, 1]] + b[:, 2:3] * values[corners[:, 2]]
+    out = np.empty((len(frags.tri), values.shape[1]))
+
+    def chunk(lo, hi):
+        # three gathers and products, in place: several times faster than einsum over a
+        # (K, 3, C) gather, and a chunk's temporaries stay in cache
+        corners = tris.take(frags.tri[lo:hi], 0)
+        b, o = frags.bary[lo:hi], out[lo:hi]
+        np.multiply(b[:, 0:1], values.take(corners[:, 0], 0), out=o)
+        for k in (1, 2):
+            o += b[:, k:k + 1] * values.take(corners[:, k], 0)
+    in_chunks(chunk, len(out), CHUNK // 2)
+    return out
 
 
 def provoking(frags: Fragments, tris: np.ndarray, values: np.ndarray) -> np.ndarray:

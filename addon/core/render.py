@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import compare, evaluate as ev, limits
+from . import compare, evaluate as ev, limits, seams
 from .meshes import mesh_size
 from .raster import CULL_BACK, CULL_FRONT, Fragments, interpolate, provoking, rasterize
 from .scene import Scene, SceneObject
@@ -48,22 +48,41 @@ class Image:
     triangle: np.ndarray | None = None  # (H,W) int: the triangle drawn, in all objects' order; -1 none
     front: np.ndarray | None = None  # (H,W) bool: that triangle faced front
     methods: tuple = ()  # the method of each object
+    # (H,W) bool: the pixel centre lies on an edge (as `edge`) that faces of different colours
+    # share, as at a cube's edges: which face shows there is up to each rasteriser's tie rule
+    seam: np.ndarray | None = None
 
 
 EDGE_BARY = 1e-5
+SEAM_COLOUR = 1e-9  # vertex colours (or, per pixel, normals) closer than this are one colour
+
+
+def excluded(ref: "Image", coverage: np.ndarray, method: str | None = None) -> dict[str, np.ndarray]:
+    """The pixels interior to both coverages (compare.interior_mask) that a comparison with the
+    reference image `ref` leaves out, by rule; the rules never overlap:
+    - "flat_edge": where an object is flat shaded (`method`, or by default each object's own),
+      a pixel centre on a triangle edge, where the rasteriser's tie rule picks which flat colour
+      shows;
+    - "face_seam": elsewhere, a pixel centre on an edge shared by faces of different colours
+      (Image.seam, a cube's edges): GL's rule for samples on an edge (§3.5.1) is only that
+      neighbours do not both take them, so the reference, Mesa and Blender can show either."""
+    interior = compare.interior_mask(ref.coverage & coverage)
+    flat = np.zeros_like(interior)
+    if method == "flat":
+        flat = ref.edge
+    elif method is None and "flat" in ref.methods:
+        by_object = np.array([m == "flat" for m in ref.methods] + [False])  # index -1: nothing drawn
+        flat = ref.edge & by_object[ref.object_id]
+    seam = ref.seam if ref.seam is not None else np.zeros_like(interior)
+    return {"flat_edge": interior & flat, "face_seam": interior & seam & ~flat}
 
 
 def comparable(ref: "Image", coverage: np.ndarray, method: str | None = None) -> np.ndarray:
     """The pixels where another render can be held to the reference image `ref`: interior to
-    both coverages (compare.interior_mask), and where an object is flat shaded (`method`, or
-    by default each object's own) not on a triangle edge, where the rasteriser's tie rule picks
-    which flat colour shows."""
+    both coverages, less those `excluded` names."""
     mask = compare.interior_mask(ref.coverage & coverage)
-    if method == "flat":
-        mask &= ~ref.edge
-    elif method is None and "flat" in ref.methods:
-        flat = np.array([m == "flat" for m in ref.methods] + [False])  # index -1: nothing drawn
-        mask &= ~(ref.edge & flat[ref.object_id])
+    for rule in excluded(ref, coverage, method).values():
+        mask &= ~rule
     return mask
 
 
@@ -208,7 +227,8 @@ def _render(scene: Scene, method) -> Image:
     frags = rasterize(clip, tris, w, h, cw if cw is not None and cw.any() else None,
                       cull if cull is not None and cull.any() else None)
 
-    rgba = np.broadcast_to(np.array(scene.clear_color, dtype=np.float64), (h * w, 4)).copy()
+    rgba = np.empty((h * w, 4), np.float32)
+    rgba[:] = np.array(scene.clear_color, dtype=np.float64)
     frag_obj = tri_obj[frags.tri]
     values = np.empty((len(frags.pixel), 4))
     for m in set(methods):
@@ -221,19 +241,26 @@ def _render(scene: Scene, method) -> Image:
             sel = sel & ~per_vertex
             values[sel] = _shade_per_pixel(scene, views, lit, tris, tri_obj, frags.subset(sel), obj_lights)
         else:
-            values[sel] = _shade_per_vertex(lit, tris, frags.subset(sel), provoking if m == "flat" else interpolate)
+            whole = len(set(methods)) == 1  # every fragment: no subset copies
+            values[slice(None) if whole else sel] = _shade_per_vertex(
+                lit, tris, frags if whole else frags.subset(sel), provoking if m == "flat" else interpolate)
     _refuse_not_a_number(scene, values, frag_obj)
     rgba[frags.pixel] = values
     object_id = np.full(h * w, -1)
     object_id[frags.pixel] = frag_obj
     edge = np.zeros(h * w, dtype=bool)
-    edge[frags.pixel] = frags.bary.min(axis=1) < EDGE_BARY
+    b = frags.bary
+    edge[frags.pixel] = np.minimum(np.minimum(b[:, 0], b[:, 1]), b[:, 2]) < EDGE_BARY
     triangle = np.full(h * w, -1)
     triangle[frags.pixel] = frags.tri
     front = np.zeros(h * w, dtype=bool)
     front[frags.pixel] = frags.front
-    return Image(rgba.reshape(h, w, 4).astype(np.float32), frags.coverage(), object_id.reshape(h, w),
-                 edge.reshape(h, w), triangle.reshape(h, w), front.reshape(h, w), methods)
+    seam = np.zeros(h * w, dtype=bool)
+    if len(frags.pixel):
+        seam[frags.pixel] = seams.on_seams(_seam_colours(lit, [m == "pixel" for m in methods]), tris, clip, frags,
+                                           EDGE_BARY, SEAM_COLOUR)
+    return Image(rgba.reshape(h, w, 4), frags.coverage(), object_id.reshape(h, w),
+                 edge.reshape(h, w), triangle.reshape(h, w), front.reshape(h, w), methods, seam.reshape(h, w))
 
 
 OVERFLOW_RULE = ("its lighting overflows float64 (a term beyond ±1.8e308): its material, the light colours, "
@@ -250,6 +277,8 @@ def _finite_lit(index: int, obj: SceneObject, colours: tuple) -> tuple:
 
 def _refuse_not_a_number(scene: Scene, values: np.ndarray, obj_of: np.ndarray) -> None:
     """The last guard: nothing but finite colours reaches a pixel."""
+    if np.isfinite(values.sum()):  # one pass when all is well (a sum of finite [0, 1] values is finite)
+        return
     bad = ~np.isfinite(values).all(axis=1)
     if bad.any():
         i = int(obj_of[np.argmax(bad)])
@@ -257,17 +286,38 @@ def _refuse_not_a_number(scene: Scene, values: np.ndarray, obj_of: np.ndarray) -
 
 
 def _shade_per_vertex(lit, tris, frags: Fragments, pick) -> np.ndarray:
-    """Front and back (primary, secondary) colours, interpolated or provoked in one pass."""
+    """Front and back colours, interpolated or provoked in one pass. The colour sum (§3.9) is
+    taken at the vertices: it is linear, so interpolating primary + secondary equals summing
+    the interpolated colours (to rounding), and it halves what is interpolated."""
     if not lit or not len(frags.pixel):
         return np.zeros((0, 4))
     two_faces = any(o.back is not o.front for o in lit)
-    columns = [np.vstack([np.hstack(o.front) for o in lit])]
+    columns = [np.vstack([_vertex_sum(*o.front) for o in lit])]
     if two_faces:
-        columns.append(np.vstack([np.hstack(o.back) for o in lit]))
-    values = pick(frags, tris, np.hstack(columns))  # (K, 8) or (K, 16)
+        columns.append(np.vstack([_vertex_sum(*o.back) for o in lit]))
+    values = pick(frags, tris, np.hstack(columns))  # (K, 4) or (K, 8)
     if two_faces:
-        values = np.where(frags.front[:, None], values[:, :8], values[:, 8:])
-    return color_sum(values[:, :4], values[:, 4:8])
+        values = np.where(frags.front[:, None], values[:, :4], values[:, 4:])
+    # alpha too (it is a clamped vertex alpha interpolated, in [0, 1] but for rounding): the
+    # whole contiguous array goes ~10x faster than its (K, 3) view; np.clip costs more
+    return np.minimum(np.maximum(values, 0.0, out=values), 1.0, out=values)
+
+
+def _seam_colours(lit, per_pixel: list[bool]) -> np.ndarray:
+    """Per vertex, what a face shows near it: its front and back colours, and for objects lit
+    per pixel its eye normal too."""
+    attrs = [np.vstack([_vertex_sum(*o.front) for o in lit])]
+    if any(o.back is not o.front for o in lit):
+        attrs.append(np.vstack([_vertex_sum(*o.back) for o in lit]))
+    if any(per_pixel):
+        attrs.append(np.vstack([o.eye_normal * p for o, p in zip(lit, per_pixel)]))
+    return np.hstack(attrs)
+
+
+def _vertex_sum(primary: np.ndarray, secondary: np.ndarray) -> np.ndarray:
+    out = primary.copy()
+    out[:, :3] += secondary[:, :3]
+    return out
 
 
 def _shade_per_pixel(scene, views, lit, tris, tri_obj, frags: Fragments, obj_lights) -> np.ndarray:
