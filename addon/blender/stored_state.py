@@ -23,7 +23,7 @@ add-on registered, editing/live_updates.py does it.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import bpy
 
@@ -321,7 +321,23 @@ def write_value(idblock, name: str, value) -> None:
 # --- lights ---------------------------------------------------------------------------------
 
 def is_gl_light(obj) -> bool:
+    """A GL light object: a scene's GL_LIGHTi, or a placement of one (is_light_placement)."""
     return obj.get(GL_TAG) == "light"
+
+
+# A light re-specified between draws (glLight(GL_POSITION) under another modelview, or any other
+# parameter changed) is a second GL light object carrying the same gl_index, tagged a placement:
+# it is no GL_LIGHTi of the scene (scene_lights leaves it out), and only the objects whose
+# gl_light<i>_placement points at it see it in place of the scene's GL_LIGHTi.
+PLACEMENT_PROP = "gl_placement"
+
+
+def is_light_placement(obj) -> bool:
+    return is_gl_light(obj) and bool(obj.get(PLACEMENT_PROP, False))
+
+
+def placement_prop(index: int) -> str:
+    return f"gl_light{index}_placement"
 
 
 def light_defaults(index: int) -> dict:
@@ -342,9 +358,12 @@ def write_light_value(obj, name: str, value) -> None:
     _store(obj, LIGHT_PROPS, name, value, default=light_defaults(max(index, 0)).get(name))
 
 
-def write_light(obj, light: st.Light, directional: bool, spot_direction_local) -> None:
-    """Store a GL light's parameters on a Blender object (its transform is set by the caller)."""
+def write_light(obj, light: st.Light, directional: bool, spot_direction_local, placement: bool = False) -> None:
+    """Store a GL light's parameters on a Blender object (its transform is set by the caller);
+    placement: the object is a placement of GL_LIGHT<index> (PLACEMENT_PROP), not the light."""
     obj[GL_TAG] = "light"
+    if placement:
+        obj[PLACEMENT_PROP] = True
     values = {
         "gl_index": light.index, "gl_enabled": light.enabled, "gl_ambient": light.ambient,
         "gl_diffuse": light.diffuse, "gl_specular": light.specular, "gl_directional": directional,
@@ -395,7 +414,8 @@ def read_light(obj) -> LightData:
 
 def scene_lights(scene) -> list[LightData]:
     """The scene's GL light objects, by GL index; an index used twice is an error."""
-    lights = sorted((read_light(o) for o in scene.objects if is_gl_light(o)), key=lambda l: l.index)
+    lights = sorted((read_light(o) for o in scene.objects if is_gl_light(o) and not is_light_placement(o)),
+                    key=lambda l: l.index)
     for a, b in zip(lights, lights[1:]):
         if a.index == b.index:
             raise st.GLStateError(f"objects[{b.obj.name!r}].gl_index", b.index,
@@ -568,9 +588,46 @@ def write_object_value(obj, name: str, value) -> None:
 
 
 def clear_object_state(obj) -> None:
-    for name in OBJECT_PROPS:
+    for name in list(OBJECT_PROPS) + [placement_prop(i) for i in range(st.MAX_GL_LIGHTS)]:
         if name in obj:
             del obj[name]
+    obj.update_tag()
+
+
+def object_placements(obj) -> dict:
+    """{GL light index: LightData of the placement this object's draw sees GL_LIGHT<i> at}, from
+    its gl_light<i>_placement properties; each must point at a placement of that very index
+    (GLStateError naming the property)."""
+    out = {}
+    for i in range(st.MAX_GL_LIGHTS):
+        name = placement_prop(i)
+        if name not in obj:
+            continue
+        target = obj[name]
+        path = f"{id_path(obj)}.{name}"
+        if not isinstance(target, bpy.types.Object) or not is_light_placement(target):
+            shown = getattr(target, "name", target)
+            raise st.GLStateError(path, shown, f"must be a placement of GL_LIGHT{i} (a GL light object with "
+                                  f"{PLACEMENT_PROP} set and gl_index {i}); delete the property to see the "
+                                  "scene's light")
+        light = read_light(target)
+        if light.index != i:
+            raise st.GLStateError(path, target.name, f"is a placement of GL_LIGHT{light.index}, not of GL_LIGHT{i}")
+        out[i] = light
+    return out
+
+
+def set_object_placement(obj, index: int, target) -> None:
+    """Point the object's GL_LIGHT<index> at a placement (None: back to the scene's light)."""
+    name = placement_prop(index)
+    if target is None:
+        if name in obj:
+            del obj[name]
+    else:
+        if not is_light_placement(target) or read_light(target).index != index:
+            raise st.GLStateError(f"{id_path(obj)}.{name}", getattr(target, "name", target),
+                                  f"must be a placement of GL_LIGHT{index}")
+        obj[name] = target
     obj.update_tag()
 
 
@@ -584,6 +641,7 @@ class ObjectDraw:
     ambient: bool  # the light model ambient is the object's own (gl_ambient)
     front_face: str
     cull_face: str
+    placements: dict = field(default_factory=dict)  # GL light index -> LightData of the draw's placement
 
 
 def object_draw(obj, settings: SceneSettings, scene_shade: str) -> ObjectDraw:
@@ -596,7 +654,7 @@ def object_draw(obj, settings: SceneSettings, scene_shade: str) -> ObjectDraw:
                       o.get("gl_two_side", settings.two_side), sep, o.get("gl_normal_mode", settings.normal_mode), cm)
     enabled = {i: o[f"gl_light{i}_enabled"] for i in range(st.MAX_GL_LIGHTS) if f"gl_light{i}_enabled" in o}
     return ObjectDraw(s, o.get("gl_shade_model", scene_shade), enabled, "gl_ambient" in o,
-                      o.get("gl_front_face", "ccw"), o.get("gl_cull_face", "none"))
+                      o.get("gl_front_face", "ccw"), o.get("gl_cull_face", "none"), object_placements(obj))
 
 
 def read_eye_offset(obj) -> float:

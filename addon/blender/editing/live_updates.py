@@ -70,7 +70,10 @@ def signature(scene) -> tuple:
     try:
         meshes = tuple((o.name, tuple(s.material.name for s in o.material_slots if s.material is not None),
                         repr(sorted((n, True if n == "gl_ambient" else v)  # its colour is driven: a number
-                                    for n, v in stored_state.read_object_state(o).items())))
+                                    for n, v in stored_state.read_object_state(o).items())),
+                        # the placements it sees, by structure (their numbers and transforms are driven)
+                        tuple(sorted((i, l.obj.name, l.directional, l.spot, l.attenuated)
+                                     for i, l in stored_state.object_placements(o).items())))
                        for o in compiler.scene_mesh_objects(scene))
     except GLStateError as e:
         return ("invalid", str(e))

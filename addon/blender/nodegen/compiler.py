@@ -254,9 +254,9 @@ def build_rig(tree, scene, lights: list[stored_state.LightData], local_viewer: b
             _eye_by_drivers(b, vector, cam, local_viewer)
         else:
             b.group_output("Eye position" if local_viewer else "Eye axis", camera_eye(b, vector, cam, local_viewer))
-    for l, lk in zip(lights, keys):
-        o, p = l.obj, f"L{l.index} "
-        with b.frame(f"GL_LIGHT{l.index}", p):
+    for l, lk, p in zip(lights, keys, equation.light_prefixes(l.index for l in lights)):
+        o = l.obj
+        with b.frame(f"GL_LIGHT{l.index}" if p == f"L{l.index} " else f"GL_LIGHT{l.index} {o.name}", p):
             for ch in ("ambient", "diffuse", "specular"):
                 b.group_output(p + ch, rgb(ch, o, f"gl_{ch}"))
             q = quat_vars(o)
@@ -570,7 +570,7 @@ def object_draws(scene, method: str, normal_source: str):
             for name, key in o.keys.items():
                 mat = bpy.data.materials[name]
                 if key != material_key(mat, settings, lights, method, normal_source) or o.draw.ambient \
-                        or o.draw.front_face != "ccw":
+                        or o.draw.front_face != "ccw" or o.draw.placements:
                     raise GLStateError(f"{stored_state.id_path(o.obj)}", "own GL draw state",
                                        "lit per pixel, a material has one tree for every object wearing it: "
                                        "per-object draw state is compiled per vertex only (Lit: GL smooth / flat)")
@@ -659,6 +659,9 @@ def compile_scene(scene, method: str | None = None, normal_source: str = "gl",
                 entries.append((bpy.data.materials[m], group, o.keys[m]))
             draw = {"stores": {m: per_vertex.outputs(keys[m]) for m in o.keys}, "cw": o.draw.front_face == "cw",
                     "ambient": o.draw.ambient}
+            placed = draw_keys.socket_map(o, lights)
+            if placed:  # the rig's outputs of the placements this object sees
+                draw["lights"] = placed
             if o.draw.cull_face != "none":
                 draw["cull"] = o.draw.cull_face
                 draw["ortho"] = scene.camera is not None and scene.camera.data.type == "ORTHO"

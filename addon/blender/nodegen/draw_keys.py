@@ -11,6 +11,13 @@ and two-sided the back ones, picked by Backfacing); a material worn by objects o
 states gets the shade group of the union of what they store (shade_key), and each object's
 tree fills what its own key does not compute (stores()): one-sided, the back colours are the
 front ones (GL lights both faces with the front material), and no secondary colour is 0.
+
+A light re-specified between draws is a placement (stored_state.PLACEMENT_PROP): a second GL
+light object of the same gl_index that some objects point at. Their keys are built from the
+placement's structure (directional, spot, attenuated), so a key never knows which placement it
+is fed by; the rig gets one set of outputs per placement in use ("L0.1 position", ...), and each
+object's tree links the group's "L0 ..." inputs from its own placement's outputs (rig_lights,
+socket_map). Nodes grow with the placements and the distinct keys, not with the objects.
 """
 from __future__ import annotations
 
@@ -19,7 +26,7 @@ from dataclasses import dataclass, replace
 from ...core.state import GLStateError
 from .. import stored_state
 from .key import LightKey, StateKey
-from . import per_vertex
+from . import equation, per_vertex
 
 
 @dataclass(frozen=True)
@@ -63,7 +70,13 @@ def object_keys(scene, objects, method: str, normal_source: str) -> list[ObjectK
             raise GLStateError(f"{path}.gl_cull_face", draw.cull_face,
                                "face culling is built per vertex only (the object's GL modifier deletes the "
                                "culled faces); lit per pixel, use 'none'")
-        lights = tuple(l for l in all_lights if draw.enabled.get(l.index, l.enabled)) if draw.settings.lighting else ()
+        for index in draw.placements:
+            if index not in known:
+                raise GLStateError(f"{path}.{stored_state.placement_prop(index)}", draw.placements[index].obj.name,
+                                   f"the scene has no GL_LIGHT{index} (a GL light object with gl_index {index}) "
+                                   "for it to place")
+        lights = tuple(draw.placements.get(l.index, l) for l in all_lights
+                       if draw.enabled.get(l.index, l.enabled)) if draw.settings.lighting else ()
         obj_method = method if method == "pixel" else draw.shade_model
         keys = {m.name: key_for(m, draw.settings, lights, obj_method, normal_source)
                 for m in dict.fromkeys(s.material for s in obj.material_slots if stored_state.is_gl_material(s.material))}
@@ -72,7 +85,8 @@ def object_keys(scene, objects, method: str, normal_source: str) -> list[ObjectK
 
 
 def has_overrides(obj) -> bool:
-    return any(name in obj for name in stored_state.OBJECT_PROPS)
+    return any(name in obj for name in stored_state.OBJECT_PROPS) or any(
+        stored_state.placement_prop(i) in obj for i in range(stored_state.st.MAX_GL_LIGHTS))
 
 
 def shade_key(keys: list[StateKey]) -> StateKey:
@@ -104,10 +118,18 @@ def rig_viewers(objs: list[ObjectKeys]):
 
 
 def rig_lights(objs: list[ObjectKeys]) -> list:
-    """The lights any draw enables, by index: what the rig provides."""
+    """The lights any draw enables, by index, and after each the placements of it that draws
+    see (by name): what the rig provides (its socket prefixes: equation.light_prefixes)."""
     seen = {}
     for o in objs:
         if any(k.lighting for k in o.keys.values()):
             for l in o.lights:
-                seen.setdefault(l.index, l)
-    return [seen[i] for i in sorted(seen)]
+                seen.setdefault((l.index, stored_state.is_light_placement(l.obj), l.obj.name), l)
+    return [seen[k] for k in sorted(seen)]
+
+
+def socket_map(o: ObjectKeys, rig: list) -> dict:
+    """{"L<i> ": the rig's prefix of the placement this object sees} for its placed lights."""
+    prefixes = {l.obj.name: p for l, p in zip(rig, equation.light_prefixes(l.index for l in rig))}
+    return {f"L{l.index} ": prefixes[l.obj.name] for l in o.lights
+            if prefixes.get(l.obj.name, f"L{l.index} ") != f"L{l.index} "}

@@ -15,8 +15,20 @@ COLOUR = "NodeSocketVector"
 
 # --- socket names shared by the rig (outputs) and the lighting groups (inputs) -------------------
 
-def light_sockets(lk: LightKey) -> list[tuple[str, str]]:
-    p = f"L{lk.index} "
+def light_prefixes(indices) -> list[str]:
+    """The rig's socket prefix of each light, in order: "L<i> " for the first of an index, then
+    "L<i>.1 ", "L<i>.2 " ... for placements of that light seen by some draws (draw_keys.py)."""
+    seen: dict = {}
+    out = []
+    for i in indices:
+        k = seen.get(i, 0)
+        seen[i] = k + 1
+        out.append(f"L{i} " if k == 0 else f"L{i}.{k} ")
+    return out
+
+
+def light_sockets(lk: LightKey, prefix: str | None = None) -> list[tuple[str, str]]:
+    p = prefix or f"L{lk.index} "
     out = [(p + "ambient", COLOUR), (p + "diffuse", COLOUR), (p + "specular", COLOUR)]
     if lk.directional:
         out.append((p + "direction", "NodeSocketVector"))  # VP̂, unit, towards the light
@@ -39,8 +51,8 @@ def rig_sockets(lights: tuple[LightKey, ...], local_viewer) -> list[tuple[str, s
         out += [("Eye position", "NodeSocketVector"), ("Eye axis", "NodeSocketVector")]
     else:
         out.append(("Eye position" if local_viewer else "Eye axis", "NodeSocketVector"))
-    for lk in lights:
-        out += light_sockets(lk)
+    for lk, prefix in zip(lights, light_prefixes(lk.index for lk in lights)):
+        out += light_sockets(lk, prefix)
     return out
 
 

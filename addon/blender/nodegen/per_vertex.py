@@ -357,7 +357,8 @@ def build_mesh_tree(tree, obj, entries, rig, domain: str, draw: dict | None = No
     """(Re)fill the object's modifier tree: for each GL material of the object, its key's group
     fed by the rig and the material's values, stored on that material's faces. `draw` (objects
     with their own draw state, draw_keys.py): {"stores": {material: outputs its shade group
-    reads}, "cw": glFrontFace(GL_CW), "ambient": the light model ambient is the object's own}."""
+    reads}, "cw": glFrontFace(GL_CW), "ambient": the light model ambient is the object's own,
+    "lights": {"L<i> ": the rig's prefix of the placement of GL_LIGHTi this object sees}}."""
     b = _geometry_builder(tree)
     geometry = b.group_input("Geometry")
     several = _several_materials(obj)
@@ -369,13 +370,15 @@ def build_mesh_tree(tree, obj, entries, rig, domain: str, draw: dict | None = No
                 if rig_node is None:
                     rig_node = b.node("GeometryNodeGroup", "rig", rig.name, node_tree=rig)
                 own_ambient = draw is not None and draw.get("ambient")
+                placed = draw.get("lights", {}) if draw is not None else {}
                 for name, _ in equation.group_inputs(key):
+                    source = next((q + name[len(p):] for p, q in placed.items() if name.startswith(p)), name)
                     if name == "Scene ambient" and own_ambient:
                         for k in range(3):  # GL_LIGHT_MODEL_AMBIENT of this draw: the object's own
                             drive(node.inputs[name], "default_value", k, "v",
                                   {"v": prop_var(obj, f'["gl_ambient"][{k}]')})
-                    elif name in rig_node.outputs:
-                        b.link(rig_node.outputs[name], node.inputs[name])
+                    elif source in rig_node.outputs:
+                        b.link(rig_node.outputs[source], node.inputs[name])
                 drive_material_inputs(node, mat, equation.material_sockets(key))
             selection = None
             if several:

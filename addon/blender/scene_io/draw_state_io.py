@@ -2,10 +2,11 @@
 draw-state properties (stored_state.OBJECT_PROPS), both ways, bpy-free.
 
 Import: an object gets a property for each field where the state it was drawn with differs
-from the file's top level (what the Blender scene holds); "as the scene" is no property.
-Refused, with the path, whatever the Blender layer does not build yet: a light re-specified for
-one draw (another position, spot direction or colour), a light only some draws have, and
-culling under a projection given as a matrix.
+from the file's top level (what the Blender scene holds); "as the scene" is no property. A
+light re-specified for some draws (another position, spot direction, colour, ...) becomes a
+placement, a light only some draws have a disabled scene light they enable (extra_lights).
+Refused, with the path, what the Blender layer does not build yet: culling under a projection
+given as a matrix.
 
 Export: each object's overrides become a state override; objects with the same overrides
 share one named state (`s0`, `s1`, ...), so a thousand objects of three states write three.
@@ -16,7 +17,7 @@ import json
 from dataclasses import replace
 
 from ...core import state as st
-from ...core.scene import Scene, SceneObject
+from ...core.scene import Scene, SceneLight, SceneObject
 from .space_mapping import UnsupportedError
 
 NOT_YET = "not built in Blender yet"
@@ -38,9 +39,32 @@ def check_top_level(s: Scene) -> None:
         _refuse(culls[0][0], culls[0][1], f"face culling under a {next(iter(s.projection))!r} projection")
 
 
-def object_props(s: Scene, index: int, obj: SceneObject, light_index=lambda i: i) -> dict:
+def extra_lights(s: Scene) -> list[tuple[str, SceneLight]]:
+    """(path, light) for each GL light number some draws have and the top level does not list:
+    imported as a scene light that is disabled (GL's initial state for an unlisted light, which
+    glLight does not enable), with the values of the first draw that has it; the draws that
+    enable it switch it on, and a draw that sees other values gets a placement (object_props)."""
+    top = {sl.light.index for sl in s.lights}
+    out: dict = {}
+    for k, obj in enumerate(s.objects):
+        for sl in s.draw_state(obj, f"objects[{k}].state").lights:
+            if sl.light.index not in top and sl.light.index not in out:
+                out[sl.light.index] = (f"objects[{k}].state.lights.{sl.light.index}",
+                                       replace(sl, light=replace(sl.light, enabled=False)))
+    return [out[i] for i in sorted(out)]
+
+
+def placement_key(sl: SceneLight) -> str:
+    """Draws seeing a light with the same values in the same place share one placement."""
+    return json.dumps([st.light_to_dict(replace(sl.light, enabled=True)), sl.specified_in, sl.transform],
+                      sort_keys=True, default=float)
+
+
+def object_props(s: Scene, index: int, obj: SceneObject, light_index=lambda i: i, extra=()) -> dict:
     """{property: value} of the object's own draw state (absent = as the scene); light_index
-    maps the file's GL light numbers to those imported (a clash remapped)."""
+    maps the file's GL light numbers to those imported (a clash remapped); `extra`: the lights
+    extra_lights() adds to the top level. A light this draw sees with other values than the top
+    level's (re-specified between draws) comes back as gl_light<i>_placement: (path, SceneLight)."""
     base, d = s.base_state(), s.draw_state(obj, f"objects[{index}].state")
     path = f"objects[{index}].state"
     out = {}
@@ -63,16 +87,14 @@ def object_props(s: Scene, index: int, obj: SceneObject, light_index=lambda i: i
     if tuple(lm.ambient) != tuple(blm.ambient):
         out["gl_ambient"] = tuple(lm.ambient)
     top = {sl.light.index: sl for sl in base.lights}
+    top.update({sl.light.index: sl for _path, sl in extra})
     for sl in d.lights:
         i = sl.light.index
-        if i not in top:
-            _refuse(f"{path}.lights.{i}", "a light only some draws have", "a GL light the top level does not list")
         t = top[i]
-        if replace(sl.light, enabled=t.light.enabled) != t.light or (sl.specified_in, sl.transform) != (
-                t.specified_in, t.transform):
-            _refuse(f"{path}.lights.{i}", "re-specified for this draw", "a light re-specified between draws")
         if sl.light.enabled != t.light.enabled:
             out[f"gl_light{light_index(i)}_enabled"] = sl.light.enabled
+        if sl.light.enabled and placement_key(sl) != placement_key(t):  # seen elsewhere: a placement
+            out[f"gl_light{light_index(i)}_placement"] = (f"{path}.lights.{i}", sl)
     return out
 
 

@@ -76,6 +76,7 @@ class ImportPlan:
     placement: space_mapping.Placement
     camera_params: space_mapping.CameraParams
     lights: list[PlannedLight] = field(default_factory=list)
+    placements: list[PlannedLight] = field(default_factory=list)  # of lights re-specified between draws
     objects: list[PlannedObject] = field(default_factory=list)
     remapped: dict[int, int] = field(default_factory=dict)  # the file's GL_LIGHTi -> the index it gets
     notes: list[str] = field(default_factory=list)  # what the import leaves as it was, for the report
@@ -85,15 +86,27 @@ PER_VERTEX_MATERIAL_LATER = ("per-vertex glMaterial is checked by the reference 
                              "Blender yet; give the object one material")
 
 
-def _object_states(s: Scene, final: dict, method: str) -> list[dict]:
-    """Each object's draw-state properties (draw_state_io.py); what Blender does not build yet
-    is refused with its path before anything is written."""
-    out = []
+def _object_states(s: Scene, final: dict, method: str, extra, pl) -> tuple[list[dict], list[PlannedLight]]:
+    """Each object's draw-state properties (draw_state_io.py) and the light placements they
+    point at (a gl_light<i>_placement value is an index into that list; draws seeing one light
+    alike share a placement); what Blender does not build yet is refused with its path before
+    anything is written."""
+    out, placements, known = [], [], {}
     for i, obj in enumerate(s.objects):
         if obj.mesh().vertex_materials:
             raise UnsupportedError(f"objects[{i}].mesh.inline.materials", "per-vertex glMaterial",
                                    PER_VERTEX_MATERIAL_LATER)
-        props = draw_state_io.object_props(s, i, obj, lambda k: final.get(k, k))
+        props = draw_state_io.object_props(s, i, obj, lambda k: final.get(k, k), extra)
+        for name, value in list(props.items()):
+            if not name.endswith("_placement"):
+                continue
+            path, sl = value
+            key = draw_state_io.placement_key(sl)
+            if key not in known:
+                known[key] = len(placements)
+                placements.append(PlannedLight(dataclasses.replace(sl.light, index=final[sl.light.index]), sl,
+                                               space_mapping.light_placement(s, pl, sl, path)))
+            props[name] = known[key]
         if props and method == "pixel" and set(props) != {"gl_shade_model"}:
             raise UnsupportedError(f"objects[{i}].state", obj.state,
                                    "per-object draw state is built per vertex only (method 'smooth' or 'flat'), "
@@ -101,7 +114,7 @@ def _object_states(s: Scene, final: dict, method: str) -> list[dict]:
         if method == "pixel":  # per pixel there is no shade model to keep, as for the scene's
             props.pop("gl_shade_model", None)
         out.append(props)
-    return out
+    return out, placements
 
 
 def _check_triangles(path: str, mesh: Mesh) -> None:
@@ -141,23 +154,26 @@ def _check_scene_compiles(scene, method: str) -> list:
     return lights
 
 
-def _indices(s: Scene, existing: list, clash: str) -> dict[int, int]:
-    """The file's GL_LIGHTi -> the index it is imported as (GL 2.1 §2.14.1: one light per index)."""
+def _indices(s: Scene, existing: list, clash: str, extra=()) -> dict[int, int]:
+    """The file's GL_LIGHTi -> the index it is imported as (GL 2.1 §2.14.1: one light per index);
+    `extra`: (path, light) of lights only some draws have (draw_state_io.extra_lights)."""
     taken = {l.index: l.obj.name for l in existing}
-    wanted = [sl.light.index for sl in s.lights]
+    wanted = [(f"lights[{i}]", sl.light.index) for i, sl in enumerate(s.lights)]
+    wanted += [(path, sl.light.index) for path, sl in extra]
     final: dict[int, int] = {}
-    occupied = set(taken) | set(wanted)
-    for i, index in enumerate(wanted):
+    occupied = set(taken) | {index for _p, index in wanted}
+    for where, index in wanted:
         if index not in taken:
             final[index] = index
             continue
+        i = where  # the path of the light whose index is taken
         if clash == "REFUSE":
-            raise ImportRefused(f"lights[{i}].index", index,
+            raise ImportRefused(f"{where}.index" if where.startswith("lights[") else where, index,
                                 f"GL_LIGHT{index} is already {taken[index]!r} in this file; each GL light index may "
                                 "appear once (import with Light Index Clash: Next Free Index to remap it)")
         new = next(k for k in range(len(occupied) + 1) if k not in occupied)
         if new >= st.MAX_GL_LIGHTS and not s.beyond_gl:
-            raise ImportRefused(f"lights[{i}].index", index,
+            raise ImportRefused(f"{i}.index" if i.startswith("lights[") else i, index,
                                 f"GL_LIGHT{index} is already {taken[index]!r} in this file and GL has lights "
                                 f"0..{st.MAX_GL_LIGHTS - 1}, all in use: no free index to remap it to")
         occupied.add(new)
@@ -196,8 +212,10 @@ def plan(s: Scene, scene, options: ImportOptions = ImportOptions(), method: str 
     else:
         method = method or stored_state.scene_method(scene)
     existing = _check_scene_compiles(scene, method)
-    final = _indices(s, existing, options.light_clash)
-    states = _object_states(s, final, method)
+    extra = draw_state_io.extra_lights(s)
+    final = _indices(s, existing, options.light_clash, extra)
+    states, light_placements = _object_states(s, final, method, extra, pl)
+    placements += [space_mapping.light_placement(s, pl, sl, path) for path, sl in extra]
 
     p = ImportPlan(s, scene, options, collection, method, write_model,
                    set_camera=options.set_camera or scene.camera is None,
@@ -205,8 +223,9 @@ def plan(s: Scene, scene, options: ImportOptions = ImportOptions(), method: str 
                    objects=objects)
     for planned, props in zip(p.objects, states):
         planned.draw_state = props
-    for sl, lp in zip(s.lights, placements):
+    for sl, lp in zip(list(s.lights) + [sl for _path, sl in extra], placements):
         p.lights.append(PlannedLight(dataclasses.replace(sl.light, index=final[sl.light.index]), sl, lp))
+    p.placements = light_placements
     p.remapped = {old: new for old, new in final.items() if old != new}
     if not write_model:
         differ = _light_model_differences(scene, s)

@@ -41,6 +41,7 @@ class ImportResult:
     camera: object
     objects: list = field(default_factory=list)  # Blender objects, in the GL scene's object order
     lights: list = field(default_factory=list)
+    placements: list = field(default_factory=list)  # placements of lights re-specified between draws
     materials: dict = field(default_factory=dict)  # GL material name -> Blender material
     placement: space_mapping.Placement | None = None
     camera_params: space_mapping.CameraParams | None = None
@@ -88,10 +89,13 @@ def set_resolution(scene, cp: space_mapping.CameraParams) -> None:
     r.pixel_aspect_x, r.pixel_aspect_y = cp.pixel_aspect
 
 
-def make_light(collection, pl_light: import_plan.PlannedLight, camera):
+def make_light(collection, pl_light: import_plan.PlannedLight, camera, placement: bool = False):
+    """A GL light object; placement: a placement of the light that some draws see instead of the
+    scene's GL_LIGHTi (stored_state.PLACEMENT_PROP)."""
     light, sl, lp = pl_light.light, pl_light.source, pl_light.placement
     kind = "SUN" if lp.directional else ("SPOT" if light.spot else "POINT")
-    data = bpy.data.lights.new(f"GL_LIGHT{light.index}", kind)
+    name = f"GL_LIGHT{light.index} placement" if placement else f"GL_LIGHT{light.index}"
+    data = bpy.data.lights.new(name, kind)
     data.energy = 0.0  # GL lights light nothing in Blender: the lighting groups do the work
     data.color = tuple(min(max(c, 0.0), 1.0) for c in light.diffuse[:3])
     if kind == "SPOT":
@@ -100,7 +104,7 @@ def make_light(collection, pl_light: import_plan.PlannedLight, camera):
         data.show_cone = True
     if hasattr(data, "shadow_soft_size"):
         data.shadow_soft_size = 0.0
-    obj = bpy.data.objects.new(f"GL_LIGHT{light.index}", data)
+    obj = bpy.data.objects.new(name, data)
     collection.objects.link(obj)
     obj.visible_camera = False
     world = Matrix(lp.matrix_world.tolist())
@@ -110,7 +114,7 @@ def make_light(collection, pl_light: import_plan.PlannedLight, camera):
         obj.matrix_basis = camera.matrix_world.inverted() @ world
     else:
         obj.matrix_world = world
-    stored_state.write_light(obj, light, lp.directional, lp.spot_direction_local)
+    stored_state.write_light(obj, light, lp.directional, lp.spot_direction_local, placement=placement)
     return obj
 
 
@@ -186,6 +190,8 @@ def write(p: ImportPlan, *, normal_source: str = "gl", compile: bool = True) -> 
                            remapped=dict(p.remapped), notes=notes)
         for planned in p.lights:
             res.lights.append(make_light(coll, planned, camera))
+        placements = [make_light(coll, planned, camera, placement=True) for planned in p.placements]
+        res.placements = placements
         for name in dict.fromkeys(o.material for o in s.objects):
             mat = bpy.data.materials.new(name if name != "default" else "GL default")
             stored_state.node_tree(mat).nodes.clear()  # a new material's Principled BSDF is ours, not a user's
@@ -200,7 +206,10 @@ def write(p: ImportPlan, *, normal_source: str = "gl", compile: bool = True) -> 
             _set_matrix(bobj, planned.matrix_world)
             bobj[stored_state.GL_TAG] = "object"
             for name, value in planned.draw_state.items():
-                stored_state.write_object_value(bobj, name, value)
+                if name.endswith("_placement"):
+                    bobj[name] = placements[value]
+                else:
+                    stored_state.write_object_value(bobj, name, value)
             res.objects.append(bobj)
         res.seconds["build"] = time.perf_counter() - t0
         if compile:

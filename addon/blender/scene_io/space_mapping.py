@@ -406,7 +406,7 @@ class LightPlacement:
     spot_direction_local: tuple[float, float, float]
 
 
-def light_placement(scene: Scene, pl: Placement, sl: SceneLight) -> LightPlacement:
+def light_placement(scene: Scene, pl: Placement, sl: SceneLight, path: str | None = None) -> LightPlacement:
     """A positional light sits at its w-divided position and looks along its spot direction
     (−Z), as Blender's spot lights do; a directional light's +Z points towards the light
     (GL's position w = 0 is the direction to the light) and its spot direction, which GL
@@ -416,17 +416,18 @@ def light_placement(scene: Scene, pl: Placement, sl: SceneLight) -> LightPlaceme
     pos = pl.world_from_eye @ e.position
     spot = rot @ e.spot_direction  # unit or zero
     m = np.eye(4)
-    i = next(k for k, other in enumerate(scene.lights) if other is sl)
+    if path is None:  # a light of the top level; else a light of one draw (path: where it is given)
+        path = f"lights[{next(k for k, other in enumerate(scene.lights) if other is sl)}]"
     lost = not np.any(pos[:3]) if e.directional else pos[3] == 0
     if lost and any(sl.light.position):  # the light was placed; its modelview (singular) lost it
-        where = f"lights[{i}].transform" if sl.transform else ("view" if sl.specified_in != "eye" else None)
+        where = f"{path}.transform" if sl.transform else ("view" if sl.specified_in != "eye" else None)
         if where is not None:
             raise UnsupportedError(where, sl.transform if sl.transform else scene.view,
-                                   f"maps lights[{i}].position {list(sl.light.position)} to "
+                                   f"maps {path}.position {list(sl.light.position)} to "
                                    f"{[float(v) for v in e.position]}: a singular modelview (unsupported)")
     if e.directional:
         if not np.any(pos[:3]):
-            raise UnsupportedError(f"lights[{i}].position", list(sl.light.position),
+            raise UnsupportedError(f"{path}.position", list(sl.light.position),
                                    "a directional light needs a direction; (0, 0, 0, 0) has none (unsupported)")
         m[:3, :3] = frame_with_z(pos[:3])
     else:
