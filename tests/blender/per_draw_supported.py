@@ -28,3 +28,15 @@ def supported_per_draw_scene(seed: int) -> dict:
         if inline is not None:
             inline.pop("materials", None)
     return d
+
+
+def per_draw_scene_with_lights(seed: int) -> dict:
+    """random_per_draw_scene without per-vertex glMaterial only: every light override is kept
+    (lights re-specified between draws under another modelview, with other colours, lights only
+    some draws have), as the Blender layer builds them with placements."""
+    d = random_scenes.random_per_draw_scene(seed)
+    for obj in d["objects"]:
+        inline = obj["mesh"].get("inline")
+        if inline is not None:
+            inline.pop("materials", None)
+    return d

@@ -1,8 +1,8 @@
 """The import builds per-object draw state from a version 2 file (shade model, normal mode,
 lighting, colour material, the light model, light enables, front face) as the objects' own ID
 properties, and refuses with the path, before anything is written, what Blender does not build
-yet: a light re-specified between draws or only some draws have, per-vertex glMaterial,
-culling under a projection given as a matrix, and per-object state lit per pixel."""
+yet: per-vertex glMaterial, culling under a projection given as a matrix, and per-object state
+lit per pixel (lights re-specified between draws: test_light_placements.py)."""
 import copy
 
 import pytest
@@ -25,9 +25,7 @@ def _v2(**changes):
 
 
 MATRIX = [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, -21.0 / 19.0, -40.0 / 19.0], [0.0, 0.0, -1.0, 0.0]]
-LIGHT_2 = {"2": {"enabled": True, "diffuse": [0.5, 0.5, 0.5, 1.0]}}
 MOVED_0 = {"0": {"transform": [{"rotate": [60.0, 0.0, 1.0, 0.0]}]}}
-COLOURED_1 = {"1": {"diffuse": [0.1, 0.9, 0.1, 1.0]}}
 PER_VERTEX_MATERIAL = {"inline": {"positions": [[-1, -1, 0], [1, -1, 0], [1, 1, 0]], "normals": [[0, 0, 1]] * 3,
                                   "triangles": [[0, 1, 2]], "materials": {"front": {"shininess": [1.0, 2.0, 3.0]}}}}
 
@@ -36,12 +34,10 @@ PER_VERTEX_MATERIAL = {"inline": {"positions": [[-1, -1, 0], [1, -1, 0], [1, 1, 
     (lambda d: d.update(cull_face="back", projection={"matrix": MATRIX}), "cull_face", None),
     (lambda d: d.update(projection={"matrix": MATRIX}) or d["objects"][0].update(state={"cull_face": "front"}),
      "objects[0].state.cull_face", None),
-    (lambda d: d["objects"][0].update(state={"lights": LIGHT_2}), "objects[0].state.lights.2", None),
-    (lambda d: d["objects"][0].update(state={"lights": MOVED_0}), "objects[0].state.lights.0", None),
-    (lambda d: d["objects"][0].update(state={"lights": COLOURED_1}), "objects[0].state.lights.1", None),
     (lambda d: d["objects"][0].update(mesh=PER_VERTEX_MATERIAL), "objects[0].mesh.inline.materials", None),
     (lambda d: d["objects"][0].update(state={"normal_mode": "normalize"}), "objects[0].state",
      "pixel"),
+    (lambda d: d["objects"][0].update(state={"lights": MOVED_0}), "objects[0].state", "pixel"),
 ])
 def test_what_blender_does_not_build_is_refused_before_anything_is_written(change, path, method):
     d = _v2()

@@ -10,7 +10,7 @@ from blender_helpers import require_bpy
 
 bpy = require_bpy()
 
-from per_draw_supported import supported_per_draw_scene  # noqa: E402
+from per_draw_supported import per_draw_scene_with_lights, supported_per_draw_scene  # noqa: E402
 from test_mesa_per_draw import _excluded  # noqa: E402
 from gl_lighting.blender.scene_io import exact_render, importer  # noqa: E402
 from gl_lighting.core import compare, render, scene as sc  # noqa: E402
@@ -21,7 +21,17 @@ SEEDS = range(40)
 
 @pytest.mark.parametrize("seed", SEEDS)
 def test_per_draw_scene_in_blender_matches_mesa(gl, seed):
-    scene = sc.scene_from_dict(supported_per_draw_scene(seed))
+    _compare_with_mesa(gl, seed, sc.scene_from_dict(supported_per_draw_scene(seed)))
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_per_draw_scene_with_light_overrides_in_blender_matches_mesa(gl, seed):
+    """Lights re-specified between draws (placements) and lights only some draws have, as Mesa
+    draws them: glLight called again under the draw's modelview before the draw."""
+    _compare_with_mesa(gl, seed, sc.scene_from_dict(per_draw_scene_with_lights(seed)))
+
+
+def _compare_with_mesa(gl, seed, scene):
     importer.build_scene(scene)
     blender = exact_render.render(bpy.context.scene)
     ours = render.render(scene)

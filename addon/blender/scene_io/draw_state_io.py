@@ -98,8 +98,10 @@ def object_props(s: Scene, index: int, obj: SceneObject, light_index=lambda i: i
     return out
 
 
-def override(props: dict, scene_cm: st.ColorMaterial, light_numbers) -> dict | None:
-    """A scene file's state override from an object's validated properties (read_object_state)."""
+def override(props: dict, scene_cm: st.ColorMaterial, light_numbers, placements: dict | None = None) -> dict | None:
+    """A scene file's state override from an object's validated properties (read_object_state)
+    and the placements it sees ({GL light index: SceneLight}, exported as that light's every
+    glLight parameter and where it was specified)."""
     o = {}
     for name in ("lighting", "shade_model", "normal_mode", "front_face"):
         if f"gl_{name}" in props:
@@ -122,6 +124,11 @@ def override(props: dict, scene_cm: st.ColorMaterial, light_numbers) -> dict | N
                 raise UnsupportedError(f"gl_light{i}_enabled", props[f"gl_light{i}_enabled"],
                                        f"the scene has no GL_LIGHT{i}")
             lights[str(i)] = {"enabled": props[f"gl_light{i}_enabled"]}
+    for i, sl in sorted((placements or {}).items()):
+        if i not in light_numbers:
+            raise UnsupportedError(f"gl_light{i}_placement", sl.light.index, f"the scene has no GL_LIGHT{i}")
+        entry = {k: v for k, v in st.light_to_dict(sl.light).items() if k not in ("index", "enabled")}
+        lights.setdefault(str(i), {}).update(entry, specified_in=sl.specified_in, transform=list(sl.transform))
     if lights:
         o["lights"] = lights
     return o or None

@@ -302,8 +302,10 @@ def export_scene(scene=None, depsgraph=None) -> ExportResult:
                 if cols is not None and np.all(np.asarray(cols) == np.asarray(cols)[0]):
                     colour = tuple(float(c) for c in cols[0])
                     del spec["colors"]
+                placed = {i: _light(scene, l.obj, world_from_eye)
+                          for i, l in stored_state.object_placements(obj).items()}
                 state = draw_state_io.override(stored_state.read_object_state(obj), settings.color_material,
-                                               {sl.light.index for sl in s.lights})
+                                               {sl.light.index for sl in s.lights}, placed)
                 s.objects.append(SceneObject(oname, {"inline": spec}, name, [{"matrix": matrix.tolist()}], colour,
                                              state))
                 res.objects[oname] = (obj.name, mat.name)

@@ -54,6 +54,9 @@ class OBJECT_PT_gl_draw_state(bpy.types.Panel):
             col = layout.column(heading="Lights")
             for i in indices:
                 col.prop(d, f"light{i}", text=f"GL_LIGHT{i}")
+                name = stored_state.placement_prop(i)
+                if name in obj:  # re-specified for this draw: the placement it sees GL_LIGHTi at
+                    col.prop(obj, f'["{name}"]', text=f"GL_LIGHT{i} Placement")
 
 
 classes = (OBJECT_PT_gl_draw_state,)

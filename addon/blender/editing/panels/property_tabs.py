@@ -95,8 +95,12 @@ class DATA_PT_gl_light(_LightTab, bpy.types.Panel):
             row = col.row()
             row.alert = True
             row.label(text=status.BEYOND_GL, icon="ERROR")
+        if stored_state.is_light_placement(obj):  # a light re-specified between draws
+            users = status.placement_users(context.scene, obj)
+            col.label(text=iface_("Placement of GL_LIGHT{index}, seen by {n} object(s) in place of the scene's").format(
+                index=gl.index, n=len(users)), icon="LINKED", translate=False)
         others = [o.name for o in status.lights_by_index(context.scene).get(gl.index, []) if o != obj]
-        if others:
+        if others and not stored_state.is_light_placement(obj):
             row = col.row()
             row.alert = True
             row.label(text=iface_("GL_LIGHT{index} is also {names}: each index may appear once").format(

@@ -14,9 +14,15 @@ from ...nodegen.key import StateKey
 def lights_by_index(scene) -> dict[int, list]:
     out: dict[int, list] = {}
     for o in scene.objects:
-        if stored_state.is_gl_light(o):
+        if stored_state.is_gl_light(o) and not stored_state.is_light_placement(o):  # placements share it
             out.setdefault(stored_state.shown_light_value(o, "gl_index"), []).append(o)
     return out
+
+
+def placement_users(scene, placement) -> list:
+    """The objects whose draw sees GL_LIGHTi at this placement (their gl_light<i>_placement)."""
+    return [o for o in scene.objects if any(o.get(stored_state.placement_prop(i)) == placement
+                                            for i in range(st.MAX_GL_LIGHTS))]
 
 
 def duplicate_indices(scene) -> dict[int, list]:
