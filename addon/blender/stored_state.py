@@ -134,6 +134,40 @@ ATTR_NORMAL = "gl_normal"            # POINT FLOAT_VECTOR: the GL normals as giv
 ATTR_NORMAL_UNIT = "gl_normal_unit"  # POINT FLOAT_VECTOR: n / |n M^-1| (GL_NORMALIZE's per-vertex step)
 ATTR_COLOR = "gl_color"              # POINT (or CORNER) FLOAT_COLOR: the current colour (glColor) per vertex,
 #                                      read by unlit trees and by GL_COLOR_MATERIAL's tracked channels
+# per-vertex glMaterial (a scene file's inline `materials`, core/meshes.py): POINT (or CORNER)
+# attributes, one per face and channel the mesh changes per vertex, read by the object's GL tree in
+# place of the material's constant (FLOAT_COLOR, or FLOAT for the shininess)
+VERTEX_MATERIAL_CHANNELS = ("ambient", "diffuse", "specular", "emission", "shininess")
+
+
+def vertex_material_attribute(face: str, channel: str) -> str:
+    return f"gl_vertex_{face}_{channel}"
+
+
+def vertex_materials(obj) -> dict:
+    """{material property (gl_front_diffuse ...): attribute name} of the per-vertex glMaterial
+    values the object's mesh carries; an attribute of the wrong kind is refused by name."""
+    out = {}
+    me = getattr(obj, "data", None)
+    attrs = getattr(me, "attributes", None)
+    if attrs is None:
+        return out
+    for face in FACES:
+        for ch in VERTEX_MATERIAL_CHANNELS:
+            name = vertex_material_attribute(face, ch)
+            a = attrs.get(name)
+            if a is None:
+                continue
+            want = "FLOAT" if ch == "shininess" else "FLOAT_COLOR"
+            path = f"meshes[{me.name!r}].attributes[{name!r}]"
+            if a.data_type != want:
+                raise st.GLStateError(f"{path}.data_type", a.data_type, f"must be {want} (glMaterial per vertex)")
+            if a.domain not in ("POINT", "CORNER"):
+                raise st.GLStateError(f"{path}.domain", a.domain, "must be POINT or CORNER")
+            out[f"gl_{face}_{ch}"] = name
+    return out
+
+
 # on the mesh: where its GL normals came from. "scene" = a scene file's normals, one Blender
 # vertex per GL vertex (the importer); "blender" = Blender's own corner normals, written by
 # Apply (editing/apply_remove.py) as CORNER attributes, refreshed by every Apply and removed by Remove

@@ -40,3 +40,8 @@ def per_draw_scene_with_lights(seed: int) -> dict:
         if inline is not None:
             inline.pop("materials", None)
     return d
+
+
+def full_per_draw_scene(seed: int) -> dict:
+    """random_per_draw_scene as it is: every light override and glMaterial per vertex."""
+    return random_scenes.random_per_draw_scene(seed)

@@ -1,8 +1,9 @@
 """The import builds per-object draw state from a version 2 file (shade model, normal mode,
 lighting, colour material, the light model, light enables, front face) as the objects' own ID
 properties, and refuses with the path, before anything is written, what Blender does not build
-yet: per-vertex glMaterial, culling under a projection given as a matrix, and per-object state
-lit per pixel (lights re-specified between draws: test_light_placements.py)."""
+yet: culling under a projection given as a matrix, and per-object state or per-vertex
+glMaterial lit per pixel (lights re-specified between draws: test_light_placements.py;
+glMaterial per vertex: test_vertex_materials.py)."""
 import copy
 
 import pytest
@@ -34,7 +35,7 @@ PER_VERTEX_MATERIAL = {"inline": {"positions": [[-1, -1, 0], [1, -1, 0], [1, 1, 
     (lambda d: d.update(cull_face="back", projection={"matrix": MATRIX}), "cull_face", None),
     (lambda d: d.update(projection={"matrix": MATRIX}) or d["objects"][0].update(state={"cull_face": "front"}),
      "objects[0].state.cull_face", None),
-    (lambda d: d["objects"][0].update(mesh=PER_VERTEX_MATERIAL), "objects[0].mesh.inline.materials", None),
+    (lambda d: d["objects"][0].update(mesh=PER_VERTEX_MATERIAL), "objects[0].mesh.inline.materials", "pixel"),
     (lambda d: d["objects"][0].update(state={"normal_mode": "normalize"}), "objects[0].state",
      "pixel"),
     (lambda d: d["objects"][0].update(state={"lights": MOVED_0}), "objects[0].state", "pixel"),

@@ -570,7 +570,7 @@ def object_draws(scene, method: str, normal_source: str):
             for name, key in o.keys.items():
                 mat = bpy.data.materials[name]
                 if key != material_key(mat, settings, lights, method, normal_source) or o.draw.ambient \
-                        or o.draw.front_face != "ccw" or o.draw.placements:
+                        or o.draw.front_face != "ccw" or o.draw.placements or o.vertex_materials:
                     raise GLStateError(f"{stored_state.id_path(o.obj)}", "own GL draw state",
                                        "lit per pixel, a material has one tree for every object wearing it: "
                                        "per-object draw state is compiled per vertex only (Lit: GL smooth / flat)")
@@ -659,6 +659,8 @@ def compile_scene(scene, method: str | None = None, normal_source: str = "gl",
                 entries.append((bpy.data.materials[m], group, o.keys[m]))
             draw = {"stores": {m: per_vertex.outputs(keys[m]) for m in o.keys}, "cw": o.draw.front_face == "cw",
                     "ambient": o.draw.ambient}
+            if o.vertex_materials:  # glMaterial per vertex: attributes in place of the material's drivers
+                draw["vertex_materials"] = dict(sorted(o.vertex_materials.items()))
             placed = draw_keys.socket_map(o, lights)
             if placed:  # the rig's outputs of the placements this object sees
                 draw["lights"] = placed

@@ -35,17 +35,23 @@ class ObjectKeys:
     draw: stored_state.ObjectDraw
     keys: dict  # material name -> StateKey
     lights: tuple  # LightData enabled for this draw (empty when unlit)
+    vertex_materials: dict  # material property -> the mesh attribute giving it per vertex
 
 
 def _light_key(l) -> LightKey:
     return LightKey(l.index, l.directional, l.spot, l.attenuated and not l.directional)
 
 
-def key_for(mat, s: stored_state.SceneSettings, lights, method: str, normal_source: str) -> StateKey:
+def key_for(mat, s: stored_state.SceneSettings, lights, method: str, normal_source: str,
+            vertex_materials=()) -> StateKey:
+    """vertex_materials: the material properties the mesh gives per vertex (glMaterial per
+    vertex): a shininess given per vertex is never the constant 0 the key could leave pow out for."""
     pair = stored_state.read_material(mat)
+    zero = {f: getattr(pair, f).shininess == 0.0 and f"gl_{f}_shininess" not in vertex_materials
+            for f in stored_state.FACES}
     return StateKey(method=method, lighting=s.lighting, lights=tuple(_light_key(l) for l in lights),
                     local_viewer=s.local_viewer, two_side=s.two_side, separate_specular=s.separate_specular,
-                    front_shininess_zero=pair.front.shininess == 0.0, back_shininess_zero=pair.back.shininess == 0.0,
+                    front_shininess_zero=zero["front"], back_shininess_zero=zero["back"],
                     normal_mode=s.normal_mode, normal_source=normal_source,
                     color_material_face=s.color_material.face if s.color_material.enabled else "",
                     color_material_mode=s.color_material.mode if s.color_material.enabled else "",
@@ -78,15 +84,18 @@ def object_keys(scene, objects, method: str, normal_source: str) -> list[ObjectK
         lights = tuple(draw.placements.get(l.index, l) for l in all_lights
                        if draw.enabled.get(l.index, l.enabled)) if draw.settings.lighting else ()
         obj_method = method if method == "pixel" else draw.shade_model
-        keys = {m.name: key_for(m, draw.settings, lights, obj_method, normal_source)
+        vm = stored_state.vertex_materials(obj)
+        keys = {m.name: key_for(m, draw.settings, lights, obj_method, normal_source, vm)
                 for m in dict.fromkeys(s.material for s in obj.material_slots if stored_state.is_gl_material(s.material))}
-        out.append(ObjectKeys(obj, draw, keys, lights))
+        out.append(ObjectKeys(obj, draw, keys, lights, vm))
     return out
 
 
 def has_overrides(obj) -> bool:
+    """The object draws with state of its own: overrides, placements, or glMaterial per vertex."""
     return any(name in obj for name in stored_state.OBJECT_PROPS) or any(
-        stored_state.placement_prop(i) in obj for i in range(stored_state.st.MAX_GL_LIGHTS))
+        stored_state.placement_prop(i) in obj for i in range(stored_state.st.MAX_GL_LIGHTS)) or bool(
+        stored_state.vertex_materials(obj))
 
 
 def shade_key(keys: list[StateKey]) -> StateKey:

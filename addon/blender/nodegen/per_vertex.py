@@ -379,7 +379,15 @@ def build_mesh_tree(tree, obj, entries, rig, domain: str, draw: dict | None = No
                                   {"v": prop_var(obj, f'["gl_ambient"][{k}]')})
                     elif source in rig_node.outputs:
                         b.link(rig_node.outputs[source], node.inputs[name])
-                drive_material_inputs(node, mat, equation.material_sockets(key))
+                per_vertex_values = draw.get("vertex_materials", {}) if draw is not None else {}
+                sockets = equation.material_sockets(key)
+                drive_material_inputs(node, mat, [x for x in sockets if x[2] not in per_vertex_values])
+                for name, kind, prop in sockets:  # glMaterial per vertex: the mesh's attribute
+                    if prop in per_vertex_values:
+                        attr = _named_attribute(b, per_vertex_values[prop],
+                                                "FLOAT" if kind == "NodeSocketFloat" else "FLOAT_COLOR",
+                                                f"vertex {prop}", f"{prop} per vertex")[0]
+                        b.link(attr, node.inputs[name])
             selection = None
             if several:
                 sel = b.node("GeometryNodeMaterialSelection", "selection", f"faces of {mat.name}")

@@ -172,6 +172,14 @@ def _mesh_parts(obj, depsgraph) -> list[tuple[int, dict]]:
         colours = None
         if colour_attr is not None and colour_attr.domain == "POINT":
             colours = _vectors(colour_attr.data, "color", len(me.vertices), 4)
+        per_vertex = {}  # glMaterial per vertex: (face, channel) -> values per Blender vertex
+        for face in stored_state.FACES:
+            for ch in stored_state.VERTEX_MATERIAL_CHANNELS:
+                a = me.attributes.get(stored_state.vertex_material_attribute(face, ch))
+                if a is not None and a.domain == "POINT":
+                    shin = ch == "shininess"
+                    per_vertex[(face, ch)] = _vectors(a.data, "value" if shin else "color", len(me.vertices),
+                                                      1 if shin else 4)
         normal_attr = me.attributes.get(stored_state.ATTR_NORMAL)
         if exact and normal_attr is not None and normal_attr.domain == "POINT":
             normals = _vectors(normal_attr.data, "vector", len(me.vertices), 3)
@@ -200,6 +208,7 @@ def _mesh_parts(obj, depsgraph) -> list[tuple[int, dict]]:
             pos = pos[vert_of]
             if colours is not None:
                 colours = colours[vert_of]
+            per_vertex = {k: v[vert_of] for k, v in per_vertex.items()}
             tri_v = gl_index.reshape(-1, 3)
         parts = []
         for slot in sorted(set(mat_index.tolist())):
@@ -211,6 +220,10 @@ def _mesh_parts(obj, depsgraph) -> list[tuple[int, dict]]:
                     "triangles": remap[tris].tolist()}
             if colours is not None:
                 spec["colors"] = colours[used].tolist()
+            for (face, ch), values in per_vertex.items():
+                v = values[used]
+                spec.setdefault("materials", {}).setdefault(face, {})[ch] = (
+                    v[:, 0].tolist() if ch == "shininess" else v.tolist())
             parts.append((slot, spec))
         return parts
     finally:

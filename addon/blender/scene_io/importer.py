@@ -147,6 +147,15 @@ def make_mesh(name: str, obj, mesh, matrix_world: np.ndarray):
     colors = core_render.object_colors(obj, mesh)
     a = me.attributes.new(stored_state.ATTR_COLOR, "FLOAT_COLOR", "POINT")
     a.data.foreach_set("color", np.asarray(colors, dtype=np.float32).ravel())
+    for face, channels in (mesh.vertex_materials or {}).items():  # glMaterial per vertex
+        for ch, values in channels.items():
+            name = stored_state.vertex_material_attribute(face, ch)
+            if ch == "shininess":
+                a = me.attributes.new(name, "FLOAT", "POINT")
+                a.data.foreach_set("value", np.asarray(values, dtype=np.float32).ravel())
+            else:
+                a = me.attributes.new(name, "FLOAT_COLOR", "POINT")
+                a.data.foreach_set("color", np.asarray(values, dtype=np.float32).ravel())
     me[stored_state.MESH_NORMALS_PROP] = "scene"
     me.shade_smooth()
     length = np.linalg.norm(normals, axis=1, keepdims=True)
