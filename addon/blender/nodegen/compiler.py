@@ -667,6 +667,8 @@ def compile_scene(scene, method: str | None = None, normal_source: str = "gl",
             if o.draw.cull_face != "none":
                 draw["cull"] = o.draw.cull_face
                 draw["ortho"] = scene.camera is not None and scene.camera.data.type == "ORTHO"
+                if scene.camera is not None and stored_state.read_eye_frame(scene.camera) is not None:
+                    draw["camera"] = scene.camera.name  # a projection matrix: facing in the camera's image
             if per_vertex.ensure_modifier(obj, entries, rig, relink=res.rig_relink, draw=draw):
                 res.rewired.append(obj.name)
         elif lit_per_vertex:

@@ -411,16 +411,21 @@ def build_mesh_tree(tree, obj, entries, rig, domain: str, draw: dict | None = No
     if draw is not None and draw.get("cull"):
         if rig_node is None:
             rig_node = b.node("GeometryNodeGroup", "rig", rig.name, node_tree=rig)
-        geometry = _cull(b, geometry, rig_node, draw["cull"], draw.get("cw", False), draw.get("ortho", False))
+        camera = bpy.data.objects.get(draw["camera"]) if draw.get("camera") else None
+        geometry = _cull(b, geometry, rig_node, draw["cull"], draw.get("cw", False), draw.get("ortho", False), camera)
     b.group_output("Geometry", geometry)
     b.layout()
 
 
-def _cull(b: Builder, geometry, rig_node, cull: str, cw: bool, ortho: bool):
+def _cull(b: Builder, geometry, rig_node, cull: str, cw: bool, ortho: bool, camera=None):
     """GL_CULL_FACE for this draw: the faces GL culls are deleted (they write nothing, depth
     included). GL's facing is the sign of the window-space area (§2.14.1, eq. 2.6); under a
     glFrustum it is the sign of N·(E − P), under a glOrtho of N·ẑ_eye, with N the face's winding
-    normal in world space (det M · M⁻ᵀ n, so a mirroring M flips it as it flips the winding)."""
+    normal in world space (det M · M⁻ᵀ n, so a mirroring M flips it as it flips the winding).
+    Under any other projection matrix the window is the Blender camera's image
+    (space_mapping.projection_camera: the camera sits at the projection's centre, or looks along
+    its parallel lines of sight), not the GL eye's: `camera` is then that camera, read by an
+    Object Info node, and E its location (perspective) or ẑ its +Z axis (orthographic)."""
     with b.frame("GL_CULL_FACE", "cull "):
         delete = b.node("GeometryNodeDeleteGeometry", "delete culled", f"cull {cull}", domain="FACE")
         b.link(geometry, delete.inputs["Geometry"])
@@ -436,7 +441,17 @@ def _cull(b: Builder, geometry, rig_node, cull: str, cw: bool, ortho: bool):
         n = b.scale(_transform(b, "FunctionNodeTransformDirection",
                                b.node("GeometryNodeInputNormal", "face normal", "face normal (winding)").outputs["Normal"],
                                inv_t, "n M^-T", "M⁻ᵀ n"), det, name="winding normal", label="N (world)")
-        if ortho:
+        if camera is not None:  # a projection matrix: the window is the camera's image
+            cam = b.node("GeometryNodeObjectInfo", "camera", f"camera {camera.name}", transform_space="ORIGINAL")
+            cam.inputs["Object"].default_value = camera
+            if ortho:
+                towards = _transform(b, "FunctionNodeTransformDirection", (0.0, 0.0, 1.0), cam.outputs["Transform"],
+                                     "camera axis", "camera +Z")
+            else:
+                p = _transform(b, "FunctionNodeTransformPoint", b.node("GeometryNodeInputPosition", "position",
+                                                                        "face centre").outputs[0], matrix, "P world", "P")
+                towards = b.vmath("SUBTRACT", cam.outputs["Location"], p, name="C - P", label="C − P (camera)")
+        elif ortho:
             towards = rig_node.outputs["Eye axis"]
         else:
             p = _transform(b, "FunctionNodeTransformPoint", b.node("GeometryNodeInputPosition", "position",

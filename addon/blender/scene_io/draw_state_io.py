@@ -5,8 +5,7 @@ Import: an object gets a property for each field where the state it was drawn wi
 from the file's top level (what the Blender scene holds); "as the scene" is no property. A
 light re-specified for some draws (another position, spot direction, colour, ...) becomes a
 placement, a light only some draws have a disabled scene light they enable (extra_lights).
-Refused, with the path, what the Blender layer does not build yet: culling under a projection
-given as a matrix.
+Culling works under any projection the camera reproduces (per_vertex._cull).
 
 Export: each object's overrides become a state override; objects with the same overrides
 share one named state (`s0`, `s1`, ...), so a thousand objects of three states write three.
@@ -19,25 +18,6 @@ from dataclasses import replace
 from ...core import state as st
 from ...core.scene import Scene, SceneLight, SceneObject
 from .space_mapping import UnsupportedError
-
-NOT_YET = "not built in Blender yet"
-
-
-def _refuse(path: str, value, what: str):
-    raise UnsupportedError(path, value, f"{what}: checked by the reference and against Mesa, but {NOT_YET}")
-
-
-def check_top_level(s: Scene) -> None:
-    """Culling is built from the camera's kind (glFrustum: the eye's position; glOrtho: its axis),
-    so a projection given as a matrix is refused where anything culls."""
-    if "ortho" in s.projection or "frustum" in s.projection or "perspective" in s.projection:
-        return
-    culls = [("cull_face", s.cull_face)] if s.cull_face is not None else []
-    culls += [(f"objects[{i}].state.cull_face", s.draw_state(o).cull_face) for i, o in enumerate(s.objects)
-              if s.draw_state(o).cull_face is not None]
-    if culls:
-        _refuse(culls[0][0], culls[0][1], f"face culling under a {next(iter(s.projection))!r} projection")
-
 
 def extra_lights(s: Scene) -> list[tuple[str, SceneLight]]:
     """(path, light) for each GL light number some draws have and the top level does not list:

@@ -195,7 +195,6 @@ def plan(s: Scene, scene, options: ImportOptions = ImportOptions(), method: str 
     if collection != scene.collection and collection not in scene.collection.children_recursive:
         raise ImportRefused("collection", collection.name, f"is not in scene {scene.name!r}")
 
-    draw_state_io.check_top_level(s)  # before the camera: culling needs a glFrustum or glOrtho
     objects = []
     pl = space_mapping.placement(s)
     for i, obj in enumerate(s.objects):
