@@ -39,3 +39,45 @@ def test_the_panels_show_placements(factory_startup):
     scene_light = bpy.data.objects["GL_LIGHT0"]
     labels = [t for kind, t in draw(property_tabs.DATA_PT_gl_light, light_context(scene_light)) if kind == "label"]
     assert not any("each index may appear once" in t or "Placement" in t for t in labels)
+
+
+def _render_matches_export():
+    from gl_lighting.blender.scene_io import exact_render, exporter
+    from gl_lighting.core import compare, render
+
+    blender = exact_render.render(bpy.context.scene)
+    s = sc.scene_from_dict(exporter.export_to_dict(bpy.context.scene))
+    ref = render.render(s, None)
+    mask = render.comparable(ref, blender.coverage, None)
+    assert mask.sum() > 1000 and compare.compare(blender.rgba, ref.rgba, mask).max_error_255 <= 0.5
+    return blender.rgba, s
+
+
+def test_re_specify_a_light_for_the_selected_object_and_back(factory_startup):
+    """The Object tab's Re-specify GL_LIGHT0 on one of two balls: a placement only it sees;
+    turned, it lights that ball alone (as GL after a glLight under another modelview); See the
+    Scene's Light puts the ball back."""
+    d = _two_balls({}, n_placed=1)
+    d["objects"][1]["state"] = None
+    built = importer.build_scene(sc.scene_from_dict(d))
+    bpy.data.objects["Cube"].hide_render = True
+    first, ball = built.objects
+    before, _s = _render_matches_export()
+    log = draw(draw_state_tab.OBJECT_PT_gl_draw_state, _object_context(ball))
+    assert ("operator", "gl_lighting.light_placement_add") in log
+    with bpy.context.temp_override(object=ball, active_object=ball, selected_objects=[ball]):
+        assert bpy.ops.gl_lighting.light_placement_add(index=0) == {"FINISHED"}
+    placement = ball["gl_light0_placement"]
+    assert placement.name == "GL_LIGHT0 placement" and "gl_light0_placement" not in first
+    placement.rotation_euler.rotate_axis("Y", 0.9)
+    bpy.context.view_layer.update()
+    turned, s = _render_matches_export()
+    assert s.draw_state(s.objects[1]).lights[0].light.position != s.lights[0].light.position
+    assert s.objects[0].state is None
+    assert ("operator", "gl_lighting.light_placement_clear") in draw(draw_state_tab.OBJECT_PT_gl_draw_state,
+                                                                     _object_context(ball))
+    with bpy.context.temp_override(object=ball, active_object=ball, selected_objects=[ball]):
+        assert bpy.ops.gl_lighting.light_placement_clear(index=0) == {"FINISHED"}
+    bpy.context.view_layer.update()
+    back, _s = _render_matches_export()
+    assert abs(back - before).max() * 255 < 0.01 and abs(turned - before).max() * 255 > 5

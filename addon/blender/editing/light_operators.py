@@ -1,6 +1,7 @@
 """GL lights: add one (gl_lighting.light_add, also Add ▸ Light ▸ GL Light), make a Blender light
 a GL light (gl_lighting.light_make), reset one to GL's initial state for its index
-(gl_lighting.light_reset).
+(gl_lighting.light_reset), re-specify one for the selected objects' draws (a placement,
+gl_lighting.light_placement_add; gl_lighting.light_placement_clear undoes it for one object).
 """
 from __future__ import annotations
 
@@ -143,11 +144,74 @@ class GL_LIGHTING_OT_light_reset(bpy.types.Operator):
         return {"FINISHED"}
 
 
+class GL_LIGHTING_OT_light_placement_add(bpy.types.Operator):
+    """Re-specify GL_LIGHT<i> for the selected objects' draws: a copy of the scene's light, a
+    placement that only they see (move it, or change its values, without touching the others')"""
+
+    bl_idname = "gl_lighting.light_placement_add"
+    bl_label = "Re-specify Light for Selected"
+    bl_options = {"REGISTER", "UNDO"}
+
+    index: IntProperty(name="Index", min=0, max=st.MAX_GL_LIGHTS - 1, default=0, description="GL_LIGHT<i>")
+
+    def execute(self, context):
+        from . import live_updates
+        from .. import stored_state
+
+        scene = context.scene
+        try:
+            light = next((l for l in stored_state.scene_lights(scene) if l.index == self.index), None)
+        except st.GLStateError as e:
+            self.report({"ERROR"}, str(e))
+            return {"CANCELLED"}
+        if light is None:
+            self.report({"ERROR"}, f"index = {self.index}: the scene has no GL_LIGHT{self.index} to re-specify")
+            return {"CANCELLED"}
+        targets = [o for o in dict.fromkeys([context.object] + list(context.selected_objects))
+                   if o is not None and o.type == "MESH"]
+        if not targets:
+            self.report({"ERROR"}, "select the mesh objects whose draws see the light re-specified")
+            return {"CANCELLED"}
+        placement = light.obj.copy()
+        if light.obj.data is not None:
+            placement.data = light.obj.data.copy()
+        placement.name = f"GL_LIGHT{self.index} placement"
+        for coll in light.obj.users_collection:
+            coll.objects.link(placement)
+        placement[stored_state.PLACEMENT_PROP] = True
+        for o in targets:
+            stored_state.set_object_placement(o, self.index, placement)
+            live_updates.structure_changed(o)
+        return {"FINISHED"}
+
+
+class GL_LIGHTING_OT_light_placement_clear(bpy.types.Operator):
+    """The active object's draw sees the scene's GL_LIGHT<i> again (the placement itself stays)"""
+
+    bl_idname = "gl_lighting.light_placement_clear"
+    bl_label = "See the Scene's Light"
+    bl_options = {"REGISTER", "UNDO"}
+
+    index: IntProperty(name="Index", min=0, max=st.MAX_GL_LIGHTS - 1, default=0, description="GL_LIGHT<i>")
+
+    def execute(self, context):
+        from . import live_updates
+        from .. import stored_state
+
+        obj = context.object
+        if obj is None or stored_state.placement_prop(self.index) not in obj:
+            return {"CANCELLED"}
+        stored_state.set_object_placement(obj, self.index, None)
+        live_updates.structure_changed(obj)
+        return {"FINISHED"}
+
+
 def _menu_light_add(self, context):
     self.layout.operator(GL_LIGHTING_OT_light_add.bl_idname, text="GL Light", icon="LIGHT")
 
 
-classes = (GL_LIGHTING_OT_light_add, GL_LIGHTING_OT_light_make, GL_LIGHTING_OT_light_reset)
+classes = (GL_LIGHTING_OT_light_add, GL_LIGHTING_OT_light_make, GL_LIGHTING_OT_light_reset,
+           GL_LIGHTING_OT_light_placement_add, GL_LIGHTING_OT_light_placement_clear)
 
 
 def register():

@@ -56,7 +56,12 @@ class OBJECT_PT_gl_draw_state(bpy.types.Panel):
                 col.prop(d, f"light{i}", text=f"GL_LIGHT{i}")
                 name = stored_state.placement_prop(i)
                 if name in obj:  # re-specified for this draw: the placement it sees GL_LIGHTi at
-                    col.prop(obj, f'["{name}"]', text=f"GL_LIGHT{i} Placement")
+                    row = col.row(align=True)
+                    row.prop(obj, f'["{name}"]', text=f"GL_LIGHT{i} Placement")
+                    row.operator("gl_lighting.light_placement_clear", text="", icon="X").index = i
+                else:
+                    col.operator("gl_lighting.light_placement_add", text=f"Re-specify GL_LIGHT{i}",
+                                 icon="LIGHT").index = i
 
 
 classes = (OBJECT_PT_gl_draw_state,)
