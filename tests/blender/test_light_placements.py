@@ -280,3 +280,21 @@ def test_the_random_scenes_exercise_placements_and_draw_only_lights():
                 placed += t is not None and sl.light.enabled and (sl.transform, sl.specified_in, sl.light.diffuse) != (
                     t.transform, t.specified_in, t.light.diffuse)
     assert placed >= 10 and only >= 5, (placed, only)
+
+
+def test_a_placement_switched_off_switches_its_draws_off(factory_startup):
+    """The placement's own enable (its Light tab header) is the enable of the draws seeing it,
+    unless an object has its own: rendered, and exported as each draw's `enabled`."""
+    built = importer.build_scene(sc.scene_from_dict(_two_balls(MOVED_0, n_placed=2)))
+    bpy.data.objects["Cube"].hide_render = True
+    placement = built.objects[1]["gl_light0_placement"]
+    built.objects[2]["gl_light0_enabled"] = True
+    stored_state.write_light_value(placement, "gl_enabled", False)
+    compiler.compile_scene(built.scene)
+    out = exporter.export_to_dict(built.scene)
+    states = [out["states"][o["state"]] if isinstance(o.get("state"), str) else o.get("state") for o in out["objects"]]
+    assert states[0] is None
+    assert states[1]["lights"]["0"]["enabled"] is False and states[2]["lights"]["0"]["enabled"] is True
+    s = sc.scene_from_dict(out)
+    blender, ref, mask = _render(s)
+    assert compare.compare(blender.rgba, ref.rgba, mask).max_error_255 <= TOLERANCE_255

@@ -72,7 +72,7 @@ def signature(scene) -> tuple:
                         repr(sorted((n, True if n == "gl_ambient" else v)  # its colour is driven: a number
                                     for n, v in stored_state.read_object_state(o).items())),
                         # the placements it sees, by structure (their numbers and transforms are driven)
-                        tuple(sorted((i, l.obj.name, l.directional, l.spot, l.attenuated)
+                        tuple(sorted((i, l.obj.name, l.enabled, l.directional, l.spot, l.attenuated)
                                      for i, l in stored_state.object_placements(o).items())),
                         tuple(sorted(stored_state.vertex_materials(o))))  # glMaterial per vertex
                        for o in compiler.scene_mesh_objects(scene))

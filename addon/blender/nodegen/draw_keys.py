@@ -81,8 +81,10 @@ def object_keys(scene, objects, method: str, normal_source: str) -> list[ObjectK
                 raise GLStateError(f"{path}.{stored_state.placement_prop(index)}", draw.placements[index].obj.name,
                                    f"the scene has no GL_LIGHT{index} (a GL light object with gl_index {index}) "
                                    "for it to place")
-        lights = tuple(draw.placements.get(l.index, l) for l in all_lights
-                       if draw.enabled.get(l.index, l.enabled)) if draw.settings.lighting else ()
+        # a draw's light: the placement it sees, else the scene's; on by the object's own enable,
+        # else by that light's (a placement's header toggle switches it for the draws seeing it)
+        seen = [draw.placements.get(l.index, l) for l in all_lights]
+        lights = tuple(l for l in seen if draw.enabled.get(l.index, l.enabled)) if draw.settings.lighting else ()
         obj_method = method if method == "pixel" else draw.shade_model
         vm = stored_state.vertex_materials(obj)
         keys = {m.name: key_for(m, draw.settings, lights, obj_method, normal_source, vm)

@@ -107,8 +107,9 @@ def override(props: dict, scene_cm: st.ColorMaterial, light_numbers, placements:
     for i, sl in sorted((placements or {}).items()):
         if i not in light_numbers:
             raise UnsupportedError(f"gl_light{i}_placement", sl.light.index, f"the scene has no GL_LIGHT{i}")
-        entry = {k: v for k, v in st.light_to_dict(sl.light).items() if k not in ("index", "enabled")}
-        lights.setdefault(str(i), {}).update(entry, specified_in=sl.specified_in, transform=list(sl.transform))
+        entry = {k: v for k, v in st.light_to_dict(sl.light).items() if k != "index"}
+        entry["enabled"] = lights.get(str(i), {}).get("enabled", sl.light.enabled)  # the object's own, else the placement's
+        lights[str(i)] = dict(entry, specified_in=sl.specified_in, transform=list(sl.transform))
     if lights:
         o["lights"] = lights
     return o or None
