@@ -193,3 +193,19 @@ def test_eevee_png_from_the_factory_file_shows_gl_values(tmp_path):
         covered = (got[..., 3] == 255) & (ref[..., 3] == 255)
         d = np.abs(got[..., :3] - ref[..., :3])[covered]
         assert covered.sum() > 500 and check(d), (view, d.max(), d.mean())
+
+
+@pytest.mark.parametrize("seed", [0, 3, 6])
+def test_per_draw_scenes_with_placements_and_vertex_materials_in_eevee(seed):
+    """Random per-draw scenes with every override Blender builds (lights re-specified between
+    draws, lights only some draws have, glMaterial per vertex): EEVEE within 1/255."""
+    sys.path.insert(0, str(Path(__file__).parent))
+    from per_draw_supported import full_per_draw_scene
+
+    s = sc.scene_from_dict(full_per_draw_scene(seed))
+    importer.build_scene(s)
+    img = exact_render.render(bpy.context.scene, engine="eevee").rgba
+    ref = render.render(s, None)
+    mask = compare.interior_mask(ref.coverage & (img[..., 3] > 0)) & render.comparable(ref, img[..., 3] > 0, None)
+    stats = compare.compare(img, ref.rgba, mask)
+    assert stats.pixels > 50 and stats.max_error_255 <= 1.0, (seed, stats)
