@@ -298,3 +298,17 @@ def test_a_placement_switched_off_switches_its_draws_off(factory_startup):
     s = sc.scene_from_dict(out)
     blender, ref, mask = _render(s)
     assert compare.compare(blender.rgba, ref.rgba, mask).max_error_255 <= TOLERANCE_255
+
+
+def test_a_remapped_light_keeps_its_placements(factory_startup):
+    """Imported beside a file's own GL_LIGHT0 and GL_LIGHT1 with Next Free Index: the file's
+    GL_LIGHT0 becomes GL_LIGHT2, its placement too, and the object points at it by that index."""
+    from gl_lighting.blender.scene_io.import_plan import ImportOptions
+
+    importer.build_scene(sc.scene_from_dict(scene_dict()))
+    d = _two_balls(MOVED_0)
+    built = importer.build_scene(sc.scene_from_dict(d), options=ImportOptions(light_clash="REMAP"))
+    assert built.remapped == {0: 2, 1: 3}
+    placed = built.objects[1]
+    assert "gl_light0_placement" not in placed and placed["gl_light2_placement"]["gl_index"] == 2
+    assert [l.index for l in stored_state.scene_lights(built.scene)] == [0, 1, 2, 3]
