@@ -81,3 +81,13 @@ def test_re_specify_a_light_for_the_selected_object_and_back(factory_startup):
     bpy.context.view_layer.update()
     back, _s = _render_matches_export()
     assert abs(back - before).max() * 255 < 0.01 and abs(turned - before).max() * 255 > 5
+
+
+def test_a_deleted_placement_shows_in_the_panel(factory_startup):
+    built = importer.build_scene(sc.scene_from_dict(_two_balls(MOVED_0)))
+    placed = built.objects[1]
+    bpy.data.objects.remove(placed["gl_light0_placement"])
+    labels = [t for kind, t in draw(draw_state_tab.OBJECT_PT_gl_draw_state, _object_context(placed))
+              if kind == "label"]
+    assert any("objects['placed0'].gl_light0_placement" in t and "must be a placement of GL_LIGHT0" in t
+               for t in labels), labels

@@ -28,6 +28,10 @@ class OBJECT_PT_gl_draw_state(bpy.types.Panel):
         obj, d = context.object, context.object.gl_draw
         for e in stored_state.stored_errors(obj):
             layout.label(text=str(e), icon="ERROR")
+        try:
+            stored_state.object_placements(obj)
+        except stored_state.st.GLStateError as e:  # a placement deleted, or not one
+            layout.label(text=str(e), icon="ERROR")
         col = layout.column()
         col.prop(d, "lighting", text="GL_LIGHTING")
         col.prop(d, "shade_model", text="Shade Model")
