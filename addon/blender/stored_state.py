@@ -23,7 +23,7 @@ add-on registered, editing/live_updates.py does it.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import bpy
 
@@ -134,6 +134,40 @@ ATTR_NORMAL = "gl_normal"            # POINT FLOAT_VECTOR: the GL normals as giv
 ATTR_NORMAL_UNIT = "gl_normal_unit"  # POINT FLOAT_VECTOR: n / |n M^-1| (GL_NORMALIZE's per-vertex step)
 ATTR_COLOR = "gl_color"              # POINT (or CORNER) FLOAT_COLOR: the current colour (glColor) per vertex,
 #                                      read by unlit trees and by GL_COLOR_MATERIAL's tracked channels
+# per-vertex glMaterial (a scene file's inline `materials`, core/meshes.py): POINT (or CORNER)
+# attributes, one per face and channel the mesh changes per vertex, read by the object's GL tree in
+# place of the material's constant (FLOAT_COLOR, or FLOAT for the shininess)
+VERTEX_MATERIAL_CHANNELS = ("ambient", "diffuse", "specular", "emission", "shininess")
+
+
+def vertex_material_attribute(face: str, channel: str) -> str:
+    return f"gl_vertex_{face}_{channel}"
+
+
+def vertex_materials(obj) -> dict:
+    """{material property (gl_front_diffuse ...): attribute name} of the per-vertex glMaterial
+    values the object's mesh carries; an attribute of the wrong kind is refused by name."""
+    out = {}
+    me = getattr(obj, "data", None)
+    attrs = getattr(me, "attributes", None)
+    if attrs is None:
+        return out
+    for face in FACES:
+        for ch in VERTEX_MATERIAL_CHANNELS:
+            name = vertex_material_attribute(face, ch)
+            a = attrs.get(name)
+            if a is None:
+                continue
+            want = "FLOAT" if ch == "shininess" else "FLOAT_COLOR"
+            path = f"meshes[{me.name!r}].attributes[{name!r}]"
+            if a.data_type != want:
+                raise st.GLStateError(f"{path}.data_type", a.data_type, f"must be {want} (glMaterial per vertex)")
+            if a.domain not in ("POINT", "CORNER"):
+                raise st.GLStateError(f"{path}.domain", a.domain, "must be POINT or CORNER")
+            out[f"gl_{face}_{ch}"] = name
+    return out
+
+
 # on the mesh: where its GL normals came from. "scene" = a scene file's normals, one Blender
 # vertex per GL vertex (the importer); "blender" = Blender's own corner normals, written by
 # Apply (editing/apply_remove.py) as CORNER attributes, refreshed by every Apply and removed by Remove
@@ -321,7 +355,23 @@ def write_value(idblock, name: str, value) -> None:
 # --- lights ---------------------------------------------------------------------------------
 
 def is_gl_light(obj) -> bool:
+    """A GL light object: a scene's GL_LIGHTi, or a placement of one (is_light_placement)."""
     return obj.get(GL_TAG) == "light"
+
+
+# A light re-specified between draws (glLight(GL_POSITION) under another modelview, or any other
+# parameter changed) is a second GL light object carrying the same gl_index, tagged a placement:
+# it is no GL_LIGHTi of the scene (scene_lights leaves it out), and only the objects whose
+# gl_light<i>_placement points at it see it in place of the scene's GL_LIGHTi.
+PLACEMENT_PROP = "gl_placement"
+
+
+def is_light_placement(obj) -> bool:
+    return is_gl_light(obj) and bool(obj.get(PLACEMENT_PROP, False))
+
+
+def placement_prop(index: int) -> str:
+    return f"gl_light{index}_placement"
 
 
 def light_defaults(index: int) -> dict:
@@ -342,9 +392,12 @@ def write_light_value(obj, name: str, value) -> None:
     _store(obj, LIGHT_PROPS, name, value, default=light_defaults(max(index, 0)).get(name))
 
 
-def write_light(obj, light: st.Light, directional: bool, spot_direction_local) -> None:
-    """Store a GL light's parameters on a Blender object (its transform is set by the caller)."""
+def write_light(obj, light: st.Light, directional: bool, spot_direction_local, placement: bool = False) -> None:
+    """Store a GL light's parameters on a Blender object (its transform is set by the caller);
+    placement: the object is a placement of GL_LIGHT<index> (PLACEMENT_PROP), not the light."""
     obj[GL_TAG] = "light"
+    if placement:
+        obj[PLACEMENT_PROP] = True
     values = {
         "gl_index": light.index, "gl_enabled": light.enabled, "gl_ambient": light.ambient,
         "gl_diffuse": light.diffuse, "gl_specular": light.specular, "gl_directional": directional,
@@ -395,7 +448,8 @@ def read_light(obj) -> LightData:
 
 def scene_lights(scene) -> list[LightData]:
     """The scene's GL light objects, by GL index; an index used twice is an error."""
-    lights = sorted((read_light(o) for o in scene.objects if is_gl_light(o)), key=lambda l: l.index)
+    lights = sorted((read_light(o) for o in scene.objects if is_gl_light(o) and not is_light_placement(o)),
+                    key=lambda l: l.index)
     for a, b in zip(lights, lights[1:]):
         if a.index == b.index:
             raise st.GLStateError(f"objects[{b.obj.name!r}].gl_index", b.index,
@@ -568,9 +622,46 @@ def write_object_value(obj, name: str, value) -> None:
 
 
 def clear_object_state(obj) -> None:
-    for name in OBJECT_PROPS:
+    for name in list(OBJECT_PROPS) + [placement_prop(i) for i in range(st.MAX_GL_LIGHTS)]:
         if name in obj:
             del obj[name]
+    obj.update_tag()
+
+
+def object_placements(obj) -> dict:
+    """{GL light index: LightData of the placement this object's draw sees GL_LIGHT<i> at}, from
+    its gl_light<i>_placement properties; each must point at a placement of that very index
+    (GLStateError naming the property)."""
+    out = {}
+    for i in range(st.MAX_GL_LIGHTS):
+        name = placement_prop(i)
+        if name not in obj:
+            continue
+        target = obj[name]
+        path = f"{id_path(obj)}.{name}"
+        if not isinstance(target, bpy.types.Object) or not is_light_placement(target):
+            shown = getattr(target, "name", target)
+            raise st.GLStateError(path, shown, f"must be a placement of GL_LIGHT{i} (a GL light object with "
+                                  f"{PLACEMENT_PROP} set and gl_index {i}); delete the property to see the "
+                                  "scene's light")
+        light = read_light(target)
+        if light.index != i:
+            raise st.GLStateError(path, target.name, f"is a placement of GL_LIGHT{light.index}, not of GL_LIGHT{i}")
+        out[i] = light
+    return out
+
+
+def set_object_placement(obj, index: int, target) -> None:
+    """Point the object's GL_LIGHT<index> at a placement (None: back to the scene's light)."""
+    name = placement_prop(index)
+    if target is None:
+        if name in obj:
+            del obj[name]
+    else:
+        if not is_light_placement(target) or read_light(target).index != index:
+            raise st.GLStateError(f"{id_path(obj)}.{name}", getattr(target, "name", target),
+                                  f"must be a placement of GL_LIGHT{index}")
+        obj[name] = target
     obj.update_tag()
 
 
@@ -584,6 +675,7 @@ class ObjectDraw:
     ambient: bool  # the light model ambient is the object's own (gl_ambient)
     front_face: str
     cull_face: str
+    placements: dict = field(default_factory=dict)  # GL light index -> LightData of the draw's placement
 
 
 def object_draw(obj, settings: SceneSettings, scene_shade: str) -> ObjectDraw:
@@ -596,7 +688,7 @@ def object_draw(obj, settings: SceneSettings, scene_shade: str) -> ObjectDraw:
                       o.get("gl_two_side", settings.two_side), sep, o.get("gl_normal_mode", settings.normal_mode), cm)
     enabled = {i: o[f"gl_light{i}_enabled"] for i in range(st.MAX_GL_LIGHTS) if f"gl_light{i}_enabled" in o}
     return ObjectDraw(s, o.get("gl_shade_model", scene_shade), enabled, "gl_ambient" in o,
-                      o.get("gl_front_face", "ccw"), o.get("gl_cull_face", "none"))
+                      o.get("gl_front_face", "ccw"), o.get("gl_cull_face", "none"), object_placements(obj))
 
 
 def read_eye_offset(obj) -> float:

@@ -357,7 +357,8 @@ def build_mesh_tree(tree, obj, entries, rig, domain: str, draw: dict | None = No
     """(Re)fill the object's modifier tree: for each GL material of the object, its key's group
     fed by the rig and the material's values, stored on that material's faces. `draw` (objects
     with their own draw state, draw_keys.py): {"stores": {material: outputs its shade group
-    reads}, "cw": glFrontFace(GL_CW), "ambient": the light model ambient is the object's own}."""
+    reads}, "cw": glFrontFace(GL_CW), "ambient": the light model ambient is the object's own,
+    "lights": {"L<i> ": the rig's prefix of the placement of GL_LIGHTi this object sees}}."""
     b = _geometry_builder(tree)
     geometry = b.group_input("Geometry")
     several = _several_materials(obj)
@@ -369,14 +370,24 @@ def build_mesh_tree(tree, obj, entries, rig, domain: str, draw: dict | None = No
                 if rig_node is None:
                     rig_node = b.node("GeometryNodeGroup", "rig", rig.name, node_tree=rig)
                 own_ambient = draw is not None and draw.get("ambient")
+                placed = draw.get("lights", {}) if draw is not None else {}
                 for name, _ in equation.group_inputs(key):
+                    source = next((q + name[len(p):] for p, q in placed.items() if name.startswith(p)), name)
                     if name == "Scene ambient" and own_ambient:
                         for k in range(3):  # GL_LIGHT_MODEL_AMBIENT of this draw: the object's own
                             drive(node.inputs[name], "default_value", k, "v",
                                   {"v": prop_var(obj, f'["gl_ambient"][{k}]')})
-                    elif name in rig_node.outputs:
-                        b.link(rig_node.outputs[name], node.inputs[name])
-                drive_material_inputs(node, mat, equation.material_sockets(key))
+                    elif source in rig_node.outputs:
+                        b.link(rig_node.outputs[source], node.inputs[name])
+                per_vertex_values = draw.get("vertex_materials", {}) if draw is not None else {}
+                sockets = equation.material_sockets(key)
+                drive_material_inputs(node, mat, [x for x in sockets if x[2] not in per_vertex_values])
+                for name, kind, prop in sockets:  # glMaterial per vertex: the mesh's attribute
+                    if prop in per_vertex_values:
+                        attr = _named_attribute(b, per_vertex_values[prop],
+                                                "FLOAT" if kind == "NodeSocketFloat" else "FLOAT_COLOR",
+                                                f"vertex {prop}", f"{prop} per vertex")[0]
+                        b.link(attr, node.inputs[name])
             selection = None
             if several:
                 sel = b.node("GeometryNodeMaterialSelection", "selection", f"faces of {mat.name}")
@@ -400,16 +411,21 @@ def build_mesh_tree(tree, obj, entries, rig, domain: str, draw: dict | None = No
     if draw is not None and draw.get("cull"):
         if rig_node is None:
             rig_node = b.node("GeometryNodeGroup", "rig", rig.name, node_tree=rig)
-        geometry = _cull(b, geometry, rig_node, draw["cull"], draw.get("cw", False), draw.get("ortho", False))
+        camera = bpy.data.objects.get(draw["camera"]) if draw.get("camera") else None
+        geometry = _cull(b, geometry, rig_node, draw["cull"], draw.get("cw", False), draw.get("ortho", False), camera)
     b.group_output("Geometry", geometry)
     b.layout()
 
 
-def _cull(b: Builder, geometry, rig_node, cull: str, cw: bool, ortho: bool):
+def _cull(b: Builder, geometry, rig_node, cull: str, cw: bool, ortho: bool, camera=None):
     """GL_CULL_FACE for this draw: the faces GL culls are deleted (they write nothing, depth
     included). GL's facing is the sign of the window-space area (§2.14.1, eq. 2.6); under a
     glFrustum it is the sign of N·(E − P), under a glOrtho of N·ẑ_eye, with N the face's winding
-    normal in world space (det M · M⁻ᵀ n, so a mirroring M flips it as it flips the winding)."""
+    normal in world space (det M · M⁻ᵀ n, so a mirroring M flips it as it flips the winding).
+    Under any other projection matrix the window is the Blender camera's image
+    (space_mapping.projection_camera: the camera sits at the projection's centre, or looks along
+    its parallel lines of sight), not the GL eye's: `camera` is then that camera, read by an
+    Object Info node, and E its location (perspective) or ẑ its +Z axis (orthographic)."""
     with b.frame("GL_CULL_FACE", "cull "):
         delete = b.node("GeometryNodeDeleteGeometry", "delete culled", f"cull {cull}", domain="FACE")
         b.link(geometry, delete.inputs["Geometry"])
@@ -424,7 +440,17 @@ def _cull(b: Builder, geometry, rig_node, cull: str, cw: bool, ortho: bool):
         det = _matrix_node(b, "FunctionNodeMatrixDeterminant", matrix, "det M", "det M")
         n = b.scale(_transform(b, "FunctionNodeTransformDirection", _winding_normal(b, geometry),
                                inv_t, "n M^-T", "M⁻ᵀ n"), det, name="winding normal", label="N (world)")
-        if ortho:
+        if camera is not None:  # a projection matrix: the window is the camera's image
+            cam = b.node("GeometryNodeObjectInfo", "camera", f"camera {camera.name}", transform_space="ORIGINAL")
+            cam.inputs["Object"].default_value = camera
+            if ortho:
+                towards = _transform(b, "FunctionNodeTransformDirection", (0.0, 0.0, 1.0), cam.outputs["Transform"],
+                                     "camera axis", "camera +Z")
+            else:
+                p = _transform(b, "FunctionNodeTransformPoint", b.node("GeometryNodeInputPosition", "position",
+                                                                        "face centre").outputs[0], matrix, "P world", "P")
+                towards = b.vmath("SUBTRACT", cam.outputs["Location"], p, name="C - P", label="C − P (camera)")
+        elif ortho:
             towards = rig_node.outputs["Eye axis"]
         else:
             p = _transform(b, "FunctionNodeTransformPoint", b.node("GeometryNodeInputPosition", "position",

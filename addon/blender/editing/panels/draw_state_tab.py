@@ -28,6 +28,10 @@ class OBJECT_PT_gl_draw_state(bpy.types.Panel):
         obj, d = context.object, context.object.gl_draw
         for e in stored_state.stored_errors(obj):
             layout.label(text=str(e), icon="ERROR")
+        try:
+            stored_state.object_placements(obj)
+        except stored_state.st.GLStateError as e:  # a placement deleted, or not one
+            layout.label(text=str(e), icon="ERROR")
         col = layout.column()
         col.prop(d, "lighting", text="GL_LIGHTING")
         col.prop(d, "shade_model", text="Shade Model")
@@ -54,6 +58,14 @@ class OBJECT_PT_gl_draw_state(bpy.types.Panel):
             col = layout.column(heading="Lights")
             for i in indices:
                 col.prop(d, f"light{i}", text=f"GL_LIGHT{i}")
+                name = stored_state.placement_prop(i)
+                if name in obj:  # re-specified for this draw: the placement it sees GL_LIGHTi at
+                    row = col.row(align=True)
+                    row.prop(obj, f'["{name}"]', text=f"GL_LIGHT{i} Placement")
+                    row.operator("gl_lighting.light_placement_clear", text="", icon="X").index = i
+                else:
+                    col.operator("gl_lighting.light_placement_add", text=f"Re-specify GL_LIGHT{i}",
+                                 icon="LIGHT").index = i
 
 
 classes = (OBJECT_PT_gl_draw_state,)
