@@ -29,14 +29,6 @@ from gl_lighting.core import compare, scene as sc  # noqa: E402
 TOLERANCE_255 = 1.0
 FACTORY = ["Camera", "Cube", "Light"]
 
-# what the Blender import does not build yet, per program: the refusal it names (import_plan.py,
-# draw_state_io.py); the reference of these frames matches GL (test_trace_programs.py)
-NOT_BUILT = {
-    "primitives_flat": "objects[7].mesh.inline.materials = 'per-vertex glMaterial'",  # glMaterial between vertices
-    "spheres_lists": "objects[12].state.lights.1 = 're-specified for this draw'",  # GL_LIGHT1 placed per draw
-}
-
-
 @pytest.fixture(autouse=True)
 def factory(addon):
     bpy.ops.wm.read_homefile(use_factory_startup=True)
@@ -62,16 +54,7 @@ def _cli_summary(trace, out) -> str:
     return r.stdout.strip()
 
 
-def _program_cases():
-    for name in PROGRAMS:
-        if name in NOT_BUILT:
-            yield pytest.param(name, marks=pytest.mark.xfail(
-                strict=True, raises=RuntimeError, reason=f"the Blender import refuses {NOT_BUILT[name]}"))
-        else:
-            yield name
-
-
-@pytest.mark.parametrize("name", list(_program_cases()))
+@pytest.mark.parametrize("name", PROGRAMS)
 def test_trace_imported_in_blender_matches_the_frame_gl_drew(name, captured, work, capfd):
     cap = captured(name)
     user = _user_file()
@@ -99,17 +82,6 @@ def test_trace_imported_in_blender_matches_the_frame_gl_drew(name, captured, wor
     assert c.coverage_mismatch == 0 and not missing.any()
     assert c.flat_ties <= 0.002 * c.stats.pixels
     assert c.stats.max_error_255 <= TOLERANCE_255 + 1e-9  # whole 8-bit steps, through /255 and *255
-
-
-@pytest.mark.parametrize("name", sorted(NOT_BUILT))
-def test_what_blender_does_not_build_is_refused_and_nothing_is_written(name, captured):
-    cap = captured(name)
-    before = data_snapshot()
-    with pytest.raises(RuntimeError) as e:
-        bpy.ops.import_scene.gl_trace(filepath=str(cap.trace), set_camera=True, set_resolution=True,
-                                      set_world=True, light_model="FILE")
-    assert f"{cap.trace.name}: {NOT_BUILT[name]}" in str(e.value) and "not built in Blender yet" in str(e.value)
-    assert data_snapshot() == before
 
 
 # --- bad input: a clear error, nothing written --------------------------------------------------
