@@ -19,8 +19,8 @@ ROOT = Path(__file__).resolve().parents[1] / "presets"
 
 def test_every_bundled_preset_file_loads_and_names_its_source():
     files = presets.bundled(ROOT)
-    assert {"materials/redbook-teapots.json", "materials/redbook-material-c.json", "lights/redbook.json",
-            "lights/three-light.json"} <= set(files)
+    assert {"materials/redbook-teapots.json", "materials/redbook-material-c.json",
+            "materials/siggraph-common-materials.json", "lights/redbook.json", "lights/three-light.json"} <= set(files)
     for name, f in files.items():
         assert f.source and f.title, name
         assert (f.materials if f.kind == "materials" else f.rigs), name
@@ -54,6 +54,39 @@ def test_material_c_twelve_spheres():
     assert row3col4.specular == (0.0, 0.0, 0.0, 1.0) and row3col4.emission == (0.3, 0.2, 0.2, 0.0)
     assert m["no ambient, high shininess"].front.shininess == 100.0
     assert m["ambient, low shininess"].front.ambient == (0.7, 0.7, 0.7, 1.0)
+
+
+def test_siggraph_table_polished_metals_and_pewter_as_printed():
+    """Table 7 of the SIGGRAPH '99 OpenGL course notes (McReynolds, Blythe), typed in here from the
+    printed table: columns GL_AMBIENT, GL_DIFFUSE, GL_SPECULAR read down as R, G, B, A; the
+    GL_SHININESS column is GL's own value (not scaled)."""
+    t = presets.load(ROOT / "materials" / "siggraph-common-materials.json").materials
+    assert list(t) == ["polished bronze", "polished copper", "polished gold", "polished silver", "pewter"]
+    gold = t["polished gold"].front
+    assert gold.ambient == (0.24725, 0.2245, 0.0645, 1.0)
+    assert gold.diffuse == (0.34615, 0.3143, 0.0903, 1.0)
+    assert gold.specular == (0.797357, 0.723991, 0.208006, 1.0)
+    assert gold.shininess == 83.2 and gold.emission == (0.0, 0.0, 0.0, 1.0)  # no emission column: GL's initial
+    assert t["polished copper"].front.specular == (0.580594, 0.223257, 0.0695701, 1.0)
+    assert t["polished bronze"].front.shininess == 76.8 and t["polished silver"].front.shininess == 89.6
+    assert t["pewter"].front.diffuse == (0.427451, 0.470588, 0.541176, 1.0) and t["pewter"].front.shininess == 9.84615
+    # no face in the table: both, as glMaterial(GL_FRONT_AND_BACK)
+    assert all(pair.back == pair.front for pair in t.values())
+
+
+def test_siggraph_rows_left_out_are_teapots_values():
+    """The file keeps only the table's rows teapots.c lacks; its notes say the others are teapots.c's
+    (shininess x 128). Four of them, typed in from the printed table, against the teapots file."""
+    tea = presets.load(ROOT / "materials" / "redbook-teapots.json").materials
+    printed = {"brass": ((0.329412, 0.223529, 0.027451), (0.780392, 0.568627, 0.113725),
+                         (0.992157, 0.941176, 0.807843), 27.8974),
+               "pearl": ((0.25, 0.20725, 0.20725), (1.0, 0.829, 0.829), (0.296648, 0.296648, 0.296648), 11.264),
+               "turquoise": ((0.1, 0.18725, 0.1745), (0.396, 0.74151, 0.69102), (0.297254, 0.30829, 0.306678), 12.8),
+               "black rubber": ((0.02, 0.02, 0.02), (0.01, 0.01, 0.01), (0.4, 0.4, 0.4), 10.0)}
+    for name, (a, d, s, shine) in printed.items():
+        m = tea[name].front
+        assert (m.ambient[:3], m.diffuse[:3], m.specular[:3]) == (a, d, s), name
+        assert m.shininess == pytest.approx(shine, abs=5e-5), name  # the table prints 6 digits
 
 
 def test_light_rigs_match_the_red_book_scenes():

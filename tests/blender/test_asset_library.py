@@ -24,7 +24,7 @@ from gl_lighting.core import render  # noqa: E402
 ROOT = Path(__file__).resolve().parents[2] / "presets"
 PREVIEW = 24
 TABLES = {stem: json.loads((ROOT / "materials" / f"{stem}.json").read_text())["materials"]
-          for stem in ("redbook-teapots", "redbook-material-c")}
+          for stem in ("redbook-teapots", "redbook-material-c", "siggraph-common-materials")}
 
 
 @pytest.fixture(scope="module")
@@ -53,10 +53,12 @@ def catalogs(path: Path) -> dict:
 
 def test_the_build_writes_the_blend_and_a_catalog_per_presets_file(built):
     out, result = built
-    assert (out / "gl_lighting_assets.blend").is_file() and result["materials"] == 36
+    assert (out / "gl_lighting_assets.blend").is_file() and result["materials"] == 24 + 12 + 5
     cats = catalogs(out / "blender_assets.cats.txt")
-    assert sorted(p for p, _ in cats.values()) == ["GL lighting/redbook-material-c", "GL lighting/redbook-teapots"]
-    assert sorted(s for _, s in cats.values()) == ["GL lighting-redbook-material-c", "GL lighting-redbook-teapots"]
+    assert sorted(p for p, _ in cats.values()) == ["GL lighting/redbook-material-c", "GL lighting/redbook-teapots",
+                                                   "GL lighting/siggraph-common-materials"]
+    assert sorted(s for _, s in cats.values()) == ["GL lighting-redbook-material-c", "GL lighting-redbook-teapots",
+                                                   "GL lighting-siggraph-common-materials"]
 
 
 def test_every_material_is_an_asset_in_its_catalog_with_its_values_and_a_gl_preview(built):
@@ -82,8 +84,8 @@ def test_every_material_is_an_asset_in_its_catalog_with_its_values_and_a_gl_prev
             assert tuple(prev.icon_size) == (32, 32)
     # the preview is the GL look: the test's own reference of the material on a lone sphere at the
     # preview's size (the standard sphere: 32 x 17), 8-bit, rows from the bottom as Blender keeps them
-    for name in ("emerald", "ruby", "yellow rubber", "coloured ambient, emission"):
-        faces = TABLES["redbook-teapots"].get(name) or TABLES["redbook-material-c"][name]
+    for name in ("emerald", "ruby", "yellow rubber", "coloured ambient, emission", "polished gold"):
+        faces = next(t[name] for t in TABLES.values() if name in t)
         ref = render.render(lone_sphere(faces["front"], faces.get("back"), slices=32, stacks=17, size=PREVIEW),
                             "smooth")
         px = np.empty(PREVIEW * PREVIEW, np.int32)

@@ -117,6 +117,18 @@ def test_the_contact_sheet_has_a_labelled_cell_per_material(teapots):
     assert np.abs(blender_half - expect)[8:-8, 8:-8].max() <= 1
 
 
+def test_the_siggraph_table_passes_its_check(tmp_path):
+    """check --materials on the SIGGRAPH table file: every material within tolerance, each tile
+    held to the test's own reference of that material alone (a missing back: the front)."""
+    lib = ROOT / "materials" / "siggraph-common-materials.json"
+    rc = cli.main(["check", "--materials", str(lib), "--sphere", SMALL, "--out", str(tmp_path)])
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    table = json.loads(lib.read_text())["materials"]
+    assert rc == 0 and summary["ok"] and summary["materials"] == list(table) and len(table) == 5
+    worst = worst_against_own_reference(tmp_path / "blender-smooth-cycles.exr", table)
+    assert max(worst.values()) <= 0.5, worst
+
+
 MTL = """# two materials as a GLM-era viewer read them
 newmtl brick red
 Ka 0.2 0.05 0.05
