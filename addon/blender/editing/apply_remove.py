@@ -95,14 +95,48 @@ def remove_mesh_attributes(obj) -> None:
         del me[COLOR_GENERATED]
 
 
+def surface_principled(mat):
+    """The Principled BSDF the material's active output renders (linked straight to Surface), or None."""
+    tree = mat.node_tree
+    if tree is None:
+        return None
+    outputs = [n for n in tree.nodes if n.bl_idname == "ShaderNodeOutputMaterial"]
+    out = next((n for n in outputs if n.is_active_output), outputs[0] if outputs else None)
+    links = out.inputs["Surface"].links if out is not None else ()
+    node = links[0].from_node if links else None
+    return node if node is not None and node.bl_idname == "ShaderNodeBsdfPrincipled" else None
+
+
+def first_diffuse(mat):
+    """The GL diffuse a material made GL for the first time starts with: its Principled BSDF's
+    Base Color (unlinked), the numbers as they are, alpha the BSDF's Alpha; None (GL's initial
+    0.8) without one. The numbers carry over unconverted, as the GL front diffuse is copied into
+    the viewport colour: Blender's default Base Color 0.8 is GL's initial diffuse 0.8. Ambient is
+    left at GL's initial 0.2: GL never derives it from the diffuse (only glColorMaterial with
+    GL_AMBIENT_AND_DIFFUSE does)."""
+    if stored_state.is_gl_material(mat) or any(f"gl_{f}_diffuse" in mat for f in stored_state.FACES):
+        return None
+    bsdf = surface_principled(mat)
+    if bsdf is None or bsdf.inputs["Base Color"].is_linked:
+        return None
+    alpha = bsdf.inputs["Alpha"]
+    rgb = [float(c) for c in bsdf.inputs["Base Color"].default_value[:3]]
+    return rgb + [1.0 if alpha.is_linked else float(alpha.default_value)]
+
+
 def apply(scene, mats, progress=None) -> compiler.CompileResult:
     """GL state → nodes on `mats` (and brings the scene's other GL materials up to date);
-    progress as compiler.compile_scene's."""
+    progress as compiler.compile_scene's. A material made GL for the first time takes its
+    Principled BSDF's Base Color as its diffuse (first_diffuse)."""
     mats = list(dict.fromkeys(mats))
     validate(scene, mats)
     stored_state.ensure_scene(scene)
     for m in mats:
+        diffuse = first_diffuse(m)
         stored_state.ensure_material(m)
+        if diffuse is not None:
+            for face in stored_state.FACES:
+                stored_state.write_material_value(m, f"gl_{face}_diffuse", diffuse)
     for o in objects_using(scene, compiler.scene_materials(scene)):
         ensure_mesh_attributes(o)
     return compiler.compile_scene(scene, method=stored_state.scene_method(scene), progress=progress)

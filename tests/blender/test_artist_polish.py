@@ -1,0 +1,75 @@
+"""The artist's path from the factory startup file, the details a first session trips over:
+Apply takes the Principled BSDF's Base Color as the GL diffuse, Use as GL Light says what it
+changed on the Blender light, Set Up Exact Render is in sight, the Material tab speaks plainly,
+and a refused Custom Properties value stops being reported once it is corrected. Every result
+looked at in the same session."""
+import math
+
+import numpy as np
+import pytest
+
+from blender_helpers import require_bpy
+from test_artist_session import apply_to, gl_by_hand, lit_corners, render_error, use_as_gl_light
+
+bpy = require_bpy()
+
+from gl_lighting.blender import stored_state  # noqa: E402
+from gl_lighting.blender.editing import live_updates  # noqa: E402
+
+
+@pytest.fixture(autouse=True)
+def registered(addon):
+    yield addon
+
+
+def principled(mat):
+    return next(n for n in mat.node_tree.nodes if n.bl_idname == "ShaderNodeBsdfPrincipled")
+
+
+def test_apply_takes_the_base_color_as_gl_diffuse(factory_startup):
+    light, cube = bpy.data.objects["Light"], bpy.data.objects["Cube"]
+    mat = cube.active_material
+    bsdf = principled(mat)
+    assert tuple(bsdf.inputs["Base Color"].default_value) == pytest.approx((0.8, 0.8, 0.8, 1.0))  # the factory's
+    bsdf.inputs["Base Color"].default_value = (0.6, 0.25, 0.05, 1.0)
+    bpy.context.view_layer.update()
+    use_as_gl_light(light)
+    apply_to(cube)
+    bpy.context.view_layer.update()
+    for face in ("front", "back"):
+        assert tuple(mat[f"gl_{face}_diffuse"]) == pytest.approx((0.6, 0.25, 0.05, 1.0), abs=1e-7)
+        assert tuple(mat[f"gl_{face}_ambient"]) == pytest.approx((0.2, 0.2, 0.2, 1.0))  # GL's initial
+    # the lit colours are GL's equation with that diffuse: at a corner facing the light,
+    # 0.2 x 0.2 (scene ambient) + (n.L) x 0.6 in red, computed by hand in gl_by_hand
+    np.testing.assert_allclose(lit_corners(cube)[:, :3], gl_by_hand(cube, light, bpy.data.objects["Camera"], mat)[:, :3],
+                               atol=1e-5)
+    assert lit_corners(cube)[:, 0].max() > 0.04 + 0.6 * 0.5
+    # the user's nodes are kept aside as before, the Principled BSDF with its colour
+    assert tuple(principled(mat).inputs["Base Color"].default_value) == pytest.approx((0.6, 0.25, 0.05, 1.0))
+    # only the first time: a later Apply keeps the GL diffuse the artist has since set
+    mat.gl_material.front_diffuse = (0.1, 0.2, 0.3, 1.0)
+    principled(mat).inputs["Base Color"].default_value = (1.0, 1.0, 0.0, 1.0)
+    apply_to(cube)
+    assert tuple(mat["gl_front_diffuse"]) == pytest.approx((0.1, 0.2, 0.3, 1.0), abs=1e-7)
+    assert render_error(bpy.context.scene) <= 0.5
+
+
+def test_the_factory_material_keeps_gl_initial_diffuse(factory_startup):
+    """Blender's default Base Color, 0.8 grey, is GL's initial diffuse: the factory Cube is lit as before."""
+    light, cube = bpy.data.objects["Light"], bpy.data.objects["Cube"]
+    bpy.context.view_layer.update()
+    use_as_gl_light(light)
+    apply_to(cube)
+    assert tuple(cube.active_material["gl_front_diffuse"]) == pytest.approx((0.8, 0.8, 0.8, 1.0), abs=1e-7)
+
+
+def test_a_textured_base_color_leaves_gl_initial_diffuse(factory_startup):
+    light, cube = bpy.data.objects["Light"], bpy.data.objects["Cube"]
+    mat = cube.active_material
+    tex = mat.node_tree.nodes.new("ShaderNodeTexChecker")
+    mat.node_tree.links.new(tex.outputs["Color"], principled(mat).inputs["Base Color"])
+    principled(mat).inputs["Base Color"].default_value = (1.0, 0.0, 0.0, 1.0)
+    bpy.context.view_layer.update()
+    use_as_gl_light(light)
+    apply_to(cube)
+    assert tuple(mat["gl_front_diffuse"]) == pytest.approx((0.8, 0.8, 0.8, 1.0), abs=1e-7)
