@@ -4,6 +4,7 @@ changed on the Blender light, Set Up Exact Render is in sight, the Material tab 
 and a refused Custom Properties value stops being reported once it is corrected. Every result
 looked at in the same session."""
 import math
+import time
 
 import numpy as np
 import pytest
@@ -73,3 +74,38 @@ def test_a_textured_base_color_leaves_gl_initial_diffuse(factory_startup):
     use_as_gl_light(light)
     apply_to(cube)
     assert tuple(mat["gl_front_diffuse"]) == pytest.approx((0.8, 0.8, 0.8, 1.0), abs=1e-7)
+
+
+def _type_in_custom_properties(idb, name, value):
+    """What the Custom Properties panel does: the value, then an update of the ID."""
+    idb[name] = value
+    idb.update_tag()
+    bpy.context.view_layer.update()
+
+
+def test_a_refused_value_stops_being_reported_once_corrected(factory_startup):
+    """A cutoff of 95 typed into Custom Properties is GL_INVALID_VALUE: GL ignores it and the
+    factory light stays a point light (cutoff 180); the refusal is reported. The artist types 180:
+    that is the correction, and the report goes, although 180 is also the value written back."""
+    light = bpy.data.objects["Light"]
+    bpy.context.view_layer.update()
+    use_as_gl_light(light)
+    bpy.context.view_layer.update()
+    _type_in_custom_properties(light, "gl_spot_cutoff", 95.0)
+    assert light["gl_spot_cutoff"] == 180.0
+    for _ in range(3):  # idle updates keep it shown
+        message = live_updates.scene_message(bpy.context.scene)
+        assert message and "objects['Light'].gl_spot_cutoff = 95" in message and "stays 180" in message
+        bpy.context.view_layer.update()
+    light.update_tag()  # the write-back's own update, at once, as the UI may deliver it: not a correction
+    bpy.context.view_layer.update()
+    assert live_updates.scene_message(bpy.context.scene) is not None
+    time.sleep(live_updates.ECHO_SECONDS + 0.05)  # an artist takes longer than that to type a value
+    _type_in_custom_properties(light, "gl_spot_cutoff", 180.0)
+    assert live_updates.scene_message(bpy.context.scene) is None
+    # and through the panel, a different valid value, as before
+    _type_in_custom_properties(light, "gl_spot_cutoff", -3.0)
+    assert live_updates.scene_message(bpy.context.scene) is not None
+    light.gl_light.spot = True
+    bpy.context.view_layer.update()
+    assert live_updates.scene_message(bpy.context.scene) is None and light.data.type == "SPOT"

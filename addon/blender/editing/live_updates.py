@@ -27,14 +27,17 @@ a gl_enabled of "no") is what GL would refuse with GL_INVALID_VALUE / GL_INVALID
 ignores such a call: the previous value stays. guard() does the same when the handler sees the
 edit: the last valid value of that property (remembered per ID) is written back, so the drivers
 and the render keep GL's state, and the refusal, in GL's words, stays shown in the panels
-(`refused`) until the property is next given a valid value. A value that was never valid in this
-session (a file saved by a script or without the add-on) has nothing to go back to: it is left
+(`refused`) until the property is next given a valid value (typing the written-back value again
+counts: the artist has corrected it; the write-back's own update does not). A value that was
+never valid in this session (a file saved by a script or without the add-on) has nothing to go back to: it is left
 as it is, shown as an error, and refused by Apply, the compiler and `check FILE.blend`.
 
 Python that writes ID properties directly (obj["gl_spot_cutoff"] = 30) does not tag the
 depsgraph; call refresh(scene) afterwards, or use the RNA properties (obj.gl_light.spot_cutoff).
 """
 from __future__ import annotations
+
+import time
 
 import bpy
 from bpy.app.handlers import persistent
@@ -46,7 +49,8 @@ from . import progress
 
 errors: dict[str, str] = {}  # scene name -> the last compile error
 _valid: dict[tuple, dict] = {}  # (ID kind, ID name) -> {property: its last valid value}
-refused: dict[tuple, tuple] = {}  # (ID kind, ID name, property) -> (message, the value written back)
+refused: dict[tuple, tuple] = {}  # (ID kind, ID name, property) -> (message, the value written back, when)
+ECHO_SECONDS = 0.2
 _signatures: dict[str, tuple] = {}  # scene name -> the structure last compiled
 _busy = False
 stats = {"compiles": 0, "skipped": 0}  # for tests and the status line
@@ -164,16 +168,32 @@ def guard(idb, restore: bool = True) -> bool:
             if restore and name in memory:
                 good = memory[name]
                 stored_state.write_value(idb, name, list(good) if isinstance(good, tuple) else good)
-                refused[key + (name,)] = (f"{e}; GL ignored it, {name} stays {_show(good)}", good)
+                refused[key + (name,)] = (f"{e}; GL ignored it, {name} stays {_show(good)}", good,
+                                          time.monotonic())
                 wrote = True
             continue
         memory[name] = value
         entry = refused.get(key + (name,))
-        if entry is not None and entry[1] != value:  # given a new valid value since
+        if entry is None:
+            continue
+        # the write-back may come back as an update of idb with the good value within the same
+        # few event-loop turns (its echo, not the artist's doing); the artist typing the same
+        # value again takes longer than ECHO_SECONDS and is the correction
+        if entry[1] != value or time.monotonic() - entry[2] > ECHO_SECONDS:
             del refused[key + (name,)]
+            _redraw_panels()
     if wrote:
         idb.update_tag()  # the drivers read the value written back on the next evaluation
     return wrote
+
+
+def _redraw_panels() -> None:
+    """A message gone by a handler's doing: the editors showing it redraw now, not on the next hover."""
+    wm = getattr(bpy.context, "window_manager", None)
+    for window in (wm.windows if wm is not None else ()):
+        for area in window.screen.areas:
+            if area.type in ("PROPERTIES", "VIEW_3D"):
+                area.tag_redraw()
 
 
 def _show(value) -> str:
@@ -202,7 +222,7 @@ def scene_message(scene) -> str | None:
         return errors[scene.name]
     ids = {_id_key(scene)} | {_id_key(o) for o in scene.objects} | \
         {_id_key(m) for m in compiler.scene_materials(scene)}
-    for key, (message, _) in refused.items():
+    for key, (message, *_) in refused.items():
         if key[:2] in ids:
             return message
     return None
