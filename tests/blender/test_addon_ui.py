@@ -355,6 +355,10 @@ def test_material_panels_draw_before_and_after_apply():
     bpy.ops.gl_lighting.apply(scope="ACTIVE")
     ctx = material_context(obj)
     log = draw(ui_props.MATERIAL_PT_gl_material, ctx)
+    labels = [t for k, t in log if k == "label"]
+    assert status.UP_TO_DATE in labels and not any("State key" in t for t in labels)  # plain words up top
+    assert "DEFAULT_CLOSED" in ui_props.MATERIAL_PT_gl_compiled.bl_options  # the key, for the curious
+    log = draw(ui_props.MATERIAL_PT_gl_compiled, ctx)
     assert any(t.startswith("State key: GL smooth none nolight") for k, t in log if k == "label")
     front = draw(ui_props.MATERIAL_PT_gl_front, ctx)
     assert fields(front) == ["front_ambient_rgb", "front_diffuse_rgb", "front_specular_rgb", "front_emission_rgb",
@@ -369,6 +373,7 @@ def test_material_panels_draw_before_and_after_apply():
     bpy.context.scene.gl_state.two_side = True
     gl_light(0, directional=True)  # the key changes
     log = draw(ui_props.MATERIAL_PT_gl_material, ctx)
+    log = draw(ui_props.MATERIAL_PT_gl_compiled, ctx)
     assert any(t.startswith("State key: GL smooth none L0d 2s") for k, t in log if k == "label")
 
 
@@ -389,6 +394,7 @@ def test_scene_panels_label_per_pixel_only_when_chosen():
     cm = draw(ui_props.SCENE_PT_gl_color_material, ctx, header=True)
     assert fields(cm) == ["gl_color_material", "color_material_face", "color_material_mode"]
     assert ("operator", "gl_lighting.setup_exact_render") in draw(ui_props.SCENE_PT_gl_render, ctx)
+    assert "DEFAULT_CLOSED" not in getattr(ui_props.SCENE_PT_gl_render, "bl_options", set())  # in sight
 
 
 def test_viewport_sidebar_lists_lights_0_to_7_and_the_keys():

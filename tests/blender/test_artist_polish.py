@@ -109,3 +109,63 @@ def test_a_refused_value_stops_being_reported_once_corrected(factory_startup):
     light.gl_light.spot = True
     bpy.context.view_layer.update()
     assert live_updates.scene_message(bpy.context.scene) is None and light.data.type == "SPOT"
+
+
+def test_use_as_gl_light_says_what_it_changed_on_the_factory_light(factory_startup, capsys):
+    """The factory Light is a 1000 W point light with shadows, 7.24 m from the origin. As
+    GL_LIGHT0 (white diffuse 1, no attenuation) it is lit by the GL trees, and the Blender light
+    is set to show GL's diffuse term to non-GL materials: a point light of P watts lights a white
+    surface facing it at r metres with P / (4 π² r²) (measured in Cycles), so P = 4 π² r², and
+    no shadows. The operator reports both changes."""
+    light = bpy.data.objects["Light"]
+    bpy.context.view_layer.update()
+    r = light.matrix_world.translation.length
+    assert (light.data.type, light.data.energy, light.data.use_shadow) == ("POINT", 1000.0, True)
+    assert r == pytest.approx(7.2445, abs=1e-4)
+    capsys.readouterr()
+    with bpy.context.temp_override(object=light, active_object=light, selected_objects=[light]):
+        assert bpy.ops.gl_lighting.light_make() == {"FINISHED"}
+    power = 4.0 * math.pi ** 2 * r * r
+    assert light.data.energy == pytest.approx(power, rel=1e-6) and light.data.use_shadow is False
+    assert light.data.type == "POINT" and tuple(light.data.color) == (1.0, 1.0, 1.0)
+    report = capsys.readouterr().out  # the operator's INFO report, as the status bar shows it
+    assert "'Light' is GL_LIGHT0" in report
+    assert f"power 1000 W → {power:g} W" in report and "shadow on → off" in report and "type" not in report
+
+
+def _panel_text(panel, ctx):
+    from test_addon_ui import draw
+
+    return draw(panel, ctx)
+
+
+def test_the_factory_session_finds_set_up_exact_render_and_plain_words(factory_startup):
+    from types import SimpleNamespace
+
+    from gl_lighting.blender.editing.panels import property_tabs as tabs, status
+
+    light, cube = bpy.data.objects["Light"], bpy.data.objects["Cube"]
+    bpy.context.view_layer.update()
+    use_as_gl_light(light)
+    apply_to(cube)
+    ctx = SimpleNamespace(object=cube, light=None, material=cube.active_material, scene=bpy.context.scene,
+                          view_layer=bpy.context.view_layer)
+    log = _panel_text(tabs.MATERIAL_PT_gl_material, ctx)
+    labels = [t for k, t in log if k == "label"]
+    assert status.UP_TO_DATE in labels and not any("State key" in t or "state" in t.lower() for t in labels)
+    # the factory file's AgX view changes GL's look: the warning offers the whole exact render
+    # setup right there, in the Material tab as in the Scene tab
+    assert ("operator", "gl_lighting.setup_exact_render") in log
+    scene_log = _panel_text(tabs.SCENE_PT_gl_lighting, ctx)
+    assert ("operator", "gl_lighting.setup_exact_render") in scene_log
+    assert bpy.ops.gl_lighting.setup_exact_render() == {"FINISHED"}
+    log = _panel_text(tabs.MATERIAL_PT_gl_material, ctx)
+    assert ("operator", "gl_lighting.setup_exact_render") not in log  # nothing left to warn about
+    # stale, with live updates off: plain words, the key in the closed sub-panel
+    bpy.context.scene.gl_state.live_update = False
+    cube.active_material.gl_material.front_shininess = 12.0
+    labels = [t for k, t in _panel_text(tabs.MATERIAL_PT_gl_material, ctx) if k == "label"]
+    assert status.STALE in labels
+    details = [t for k, t in _panel_text(tabs.MATERIAL_PT_gl_compiled, ctx) if k == "label"]
+    assert details[0].startswith("State key: GL smooth none L0p") and details[1].startswith("Compiled for: GL ")
+    assert details[0][len("State key: "):] != details[1][len("Compiled for: "):]

@@ -82,6 +82,13 @@ class GL_LIGHTING_OT_light_add(bpy.types.Operator):
         return {"FINISHED"}
 
 
+def _display_of(obj) -> tuple:
+    """What sync_light_display may change on the Blender light, as the report words it."""
+    d = obj.data
+    return (d.type.title(), f"{d.energy:g} W" if d.type != "SUN" else f"{d.energy:g}",
+            "(" + ", ".join(f"{c:.3g}" for c in d.color) + ")", "on" if d.use_shadow else "off")
+
+
 class GL_LIGHTING_OT_light_make(bpy.types.Operator):
     """Make the active light a GL light (the first free index, GL's initial values for it)"""
 
@@ -106,8 +113,15 @@ class GL_LIGHTING_OT_light_make(bpy.types.Operator):
             self.report({"INFO"}, f"{obj.name!r} is GL_LIGHT{int(obj.get('gl_index', 0))} already (Reset to GL "
                                   "Defaults starts it over)")
             return {"CANCELLED"}
+        before = _display_of(obj)
         make_gl_light(obj, _free_index(context.scene))
         live_updates.structure_changed(obj)
+        changed = [f"{label} {a} → {b}" for label, a, b in zip(("type", "power", "color", "shadow"), before,
+                                                                 _display_of(obj)) if a != b]
+        index = int(obj.get("gl_index", 0))
+        self.report({"INFO"}, f"{obj.name!r} is GL_LIGHT{index}" + (
+            f"; the Blender light now shows GL's diffuse term in Solid view and Material Preview: "
+            f"{', '.join(changed)} (GL materials ignore these)" if changed else ""))
         return {"FINISHED"}
 
 

@@ -9,7 +9,8 @@ WARNING_TITLE = "Color management changes GL's look:"
 
 
 def draw_warning(layout, scene, compact: bool = False) -> bool:
-    """The warning and its fix, when there is anything to warn about; True if drawn. Compact
+    """The warning and its fixes (colours only, or the whole exact render), when there is anything
+    to warn about; True if drawn. Compact
     (the Light and Material tabs): the settings on one line; else each with why."""
     found = colour_management.issues(scene)
     if not found:
@@ -22,7 +23,9 @@ def draw_warning(layout, scene, compact: bool = False) -> bool:
     else:
         for setting, why in found:
             col.label(text=f"{setting}: {why}")
-    layout.operator("gl_lighting.fix_color_management", icon="COLOR")
+    row = layout.row(align=True)
+    row.operator("gl_lighting.fix_color_management", icon="COLOR")
+    row.operator("gl_lighting.setup_exact_render", icon="RENDER_STILL")  # the fix an exact render needs
     return True
 
 

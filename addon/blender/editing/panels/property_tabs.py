@@ -206,12 +206,12 @@ class MATERIAL_PT_gl_material(_MaterialTab, bpy.types.Panel):
             row = col.row()
             row.alert = True
             row.label(text=st.error, icon="ERROR")
+        elif st.stale:  # the state key itself is in the closed Compiled Node Group sub-panel
+            row = col.row()
+            row.alert = True
+            row.label(text=status.STALE, icon="ERROR")
         else:
-            col.label(text=iface_("State key: {key}").format(key=st.group_name), icon="NODETREE", translate=False)
-            if st.stale:
-                row = col.row()
-                row.alert = True
-                row.label(text="The tree is not compiled for this state: Apply", icon="ERROR")
+            col.label(text=status.UP_TO_DATE, icon="CHECKMARK")
         colour_status.draw_warning(layout, context.scene, compact=True)
         row = layout.row(align=True)
         op = row.operator("gl_lighting.apply", text="Apply", icon="FILE_REFRESH")
@@ -225,6 +225,21 @@ class MATERIAL_PT_gl_front(_GLMaterialSub, bpy.types.Panel):
 
     def draw(self, context):
         _material_face(_split(self.layout).column(), context.material, "front")
+
+
+class MATERIAL_PT_gl_compiled(_GLMaterialSub, bpy.types.Panel):
+    """For the curious and for bug reports: the node group (state key) the material compiles to."""
+    bl_label = "Compiled Node Group"
+    bl_options = {"DEFAULT_CLOSED"}
+
+    def draw(self, context):
+        st = status.material_status(context.scene, context.material)
+        col = self.layout.column(align=True)
+        col.label(text=iface_("State key: {key}").format(key=st.group_name), icon="NODETREE", translate=False)
+        if st.stale:
+            compiled = st.compiled.name() if st.compiled is not None else "nothing yet"
+            col.label(text=iface_("Compiled for: {key}").format(key=compiled), translate=False)
+        col.label(text="The GL state this material's lighting tree is built for (the sidebar's GL tab lists them)")
 
 
 class MATERIAL_PT_gl_back(_GLMaterialSub, bpy.types.Panel):
@@ -321,9 +336,8 @@ class SCENE_PT_gl_color_material(_SceneTab, bpy.types.Panel):
 
 
 class SCENE_PT_gl_render(_SceneTab, bpy.types.Panel):
-    bl_label = "Exact Render"
+    bl_label = "Exact Render"  # open: Set Up Exact Render is the step every first session needs
     bl_parent_id = "SCENE_PT_gl_lighting"
-    bl_options = {"DEFAULT_CLOSED"}
 
     def draw(self, context):
         layout = _split(self.layout)
@@ -334,7 +348,7 @@ class SCENE_PT_gl_render(_SceneTab, bpy.types.Panel):
 
 
 classes = (DATA_PT_gl_light, DATA_PT_gl_light_colors, DATA_PT_gl_light_spot, DATA_PT_gl_light_attenuation,
-           MATERIAL_PT_gl_material, MATERIAL_PT_gl_front, MATERIAL_PT_gl_back,
+           MATERIAL_PT_gl_material, MATERIAL_PT_gl_front, MATERIAL_PT_gl_back, MATERIAL_PT_gl_compiled,
            SCENE_PT_gl_lighting, SCENE_PT_gl_light_model, SCENE_PT_gl_color_material, SCENE_PT_gl_render)
 
 

@@ -89,4 +89,6 @@ def beyond_gl(index: int) -> bool:
 
 
 BEYOND_GL = f"beyond GL: GL has GL_LIGHT0–{st.MAX_GL_LIGHTS - 1} (GL_MAX_LIGHTS = {st.MAX_GL_LIGHTS})"
+UP_TO_DATE = "GL lighting is up to date"
+STALE = "Out of date: press Apply"
 PER_PIXEL_NOTE = "Per-pixel lighting is a deviation from GL, which lights per vertex"
