@@ -130,3 +130,70 @@ def test_a_material_dropped_before_there_is_a_gl_light_renders_once_one_is_made(
     bpy.context.view_layer.update()
     assert [m.type for m in cube.modifiers] == ["NODES"]
     assert render_error(bpy.context.scene) <= 0.5
+
+
+def drop_material_asset(blend: Path, name: str, obj, slot: int = 0):
+    """What dropping a material asset of an Append (Reuse Data) library on `obj` does, by the same
+    data calls: Blender's drop handler appends the asset (reusing a copy already appended, asset
+    data cleared: the local copy is not an asset) and OBJECT_OT_drop_named_material assigns it
+    to the slot under the cursor as the preferences say (Link Materials to: Object Data, the
+    default). The operator itself cannot run headless: it finds the object under the mouse by a
+    GPU selection in a 3D view region, and the bpy module has no event to put the mouse there
+    (it returns PASS_THROUGH; see test_the_drop_operator_needs_the_mouse_over_an_object)."""
+    assert bpy.ops.wm.append(filepath=str(blend / "Material" / name), directory=str(blend / "Material") + "/",
+                             filename=name, do_reuse_local_id=True, clear_asset_data=True) == {"FINISHED"}
+    mat = _appended(name)
+    assert bpy.context.preferences.edit.material_link == "OBDATA"
+    obj.data.materials[slot] = mat
+    bpy.context.view_layer.update()  # Blender's depsgraph update after the drop: the handler's turn
+    return mat
+
+
+def _appended(name):
+    found = [m for m in bpy.data.materials if m.library is None and m.name.startswith(name)]
+    assert len(found) == 1, [m.name for m in found]  # Reuse Data: never a second copy
+    return found[0]
+
+
+def test_the_drop_operator_needs_the_mouse_over_an_object(built, factory_startup):
+    """Why the drop is reproduced by its data calls: with a 3D view region in context, the real
+    operator finds no object under the mouse headless and passes the event through."""
+    win = bpy.context.window_manager.windows[0]
+    area = next(a for a in win.screen.areas if a.type == "VIEW_3D")
+    region = next(r for r in area.regions if r.type == "WINDOW")
+    mat = bpy.data.materials.new("dropped")
+    with bpy.context.temp_override(window=win, area=area, region=region):
+        assert bpy.ops.object.drop_named_material("INVOKE_DEFAULT", name=mat.name,
+                                                  session_uid=mat.session_uid) == {"PASS_THROUGH"}
+    assert bpy.data.objects["Cube"].active_material.name == "Material"
+
+
+def test_dropping_gl_assets_on_the_factory_cube(built, factory_startup):
+    """The artist's drop, from the factory startup file: GL_LIGHT0 made from the factory Light,
+    then 'polished gold' dropped on the Cube. Without pressing anything the Cube has its
+    per-vertex modifier and normals, the material is compiled against the scene's rig (its
+    lighting group reads GL_LIGHT0) with the table's values, and Cycles renders it as the
+    reference does. A second drop of the same asset reuses the copy; a drop of another GL asset
+    on the same slot replaces it and renders too."""
+    out, _ = built
+    blend = out / "gl_lighting_assets.blend"
+    light, cube = bpy.data.objects["Light"], bpy.data.objects["Cube"]
+    bpy.context.view_layer.update()
+    use_as_gl_light(light)
+    mat = drop_material_asset(blend, "polished gold", cube)
+    assert mat.asset_data is None and {o.name for o in bpy.data.objects} == {"Cube", "Light", "Camera"}
+    assert cube.active_material == mat and [m.type for m in cube.modifiers] == ["NODES"]
+    assert stored_state.ATTR_NORMAL in cube.data.attributes
+    from gl_lighting.blender.editing.panels import status
+
+    st = status.material_status(bpy.context.scene, mat)
+    assert st.error is None and not st.stale and "L0p" in st.group_name  # compiled for the factory point light
+    gold = TABLES["siggraph-common-materials"]["polished gold"]["front"]
+    front = stored_state.read_material(mat).front
+    assert front.specular == (0.797357, 0.723991, 0.208006, 1.0) == tuple(gold["specular"])
+    assert front.shininess == pytest.approx(83.2, rel=1e-7)
+    assert render_error(bpy.context.scene) <= 0.5
+    assert drop_material_asset(blend, "polished gold", cube) == mat  # Append (Reuse Data)
+    jade = drop_material_asset(blend, "jade", cube)
+    assert cube.active_material == jade and not status.material_status(bpy.context.scene, jade).stale
+    assert render_error(bpy.context.scene) <= 0.5
