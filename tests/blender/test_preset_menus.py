@@ -172,4 +172,5 @@ def test_the_menus_list_every_bundled_preset(factory_startup):
     presets_menu._draw_library(Menu(log), "materials")
     labels = [name for kind, name in log if kind == "label"]
     assert "The Red Book's teapots.c material table" in labels and "The Red Book's material.c spheres" in labels
-    assert sum(1 for kind, name in log if kind == "operator" and name == "gl_lighting.preset_apply") == 24 + 12
+    assert "The SIGGRAPH OpenGL course notes' polished metals and pewter" in labels
+    assert sum(1 for kind, name in log if kind == "operator" and name == "gl_lighting.preset_apply") == 24 + 12 + 5

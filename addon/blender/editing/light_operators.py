@@ -116,7 +116,8 @@ class GL_LIGHTING_OT_light_make(bpy.types.Operator):
         before = _display_of(obj)
         make_gl_light(obj, _free_index(context.scene))
         live_updates.structure_changed(obj)
-        changed = [f"{label} {a} → {b}" for label, a, b in zip(("type", "power", "color", "shadow"), before,
+        power = "strength" if obj.data.type == "SUN" else "power"  # Blender's own name for the field
+        changed = [f"{label} {a} → {b}" for label, a, b in zip(("type", power, "color", "shadow"), before,
                                                                  _display_of(obj)) if a != b]
         index = int(obj.get("gl_index", 0))
         self.report({"INFO"}, f"{obj.name!r} is GL_LIGHT{index}" + (
