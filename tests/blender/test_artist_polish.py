@@ -27,7 +27,7 @@ def principled(mat):
     return next(n for n in mat.node_tree.nodes if n.bl_idname == "ShaderNodeBsdfPrincipled")
 
 
-def test_apply_takes_the_base_color_as_gl_diffuse(factory_startup):
+def test_apply_takes_the_base_color_as_gl_diffuse(factory_startup, capsys):
     light, cube = bpy.data.objects["Light"], bpy.data.objects["Cube"]
     mat = cube.active_material
     bsdf = principled(mat)
@@ -35,7 +35,9 @@ def test_apply_takes_the_base_color_as_gl_diffuse(factory_startup):
     bsdf.inputs["Base Color"].default_value = (0.6, 0.25, 0.05, 1.0)
     bpy.context.view_layer.update()
     use_as_gl_light(light)
+    capsys.readouterr()
     apply_to(cube)
+    assert "GL Diffuse from the Principled BSDF's Base Color: 'Material'" in capsys.readouterr().out
     bpy.context.view_layer.update()
     for face in ("front", "back"):
         assert tuple(mat[f"gl_{face}_diffuse"]) == pytest.approx((0.6, 0.25, 0.05, 1.0), abs=1e-7)
@@ -51,6 +53,7 @@ def test_apply_takes_the_base_color_as_gl_diffuse(factory_startup):
     mat.gl_material.front_diffuse = (0.1, 0.2, 0.3, 1.0)
     principled(mat).inputs["Base Color"].default_value = (1.0, 1.0, 0.0, 1.0)
     apply_to(cube)
+    assert "Base Color" not in capsys.readouterr().out
     assert tuple(mat["gl_front_diffuse"]) == pytest.approx((0.1, 0.2, 0.3, 1.0), abs=1e-7)
     assert render_error(bpy.context.scene) <= 0.5
 

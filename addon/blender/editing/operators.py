@@ -112,6 +112,7 @@ class GL_LIGHTING_OT_apply(bpy.types.Operator):
                 added = _add_light_from_viewer(context)
             made = [apply_remove.new_material_for(o) for o in bare]
             disposal.sweep()
+            from_base = [m.name for m in mats if apply_remove.first_diffuse(m) is not None]
             res = apply_remove.apply(scene, mats + made, progress=feedback)
         except GLStateError as e:
             if added is not None:  # nothing half-applied: the light added for this Apply goes too
@@ -127,11 +128,15 @@ class GL_LIGHTING_OT_apply(bpy.types.Operator):
         elif lights == "disabled":
             self.report({"WARNING"}, "every GL light is disabled: only emission and ambient light show")
         built = sum(1 for g in res.groups.values() if g["created"])
+        # said once, the first time: the artist's colour carried over (apply_remove.first_diffuse)
+        base = (f"; GL Diffuse from the Principled BSDF's Base Color: {', '.join(repr(n) for n in from_base)}"
+                if from_base else "")
         if not built and not res.rewired:
-            self.report({"INFO"}, f"GL lighting on {len(mats) + len(made)} material(s) is up to date: nothing to rebuild")
+            self.report({"INFO"}, f"GL lighting on {len(mats) + len(made)} material(s) is up to date: nothing to "
+                                  f"rebuild{base}")
         else:
             self.report({"INFO"}, f"GL lighting on {len(mats) + len(made)} material(s): {len(res.groups)} group(s), "
-                                  f"{built} built, {len(res.rewired)} rewired in {res.seconds:.2f} s")
+                                  f"{built} built, {len(res.rewired)} rewired in {res.seconds:.2f} s{base}")
         return {"FINISHED"}
 
 
