@@ -147,7 +147,9 @@ class CheckResult:
             blend = (f"; the .blend itself: max {b['max_error_255']:.4f}/255 over {b['pixels']} interior pixels"
                      + (f" ({len(b['warnings'])} warning(s))" if b["warnings"] else ""))
         method = r["method"] + (" (per-pixel: a deviation from GL)" if r["method"] == "pixel" else "")
-        return (f"{'ok  ' if self.ok else 'FAIL'} {Path(r.get('source', r['scene'])).name} {r['engine']} {method} "
+        frame = f" frame {r['frame']}" if r.get("frame") is not None else ""
+        name = Path(r.get("source", r["scene"])).name
+        return (f"{'ok  ' if self.ok else 'FAIL'} {name}{frame} {r['engine']} {method} "
                 f"{r['size'][0]}x{r['size'][1]}: max {o['max_error_255']:.4f}/255 (tolerance {r['tolerance_255']}), "
                 f"mean {o['mean_error_255']:.5f}, p99 {o['p99_error_255']:.4f}, {o['pixels']} interior pixels; "
                 f"{groups}; build {t['build']:.3f} s, compile {t['compile']:.3f} s, render {t['render']:.3f} s, "
@@ -279,11 +281,16 @@ def _check_in(target, scene_path, s, out, engine, method, size, tolerance, norma
 
 
 def check_blend(blend_path, out_dir, engine: str = "cycles", method: str | None = None, size=None,
-                tolerance: float | None = None, allow_no_lights: bool = False) -> CheckResult:
+                tolerance: float | None = None, allow_no_lights: bool = False, frame: int | None = None) -> CheckResult:
     """Check a .blend authored in the panels: read its GL state back (exporter) into
     DIR/scene.json and check that like a scene file (a fresh import, compile, render, compare);
     then render the .blend itself, as saved, and compare it with the same reference
-    (report["blend_file"]). Both must be within tolerance."""
+    (report["blend_file"]). Both must be within tolerance.
+
+    frame: the scene is set to that frame first (scene.frame_set), so keys on the GL fields and
+    on the objects' transforms are evaluated there: scene.json is the scene exported at that
+    frame, and the .blend is rendered at that frame through its drivers. None: the frame it was
+    saved at."""
     blend_path = Path(blend_path)
     if engine not in TOLERANCE_255:
         raise CheckError(f"--engine {engine}: not supported (supported: {', '.join(TOLERANCE_255)})")
@@ -312,6 +319,8 @@ def check_blend(blend_path, out_dir, engine: str = "cycles", method: str | None 
         except RuntimeError as e:  # not a .blend, truncated, from a newer Blender
             raise CheckError(f"{blend_path} = 'the file': Blender cannot open it: {one_line(e)}") from None
     scene = bpy.context.scene
+    if frame is not None:
+        scene.frame_set(frame)  # animation then drivers evaluated, animated values written back to the data
     if size is not None:
         scene.render.resolution_x, scene.render.resolution_y = size
         scene.render.resolution_percentage = 100
@@ -338,7 +347,8 @@ def check_blend(blend_path, out_dir, engine: str = "cycles", method: str | None 
     mask = core_render.comparable(ref, rendered.coverage, method)
     tol = TOLERANCE_255[engine] if tolerance is None else tolerance
     blend_stats = _stats(rendered.rgba, ref.rgba, mask)
-    blend_report = dict(blend_stats, path=str(blend_path), scene=scene.name, warnings=exported.warnings,
+    blend_report = dict(blend_stats, path=str(blend_path), scene=scene.name, frame=scene.frame_current,
+                        warnings=exported.warnings,
                         rewired_on_load=comp.rewired, render_seconds=rendered.seconds, export_seconds=export_seconds,
                         coverage={"blender": int(rendered.coverage.sum()), "reference": int(ref.coverage.sum()),
                                   "differ": int((rendered.coverage != ref.coverage).sum())},
@@ -351,6 +361,8 @@ def check_blend(blend_path, out_dir, engine: str = "cycles", method: str | None 
     result.report["inputs"]["blend"] = {"path": blend_report["path"], "sha256": reporting.sha256_file(blend_path)}
     result.report["files"]["blend_file"] = "blend_file.exr"
     result.report["blend_file"] = blend_report
+    if frame is not None:
+        result.report["frame"] = frame
     result.ok = result.ok and blend_report["ok"]
     result.report["ok"] = result.ok
     write_report(out, result.report)
@@ -402,7 +414,8 @@ def check_task(task) -> tuple[int, str, dict | None]:
             if task.normal_source != "gl":
                 raise CheckError("--normal-source: a .blend is checked with the normals its trees use (gl)")
             result = check_blend(path, out, engine=task.engine, method=task.method, size=task.size,
-                                 tolerance=task.tolerance, allow_no_lights=task.allow_no_lights)
+                                 tolerance=task.tolerance, allow_no_lights=task.allow_no_lights,
+                                 frame=getattr(task, "frame", None))
         else:
             result = check(path, out, engine=task.engine, method=task.method, size=task.size,
                            tolerance=task.tolerance, normal_source=task.normal_source,

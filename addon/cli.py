@@ -15,8 +15,9 @@ exit status:
   1  some check beyond tolerance (and none that could not run)
   2  some check could not run (a refusal, a missing file, a worker that died twice), or bad options
 
-Several tasks (inputs x methods x engines) write OUT/<scene>/[<method>-<engine>/]report.json
-and OUT/summary.json, one row per task (docs/report.schema.json)."""
+Several tasks (inputs x methods x engines x frames) write
+OUT/<scene>/[<method>-<engine>/][frame-NNNN/]report.json and OUT/summary.json, one row per task
+(docs/report.schema.json)."""
 
 
 class _Parser(argparse.ArgumentParser):
@@ -50,6 +51,11 @@ def _parser() -> argparse.ArgumentParser:
                    help="method(s), comma-separated; default: the scene's shade_model (a .blend: the method it "
                         "compiles). smooth (= vertex): GL's per-vertex lighting, colours interpolated; flat: the "
                         "provoking vertex's colour; pixel: per-pixel lighting, a labelled deviation from GL")
+    c.add_argument("--frames", default=None, metavar="LIST",
+                   help="check each .blend at these frames (1-250, 1,5,10-20): keyed GL fields and transforms "
+                        "evaluated at the frame, the reference from the scene exported there; a task and a "
+                        "frame-NNNN/ folder per frame. A scene file (.json) is one GL frame with nothing "
+                        "animated: it is checked once (default: the frame each .blend was saved at)")
     c.add_argument("--size", default=None, help="WIDTHxHEIGHT to render instead of the scene's viewport")
     c.add_argument("--out", type=Path, required=True, help="directory for report.json, side_by_side.png, blender.exr")
     c.add_argument("--tolerance", type=float, default=None, help="max error in 1/255 on interior pixels "
@@ -77,7 +83,8 @@ def _parser() -> argparse.ArgumentParser:
                    help="skip tasks whose report is in DIR (an earlier --out) with unchanged inputs: the scene's "
                         "content, method, engine, size, tolerance and the project's version")
     c.add_argument("--junit", type=Path, default=None, metavar="FILE",
-                   help="also write JUnit XML: a test case per scene x method x engine, failures with the figures")
+                   help="also write JUnit XML: a test case per scene x method x engine x frame, failures with the "
+                        "figures")
     t = sub.add_parser("import-trace", help="a frame of an apitrace capture of a legacy GL program -> a scene file")
     t.add_argument("trace", type=Path, help="TRACE.trace, written by `apitrace trace`")
     t.add_argument("--out", type=Path, required=True, help="SCENE.json (version 2, one object per draw)")

@@ -465,8 +465,8 @@ def main(args) -> int:
     if args.scene:
         print("error: check: give scene files or --materials LIBRARY, not both", file=sys.stderr)
         return 2
-    if args.size or args.normal_source != "gl" or args.allow_no_lights:
-        print("error: check --materials: --size, --normal-source and --allow-no-lights do not apply "
+    if args.size or args.normal_source != "gl" or args.allow_no_lights or getattr(args, "frames", None):
+        print("error: check --materials: --size, --frames, --normal-source and --allow-no-lights do not apply "
               "(the tile size is the sphere's: --sphere)", file=sys.stderr)
         return 2
     try:

@@ -17,7 +17,7 @@ from pathlib import Path
 
 from ..checker import CheckError, one_line, parse_size, prepare_out
 from . import outputs
-from .tasks import make_tasks
+from .tasks import make_tasks, scene_files_ignoring_frames
 from .worker import error_row, resumed_row, run_on_dask_worker, run_task, stored_report
 
 DEFAULT_TASK_TIMEOUT = 600.0  # seconds; a small scene checks in well under a second once bpy is up
@@ -42,6 +42,9 @@ def main(args) -> int:
     except CheckError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
+    for name in scene_files_ignoring_frames(args, tasks):
+        print(f"note: {name}: a scene file is one GL frame (nothing in it is animated): checked once, "
+              "not per --frames", file=sys.stderr)
     several = len(tasks) > 1
     rows = []
     runner = {"jobs": args.jobs if args.scheduler is None else None, "scheduler": args.scheduler}

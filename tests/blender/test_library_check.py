@@ -216,7 +216,8 @@ def test_bad_rig_sphere_and_method_are_refused_before_anything_is_written(tmp_pa
     for extra, message in [(["--rig", str(TEAPOTS)], "kind 'materials': must be a presets file of kind 'lights'"),
                            (["--sphere", f"{ROOT / 'spheres' / 'standard.json'}:huge"], "no sphere 'huge'"),
                            (["--method", "smooth,gouraudish"], "--method smooth,gouraudish: must be one or more of"),
-                           (["--size", "32x32"], "--size, --normal-source and --allow-no-lights do not apply")]:
+                           (["--size", "32x32"], "--size, --frames, --normal-source and --allow-no-lights do not apply"),
+                           (["--frames", "1-3"], "--size, --frames, --normal-source and --allow-no-lights do not apply")]:
         assert cli.main(["check", "--materials", str(TEAPOTS), "--out", str(out), *extra]) == 2
         assert message in capsys.readouterr().err
         assert not out.exists()
