@@ -281,7 +281,8 @@ def _check_in(target, scene_path, s, out, engine, method, size, tolerance, norma
 
 
 def check_blend(blend_path, out_dir, engine: str = "cycles", method: str | None = None, size=None,
-                tolerance: float | None = None, allow_no_lights: bool = False, frame: int | None = None) -> CheckResult:
+                tolerance: float | None = None, allow_no_lights: bool = False, frame: int | None = None,
+                replace_file: bool = False) -> CheckResult:
     """Check a .blend authored in the panels: read its GL state back (exporter) into
     DIR/scene.json and check that like a scene file (a fresh import, compile, render, compare);
     then render the .blend itself, as saved, and compare it with the same reference
@@ -290,8 +291,15 @@ def check_blend(blend_path, out_dir, engine: str = "cycles", method: str | None 
     frame: the scene is set to that frame first (scene.frame_set), so keys on the GL fields and
     on the objects' transforms are evaluated there: scene.json is the scene exported at that
     frame, and the .blend is rendered at that frame through its drivers. None: the frame it was
-    saved at."""
+    saved at.
+
+    Blender holds one open file, and this opens `blend_path` in its place: refused unless
+    replace_file=True (the command line and the batch workers pass it; their file is their own),
+    so a script in a user's session never loses the user's file by calling it."""
     blend_path = Path(blend_path)
+    if not replace_file:
+        raise CheckError(f"check_blend({str(blend_path)!r}): opens the .blend in place of the open file, which "
+                         "would be lost; pass replace_file=True to allow it (or run `check` from the command line)")
     if engine not in TOLERANCE_255:
         raise CheckError(f"--engine {engine}: not supported (supported: {', '.join(TOLERANCE_255)})")
     if not blend_path.exists():
@@ -415,7 +423,7 @@ def check_task(task) -> tuple[int, str, dict | None]:
                 raise CheckError("--normal-source: a .blend is checked with the normals its trees use (gl)")
             result = check_blend(path, out, engine=task.engine, method=task.method, size=task.size,
                                  tolerance=task.tolerance, allow_no_lights=task.allow_no_lights,
-                                 frame=getattr(task, "frame", None))
+                                 frame=getattr(task, "frame", None), replace_file=True)
         else:
             result = check(path, out, engine=task.engine, method=task.method, size=task.size,
                            tolerance=task.tolerance, normal_source=task.normal_source,

@@ -26,8 +26,8 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"error: {message} (see {self.prog} --help)\n")
 
 
-def _parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="python -m gl_lighting", description=__doc__)
+def _parser(prog: str = "python -m gl_lighting") -> argparse.ArgumentParser:
+    p = _Parser(prog=prog, description=__doc__)
     sub = p.add_subparsers(dest="command", required=True)
     r = sub.add_parser("render", help="render a scene file")
     r.add_argument("scene", type=Path)
@@ -101,8 +101,11 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
-def main(argv=None) -> int:
-    args = _parser().parse_args(argv)
+def main(argv=None, prog: str = "python -m gl_lighting", in_blender: bool = False) -> int:
+    """The commands; argv without the program (default sys.argv[1:]). in_blender: run by
+    `blender -c gl_lighting` (blender/cli_command.py), where worker processes cannot start
+    (they need a Python with the bpy wheel and this package under its own name)."""
+    args = _parser(prog).parse_args(argv)
     from .core import limits
     from .core.state import GLStateError
 
@@ -122,6 +125,12 @@ def main(argv=None) -> int:
                 return library_check.main(args)
             if not args.scene:
                 print("error: check: give one or more scene files, or --materials LIBRARY", file=sys.stderr)
+                return 2
+            if in_blender and (args.jobs != 1 or args.scheduler is not None):
+                option = "--scheduler" if args.scheduler is not None else f"--jobs {args.jobs}"
+                print(f"error: {option}: worker processes need a Python with the bpy wheel (pip install bpy) and "
+                      f"gl_lighting importable; inside Blender ({prog}) the checks run one after another: run "
+                      "`python -m gl_lighting check ...` from such a Python for --jobs/--scheduler", file=sys.stderr)
                 return 2
 
             return checker.main(args)

@@ -5,7 +5,8 @@ the state they share:
   scene), the one source of truth (docs/architecture.md);
 - nodegen/: compiling that state into nodes (a state key, one group per key, drivers);
 - scene_io/: scene files in and out, and exact renders;
-- editing/: RNA properties with GL's limits, operators, live recompiles, panels.
+- editing/: RNA properties with GL's limits, operators, live recompiles, panels;
+- cli_command.py: `blender -c gl_lighting ...`, the toolkit's commands in Blender's command line.
 
 Modules are imported inside register() so that the bpy-free ones (nodegen/key.py,
 scene_io/space_mapping.py) can be imported without Blender. Each module brings its own
@@ -17,12 +18,12 @@ propagates.
 
 
 def _modules():
-    from . import stored_state
+    from . import cli_command, stored_state
     from .editing import (animation, draw_state_props, file_operators, light_operators, live_updates, operators,
                           panels, presets_menu, properties, render_operators)
 
     return (stored_state, properties, draw_state_props, light_operators, operators, render_operators, file_operators,
-            presets_menu, panels, live_updates, animation)
+            presets_menu, panels, live_updates, animation, cli_command)
 
 
 def register():
