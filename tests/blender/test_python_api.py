@@ -66,3 +66,12 @@ def test_reset_true_replaces_the_open_file(tmp_path):
     result = checker.check(SPHERE, tmp_path / "o", method="smooth", size=(32, 32), reset=True)
     assert result.ok
     assert "Cube" not in bpy.data.objects and "notes.txt" not in bpy.data.texts and bpy.data.filepath == ""
+
+
+def test_the_docs_example_runs(tmp_path, monkeypatch, capsys):
+    text = (ROOT / "docs" / "python-api.md").read_text()
+    example = text.split("```python\n")[1].split("```")[0]
+    monkeypatch.chdir(tmp_path)
+    exec(compile(example, "docs/python-api.md", "exec"), {})
+    assert json.loads((tmp_path / "build" / "api-example" / "report.json").read_text())["ok"]
+    assert "ok   redbook-5-2-sphere.json cycles smooth 64x64" in capsys.readouterr().out
