@@ -177,3 +177,29 @@ def test_bad_frames_are_refused_before_anything_runs(tmp_path, capsys, text, mes
     err = capsys.readouterr().err
     assert err.startswith(f"error: --frames = {text!r}: ") and message in err
     assert not out.exists()
+
+
+def test_frames_on_two_workers_match_the_serial_run(tmp_path, addon, capsys):
+    pytest.importorskip("distributed", reason="--jobs needs dask.distributed (the 'dask' extra)")
+    import subprocess
+    import sys
+
+    blend = tmp_path / "anim.blend"
+    animated_blend(blend)
+    common = [str(blend), "--frames", "1-11", "--size", f"{SIZE[0]}x{SIZE[1]}"]
+    assert cli.main(["check", *common, "--out", str(tmp_path / "serial")]) == 0
+    p = subprocess.run([sys.executable, "-m", "gl_lighting", "check", *common, "--jobs", "2", "--out",
+                        str(tmp_path / "jobs")], capture_output=True, text=True, timeout=600)
+    assert p.returncode == 0, p.stderr
+
+    def figures(out):
+        rows = strict_load(out / "summary.json")["tasks"]
+        return [(r["task"]["frame"], r["status"], r["max_error_255"], r["pixels"]) for r in rows]
+
+    serial, jobs = figures(tmp_path / "serial"), figures(tmp_path / "jobs")
+    assert [f[0] for f in jobs] == list(range(1, 12)) and jobs == serial
+    assert len({r["worker"] for r in strict_load(tmp_path / "jobs" / "summary.json")["tasks"]}) == 2
+    scene = _camera_scene(blend)
+    for frame in (1, 4, 11):
+        img = exact_render.read_exr(str(tmp_path / "jobs" / f"frame-{frame:04d}" / "blender.exr"))
+        np.testing.assert_allclose(pixel(img, scene, (0, -1, 0))[:3], hand(frame)[2]["front"], atol=1e-4)
