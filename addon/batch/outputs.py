@@ -1,9 +1,10 @@
-"""A run's own files: summary.json (one row per task, rewritten after every result so a run cut
-short keeps what it computed) and JUnit XML (one test case per scene x method x engine x frame),
+"""A run's own files: summary.json (one row per task, rewritten as results arrive, at most once a
+second and always after the last, so a run cut short keeps what it computed) and JUnit XML (one test case per scene x method x engine x frame),
 the format CI systems display."""
 from __future__ import annotations
 
 import json
+import time
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -17,24 +18,52 @@ def counts(rows) -> dict:
             "error": sum(r["code"] == 2 for r in rows)}
 
 
-def summary(rows, out, runner: dict, complete: bool) -> dict:
-    """rows in task order, paths made relative to `out` (where summary.json goes)."""
-    shown = []
-    for r in sorted(rows, key=lambda r: r["index"]):
-        r = {k: v for k, v in r.items() if k != "index"}
-        r["task"] = dict(r["task"], input=relative(r["task"]["input"], out))
-        if r["report"]:
-            r["report"] = relative(r["report"], out)
-        shown.append(r)
+def shown_row(row, out) -> dict:
+    """A row as summary.json holds it: paths relative to `out` (where summary.json goes)."""
+    r = {k: v for k, v in row.items() if k != "index"}
+    r["task"] = dict(r["task"], input=relative(r["task"]["input"], out))
+    if r["report"]:
+        r["report"] = relative(r["report"], out)
+    return strict(r)
+
+
+def summary(rows, out, runner: dict, complete: bool, shown=None) -> dict:
+    """rows in task order; `shown`: their shown_row()s, by index, if already made."""
+    ordered = sorted(rows, key=lambda r: r["index"])
+    tasks = [shown[r["index"]] if shown is not None else shown_row(r, out) for r in ordered]
     return {"format_version": FORMAT_VERSION, "kind": "summary", "versions": versions(), "complete": complete,
-            "runner": runner, "counts": counts(rows), "tasks": shown}
+            "runner": runner, "counts": counts(rows), "tasks": tasks}
 
 
-def write_summary(out, rows, runner, complete) -> Path:
+def write_summary(out, rows, runner, complete, shown=None) -> Path:
     path = Path(out) / "summary.json"
-    data = json.dumps(strict(summary(rows, out, runner, complete)), indent=2, allow_nan=False) + "\n"
+    data = json.dumps(strict(summary(rows, out, runner, complete, shown)), indent=2, allow_nan=False) + "\n"
     imageio.write_atomic(path, data.encode())
     return path
+
+
+class SummaryWriter:
+    """summary.json kept up to date as results arrive: each row shown once (its paths resolved
+    once), the file rewritten at most every `every` seconds and always once the run is complete.
+    Rewriting all N rows after each of N results cost O(N^2): 16 ms a task at 200 tasks, more
+    than a small check's own render."""
+
+    def __init__(self, out, runner: dict, total: int, every: float = 1.0):
+        self.out, self.runner, self.total, self.every = out, runner, total, every
+        self.rows, self.shown, self.written = [], {}, None
+
+    def add(self, row) -> None:
+        self.rows.append(row)
+        self.shown[row["index"]] = shown_row(row, self.out)
+        complete = len(self.rows) == self.total
+        now = time.monotonic()
+        if complete or self.written is None or now - self.written >= self.every:
+            write_summary(self.out, self.rows, self.runner, complete, self.shown)
+            self.written = now
+
+    def flush(self) -> None:
+        """What arrived since the last write (a run that ends before its last task)."""
+        write_summary(self.out, self.rows, self.runner, len(self.rows) == self.total, self.shown)
 
 
 def _figures(r) -> str:

@@ -49,14 +49,31 @@ def main(args) -> int:
     rows = []
     runner = {"jobs": args.jobs if args.scheduler is None else None, "scheduler": args.scheduler}
 
+    summary = outputs.SummaryWriter(args.out, runner, len(tasks)) if several else None
+
     def emit(task, row):
         row["index"] = task.index
         rows.append(row)
         prefix = f"[{len(rows)}/{len(tasks)}] " if several else ""
         print(prefix + row["line"], file=sys.stderr if row["code"] == 2 else sys.stdout, flush=True)
-        if several:
-            outputs.write_summary(args.out, rows, runner, complete=len(rows) == len(tasks))
+        if summary is not None:
+            summary.add(row)
 
+    try:
+        _run(tasks, args, timeout, emit, rows)
+    finally:  # an interrupted run (Ctrl-C) still records every result that arrived
+        if summary is not None and summary.rows and len(summary.rows) < len(tasks):
+            summary.flush()
+    if several:
+        c = outputs.counts(rows)
+        print(f"{c['ok']} within tolerance, {c['fail']} beyond, {c['error']} could not run")
+    if args.junit is not None:
+        outputs.write_junit(args.junit, rows, time.perf_counter() - t0)
+    return max(r["code"] for r in rows)
+
+
+def _run(tasks, args, timeout, emit, rows) -> None:
+    """Resumed rows first, then the rest serially in this process or on Dask."""
     pending = []
     for task in tasks:
         report = stored_report(task, args.resume, args.out) if args.resume is not None else None
@@ -75,12 +92,6 @@ def main(args) -> int:
             for task in pending:
                 if task.index not in {r["index"] for r in rows}:
                     emit(task, error_row(task, str(e), 0))
-    if several:
-        c = outputs.counts(rows)
-        print(f"{c['ok']} within tolerance, {c['fail']} beyond, {c['error']} could not run")
-    if args.junit is not None:
-        outputs.write_junit(args.junit, rows, time.perf_counter() - t0)
-    return max(r["code"] for r in rows)
 
 
 def _writable(option: str, path: Path) -> None:
