@@ -162,13 +162,14 @@ def _stream(client, tasks, timeout, emit, as_completed) -> None:
     refill()
     for f in done:
         task, attempt = meta.pop(f.key)
+        refill()  # the freed thread's next task goes out before this result is fetched: no idle round trip
         try:
             row = f.result()
         except Exception as e:  # KilledWorker (the worker died or hung past --task-timeout), or a lost connection
             reason = f"{type(e).__name__}: {one_line(e) or 'no message'}"
             f.release()
             if attempt == 1:
-                waiting.insert(0, (task, 2))
+                waiting.insert(0, (task, 2))  # out at the next free thread
                 refill()
                 continue
             limit = f" or ran it past --task-timeout {timeout:g} s" if timeout else ""
@@ -177,4 +178,3 @@ def _stream(client, tasks, timeout, emit, as_completed) -> None:
         f.release()
         row["attempts"] = attempt
         emit(task, row)
-        refill()

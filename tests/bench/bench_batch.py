@@ -183,7 +183,7 @@ def part_sizes(args) -> None:
             reports = [json.loads((tmp / "o" / n / "report.json").read_text()) for n in names]
             total = [sum(v for k, v in r["seconds"].items() if k != "import_bpy") for r in reports]
             stages = {k: statistics.median(r["seconds"][k] for r in reports)
-                      for k in ("build", "compile", "render", "reference")}
+                      for k in ("build", "compile", "render", "read", "reference", "compare", "write")}
             if key[0] == "mesh":
                 v, t = mesh_size("mesh", {"sphere": {"radius": 1.0, "slices": key[1], "stacks": key[2]}})
                 what = f"sphere {key[1]}x{key[2]} ({v} vertices, {t} triangles) at 128x128"
