@@ -117,7 +117,12 @@ def run_dask(tasks, jobs, scheduler, timeout, emit) -> None:
         raise CheckError(f"--jobs/--scheduler need dask.distributed: pip install 'gl-lighting[dask]' ({e})") from None
     import logging
 
-    config = {"distributed.scheduler.allowed-failures": 0, "distributed.scheduler.worker-saturation": 1.0}
+    # forkserver: the local workers and their nannies are forked from a server that has imported
+    # distributed once, not each started as a fresh interpreter (spawn, Dask's default): the
+    # LocalCluster of 2 starts in 2.2 s instead of 4.0-4.4 s on the loaded 2-core machine. bpy is
+    # never imported before a fork (each worker imports its own, in its task thread: warmup.py).
+    config = {"distributed.scheduler.allowed-failures": 0, "distributed.scheduler.worker-saturation": 1.0,
+              "distributed.worker.multiprocessing-method": "forkserver"}
     with dask.config.set(config):
         if scheduler is not None:
             try:
