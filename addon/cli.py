@@ -17,7 +17,9 @@ exit status:
 
 Several tasks (inputs x methods x engines x frames) write
 OUT/<scene>/[<method>-<engine>/][frame-NNNN/]report.json and OUT/summary.json, one row per task
-(docs/report.schema.json)."""
+(docs/report.schema.json).
+
+Inside Blender, with the extension installed: blender -c gl_lighting check ... (docs/python-api.md)."""
 
 
 class _Parser(argparse.ArgumentParser):
