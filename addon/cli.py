@@ -15,8 +15,11 @@ exit status:
   1  some check beyond tolerance (and none that could not run)
   2  some check could not run (a refusal, a missing file, a worker that died twice), or bad options
 
-Several tasks (inputs x methods x engines) write OUT/<scene>/[<method>-<engine>/]report.json
-and OUT/summary.json, one row per task (docs/report.schema.json)."""
+Several tasks (inputs x methods x engines x frames) write
+OUT/<scene>/[<method>-<engine>/][frame-NNNN/]report.json and OUT/summary.json, one row per task
+(docs/report.schema.json).
+
+Inside Blender, with the extension installed: blender -c gl_lighting check ... (docs/python-api.md)."""
 
 
 class _Parser(argparse.ArgumentParser):
@@ -25,8 +28,8 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"error: {message} (see {self.prog} --help)\n")
 
 
-def _parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="python -m gl_lighting", description=__doc__)
+def _parser(prog: str = "python -m gl_lighting") -> argparse.ArgumentParser:
+    p = _Parser(prog=prog, description=__doc__)
     sub = p.add_subparsers(dest="command", required=True)
     r = sub.add_parser("render", help="render a scene file")
     r.add_argument("scene", type=Path)
@@ -50,6 +53,11 @@ def _parser() -> argparse.ArgumentParser:
                    help="method(s), comma-separated; default: the scene's shade_model (a .blend: the method it "
                         "compiles). smooth (= vertex): GL's per-vertex lighting, colours interpolated; flat: the "
                         "provoking vertex's colour; pixel: per-pixel lighting, a labelled deviation from GL")
+    c.add_argument("--frames", default=None, metavar="LIST",
+                   help="check each .blend at these frames (1-250, 1,5,10-20): keyed GL fields and transforms "
+                        "evaluated at the frame, the reference from the scene exported there; a task and a "
+                        "frame-NNNN/ folder per frame. A scene file (.json) is one GL frame with nothing "
+                        "animated: it is checked once (default: the frame each .blend was saved at)")
     c.add_argument("--size", default=None, help="WIDTHxHEIGHT to render instead of the scene's viewport")
     c.add_argument("--out", type=Path, required=True, help="directory for report.json, side_by_side.png, blender.exr")
     c.add_argument("--tolerance", type=float, default=None, help="max error in 1/255 on interior pixels "
@@ -77,7 +85,8 @@ def _parser() -> argparse.ArgumentParser:
                    help="skip tasks whose report is in DIR (an earlier --out) with unchanged inputs: the scene's "
                         "content, method, engine, size, tolerance and the project's version")
     c.add_argument("--junit", type=Path, default=None, metavar="FILE",
-                   help="also write JUnit XML: a test case per scene x method x engine, failures with the figures")
+                   help="also write JUnit XML: a test case per scene x method x engine x frame, failures with the "
+                        "figures")
     t = sub.add_parser("import-trace", help="a frame of an apitrace capture of a legacy GL program -> a scene file")
     t.add_argument("trace", type=Path, help="TRACE.trace, written by `apitrace trace`")
     t.add_argument("--out", type=Path, required=True, help="SCENE.json (version 2, one object per draw)")
@@ -94,8 +103,11 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
-def main(argv=None) -> int:
-    args = _parser().parse_args(argv)
+def main(argv=None, prog: str = "python -m gl_lighting", in_blender: bool = False) -> int:
+    """The commands; argv without the program (default sys.argv[1:]). in_blender: run by
+    `blender -c gl_lighting` (blender/cli_command.py), where worker processes cannot start
+    (they need a Python with the bpy wheel and this package under its own name)."""
+    args = _parser(prog).parse_args(argv)
     from .core import limits
     from .core.state import GLStateError
 
@@ -115,6 +127,12 @@ def main(argv=None) -> int:
                 return library_check.main(args)
             if not args.scene:
                 print("error: check: give one or more scene files, or --materials LIBRARY", file=sys.stderr)
+                return 2
+            if in_blender and (args.jobs != 1 or args.scheduler is not None):
+                option = "--scheduler" if args.scheduler is not None else f"--jobs {args.jobs}"
+                print(f"error: {option}: worker processes need a Python with the bpy wheel (pip install bpy) and "
+                      f"gl_lighting importable; inside Blender ({prog}) the checks run one after another: run "
+                      "`python -m gl_lighting check ...` from such a Python for --jobs/--scheduler", file=sys.stderr)
                 return 2
 
             return checker.main(args)

@@ -17,7 +17,7 @@ from pathlib import Path
 
 from ..checker import CheckError, one_line, parse_size, prepare_out
 from . import outputs
-from .tasks import make_tasks
+from .tasks import make_tasks, scene_files_ignoring_frames
 from .worker import error_row, resumed_row, run_on_dask_worker, run_task, stored_report
 
 DEFAULT_TASK_TIMEOUT = 600.0  # seconds; a small scene checks in well under a second once bpy is up
@@ -42,18 +42,38 @@ def main(args) -> int:
     except CheckError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
+    for name in scene_files_ignoring_frames(args, tasks):
+        print(f"note: {name}: a scene file is one GL frame (nothing in it is animated): checked once, "
+              "not per --frames", file=sys.stderr)
     several = len(tasks) > 1
     rows = []
     runner = {"jobs": args.jobs if args.scheduler is None else None, "scheduler": args.scheduler}
+
+    summary = outputs.SummaryWriter(args.out, runner, len(tasks)) if several else None
 
     def emit(task, row):
         row["index"] = task.index
         rows.append(row)
         prefix = f"[{len(rows)}/{len(tasks)}] " if several else ""
         print(prefix + row["line"], file=sys.stderr if row["code"] == 2 else sys.stdout, flush=True)
-        if several:
-            outputs.write_summary(args.out, rows, runner, complete=len(rows) == len(tasks))
+        if summary is not None:
+            summary.add(row)
 
+    try:
+        _run(tasks, args, timeout, emit, rows)
+    finally:  # an interrupted run (Ctrl-C) still records every result that arrived
+        if summary is not None and summary.rows and len(summary.rows) < len(tasks):
+            summary.flush()
+    if several:
+        c = outputs.counts(rows)
+        print(f"{c['ok']} within tolerance, {c['fail']} beyond, {c['error']} could not run")
+    if args.junit is not None:
+        outputs.write_junit(args.junit, rows, time.perf_counter() - t0)
+    return max(r["code"] for r in rows)
+
+
+def _run(tasks, args, timeout, emit, rows) -> None:
+    """Resumed rows first, then the rest serially in this process or on Dask."""
     pending = []
     for task in tasks:
         report = stored_report(task, args.resume, args.out) if args.resume is not None else None
@@ -72,12 +92,6 @@ def main(args) -> int:
             for task in pending:
                 if task.index not in {r["index"] for r in rows}:
                     emit(task, error_row(task, str(e), 0))
-    if several:
-        c = outputs.counts(rows)
-        print(f"{c['ok']} within tolerance, {c['fail']} beyond, {c['error']} could not run")
-    if args.junit is not None:
-        outputs.write_junit(args.junit, rows, time.perf_counter() - t0)
-    return max(r["code"] for r in rows)
 
 
 def _writable(option: str, path: Path) -> None:
@@ -103,7 +117,12 @@ def run_dask(tasks, jobs, scheduler, timeout, emit) -> None:
         raise CheckError(f"--jobs/--scheduler need dask.distributed: pip install 'gl-lighting[dask]' ({e})") from None
     import logging
 
-    config = {"distributed.scheduler.allowed-failures": 0, "distributed.scheduler.worker-saturation": 1.0}
+    # forkserver: the local workers and their nannies are forked from a server that has imported
+    # distributed once, not each started as a fresh interpreter (spawn, Dask's default): the
+    # LocalCluster of 2 starts in 2.2 s instead of 4.0-4.4 s on the loaded 2-core machine. bpy is
+    # never imported before a fork (each worker imports its own, in its task thread: warmup.py).
+    config = {"distributed.scheduler.allowed-failures": 0, "distributed.scheduler.worker-saturation": 1.0,
+              "distributed.worker.multiprocessing-method": "forkserver"}
     with dask.config.set(config):
         if scheduler is not None:
             try:
@@ -148,13 +167,14 @@ def _stream(client, tasks, timeout, emit, as_completed) -> None:
     refill()
     for f in done:
         task, attempt = meta.pop(f.key)
+        refill()  # the freed thread's next task goes out before this result is fetched: no idle round trip
         try:
             row = f.result()
         except Exception as e:  # KilledWorker (the worker died or hung past --task-timeout), or a lost connection
             reason = f"{type(e).__name__}: {one_line(e) or 'no message'}"
             f.release()
             if attempt == 1:
-                waiting.insert(0, (task, 2))
+                waiting.insert(0, (task, 2))  # out at the next free thread
                 refill()
                 continue
             limit = f" or ran it past --task-timeout {timeout:g} s" if timeout else ""
@@ -163,4 +183,3 @@ def _stream(client, tasks, timeout, emit, as_completed) -> None:
         f.release()
         row["attempts"] = attempt
         emit(task, row)
-        refill()
