@@ -41,3 +41,22 @@ def test_work_started_from_a_pool_thread_runs_there():
     """No deadlock when a piece of work spreads work itself: it runs serially in its thread."""
     inner = parallel.map_threads(lambda i: sum(parallel.map_threads(lambda j: i * j, list(range(4)))), list(range(6)))
     assert inner == [6 * i for i in range(6)]
+
+
+def test_a_thread_budget_caps_the_threads_used(monkeypatch):
+    """A batch worker given GL_LIGHTING_THREADS=1 runs its pieces on the calling thread only."""
+    import threading
+    monkeypatch.setenv(parallel.THREADS_ENV, "1")
+    names = parallel.map_threads(lambda i: threading.current_thread().name, list(range(8)))
+    assert set(names) == {threading.current_thread().name}
+
+
+@pytest.mark.parametrize("value", ["0", "-2", "two", ""])
+def test_a_budget_that_is_no_positive_integer_is_ignored(monkeypatch, value):
+    monkeypatch.setenv(parallel.THREADS_ENV, value)
+    assert parallel.thread_budget() is None
+
+
+def test_processes_share_the_cores(monkeypatch):
+    monkeypatch.setenv(parallel.THREADS_ENV, "8")  # as if the machine had 8 cores
+    assert [parallel.share_of_cores(n) for n in (1, 2, 3, 8, 16)] == [8, 4, 2, 1, 1]

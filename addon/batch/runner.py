@@ -16,6 +16,7 @@ import uuid
 from pathlib import Path
 
 from ..checker import CheckError, one_line, parse_size, prepare_out
+from ..core import parallel
 from . import outputs
 from .tasks import make_tasks, scene_files_ignoring_frames
 from .worker import error_row, resumed_row, run_on_dask_worker, run_task, stored_report
@@ -131,8 +132,11 @@ def run_dask(tasks, jobs, scheduler, timeout, emit) -> None:
                 raise CheckError(f"--scheduler = {scheduler!r}: cannot connect: {one_line(e)}") from None
             cluster = None
         else:
+            # each worker's Blender and reference get their share of the cores: with a thread per
+            # core each, two workers fought over both cores and --jobs 2 ran no faster than one
+            env = {parallel.THREADS_ENV: str(parallel.share_of_cores(jobs))}
             cluster = LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True, dashboard_address=None,
-                                   silence_logs=logging.ERROR)
+                                   silence_logs=logging.ERROR, env=env)
             client = Client(cluster)
         try:
             _stream(client, tasks, timeout, emit, as_completed)

@@ -14,14 +14,32 @@ import numpy as np
 _POOL: ThreadPoolExecutor | None = None
 _LOCK = threading.Lock()
 _NAME = "gl-reference"
+# a process that shares the machine with others of its kind (a batch run's workers) is given its
+# share of the cores here, so that two workers do not each start a thread per core
+THREADS_ENV = "GL_LIGHTING_THREADS"
+
+
+def thread_budget() -> int | None:
+    """The threads this process was given (GL_LIGHTING_THREADS, a positive integer), or None."""
+    value = os.environ.get(THREADS_ENV, "")
+    return int(value) if value.isdigit() and int(value) > 0 else None
 
 
 def _cores() -> int:
-    """The cores this process may run on (a container's or taskset's limit, not the host's)."""
+    """The cores this process may run on (a container's or taskset's limit, not the host's),
+    or the budget it was given."""
+    budget = thread_budget()
+    if budget is not None:
+        return budget
     try:
         return len(os.sched_getaffinity(0))
     except AttributeError:  # not on Linux
         return os.cpu_count() or 1
+
+
+def share_of_cores(processes: int) -> int:
+    """Threads for each of `processes` processes sharing this machine's cores (at least one)."""
+    return max(1, _cores() // max(1, processes))
 
 
 def map_threads(fn, items: list) -> list:

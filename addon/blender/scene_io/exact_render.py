@@ -40,6 +40,7 @@ import bpy
 import numpy as np
 
 from .. import stored_state
+from ...core import parallel
 from . import colour_management, settings_backup
 
 # EEVEE Next was "BLENDER_EEVEE_NEXT" from 4.2 to 4.5 and became "BLENDER_EEVEE" in 5.0
@@ -346,14 +347,19 @@ def render(scene, path: str | None = None, engine: str = "cycles", keep: bool = 
     cam = scene.camera.data
     shift, dof = (cam.shift_x, cam.shift_y), cam.dof.use_dof
     dx, dy = _shift_correction(scene, offset)
+    threads = (scene.render.threads_mode, scene.render.threads)
+    budget = parallel.thread_budget()
     try:
         cam.shift_x, cam.shift_y = shift[0] + dx, shift[1] + dy
         cam.dof.use_dof = False  # GL has no depth of field: one sharp ray/sample per pixel
+        if budget is not None:  # a batch worker beside others: its share of the cores, not all
+            scene.render.threads_mode, scene.render.threads = "FIXED", budget
         with _quiet(quiet):
             bpy.ops.render.render(write_still=True, scene=scene.name)
     finally:
         cam.shift_x, cam.shift_y = shift
         cam.dof.use_dof = dof
+        scene.render.threads_mode, scene.render.threads = threads
     t1 = time.perf_counter()
     rgba = read_exr(path)
     t2 = time.perf_counter()
