@@ -87,6 +87,8 @@ def _parser(prog: str = "python -m gl_lighting") -> argparse.ArgumentParser:
     c.add_argument("--junit", type=Path, default=None, metavar="FILE",
                    help="also write JUnit XML: a test case per scene x method x engine x frame, failures with the "
                         "figures")
+    c.add_argument("--no-progress", action="store_true",
+                   help="no progress bar (one is drawn on a terminal for several tasks, with the tqdm package)")
     t = sub.add_parser("import-trace", help="a frame of an apitrace capture of a legacy GL program -> a scene file")
     t.add_argument("trace", type=Path, help="TRACE.trace, written by `apitrace trace`")
     t.add_argument("--out", type=Path, required=True, help="SCENE.json (version 2, one object per draw)")

@@ -18,6 +18,7 @@ from pathlib import Path
 from ..checker import CheckError, one_line, parse_size, prepare_out
 from ..core import parallel
 from . import outputs
+from .progress_bar import Progress
 from .tasks import make_tasks, scene_files_ignoring_frames
 from .worker import error_row, resumed_row, run_on_dask_worker, run_task, stored_report
 
@@ -51,18 +52,20 @@ def main(args) -> int:
     runner = {"jobs": args.jobs if args.scheduler is None else None, "scheduler": args.scheduler}
 
     summary = outputs.SummaryWriter(args.out, runner, len(tasks)) if several else None
+    progress = Progress(len(tasks), enabled=not getattr(args, "no_progress", False))
 
     def emit(task, row):
         row["index"] = task.index
         rows.append(row)
         prefix = f"[{len(rows)}/{len(tasks)}] " if several else ""
-        print(prefix + row["line"], file=sys.stderr if row["code"] == 2 else sys.stdout, flush=True)
+        progress.line(prefix + row["line"], sys.stderr if row["code"] == 2 else sys.stdout)
         if summary is not None:
             summary.add(row)
 
     try:
         _run(tasks, args, timeout, emit, rows)
     finally:  # an interrupted run (Ctrl-C) still records every result that arrived
+        progress.close()
         if summary is not None and summary.rows and len(summary.rows) < len(tasks):
             summary.flush()
     if several:
