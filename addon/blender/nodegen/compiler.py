@@ -648,6 +648,7 @@ def compile_scene(scene, method: str | None = None, normal_source: str = "gl",
         res.keys[m.name] = key
         step()
     draw_of = {o.obj.name: o for o in draws} if draws is not None else {}
+    templates = {}  # objects needing the same new tree get copies of the first (per_vertex.ensure_modifier)
     for obj in objects:
         step()
         if lit_per_vertex and obj.name in draw_of:
@@ -662,17 +663,18 @@ def compile_scene(scene, method: str | None = None, normal_source: str = "gl",
             if o.draw.cull_face != "none":
                 draw["cull"] = o.draw.cull_face
                 draw["ortho"] = scene.camera is not None and scene.camera.data.type == "ORTHO"
-            if per_vertex.ensure_modifier(obj, entries, rig, relink=res.rig_relink, draw=draw):
+            if per_vertex.ensure_modifier(obj, entries, rig, relink=res.rig_relink, draw=draw,
+                                           templates=templates):
                 res.rewired.append(obj.name)
         elif lit_per_vertex:
             entries = [(m, mesh_groups[m.name], keys[m.name]) for m in
                        dict.fromkeys(s.material for s in obj.material_slots if stored_state.is_gl_material(s.material))]
-            if per_vertex.ensure_modifier(obj, entries, rig, relink=res.rig_relink):
+            if per_vertex.ensure_modifier(obj, entries, rig, relink=res.rig_relink, templates=templates):
                 res.rewired.append(obj.name)
         elif any(k.lighting and k.lights and k.normal_mode == "normalize" and k.normal_source == "gl"
                  for k in (keys[m.name] for m in (sl.material for sl in obj.material_slots)
                            if stored_state.is_gl_material(m))):
-            if per_vertex.ensure_unit_normal_modifier(obj):  # GL_NORMALIZE's weights, per object
+            if per_vertex.ensure_unit_normal_modifier(obj, templates):  # GL_NORMALIZE's weights, per object
                 res.rewired.append(obj.name)
         elif per_vertex.remove_modifier(obj, dispose=disposal.retire):
             res.rewired.append(obj.name)

@@ -461,10 +461,14 @@ def _keep_last(obj, mod) -> bool:
     return True
 
 
-def ensure_modifier(obj, entries, rig, relink: bool = False, draw: dict | None = None) -> bool:
+def ensure_modifier(obj, entries, rig, relink: bool = False, draw: dict | None = None,
+                    templates: dict | None = None) -> bool:
     """The object's GL modifier (last in the stack) and its tree, rebuilt only when its
     materials' keys or the rig changed, or the rig's outputs did (relink: their links are
-    gone). `draw`: the object's own draw state (build_mesh_tree). Returns whether anything changed."""
+    gone). `draw`: the object's own draw state (build_mesh_tree). `templates` (one dict per
+    compile): an object that needs a new tree gets a copy of one built earlier in the same
+    compile for the same materials, keys and draw state (tree_templates). Returns whether
+    anything changed."""
     domain = store_domain(obj, entries)
     text = _mesh_key_text(obj, entries, rig, domain, draw)
     mod = our_modifier(obj)
@@ -472,10 +476,16 @@ def ensure_modifier(obj, entries, rig, relink: bool = False, draw: dict | None =
     if tree is not None and tree.get(MESH_KEY_PROP) == text and not relink:
         return _keep_last(obj, mod)
     layout = _layout_text(obj, entries, rig, domain)
-    if tree is None:
-        tree = _new_tree_for(obj)
-    if draw is not None or not (tree.get(MESH_LAYOUT_PROP) == layout and retarget_mesh_tree(tree, entries, rig)):
-        build_mesh_tree(tree, obj, entries, rig, domain, draw)
+    shape = json.dumps([json.loads(text) | {"object": None}, json.loads(layout) | {"object": None}], sort_keys=True)
+    if tree is None and templates is not None and shape in templates:
+        tree = _copy_tree(*templates[shape], obj)
+    else:
+        if tree is None:
+            tree = _new_tree_for(obj)
+        if draw is not None or not (tree.get(MESH_LAYOUT_PROP) == layout and retarget_mesh_tree(tree, entries, rig)):
+            build_mesh_tree(tree, obj, entries, rig, domain, draw)
+        if templates is not None:
+            templates[shape] = (tree, obj)
     tree[MESH_KEY_PROP] = text
     if draw is not None:  # its stores are not outputs(key): never retargeted in place
         layout = ""
@@ -503,6 +513,23 @@ def _own_tree(obj, mod):
     if tree is None or (tree.get("gl_object") == obj.name and tree.users == 1):
         return tree
     return None
+
+
+def _copy_tree(template, template_obj, obj):
+    """A copy of `template` (template_obj's tree, as build_mesh_tree left it) as obj's own:
+    drivers that read template_obj read obj. Copying is one step for Blender; building anew
+    names every node, and each node renamed makes Blender search every driver of the file for
+    paths to fix, so building a tree per object grew with the square of the objects."""
+    tree = template.copy()
+    tree.name = f"GL mesh {obj.name}"
+    tree["gl_object"] = obj.name
+    ad = tree.animation_data
+    for fc in (ad.drivers if ad else ()):
+        for v in fc.driver.variables:
+            for t in v.targets:
+                if t.id == template_obj:
+                    t.id = obj
+    return tree
 
 
 def _new_tree_for(obj):
@@ -536,9 +563,10 @@ def build_unit_normal_tree(tree, domain: str) -> None:
     b.layout()
 
 
-def ensure_unit_normal_modifier(obj) -> bool:
+def ensure_unit_normal_modifier(obj, templates: dict | None = None) -> bool:
     """The object's GL modifier computing gl_normal_unit (per pixel, GL_NORMALIZE), last in the
-    stack; rebuilt only when what it stores changed. Returns whether anything changed."""
+    stack; rebuilt only when what it stores changed (`templates`: as for ensure_modifier).
+    Returns whether anything changed."""
     attr = obj.data.attributes.get(stored_state.ATTR_NORMAL)
     domain = attr.domain if attr is not None else "CORNER"
     text = json.dumps({"object": obj.name, "unit_normals": domain}, sort_keys=True)
@@ -546,9 +574,15 @@ def ensure_unit_normal_modifier(obj) -> bool:
     tree = _own_tree(obj, mod)
     if tree is not None and tree.get(MESH_KEY_PROP) == text:
         return _keep_last(obj, mod)
-    if tree is None:
-        tree = _new_tree_for(obj)
-    build_unit_normal_tree(tree, domain)
+    shape = ("unit normals", domain)
+    if tree is None and templates is not None and shape in templates:
+        tree = _copy_tree(*templates[shape], obj)
+    else:
+        if tree is None:
+            tree = _new_tree_for(obj)
+        build_unit_normal_tree(tree, domain)
+        if templates is not None:
+            templates[shape] = (tree, obj)
     tree[MESH_KEY_PROP] = text
     if MESH_LAYOUT_PROP in tree:  # not a lighting tree any more: nothing to retarget in place
         del tree[MESH_LAYOUT_PROP]
