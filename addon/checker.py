@@ -210,6 +210,9 @@ def _check_in(target, scene_path, s, out, engine, method, size, tolerance, norma
     from .blender.nodegen import compiler
     from .blender.scene_io import exact_render, importer
 
+    # the sampler's offset is measured (once per process) before the scene is built: each render
+    # operator first evaluates the open view layer, which would otherwise hold every object
+    exact_render.sample_offset(engine)
     built = importer.build_scene(s, target, method=method, normal_source=normal_source, compile=False)
     seconds["build"] = built.seconds["build"]
     comp = compiler.compile_scene(built.scene, method=method, normal_source=normal_source, build=build)
@@ -240,10 +243,10 @@ def _check_in(target, scene_path, s, out, engine, method, size, tolerance, norma
         "camera": {k: (list(v) if isinstance(v, tuple) else v) for k, v in vars(built.camera_params).items()},
         "view_is_rigid": built.placement.view_is_rigid,
     }
+    per_object = compare.compare_labels(rendered.rgba, ref.rgba, mask, ref.object_id, len(s.objects))
     for i, obj in enumerate(s.objects):
-        m = mask & (ref.object_id == i)
         mat = built.materials[obj.material]
-        report["objects"][obj.name] = dict(_stats(rendered.rgba, ref.rgba, m), material=mat.name,
+        report["objects"][obj.name] = dict(per_object[i].to_dict(), material=mat.name,
                                            state_key=comp.keys[mat.name].to_json(),
                                            group=mat.node_tree.nodes[compiler.MATERIAL_NODE].node_tree.name)
         if per_draw:

@@ -41,12 +41,36 @@ class Stats:
 
 def compare(a: np.ndarray, b: np.ndarray, mask: np.ndarray | None = None, channels: int = 3) -> Stats:
     """Errors |a - b| * 255 over the mask's pixels and the first `channels` channels."""
+    a, b = _pair(a, b)
+    if mask is None:
+        mask = np.ones(a.shape[:2], dtype=bool)
+    return _stats(np.abs(a[..., :channels] - b[..., :channels])[np.asarray(mask, dtype=bool)], channels)
+
+
+def compare_labels(a: np.ndarray, b: np.ndarray, mask: np.ndarray, labels: np.ndarray, count: int,
+                   channels: int = 3) -> list[Stats]:
+    """compare(a, b, mask & (labels == i)) for i in range(count), in one pass over the image: the
+    masked pixels are grouped by label (a stable sort keeps each group in the image's order, so
+    every figure is the one compare() gives), not the whole image scanned once per label."""
+    a, b = _pair(a, b)
+    m = np.asarray(mask, dtype=bool)
+    diff = np.abs(a[..., :channels] - b[..., :channels])[m]
+    lab = np.asarray(labels)[m]
+    order = np.argsort(lab, kind="stable")
+    diff, lab = diff[order], lab[order]
+    bounds = np.searchsorted(lab, np.arange(count + 1))
+    return [_stats(diff[bounds[i]:bounds[i + 1]], channels) for i in range(count)]
+
+
+def _pair(a, b):
     a, b = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
     if a.shape != b.shape:
         raise ValueError(f"image shapes differ: {a.shape} vs {b.shape}")
-    if mask is None:
-        mask = np.ones(a.shape[:2], dtype=bool)
-    diff = np.abs(a[..., :channels] - b[..., :channels])[np.asarray(mask, dtype=bool)]   # (P, channels)
+    return a, b
+
+
+def _stats(diff: np.ndarray, channels: int) -> Stats:
+    """The figures of (P, channels) absolute differences."""
     if diff.size == 0:
         return Stats(0.0, 0.0, 0.0, (0.0,) * channels, math.inf, 0)
     err = diff * 255.0
