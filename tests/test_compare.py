@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from gl_lighting.core.compare import Stats, compare, interior_mask
+from gl_lighting.core.compare import Stats, compare, compare_labels, interior_mask
 
 
 def images():
@@ -56,6 +56,23 @@ def test_identical_and_empty():
     assert s == Stats(0.0, 0.0, 0.0, (0.0, 0.0, 0.0), math.inf, 0)
     d = s.to_dict()
     assert d["pixels"] == 0 and d["per_channel_max_255"] == [0.0, 0.0, 0.0]
+
+
+def test_figures_per_label_in_one_pass():
+    # labels: object 0 at (0,0) and (1,0), object 1 at (0,1), nothing (-1) at (1,1), object 2 nowhere
+    labels = np.array([[0, 1], [0, -1]])
+    mask = np.array([[True, True], [True, False]])
+    s0, s1, s2 = compare_labels(*images(), mask, labels, 3)
+    # object 0: 2 pixels x 3 channels = 6 values: 255 and five zeros
+    assert s0.pixels == 2 and s0.max_error_255 == pytest.approx(255)
+    assert s0.mean_error_255 == pytest.approx(255 / 6)
+    assert s0.p99_error_255 == pytest.approx(0.95 * 255)             # .99 * 5 = 4.95: 0 + .95 * 255
+    assert s0.per_channel_max_255 == pytest.approx((255, 0, 0))
+    assert s0.psnr == pytest.approx(10 * math.log10(6 / 1.0))
+    # object 1: the green 51 and two zeros
+    assert s1.pixels == 1 and s1.mean_error_255 == pytest.approx(17)
+    assert s1.per_channel_max_255 == pytest.approx((0, 51, 0))
+    assert s2 == Stats(0.0, 0.0, 0.0, (0.0, 0.0, 0.0), math.inf, 0)
 
 
 def test_shape_mismatch_is_an_error():

@@ -522,6 +522,7 @@ def _copy_tree(template, template_obj, obj):
     paths to fix, so building a tree per object grew with the square of the objects."""
     tree = template.copy()
     tree.name = f"GL mesh {obj.name}"
+    stored_state.tag_own(tree, MESH_TAG)  # under its own name: else it would count as a user's copy
     tree["gl_object"] = obj.name
     ad = tree.animation_data
     for fc in (ad.drivers if ad else ()):

@@ -128,9 +128,29 @@ def _set_matrix(obj, m: np.ndarray) -> None:
         obj.matrix_parent_inverse = target
 
 
+def _fill_triangles(me, positions: np.ndarray, triangles: np.ndarray) -> None:
+    """What Mesh.from_pydata(positions, [], triangles) writes, from the arrays themselves:
+    from_pydata goes through a Python tuple of every coordinate and index, most of the import
+    of a big mesh. Coordinates are rounded to float32 as Blender stores them either way."""
+    t = len(triangles)
+    me.vertices.add(len(positions))
+    me.loops.add(3 * t)
+    me.polygons.add(t)
+    me.vertices.foreach_set("co", np.ascontiguousarray(positions, dtype=np.float32).ravel())
+    me.polygons.foreach_set("loop_start", np.arange(0, 3 * t, 3, dtype=np.int32))
+    corners = np.ascontiguousarray(triangles, dtype=np.int32).ravel()
+    corner_vert = me.attributes.get(".corner_vert")  # Blender 4.0+; MeshLoop.vertex_index sets one at a time
+    if corner_vert is not None:
+        corner_vert.data.foreach_set("value", corners)
+    else:
+        me.loops.foreach_set("vertex_index", corners)
+    if t:
+        me.update(calc_edges=True)
+
+
 def make_mesh(name: str, obj, mesh, matrix_world: np.ndarray):
     me = bpy.data.meshes.new(name)
-    me.from_pydata(mesh.positions.tolist(), [], mesh.triangles.tolist())
+    _fill_triangles(me, mesh.positions, mesh.triangles)
     n = len(mesh.positions)
     if len(me.vertices) != n or len(me.polygons) != len(mesh.triangles):
         raise UnsupportedError(f"objects[{obj.name}].mesh", f"{len(mesh.triangles)} triangles",
@@ -147,8 +167,20 @@ def make_mesh(name: str, obj, mesh, matrix_world: np.ndarray):
     me.shade_smooth()
     length = np.linalg.norm(normals, axis=1, keepdims=True)
     if np.all(length > 0):  # custom normals, for display and other renderers
-        me.normals_split_custom_set_from_vertices((normals / length).tolist())
+        set_custom_normals(me, normals / length)
     return me
+
+
+def set_custom_normals(me, unit: np.ndarray) -> None:
+    """Per-vertex custom normals. Blender 4.5+ keeps them as given in a float "custom_normal"
+    point attribute (free normals), written from the array; before, they go through
+    normals_split_custom_set_from_vertices, which takes a Python list (seconds for a
+    million vertices) and stores them in each corner's fan space as 16-bit integers."""
+    if bpy.app.version >= (4, 5, 0):
+        a = me.attributes.new("custom_normal", "FLOAT_VECTOR", "POINT")
+        a.data.foreach_set("vector", np.ascontiguousarray(unit, dtype=np.float32).ravel())
+    else:
+        me.normals_split_custom_set_from_vertices(unit.tolist())
 
 
 def set_world(scene) -> str | None:

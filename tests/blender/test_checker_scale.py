@@ -1,0 +1,118 @@
+"""The checker's scaling work (issue 14) keeps its results: objects sharing a state get copies
+of one modifier tree, each reading its own object; the per-object figures come from one pass
+over the image; meshes are written from numpy arrays. Values are checked against the scene
+file itself and the core's independent reference, starting from the factory startup file."""
+import json
+
+import numpy as np
+import pytest
+
+from blender_helpers import QUAD, require_bpy, scene_dict
+
+bpy = require_bpy()
+
+from gl_lighting import checker  # noqa: E402
+from gl_lighting.blender.nodegen import compiler, per_vertex  # noqa: E402
+from gl_lighting.blender.scene_io import exact_render, importer  # noqa: E402
+from gl_lighting.core import compare, render, scene as sc  # noqa: E402
+
+# three states over nine objects; objects 2, 5 and 8 each draw with a light model ambient of their own
+AMBIENTS = {2: [0.6, 0.1, 0.1, 1.0], 5: [0.1, 0.6, 0.1, 1.0], 8: [0.1, 0.1, 0.6, 1.0]}
+
+
+def _scene() -> dict:
+    d = scene_dict(version=2)
+    d["states"] = {"flat": {"shade_model": "flat"}}
+    objs = []
+    for i in range(9):
+        state = "flat" if i % 3 == 1 else ({"light_model": {"ambient": AMBIENTS[i]}} if i in AMBIENTS else None)
+        objs.append({"name": f"o{i}", "mesh": {"sphere": {"radius": 0.3, "slices": 10, "stacks": 8}},
+                     "material": "m", "state": state,
+                     "transform": [{"translate": [(i % 3) * 0.8 - 0.8, (i // 3) * 0.8 - 0.8, 0.0]}]})
+    d["objects"] = objs
+    return d
+
+
+def test_objects_sharing_a_state_get_trees_of_their_own_that_read_their_own_object(factory_startup):
+    s = sc.scene_from_dict(_scene())
+    target = bpy.data.scenes.new("GL")
+    built = importer.build_scene(s, target, method="smooth")
+    trees = [per_vertex.our_modifier(o).node_group for o in built.objects]
+    assert len(set(t.name for t in trees)) == 9
+    for obj, tree in zip(built.objects, trees):
+        assert tree.users == 1 and tree["gl_object"] == obj.name == json.loads(tree[per_vertex.MESH_KEY_PROP])["object"]
+        ambient_ids = {v.targets[0].id for fc in tree.animation_data.drivers for v in fc.driver.variables
+                       if v.targets[0].id_type == "OBJECT" and v.targets[0].data_path.startswith('["gl_ambient"]')}
+        assert ambient_ids == ({obj} if int(obj.name[1:]) in AMBIENTS else set())
+    # the trees of one state hold the same nodes
+    names = [sorted(n.name for n in t.nodes) for t in trees]
+    assert names[0] == names[3] == names[6] and names[1] == names[4] == names[7] and names[2] == names[5] == names[8]
+    # the factory file's own objects are untouched
+    assert {"Cube", "Light", "Camera"} <= {o.name for o in bpy.data.objects}
+    assert per_vertex.our_modifier(bpy.data.objects["Cube"]) is None
+
+    # each object renders as the reference lights it, by its own state
+    bpy.context.window.scene = target
+    rendered = exact_render.render(target)
+    ref = render.render(s, None)
+    mask = render.comparable(ref, rendered.coverage, None)
+    for i, st in enumerate(compare.compare_labels(rendered.rgba, ref.rgba, mask, ref.object_id, 9)):
+        assert st.pixels > 20 and st.max_error_255 < 0.5, (i, st)
+    # the own ambient shows: the red-ambient sphere is redder than its default neighbour
+    def mean(i, k):
+        return rendered.rgba[..., k][mask & (ref.object_id == i)].mean()
+
+    # up to (0.6 − 0.1) · the material's default GL_AMBIENT 0.2 = 0.1 more red (less where a channel
+    # saturates; the spheres also sit in different places), none more green or blue
+    assert 0.05 < mean(2, 0) - mean(0, 0) <= 0.1 and 0.05 < mean(5, 1) - mean(0, 1) <= 0.1
+    assert 0.05 < mean(8, 2) - mean(6, 2) <= 0.1
+
+
+def test_the_check_reports_each_object_as_compared_alone(factory_startup, tmp_path):
+    path = tmp_path / "nine.json"
+    path.write_text(json.dumps(_scene()))
+    result = checker.check(path, tmp_path / "out")
+    assert result.ok
+    s = sc.scene_from_dict(_scene())
+    rendered = exact_render.read_exr(str(tmp_path / "out" / "blender.exr"))
+    ref = render.render(s, None)
+    mask = render.comparable(ref, rendered[..., 3] > 0, None)
+    for i in range(9):  # each object's figures: those of a comparison of its pixels alone
+        alone = compare.compare(rendered, ref.rgba, mask & (ref.object_id == i)).to_dict()
+        assert result.report["objects"][f"o{i}"]["pixels"] == alone["pixels"] > 20
+        assert result.report["objects"][f"o{i}"]["max_error_255"] == pytest.approx(alone["max_error_255"], abs=0)
+    assert {"Cube", "Light", "Camera"} <= {o.name for o in bpy.data.objects}  # the open file as it was
+    assert bpy.context.scene.name == "Scene"
+
+
+def test_a_mesh_written_from_arrays_holds_the_scene_files_vertices_and_triangles(factory_startup):
+    d = scene_dict(version=2)
+    positions = [[-1.0, -1.0, 0.0], [1.0, -1.0, 0.0], [1.0, 1.0, 0.1], [-1.0, 1.0, 0.0], [0.0, 0.0, 0.3]]
+    triangles = [[0, 1, 4], [1, 2, 4], [2, 3, 4], [3, 0, 4]]
+    d["objects"] = [{"name": "fan", "material": "m",
+                     "mesh": {"inline": {"positions": positions, "normals": [[0, 0, 2]] * 4 + [[0.6, 0, 0.8]],
+                                         "triangles": triangles}}}]
+    built = importer.build_scene(sc.scene_from_dict(d), bpy.data.scenes.new("GL"))
+    me = built.objects[0].data
+    assert np.array_equal(np.array([v.co[:] for v in me.vertices]), np.array(positions, dtype=np.float32))
+    assert [list(p.vertices) for p in me.polygons] == triangles
+    assert sorted(tuple(sorted(e.vertices)) for e in me.edges) == sorted(
+        {tuple(sorted((t[k], t[(k + 1) % 3]))) for t in triangles for k in range(3)})
+    assert all(p.use_smooth for p in me.polygons)
+    # Blender shows the file's normals (unit length): each corner has its vertex's
+    corner = np.array([c.vector[:] for c in me.corner_normals])
+    want = np.array([[0.0, 0.0, 1.0]] * 4 + [[0.6, 0.0, 0.8]])[[v for t in triangles for v in t]]
+    assert np.allclose(corner, want, atol=1e-7)
+    assert me.validate() is False  # nothing for Blender to correct
+
+
+def test_one_pass_figures_do_not_change_with_the_object_order(factory_startup):
+    quads = [{"name": f"q{i}", "mesh": QUAD, "material": "m",
+              "transform": [{"translate": [i * 0.5 - 0.5, 0.0, 0.0]}, {"scale": [0.2, 0.2, 0.2]}]} for i in range(3)]
+    s = sc.scene_from_dict(scene_dict(objects=quads))
+    ref = render.render(s, None)
+    rgba = ref.rgba + 0.001 * (ref.object_id[..., None] + 1)  # a known error per object: (i + 1)/1000
+    stats = compare.compare_labels(rgba, ref.rgba, ref.coverage, ref.object_id, 3)
+    for i, st in enumerate(stats):
+        assert st.pixels == int((ref.object_id == i).sum()) > 0
+        assert st.max_error_255 == pytest.approx((i + 1) * 0.255)
