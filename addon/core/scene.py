@@ -65,7 +65,12 @@ class Scene:
         return projection_matrix("projection", self.projection, w / h)
 
     def view_matrix(self) -> np.ndarray:
-        return steps_matrix("view", self.view)
+        # worked out once per view, not once per object (each object's modelview starts from it)
+        key = repr(self.view)
+        cached = self.__dict__.get("_view_matrix")
+        if cached is None or cached[0] != key:
+            cached = self.__dict__["_view_matrix"] = (key, steps_matrix("view", self.view))
+        return cached[1].copy()
 
     def light_modelview(self, sl: SceneLight, path: str = "light.transform") -> np.ndarray:
         base = np.eye(4) if sl.specified_in == "eye" else self.view_matrix()

@@ -543,6 +543,11 @@ def check_scene(scene, mats=None, method: str | None = None, normal_source: str 
     """Everything compile_scene() reads, validated before it writes anything: the scene's GL state,
     its lights, every material's values and key, and what is shared with other scenes. Returns
     {material name: StateKey} for `mats` (by default the scene's GL materials)."""
+    return _checked(scene, mats, method, normal_source)[0]
+
+
+def _checked(scene, mats, method, normal_source):
+    """check_scene's keys and the objects' draw keys it read (object_draws), for compile_scene."""
     method = method or stored_state.scene_method(scene)
     mats = scene_materials(scene) if mats is None else mats
     settings = stored_state.read_scene(scene)
@@ -552,7 +557,7 @@ def check_scene(scene, mats=None, method: str | None = None, normal_source: str 
     if per_object is not None:
         keys.update(shade_keys(per_object, [m for m in mats if m.name in keys]))
     check_shared(scene, mats, keys, method, normal_source)
-    return keys
+    return keys, per_object
 
 
 def object_draws(scene, method: str, normal_source: str):
@@ -604,9 +609,9 @@ def compile_scene(scene, method: str | None = None, normal_source: str = "gl",
     lights = [l for l in stored_state.scene_lights(scene) if l.enabled] if settings.lighting else []
     res = CompileResult()
     mats = scene_materials(scene)
-    keys = check_scene(scene, mats, method, normal_source)
+    keys, per_object = _checked(scene, mats, method, normal_source)
     lit_per_vertex = method in per_vertex.METHODS
-    draws = object_draws(scene, method, normal_source) if lit_per_vertex else None
+    draws = per_object if lit_per_vertex else None
     viewer = settings.local_viewer
     if draws is not None:
         lights, viewer = draw_keys.rig_lights(draws), draw_keys.rig_viewers(draws)

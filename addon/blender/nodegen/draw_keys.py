@@ -34,8 +34,8 @@ def _light_key(l) -> LightKey:
     return LightKey(l.index, l.directional, l.spot, l.attenuated and not l.directional)
 
 
-def key_for(mat, s: stored_state.SceneSettings, lights, method: str, normal_source: str) -> StateKey:
-    pair = stored_state.read_material(mat)
+def key_for(mat, s: stored_state.SceneSettings, lights, method: str, normal_source: str, pair=None) -> StateKey:
+    pair = stored_state.read_material(mat) if pair is None else pair
     return StateKey(method=method, lighting=s.lighting, lights=tuple(_light_key(l) for l in lights),
                     local_viewer=s.local_viewer, two_side=s.two_side, separate_specular=s.separate_specular,
                     front_shininess_zero=pair.front.shininess == 0.0, back_shininess_zero=pair.back.shininess == 0.0,
@@ -51,6 +51,7 @@ def object_keys(scene, objects, method: str, normal_source: str) -> list[ObjectK
     all_lights = stored_state.scene_lights(scene)
     shade = stored_state.read_scene_value(scene, "gl_shade_model")
     out = []
+    pairs = {}  # each material read once, not once per object wearing it
     for obj in objects:
         draw = stored_state.object_draw(obj, settings, shade)
         path = stored_state.id_path(obj)
@@ -65,8 +66,11 @@ def object_keys(scene, objects, method: str, normal_source: str) -> list[ObjectK
                                "culled faces); lit per pixel, use 'none'")
         lights = tuple(l for l in all_lights if draw.enabled.get(l.index, l.enabled)) if draw.settings.lighting else ()
         obj_method = method if method == "pixel" else draw.shade_model
-        keys = {m.name: key_for(m, draw.settings, lights, obj_method, normal_source)
-                for m in dict.fromkeys(s.material for s in obj.material_slots if stored_state.is_gl_material(s.material))}
+        mats = dict.fromkeys(s.material for s in obj.material_slots if stored_state.is_gl_material(s.material))
+        for m in mats:
+            if m.name not in pairs:
+                pairs[m.name] = stored_state.read_material(m)
+        keys = {m.name: key_for(m, draw.settings, lights, obj_method, normal_source, pairs[m.name]) for m in mats}
         out.append(ObjectKeys(obj, draw, keys, lights))
     return out
 

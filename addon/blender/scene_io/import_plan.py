@@ -85,12 +85,12 @@ PER_VERTEX_MATERIAL_LATER = ("per-vertex glMaterial is checked by the reference 
                              "Blender yet; give the object one material")
 
 
-def _object_states(s: Scene, final: dict, method: str) -> list[dict]:
+def _object_states(s: Scene, final: dict, method: str, meshes: list[Mesh]) -> list[dict]:
     """Each object's draw-state properties (draw_state_io.py); what Blender does not build yet
-    is refused with its path before anything is written."""
+    is refused with its path before anything is written. `meshes`: the objects' meshes, built once."""
     out = []
-    for i, obj in enumerate(s.objects):
-        if obj.mesh().vertex_materials:
+    for i, (obj, mesh) in enumerate(zip(s.objects, meshes)):
+        if mesh.vertex_materials:
             raise UnsupportedError(f"objects[{i}].mesh.inline.materials", "per-vertex glMaterial",
                                    PER_VERTEX_MATERIAL_LATER)
         props = draw_state_io.object_props(s, i, obj, lambda k: final.get(k, k))
@@ -197,7 +197,7 @@ def plan(s: Scene, scene, options: ImportOptions = ImportOptions(), method: str 
         method = method or stored_state.scene_method(scene)
     existing = _check_scene_compiles(scene, method)
     final = _indices(s, existing, options.light_clash)
-    states = _object_states(s, final, method)
+    states = _object_states(s, final, method, [o.mesh for o in objects])
 
     p = ImportPlan(s, scene, options, collection, method, write_model,
                    set_camera=options.set_camera or scene.camera is None,
