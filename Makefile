@@ -40,6 +40,7 @@ bench: $(STAMP) osmesa tracing
 	$(PY) tests/bench/bench_reference.py
 	$(PY) tests/bench/bench_trace_import.py
 	$(PY) tests/bench/bench_batch.py
+	$(PY) tests/bench/bench_checker_scale.py --out docs
 
 # every method's speed against its accuracy, and the specialised vs uber trees as lights are
 # added: docs/chart-*.png with the raw numbers beside them (docs/chart-*.csv); several minutes
