@@ -135,12 +135,33 @@ def _keys(path, spec, required, optional=()):
             raise GLStateError(f"{path}.{k}", None, "is required")
 
 
+# generated shapes last built, by their parameters: a scene's objects often share one shape, and a
+# check builds each object's mesh twice (for Blender and for the reference); held to a few entries
+# and CACHE_BYTES in all, handed out as copies
+_CACHE: dict = {}
+CACHE_ENTRIES, CACHE_BYTES = 4, 256 << 20
+
+
 def mesh_from_spec(path: str, spec) -> Mesh:
     """The mesh, after its size is held to the memory budget (docs/limits.md)."""
     vertices, triangles, build = _plan(path, spec)
-    limits.require(path, spec, limits.mesh_bytes(vertices, triangles),
-                   f"a mesh of {vertices} vertices and {triangles} triangles")
-    return build()
+    estimate = limits.mesh_bytes(vertices, triangles)
+    limits.require(path, spec, estimate, f"a mesh of {vertices} vertices and {triangles} triangles")
+    (kind, arg), = spec.items()
+    if kind == "inline" or estimate > CACHE_BYTES:
+        return build()
+    key = (kind, tuple(sorted((k, tuple(v) if isinstance(v, list) else v) for k, v in arg.items())))
+    mesh = _CACHE.pop(key, None)
+    if mesh is None:
+        mesh = build()
+    _CACHE[key] = mesh  # the most recent last
+    while len(_CACHE) > CACHE_ENTRIES or sum(_nbytes(m) for m in _CACHE.values()) > CACHE_BYTES:
+        del _CACHE[next(iter(_CACHE))]
+    return Mesh(mesh.positions.copy(), mesh.normals.copy(), mesh.triangles.copy())
+
+
+def _nbytes(m: Mesh) -> int:
+    return m.positions.nbytes + m.normals.nbytes + m.triangles.nbytes
 
 
 def mesh_size(path: str, spec, validated: bool = False) -> tuple[int, int]:

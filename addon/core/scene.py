@@ -100,9 +100,12 @@ class Scene:
         """A one-object scene whose top level is the state `obj` was drawn with: everything that
         lights or draws one object with one state (the reference, the Mesa harness) reads it."""
         d = self.draw_state(obj)
-        return replace(self, lighting=d.lighting, light_model=d.light_model, shade_model=d.shade_model,
+        view = replace(self, lighting=d.lighting, light_model=d.light_model, shade_model=d.shade_model,
                        normal_mode=d.normal_mode, color_material=d.color_material, front_face=d.front_face,
                        cull_face=d.cull_face, lights=list(d.lights), states={}, objects=[replace(obj, state=None)])
+        if "_view_matrix" in self.__dict__:  # the same view (view_matrix checks it)
+            view.__dict__["_view_matrix"] = self.__dict__["_view_matrix"]
+        return view
 
     def gl_state(self) -> st.GLState:
         return st.GLState(tuple(sl.light for sl in self.lights), self.light_model, self.shade_model,
