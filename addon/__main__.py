@@ -1,5 +1,12 @@
+import os
 import sys
 
-from .cli import main
+# One OpenBLAS thread, unless the caller chose: the checker's numpy work is many small matrices
+# (a 4x4 inverse per object), and in a process where Blender's own worker threads are up, waking
+# OpenBLAS's threads for each one cost milliseconds (1000 objects: 5.4 s of inverses, against
+# 0.03 s with one thread). Set before the first import of numpy.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+from .cli import main  # noqa: E402
 
 sys.exit(main())

@@ -247,6 +247,8 @@ def main() -> None:
     ap.add_argument("--out", type=Path, default=ROOT / "docs")
     ap.add_argument("--before", default=None, metavar="PKGS", help="a PYTHONPATH whose gl_lighting is an older tree")
     ap.add_argument("--skip-lights", action="store_true")
+    ap.add_argument("--objects", type=int, nargs="*", default=None, help=f"object counts (default {OBJECTS})")
+    ap.add_argument("--vertices", type=int, nargs="*", default=None, help=f"vertex counts (default {VERTICES})")
     ap.add_argument("--lights-worker", default=None, help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.lights_worker:
@@ -256,6 +258,8 @@ def main() -> None:
     pkgs = os.environ.get("PYTHONPATH", "")
     objects, vertices, light_counts = (OBJECTS, VERTICES, LIGHT_COUNTS) if not args.quick else \
         ([25, 100], [10_000], [1, 8])
+    objects = objects if args.objects is None else args.objects
+    vertices = vertices if args.vertices is None else args.vertices
     repeat = 1 if args.quick else args.repeat
     print(f"load before: {os.getloadavg()}; {os.cpu_count()} cores; repeat {repeat}")
     rows = []
@@ -295,6 +299,9 @@ def main() -> None:
         print(f"{x} lights at 1080p: per pixel ({n} nodes) {pp:.3f} s, per vertex {pv:.3f} s, plain Emission "
               f"{pl:.3f} s: per pixel / plain {pp / pl:.2f}, per vertex / plain {pv / pl:.2f}")
     args.out.mkdir(parents=True, exist_ok=True)
+    if args.objects is not None or args.vertices is not None or args.skip_lights:
+        print("a partial run: the chart and its csv are left as they are")
+        return
     with open(args.out / "chart-scaling.csv", "w", newline="") as f:
         w = csv.DictWriter(f, FIELDS)
         w.writeheader()
