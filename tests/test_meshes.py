@@ -49,3 +49,18 @@ def test_plane_and_cube():
     c = meshes.cube(2)
     assert len(c.positions) == 24 and len(c.triangles) == 12
     assert np.allclose(np.abs(c.positions), 1)
+
+
+def test_a_shape_built_again_from_its_parameters_is_a_fresh_copy():
+    # two objects sharing a sphere: the second mesh is not the first (a caller may change its arrays)
+    spec = {"sphere": {"radius": 2.0, "slices": 6, "stacks": 4}}
+    first = meshes.mesh_from_spec("objects[0].mesh", spec)
+    first.positions[:] = 0.0
+    first.triangles[:] = 0
+    again = meshes.mesh_from_spec("objects[1].mesh", {"sphere": {"radius": 2.0, "slices": 6, "stacks": 4}})
+    assert np.allclose(np.linalg.norm(again.positions, axis=1), 2.0)  # every vertex on the radius-2 sphere
+    assert len(again.positions) == 6 * 3 + 2 and len(again.triangles) == 2 * 6 * 3  # GLUT's counts
+    assert np.allclose(again.positions[0], [0.0, 0.0, 2.0])  # the +z pole first
+    assert again.triangles.max() == len(again.positions) - 1
+    other = meshes.mesh_from_spec("objects[2].mesh", {"sphere": {"radius": 1.0, "slices": 6, "stacks": 4}})
+    assert np.allclose(np.linalg.norm(other.positions, axis=1), 1.0)  # another radius: another mesh
