@@ -65,7 +65,12 @@ class Scene:
         return projection_matrix("projection", self.projection, w / h)
 
     def view_matrix(self) -> np.ndarray:
-        return steps_matrix("view", self.view)
+        # worked out once per view, not once per object (each object's modelview starts from it)
+        key = repr(self.view)
+        cached = self.__dict__.get("_view_matrix")
+        if cached is None or cached[0] != key:
+            cached = self.__dict__["_view_matrix"] = (key, steps_matrix("view", self.view))
+        return cached[1].copy()
 
     def light_modelview(self, sl: SceneLight, path: str = "light.transform") -> np.ndarray:
         base = np.eye(4) if sl.specified_in == "eye" else self.view_matrix()
@@ -95,9 +100,12 @@ class Scene:
         """A one-object scene whose top level is the state `obj` was drawn with: everything that
         lights or draws one object with one state (the reference, the Mesa harness) reads it."""
         d = self.draw_state(obj)
-        return replace(self, lighting=d.lighting, light_model=d.light_model, shade_model=d.shade_model,
+        view = replace(self, lighting=d.lighting, light_model=d.light_model, shade_model=d.shade_model,
                        normal_mode=d.normal_mode, color_material=d.color_material, front_face=d.front_face,
                        cull_face=d.cull_face, lights=list(d.lights), states={}, objects=[replace(obj, state=None)])
+        if "_view_matrix" in self.__dict__:  # the same view (view_matrix checks it)
+            view.__dict__["_view_matrix"] = self.__dict__["_view_matrix"]
+        return view
 
     def gl_state(self) -> st.GLState:
         return st.GLState(tuple(sl.light for sl in self.lights), self.light_model, self.shade_model,

@@ -543,6 +543,11 @@ def check_scene(scene, mats=None, method: str | None = None, normal_source: str 
     """Everything compile_scene() reads, validated before it writes anything: the scene's GL state,
     its lights, every material's values and key, and what is shared with other scenes. Returns
     {material name: StateKey} for `mats` (by default the scene's GL materials)."""
+    return _checked(scene, mats, method, normal_source)[0]
+
+
+def _checked(scene, mats, method, normal_source):
+    """check_scene's keys and the objects' draw keys it read (object_draws), for compile_scene."""
     method = method or stored_state.scene_method(scene)
     mats = scene_materials(scene) if mats is None else mats
     settings = stored_state.read_scene(scene)
@@ -552,7 +557,7 @@ def check_scene(scene, mats=None, method: str | None = None, normal_source: str 
     if per_object is not None:
         keys.update(shade_keys(per_object, [m for m in mats if m.name in keys]))
     check_shared(scene, mats, keys, method, normal_source)
-    return keys
+    return keys, per_object
 
 
 def object_draws(scene, method: str, normal_source: str):
@@ -604,9 +609,9 @@ def compile_scene(scene, method: str | None = None, normal_source: str = "gl",
     lights = [l for l in stored_state.scene_lights(scene) if l.enabled] if settings.lighting else []
     res = CompileResult()
     mats = scene_materials(scene)
-    keys = check_scene(scene, mats, method, normal_source)
+    keys, per_object = _checked(scene, mats, method, normal_source)
     lit_per_vertex = method in per_vertex.METHODS
-    draws = object_draws(scene, method, normal_source) if lit_per_vertex else None
+    draws = per_object if lit_per_vertex else None
     viewer = settings.local_viewer
     if draws is not None:
         lights, viewer = draw_keys.rig_lights(draws), draw_keys.rig_viewers(draws)
@@ -648,6 +653,7 @@ def compile_scene(scene, method: str | None = None, normal_source: str = "gl",
         res.keys[m.name] = key
         step()
     draw_of = {o.obj.name: o for o in draws} if draws is not None else {}
+    templates = {}  # objects needing the same new tree get copies of the first (per_vertex.ensure_modifier)
     for obj in objects:
         step()
         if lit_per_vertex and obj.name in draw_of:
@@ -669,17 +675,18 @@ def compile_scene(scene, method: str | None = None, normal_source: str = "gl",
                 draw["ortho"] = scene.camera is not None and scene.camera.data.type == "ORTHO"
                 if scene.camera is not None and stored_state.read_eye_frame(scene.camera) is not None:
                     draw["camera"] = scene.camera.name  # a projection matrix: facing in the camera's image
-            if per_vertex.ensure_modifier(obj, entries, rig, relink=res.rig_relink, draw=draw):
+            if per_vertex.ensure_modifier(obj, entries, rig, relink=res.rig_relink, draw=draw,
+                                           templates=templates):
                 res.rewired.append(obj.name)
         elif lit_per_vertex:
             entries = [(m, mesh_groups[m.name], keys[m.name]) for m in
                        dict.fromkeys(s.material for s in obj.material_slots if stored_state.is_gl_material(s.material))]
-            if per_vertex.ensure_modifier(obj, entries, rig, relink=res.rig_relink):
+            if per_vertex.ensure_modifier(obj, entries, rig, relink=res.rig_relink, templates=templates):
                 res.rewired.append(obj.name)
         elif any(k.lighting and k.lights and k.normal_mode == "normalize" and k.normal_source == "gl"
                  for k in (keys[m.name] for m in (sl.material for sl in obj.material_slots)
                            if stored_state.is_gl_material(m))):
-            if per_vertex.ensure_unit_normal_modifier(obj):  # GL_NORMALIZE's weights, per object
+            if per_vertex.ensure_unit_normal_modifier(obj, templates):  # GL_NORMALIZE's weights, per object
                 res.rewired.append(obj.name)
         elif per_vertex.remove_modifier(obj, dispose=disposal.retire):
             res.rewired.append(obj.name)

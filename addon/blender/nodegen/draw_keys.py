@@ -43,10 +43,11 @@ def _light_key(l) -> LightKey:
 
 
 def key_for(mat, s: stored_state.SceneSettings, lights, method: str, normal_source: str,
-            vertex_materials=()) -> StateKey:
+            vertex_materials=(), pair=None) -> StateKey:
     """vertex_materials: the material properties the mesh gives per vertex (glMaterial per
-    vertex): a shininess given per vertex is never the constant 0 the key could leave pow out for."""
-    pair = stored_state.read_material(mat)
+    vertex): a shininess given per vertex is never the constant 0 the key could leave pow out for.
+    pair: the material's values when the caller has read them already."""
+    pair = stored_state.read_material(mat) if pair is None else pair
     zero = {f: getattr(pair, f).shininess == 0.0 and f"gl_{f}_shininess" not in vertex_materials
             for f in stored_state.FACES}
     return StateKey(method=method, lighting=s.lighting, lights=tuple(_light_key(l) for l in lights),
@@ -64,6 +65,7 @@ def object_keys(scene, objects, method: str, normal_source: str) -> list[ObjectK
     all_lights = stored_state.scene_lights(scene)
     shade = stored_state.read_scene_value(scene, "gl_shade_model")
     out = []
+    pairs = {}  # each material read once, not once per object wearing it
     for obj in objects:
         draw = stored_state.object_draw(obj, settings, shade)
         path = stored_state.id_path(obj)
@@ -87,8 +89,11 @@ def object_keys(scene, objects, method: str, normal_source: str) -> list[ObjectK
         lights = tuple(l for l in seen if draw.enabled.get(l.index, l.enabled)) if draw.settings.lighting else ()
         obj_method = method if method == "pixel" else draw.shade_model
         vm = stored_state.vertex_materials(obj)
-        keys = {m.name: key_for(m, draw.settings, lights, obj_method, normal_source, vm)
-                for m in dict.fromkeys(s.material for s in obj.material_slots if stored_state.is_gl_material(s.material))}
+        mats = dict.fromkeys(s.material for s in obj.material_slots if stored_state.is_gl_material(s.material))
+        for m in mats:
+            if m.name not in pairs:
+                pairs[m.name] = stored_state.read_material(m)
+        keys = {m.name: key_for(m, draw.settings, lights, obj_method, normal_source, vm, pairs[m.name]) for m in mats}
         out.append(ObjectKeys(obj, draw, keys, lights, vm))
     return out
 

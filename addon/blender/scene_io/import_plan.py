@@ -86,14 +86,15 @@ PER_VERTEX_MATERIAL_PER_VERTEX = ("per-vertex glMaterial is built per vertex onl
                                   "not per pixel")
 
 
-def _object_states(s: Scene, final: dict, method: str, extra, pl) -> tuple[list[dict], list[PlannedLight]]:
+def _object_states(s: Scene, final: dict, method: str, extra, pl, meshes: list[Mesh]
+                   ) -> tuple[list[dict], list[PlannedLight]]:
     """Each object's draw-state properties (draw_state_io.py) and the light placements they
     point at (a gl_light<i>_placement value is an index into that list; draws seeing one light
     alike share a placement); what Blender does not build yet is refused with its path before
-    anything is written."""
+    anything is written. `meshes`: the objects' meshes, built once."""
     out, placements, known = [], [], {}
-    for i, obj in enumerate(s.objects):
-        if obj.mesh().vertex_materials and method == "pixel":
+    for i, (obj, mesh) in enumerate(zip(s.objects, meshes)):
+        if mesh.vertex_materials and method == "pixel":
             raise UnsupportedError(f"objects[{i}].mesh.inline.materials", "per-vertex glMaterial",
                                    PER_VERTEX_MATERIAL_PER_VERTEX)
         props = draw_state_io.object_props(s, i, obj, lambda k: final.get(k, k), extra)
@@ -213,7 +214,7 @@ def plan(s: Scene, scene, options: ImportOptions = ImportOptions(), method: str 
     existing = _check_scene_compiles(scene, method)
     extra = draw_state_io.extra_lights(s)
     final = _indices(s, existing, options.light_clash, extra)
-    states, light_placements = _object_states(s, final, method, extra, pl)
+    states, light_placements = _object_states(s, final, method, extra, pl, [o.mesh for o in objects])
     placements += [space_mapping.light_placement(s, pl, sl, path) for path, sl in extra]
 
     p = ImportPlan(s, scene, options, collection, method, write_model,
