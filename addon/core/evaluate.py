@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -139,15 +140,21 @@ class _LightBatch:
     spot_direction: np.ndarray  # (L,3,1)
     cos_cutoff: np.ndarray  # (L,1)
     spot_exponent: np.ndarray  # (L,1)
-    spot_rows: np.ndarray  # which positional lights have a cone
+    spots: int  # the positional lights with a cone, which come first
     colours: np.ndarray  # (3 terms, 3 RGB, L)
     dir_vp: np.ndarray  # (D,3) VP̂ of the directional lights
     dir_spot: np.ndarray  # (D,1) their constant spot factor
     dir_colours: np.ndarray  # (3, 3, D)
 
+    @cached_property
+    def all_colours(self) -> np.ndarray:
+        """(3 terms, 3 RGB, D + L): directional lights first, as _light_sums stacks them."""
+        return np.concatenate([self.dir_colours, self.colours], axis=2)
+
     @classmethod
     def of(cls, lights: list[EyeLight]) -> "_LightBatch":
-        pos = [l for l in lights if not l.directional]
+        # lights with a cone first, so their rows are a slice (a view, not a copy)
+        pos = sorted((l for l in lights if not l.directional), key=lambda l: l.spot_cutoff == 180.0)
         dirs = [l for l in lights if l.directional]
         cone = [l.spot_cutoff != 180.0 for l in pos]
         dir_vp = np.array([_normalise(l.position[:3]) for l in dirs]).reshape(-1, 3)
@@ -157,7 +164,7 @@ class _LightBatch:
                    np.array([l.spot_direction for l in pos]).reshape(-1, 3, 1),
                    np.array([[l.cos_cutoff if c else -np.inf] for l, c in zip(pos, cone)]).reshape(-1, 1),
                    np.array([[l.spot_exponent if c else 0.0] for l, c in zip(pos, cone)]).reshape(-1, 1),
-                   np.flatnonzero(cone), _colours(pos), dir_vp, np.array(dir_spot).reshape(-1, 1), _colours(dirs))
+                   sum(cone), _colours(pos), dir_vp, np.array(dir_spot).reshape(-1, 1), _colours(dirs))
 
 
 def _colours(lights) -> np.ndarray:
@@ -221,77 +228,101 @@ def _chunk_of(colour: np.ndarray, lo: int, hi: int) -> np.ndarray:
 def _light_sums(pos: np.ndarray, normal: np.ndarray, b: _LightBatch, local_viewer: bool,
                 shininess: float) -> np.ndarray:
     """Σ over lights of att·spot·{a_l, (n⊙VP̂)·d_l, f·(n⊙ĥ)^s·s_l}, before the material
-    multiplies them: (3 terms, 3 RGB, n). pos and normal are (3, n); per-light arrays (L, n)."""
+    multiplies them: (3 terms, 3 RGB, n). pos and normal are (3, n). The per-light arrays are
+    (L, n), directional lights in the first rows, so the half vector, the power and the colour
+    sums run once over all lights; the dot products are single einsum passes (x, y, z summed in
+    that order, as a loop would)."""
+    n_dir, n = len(b.dir_vp), pos.shape[1]
     if local_viewer:
-        eye = _normalise(-pos, axis=0)
-        n_e = eye[0] * normal[0] + eye[1] * normal[1] + eye[2] * normal[2]
-        e_len2 = (eye[0] != 0) | (eye[1] != 0) | (eye[2] != 0)
+        inv_len = _reciprocal(np.sqrt(np.einsum("kn,kn->n", pos, pos)))
+        eye = pos * -inv_len  # ê = -p/‖p‖, zero at the eye itself
+        n_e = np.einsum("kn,kn->n", eye, normal)
+        e_len2 = 1.0 if inv_len.min() > 0.0 else inv_len > 0.0
     else:
         eye, n_e, e_len2 = None, normal[2], 1.0
-    sums = np.zeros((3, 3, pos.shape[1]))
-    if len(b.dir_vp):
-        vp_e = b.dir_vp[:, 2:] if eye is None else b.dir_vp @ eye
-        vp_len2 = np.any(b.dir_vp != 0, axis=1, keepdims=True)
-        _add_terms(sums, b.dir_vp @ normal, vp_e, vp_len2, b.dir_spot, n_e, e_len2, shininess, b.dir_colours)
+    n_vp, vp_e = np.empty((2, n_dir + len(b.xyz), n))
+    terms = np.empty((3, n_dir + len(b.xyz), n))  # att·spot, its product with n·VP̂, the specular weight
+    factor = terms[0]
+    vp_len2 = np.ones((len(n_vp), 1))  # ‖VP̂‖²: 1, or 0 for a zero vector
+    if n_dir:
+        np.matmul(b.dir_vp, normal, out=n_vp[:n_dir])
+        if eye is None:
+            vp_e[:n_dir] = b.dir_vp[:, 2:]
+        else:
+            np.matmul(b.dir_vp, eye, out=vp_e[:n_dir])
+        vp_len2[:n_dir] = np.any(b.dir_vp != 0, axis=1, keepdims=True)
+        factor[:n_dir] = b.dir_spot
     if len(b.xyz):
         vp = b.xyz - pos[None]  # (L,3,n): unnormalised vertex-to-light vectors
-        d2 = _dot(vp, vp)
+        d2 = np.einsum("lkn,lkn->ln", vp, vp)
         d = np.sqrt(d2)
-        inv_d = (d > 0) / np.maximum(d, 1e-300)  # 0 at the light itself: the zero-vector policy
-        denom = b.k[1] * d
-        denom += b.k[0]
-        d2 *= b.k[2]
-        denom += d2
-        factor = (denom > 0) / np.maximum(denom, 1e-300, out=denom)  # attenuation; 0 where the denominator is 0
-        if len(b.spot_rows):
-            r = b.spot_rows
-            cos_spot = _dot(b.spot_direction[r], vp[r])
-            cos_spot *= -inv_d[r]
-            np.maximum(cos_spot, 0.0, out=cos_spot)
-            for j, row in enumerate(r):  # eq. 2.5
-                factor[row] *= _power(cos_spot[j], b.spot_exponent[row, 0]) * (cos_spot[j] >= b.cos_cutoff[row])
-        n_vp = _dot(vp, normal[None])
-        n_vp *= inv_d
-        if eye is None:
-            vp_e = vp[:, 2] * inv_d
+        att = factor[n_dir:]
+        if np.any(b.k[1:] != 0) or np.any(b.k[0] != 1):
+            np.multiply(d2, b.k[2], out=att)
+            att += np.multiply(d, b.k[1], out=d2)
+            att += b.k[0]
+            _reciprocal(att)  # attenuation; 0 where the denominator is 0
         else:
-            vp_e = _dot(vp, eye[None])
-            vp_e *= inv_d
-        _add_terms(sums, n_vp, vp_e, inv_d > 0, factor, n_e, e_len2, shininess, b.colours)
-    return sums
+            att[:] = 1.0
+        inv_d = _reciprocal(d)  # 0 at the light itself: the zero-vector policy
+        if inv_d.min() == 0.0:
+            vp_len2 = np.concatenate([np.broadcast_to(vp_len2[:n_dir], (n_dir, n)), inv_d > 0])
+        if b.spots:
+            cos_spot = np.einsum("lkn,lk->ln", vp[:b.spots], b.spot_direction[:b.spots, :, 0])
+            cos_spot *= inv_d[:b.spots]
+            np.negative(cos_spot, out=cos_spot)
+            np.maximum(cos_spot, 0.0, out=cos_spot)
+            for j in range(b.spots):  # eq. 2.5
+                spot = _power(cos_spot[j], b.spot_exponent[j, 0])
+                spot *= cos_spot[j] >= b.cos_cutoff[j]
+                att[j] *= spot
+        np.einsum("lkn,kn->ln", vp, normal, out=n_vp[n_dir:])
+        n_vp[n_dir:] *= inv_d
+        if eye is None:
+            np.multiply(vp[:, 2], inv_d, out=vp_e[n_dir:])
+        else:
+            np.einsum("lkn,kn->ln", vp, eye, out=vp_e[n_dir:])
+            vp_e[n_dir:] *= inv_d
+    _specular_terms(terms, n_vp, vp_e, vp_len2, n_e, e_len2, shininess)
+    return np.matmul(b.all_colours, terms)
 
 
-def _dot(u: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """Σₖ u[:, k] v[:, k] of (L,3,n) arrays (or broadcasting ones), summed x, y, z in that order."""
-    out = u[:, 0] * v[:, 0]
-    t = u[:, 1] * v[:, 1]
-    out += t
-    out += np.multiply(u[:, 2], v[:, 2], out=t)
-    return out
+def _reciprocal(x: np.ndarray) -> np.ndarray:
+    """1/x in place where x > 0, else 0 (x ≥ 0: lengths and attenuation denominators)."""
+    if x.min() > 0.0:
+        return np.divide(1.0, x, out=x)
+    good = x > 0
+    np.divide(good, np.maximum(x, 1e-300, out=x), out=x)
+    return x
 
 
-def _add_terms(sums, n_vp, vp_e, vp_len2, factor, n_e, e_len2, shininess: float, colours: np.ndarray) -> None:
-    """Adds to sums the weighted colour sums of a group of lights, from n·VP̂ and VP̂·e per light and vertex.
+def _specular_terms(terms, n_vp, vp_e, vp_len2, n_e, e_len2, shininess: float) -> None:
+    """Fills terms[1] = att·spot·(n·VP̂)⁺ and terms[2] = att·spot·f·(n·ĥ)^s from n·VP̂ and
+    VP̂·e per light and vertex (terms[0] holds att·spot). n_vp and vp_e are overwritten.
 
     The half vector is never built: with unit VP̂ and e (the eye direction),
     n·ĥ = (n·VP̂ + n·e) / ‖VP̂ + e‖ and ‖VP̂ + e‖² = ‖VP̂‖² + 2 VP̂·e + ‖e‖², where each ‖·‖² is 1,
     or 0 for the zero vectors of the zero-length policy."""
-    h_len2 = 2.0 * vp_e
-    h_len2 += vp_len2
-    h_len2 = h_len2 + e_len2  # (lights, 1) + (n,) for directional lights and a local viewer
+    factor = terms[0]
+    h_len2 = np.multiply(vp_e, 2.0, out=vp_e)
+    if np.ndim(e_len2) == 0 and np.all(vp_len2 == 1.0):
+        h_len2 += 2.0
+    else:
+        h_len2 += vp_len2
+        h_len2 += e_len2
     # a half vector shorter than 1e-12 counts as zero: n·h would be all rounding error
-    inv_h = (h_len2 > 1e-24) / np.sqrt(np.maximum(h_len2, 1e-24, out=h_len2), out=h_len2)
+    if h_len2.min() > 1e-24:
+        inv_h = np.divide(1.0, np.sqrt(h_len2, out=h_len2), out=h_len2)
+    else:
+        inv_h = (h_len2 > 1e-24) / np.sqrt(np.maximum(h_len2, 1e-24, out=h_len2), out=h_len2)
     ndh = n_vp + n_e
     np.maximum(ndh, 0.0, out=ndh)
     ndh *= inv_h
     ndl = np.maximum(n_vp, 0.0, out=n_vp)
-    lit = ndl > 0.0  # f_i of eq. 2.2
     coef = _power(ndh, shininess)
-    coef *= lit
-    coef *= factor
-    sums[0] += colours[0] @ factor  # (3,1) when the factor is constant per light, as for directional lights
-    sums[1] += colours[1] @ (factor * ndl)
-    sums[2] += colours[2] @ coef
+    coef *= ndl > 0.0  # f_i of eq. 2.2
+    np.multiply(coef, factor, out=terms[2])
+    np.multiply(factor, ndl, out=terms[1])
 
 
 def _power(base: np.ndarray, exponent) -> np.ndarray:
