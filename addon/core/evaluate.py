@@ -148,7 +148,7 @@ class _LightBatch:
 
     @cached_property
     def all_colours(self) -> np.ndarray:
-        """(3 terms, 3 RGB, D + L): directional lights first, as _light_sums stacks them."""
+        """(3 terms, 3 RGB, D + L): directional lights first, as _light_terms stacks them."""
         return np.concatenate([self.dir_colours, self.colours], axis=2)
 
     @classmethod
@@ -192,18 +192,38 @@ def light_vertices(pos: np.ndarray, normal: np.ndarray, lights: list[EyeLight], 
     batch = _LightBatch.of(lights) if lights else None
     scene_ambient = np.array(model.ambient[:3])
 
+    constant = all(c.ndim == 1 for c in (mat.ambient, mat.diffuse, mat.specular, mat.emission))
+    if batch is not None and constant:
+        # the material folded into the light colours: (3 RGB, 3 terms · L), one product per chunk
+        weights = (batch.all_colours * np.stack([mat.ambient, mat.diffuse, mat.specular])[:, :, None])
+        weights = weights.transpose(1, 0, 2).reshape(3, -1)
+        n_lights = len(lights)
+
     def chunk(lo, hi):
         a, d, s, e = (_chunk_of(c, lo, hi) for c in (mat.ambient, mat.diffuse, mat.specular, mat.emission))
         prim = e + a * scene_ambient[:, None]
-        if batch is not None:
-            # a chunk's transpose stays in cache; transposing whole arrays up front costs more
-            amb, dif, spe = _light_sums(np.ascontiguousarray(pos[lo:hi].T), np.ascontiguousarray(normal[lo:hi].T),
-                                        batch, model.local_viewer, mat.shininess)
-            prim = prim + a * amb + d * dif
+        if batch is None:
+            out[0, :3, lo:hi] = prim
+            return
+        # a chunk's transpose stays in cache; transposing whole arrays up front costs more
+        terms = _light_terms(np.ascontiguousarray(pos[lo:hi].T), np.ascontiguousarray(normal[lo:hi].T),
+                             batch, model.local_viewer, mat.shininess)
+        if constant:
+            flat = terms.reshape(-1, hi - lo)
             if separate:
-                out[1, :3, lo:hi] = s * spe
+                np.matmul(weights[:, 2 * n_lights:], flat[2 * n_lights:], out=out[1, :3, lo:hi])
+                flat, w = flat[:2 * n_lights], weights[:, :2 * n_lights]
             else:
-                prim += s * spe
+                w = weights
+            lit = np.matmul(w, flat, out=out[0, :3, lo:hi])
+            lit += prim
+            return
+        amb, dif, spe = np.matmul(batch.all_colours, terms)
+        prim = prim + a * amb + d * dif
+        if separate:
+            out[1, :3, lo:hi] = s * spe
+        else:
+            prim += s * spe
         out[0, :3, lo:hi] = prim
     in_chunks(chunk, n_vert, CHUNK)
     out[0, 3] = mat.alpha
@@ -225,10 +245,11 @@ def _chunk_of(colour: np.ndarray, lo: int, hi: int) -> np.ndarray:
     return colour[:, None] if colour.ndim == 1 else colour[lo:hi].T
 
 
-def _light_sums(pos: np.ndarray, normal: np.ndarray, b: _LightBatch, local_viewer: bool,
-                shininess: float) -> np.ndarray:
-    """Σ over lights of att·spot·{a_l, (n⊙VP̂)·d_l, f·(n⊙ĥ)^s·s_l}, before the material
-    multiplies them: (3 terms, 3 RGB, n). pos and normal are (3, n). The per-light arrays are
+def _light_terms(pos: np.ndarray, normal: np.ndarray, b: _LightBatch, local_viewer: bool,
+                 shininess: float) -> np.ndarray:
+    """Per light l and vertex the weights att·spot·{1, (n⊙VP̂), f·(n⊙ĥ)^s} of a_l, d_l and s_l
+    (eq. 2.1), before the light and material colours multiply them: (3 terms, L, n). pos and
+    normal are (3, n). The per-light arrays are
     (L, n), directional lights in the first rows, so the half vector, the power and the colour
     sums run once over all lights; the dot products are single einsum passes (x, y, z summed in
     that order, as a loop would)."""
@@ -284,7 +305,7 @@ def _light_sums(pos: np.ndarray, normal: np.ndarray, b: _LightBatch, local_viewe
             np.einsum("lkn,kn->ln", vp, eye, out=vp_e[n_dir:])
             vp_e[n_dir:] *= inv_d
     _specular_terms(terms, n_vp, vp_e, vp_len2, n_e, e_len2, shininess)
-    return np.matmul(b.all_colours, terms)
+    return terms
 
 
 def _reciprocal(x: np.ndarray) -> np.ndarray:
