@@ -332,13 +332,12 @@ def _specular_terms(terms, n_vp, vp_e, vp_len2, n_e, e_len2, shininess: float) -
         h_len2 += vp_len2
         h_len2 += e_len2
     # a half vector shorter than 1e-12 counts as zero: n·h would be all rounding error
-    if h_len2.min() > 1e-24:
-        inv_h = np.divide(1.0, np.sqrt(h_len2, out=h_len2), out=h_len2)
-    else:
-        inv_h = (h_len2 > 1e-24) / np.sqrt(np.maximum(h_len2, 1e-24, out=h_len2), out=h_len2)
     ndh = n_vp + n_e
     np.maximum(ndh, 0.0, out=ndh)
-    ndh *= inv_h
+    if h_len2.min() > 1e-24:
+        ndh /= np.sqrt(h_len2, out=h_len2)
+    else:
+        ndh *= (h_len2 > 1e-24) / np.sqrt(np.maximum(h_len2, 1e-24, out=h_len2), out=h_len2)
     ndl = np.maximum(n_vp, 0.0, out=n_vp)
     coef = _power(ndh, shininess)
     coef *= ndl > 0.0  # f_i of eq. 2.2

@@ -370,7 +370,9 @@ def interpolate(frags: Fragments, tris: np.ndarray, values: np.ndarray) -> np.nd
         b, o = frags.bary[lo:hi], out[lo:hi]
         np.multiply(b[:, 0:1], values.take(corners[:, 0], 0), out=o)
         for k in (1, 2):
-            o += b[:, k:k + 1] * values.take(corners[:, k], 0)
+            v = values.take(corners[:, k], 0)
+            v *= b[:, k:k + 1]
+            o += v
     in_chunks(chunk, len(out), CHUNK // 2)
     return out
 
