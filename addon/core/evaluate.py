@@ -125,7 +125,7 @@ def face_material(material: Material, face: str, color_material: ColorMaterial,
     return FaceMaterial(alpha=alpha, shininess=shininess, **chans)
 
 
-CHUNK = 8192  # vertices per pass: the (lights × chunk) temporaries stay in cache
+CHUNK = 8192  # vertices per pass: smaller chunks keep more in cache but cost more in numpy calls (measured)
 
 
 @dataclass
@@ -249,10 +249,10 @@ def _light_terms(pos: np.ndarray, normal: np.ndarray, b: _LightBatch, local_view
                  shininess: float) -> np.ndarray:
     """Per light l and vertex the weights att·spot·{1, (n⊙VP̂), f·(n⊙ĥ)^s} of a_l, d_l and s_l
     (eq. 2.1), before the light and material colours multiply them: (3 terms, L, n). pos and
-    normal are (3, n). The per-light arrays are
-    (L, n), directional lights in the first rows, so the half vector, the power and the colour
-    sums run once over all lights; the dot products are single einsum passes (x, y, z summed in
-    that order, as a loop would)."""
+    normal are (3, n). All lights share (L, n) arrays, directional ones in the first rows, so
+    the half vector, the power and the colour sums run once over all of them; each dot product
+    is one einsum pass (x, y, z summed in that order, as a loop would). The zero-length guards
+    of the module's policy cost a pass only where a zero length occurs."""
     n_dir, n = len(b.dir_vp), pos.shape[1]
     if local_viewer:
         inv_len = _reciprocal(np.sqrt(np.einsum("kn,kn->n", pos, pos)))
