@@ -209,13 +209,15 @@ def light_vertices(pos: np.ndarray, normal: np.ndarray, lights: list[EyeLight], 
         terms = _light_terms(np.ascontiguousarray(pos[lo:hi].T), np.ascontiguousarray(normal[lo:hi].T),
                              batch, model.local_viewer, mat.shininess)
         if constant:
+            # einsum, not matmul: for (3, 3L) x (3L, n) OpenBLAS wakes its own threads, which
+            # fight the chunk threads (10 times slower on a loaded machine, measured)
             flat = terms.reshape(-1, hi - lo)
             if separate:
-                np.matmul(weights[:, 2 * n_lights:], flat[2 * n_lights:], out=out[1, :3, lo:hi])
+                np.einsum("ij,jn->in", weights[:, 2 * n_lights:], flat[2 * n_lights:], out=out[1, :3, lo:hi])
                 flat, w = flat[:2 * n_lights], weights[:, :2 * n_lights]
             else:
                 w = weights
-            lit = np.matmul(w, flat, out=out[0, :3, lo:hi])
+            lit = np.einsum("ij,jn->in", w, flat, out=out[0, :3, lo:hi])
             lit += prim
             return
         amb, dif, spe = np.matmul(batch.all_colours, terms)
