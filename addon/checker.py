@@ -316,17 +316,16 @@ def check_blend(blend_path, out_dir, engine: str = "cycles", method: str | None 
     if size is not None:
         scene.render.resolution_x, scene.render.resolution_y = size
         scene.render.resolution_percentage = 100
-    exported = exporter.export_scene(scene)
+    method = _method(method or stored_state.scene_method(scene))  # by default the method the file compiles
+    # flat faces written through GL's provoking vertex (quads: GL_QUADS', n-gons: GL_POLYGON's)
+    exported = exporter.export_scene(scene, method=method)
     scene_json = out / "scene.json"
     core_scene.save(exported.scene, scene_json)
     export_seconds = time.perf_counter() - t
     s = core_scene.load(scene_json)  # what was written is a valid scene file
-    method = _method(method or stored_state.scene_method(scene))  # by default the method the file compiles
     if not s.objects:
         raise CheckError(f"{blend_path}: objects: no object with a GL material (Apply GL lighting first)"
                          + (f"; {'; '.join(exported.warnings)}" if exported.warnings else ""))
-    if method == "flat":
-        _refuse_flat_polygons(scene)
     _refuse_empty_meshes(blend_path, s)
     core_render.require_budget(s, "--size" if size else "render resolution",
                                f"{s.viewport[0]}x{s.viewport[1]}", limits.BLENDER_BYTES_PER_PIXEL,
@@ -335,8 +334,11 @@ def check_blend(blend_path, out_dir, engine: str = "cycles", method: str | None 
     # the .blend as saved: its own trees (brought up to date if its structure changed), rendered
     comp = compiler.compile_scene(scene, method=method)
     rendered = exact_render.render(scene, str(out / "blend_file.exr"), engine=engine, keep=True)
-    ref = core_render.render(s, method)
-    mask = core_render.comparable(ref, rendered.coverage, method)
+    # per-draw state: each object by its own shade model, as _check_in compares the scene file
+    per_draw = method != "pixel" and any(s.draw_state(o) != s.base_state() for o in s.objects)
+    ref_method = None if per_draw else method
+    ref = core_render.render(s, ref_method)
+    mask = core_render.comparable(ref, rendered.coverage, ref_method)
     tol = TOLERANCE_255[engine] if tolerance is None else tolerance
     blend_stats = _stats(rendered.rgba, ref.rgba, mask)
     blend_report = dict(blend_stats, path=str(blend_path), scene=scene.name, warnings=exported.warnings,
@@ -356,21 +358,6 @@ def check_blend(blend_path, out_dir, engine: str = "cycles", method: str | None 
     result.report["ok"] = result.ok
     write_report(out, result.report)
     return result
-
-
-def _refuse_flat_polygons(scene) -> None:
-    """Flat shading shows one colour per Blender face: a quad is GL_QUADS (the 4th vertex's
-    colour), an n-gon GL_POLYGON (the 1st). A scene file holds triangles only, whose flat colour
-    is each triangle's last vertex, so a quad or n-gon has no scene-file equivalent to check."""
-    from .blender.nodegen import compiler
-
-    for obj in compiler.scene_mesh_objects(scene):
-        sizes = [p.loop_total for p in obj.data.polygons]
-        big = next((i for i, n in enumerate(sizes) if n > 3), None)
-        if big is not None:
-            raise CheckError(f"objects[{obj.name!r}].polygons[{big}]: {sizes[big]} corners: flat shading of a quad "
-                             "or n-gon (GL_QUADS / GL_POLYGON) has no triangle-list equivalent in a scene file; "
-                             "triangulate the mesh (Face > Triangulate Faces) or check --method smooth")
 
 
 def main(args) -> int:

@@ -36,7 +36,7 @@ from ...core import state as st
 from ...core.scene import Scene, SceneLight, SceneObject
 from .. import stored_state
 from ...core import transforms
-from . import draw_state_io, space_mapping
+from . import draw_state_io, flat_faces, space_mapping
 from .space_mapping import UnsupportedError
 
 
@@ -151,23 +151,31 @@ def _vectors(collection, attr: str, n: int, width: int) -> np.ndarray:
     return out.reshape(n, width).astype(np.float64)
 
 
-def _mesh_parts(obj, depsgraph) -> list[tuple[int, dict]]:
-    """[(material slot index, inline mesh spec)] of an object, triangulated in GL order."""
+def _mesh_parts(obj, depsgraph, flat: bool = False) -> list[tuple[int, dict]]:
+    """[(material slot index, inline mesh spec)] of an object, triangulated in GL order: as Blender
+    renders it (its loop triangles), or, flat, each face as a fan whose triangles all end with
+    GL's provoking vertex of the face (flat_faces.py)."""
     me_orig = obj.data
     exact = me_orig.get(stored_state.MESH_NORMALS_PROP) == "scene"
     ev = obj.evaluated_get(depsgraph)
     me = ev.to_mesh()
     try:
-        me.calc_loop_triangles()
-        nt = len(me.loop_triangles)
-        tri_v = np.empty(nt * 3, dtype=np.int64)
-        me.loop_triangles.foreach_get("vertices", tri_v)
-        tri_l = np.empty(nt * 3, dtype=np.int64)
-        me.loop_triangles.foreach_get("loops", tri_l)
-        mat_index = np.empty(nt, dtype=np.int64)
-        me.loop_triangles.foreach_get("material_index", mat_index)
-        tri_v, tri_l = tri_v.reshape(-1, 3), tri_l.reshape(-1, 3)
         pos = _vectors(me.vertices, "co", len(me.vertices), 3)
+        if flat:
+            tri_l, mat_index = flat_faces.provoking_fans(me, pos, f"objects[{obj.name!r}]")
+            loop_vert = np.empty(len(me.loops), dtype=np.int64)
+            me.loops.foreach_get("vertex_index", loop_vert)
+            tri_v = loop_vert[tri_l]
+        else:
+            me.calc_loop_triangles()
+            nt = len(me.loop_triangles)
+            tri_v = np.empty(nt * 3, dtype=np.int64)
+            me.loop_triangles.foreach_get("vertices", tri_v)
+            tri_l = np.empty(nt * 3, dtype=np.int64)
+            me.loop_triangles.foreach_get("loops", tri_l)
+            mat_index = np.empty(nt, dtype=np.int64)
+            me.loop_triangles.foreach_get("material_index", mat_index)
+            tri_v, tri_l = tri_v.reshape(-1, 3), tri_l.reshape(-1, 3)
         colour_attr = me.attributes.get(stored_state.ATTR_COLOR)
         colours = None
         if colour_attr is not None and colour_attr.domain == "POINT":
@@ -256,7 +264,26 @@ def render_settings(scene):
                 setattr(mod, k, v)
 
 
-def export_scene(scene=None, depsgraph=None) -> ExportResult:
+def flat_objects(scene, method: str | None = None) -> set:
+    """Names of the objects lit flat when `scene` is compiled by `method` (None: its own), as
+    nodegen's draw keys decide: per pixel none; with per-object draw state each object's own
+    glShadeModel (else the scene's); otherwise every object when the method is flat."""
+    from ..nodegen import compiler, draw_keys
+
+    method = method or stored_state.scene_method(scene)
+    objects = compiler.scene_mesh_objects(scene)
+    if method == "pixel":
+        return set()
+    if any(draw_keys.has_overrides(o) for o in objects):
+        settings = stored_state.read_scene(scene)
+        shade = stored_state.read_scene_value(scene, "gl_shade_model")
+        return {o.name for o in objects if stored_state.object_draw(o, settings, shade).shade_model == "flat"}
+    return {o.name for o in objects} if method == "flat" else set()
+
+
+def export_scene(scene=None, depsgraph=None, method: str | None = None) -> ExportResult:
+    """`method`: the method the scene is compiled by (None: its own, stored_state.scene_method);
+    the faces of objects lit flat by it are written through their provoking vertex (flat_faces)."""
     scene = scene or bpy.context.scene
     if scene.camera is None or scene.camera.type != "CAMERA":
         raise UnsupportedError("scene.camera", None if scene.camera is None else scene.camera.name,
@@ -280,6 +307,7 @@ def export_scene(scene=None, depsgraph=None) -> ExportResult:
     s.beyond_gl = any(sl.light.index >= st.MAX_GL_LIGHTS for sl in s.lights) or len(s.lights) > st.MAX_GL_LIGHTS
     s.lights.sort(key=lambda sl: sl.light.index)
     names = {}
+    flat = flat_objects(scene, method)
     with render_settings(scene):  # the meshes as Cycles renders them
         graph = depsgraph or bpy.context.evaluated_depsgraph_get()
         graph.update()
@@ -298,7 +326,7 @@ def export_scene(scene=None, depsgraph=None) -> ExportResult:
                 continue
             stored_state.check_mesh_attributes(obj)
             matrix = _m(obj.matrix_world)
-            for slot, spec in _mesh_parts(obj, graph):
+            for slot, spec in _mesh_parts(obj, graph, obj.name in flat):
                 mat = slots[slot] if slot < len(slots) else None
                 if not stored_state.is_gl_material(mat):
                     res.warnings.append(f"objects[{obj.name!r}]: faces with material slot {slot} have no GL material, "
