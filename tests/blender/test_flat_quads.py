@@ -1,0 +1,244 @@
+"""Blender quads and n-gons lit flat (GL_FLAT) on the factory startup file: a quad shows its
+fourth corner's colour (GL_QUADS), an n-gon its first (GL_POLYGON), GL 2.1 §2.14.7 Table 2.2.
+
+Blender (Cycles) is compared with the core's reference of the exported scene (whose triangles
+all end with the face's provoking corner, scene_io/flat_faces.py) and with real GL: Mesa drawing
+the Blender faces themselves with glBegin(GL_QUADS) / glBegin(GL_POLYGON), from the mesh's own
+positions, corner normals and world matrix (not the exported triangles). The camera, light and
+material state given to Mesa is the exported scene's (tested on its own in test_export.py)."""
+import numpy as np
+import pytest
+
+from blender_helpers import require_bpy
+
+bpy = require_bpy()
+
+import mesa_gl  # noqa: E402
+from gl_lighting import checker  # noqa: E402
+from gl_lighting.blender import stored_state  # noqa: E402
+from gl_lighting.blender.scene_io import exact_render, exporter  # noqa: E402
+from gl_lighting.blender.scene_io.space_mapping import UnsupportedError  # noqa: E402
+from gl_lighting.core import compare, render as core_render, scene as sc  # noqa: E402
+from test_artist_session import apply_to, use_as_gl_light  # noqa: E402
+
+TOLERANCE = 0.5  # /255
+SIZE = (160, 90)
+
+
+@pytest.fixture(autouse=True)
+def registered(addon):
+    yield addon
+
+
+def _factory_gl(flat_scene=True):
+    """Use as GL Light on 'Light', Apply on the Cube; the scene's glShadeModel flat."""
+    light, cube = bpy.data.objects["Light"], bpy.data.objects["Cube"]
+    bpy.context.view_layer.update()
+    use_as_gl_light(light)
+    apply_to(cube)
+    if flat_scene:
+        bpy.context.scene.gl_state.shade_model = "FLAT"  # the Scene panel's field
+    bpy.context.view_layer.update()
+    return light, cube
+
+
+def _render(scene):
+    scene.render.resolution_x, scene.render.resolution_y = SIZE
+    scene.render.resolution_percentage = 100
+    return exact_render.render(scene)
+
+
+def _reference(scene):
+    res = exporter.export_scene(scene)
+    s = sc.scene_from_dict(sc.scene_to_dict(res.scene))
+    return res, s, core_render.render(s, None)
+
+
+def _against_reference(scene):
+    blender = _render(scene)
+    _res, _s, ref = _reference(scene)
+    assert int((blender.coverage != ref.coverage).sum()) == 0
+    mask = core_render.comparable(ref, blender.coverage, None)
+    assert mask.sum() > 500
+    return compare.compare(blender.rgba, ref.rgba, mask)
+
+
+def _corner_arrays(obj):
+    """(positions (L, 3), corner normals (L, 3), faces [(loop indices)]) of the mesh as rendered."""
+    ev = obj.evaluated_get(bpy.context.evaluated_depsgraph_get())
+    me = ev.data
+    co = np.array([tuple(me.vertices[lp.vertex_index].co) for lp in me.loops], dtype=np.float64)
+    nor = np.array([tuple(c.vector) for c in me.corner_normals], dtype=np.float64)
+    return co, nor, [tuple(p.loop_indices) for p in me.polygons]
+
+
+def mesa_faces(gl, scene, res, s):
+    """Mesa's image of the Blender objects, each face its own GL primitive: GL_TRIANGLES,
+    GL_QUADS or GL_POLYGON by its corner count, vertices in the face's corner order, glShadeModel
+    by the object's draw state; unorm16 colour buffer, depth GL_LESS (row 0 = top)."""
+    GL = mesa_gl.GL  # loaded by the context, on the osmesa platform
+    w, h = s.viewport
+    gl._make_current(w, h)
+    GL.glUseProgram(0)
+    gl._image_target(w, h)
+    GL.glViewport(0, 0, w, h)
+    GL.glEnable(GL.GL_DEPTH_TEST)
+    GL.glDepthFunc(GL.GL_LESS)
+    GL.glDepthMask(GL.GL_TRUE)
+    GL.glClearColor(*s.clear_color)
+    GL.glClearDepth(1.0)
+    GL.glClear(GL.GL_COLOR_BUFFER_BIT | GL.GL_DEPTH_BUFFER_BIT)
+    GL.glMatrixMode(GL.GL_PROJECTION)
+    GL.glLoadMatrixd(mesa_gl._mat(s.projection_matrix()))
+    GL.glDisableClientState(GL.GL_VERTEX_ARRAY)
+    GL.glDisableClientState(GL.GL_NORMAL_ARRAY)
+    GL.glDisableClientState(GL.GL_COLOR_ARRAY)
+    for sobj in s.objects:
+        obj = scene.objects[res.objects[sobj.name][0]]
+        view = mesa_gl.drawn(s, sobj)
+        gl._common_state(view, view.shade_model, clamp=True)
+        gl._object_state(view, sobj)
+        GL.glMatrixMode(GL.GL_MODELVIEW)
+        GL.glLoadMatrixd(mesa_gl._mat(s.view_matrix() @ np.array(obj.matrix_world, dtype=np.float64)))
+        co, nor, faces = _corner_arrays(obj)
+        for face in faces:
+            GL.glBegin({3: GL.GL_TRIANGLES, 4: GL.GL_QUADS}.get(len(face), GL.GL_POLYGON))
+            for li in face:
+                GL.glColor4d(1.0, 1.0, 1.0, 1.0)
+                GL.glNormal3dv(nor[li])
+                GL.glVertex3dv(co[li])
+            GL.glEnd()
+    GL.glFinish()
+    data = GL.glReadPixels(0, 0, w, h, GL.GL_RGBA, GL.GL_FLOAT)
+    GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, 0)
+    return np.frombuffer(data, np.float32).reshape(h, w, 4)[::-1].copy()
+
+
+def _against_mesa(gl, scene):
+    blender = _render(scene)
+    res, s, ref = _reference(scene)
+    mesa = mesa_faces(gl, scene, res, s)
+    # interior of both, flat edges and face seams left out (a pixel centre on an edge is either face's)
+    mask = core_render.comparable(ref, blender.coverage, None) & compare.interior_mask(mesa[..., 3] > 0)
+    assert mask.sum() > 500
+    return compare.compare(blender.rgba, mesa, mask), blender, mesa, mask
+
+
+def test_factory_cube_lit_flat_renders_as_the_exported_reference(factory_startup):
+    _light, cube = _factory_gl()
+    assert stored_state.scene_method(bpy.context.scene) == "flat" and len(cube.data.polygons[0].vertices) == 4
+    stats = _against_reference(bpy.context.scene)
+    assert stats.max_error_255 <= TOLERANCE, stats  # 26.95/255 before the exporter kept GL_QUADS' vertex
+
+
+def test_factory_cube_with_its_own_flat_draw_state(factory_startup):
+    _light, cube = _factory_gl(flat_scene=False)
+    cube.gl_draw.shade_model = "FLAT"  # the Object tab's GL Draw State, the scene staying smooth
+    bpy.context.view_layer.update()
+    assert cube["gl_shade_model"] == "flat" and stored_state.scene_method(bpy.context.scene) == "smooth"
+    stats = _against_reference(bpy.context.scene)
+    assert stats.max_error_255 <= TOLERANCE, stats
+
+
+def test_factory_cube_lit_flat_is_gl_quads_in_mesa(factory_startup, gl):
+    _factory_gl()
+    stats, blender, mesa, mask = _against_mesa(gl, bpy.context.scene)
+    assert stats.max_error_255 <= TOLERANCE, stats
+    # each visible face one colour: GL_QUADS' fourth vertex, not a mix of two triangles' last ones
+    assert len(np.unique(np.round(mesa[mask][:, :3], 4), axis=0)) == 3
+
+
+def test_cylinder_cap_is_gl_polygon_in_mesa(factory_startup, gl):
+    """A 5-vertex cylinder: pentagon caps (GL_POLYGON: the first corner's colour) and quad sides."""
+    _light, cube = _factory_gl()
+    bpy.ops.mesh.primitive_cylinder_add(vertices=5, radius=1.2, depth=1.0, location=(0.0, 0.0, 0.0))
+    cyl = bpy.context.active_object
+    cyl.data.materials.append(cube.active_material)
+    bpy.data.objects.remove(cube)
+    bpy.context.view_layer.update()
+    assert sorted(len(p.vertices) for p in cyl.data.polygons) == [4] * 5 + [5, 5]
+    stats, blender, mesa, mask = _against_mesa(gl, bpy.context.scene)
+    assert stats.max_error_255 <= TOLERANCE, stats
+    assert _against_reference(bpy.context.scene).max_error_255 <= TOLERANCE
+
+
+def test_custom_corner_normals_light_the_provoking_corner(factory_startup, gl):
+    """Custom normals differing per corner: GL_FLAT lights with the provoking corner's normal."""
+    cube = bpy.data.objects["Cube"]
+    me = cube.data
+    rng = np.random.default_rng(7)
+    face_n = np.array([tuple(me.polygons[lp_face].normal) for lp_face in
+                       np.repeat(np.arange(len(me.polygons)), [p.loop_total for p in me.polygons])])
+    n = face_n + rng.uniform(-0.35, 0.35, face_n.shape)
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    me.normals_split_custom_set(n.tolist())
+    bpy.context.view_layer.update()
+    _factory_gl()
+    got = np.array([tuple(c.vector) for c in cube.evaluated_get(bpy.context.evaluated_depsgraph_get()).data
+                    .corner_normals])
+    assert np.abs(got - n).max() < 1e-3  # the custom normals are what Blender has per corner
+    stats, _blender, _mesa, _mask = _against_mesa(gl, bpy.context.scene)
+    assert stats.max_error_255 <= TOLERANCE, stats
+    assert _against_reference(bpy.context.scene).max_error_255 <= TOLERANCE
+
+
+def test_check_blend_accepts_the_flat_factory_cube(factory_startup, tmp_path):
+    _factory_gl()
+    assert _against_reference(bpy.context.scene).max_error_255 <= TOLERANCE  # looked at before saving
+    path = tmp_path / "cube.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(path))
+    result = checker.check_blend(path, tmp_path / "out", method="flat", size=(96, 54))
+    assert result.ok, result.report
+    assert result.report["blend_file"]["max_error_255"] <= TOLERANCE
+    assert result.report["overall"]["max_error_255"] <= TOLERANCE
+
+
+def _dart(reflex_corner: int):
+    """A planar concave quad in the camera's view: the unit square with one corner pushed in."""
+    square = [(-2.0, -2.0), (2.0, -2.0), (2.0, 2.0), (-2.0, 2.0)]
+    square[reflex_corner] = tuple(0.4 * c for c in square[(reflex_corner + 2) % 4])  # past the diagonal
+    me = bpy.data.meshes.new("dart")
+    me.from_pydata([(x, y, 0.0) for x, y in square], [], [(0, 1, 2, 3)])
+    return me
+
+
+@pytest.mark.parametrize("reflex", [1, 3])
+def test_concave_quad_split_by_blender_through_its_fourth_corner(factory_startup, reflex):
+    """Reflex at corner 1 or 3: Blender splits 1-3 itself, the diagonal through the provoking corner."""
+    _light, cube = _factory_gl()
+    cube.data = _dart(reflex)
+    cube.data.materials.append(bpy.data.materials["Material"])
+    cube.rotation_euler = (0.9, 0.0, 0.8)
+    bpy.context.view_layer.update()
+    assert _against_reference(bpy.context.scene).max_error_255 <= TOLERANCE
+
+
+@pytest.mark.parametrize("reflex", [0, 2])
+def test_concave_quad_the_fan_would_leave_is_refused_by_name(factory_startup, reflex):
+    _light, cube = _factory_gl()
+    cube.data = _dart(reflex)
+    cube.data.materials.append(bpy.data.materials["Material"])
+    bpy.context.view_layer.update()
+    with pytest.raises(UnsupportedError, match=r"objects\['Cube'\]\.polygons\[0\] = .*concave quad"):
+        exporter.export_scene(bpy.context.scene)
+    exporter.export_scene(bpy.context.scene, method="smooth")  # smooth: Blender's own split, exported
+
+
+def test_non_planar_flat_quad_is_refused_by_name(factory_startup, tmp_path):
+    _light, cube = _factory_gl()
+    cube.data.vertices[0].co.z += 0.3
+    cube.data.update()
+    bpy.context.view_layer.update()
+    with pytest.raises(UnsupportedError, match=r"objects\['Cube'\]\.polygons\[\d\] = .*non-planar quad \(GL_QUADS\)"):
+        exporter.export_scene(bpy.context.scene)
+    path = tmp_path / "bent.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(path))
+    code, line, _ = checker.check_task(_task(path, tmp_path / "out", "flat"))
+    assert code == 2 and "non-planar quad" in line and "polygons[" in line
+
+
+def _task(path, out, method):
+    from gl_lighting.batch.tasks import Task
+
+    return Task(index=0, input=str(path), out=str(out), method=method, engine="cycles", size=(64, 36),
+                tolerance=None, normal_source="gl", allow_no_lights=False, key="")
