@@ -189,9 +189,11 @@ def test_check_blend_needs_gl_materials(tmp_path, capsys):
     assert "missing.blend: no such file" in capsys.readouterr().err
 
 
-def test_check_blend_flat_refuses_quads(tmp_path, capsys):
-    """Flat shading of a quad is GL_QUADS (one colour per face), which a scene file (triangles)
-    cannot hold: the check says so, naming the object and face, instead of comparing unlike things."""
+def test_check_blend_flat_takes_quads_and_refuses_a_bent_one(tmp_path, capsys):
+    """Flat shading of a quad is GL_QUADS (the fourth corner's colour): the scene file gets two
+    triangles ending with that corner, so the check compares like with like; a non-planar quad,
+    whose split Blender decides, is refused naming the object and face (test_flat_quads.py has
+    the lit cases)."""
     from gl_lighting.blender import stored_state
 
     bpy.ops.mesh.primitive_plane_add(size=2.0)
@@ -204,8 +206,13 @@ def test_check_blend_flat_refuses_quads(tmp_path, capsys):
     bpy.context.scene.collection.objects.link(cam)
     bpy.context.scene.camera = cam
     stored_state.ensure_scene(bpy.context.scene)
-    path = tmp_path / "quad.blend"
-    bpy.ops.wm.save_as_mainfile(filepath=str(path))
-    assert cli.main(["check", str(path), "--method", "flat", "--allow-no-lights", "--out", str(tmp_path / "o")]) == 2
+    path, bent = tmp_path / "quad.blend", tmp_path / "bent.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(path), copy=True)
+    plane.data.vertices[2].co.z = 0.5
+    bpy.ops.wm.save_as_mainfile(filepath=str(bent), copy=True)
+    assert cli.main(["check", str(path), "--method", "flat", "--allow-no-lights", "--size", "32x32",
+                     "--out", str(tmp_path / "o")]) == 0
+    capsys.readouterr()
+    assert cli.main(["check", str(bent), "--method", "flat", "--allow-no-lights", "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err
-    assert "objects['Plane'].polygons[0]: 4 corners: flat shading of a quad or n-gon (GL_QUADS / GL_POLYGON)" in err
+    assert "objects['Plane'].polygons[0] = 'a non-planar quad (GL_QUADS): a corner" in err

@@ -193,20 +193,24 @@ def test_check_blend_accepts_the_flat_factory_cube(factory_startup, tmp_path):
     assert result.report["overall"]["max_error_255"] <= TOLERANCE
 
 
-def _dart(reflex_corner: int):
-    """A planar concave quad in the camera's view: the unit square with one corner pushed in."""
+def _dart(reflex_corner: int, lift: float = 0.0):
+    """A concave quad in the camera's view: a square with one corner pushed in past the diagonal,
+    and lifted off the plane by `lift`."""
     square = [(-2.0, -2.0), (2.0, -2.0), (2.0, 2.0), (-2.0, 2.0)]
-    square[reflex_corner] = tuple(0.4 * c for c in square[(reflex_corner + 2) % 4])  # past the diagonal
+    square[reflex_corner] = tuple(0.4 * c for c in square[(reflex_corner + 2) % 4])
     me = bpy.data.meshes.new("dart")
-    me.from_pydata([(x, y, 0.0) for x, y in square], [], [(0, 1, 2, 3)])
+    me.from_pydata([(x, y, lift if k == reflex_corner else 0.0) for k, (x, y) in enumerate(square)], [],
+                   [(0, 1, 2, 3)])
     return me
 
 
+@pytest.mark.parametrize("lift", [0.0, 0.8])
 @pytest.mark.parametrize("reflex", [1, 3])
-def test_concave_quad_split_by_blender_through_its_fourth_corner(factory_startup, reflex):
-    """Reflex at corner 1 or 3: Blender splits 1-3 itself, the diagonal through the provoking corner."""
+def test_concave_quad_split_by_blender_through_its_fourth_corner(factory_startup, reflex, lift):
+    """Reflex at corner 1 or 3: Blender splits 1-3 itself, the diagonal through the provoking corner,
+    so its own triangles are exported, planar or not."""
     _light, cube = _factory_gl()
-    cube.data = _dart(reflex)
+    cube.data = _dart(reflex, lift)
     cube.data.materials.append(bpy.data.materials["Material"])
     cube.rotation_euler = (0.9, 0.0, 0.8)
     bpy.context.view_layer.update()

@@ -7,7 +7,9 @@ The inverse of importer, for scenes authored in the panels as well as imported o
   glFrustum / glOrtho parameters; the view is the inverse of the GL eye's frame (the camera,
   scale removed, moved forward by its `gl_eye_offset`), written as a matrix step.
 - Meshes → inline meshes, triangulated in GL order: Blender's loop triangles (the ones Cycles
-  renders; faces keep their winding, so a counter-clockwise face is a GL front face). A mesh
+  renders; faces keep their winding, so a counter-clockwise face is a GL front face); an
+  object lit flat has each face as a fan ending with GL's provoking vertex of GL_QUADS /
+  GL_POLYGON instead (flat_faces.py: a non-planar or uncovered face is refused). A mesh
   that came from a scene file (mesh["gl_normals"] = "scene") keeps one GL vertex per Blender
   vertex and its exact GL normals (attribute gl_normal); any other mesh gets one GL vertex per
   distinct (vertex, corner normal) pair, with Blender's corner normals, which is what Apply

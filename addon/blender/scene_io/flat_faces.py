@@ -10,11 +10,14 @@ every triangle ending with c and keeping the face's winding:
 - quad (0, 1, 3), (1, 2, 3): the diagonal 1-3 (Blender splits 0-2 unless 0-2 lies outside);
 - n-gon (1, 2, 0), (2, 3, 0), ... (n-2, n-1, 0).
 
-The fan covers exactly what Blender's own triangles cover when the face is planar and every fan
-triangle turns the face's way (then the fan's winding numbers add up to the face's: no overlap,
-no gap); a flat face has one colour, so its split shows nowhere. Otherwise (a non-planar quad,
-whose depth and silhouette depend on the diagonal; a concave face the fan would leave) the
-triangles Blender renders have no scene-file equivalent, and the face is refused by name.
+Where Blender's own triangles of a face all have the provoking corner (a quad it splits 1-3
+itself, whatever its shape; an n-gon its ear clipping fans from corner 0) they are the fan, and
+the face is exact as it is. Otherwise the fan covers exactly what Blender's triangles cover when
+the face is planar and every fan triangle turns the face's way (then the fan's winding numbers
+add up to the face's: no overlap, no gap); a flat face has one colour, so its split shows
+nowhere. Otherwise (a non-planar quad Blender splits 0-2, whose depth and silhouette depend on
+the diagonal; a concave face the fan would leave) the triangles Blender renders have no
+scene-file equivalent, and the face is refused by name.
 """
 from __future__ import annotations
 
@@ -52,12 +55,29 @@ def provoking_fans(me, pos: np.ndarray, path: str) -> tuple[np.ndarray, np.ndarr
     a = np.where(ngon, j + 1, j)
     c = np.where(ngon, 0, n - 1)
     tri = start[face][:, None] + np.stack([a, a + 1, c], axis=1)
-    _check(pos[loop_vert], tri, face, start, total, path)
+    _check(pos[loop_vert], tri, face, start, total, path, _blender_fans(me, start, total))
     return tri, mat[face]
 
 
-def _check(corner_pos: np.ndarray, tri: np.ndarray, face: np.ndarray, start, total, path: str) -> None:
-    big = total[face] > 3
+def _blender_fans(me, start: np.ndarray, total: np.ndarray) -> np.ndarray:
+    """Per face: every triangle Blender renders it with has the provoking corner, so Blender's
+    triangles are the fan itself (a quad Blender splits 1-3, whatever its shape)."""
+    me.calc_loop_triangles()
+    nt = len(me.loop_triangles)
+    loops = np.empty(nt * 3, dtype=np.int64)
+    me.loop_triangles.foreach_get("loops", loops)
+    poly = np.empty(nt, dtype=np.int64)
+    me.loop_triangles.foreach_get("polygon_index", poly)
+    provoking = start + np.where(total > 4, 0, total - 1)
+    has = (loops.reshape(-1, 3) == provoking[poly][:, None]).any(axis=1)
+    out = np.ones(len(start), dtype=bool)
+    np.logical_and.at(out, poly, has)
+    return out
+
+
+def _check(corner_pos: np.ndarray, tri: np.ndarray, face: np.ndarray, start, total, path: str,
+           same: np.ndarray) -> None:
+    big = (total[face] > 3) & ~same[face]
     if not big.any():
         return
     tri, face = tri[big], face[big]
@@ -71,7 +91,7 @@ def _check(corner_pos: np.ndarray, tri: np.ndarray, face: np.ndarray, start, tot
     area = np.linalg.norm(normal, axis=1)
     bad_fold = folded > area * (1.0 + FOLD_TOL) + 1e-30
     # distance of every corner of a face from the plane through its corner 0
-    faces = np.flatnonzero(total > 3)
+    faces = np.flatnonzero((total > 3) & ~same)
     corner_face = np.repeat(faces, total[faces])
     corner = np.concatenate([np.arange(s, s + t) for s, t in zip(start[faces], total[faces])])
     unit = np.divide(normal, area[:, None], out=np.zeros_like(normal), where=area[:, None] > 0)
@@ -80,7 +100,8 @@ def _check(corner_pos: np.ndarray, tri: np.ndarray, face: np.ndarray, start, tot
     np.maximum.at(off, corner_face, np.abs(np.einsum("ij,ij->i", rel, unit[corner_face])))
     size = np.zeros(nf)
     np.maximum.at(size, corner_face, np.linalg.norm(rel, axis=1))
-    bad_plane = off > PLANAR_TOL * size
+    bad_plane = (off > PLANAR_TOL * size) & ~same
+    bad_fold &= ~same
     for i in np.flatnonzero(bad_plane | bad_fold)[:1]:
         kind = "quad (GL_QUADS)" if total[i] == 4 else f"{total[i]}-gon (GL_POLYGON)"
         corner_name = "fourth" if total[i] == 4 else "first"
