@@ -26,19 +26,10 @@ def registered(addon):
     yield addon
 
 
-def _factory_gl_cube(triangles=False):
-    """Use as GL Light on 'Light', Apply on the Cube. triangles: the Cube's quads split first, so
-    that flat shading's provoking vertex is the exported triangle's last (a Blender quad is lit
-    flat by its fourth corner, as GL_QUADS, which the exported triangles cannot say)."""
+def _factory_gl_cube():
+    """Use as GL Light on 'Light', Apply on the Cube (its quads: lit flat, GL_QUADS' fourth corner,
+    which the exporter's triangles keep)."""
     light, cube = bpy.data.objects["Light"], bpy.data.objects["Cube"]
-    if triangles:
-        import bmesh
-
-        bm = bmesh.new()
-        bm.from_mesh(cube.data)
-        bmesh.ops.triangulate(bm, faces=bm.faces)
-        bm.to_mesh(cube.data)
-        bm.free()
     bpy.context.view_layer.update()
     use_as_gl_light(light)
     apply_to(cube)
@@ -86,7 +77,7 @@ def test_lighting_off_on_the_factory_cube_recompiles_live_and_shows_gl_color(fac
 
 
 def test_flat_and_two_sided_copy_beside_the_smooth_cube_renders_as_the_reference(factory_startup):
-    _light, cube = _factory_gl_cube(triangles=True)
+    _light, cube = _factory_gl_cube()  # quads: the flat copy's exported through GL_QUADS' vertex
     other = cube.copy()  # shares 'Material' and the mesh
     other.location = (2.5, 0.0, 0.0)
     bpy.context.collection.objects.link(other)
@@ -129,7 +120,7 @@ def test_an_edit_undoes(factory_startup):
 
 
 def test_saved_file_with_object_states_renders_the_same_without_the_add_on(factory_startup, tmp_path):
-    _light, cube = _factory_gl_cube(triangles=True)
+    _light, cube = _factory_gl_cube()
     other = cube.copy()
     other.location = (2.5, 0.0, 0.0)
     bpy.context.collection.objects.link(other)

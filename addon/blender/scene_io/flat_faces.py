@@ -93,7 +93,8 @@ def _check(corner_pos: np.ndarray, tri: np.ndarray, face: np.ndarray, start, tot
     # distance of every corner of a face from the plane through its corner 0
     faces = np.flatnonzero((total > 3) & ~same)
     corner_face = np.repeat(faces, total[faces])
-    corner = np.concatenate([np.arange(s, s + t) for s, t in zip(start[faces], total[faces])])
+    k = total[faces]
+    corner = np.repeat(start[faces], k) + np.arange(k.sum()) - np.repeat(np.cumsum(k) - k, k)
     unit = np.divide(normal, area[:, None], out=np.zeros_like(normal), where=area[:, None] > 0)
     rel = corner_pos[corner] - corner_pos[start[corner_face]]
     off = np.zeros(nf)
