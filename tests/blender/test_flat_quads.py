@@ -193,6 +193,22 @@ def test_check_blend_accepts_the_flat_factory_cube(factory_startup, tmp_path):
     assert result.report["overall"]["max_error_255"] <= TOLERANCE
 
 
+def test_check_blend_of_a_per_object_flat_cube_beside_a_smooth_one(factory_startup, tmp_path):
+    """The .blend's own render is compared like the scene file: each object by its own shade model."""
+    _light, cube = _factory_gl(flat_scene=False)
+    other = cube.copy()  # shares 'Material' and the mesh
+    other.location = (0.0, 2.6, 0.0)
+    bpy.context.collection.objects.link(other)
+    other.gl_draw.shade_model = "FLAT"
+    bpy.context.view_layer.update()
+    assert _against_reference(bpy.context.scene).max_error_255 <= TOLERANCE  # looked at before saving
+    path, name = tmp_path / "two.blend", other.name
+    bpy.ops.wm.save_as_mainfile(filepath=str(path))
+    result = checker.check_blend(path, tmp_path / "out", size=(96, 54))  # the .blend's own method: smooth
+    assert result.ok and result.report["blend_file"]["max_error_255"] <= TOLERANCE, result.report["blend_file"]
+    assert result.report["objects"][name]["draw_state"]["shade_model"] == "flat"
+
+
 def _dart(reflex_corner: int, lift: float = 0.0):
     """A concave quad in the camera's view: a square with one corner pushed in past the diagonal,
     and lifted off the plane by `lift`."""

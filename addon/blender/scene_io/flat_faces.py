@@ -108,8 +108,8 @@ def _check(corner_pos: np.ndarray, tri: np.ndarray, face: np.ndarray, start, tot
         corner_name = "fourth" if total[i] == 4 else "first"
         if bad_plane[i]:
             value = f"a non-planar {kind}: a corner {off[i]:.3g} off its plane (face size {size[i]:.3g})"
-            why = ("Blender renders it split along its own diagonal, whose depth and silhouette differ from the "
-                   "split through the provoking corner")
+            why = ("Blender renders it with its own triangles (a quad split 0-2), whose depth and silhouette "
+                   "differ from the fan's through the provoking corner")
         else:
             value = f"a concave {kind}"
             why = f"the fan of triangles ending with its {corner_name} corner would cover other pixels than the face"
