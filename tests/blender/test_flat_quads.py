@@ -131,6 +131,24 @@ def test_factory_cube_lit_flat_renders_as_the_exported_reference(factory_startup
     assert stats.max_error_255 <= TOLERANCE, stats  # 26.95/255 before the exporter kept GL_QUADS' vertex
 
 
+@pytest.mark.parametrize("shade", ["flat", "smooth"])
+def test_exported_triangles_of_the_factory_cube(factory_startup, shade):
+    """Flat: each quad (0, 1, 2, 3) as (0, 1, 3), (1, 2, 3), both ending with corner 3, position and
+    normal; smooth: Blender's own split (0, 1, 2), (0, 2, 3)."""
+    _light, cube = _factory_gl(flat_scene=shade == "flat")
+    res = exporter.export_scene(bpy.context.scene)
+    mesh = res.scene.objects[0].mesh()
+    tris = mesh.positions[mesh.triangles]  # (T, 3 corners, xyz)
+    tri_n = mesh.normals[mesh.triangles]
+    co, nor, faces = _corner_arrays(cube)
+    want = [(0, 1, 3), (1, 2, 3)] if shade == "flat" else [(0, 1, 2), (0, 2, 3)]
+    expected = np.array([[co[face[k]] for k in t] for face in faces for t in want])
+    expected_n = np.array([[nor[face[k]] for k in t] for face in faces for t in want])
+    assert len(tris) == 12
+    np.testing.assert_allclose(tris, expected, atol=1e-6)
+    np.testing.assert_allclose(tri_n, expected_n, atol=1e-6)
+
+
 def test_factory_cube_with_its_own_flat_draw_state(factory_startup):
     _light, cube = _factory_gl(flat_scene=False)
     cube.gl_draw.shade_model = "FLAT"  # the Object tab's GL Draw State, the scene staying smooth
