@@ -222,7 +222,8 @@ def test_check_blend_of_a_per_object_flat_cube_beside_a_smooth_one(factory_start
     assert _against_reference(bpy.context.scene).max_error_255 <= TOLERANCE  # looked at before saving
     path, name = tmp_path / "two.blend", other.name
     bpy.ops.wm.save_as_mainfile(filepath=str(path))
-    result = checker.check_blend(path, tmp_path / "out", size=(96, 54), replace_file=True)  # the .blend's own method: smooth
+    # the .blend's own method: smooth
+    result = checker.check_blend(path, tmp_path / "out", size=(96, 54), replace_file=True)
     assert result.ok and result.report["blend_file"]["max_error_255"] <= TOLERANCE, result.report["blend_file"]
     assert result.report["objects"][name]["draw_state"]["shade_model"] == "flat"
 
