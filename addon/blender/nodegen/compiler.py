@@ -53,6 +53,11 @@ EMISSION_NODE = "GL emission"
 OUTPUT_NODE = "GL output"
 RIG_PROP = "gl_rig_key"
 MATERIAL_NODES = (MATERIAL_NODE, RIG_NODE, EMISSION_NODE, OUTPUT_NODE)  # the add-on's nodes in a material
+# per pixel, a material worn by objects of different draw states (PixelVariant, wire_material)
+STATE_NODE = user_nodes.VARIANT_PREFIX + "state"
+AMBIENT_NODE = user_nodes.VARIANT_PREFIX + "ambient"
+PIXEL_STATE_PROP = "gl_pixel_state"  # on an object: its draw state's number, read by an Attribute node
+VARIANTS_PROP = "gl_pixel_variants"  # on a material: the draw states its tree selects among
 
 
 # --- the lighting group -----------------------------------------------------------------------
@@ -108,12 +113,17 @@ def build_lighting_group(key: StateKey):
             if key.two_side:  # GL's back = clockwise in the window: Cycles' Backfacing, unless mirrored
                 det = b.vmath("DOT_PRODUCT", cols[0], b.vmath("CROSS_PRODUCT", cols[1], cols[2], name="c1 x c2"),
                               name="det M^-1", label="det M⁻¹")
-                mirrored = b.math("LESS_THAN", det, 0.0, name="mirrored", label="det < 0")
+                if key.front_cw:  # glFrontFace(GL_CW): a clockwise front, as a mirror turns it
+                    mirrored = b.math("GREATER_THAN", det, 0.0, name="mirrored", label="det > 0 (GL_CW)")
+                else:
+                    mirrored = b.math("LESS_THAN", det, 0.0, name="mirrored", label="det < 0")
                 back = b.math("ABSOLUTE", b.math("SUBTRACT", geo("Backfacing"), mirrored, name="xor"),
                               name="back", label="back face (GL)")
         else:  # Blender's Normal: unit, and flipped towards the viewer on back faces
             if key.two_side:
                 back = geo("Backfacing")
+                if key.front_cw:
+                    back = b.math("SUBTRACT", 1.0, back, name="back", label="back face (GL_CW)")
                 n = geo("Normal") if has_lights else None
             elif has_lights:
                 sign = b.math("MULTIPLY_ADD", geo("Backfacing"), -2.0, 1.0, name="front sign",
@@ -253,7 +263,8 @@ def build_rig(tree, scene, lights: list[stored_state.LightData], local_viewer: b
         if b.tree.bl_idname == "GeometryNodeTree":  # no Vector Transform: the camera's transform by drivers
             _eye_by_drivers(b, vector, cam, local_viewer)
         else:
-            b.group_output("Eye position" if local_viewer else "Eye axis", camera_eye(b, vector, cam, local_viewer))
+            for lv in ((True, False) if local_viewer == "both" else (local_viewer,)):
+                b.group_output("Eye position" if lv else "Eye axis", camera_eye(b, vector, cam, lv))
     for l, lk, p in zip(lights, keys, equation.light_prefixes(l.index for l in lights)):
         o = l.obj
         with b.frame(f"GL_LIGHT{l.index}" if p == f"L{l.index} " else f"GL_LIGHT{l.index} {o.name}", p):
@@ -322,7 +333,99 @@ def ensure_rig(scene, lights, local_viewer: bool, tree_type: str = "ShaderNodeTr
 
 # --- materials ----------------------------------------------------------------------------------
 
-def wire_material(mat, group, rig, key: StateKey, uber: bool = False) -> None:
+@dataclass(frozen=True)
+class PixelVariant:
+    """Per pixel, what one group node of a material computes for the objects of one draw state:
+    the key's group, fed from the rig's outputs of the placements those objects see (lights:
+    ("L0 ", "L0.1 ") pairs) and the light model ambient of the object itself (ambient)."""
+
+    key: StateKey
+    lights: tuple = ()
+    ambient: bool = False
+
+    @property
+    def plain(self) -> bool:
+        return not self.lights and not self.ambient
+
+    def text(self) -> str:
+        return json.dumps([self.key.to_json(), [list(p) for p in self.lights], self.ambient])
+
+
+def pixel_variants(draws, mats, rig) -> tuple[dict, dict, dict]:
+    """({material name: [PixelVariant]}, {material name: [the state numbers of each variant]},
+    {object name: its state number}) per pixel: a material
+    worn by objects of different draw states gets a group node per distinct variant and selects
+    among them by the object's gl_pixel_state (an Attribute node of type Object: a plain custom
+    property, read without the add-on). Numbers are given to the distinct combinations of
+    variants an object wears, so nodes grow with the distinct states, never with the objects.
+    Only objects wearing a material of several variants get a number (the others: None)."""
+    names = {m.name for m in mats}
+    variants = {n: [] for n in names}
+    worn = {}
+    for o in draws:
+        placed = draw_keys.socket_map(o, rig)
+        combo = []
+        for name, key in o.keys.items():
+            if name not in names:
+                continue
+            used = {f"L{lk.index} " for lk in key.lights} if key.lighting else set()
+            v = PixelVariant(key, tuple(sorted((a, p) for a, p in placed.items() if a in used)),
+                             o.draw.ambient and key.lighting)
+            if v not in variants[name]:
+                variants[name].append(v)
+            combo.append((name, variants[name].index(v)))
+        worn[o.obj.name] = tuple(sorted(combo))
+    numbers, states = {}, {}
+    for obj_name, combo in worn.items():
+        if any(len(variants[n]) > 1 for n, _ in combo):
+            states[obj_name] = numbers.setdefault(combo, len(numbers))
+        else:
+            states[obj_name] = None
+    numbers = {n: [sorted({states[o] for o, combo in worn.items() if states[o] is not None and (n, j) in combo})
+                   for j in range(len(vs))] for n, vs in variants.items()}
+    return variants, numbers, states
+
+
+def _wire_variants(b: Builder, mat, rig, variants) -> object:
+    """The group nodes of a material's variants [(PixelVariant, group, state numbers)], each fed
+    by the rig (its placements' outputs in place of the scene light's) and the material's
+    drivers, and the colour of the object's own: a Mix per variant after the first, its factor
+    1 exactly where gl_pixel_state is one of that variant's numbers (Compare within 0.5)."""
+    lit = rig is not None and any(v.key.lighting for v, _, _ in variants)
+    rig_node = b.node("ShaderNodeGroup", RIG_NODE, rig.name, node_tree=rig) if lit else None
+    state = b.node("ShaderNodeAttribute", STATE_NODE, f"draw state ({PIXEL_STATE_PROP})", attribute_type="OBJECT",
+                   attribute_name=PIXEL_STATE_PROP) if len(variants) > 1 else None
+    ambient = b.node("ShaderNodeAttribute", AMBIENT_NODE, "object's ambient (gl_ambient)", attribute_type="OBJECT",
+                     attribute_name="gl_ambient") if any(v.ambient for v, _, _ in variants) else None
+    colour = None
+    for j, (v, group, numbers) in enumerate(variants):
+        node = b.node("ShaderNodeGroup", MATERIAL_NODE if j == 0 else f"{user_nodes.VARIANT_PREFIX}{j}",
+                      group.name, node_tree=group)
+        if v.key.lighting and rig_node is not None:
+            renamed = dict(v.lights)
+            for name, _ in group_inputs(v.key):
+                if name == "Scene ambient" and v.ambient:
+                    b.link(ambient.outputs["Vector"], node.inputs[name])
+                    continue
+                prefix = name[:name.index(" ") + 1]
+                src = renamed.get(prefix, prefix) + name[len(prefix):]
+                if src in rig_node.outputs:
+                    b.link(rig_node.outputs[src], node.inputs[name])
+            drive_material_inputs(node, mat, material_sockets(v.key))
+        if colour is None:
+            colour = node.outputs["Color"]
+            continue
+        fac = None
+        for n in numbers:
+            hit = b.math("COMPARE", state.outputs["Fac"], float(n), 0.5,
+                         name=f"{user_nodes.VARIANT_PREFIX}is {n}", label=f"{PIXEL_STATE_PROP} = {n}")
+            fac = hit if fac is None else b.math("ADD", fac, hit, name=f"{user_nodes.VARIANT_PREFIX}or {n}")
+        colour = b.mix("RGBA", colour, node.outputs["Color"], 0.0 if fac is None else fac,
+                       name=f"{user_nodes.VARIANT_PREFIX}select {j}", label=f"draw state {j}")
+    return colour
+
+
+def wire_material(mat, group, rig, key: StateKey, uber: bool = False, variants=None) -> None:
     """Rebuild the add-on's part of the material's tree: rig → lighting group → Emission
     (strength 1) → output. The user's own nodes are never deleted: the first time, they are
     kept unlinked in a frame (user_nodes.py, given back by Remove); later rebuilds replace only the
@@ -336,16 +439,20 @@ def wire_material(mat, group, rig, key: StateKey, uber: bool = False) -> None:
     user_nodes.stash(mat, reserved_names=MATERIAL_NODES)
     kept = user_nodes.remove_gl_nodes(mat)
     b = Builder(tree)
-    node = b.node("ShaderNodeGroup", MATERIAL_NODE, group.name, node_tree=group)
-    if key.lighting and rig is not None:  # per vertex, the values go to the mesh's tree instead
-        rig_node = b.node("ShaderNodeGroup", RIG_NODE, rig.name, node_tree=rig)
-        for name, _ in (uber_group_inputs() if uber else group_inputs(key)):
-            if name in rig_node.outputs:
-                b.link(rig_node.outputs[name], node.inputs[name])
-        drive_material_inputs(node, mat, uber_material_sockets() if uber else material_sockets(key))
+    if variants is not None:
+        colour = _wire_variants(b, mat, rig, variants)
+    else:
+        node = b.node("ShaderNodeGroup", MATERIAL_NODE, group.name, node_tree=group)
+        if key.lighting and rig is not None:  # per vertex, the values go to the mesh's tree instead
+            rig_node = b.node("ShaderNodeGroup", RIG_NODE, rig.name, node_tree=rig)
+            for name, _ in (uber_group_inputs() if uber else group_inputs(key)):
+                if name in rig_node.outputs:
+                    b.link(rig_node.outputs[name], node.inputs[name])
+            drive_material_inputs(node, mat, uber_material_sockets() if uber else material_sockets(key))
+        colour = node.outputs["Color"]
     emission = b.node("ShaderNodeEmission", EMISSION_NODE, "Emission (strength 1)")
     emission.inputs["Strength"].default_value = 1.0
-    b.link(node.outputs["Color"], emission.inputs["Color"])
+    b.link(colour, emission.inputs["Color"])
     out = b.node("ShaderNodeOutputMaterial", OUTPUT_NODE, target="ALL")
     b.link(emission.outputs[0], out.inputs["Surface"])
     out.is_active_output = True  # over any Material Output of the user's
@@ -357,6 +464,29 @@ def wire_material(mat, group, rig, key: StateKey, uber: bool = False) -> None:
     if hasattr(mat, "cycles") and hasattr(mat.cycles, "emission_sampling"):
         mat.cycles.emission_sampling = "NONE"  # a display colour, not a light source: nothing to sample
     mat[KEY_PROP] = key.to_json()
+    if variants is not None:
+        mat[VARIANTS_PROP] = _variants_text(variants)
+    elif VARIANTS_PROP in mat:
+        del mat[VARIANTS_PROP]
+
+
+def _variants_text(variants) -> str:
+    return json.dumps([[v.text(), g.name, list(n)] for v, g, n in variants])
+
+
+def _variants_wired(mat, rig, variants) -> bool:
+    nodes = mat.node_tree.nodes if mat.node_tree is not None else {}
+    if mat.get(VARIANTS_PROP) != _variants_text(variants):
+        return False
+    for j, (_, group, _) in enumerate(variants):
+        node = nodes.get(MATERIAL_NODE if j == 0 else f"{user_nodes.VARIANT_PREFIX}{j}")
+        if node is None or node.node_tree != group or node.get(stored_state.GL_TAG) != user_nodes.NODE_TAG:
+            return False
+    out = nodes.get(OUTPUT_NODE)
+    if out is None or not out.is_active_output:
+        return False
+    rn = nodes.get(RIG_NODE)
+    return rig is None or not any(v.key.lighting for v, _, _ in variants) or (rn is not None and rn.node_tree == rig)
 
 
 def _wired(mat, group, rig) -> bool:
@@ -443,7 +573,7 @@ def unwire_material(mat) -> list[str]:
     were (user_nodes.restore), the material is no longer compiled. Returns recorded nodes that the
     user deleted meanwhile. The GL values (gl_front_* ...) stay unless the caller removes them."""
     missing = user_nodes.restore(mat)
-    for name in (KEY_PROP, stored_state.GL_TAG):
+    for name in (KEY_PROP, stored_state.GL_TAG, VARIANTS_PROP):
         if name in mat:
             del mat[name]
     return missing
@@ -549,7 +679,10 @@ def check_scene(scene, mats=None, method: str | None = None, normal_source: str 
     lights = [l for l in stored_state.scene_lights(scene) if l.enabled] if settings.lighting else []
     keys = {m.name: material_key(m, settings, lights, method, normal_source) for m in mats}
     per_object = object_draws(scene, method, normal_source)
-    if per_object is not None:
+    if per_object is not None and method == "pixel":  # the first variant's: the key the material is stored with
+        variants, _, _ = pixel_variants(per_object, mats, draw_keys.rig_lights(per_object))
+        keys.update({n: vs[0].key for n, vs in variants.items() if vs})
+    elif per_object is not None:
         keys.update(shade_keys(per_object, [m for m in mats if m.name in keys]))
     check_shared(scene, mats, keys, method, normal_source)
     return keys
@@ -557,24 +690,33 @@ def check_scene(scene, mats=None, method: str | None = None, normal_source: str 
 
 def object_draws(scene, method: str, normal_source: str):
     """Each object's draw keys (draw_keys.py) when any object has draw state of its own, else None
-    (a one-state scene compiles as it always has). Per pixel, a material has one tree and so one
-    key: an object whose own state would change it is refused."""
+    (a one-state scene compiles as it always has). Per pixel, a material selects among the groups
+    of the draw states of the objects wearing it (pixel_variants); glMaterial per vertex is
+    compiled per vertex only."""
     objects = scene_mesh_objects(scene)
     if not any(draw_keys.has_overrides(o) for o in objects):
         return None
     objs = draw_keys.object_keys(scene, objects, method, normal_source)
     if method == "pixel":
-        settings = stored_state.read_scene(scene)
-        lights = [l for l in stored_state.scene_lights(scene) if l.enabled] if settings.lighting else []
         for o in objs:
-            for name, key in o.keys.items():
-                mat = bpy.data.materials[name]
-                if key != material_key(mat, settings, lights, method, normal_source) or o.draw.ambient \
-                        or o.draw.front_face != "ccw" or o.draw.placements or o.vertex_materials:
-                    raise GLStateError(f"{stored_state.id_path(o.obj)}", "own GL draw state",
-                                       "lit per pixel, a material has one tree for every object wearing it: "
-                                       "per-object draw state is compiled per vertex only (Lit: GL smooth / flat)")
+            if o.vertex_materials:
+                name = sorted(o.vertex_materials.values())[0]
+                raise GLStateError(f"{stored_state.id_path(o.obj)}.data.attributes[{name!r}]", "glMaterial per vertex",
+                                   "per-vertex glMaterial is compiled per vertex only (Lit: GL smooth / flat), "
+                                   "not per pixel")
     return objs
+
+
+def set_pixel_state(obj, number) -> None:
+    """The object's gl_pixel_state (pixel_variants): written only when it changes, deleted when
+    no material it wears selects by it."""
+    if number is None:
+        if PIXEL_STATE_PROP in obj:
+            del obj[PIXEL_STATE_PROP]
+            obj.update_tag()
+    elif obj.get(PIXEL_STATE_PROP) != number:
+        obj[PIXEL_STATE_PROP] = number
+        obj.update_tag()
 
 
 def shade_keys(objs, mats) -> dict:
@@ -606,7 +748,12 @@ def compile_scene(scene, method: str | None = None, normal_source: str = "gl",
     mats = scene_materials(scene)
     keys = check_scene(scene, mats, method, normal_source)
     lit_per_vertex = method in per_vertex.METHODS
-    draws = object_draws(scene, method, normal_source) if lit_per_vertex else None
+    draws = object_draws(scene, method, normal_source)
+    if draws is not None and build == "uber":
+        raise ValueError("the uber build has no per-object draw state: compile with build='specialised'")
+    pixel_draws = draws is not None and method == "pixel"
+    variants, numbers, states = pixel_variants(draws, mats, draw_keys.rig_lights(draws)) if pixel_draws \
+        else ({}, {}, {})
     viewer = settings.local_viewer
     if draws is not None:
         lights, viewer = draw_keys.rig_lights(draws), draw_keys.rig_viewers(draws)
@@ -626,6 +773,20 @@ def compile_scene(scene, method: str | None = None, normal_source: str = "gl",
     step = (lambda: None) if progress is None else _counter(progress, len(mats) + len(objects))
     for m in mats:
         key = keys[m.name]
+        vs = variants.get(m.name)
+        if vs and (len(vs) > 1 or not vs[0].plain):  # per pixel, objects of several draw states
+            wired, stale = [], res.rig_relink
+            for v, n in zip(vs, numbers[m.name]):
+                group, created = ensure_group(v.key, found=found)
+                _record(res, group, created, v.key.to_json())
+                wired.append((v, group, n))
+                stale = stale or created
+            if stale or not _variants_wired(m, rig, wired):
+                wire_material(m, wired[0][1], rig, key, variants=wired)
+                res.rewired.append(m.name)
+            res.keys[m.name] = key
+            step()
+            continue
         if lit_per_vertex:
             if draws is None:  # else each object's own keys' groups (below)
                 mesh_groups[m.name], created = ensure_group(key, per_vertex.build_mesh_group, "GeometryNodeTree",
@@ -640,9 +801,10 @@ def compile_scene(scene, method: str | None = None, normal_source: str = "gl",
             group, created = ensure_group(key, found=found)
             material_rig = rig if key.lighting else None
         _record(res, group, created, group.get(BUILD_PROP) if uber and key.lighting else key.to_json())
-        stale = (res.rig_relink and material_rig is not None) or created or m.get(KEY_PROP) != key.to_json()
+        stale = (res.rig_relink and material_rig is not None) or created or m.get(KEY_PROP) != key.to_json() \
+            or VARIANTS_PROP in m
         if stale or not _wired(m, group, material_rig):
-            if uber or not retarget_material(m, group, material_rig, key):
+            if uber or VARIANTS_PROP in m or not retarget_material(m, group, material_rig, key):
                 wire_material(m, group, material_rig, key, uber=uber and key.lighting)
             res.rewired.append(m.name)
         res.keys[m.name] = key
@@ -677,12 +839,14 @@ def compile_scene(scene, method: str | None = None, normal_source: str = "gl",
             if per_vertex.ensure_modifier(obj, entries, rig, relink=res.rig_relink):
                 res.rewired.append(obj.name)
         elif any(k.lighting and k.lights and k.normal_mode == "normalize" and k.normal_source == "gl"
-                 for k in (keys[m.name] for m in (sl.material for sl in obj.material_slots)
-                           if stored_state.is_gl_material(m))):
+                 for k in (draw_of[obj.name].keys.values() if obj.name in draw_of else
+                           (keys[m.name] for m in (sl.material for sl in obj.material_slots)
+                            if stored_state.is_gl_material(m)))):
             if per_vertex.ensure_unit_normal_modifier(obj):  # GL_NORMALIZE's weights, per object
                 res.rewired.append(obj.name)
         elif per_vertex.remove_modifier(obj, dispose=disposal.retire):
             res.rewired.append(obj.name)
+        set_pixel_state(obj, states.get(obj.name))
     for tree in _driven_trees(scene, rig, mats):
         revive(tree)
     res.seconds = time.perf_counter() - t0

@@ -55,6 +55,9 @@ class StateKey:
     # glColorMaterial(face, mode) while GL_COLOR_MATERIAL is enabled; "" = disabled
     color_material_face: str = ""
     color_material_mode: str = ""
+    # glFrontFace(GL_CW), per pixel only (per vertex the object's tree is told, per_vertex.py):
+    # which window winding is GL's front face; it matters only where the back face is lit apart
+    front_cw: bool = False
 
     def __post_init__(self):
         st.check_choice("method", self.method, METHODS)
@@ -98,7 +101,7 @@ class StateKey:
         lights = tuple(sorted(replace(l, attenuated=l.attenuated and not l.directional) for l in self.lights))
         k = replace(self, lights=lights, back_shininess_zero=self.back_shininess_zero and self.two_side)
         face, mode = k._canonical_color_material()
-        k = replace(k, color_material_face=face, color_material_mode=mode)
+        k = replace(k, color_material_face=face, color_material_mode=mode, front_cw=self.front_cw and self.two_side)
         if not lights:  # e + a_cm·a_cs only: no normal, no viewer, no specular
             k = replace(k, local_viewer=False, separate_specular=False, front_shininess_zero=False,
                         back_shininess_zero=False, normal_mode="none", normal_source="gl")
@@ -113,6 +116,8 @@ class StateKey:
         d["lights"] = [asdict(l) for l in self.canonical().lights]
         if not d["color_material_face"]:  # disabled: the text of a key without colour material
             del d["color_material_face"], d["color_material_mode"]
+        if not d["front_cw"]:  # counter-clockwise: the text every key had before the field
+            del d["front_cw"]
         return json.dumps(d, sort_keys=True, separators=(",", ":"))
 
     @classmethod
@@ -135,7 +140,8 @@ class StateKey:
             parts.append(f"N:{k.normal_source}")
         parts += [l.code() for l in k.lights] or ["nolight"]
         parts += [flag for flag, on in (("lv", k.local_viewer), ("2s", k.two_side), ("sep", k.separate_specular),
-                                        ("s0f", k.front_shininess_zero), ("s0b", k.back_shininess_zero)) if on]
+                                        ("s0f", k.front_shininess_zero), ("s0b", k.back_shininess_zero),
+                                        ("cw", k.front_cw)) if on]
         if k.color_material_face:
             parts.append("cm:" + _CM_FACE[k.color_material_face] + ":" + _CM_MODE[k.color_material_mode])
         name = " ".join(parts)

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 
 from ...core.state import GLStateError
 from .. import stored_state
@@ -33,11 +34,17 @@ STASH_LABEL = "Original nodes (GL Lighting)"
 NODE_TAG = "node"
 FRAME_TAG = "stash"
 NODE_NAMES = ("GL lighting", "GL scene", "GL emission", "GL output")  # = compiler.MATERIAL_NODES
+# per pixel, a material of several draw states has more nodes of ours (compiler.PixelVariant):
+# "GL lighting 1", "GL lighting state", "GL lighting is 2", "GL lighting select 1", ... A copy
+# the user makes gets Blender's ".001" suffix, which these names never have.
+VARIANT_PREFIX = "GL lighting "
+_VARIANT_NAME = re.compile(r"GL lighting (\d+|state|ambient|(is|or|select) \d+)")
 
 
 def is_gl_node(node) -> bool:
     tag = node.get(stored_state.GL_TAG)
-    return (tag == NODE_TAG and node.name in NODE_NAMES) or (tag == FRAME_TAG and node.name == STASH_FRAME)
+    return (tag == NODE_TAG and (node.name in NODE_NAMES or _VARIANT_NAME.fullmatch(node.name) is not None)) or (
+        tag == FRAME_TAG and node.name == STASH_FRAME)
 
 
 def user_nodes(tree) -> list:
