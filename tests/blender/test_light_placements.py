@@ -236,12 +236,19 @@ def test_a_deleted_placement_is_refused_by_path(factory_startup):
     assert e.value.path == "objects['placed0'].gl_light0_placement"
 
 
-def test_placements_lit_per_pixel_are_refused_before_anything_is_written(factory_startup):
-    before = {k: len(getattr(bpy.data, k)) for k in ("objects", "meshes", "materials", "lights")}
-    with pytest.raises(UnsupportedError) as e:
-        importer.build_scene(sc.scene_from_dict(_two_balls(MOVED_0)), method="pixel")
-    assert e.value.path == "objects[1].state" and "per vertex only" in str(e.value)
-    assert before == {k: len(getattr(bpy.data, k)) for k in before}
+@pytest.mark.parametrize("lights", [MOVED_0, SPOT_1, AIMED_1_DIRECTIONAL], ids=["moved", "spot", "directional"])
+def test_placements_lit_per_pixel_render_as_gl(factory_startup, lights):
+    """Per pixel the material's group node of the placed balls reads the placement's rig outputs."""
+    s = sc.scene_from_dict(_two_balls(lights, n_placed=2))
+    importer.build_scene(s, method="pixel")
+    bpy.data.objects["Cube"].hide_render = True
+    blender = exact_render.render(bpy.context.scene)
+    ref = render.render(s, "pixel")
+    mask = render.comparable(ref, blender.coverage, "pixel")
+    assert compare.compare(blender.rgba, ref.rgba, mask).max_error_255 <= TOLERANCE_255
+    unplaced = render.render(_without_override(_two_balls(lights, n_placed=2)), "pixel")
+    placed = mask & (ref.object_id > 0)
+    assert np.abs(unplaced.rgba - ref.rgba)[placed][:, :3].max() * 255 > 5  # the placement shows
 
 
 def test_a_draw_light_under_a_singular_modelview_is_refused_by_path(factory_startup):

@@ -1,7 +1,8 @@
 """The import builds per-object draw state from a version 2 file (shade model, normal mode,
 lighting, colour material, the light model, light enables, front face) as the objects' own ID
 properties, and refuses with the path, before anything is written, what Blender does not build
-yet: per-object state or per-vertex glMaterial lit per pixel (lights re-specified between
+yet: culling or per-vertex glMaterial lit per pixel (per-object state lit per pixel:
+test_pixel_draw_states.py; lights re-specified between
 draws: test_light_placements.py; glMaterial per vertex: test_vertex_materials.py; culling under
 a projection matrix: test_matrix_culling.py)."""
 import copy
@@ -25,16 +26,13 @@ def _v2(**changes):
     return d
 
 
-MOVED_0 = {"0": {"transform": [{"rotate": [60.0, 0.0, 1.0, 0.0]}]}}
 PER_VERTEX_MATERIAL = {"inline": {"positions": [[-1, -1, 0], [1, -1, 0], [1, 1, 0]], "normals": [[0, 0, 1]] * 3,
                                   "triangles": [[0, 1, 2]], "materials": {"front": {"shininess": [1.0, 2.0, 3.0]}}}}
 
 
 @pytest.mark.parametrize("change, path, method", [
     (lambda d: d["objects"][0].update(mesh=PER_VERTEX_MATERIAL), "objects[0].mesh.inline.materials", "pixel"),
-    (lambda d: d["objects"][0].update(state={"normal_mode": "normalize"}), "objects[0].state",
-     "pixel"),
-    (lambda d: d["objects"][0].update(state={"lights": MOVED_0}), "objects[0].state", "pixel"),
+    (lambda d: d["objects"][0].update(state={"cull_face": "back"}), "objects[0].state", "pixel"),
 ])
 def test_what_blender_does_not_build_is_refused_before_anything_is_written(change, path, method):
     d = _v2()

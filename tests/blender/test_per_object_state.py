@@ -193,12 +193,20 @@ def test_culling_per_pixel_is_refused_with_the_property():
     assert "objects['b'].gl_cull_face" in str(e.value) and "'back'" in str(e.value)
 
 
-def test_per_pixel_refuses_an_object_state():
-    importer.build_scene(sc.scene_from_dict(_two_quads(None)), method="pixel")
+def test_per_pixel_an_object_state_set_after_the_import_is_compiled():
+    """Lit per pixel, b's own two-sided lighting: the material selects b's group by its
+    gl_pixel_state (test_pixel_draw_states.py), and the render is the reference's."""
+    d = _two_quads(None)
+    importer.build_scene(sc.scene_from_dict(d), method="pixel")
     bpy.data.objects["b"]["gl_two_side"] = True
-    with pytest.raises(GLStateError) as e:
-        compiler.compile_scene(bpy.context.scene)
-    assert "objects['b']" in str(e.value) and "per vertex only" in str(e.value)
+    compiler.compile_scene(bpy.context.scene)
+    d["objects"][1]["state"] = {"light_model": {"two_side": True}}
+    s = sc.scene_from_dict(d)
+    blender = exact_render.render(bpy.context.scene)
+    ref = render.render(s, "pixel")
+    mask = render.comparable(ref, blender.coverage, "pixel")
+    assert (mask & (ref.object_id == 1)).sum() > 50
+    assert compare.compare(blender.rgba, ref.rgba, mask).max_error_255 <= TOLERANCE_255
 
 
 def _gl_groups():

@@ -174,6 +174,7 @@ def remove(scene, mats, keep_values: bool = True) -> list[str]:
         else:
             remove_mesh_attributes(o)
             per_vertex.remove_modifier(o)
+            compiler.set_pixel_state(o, None)
     if recompile:
         compiler.compile_scene(scene)
     for g in list(bpy.data.node_groups):

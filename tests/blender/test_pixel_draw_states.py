@@ -1,0 +1,250 @@
+"""Per-object draw state lit per pixel (issue 8; the labelled deviation, docs/blender-mapping.md
+"Per-object draw state per pixel"): a material worn by objects of different draw states holds
+one lighting group node per distinct (key, placements, own ambient) and selects the object's by
+its gl_pixel_state, read by an Attribute node of type Object. Imported into the factory startup
+file and rendered in Cycles (1 sample, exact), compared with the core reference lit per pixel,
+each object by its own resolved state."""
+import copy
+import json
+
+import numpy as np
+import pytest
+
+from blender_helpers import QUAD, require_bpy, scene_dict
+
+bpy = require_bpy()
+
+from per_draw_supported import per_draw_scene_with_lights  # noqa: E402
+from gl_lighting.blender import stored_state  # noqa: E402
+from gl_lighting.blender.editing import apply_remove  # noqa: E402
+from gl_lighting.blender.nodegen import compiler  # noqa: E402
+from gl_lighting.blender.scene_io import exact_render, exporter, importer  # noqa: E402
+from gl_lighting.core import compare, render, scene as sc  # noqa: E402
+from gl_lighting.core.state import GLStateError  # noqa: E402
+
+TOLERANCE_255 = 0.5
+N_SEEDS = 24
+
+
+def _without_culling(d):
+    """Face culling is built per vertex only (import_plan refuses it per pixel): left out."""
+    d = copy.deepcopy(d)
+    d.pop("cull_face", None)
+    for state in list(d.get("states", {}).values()) + [o["state"] for o in d["objects"]
+                                                        if isinstance(o.get("state"), dict)]:
+        state.pop("cull_face", None)
+    return d
+
+
+def _clamped_per_pixel(s):
+    """Objects whose pixels the per-pixel tree cannot match by design: lighting off with
+    per-vertex colours outside [0, 1] that vary (the tree clamps the interpolated colour, GL the
+    vertices'; docs/blender-mapping.md, Limits). Their pixels are left out and counted."""
+    out = []
+    for i, obj in enumerate(s.objects):
+        c = render.object_colors(obj, obj.mesh())[:, :3]
+        if not s.draw_state(obj).lighting and ((c < 0) | (c > 1)).any() and not (c == c[0]).all():
+            out.append(i)
+    return out
+
+
+def _render_error(s, leave_out=()):
+    if "Cube" in bpy.data.objects:  # the factory file's own mesh stays, unrendered, as a user would hide it
+        bpy.data.objects["Cube"].hide_render = True
+    blender = exact_render.render(bpy.context.scene)
+    ref = render.render(s, "pixel")
+    mask = render.comparable(ref, blender.coverage, "pixel")
+    assert int((blender.coverage != ref.coverage).sum()) == 0
+    for i in leave_out:
+        mask &= ref.object_id != i
+    return compare.compare(blender.rgba, ref.rgba, mask), mask, blender
+
+
+@pytest.mark.parametrize("seed", range(N_SEEDS))
+def test_random_per_draw_scenes_lit_per_pixel_match_the_reference(factory_startup, seed):
+    s = sc.scene_from_dict(_without_culling(per_draw_scene_with_lights(seed)))
+    importer.build_scene(s, method="pixel")
+    stats, mask, _ = _render_error(s, _clamped_per_pixel(s))
+    assert mask.sum() > 50
+    assert stats.max_error_255 <= TOLERANCE_255, (seed, stats)
+
+
+def test_the_random_scenes_exercise_materials_of_several_states_and_placements():
+    """What the seeds above cover, from the scene files alone: a material worn in several states,
+    lighting off beside lit, placements, clockwise fronts, an object's own ambient."""
+    seen = set()
+    for seed in range(N_SEEDS):
+        s = sc.scene_from_dict(_without_culling(per_draw_scene_with_lights(seed)))
+        by_mat = {}
+        for o in s.objects:
+            d = s.draw_state(o)
+            by_mat.setdefault(o.material, set()).add(repr(d))
+            seen.add("unlit") if not d.lighting else None
+            seen.add("cw") if d.front_face == "cw" and d.light_model.two_side and d.lighting else None
+            seen.add("ambient") if d.light_model.ambient != s.base_state().light_model.ambient else None
+            seen.add("placement") if [repr(sl) for sl in d.lights if sl.light.enabled] != [
+                repr(sl) for sl in s.base_state().lights if sl.light.enabled] else None
+        if any(len(v) > 1 for v in by_mat.values()):
+            seen.add("shared")
+    assert seen >= {"shared", "unlit", "cw", "ambient", "placement"}, seen
+
+
+def _quads(states):
+    d = scene_dict(version=2)
+    d["viewport"] = [160, 160]
+    d["objects"] = [{"name": f"o{k}", "mesh": copy.deepcopy(QUAD), "material": "m", "state": st,
+                     "color": [0.2, 0.7, 0.4, 1.0],
+                     "transform": [{"translate": [(k % 6) * 0.45 - 1.1, (k // 6) * 0.45 - 1.1, 0]},
+                                   {"rotate": [25.0 * (k % 3) - 20.0, 1.0, 0.3, 0.0]}, {"scale": [0.2, 0.2, 0.2]}]}
+                    for k, st in enumerate(states)]
+    return d
+
+
+STATES = [None, {"light_model": {"two_side": True}, "front_face": "cw"}, {"lighting": False},
+          {"normal_mode": "normalize", "light_model": {"ambient": [0.6, 0.1, 0.1, 1.0]}}]
+
+
+def _material_nodes():
+    return len(bpy.data.materials["m"].node_tree.nodes)
+
+
+def _lighting_groups():
+    return sorted(g.name for g in bpy.data.node_groups if stored_state.is_own(g, "lighting"))
+
+
+@pytest.mark.parametrize("n", [4, 24])
+def test_each_state_renders_as_gl_and_nodes_grow_with_the_states_not_the_objects(factory_startup, n):
+    states = [STATES[k % 4] for k in range(n)]
+    s = sc.scene_from_dict(_quads(states))
+    importer.build_scene(s, method="pixel")
+    stats, mask, blender = _render_error(s)
+    assert mask.sum() > 100 and stats.max_error_255 <= TOLERANCE_255, stats
+    mat = bpy.data.materials["m"]
+    assert len(json.loads(mat[compiler.VARIANTS_PROP])) == 4
+    # 4 group nodes + rig + state + ambient + 3 × (Compare + Mix) + Emission + Output, however many objects
+    assert _material_nodes() == 4 + 1 + 1 + 1 + 3 * 2 + 2
+    assert len(_lighting_groups()) == 4
+    assert sorted({o["gl_pixel_state"] for o in bpy.data.objects if "gl_pixel_state" in o}) == [0, 1, 2, 3]
+    for k in range(4):  # every state really shows in the image
+        assert (mask & (render.render(s, "pixel").object_id == k)).sum() > 5
+
+
+def test_a_one_state_scene_lit_per_pixel_is_as_before(factory_startup):
+    importer.build_scene(sc.scene_from_dict(_quads([None, None])), method="pixel")
+    assert _material_nodes() == 4 and compiler.VARIANTS_PROP not in bpy.data.materials["m"]
+    assert not any("gl_pixel_state" in o for o in bpy.data.objects)
+
+
+def test_a_state_shared_by_every_object_needs_no_selection(factory_startup):
+    s = sc.scene_from_dict(_quads([{"normal_mode": "normalize"}] * 3))
+    importer.build_scene(s, method="pixel")
+    assert _material_nodes() == 4 and not any("gl_pixel_state" in o for o in bpy.data.objects)
+    stats, _, _ = _render_error(s)
+    assert stats.max_error_255 <= TOLERANCE_255
+
+
+def test_export_and_reimport_keep_each_state(factory_startup):
+    s = sc.scene_from_dict(_quads(STATES))
+    importer.build_scene(s, method="pixel")
+    bpy.data.objects["Cube"].hide_render = True
+    first = exact_render.render(bpy.context.scene).rgba
+    again = sc.scene_from_dict(exporter.export_to_dict(bpy.context.scene))
+    assert [again.draw_state(o).light_model for o in again.objects] == [s.draw_state(o).light_model
+                                                                       for o in s.objects]
+    assert [(again.draw_state(o).lighting, again.draw_state(o).normal_mode, again.draw_state(o).front_face)
+            for o in again.objects] == [(s.draw_state(o).lighting, s.draw_state(o).normal_mode,
+                                         s.draw_state(o).front_face) for o in s.objects]
+    bpy.ops.wm.read_homefile(use_factory_startup=True)
+    importer.build_scene(again, method="pixel")
+    bpy.data.objects["Cube"].hide_render = True
+    assert np.abs(exact_render.render(bpy.context.scene).rgba - first).max() * 255 < 0.05
+
+
+def test_a_saved_file_renders_the_same_without_the_add_on(factory_startup, tmp_path):
+    import gl_lighting
+
+    gl_lighting.register()
+    try:
+        importer.build_scene(sc.scene_from_dict(_quads(STATES)), method="pixel")
+        bpy.data.objects["Cube"].hide_render = True
+        before = exact_render.render(bpy.context.scene).rgba
+        path = str(tmp_path / "pixel_states.blend")
+        bpy.ops.wm.save_as_mainfile(filepath=path)
+    finally:
+        gl_lighting.unregister()
+    bpy.ops.wm.read_homefile(use_empty=True)
+    bpy.ops.wm.open_mainfile(filepath=path, load_ui=False, use_scripts=False)
+    after = exact_render.render(bpy.context.scene).rgba
+    assert np.array_equal(after, before) and (after[..., 3] > 0).sum() > 100
+    bpy.data.objects["o3"]["gl_ambient"] = [0.0, 0.0, 0.9, 1.0]  # the Attribute node reads it, no add-on
+    bpy.data.objects["o3"].update_tag()
+    assert np.abs(exact_render.render(bpy.context.scene).rgba - before).max() > 0.01
+
+
+def _snapshot():
+    return ({g.name: len(g.nodes) for g in bpy.data.node_groups},
+            {m.name: sorted(n.name for n in m.node_tree.nodes) for m in bpy.data.materials if m.node_tree},
+            {o.name: {k: _plain(o[k]) for k in o.keys() if k.startswith("gl_")} for o in bpy.data.objects})
+
+
+def _plain(v):
+    return v.to_list() if hasattr(v, "to_list") else v.name if hasattr(v, "name") else v
+
+
+@pytest.mark.parametrize("name, value, rule", [
+    ("gl_normal_mode", "norm", "must be one of 'none', 'rescale', 'normalize'"),
+    ("gl_two_side", "yes", "must be true or false"),
+    ("gl_light7_enabled", True, "the scene has no GL_LIGHT7"),
+])
+def test_a_bad_object_state_is_refused_by_path_and_nothing_is_written(factory_startup, name, value, rule):
+    importer.build_scene(sc.scene_from_dict(_quads(STATES)), method="pixel")
+    obj = bpy.data.objects["o1"]
+    obj[name] = value
+    before = _snapshot()
+    with pytest.raises(GLStateError) as e:
+        compiler.compile_scene(bpy.context.scene)
+    assert e.value.path == f"objects['o1'].{name}" and rule in str(e.value), str(e.value)
+    assert _snapshot() == before
+
+
+def test_per_vertex_material_per_pixel_is_refused_by_path(factory_startup):
+    importer.build_scene(sc.scene_from_dict(_quads(STATES)), method="pixel")
+    obj = bpy.data.objects["o1"]
+    a = obj.data.attributes.new("gl_vertex_front_shininess", "FLOAT", "POINT")
+    a.data.foreach_set("value", [3.0] * len(a.data))
+    before = _snapshot()
+    with pytest.raises(GLStateError) as e:
+        compiler.compile_scene(bpy.context.scene)
+    assert e.value.path == "objects['o1'].data.attributes['gl_vertex_front_shininess']", str(e.value)
+    assert "per vertex" in str(e.value)
+    assert _snapshot() == before
+
+
+def test_remove_gives_the_user_material_back_and_clears_the_state_numbers(factory_startup):
+    mat = bpy.data.materials["Material"]  # the factory Cube's, with its Principled BSDF
+    user = sorted(n.name for n in mat.node_tree.nodes)
+    importer.build_scene(sc.scene_from_dict(_quads(STATES)), method="pixel")
+    for o in bpy.data.objects:
+        if o.type == "MESH" and o.name.startswith("o"):
+            o.material_slots[0].material = mat
+    stored_state.write_material(mat, stored_state.read_material(bpy.data.materials["m"]))
+    compiler.compile_scene(bpy.context.scene)
+    assert compiler.VARIANTS_PROP in mat and "GL lighting 3" in mat.node_tree.nodes
+    assert user[0] in mat.node_tree.nodes  # kept aside, not deleted
+    apply_remove.remove(bpy.context.scene, [mat])
+    assert sorted(n.name for n in mat.node_tree.nodes) == user
+    assert compiler.VARIANTS_PROP not in mat
+    assert not any("gl_pixel_state" in o for o in bpy.data.objects if o.material_slots
+                   and o.material_slots[0].material == mat)
+
+
+def test_a_state_set_in_the_ui_then_undone(factory_startup, addon):
+    importer.build_scene(sc.scene_from_dict(_quads([None, None])), method="pixel")
+    bpy.ops.ed.undo_push(message="imported")
+    before = _snapshot()
+    bpy.data.objects["o1"]["gl_lighting"] = False
+    assert bpy.ops.gl_lighting.compile() == {"FINISHED"}
+    assert compiler.VARIANTS_PROP in bpy.data.materials["m"] and _material_nodes() > 4
+    bpy.ops.ed.undo_push(message="unlit o1")
+    bpy.ops.ed.undo()
+    assert _snapshot() == before and _material_nodes() == 4
