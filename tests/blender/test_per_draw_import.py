@@ -1,7 +1,7 @@
 """The import builds per-object draw state from a version 2 file (shade model, normal mode,
 lighting, colour material, the light model, light enables, front face) as the objects' own ID
 properties, and refuses with the path, before anything is written, what Blender does not build
-yet: culling or per-vertex glMaterial lit per pixel (per-object state lit per pixel:
+yet: per-vertex glMaterial lit per pixel (per-object state and culling lit per pixel:
 test_pixel_draw_states.py; lights re-specified between
 draws: test_light_placements.py; glMaterial per vertex: test_vertex_materials.py; culling under
 a projection matrix: test_matrix_culling.py)."""
@@ -32,7 +32,6 @@ PER_VERTEX_MATERIAL = {"inline": {"positions": [[-1, -1, 0], [1, -1, 0], [1, 1, 
 
 @pytest.mark.parametrize("change, path, method", [
     (lambda d: d["objects"][0].update(mesh=PER_VERTEX_MATERIAL), "objects[0].mesh.inline.materials", "pixel"),
-    (lambda d: d["objects"][0].update(state={"cull_face": "back"}), "objects[0].state", "pixel"),
 ])
 def test_what_blender_does_not_build_is_refused_before_anything_is_written(change, path, method):
     d = _v2()

@@ -184,13 +184,21 @@ def test_culling_per_object_by_hand(state, transform, drawn):
     assert stats.max_error_255 <= TOLERANCE_255
 
 
-def test_culling_per_pixel_is_refused_with_the_property():
-    importer.build_scene(sc.scene_from_dict(_two_quads(None)), method="pixel")
-    b = bpy.data.objects["b"]
-    b["gl_cull_face"] = "back"
-    with pytest.raises(GLStateError) as e:
-        compiler.compile_scene(bpy.context.scene)
-    assert "objects['b'].gl_cull_face" in str(e.value) and "'back'" in str(e.value)
+def test_culling_per_pixel_set_after_the_import_hides_the_face():
+    """b's quad faces the camera (counter-clockwise): culling its front face per pixel leaves
+    nothing there (Transparent BSDF; coverage 0 as in the reference), a itself stays."""
+    d = _two_quads(None)
+    importer.build_scene(sc.scene_from_dict(d), method="pixel")
+    bpy.data.objects["b"]["gl_cull_face"] = "front"
+    compiler.compile_scene(bpy.context.scene)
+    d["objects"][1]["state"] = {"cull_face": "front"}
+    s = sc.scene_from_dict(d)
+    blender = exact_render.render(bpy.context.scene)
+    ref = render.render(s, "pixel")
+    assert int((blender.coverage != ref.coverage).sum()) == 0
+    assert (ref.object_id == 1).sum() == 0 and (ref.object_id == 0).sum() > 50
+    mask = render.comparable(ref, blender.coverage, "pixel")
+    assert compare.compare(blender.rgba, ref.rgba, mask).max_error_255 <= TOLERANCE_255
 
 
 def test_per_pixel_an_object_state_set_after_the_import_is_compiled():

@@ -26,16 +26,6 @@ TOLERANCE_255 = 0.5
 N_SEEDS = 24
 
 
-def _without_culling(d):
-    """Face culling is built per vertex only (import_plan refuses it per pixel): left out."""
-    d = copy.deepcopy(d)
-    d.pop("cull_face", None)
-    for state in list(d.get("states", {}).values()) + [o["state"] for o in d["objects"]
-                                                        if isinstance(o.get("state"), dict)]:
-        state.pop("cull_face", None)
-    return d
-
-
 def _clamped_per_pixel(s):
     """Objects whose pixels the per-pixel tree cannot match by design: lighting off with
     per-vertex colours outside [0, 1] that vary (the tree clamps the interpolated colour, GL the
@@ -62,7 +52,7 @@ def _render_error(s, leave_out=()):
 
 @pytest.mark.parametrize("seed", range(N_SEEDS))
 def test_random_per_draw_scenes_lit_per_pixel_match_the_reference(factory_startup, seed):
-    s = sc.scene_from_dict(_without_culling(per_draw_scene_with_lights(seed)))
+    s = sc.scene_from_dict(per_draw_scene_with_lights(seed))
     importer.build_scene(s, method="pixel")
     stats, mask, _ = _render_error(s, _clamped_per_pixel(s))
     assert mask.sum() > 50
@@ -71,22 +61,23 @@ def test_random_per_draw_scenes_lit_per_pixel_match_the_reference(factory_startu
 
 def test_the_random_scenes_exercise_materials_of_several_states_and_placements():
     """What the seeds above cover, from the scene files alone: a material worn in several states,
-    lighting off beside lit, placements, clockwise fronts, an object's own ambient."""
+    lighting off beside lit, placements, clockwise fronts, an object's own ambient, culling."""
     seen = set()
     for seed in range(N_SEEDS):
-        s = sc.scene_from_dict(_without_culling(per_draw_scene_with_lights(seed)))
+        s = sc.scene_from_dict(per_draw_scene_with_lights(seed))
         by_mat = {}
         for o in s.objects:
             d = s.draw_state(o)
             by_mat.setdefault(o.material, set()).add(repr(d))
             seen.add("unlit") if not d.lighting else None
+            seen.add("cull") if d.cull_face else None
             seen.add("cw") if d.front_face == "cw" and d.light_model.two_side and d.lighting else None
             seen.add("ambient") if d.light_model.ambient != s.base_state().light_model.ambient else None
             seen.add("placement") if [repr(sl) for sl in d.lights if sl.light.enabled] != [
                 repr(sl) for sl in s.base_state().lights if sl.light.enabled] else None
         if any(len(v) > 1 for v in by_mat.values()):
             seen.add("shared")
-    assert seen >= {"shared", "unlit", "cw", "ambient", "placement"}, seen
+    assert seen >= {"shared", "unlit", "cw", "ambient", "placement", "cull"}, seen
 
 
 def _quads(states):
@@ -101,7 +92,7 @@ def _quads(states):
 
 
 STATES = [None, {"light_model": {"two_side": True}, "front_face": "cw"}, {"lighting": False},
-          {"normal_mode": "normalize", "light_model": {"ambient": [0.6, 0.1, 0.1, 1.0]}}]
+          {"normal_mode": "normalize", "light_model": {"ambient": [0.6, 0.1, 0.1, 1.0]}}, {"cull_face": "front"}]
 
 
 def _material_nodes():
@@ -112,21 +103,24 @@ def _lighting_groups():
     return sorted(g.name for g in bpy.data.node_groups if stored_state.is_own(g, "lighting"))
 
 
-@pytest.mark.parametrize("n", [4, 24])
+@pytest.mark.parametrize("n", [5, 25])
 def test_each_state_renders_as_gl_and_nodes_grow_with_the_states_not_the_objects(factory_startup, n):
-    states = [STATES[k % 4] for k in range(n)]
+    states = [STATES[k % 5] for k in range(n)]
     s = sc.scene_from_dict(_quads(states))
     importer.build_scene(s, method="pixel")
     stats, mask, blender = _render_error(s)
     assert mask.sum() > 100 and stats.max_error_255 <= TOLERANCE_255, stats
     mat = bpy.data.materials["m"]
-    assert len(json.loads(mat[compiler.VARIANTS_PROP])) == 4
-    # 4 group nodes + rig + state + ambient + 3 × (Compare + Mix) + Emission + Output, however many objects
-    assert _material_nodes() == 4 + 1 + 1 + 1 + 3 * 2 + 2
-    assert len(_lighting_groups()) == 4
-    assert sorted({o["gl_pixel_state"] for o in bpy.data.objects if "gl_pixel_state" in o}) == [0, 1, 2, 3]
+    assert len(json.loads(mat[compiler.VARIANTS_PROP])) == 5
+    # 5 group nodes + rig + state + ambient + 4 × (Compare + Mix + culled Mix) + Transparent and
+    # Mix Shader (culling) + Emission + Output, however many objects
+    assert _material_nodes() == 5 + 1 + 1 + 1 + 4 * 3 + 2 + 2
+    assert len(_lighting_groups()) == 5
+    assert sorted({o["gl_pixel_state"] for o in bpy.data.objects if "gl_pixel_state" in o}) == [0, 1, 2, 3, 4]
+    ref = render.render(s, "pixel")
     for k in range(4):  # every state really shows in the image
-        assert (mask & (render.render(s, "pixel").object_id == k)).sum() > 5
+        assert (mask & (ref.object_id == k)).sum() > 5
+    assert (ref.object_id == 4).sum() == 0  # the culled quad faces the camera: nothing of it
 
 
 def test_a_one_state_scene_lit_per_pixel_is_as_before(factory_startup):
@@ -141,6 +135,42 @@ def test_a_state_shared_by_every_object_needs_no_selection(factory_startup):
     assert _material_nodes() == 4 and not any("gl_pixel_state" in o for o in bpy.data.objects)
     stats, _, _ = _render_error(s)
     assert stats.max_error_255 <= TOLERANCE_255
+
+
+@pytest.mark.parametrize("cull, front_face, shown", [
+    ("back", "ccw", "near"), ("front", "ccw", "far"), ("front", "cw", "near"), ("front_and_back", "ccw", "far")])
+def test_a_culled_face_writes_nothing_and_what_is_behind_shows(factory_startup, cull, front_face, shown):
+    """A near quad facing the camera (counter-clockwise in the window) over a far one: culled,
+    it writes neither colour nor depth (GL 2.1 §2.14.1 / §3.5.1), so the far quad shows through."""
+    d = _quads([{"cull_face": cull, "front_face": front_face}, {"lighting": False}])
+    d["objects"][0]["transform"] = [{"translate": [0.0, 0.0, 1.0]}, {"scale": [0.5, 0.5, 0.5]}]
+    d["objects"][1]["transform"] = [{"translate": [0.0, 0.0, -1.0]}, {"scale": [0.9, 0.9, 0.9]}]
+    s = sc.scene_from_dict(d)
+    importer.build_scene(s, method="pixel")
+    stats, mask, blender = _render_error(s)
+    assert stats.max_error_255 <= TOLERANCE_255, stats
+    ref = render.render(s, "pixel")
+    centre = ref.object_id[80, 80]
+    assert centre == (0 if shown == "near" else 1)
+    assert (mask & (ref.object_id == 1)).sum() > 100
+
+
+def test_transparent_bounces_are_raised_only_as_needed(factory_startup):
+    """Five culled quads stacked before an unlit one: a camera ray crosses five transparent faces
+    (exact_render.transparent_layers counts two per culling object); a scene's higher setting is
+    kept, and per vertex nothing changes."""
+    d = _quads([{"cull_face": "back", "front_face": "cw"}] * 5 + [{"lighting": False}])
+    for k, o in enumerate(d["objects"]):
+        o["transform"] = [{"translate": [0.0, 0.0, 1.0 - 0.3 * k]}, {"scale": [0.6, 0.6, 0.6]}]
+    s = sc.scene_from_dict(d)
+    importer.build_scene(s, method="pixel")
+    bpy.context.scene.cycles.transparent_max_bounces = 2
+    stats, mask, blender = _render_error(s)
+    assert bpy.context.scene.cycles.transparent_max_bounces == 10
+    assert stats.max_error_255 <= TOLERANCE_255 and (mask & (render.render(s, "pixel").object_id == 5)).sum() > 100
+    bpy.context.scene.cycles.transparent_max_bounces = 64
+    exact_render.render(bpy.context.scene)
+    assert bpy.context.scene.cycles.transparent_max_bounces == 64
 
 
 def test_export_and_reimport_keep_each_state(factory_startup):

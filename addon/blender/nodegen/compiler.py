@@ -69,10 +69,13 @@ def build_lighting_group(key: StateKey):
     stored_state.tag_own(tree, "lighting")
     tree.description = f"GL 2.1 fixed-function lighting, per pixel, for the state key {key.to_json()}"
     b = Builder(tree)
-    equation.add_group_sockets(b, group_inputs(key))
+    equation.add_group_sockets(b, group_inputs(key), [("Color", "NodeSocketColor"), ("Culled", "NodeSocketFloat")]
+                               if key.cull else None)
     inp = b.group_input
 
     if not key.lighting:  # GL_LIGHTING off: the current colour
+        if key.cull:
+            _emit_culled(b, key, None)
         with b.frame("GL_UNLIT", "unlit "):
             attr = b.node("ShaderNodeAttribute", "glColor", "glColor", attribute_type="GEOMETRY",
                           attribute_name=stored_state.ATTR_COLOR)
@@ -110,20 +113,11 @@ def build_lighting_group(key: StateKey):
                     n = b.scale(n, f, name="rescaled", label="GL_RESCALE_NORMAL")
                 elif key.normal_mode == "normalize":
                     n = b.vmath("NORMALIZE", n, name="normalized", label="GL_NORMALIZE")
-            if key.two_side:  # GL's back = clockwise in the window: Cycles' Backfacing, unless mirrored
-                det = b.vmath("DOT_PRODUCT", cols[0], b.vmath("CROSS_PRODUCT", cols[1], cols[2], name="c1 x c2"),
-                              name="det M^-1", label="det M⁻¹")
-                if key.front_cw:  # glFrontFace(GL_CW): a clockwise front, as a mirror turns it
-                    mirrored = b.math("GREATER_THAN", det, 0.0, name="mirrored", label="det > 0 (GL_CW)")
-                else:
-                    mirrored = b.math("LESS_THAN", det, 0.0, name="mirrored", label="det < 0")
-                back = b.math("ABSOLUTE", b.math("SUBTRACT", geo("Backfacing"), mirrored, name="xor"),
-                              name="back", label="back face (GL)")
+            if key.two_side:
+                back = _gl_back(b, key, geo, cols)
         else:  # Blender's Normal: unit, and flipped towards the viewer on back faces
             if key.two_side:
-                back = geo("Backfacing")
-                if key.front_cw:
-                    back = b.math("SUBTRACT", 1.0, back, name="back", label="back face (GL_CW)")
+                back = _gl_back(b, key, geo)
                 n = geo("Normal") if has_lights else None
             elif has_lights:
                 sign = b.math("MULTIPLY_ADD", geo("Backfacing"), -2.0, 1.0, name="front sign",
@@ -156,6 +150,8 @@ def build_lighting_group(key: StateKey):
                 mat[ch] = front
         pos = geo("Position") if has_lights else None
 
+    if key.cull:
+        _emit_culled(b, key, back, geo, cols if key.normal_source == "gl" else None)
     eye = equation.emit_eye(b, key, pos, inp)
 
     sums = equation.emit_lights(b, key, n, pos, eye, mat, inp)
@@ -163,6 +159,42 @@ def build_lighting_group(key: StateKey):
     b.group_output("Color", colour)
     b.layout()
     return tree
+
+
+def _gl_back(b: Builder, key: StateKey, geo, cols=None):
+    """1 on GL's back faces, else 0. GL's back is clockwise in the window (counter-clockwise
+    under glFrontFace(GL_CW)): Cycles' Backfacing, unless the object mirrors (det M⁻¹ < 0: Blender
+    keeps a mirrored object's normals outward, while GL's window winding turns). `cols`: the
+    columns of M⁻¹ when the caller has them (with the scene's normals)."""
+    if key.normal_source != "gl":  # Blender's Normal: its Backfacing is the facing the key lights by
+        back = geo("Backfacing")
+        return b.math("SUBTRACT", 1.0, back, name="back", label="back face (GL_CW)") if key.front_cw else back
+    if cols is None:
+        cols = [b.transform(e, "VECTOR", "WORLD", "OBJECT", name=f"M^-1 e{i}", label=f"column {i} of M⁻¹")
+                for i, e in enumerate(((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0)))]
+    det = b.vmath("DOT_PRODUCT", cols[0], b.vmath("CROSS_PRODUCT", cols[1], cols[2], name="c1 x c2"),
+                  name="det M^-1", label="det M⁻¹")
+    if key.front_cw:  # glFrontFace(GL_CW): a clockwise front, as a mirror turns it
+        mirrored = b.math("GREATER_THAN", det, 0.0, name="mirrored", label="det > 0 (GL_CW)")
+    else:
+        mirrored = b.math("LESS_THAN", det, 0.0, name="mirrored", label="det < 0")
+    return b.math("ABSOLUTE", b.math("SUBTRACT", geo("Backfacing"), mirrored, name="xor"),
+                  name="back", label="back face (GL)")
+
+
+def _emit_culled(b: Builder, key: StateKey, back, geo=None, cols=None) -> None:
+    """The "Culled" output: 1 on the faces GL_CULL_FACE culls (glCullFace), 0 elsewhere."""
+    with b.frame("GL_CULL_FACE", "cull "):
+        if key.cull == "front_and_back":
+            b.group_output("Culled", 1.0)
+            return
+        if back is None:
+            if geo is None:
+                node = b.node("ShaderNodeNewGeometry", "geometry", "Geometry")
+                geo = lambda output: node.outputs[output]  # noqa: E731
+            back = _gl_back(b, key, geo, cols)
+        b.group_output("Culled", back if key.cull == "back" else b.math("SUBTRACT", 1.0, back, name="front",
+                                                                          label="front face (GL)"))
 
 
 def find_group(key: StateKey, tree_type: str = "ShaderNodeTree"):
@@ -345,7 +377,7 @@ class PixelVariant:
 
     @property
     def plain(self) -> bool:
-        return not self.lights and not self.ambient
+        return not self.lights and not self.ambient and not self.key.cull
 
     def text(self) -> str:
         return json.dumps([self.key.to_json(), [list(p) for p in self.lights], self.ambient])
@@ -386,18 +418,20 @@ def pixel_variants(draws, mats, rig) -> tuple[dict, dict, dict]:
     return variants, numbers, states
 
 
-def _wire_variants(b: Builder, mat, rig, variants) -> object:
+def _wire_variants(b: Builder, mat, rig, variants) -> tuple:
     """The group nodes of a material's variants [(PixelVariant, group, state numbers)], each fed
     by the rig (its placements' outputs in place of the scene light's) and the material's
     drivers, and the colour of the object's own: a Mix per variant after the first, its factor
-    1 exactly where gl_pixel_state is one of that variant's numbers (Compare within 0.5)."""
+    1 exactly where gl_pixel_state is one of that variant's numbers (Compare within 0.5).
+    Returns (colour, culled): culled (None when no variant culls) selected likewise."""
     lit = rig is not None and any(v.key.lighting for v, _, _ in variants)
     rig_node = b.node("ShaderNodeGroup", RIG_NODE, rig.name, node_tree=rig) if lit else None
     state = b.node("ShaderNodeAttribute", STATE_NODE, f"draw state ({PIXEL_STATE_PROP})", attribute_type="OBJECT",
                    attribute_name=PIXEL_STATE_PROP) if len(variants) > 1 else None
     ambient = b.node("ShaderNodeAttribute", AMBIENT_NODE, "object's ambient (gl_ambient)", attribute_type="OBJECT",
                      attribute_name="gl_ambient") if any(v.ambient for v, _, _ in variants) else None
-    colour = None
+    colour = culled = None
+    culls = any(v.key.cull for v, _, _ in variants)
     for j, (v, group, numbers) in enumerate(variants):
         node = b.node("ShaderNodeGroup", MATERIAL_NODE if j == 0 else f"{user_nodes.VARIANT_PREFIX}{j}",
                       group.name, node_tree=group)
@@ -412,8 +446,9 @@ def _wire_variants(b: Builder, mat, rig, variants) -> object:
                 if src in rig_node.outputs:
                     b.link(rig_node.outputs[src], node.inputs[name])
             drive_material_inputs(node, mat, material_sockets(v.key))
+        own_culled = node.outputs["Culled"] if v.key.cull else 0.0
         if colour is None:
-            colour = node.outputs["Color"]
+            colour, culled = node.outputs["Color"], own_culled if culls else None
             continue
         fac = None
         for n in numbers:
@@ -422,7 +457,10 @@ def _wire_variants(b: Builder, mat, rig, variants) -> object:
             fac = hit if fac is None else b.math("ADD", fac, hit, name=f"{user_nodes.VARIANT_PREFIX}or {n}")
         colour = b.mix("RGBA", colour, node.outputs["Color"], 0.0 if fac is None else fac,
                        name=f"{user_nodes.VARIANT_PREFIX}select {j}", label=f"draw state {j}")
-    return colour
+        if culls:
+            culled = b.mix("FLOAT", culled, own_culled, 0.0 if fac is None else fac,
+                           name=f"{user_nodes.VARIANT_PREFIX}cull select {j}", label=f"culled in draw state {j}")
+    return colour, culled
 
 
 def wire_material(mat, group, rig, key: StateKey, uber: bool = False, variants=None) -> None:
@@ -439,8 +477,9 @@ def wire_material(mat, group, rig, key: StateKey, uber: bool = False, variants=N
     user_nodes.stash(mat, reserved_names=MATERIAL_NODES)
     kept = user_nodes.remove_gl_nodes(mat)
     b = Builder(tree)
+    culled = None
     if variants is not None:
-        colour = _wire_variants(b, mat, rig, variants)
+        colour, culled = _wire_variants(b, mat, rig, variants)
     else:
         node = b.node("ShaderNodeGroup", MATERIAL_NODE, group.name, node_tree=group)
         if key.lighting and rig is not None:  # per vertex, the values go to the mesh's tree instead
@@ -454,7 +493,15 @@ def wire_material(mat, group, rig, key: StateKey, uber: bool = False, variants=N
     emission.inputs["Strength"].default_value = 1.0
     b.link(colour, emission.inputs["Color"])
     out = b.node("ShaderNodeOutputMaterial", OUTPUT_NODE, target="ALL")
-    b.link(emission.outputs[0], out.inputs["Surface"])
+    if culled is not None:  # GL_CULL_FACE: a culled face writes nothing, depth included: what is behind shows
+        transparent = b.node("ShaderNodeBsdfTransparent", f"{user_nodes.VARIANT_PREFIX}transparent", "culled: nothing")
+        shader = b.node("ShaderNodeMixShader", f"{user_nodes.VARIANT_PREFIX}culled", "culled faces")
+        b.link(culled, shader.inputs["Fac"])
+        b.link(emission.outputs[0], shader.inputs[1])
+        b.link(transparent.outputs[0], shader.inputs[2])
+        b.link(shader.outputs[0], out.inputs["Surface"])
+    else:
+        b.link(emission.outputs[0], out.inputs["Surface"])
     out.is_active_output = True  # over any Material Output of the user's
     for n in b.created:
         n[stored_state.GL_TAG] = user_nodes.NODE_TAG

@@ -43,7 +43,7 @@ def _light_key(l) -> LightKey:
 
 
 def key_for(mat, s: stored_state.SceneSettings, lights, method: str, normal_source: str,
-            vertex_materials=(), front_cw: bool = False) -> StateKey:
+            vertex_materials=(), front_cw: bool = False, cull: str = "") -> StateKey:
     """vertex_materials: the material properties the mesh gives per vertex (glMaterial per
     vertex): a shininess given per vertex is never the constant 0 the key could leave pow out for."""
     pair = stored_state.read_material(mat)
@@ -55,7 +55,7 @@ def key_for(mat, s: stored_state.SceneSettings, lights, method: str, normal_sour
                     normal_mode=s.normal_mode, normal_source=normal_source,
                     color_material_face=s.color_material.face if s.color_material.enabled else "",
                     color_material_mode=s.color_material.mode if s.color_material.enabled else "",
-                    front_cw=front_cw).canonical()
+                    front_cw=front_cw, cull=cull).canonical()
 
 
 def object_keys(scene, objects, method: str, normal_source: str) -> list[ObjectKeys]:
@@ -72,10 +72,6 @@ def object_keys(scene, objects, method: str, normal_source: str) -> list[ObjectK
             if index not in known:
                 raise GLStateError(f"{path}.gl_light{index}_enabled", draw.enabled[index],
                                    f"the scene has no GL_LIGHT{index} (a GL light object with gl_index {index})")
-        if draw.cull_face != "none" and method == "pixel":
-            raise GLStateError(f"{path}.gl_cull_face", draw.cull_face,
-                               "face culling is built per vertex only (the object's GL modifier deletes the "
-                               "culled faces); lit per pixel, use 'none'")
         for index in draw.placements:
             if index not in known:
                 raise GLStateError(f"{path}.{stored_state.placement_prop(index)}", draw.placements[index].obj.name,
@@ -87,8 +83,10 @@ def object_keys(scene, objects, method: str, normal_source: str) -> list[ObjectK
         lights = tuple(l for l in seen if draw.enabled.get(l.index, l.enabled)) if draw.settings.lighting else ()
         obj_method = method if method == "pixel" else draw.shade_model
         vm = stored_state.vertex_materials(obj)
-        cw = method == "pixel" and draw.front_face == "cw"  # per vertex the object's tree is told instead
-        keys = {m.name: key_for(m, draw.settings, lights, obj_method, normal_source, vm, cw)
+        # per vertex the object's tree is told the front face and culls; per pixel the key says them
+        pixel = method == "pixel"
+        cw, cull = pixel and draw.front_face == "cw", draw.cull_face if pixel and draw.cull_face != "none" else ""
+        keys = {m.name: key_for(m, draw.settings, lights, obj_method, normal_source, vm, cw, cull)
                 for m in dict.fromkeys(s.material for s in obj.material_slots if stored_state.is_gl_material(s.material))}
         out.append(ObjectKeys(obj, draw, keys, lights, vm))
     return out

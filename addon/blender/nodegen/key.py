@@ -22,6 +22,7 @@ from ...core import state as st
 METHODS = ("pixel", "smooth", "flat")  # per pixel (a labelled deviation); GL_SMOOTH; GL_FLAT
 KEY_PROP = "gl_state_key"  # on a compiled group (and material): the canonical key text
 NORMAL_SOURCES = ("gl", "blender")
+CULL_FACES = ("front", "back", "front_and_back")
 
 
 @dataclass(frozen=True, order=True)
@@ -58,11 +59,16 @@ class StateKey:
     # glFrontFace(GL_CW), per pixel only (per vertex the object's tree is told, per_vertex.py):
     # which window winding is GL's front face; it matters only where the back face is lit apart
     front_cw: bool = False
+    # GL_CULL_FACE with glCullFace per pixel only ("" = disabled): the group's "Culled" output is 1
+    # on the faces GL culls, which the material shows as a Transparent BSDF (they write nothing)
+    cull: str = ""
 
     def __post_init__(self):
         st.check_choice("method", self.method, METHODS)
         st.check_choice("normal_mode", self.normal_mode, st.NORMAL_MODES)
         st.check_choice("normal_source", self.normal_source, NORMAL_SOURCES)
+        if self.cull:
+            st.check_choice("cull", self.cull, CULL_FACES)
         if self.color_material_face or self.color_material_mode:
             st.check_choice("color_material_face", self.color_material_face, st.FACES)
             st.check_choice("color_material_mode", self.color_material_mode, st.COLOR_MATERIAL_MODES)
@@ -96,12 +102,13 @@ class StateKey:
         return face, mode
 
     def canonical(self) -> "StateKey":
+        facing = self.cull in ("front", "back")  # which faces are GL's front matters for culling them
         if not self.lighting:
-            return StateKey(method=self.method, lighting=False)
+            return StateKey(method=self.method, lighting=False, cull=self.cull, front_cw=self.front_cw and facing)
         lights = tuple(sorted(replace(l, attenuated=l.attenuated and not l.directional) for l in self.lights))
         k = replace(self, lights=lights, back_shininess_zero=self.back_shininess_zero and self.two_side)
         face, mode = k._canonical_color_material()
-        k = replace(k, color_material_face=face, color_material_mode=mode, front_cw=self.front_cw and self.two_side)
+        k = replace(k, color_material_face=face, color_material_mode=mode, front_cw=self.front_cw and (self.two_side or facing))
         if not lights:  # e + a_cm·a_cs only: no normal, no viewer, no specular
             k = replace(k, local_viewer=False, separate_specular=False, front_shininess_zero=False,
                         back_shininess_zero=False, normal_mode="none", normal_source="gl")
@@ -118,6 +125,8 @@ class StateKey:
             del d["color_material_face"], d["color_material_mode"]
         if not d["front_cw"]:  # counter-clockwise: the text every key had before the field
             del d["front_cw"]
+        if not d["cull"]:  # no culling: likewise
+            del d["cull"]
         return json.dumps(d, sort_keys=True, separators=(",", ":"))
 
     @classmethod
@@ -133,8 +142,9 @@ class StateKey:
     def name(self) -> str:
         """A readable node-group name, e.g. 'GL pixel none L0d L1psa lv 2s sep s0f'."""
         k = self.canonical()
+        cull = {"": "", "front": " cull:f", "back": " cull:b", "front_and_back": " cull:fb"}[k.cull]
         if not k.lighting:
-            return f"GL {k.method} unlit"
+            return f"GL {k.method} unlit{cull}" + (" cw" if k.front_cw else "")
         parts = ["GL", k.method, k.normal_mode]
         if k.normal_source != "gl":
             parts.append(f"N:{k.normal_source}")
@@ -144,7 +154,7 @@ class StateKey:
                                         ("cw", k.front_cw)) if on]
         if k.color_material_face:
             parts.append("cm:" + _CM_FACE[k.color_material_face] + ":" + _CM_MODE[k.color_material_mode])
-        name = " ".join(parts)
+        name = " ".join(parts) + cull
         if len(name) > 60:  # Blender's ID names are short; the full key is on the group anyway
             name = name[:50].rstrip() + " #" + hashlib.sha1(self.to_json().encode()).hexdigest()[:8]
         return name

@@ -178,10 +178,30 @@ def exact_settings(engine: str = "cycles", keep_color_management: bool = False,
             + _FILM + _FILES[output] + cm)
 
 
+def transparent_layers(scene) -> int:
+    """The transparent bounces a camera ray may need: lit per pixel, a face GL culls is a
+    Transparent BSDF (nodegen/compiler.py), which Cycles passes through as a transparent bounce;
+    a ray crosses a closed convex surface at most twice, so 2 per culling object (a non-convex
+    culling mesh can need more: raise Transparent Max Bounces by hand then). 0 per vertex, where
+    culled faces are deleted."""
+    try:
+        if stored_state.scene_method(scene) != "pixel":
+            return 0
+    except stored_state.st.GLStateError:  # an invalid method is the compile's to refuse, not the render's
+        return 0
+    return 2 * sum(1 for o in scene.objects if o.type == "MESH" and o.get("gl_cull_face", "none") != "none")
+
+
 def configure(scene, engine: str = "cycles", keep_color_management: bool = False,
               output: str = "EXR") -> list:
-    """Apply exact_settings; returns what changed (settings_backup.Change, with the old value)."""
-    return settings_backup.apply(scene, exact_settings(engine, keep_color_management, output))
+    """Apply exact_settings; returns what changed (settings_backup.Change, with the old value).
+    Cycles' Transparent Max Bounces is raised to transparent_layers() only when it is below
+    (1 sample stays exact: a face is fully transparent or fully emissive, never sampled)."""
+    settings = exact_settings(engine, keep_color_management, output)
+    need = transparent_layers(scene) if engine == "cycles" else 0
+    if need > scene.cycles.transparent_max_bounces:
+        settings += (("cycles.transparent_max_bounces", need, "Transparent Max Bounces"),)
+    return settings_backup.apply(scene, settings)
 
 
 _OFFSETS: dict = {}

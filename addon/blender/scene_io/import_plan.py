@@ -107,10 +107,6 @@ def _object_states(s: Scene, final: dict, method: str, extra, pl) -> tuple[list[
                 placements.append(PlannedLight(dataclasses.replace(sl.light, index=final[sl.light.index]), sl,
                                                space_mapping.light_placement(s, pl, sl, path)))
             props[name] = known[key]
-        if method == "pixel" and props.get("gl_cull_face", "none") != "none":
-            raise UnsupportedError(f"objects[{i}].state", obj.state,
-                                   "face culling is built per vertex only (method 'smooth' or 'flat'), "
-                                   "not per pixel")
         if method == "pixel":  # per pixel there is no shade model to keep, as for the scene's
             props.pop("gl_shade_model", None)
         out.append(props)
