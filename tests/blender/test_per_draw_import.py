@@ -15,7 +15,6 @@ bpy = require_bpy()
 
 from gl_lighting.blender import stored_state  # noqa: E402
 from gl_lighting.blender.scene_io import importer  # noqa: E402
-from gl_lighting.blender.scene_io.space_mapping import UnsupportedError  # noqa: E402
 from gl_lighting.core import scene as sc  # noqa: E402
 
 
@@ -30,17 +29,19 @@ PER_VERTEX_MATERIAL = {"inline": {"positions": [[-1, -1, 0], [1, -1, 0], [1, 1, 
                                   "triangles": [[0, 1, 2]], "materials": {"front": {"shininess": [1.0, 2.0, 3.0]}}}}
 
 
-@pytest.mark.parametrize("change, path, method", [
-    (lambda d: d["objects"][0].update(mesh=PER_VERTEX_MATERIAL), "objects[0].mesh.inline.materials", "pixel"),
-])
-def test_what_blender_does_not_build_is_refused_before_anything_is_written(change, path, method):
+def test_per_vertex_material_lit_per_pixel_is_read_from_the_mesh_attribute():
+    """glMaterial per vertex per pixel: the attribute the import writes (values from the file) is
+    what the material's group node reads, by an Attribute node, in place of the driver."""
     d = _v2()
-    change(d)
-    before = {k: len(getattr(bpy.data, k)) for k in ("objects", "meshes", "materials", "cameras", "lights", "worlds")}
-    with pytest.raises(UnsupportedError) as e:
-        importer.build_scene(sc.scene_from_dict(d), method=method)
-    assert e.value.path == path and ("not built in Blender yet" in str(e.value) or "per vertex only" in str(e.value))
-    assert before == {k: len(getattr(bpy.data, k)) for k in before}
+    d["objects"][0].update(mesh=PER_VERTEX_MATERIAL)
+    built = importer.build_scene(sc.scene_from_dict(d), method="pixel")
+    me = built.objects[0].data
+    a = me.attributes["gl_vertex_front_shininess"]
+    assert (a.domain, [v.value for v in a.data]) == ("POINT", [1.0, 2.0, 3.0])
+    nodes = built.objects[0].active_material.node_tree.nodes
+    attr = nodes["GL lighting vertex 0"]
+    assert (attr.attribute_type, attr.attribute_name) == ("GEOMETRY", "gl_vertex_front_shininess")
+    assert nodes["GL lighting"].inputs["Front shininess"].links[0].from_node == attr
 
 
 def test_object_state_is_written_on_the_object():

@@ -14,7 +14,7 @@ from blender_helpers import QUAD, require_bpy, scene_dict
 
 bpy = require_bpy()
 
-from per_draw_supported import per_draw_scene_with_lights  # noqa: E402
+from per_draw_supported import full_per_draw_scene  # noqa: E402
 from gl_lighting.blender import stored_state  # noqa: E402
 from gl_lighting.blender.editing import apply_remove  # noqa: E402
 from gl_lighting.blender.nodegen import compiler  # noqa: E402
@@ -52,7 +52,7 @@ def _render_error(s, leave_out=()):
 
 @pytest.mark.parametrize("seed", range(N_SEEDS))
 def test_random_per_draw_scenes_lit_per_pixel_match_the_reference(factory_startup, seed):
-    s = sc.scene_from_dict(per_draw_scene_with_lights(seed))
+    s = sc.scene_from_dict(full_per_draw_scene(seed))
     importer.build_scene(s, method="pixel")
     stats, mask, _ = _render_error(s, _clamped_per_pixel(s))
     assert mask.sum() > 50
@@ -61,23 +61,25 @@ def test_random_per_draw_scenes_lit_per_pixel_match_the_reference(factory_startu
 
 def test_the_random_scenes_exercise_materials_of_several_states_and_placements():
     """What the seeds above cover, from the scene files alone: a material worn in several states,
-    lighting off beside lit, placements, clockwise fronts, an object's own ambient, culling."""
+    lighting off beside lit, placements, clockwise fronts, an object's own ambient, culling,
+    glMaterial per vertex."""
     seen = set()
     for seed in range(N_SEEDS):
-        s = sc.scene_from_dict(per_draw_scene_with_lights(seed))
+        s = sc.scene_from_dict(full_per_draw_scene(seed))
         by_mat = {}
         for o in s.objects:
             d = s.draw_state(o)
             by_mat.setdefault(o.material, set()).add(repr(d))
             seen.add("unlit") if not d.lighting else None
             seen.add("cull") if d.cull_face else None
+            seen.add("glMaterial per vertex") if o.mesh().vertex_materials else None
             seen.add("cw") if d.front_face == "cw" and d.light_model.two_side and d.lighting else None
             seen.add("ambient") if d.light_model.ambient != s.base_state().light_model.ambient else None
             seen.add("placement") if [repr(sl) for sl in d.lights if sl.light.enabled] != [
                 repr(sl) for sl in s.base_state().lights if sl.light.enabled] else None
         if any(len(v) > 1 for v in by_mat.values()):
             seen.add("shared")
-    assert seen >= {"shared", "unlit", "cw", "ambient", "placement", "cull"}, seen
+    assert seen >= {"shared", "unlit", "cw", "ambient", "placement", "cull", "glMaterial per vertex"}, seen
 
 
 def _quads(states):
@@ -237,17 +239,27 @@ def test_a_bad_object_state_is_refused_by_path_and_nothing_is_written(factory_st
     assert _snapshot() == before
 
 
-def test_per_vertex_material_per_pixel_is_refused_by_path(factory_startup):
-    importer.build_scene(sc.scene_from_dict(_quads(STATES)), method="pixel")
-    obj = bpy.data.objects["o1"]
-    a = obj.data.attributes.new("gl_vertex_front_shininess", "FLOAT", "POINT")
-    a.data.foreach_set("value", [3.0] * len(a.data))
-    before = _snapshot()
-    with pytest.raises(GLStateError) as e:
-        compiler.compile_scene(bpy.context.scene)
-    assert e.value.path == "objects['o1'].data.attributes['gl_vertex_front_shininess']", str(e.value)
-    assert "per vertex" in str(e.value)
-    assert _snapshot() == before
+def test_per_vertex_material_per_pixel_is_interpolated_as_gl(factory_startup):
+    """Two quads of one material, one with glMaterial per vertex (its corners' diffuse and
+    shininess): its group node reads the mesh attributes, the other's the material's drivers;
+    both as the reference, which interpolates the values per fragment; the values show."""
+    d = _quads([None, None])
+    d["objects"][1]["mesh"] = copy.deepcopy(QUAD)
+    d["objects"][1]["mesh"]["inline"]["materials"] = {"front": {
+        "diffuse": [[0.9, 0.1, 0.1, 1.0], [0.1, 0.9, 0.1, 1.0], [0.1, 0.1, 0.9, 1.0], [0.9, 0.9, 0.1, 1.0]],
+        "shininess": [1.0, 10.0, 40.0, 60.0]}}
+    s = sc.scene_from_dict(d)
+    importer.build_scene(s, method="pixel")
+    stats, mask, _ = _render_error(s)
+    assert stats.max_error_255 <= TOLERANCE_255, stats
+    plain = copy.deepcopy(d)
+    del plain["objects"][1]["mesh"]["inline"]["materials"]
+    ref, without = render.render(s, "pixel"), render.render(sc.scene_from_dict(plain), "pixel")
+    mine = mask & (ref.object_id == 1)
+    assert mine.sum() > 50 and np.abs(ref.rgba - without.rgba)[mine][:, :3].max() * 255 > 20
+    names = sorted(n.attribute_name for n in bpy.data.materials["m"].node_tree.nodes
+                   if n.bl_idname == "ShaderNodeAttribute" and n.attribute_type == "GEOMETRY")
+    assert names == ["gl_vertex_front_diffuse", "gl_vertex_front_shininess"]
 
 
 def test_remove_gives_the_user_material_back_and_clears_the_state_numbers(factory_startup):

@@ -374,13 +374,15 @@ class PixelVariant:
     key: StateKey
     lights: tuple = ()
     ambient: bool = False
+    vertex_materials: tuple = ()  # (material property, mesh attribute): glMaterial per vertex
 
     @property
     def plain(self) -> bool:
-        return not self.lights and not self.ambient and not self.key.cull
+        return not self.lights and not self.ambient and not self.key.cull and not self.vertex_materials
 
     def text(self) -> str:
-        return json.dumps([self.key.to_json(), [list(p) for p in self.lights], self.ambient])
+        return json.dumps([self.key.to_json(), [list(p) for p in self.lights], self.ambient,
+                           [list(p) for p in self.vertex_materials]])
 
 
 def pixel_variants(draws, mats, rig) -> tuple[dict, dict, dict]:
@@ -401,8 +403,10 @@ def pixel_variants(draws, mats, rig) -> tuple[dict, dict, dict]:
             if name not in names:
                 continue
             used = {f"L{lk.index} " for lk in key.lights} if key.lighting else set()
+            props = {prop for _, _, prop in material_sockets(key)}  # what the key reads of the material
             v = PixelVariant(key, tuple(sorted((a, p) for a, p in placed.items() if a in used)),
-                             o.draw.ambient and key.lighting)
+                             o.draw.ambient and key.lighting,
+                             tuple(sorted((p, a) for p, a in o.vertex_materials.items() if p in props)))
             if v not in variants[name]:
                 variants[name].append(v)
             combo.append((name, variants[name].index(v)))
@@ -432,6 +436,13 @@ def _wire_variants(b: Builder, mat, rig, variants) -> tuple:
                      attribute_name="gl_ambient") if any(v.ambient for v, _, _ in variants) else None
     colour = culled = None
     culls = any(v.key.cull for v, _, _ in variants)
+    attributes = {}  # mesh attribute -> its Attribute node (interpolated per pixel, as the reference does)
+    for v, _, _ in variants:
+        for _, name in v.vertex_materials:
+            if name not in attributes:
+                attributes[name] = b.node("ShaderNodeAttribute", f"{user_nodes.VARIANT_PREFIX}vertex {len(attributes)}",
+                                          f"glMaterial per vertex ({name})", attribute_type="GEOMETRY",
+                                          attribute_name=name)
     for j, (v, group, numbers) in enumerate(variants):
         node = b.node("ShaderNodeGroup", MATERIAL_NODE if j == 0 else f"{user_nodes.VARIANT_PREFIX}{j}",
                       group.name, node_tree=group)
@@ -445,7 +456,13 @@ def _wire_variants(b: Builder, mat, rig, variants) -> tuple:
                 src = renamed.get(prefix, prefix) + name[len(prefix):]
                 if src in rig_node.outputs:
                     b.link(rig_node.outputs[src], node.inputs[name])
-            drive_material_inputs(node, mat, material_sockets(v.key))
+            per_vertex_props = dict(v.vertex_materials)
+            sockets = material_sockets(v.key)
+            for name, kind, prop in sockets:
+                if prop in per_vertex_props:
+                    attr = attributes[per_vertex_props[prop]]
+                    b.link(attr.outputs["Vector" if kind == equation.COLOUR else "Fac"], node.inputs[name])
+            drive_material_inputs(node, mat, [sk for sk in sockets if sk[2] not in per_vertex_props])
         own_culled = node.outputs["Culled"] if v.key.cull else 0.0
         if colour is None:
             colour, culled = node.outputs["Color"], own_culled if culls else None
@@ -738,19 +755,11 @@ def check_scene(scene, mats=None, method: str | None = None, normal_source: str 
 def object_draws(scene, method: str, normal_source: str):
     """Each object's draw keys (draw_keys.py) when any object has draw state of its own, else None
     (a one-state scene compiles as it always has). Per pixel, a material selects among the groups
-    of the draw states of the objects wearing it (pixel_variants); glMaterial per vertex is
-    compiled per vertex only."""
+    of the draw states of the objects wearing it (pixel_variants)."""
     objects = scene_mesh_objects(scene)
     if not any(draw_keys.has_overrides(o) for o in objects):
         return None
     objs = draw_keys.object_keys(scene, objects, method, normal_source)
-    if method == "pixel":
-        for o in objs:
-            if o.vertex_materials:
-                name = sorted(o.vertex_materials.values())[0]
-                raise GLStateError(f"{stored_state.id_path(o.obj)}.data.attributes[{name!r}]", "glMaterial per vertex",
-                                   "per-vertex glMaterial is compiled per vertex only (Lit: GL smooth / flat), "
-                                   "not per pixel")
     return objs
 
 

@@ -38,7 +38,7 @@ NODE_NAMES = ("GL lighting", "GL scene", "GL emission", "GL output")  # = compil
 # "GL lighting 1", "GL lighting state", "GL lighting is 2", "GL lighting select 1", ... A copy
 # the user makes gets Blender's ".001" suffix, which these names never have.
 VARIANT_PREFIX = "GL lighting "
-_VARIANT_NAME = re.compile(r"GL lighting (\d+|state|ambient|transparent|culled|(is|or|select|cull select) \d+)")
+_VARIANT_NAME = re.compile(r"GL lighting (\d+|state|ambient|transparent|culled|(is|or|select|cull select|vertex) \d+)")
 
 
 def is_gl_node(node) -> bool:

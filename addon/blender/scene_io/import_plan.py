@@ -82,10 +82,6 @@ class ImportPlan:
     notes: list[str] = field(default_factory=list)  # what the import leaves as it was, for the report
 
 
-PER_VERTEX_MATERIAL_PER_VERTEX = ("per-vertex glMaterial is built per vertex only (method 'smooth' or 'flat'), "
-                                  "not per pixel")
-
-
 def _object_states(s: Scene, final: dict, method: str, extra, pl) -> tuple[list[dict], list[PlannedLight]]:
     """Each object's draw-state properties (draw_state_io.py) and the light placements they
     point at (a gl_light<i>_placement value is an index into that list; draws seeing one light
@@ -93,9 +89,6 @@ def _object_states(s: Scene, final: dict, method: str, extra, pl) -> tuple[list[
     anything is written."""
     out, placements, known = [], [], {}
     for i, obj in enumerate(s.objects):
-        if obj.mesh().vertex_materials and method == "pixel":
-            raise UnsupportedError(f"objects[{i}].mesh.inline.materials", "per-vertex glMaterial",
-                                   PER_VERTEX_MATERIAL_PER_VERTEX)
         props = draw_state_io.object_props(s, i, obj, lambda k: final.get(k, k), extra)
         for name, value in list(props.items()):
             if not name.endswith("_placement"):
