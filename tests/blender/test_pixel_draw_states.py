@@ -244,6 +244,7 @@ def test_per_vertex_material_per_pixel_is_interpolated_as_gl(factory_startup):
     shininess): its group node reads the mesh attributes, the other's the material's drivers;
     both as the reference, which interpolates the values per fragment; the values show."""
     d = _quads([None, None])
+    d["normal_mode"] = "normalize"  # the quads are scaled: unit normals keep the colours below saturation
     d["objects"][1]["mesh"] = copy.deepcopy(QUAD)
     d["objects"][1]["mesh"]["inline"]["materials"] = {"front": {
         "diffuse": [[0.9, 0.1, 0.1, 1.0], [0.1, 0.9, 0.1, 1.0], [0.1, 0.1, 0.9, 1.0], [0.9, 0.9, 0.1, 1.0]],
