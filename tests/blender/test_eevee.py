@@ -209,3 +209,23 @@ def test_per_draw_scenes_with_placements_and_vertex_materials_in_eevee(seed):
     mask = compare.interior_mask(ref.coverage & (img[..., 3] > 0)) & render.comparable(ref, img[..., 3] > 0, None)
     stats = compare.compare(img, ref.rgba, mask)
     assert stats.pixels > 50 and stats.max_error_255 <= 1.0, (seed, stats)
+
+
+@pytest.mark.parametrize("seed", [4, 13, 16])
+def test_per_draw_scenes_lit_per_pixel_in_eevee(seed):
+    """Per pixel, a material of several draw states selects its group by the object's
+    gl_pixel_state, and a culled face is a Transparent BSDF (test_pixel_draw_states.py): these
+    seeds share materials across states and cull faces in view. EEVEE within 1/255."""
+    sys.path.insert(0, str(Path(__file__).parent))
+    from per_draw_supported import full_per_draw_scene
+
+    s = sc.scene_from_dict(full_per_draw_scene(seed))
+    importer.build_scene(s, method="pixel")
+    assert any(compiler.VARIANTS_PROP in m for m in bpy.data.materials)
+    img = exact_render.render(bpy.context.scene, engine="eevee").rgba
+    ref = render.render(s, "pixel")
+    covered = img[..., 3] > 0
+    assert not (covered & compare.interior_mask(~ref.coverage)).any()  # culled: nothing there, as in GL
+    mask = render.comparable(ref, covered, "pixel")
+    stats = compare.compare(img, ref.rgba, mask)
+    assert stats.pixels > 50 and stats.max_error_255 <= 1.0, (seed, stats)
