@@ -24,6 +24,9 @@ Editing a number (a colour, an exponent, moving a light or the camera) therefore
 nothing; changing structure (a light becomes directional, shininess becomes 0, ...) changes
 the key, and compile_scene() then builds (or finds) the right group.
 
+A material worn by objects of different draw states holds one group node per distinct state
+and picks the object's by its gl_pixel_state (PixelVariant; docs/blender-mapping.md).
+
 compile_scene(..., build="uber") compiles the all-features baseline instead (uber.py).
 The per-vertex and flat methods compute the same equation in geometry nodes (per_vertex.py).
 """

@@ -18,6 +18,10 @@ placement's structure (directional, spot, attenuated), so a key never knows whic
 is fed by; the rig gets one set of outputs per placement in use ("L0.1 position", ...), and each
 object's tree links the group's "L0 ..." inputs from its own placement's outputs (rig_lights,
 socket_map). Nodes grow with the placements and the distinct keys, not with the objects.
+
+Lit per pixel, the keys are the per-pixel groups' and also say the object's front face and
+culling (key.front_cw, key.cull); a material selects among them by the object's
+gl_pixel_state (compiler.pixel_variants).
 """
 from __future__ import annotations
 

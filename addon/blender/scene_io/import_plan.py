@@ -85,8 +85,8 @@ class ImportPlan:
 def _object_states(s: Scene, final: dict, method: str, extra, pl) -> tuple[list[dict], list[PlannedLight]]:
     """Each object's draw-state properties (draw_state_io.py) and the light placements they
     point at (a gl_light<i>_placement value is an index into that list; draws seeing one light
-    alike share a placement); what Blender does not build yet is refused with its path before
-    anything is written."""
+    alike share a placement). Every method builds every per-draw state (per pixel:
+    compiler.PixelVariant)."""
     out, placements, known = [], [], {}
     for i, obj in enumerate(s.objects):
         props = draw_state_io.object_props(s, i, obj, lambda k: final.get(k, k), extra)
