@@ -291,3 +291,18 @@ def test_a_state_set_in_the_ui_then_undone(factory_startup, addon):
     bpy.ops.ed.undo_push(message="unlit o1")
     bpy.ops.ed.undo()
     assert _snapshot() == before and _material_nodes() == 4
+
+
+def test_switching_the_method_rewires_and_clears_the_state_numbers(factory_startup):
+    s = sc.scene_from_dict(_quads(STATES))
+    built = importer.build_scene(s, method="pixel")
+    scene = built.scene
+    scene["gl_method"] = "vertex"
+    compiler.compile_scene(scene)
+    assert compiler.VARIANTS_PROP not in bpy.data.materials["m"] and _material_nodes() == 3  # the shade group
+    assert not any("gl_pixel_state" in o for o in bpy.data.objects)
+    scene["gl_method"] = "pixel"
+    compiler.compile_scene(scene)
+    assert len(json.loads(bpy.data.materials["m"][compiler.VARIANTS_PROP])) == 5
+    stats, mask, _ = _render_error(s)
+    assert mask.sum() > 100 and stats.max_error_255 <= TOLERANCE_255, stats
