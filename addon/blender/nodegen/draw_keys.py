@@ -18,6 +18,10 @@ placement's structure (directional, spot, attenuated), so a key never knows whic
 is fed by; the rig gets one set of outputs per placement in use ("L0.1 position", ...), and each
 object's tree links the group's "L0 ..." inputs from its own placement's outputs (rig_lights,
 socket_map). Nodes grow with the placements and the distinct keys, not with the objects.
+
+Lit per pixel, the keys are the per-pixel groups' and also say the object's front face and
+culling (key.front_cw, key.cull); a material selects among them by the object's
+gl_pixel_state (compiler.pixel_variants).
 """
 from __future__ import annotations
 
@@ -43,7 +47,7 @@ def _light_key(l) -> LightKey:
 
 
 def key_for(mat, s: stored_state.SceneSettings, lights, method: str, normal_source: str,
-            vertex_materials=(), pair=None) -> StateKey:
+            vertex_materials=(), pair=None, front_cw: bool = False, cull: str = "") -> StateKey:
     """vertex_materials: the material properties the mesh gives per vertex (glMaterial per
     vertex): a shininess given per vertex is never the constant 0 the key could leave pow out for.
     pair: the material's values when the caller has read them already."""
@@ -56,7 +60,7 @@ def key_for(mat, s: stored_state.SceneSettings, lights, method: str, normal_sour
                     normal_mode=s.normal_mode, normal_source=normal_source,
                     color_material_face=s.color_material.face if s.color_material.enabled else "",
                     color_material_mode=s.color_material.mode if s.color_material.enabled else "",
-                    ).canonical()
+                    front_cw=front_cw, cull=cull).canonical()
 
 
 def object_keys(scene, objects, method: str, normal_source: str) -> list[ObjectKeys]:
@@ -74,10 +78,6 @@ def object_keys(scene, objects, method: str, normal_source: str) -> list[ObjectK
             if index not in known:
                 raise GLStateError(f"{path}.gl_light{index}_enabled", draw.enabled[index],
                                    f"the scene has no GL_LIGHT{index} (a GL light object with gl_index {index})")
-        if draw.cull_face != "none" and method == "pixel":
-            raise GLStateError(f"{path}.gl_cull_face", draw.cull_face,
-                               "face culling is built per vertex only (the object's GL modifier deletes the "
-                               "culled faces); lit per pixel, use 'none'")
         for index in draw.placements:
             if index not in known:
                 raise GLStateError(f"{path}.{stored_state.placement_prop(index)}", draw.placements[index].obj.name,
@@ -89,11 +89,15 @@ def object_keys(scene, objects, method: str, normal_source: str) -> list[ObjectK
         lights = tuple(l for l in seen if draw.enabled.get(l.index, l.enabled)) if draw.settings.lighting else ()
         obj_method = method if method == "pixel" else draw.shade_model
         vm = stored_state.vertex_materials(obj)
+        # per vertex the object's tree is told the front face and culls; per pixel the key says them
+        pixel = method == "pixel"
+        cw, cull = pixel and draw.front_face == "cw", draw.cull_face if pixel and draw.cull_face != "none" else ""
         mats = dict.fromkeys(s.material for s in obj.material_slots if stored_state.is_gl_material(s.material))
         for m in mats:
             if m.name not in pairs:
                 pairs[m.name] = stored_state.read_material(m)
-        keys = {m.name: key_for(m, draw.settings, lights, obj_method, normal_source, vm, pairs[m.name]) for m in mats}
+        keys = {m.name: key_for(m, draw.settings, lights, obj_method, normal_source, vm, pairs[m.name],
+                                front_cw=cw, cull=cull) for m in mats}
         out.append(ObjectKeys(obj, draw, keys, lights, vm))
     return out
 

@@ -82,21 +82,13 @@ class ImportPlan:
     notes: list[str] = field(default_factory=list)  # what the import leaves as it was, for the report
 
 
-PER_VERTEX_MATERIAL_PER_VERTEX = ("per-vertex glMaterial is built per vertex only (method 'smooth' or 'flat'), "
-                                  "not per pixel")
-
-
-def _object_states(s: Scene, final: dict, method: str, extra, pl, meshes: list[Mesh]
-                   ) -> tuple[list[dict], list[PlannedLight]]:
+def _object_states(s: Scene, final: dict, method: str, extra, pl) -> tuple[list[dict], list[PlannedLight]]:
     """Each object's draw-state properties (draw_state_io.py) and the light placements they
     point at (a gl_light<i>_placement value is an index into that list; draws seeing one light
-    alike share a placement); what Blender does not build yet is refused with its path before
-    anything is written. `meshes`: the objects' meshes, built once."""
+    alike share a placement). Every method builds every per-draw state (per pixel:
+    compiler.PixelVariant)."""
     out, placements, known = [], [], {}
-    for i, (obj, mesh) in enumerate(zip(s.objects, meshes)):
-        if mesh.vertex_materials and method == "pixel":
-            raise UnsupportedError(f"objects[{i}].mesh.inline.materials", "per-vertex glMaterial",
-                                   PER_VERTEX_MATERIAL_PER_VERTEX)
+    for i, obj in enumerate(s.objects):
         props = draw_state_io.object_props(s, i, obj, lambda k: final.get(k, k), extra)
         for name, value in list(props.items()):
             if not name.endswith("_placement"):
@@ -108,10 +100,6 @@ def _object_states(s: Scene, final: dict, method: str, extra, pl, meshes: list[M
                 placements.append(PlannedLight(dataclasses.replace(sl.light, index=final[sl.light.index]), sl,
                                                space_mapping.light_placement(s, pl, sl, path)))
             props[name] = known[key]
-        if props and method == "pixel" and set(props) != {"gl_shade_model"}:
-            raise UnsupportedError(f"objects[{i}].state", obj.state,
-                                   "per-object draw state is built per vertex only (method 'smooth' or 'flat'), "
-                                   "not per pixel")
         if method == "pixel":  # per pixel there is no shade model to keep, as for the scene's
             props.pop("gl_shade_model", None)
         out.append(props)
@@ -214,7 +202,7 @@ def plan(s: Scene, scene, options: ImportOptions = ImportOptions(), method: str 
     existing = _check_scene_compiles(scene, method)
     extra = draw_state_io.extra_lights(s)
     final = _indices(s, existing, options.light_clash, extra)
-    states, light_placements = _object_states(s, final, method, extra, pl, [o.mesh for o in objects])
+    states, light_placements = _object_states(s, final, method, extra, pl)
     placements += [space_mapping.light_placement(s, pl, sl, path) for path, sl in extra]
 
     p = ImportPlan(s, scene, options, collection, method, write_model,
