@@ -100,3 +100,40 @@ def id_props(idb, prefix: str = "") -> dict:
     def plain(v):
         return v.to_list() if hasattr(v, "to_list") else v.to_dict() if hasattr(v, "to_dict") else v
     return {k: plain(idb[k]) for k in idb.keys() if k.startswith(prefix)}
+
+
+def against_reference(s, method=None):
+    """Import the scene (each object by its own method when None), render it exactly, and compare
+    with the reference over the comparable pixels, where coverage must agree; the figures."""
+    import bpy
+
+    from gl_lighting.blender.scene_io import exact_render, importer
+
+    importer.build_scene(s, **({} if method is None else {"method": method}))
+    blender = exact_render.render(bpy.context.scene)
+    ref = render.render(s, method)
+    mask = render.comparable(ref, blender.coverage, method)
+    assert not (mask & (blender.coverage != ref.coverage)).any()
+    return mask, compare.compare(blender.rgba, ref.rgba, mask)
+
+
+def rendered_before_and_after_reopening_without_the_add_on(tmp_path, build):
+    """build() with the add-on registered (the factory Cube hidden), rendered, saved; then the
+    file reopened with the add-on unregistered and rendered again: (before, after) RGBA."""
+    import bpy
+
+    import gl_lighting
+    from gl_lighting.blender.scene_io import exact_render
+
+    gl_lighting.register()
+    try:
+        build()
+        bpy.data.objects["Cube"].hide_render = True
+        before = exact_render.render(bpy.context.scene).rgba
+        path = str(tmp_path / "without-add-on.blend")
+        bpy.ops.wm.save_as_mainfile(filepath=path)
+    finally:
+        gl_lighting.unregister()
+    bpy.ops.wm.read_homefile(use_empty=True)
+    bpy.ops.wm.open_mainfile(filepath=path, load_ui=False, use_scripts=False)
+    return before, exact_render.render(bpy.context.scene).rgba

@@ -10,7 +10,8 @@ import copy
 import numpy as np
 import pytest
 
-from blender_helpers import require_bpy, scene_dict
+from blender_helpers import (against_reference, rendered_before_and_after_reopening_without_the_add_on,
+                             require_bpy, scene_dict)
 
 bpy = require_bpy()
 
@@ -182,20 +183,8 @@ def test_export_writes_the_placement_and_reimports_it(factory_startup):
 
 
 def test_a_saved_file_renders_the_same_without_the_add_on(factory_startup, tmp_path):
-    import gl_lighting
-
-    gl_lighting.register()
-    try:
-        built = importer.build_scene(sc.scene_from_dict(_two_balls(MOVED_0)))
-        bpy.data.objects["Cube"].hide_render = True
-        before = exact_render.render(built.scene).rgba
-        path = str(tmp_path / "placements.blend")
-        bpy.ops.wm.save_as_mainfile(filepath=path)
-    finally:
-        gl_lighting.unregister()
-    bpy.ops.wm.read_homefile(use_empty=True)
-    bpy.ops.wm.open_mainfile(filepath=path, load_ui=False, use_scripts=False)
-    after = exact_render.render(bpy.context.scene).rgba
+    before, after = rendered_before_and_after_reopening_without_the_add_on(
+        tmp_path, lambda: importer.build_scene(sc.scene_from_dict(_two_balls(MOVED_0))))
     assert np.array_equal(after, before)
     placement = bpy.data.objects["placed0"]["gl_light0_placement"]
     placement.rotation_euler.rotate_axis("X", 0.6)  # still live without the add-on: the rig's drivers read it
@@ -265,13 +254,7 @@ N_SEEDS = 40
 
 @pytest.mark.parametrize("seed", range(N_SEEDS))
 def test_random_per_draw_scenes_with_light_overrides_match_the_reference(seed):
-    s = sc.scene_from_dict(per_draw_scene_with_lights(seed))
-    importer.build_scene(s)
-    blender = exact_render.render(bpy.context.scene)
-    ref = render.render(s, None)
-    mask = render.comparable(ref, blender.coverage, None)
-    assert not (mask & (blender.coverage != ref.coverage)).any()
-    stats = compare.compare(blender.rgba, ref.rgba, mask)
+    mask, stats = against_reference(sc.scene_from_dict(per_draw_scene_with_lights(seed)))
     assert mask.sum() > 50 and stats.max_error_255 <= TOLERANCE_255, (seed, stats)
 
 

@@ -7,7 +7,7 @@ eye. Imported into the factory startup file; Cycles against the reference and ag
 import numpy as np
 import pytest
 
-from blender_helpers import require_bpy, scene_dict
+from blender_helpers import rendered_before_and_after_reopening_without_the_add_on, require_bpy, scene_dict
 
 bpy = require_bpy()
 
@@ -110,17 +110,6 @@ def test_culling_follows_the_camera_live(factory_startup):
 
 
 def test_a_saved_file_culls_the_same_without_the_add_on(factory_startup, tmp_path):
-    import gl_lighting
-
-    gl_lighting.register()
-    try:
-        importer.build_scene(sc.scene_from_dict(_scene(PROJECTIONS["moved frustum"], STATES)))
-        bpy.data.objects["Cube"].hide_render = True
-        before = exact_render.render(bpy.context.scene).rgba
-        path = str(tmp_path / "matrix-culling.blend")
-        bpy.ops.wm.save_as_mainfile(filepath=path)
-    finally:
-        gl_lighting.unregister()
-    bpy.ops.wm.read_homefile(use_empty=True)
-    bpy.ops.wm.open_mainfile(filepath=path, load_ui=False, use_scripts=False)
-    assert np.array_equal(exact_render.render(bpy.context.scene).rgba, before)
+    before, after = rendered_before_and_after_reopening_without_the_add_on(
+        tmp_path, lambda: importer.build_scene(sc.scene_from_dict(_scene(PROJECTIONS["moved frustum"], STATES))))
+    assert np.array_equal(after, before)

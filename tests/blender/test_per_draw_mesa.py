@@ -21,17 +21,18 @@ SEEDS = range(40)
 
 @pytest.mark.parametrize("seed", SEEDS)
 def test_per_draw_scene_in_blender_matches_mesa(gl, seed):
-    _compare_with_mesa(gl, seed, sc.scene_from_dict(supported_per_draw_scene(seed)))
+    compare_with_mesa(gl, seed, sc.scene_from_dict(supported_per_draw_scene(seed)))
 
 
 @pytest.mark.parametrize("seed", SEEDS)
 def test_per_draw_scene_with_light_overrides_in_blender_matches_mesa(gl, seed):
     """Lights re-specified between draws (placements) and lights only some draws have, as Mesa
     draws them: glLight called again under the draw's modelview before the draw."""
-    _compare_with_mesa(gl, seed, sc.scene_from_dict(per_draw_scene_with_lights(seed)))
+    compare_with_mesa(gl, seed, sc.scene_from_dict(per_draw_scene_with_lights(seed)))
 
 
-def _compare_with_mesa(gl, seed, scene):
+def compare_with_mesa(gl, seed, scene):
+    """Blender against Mesa on the pixels both draw with one triangle, outside the departure rules."""
     importer.build_scene(scene)
     blender = exact_render.render(bpy.context.scene)
     ours = render.render(scene)

@@ -10,7 +10,7 @@ import json
 import numpy as np
 import pytest
 
-from blender_helpers import QUAD, require_bpy, scene_dict
+from blender_helpers import QUAD, rendered_before_and_after_reopening_without_the_add_on, require_bpy, scene_dict
 
 bpy = require_bpy()
 
@@ -193,20 +193,8 @@ def test_export_and_reimport_keep_each_state(factory_startup):
 
 
 def test_a_saved_file_renders_the_same_without_the_add_on(factory_startup, tmp_path):
-    import gl_lighting
-
-    gl_lighting.register()
-    try:
-        importer.build_scene(sc.scene_from_dict(_quads(STATES)), method="pixel")
-        bpy.data.objects["Cube"].hide_render = True
-        before = exact_render.render(bpy.context.scene).rgba
-        path = str(tmp_path / "pixel_states.blend")
-        bpy.ops.wm.save_as_mainfile(filepath=path)
-    finally:
-        gl_lighting.unregister()
-    bpy.ops.wm.read_homefile(use_empty=True)
-    bpy.ops.wm.open_mainfile(filepath=path, load_ui=False, use_scripts=False)
-    after = exact_render.render(bpy.context.scene).rgba
+    before, after = rendered_before_and_after_reopening_without_the_add_on(
+        tmp_path, lambda: importer.build_scene(sc.scene_from_dict(_quads(STATES)), method="pixel"))
     assert np.array_equal(after, before) and (after[..., 3] > 0).sum() > 100
     bpy.data.objects["o3"]["gl_ambient"] = [0.0, 0.0, 0.9, 1.0]  # the Attribute node reads it, no add-on
     bpy.data.objects["o3"].update_tag()

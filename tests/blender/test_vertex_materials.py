@@ -9,12 +9,13 @@ import copy
 import numpy as np
 import pytest
 
-from blender_helpers import QUAD, require_bpy, scene_dict
+from blender_helpers import (QUAD, against_reference, rendered_before_and_after_reopening_without_the_add_on,
+                             require_bpy, scene_dict)
 
 bpy = require_bpy()
 
 from per_draw_supported import full_per_draw_scene  # noqa: E402
-from test_mesa_per_draw import _excluded  # noqa: E402
+from test_per_draw_mesa import compare_with_mesa  # noqa: E402
 from gl_lighting.blender import stored_state  # noqa: E402
 from gl_lighting.blender.nodegen import compiler  # noqa: E402
 from gl_lighting.blender.scene_io import exact_render, exporter, importer  # noqa: E402
@@ -125,20 +126,9 @@ def test_a_wrong_kind_of_attribute_is_refused_by_name_and_nothing_is_written(fac
 
 
 def test_a_saved_file_renders_the_same_without_the_add_on(factory_startup, tmp_path):
-    import gl_lighting
-
-    gl_lighting.register()
-    try:
-        built = importer.build_scene(sc.scene_from_dict(_quad_scene({"front": {"diffuse": DIFFUSE}})))
-        bpy.data.objects["Cube"].hide_render = True
-        before = exact_render.render(built.scene).rgba
-        path = str(tmp_path / "vertex-materials.blend")
-        bpy.ops.wm.save_as_mainfile(filepath=path)
-    finally:
-        gl_lighting.unregister()
-    bpy.ops.wm.read_homefile(use_empty=True)
-    bpy.ops.wm.open_mainfile(filepath=path, load_ui=False, use_scripts=False)
-    assert np.array_equal(exact_render.render(bpy.context.scene).rgba, before)
+    before, after = rendered_before_and_after_reopening_without_the_add_on(
+        tmp_path, lambda: importer.build_scene(sc.scene_from_dict(_quad_scene({"front": {"diffuse": DIFFUSE}}))))
+    assert np.array_equal(after, before)
 
 
 SEEDS = [seed for seed in range(80)
@@ -147,29 +137,10 @@ SEEDS = [seed for seed in range(80)
 
 @pytest.mark.parametrize("seed", SEEDS)
 def test_random_per_draw_scenes_with_vertex_materials_match_the_reference(seed):
-    s = sc.scene_from_dict(full_per_draw_scene(seed))
-    importer.build_scene(s)
-    blender = exact_render.render(bpy.context.scene)
-    ref = render.render(s, None)
-    mask = render.comparable(ref, blender.coverage, None)
-    assert not (mask & (blender.coverage != ref.coverage)).any()
-    stats = compare.compare(blender.rgba, ref.rgba, mask)
+    mask, stats = against_reference(sc.scene_from_dict(full_per_draw_scene(seed)))
     assert mask.sum() > 50 and stats.max_error_255 <= TOLERANCE_255, (seed, stats)
 
 
 @pytest.mark.parametrize("seed", SEEDS)
 def test_random_per_draw_scenes_with_vertex_materials_match_mesa(gl, seed):
-    scene = sc.scene_from_dict(full_per_draw_scene(seed))
-    importer.build_scene(scene)
-    blender = exact_render.render(bpy.context.scene)
-    ours = render.render(scene)
-    mesa = gl.render(scene)
-    mesa_tri = gl.triangle_ids(scene)
-    interior = compare.interior_mask(blender.coverage & (mesa_tri >= 0))
-    ex = _excluded(scene)
-    t = np.maximum(ours.triangle, 0)
-    departed = np.where(ours.front, ex["front"][t], ex["back"][t]) & (ours.triangle >= 0)
-    mask = interior & (mesa_tri == ours.triangle) & ~departed & render.comparable(ours, blender.coverage, None)
-    if mask.sum() < 20:
-        pytest.skip(f"seed {seed}: {int(mask.sum())} pixels left outside the departure rules")
-    assert compare.compare(blender.rgba, mesa, mask).max_error_255 <= TOLERANCE_255, seed
+    compare_with_mesa(gl, seed, sc.scene_from_dict(full_per_draw_scene(seed)))
