@@ -23,7 +23,7 @@ from gl_lighting.core import compare, render, scene as sc  # noqa: E402
 from gl_lighting.core.state import GLStateError  # noqa: E402
 
 TOLERANCE_255 = 0.5
-N_SEEDS = 24
+N_SEEDS = 40  # issue 8: at least 40 random per-draw scenes through Blender, every method
 
 
 def _clamped_per_pixel(s):
