@@ -7,7 +7,7 @@ import glob
 import hashlib
 import json
 import re
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
 
 from ..checker import METHODS, METHOD_ALIASES, TOLERANCE_255, CheckError, _show, report_dir_name
@@ -164,7 +164,3 @@ def scene_files_ignoring_frames(args, tasks) -> list[str]:
     if getattr(args, "frames", None) is None:
         return []
     return list(dict.fromkeys(t.input for t in tasks if not is_blend(t.input)))
-
-
-def task_dict(t: Task) -> dict:
-    return asdict(t)

@@ -621,13 +621,6 @@ def write_object_value(obj, name: str, value) -> None:
     _store(obj, OBJECT_PROPS, name, value)
 
 
-def clear_object_state(obj) -> None:
-    for name in list(OBJECT_PROPS) + [placement_prop(i) for i in range(st.MAX_GL_LIGHTS)]:
-        if name in obj:
-            del obj[name]
-    obj.update_tag()
-
-
 def object_placements(obj) -> dict:
     """{GL light index: LightData of the placement this object's draw sees GL_LIGHT<i> at}, from
     its gl_light<i>_placement properties; each must point at a placement of that very index

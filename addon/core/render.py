@@ -101,12 +101,6 @@ def eye_lights(scene: Scene) -> list[ev.EyeLight]:
     return out
 
 
-def memory_estimate(scene: Scene, size=None) -> int:
-    """Bytes the reference needs at its peak for this scene (limits: measured per pixel, vertex, triangle)."""
-    w, h = size or scene.viewport
-    return w * h * limits.REFERENCE_BYTES_PER_PIXEL + _mesh_bytes(scene)
-
-
 def _mesh_bytes(scene: Scene) -> int:
     return sum(limits.mesh_bytes(*mesh_size(f"objects[{i}].mesh", o.mesh_spec, validated=True))
                for i, o in enumerate(scene.objects))

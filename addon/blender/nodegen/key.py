@@ -159,11 +159,6 @@ class StateKey:
             name = name[:50].rstrip() + " #" + hashlib.sha1(self.to_json().encode()).hexdigest()[:8]
         return name
 
-    def rig_part(self) -> tuple:
-        """What the scene's light rig must provide: the lights and the kind of viewer."""
-        k = self.canonical()
-        return (k.lights, k.local_viewer) if k.lighting else ((), False)
-
 
 @lru_cache(maxsize=4096)
 def _key_text(key: StateKey) -> str:  # a compile asks each key's text several times per material

@@ -379,7 +379,8 @@ def render(scene, path: str | None = None, engine: str = "cycles", keep: bool = 
     finally:
         cam.shift_x, cam.shift_y = shift
         cam.dof.use_dof = dof
-        scene.render.threads_mode, scene.render.threads = threads
+        if budget is not None:
+            scene.render.threads_mode, scene.render.threads = threads
     t1 = time.perf_counter()
     rgba = read_exr(path)
     t2 = time.perf_counter()
