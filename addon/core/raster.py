@@ -276,7 +276,8 @@ def rasterize(clip: np.ndarray, tris: np.ndarray, width: int, height: int, front
         first = np.maximum(r0[ids], b0)
         count = (np.minimum(r_last[ids], b1 - 1) - first + 1).astype(np.intp)
         tr, y, lo, n = spans(ids, first, count)
-        zbuf = np.ones((b1 - b0) * width)
+        rows = slice((height - b1) * width, (height - b0) * width)
+        zbuf, winner = zbuf_image[rows], winner_image[rows]
         # Samples are kept for the tie break below; if too many pile up, those already
         # behind the buffer are dropped.
         parts, kept = [], 0
@@ -296,7 +297,6 @@ def rasterize(clip: np.ndarray, tris: np.ndarray, width: int, height: int, front
             for p, d, i, tt in parts:
                 k = np.flatnonzero(d == zbuf[p])
                 yield p[k], tt[i[k]]
-        winner = np.full(len(zbuf), -1, np.intp)
         n_final = 0
         for p, tt in at_final_depth():
             winner[p] = tt
@@ -305,8 +305,6 @@ def rasterize(clip: np.ndarray, tris: np.ndarray, width: int, height: int, front
             winner[:] = len(prims)
             for p, tt in at_final_depth():
                 np.minimum.at(winner, p, tt)
-        pix = np.flatnonzero(zbuf < 1.0)
-        return pix + (height - b1) * width, zbuf[pix], winner[pix]
 
     # The image goes in bands of rows, top first, small enough (about CHUNK samples) for a
     # band's samples and depth buffer to stay in cache; the depth test of a band is over
@@ -322,9 +320,13 @@ def rasterize(clip: np.ndarray, tris: np.ndarray, width: int, height: int, front
     pair, ends = pair[order], np.searchsorted(key[order], np.arange(-(-height // rows)), "right")
     bands = [(pair[a:b], max(height - (k + 1) * rows, 0), height - k * rows)
              for k, (a, b) in enumerate(zip(np.r_[0, ends[:-1]], ends)) if b > a]
-    fragments = map_threads(lambda item: band(*item), bands)  # bands share nothing but inputs
-    pix, depth, t = (np.concatenate(f) for f in zip(*fragments)) if fragments else \
-        (np.zeros(0, np.intp), np.zeros(0), np.zeros(0, np.intp))
+    # Bands write disjoint rows of one depth buffer and one buffer of winning primitives (read
+    # only where a fragment passed): no per-band results to join.
+    zbuf_image = np.ones(height * width)
+    winner_image = np.full(height * width, -1, np.intp)
+    map_threads(lambda item: band(*item), bands)
+    pix = np.flatnonzero(zbuf_image < 1.0)
+    depth, t = zbuf_image[pix], winner_image[pix]
 
     # Edge values at the samples (as the edge test evaluates them), weighted by 1/w and
     # renormalised: perspective correction.  Clipped pieces then map theirs (linear in clip
