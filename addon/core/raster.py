@@ -360,23 +360,29 @@ def rasterize(clip: np.ndarray, tris: np.ndarray, width: int, height: int, front
 
 
 def interpolate(frags: Fragments, tris: np.ndarray, values: np.ndarray) -> np.ndarray:
-    """(N, C) per-vertex values -> (K, C) per fragment, perspective-correct."""
+    """(N, C) per-vertex values -> (K, C) per fragment, perspective-correct (a transposed view
+    of a (C, K) array)."""
     tris = np.asarray(tris, dtype=np.int64).reshape(-1, 3)
     values = np.asarray(values, dtype=np.float64)
-    out = np.empty((len(frags.tri), values.shape[1]))
+    # Channel by channel over 1-D arrays: numpy's loops over rows of 3 or 4 are several times
+    # slower than over long contiguous runs. Sums in the order b0 v0 + b1 v1 + b2 v2.
+    channels = np.ascontiguousarray(values.T)
+    corner = [np.ascontiguousarray(tris[:, k]) for k in range(3)]
+    weight = frags.bary.T
+    out = np.empty((values.shape[1], len(frags.tri)))
 
     def chunk(lo, hi):
-        # three gathers and products, in place: several times faster than einsum over a
-        # (K, 3, C) gather, and a chunk's temporaries stay in cache
-        corners = tris.take(frags.tri[lo:hi], 0)
-        b, o = frags.bary[lo:hi], out[lo:hi]
-        np.multiply(b[:, 0:1], values.take(corners[:, 0], 0), out=o)
-        for k in (1, 2):
-            v = values.take(corners[:, k], 0)
-            v *= b[:, k:k + 1]
-            o += v
-    in_chunks(chunk, len(out), CHUNK // 2)
-    return out
+        tri = frags.tri[lo:hi]
+        at = [c.take(tri) for c in corner]
+        b = [weight[k, lo:hi] for k in range(3)]
+        for v, o in zip(channels, out[:, lo:hi]):
+            np.multiply(b[0], v.take(at[0]), out=o)
+            for k in (1, 2):
+                term = v.take(at[k])
+                term *= b[k]
+                o += term
+    in_chunks(chunk, out.shape[1], CHUNK)
+    return out.T
 
 
 def provoking(frags: Fragments, tris: np.ndarray, values: np.ndarray) -> np.ndarray:

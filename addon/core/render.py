@@ -240,7 +240,7 @@ def _render(scene: Scene, method) -> Image:
                 lit, tris, frags if whole else frags.subset(sel), provoking if m == "flat" else interpolate)
     _refuse_not_a_number(scene, values, frag_obj)
     # each pixel's four float32 as one 16-byte item: a 1-D scatter, ~4x faster than one of rows
-    rgba.view("V16").ravel()[frags.pixel] = values.astype(np.float32).view("V16").ravel()
+    rgba.view("V16").ravel()[frags.pixel] = np.ascontiguousarray(values, np.float32).view("V16").ravel()
     object_id = np.full(h * w, -1)
     object_id[frags.pixel] = frag_obj
     edge = np.zeros(h * w, dtype=bool)
