@@ -17,6 +17,7 @@ import numpy as np
 
 from . import compare, evaluate as ev, limits, seams
 from .meshes import mesh_size
+from .parallel import map_threads
 from .raster import CULL_BACK, CULL_FRONT, Fragments, interpolate, provoking, rasterize
 from .scene import Scene, SceneObject
 from .state import GLStateError
@@ -221,8 +222,6 @@ def _render(scene: Scene, method) -> Image:
     frags = rasterize(clip, tris, w, h, cw if cw is not None and cw.any() else None,
                       cull if cull is not None and cull.any() else None)
 
-    # np.tile, not a broadcast store: numpy broadcasts a (4,) row into (N, 4) several times slower
-    rgba = np.tile(np.array(scene.clear_color, dtype=np.float32), (h * w, 1))
     frag_obj = tri_obj[frags.tri]
     values = np.empty((len(frags.pixel), 4))
     for m in set(methods):
@@ -234,28 +233,42 @@ def _render(scene: Scene, method) -> Image:
             values[per_vertex] = _shade_per_vertex(lit, tris, frags.subset(per_vertex), interpolate)
             sel = sel & ~per_vertex
             values[sel] = _shade_per_pixel(scene, views, lit, tris, tri_obj, frags.subset(sel), obj_lights)
+        elif len(set(methods)) == 1:  # every fragment: no subset copies
+            values = _shade_per_vertex(lit, tris, frags, provoking if m == "flat" else interpolate)
         else:
-            whole = len(set(methods)) == 1  # every fragment: no subset copies
-            values[slice(None) if whole else sel] = _shade_per_vertex(
-                lit, tris, frags if whole else frags.subset(sel), provoking if m == "flat" else interpolate)
+            values[sel] = _shade_per_vertex(lit, tris, frags.subset(sel), provoking if m == "flat" else interpolate)
     _refuse_not_a_number(scene, values, frag_obj)
-    # each pixel's four float32 as one 16-byte item: a 1-D scatter, ~4x faster than one of rows
-    rgba.view("V16").ravel()[frags.pixel] = np.ascontiguousarray(values, np.float32).view("V16").ravel()
-    object_id = np.full(h * w, -1)
-    object_id[frags.pixel] = frag_obj
-    edge = np.zeros(h * w, dtype=bool)
+    return _image(scene, frags, values, frag_obj, methods, lambda: seams.on_seams(
+        _seam_colours(lit, [m == "pixel" for m in methods]), tris, clip, frags, EDGE_BARY, SEAM_COLOUR))
+
+
+def _image(scene: Scene, frags: Fragments, values: np.ndarray, frag_obj: np.ndarray, methods: tuple,
+           seam_of) -> Image:
+    """The Image of these fragments and their (K, 4) colours; `seam_of()` gives the fragments
+    on seams. Each of its images is filled on its own (they share nothing but inputs)."""
+    w, h = scene.viewport
+    pixel = frags.pixel
+
+    def scatter(fill, values, dtype=None):
+        out = np.full(h * w, fill, dtype)
+        if len(pixel):
+            out[pixel] = values()
+        return out.reshape(h, w)
+
+    def colours():
+        # np.tile, not a broadcast store: numpy broadcasts a (4,) row into (N, 4) several times slower
+        rgba = np.tile(np.array(scene.clear_color, dtype=np.float32), (h * w, 1))
+        # each pixel's four float32 as one 16-byte item: a 1-D scatter, ~4x faster than one of rows
+        rgba.view("V16").ravel()[pixel] = np.ascontiguousarray(values, np.float32).view("V16").ravel()
+        return rgba.reshape(h, w, 4)
+
     b = frags.bary
-    edge[frags.pixel] = np.minimum(np.minimum(b[:, 0], b[:, 1]), b[:, 2]) < EDGE_BARY
-    triangle = np.full(h * w, -1)
-    triangle[frags.pixel] = frags.tri
-    front = np.zeros(h * w, dtype=bool)
-    front[frags.pixel] = frags.front
-    seam = np.zeros(h * w, dtype=bool)
-    if len(frags.pixel):
-        seam[frags.pixel] = seams.on_seams(_seam_colours(lit, [m == "pixel" for m in methods]), tris, clip, frags,
-                                           EDGE_BARY, SEAM_COLOUR)
-    return Image(rgba.reshape(h, w, 4), frags.coverage(), object_id.reshape(h, w),
-                 edge.reshape(h, w), triangle.reshape(h, w), front.reshape(h, w), methods, seam.reshape(h, w))
+    parts = map_threads(lambda make: make(), [
+        colours, frags.coverage, lambda: scatter(-1, lambda: frag_obj),
+        lambda: scatter(False, lambda: np.minimum(np.minimum(b[:, 0], b[:, 1]), b[:, 2]) < EDGE_BARY),
+        lambda: scatter(-1, lambda: frags.tri), lambda: scatter(False, lambda: frags.front),
+        lambda: scatter(False, seam_of)])
+    return Image(*parts[:6], methods, parts[6])
 
 
 OVERFLOW_RULE = ("its lighting overflows float64 (a term beyond ±1.8e308): its material, the light colours, "
