@@ -305,6 +305,7 @@ def rasterize(clip: np.ndarray, tris: np.ndarray, width: int, height: int, front
             winner[:] = len(prims)
             for p, tt in at_final_depth():
                 np.minimum.at(winner, p, tt)
+        return np.flatnonzero(zbuf < 1.0) + (height - b1) * width
 
     # The image goes in bands of rows, top first, small enough (about CHUNK samples) for a
     # band's samples and depth buffer to stay in cache; the depth test of a band is over
@@ -321,12 +322,13 @@ def rasterize(clip: np.ndarray, tris: np.ndarray, width: int, height: int, front
     bands = [(pair[a:b], max(height - (k + 1) * rows, 0), height - k * rows)
              for k, (a, b) in enumerate(zip(np.r_[0, ends[:-1]], ends)) if b > a]
     # Bands write disjoint rows of one depth buffer and one buffer of winning primitives (read
-    # only where a fragment passed): no per-band results to join.
+    # where a fragment passed, below) and return those pixels, top band first: in pixel order.
     zbuf_image = np.ones(height * width)
     winner_image = np.full(height * width, -1, np.intp)
-    map_threads(lambda item: band(*item), bands)
-    pix = np.flatnonzero(zbuf_image < 1.0)
-    depth, t = zbuf_image[pix], winner_image[pix]
+    pix = map_threads(lambda item: band(*item), bands)
+    pix = np.concatenate(pix) if pix else np.zeros(0, np.intp)
+    t, depth, tri, facing = np.empty(len(pix), np.intp), np.empty(len(pix)), np.empty(len(pix), np.intp), \
+        np.empty(len(pix), bool)
 
     # Edge values at the samples (as the edge test evaluates them), weighted by 1/w and
     # renormalised: perspective correction.  Clipped pieces then map theirs (linear in clip
@@ -334,7 +336,9 @@ def rasterize(clip: np.ndarray, tris: np.ndarray, width: int, height: int, front
     bary = np.empty((3, len(t)))                                # returned transposed
 
     def weights(ka, kb):
-        tk, pk = t[ka:kb], pix[ka:kb]
+        pk = pix[ka:kb]
+        t[ka:kb] = tk = winner_image.take(pk)                  # (take's out= copies once more)
+        depth[ka:kb], tri[ka:kb], facing[ka:kb] = zbuf_image.take(pk), src.take(tk), front.take(tk)
         row = np.floor(pk / width)  # exact: pk / width is at least 1/width below the next integer
         px, y = (pk - row * width) + 0.5, (height - 0.5) - row
         b = []
@@ -356,7 +360,7 @@ def rasterize(clip: np.ndarray, tris: np.ndarray, width: int, height: int, front
     if len(maps):
         clipped = np.flatnonzero(piece[t] >= 0)
         bary[clipped] = np.einsum("ki,kij->kj", bary[clipped], maps[piece[t[clipped]]])
-    return Fragments(pix, src[t], bary, front[t], depth, width, height)
+    return Fragments(pix, tri, bary, facing, depth, width, height)
 
 
 def interpolate(frags: Fragments, tris: np.ndarray, values: np.ndarray) -> np.ndarray:
