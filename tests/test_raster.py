@@ -346,6 +346,41 @@ def test_bands_and_overdraw_do_not_change_the_result(monkeypatch):
     assert [int(t) for t in ref.tri] == [brute[p][0] for p in sorted(brute)]
 
 
+def test_early_depth_test_drops_only_samples_that_cannot_show(monkeypatch):
+    # A closed sphere seen in perspective (its back faces behind its front faces: the early
+    # depth test drops them before their spans are made), a back face in front of it, and a
+    # back face drawn first at exactly the depth of a front face after it (the back face wins
+    # the tie, so it must not be dropped): the brute-force per-sample test agrees everywhere,
+    # with the default bands and with one-row bands and narrow blocks (where most back faces
+    # are dropped).
+    slices, stacks, width, height = 16, 10, 96, 72
+    theta, phi = np.meshgrid(np.linspace(0, 2 * np.pi, slices, endpoint=False), np.linspace(0, np.pi, stacks + 1))
+    eye = np.c_[(np.sin(phi) * np.cos(theta)).ravel(), (np.sin(phi) * np.sin(theta)).ravel(),
+                (np.cos(phi)).ravel() - 2.2]
+    tris = []
+    for i in range(stacks):
+        for j in range(slices):
+            a, b = i * slices + j, i * slices + (j + 1) % slices
+            tris += [[a, a + slices, b], [b, a + slices, b + slices]]
+    clip = to_clip(frustum(1.0, 10.0), eye)
+    flat = ortho([[-0.95, -0.95, 0.5], [-0.2, -0.95, 0.5], [-0.95, -0.2, 0.5],     # front, at z 0.5
+                  [-0.7, -0.7, 0.5], [-0.7, -0.5, 0.5], [-0.5, -0.7, 0.5],        # back, within it
+                  [0.1, 0.1, -0.99], [0.1, 0.6, -0.99], [0.6, 0.1, -0.99]])        # back, nearest
+    n = len(clip)
+    clip = np.vstack([clip, flat])
+    tris = np.array([[n + 3, n + 4, n + 5]] + tris + [[n, n + 1, n + 2], [n + 6, n + 7, n + 8]])
+    ref = brute_force(clip, tris, width, height)
+    for chunk, block in ((raster.CHUNK, raster.BLOCK), (16, 4)):
+        monkeypatch.setattr(raster, "CHUNK", chunk)
+        monkeypatch.setattr(raster, "BLOCK", block)
+        fr = rasterize(clip, tris, width, height)
+        assert not fr.front[fr.tri == 0].any() and (fr.tri == 0).sum() > 20       # the tie: the back face
+        assert (fr.tri == len(tris) - 1).sum() > 100
+        assert list(fr.pixel) == sorted(ref)
+        assert [int(t) for t in fr.tri] == [ref[p][0] for p in sorted(ref)]
+        assert (fr.depth == [ref[p][1] for p in sorted(ref)]).all()
+
+
 def test_sphere_coverage_equals_mesa_at_odd_sizes(gl):
     """At odd sizes the sphere's meridians at y = 0 run within rounding of a row of pixel centres
     (window y 62.49999999999999 against 62.5 at 125 x 125): a bounding box cut from the vertices

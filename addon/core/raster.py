@@ -125,6 +125,7 @@ def _groups(sizes: np.ndarray, limit: int):
 _TRUST = 1e-6
 BOX_MARGIN = 1e-6  # pixels: far beyond the ~1e-13 rounding of window coordinates
 _SAFE = 1e8
+BLOCK = 16  # columns: the early depth test bounds a band's depth buffer over blocks this wide
 
 
 CULL_BACK, CULL_FRONT = 1, 2  # bits of rasterize's `cull`: glCullFace(GL_BACK), (GL_FRONT); both = FRONT_AND_BACK
@@ -270,25 +271,60 @@ def rasterize(clip: np.ndarray, tris: np.ndarray, width: int, height: int, front
         depth += z_row[rowid]
         return pix, np.maximum(depth, 0.0, out=depth), rowid
 
+    def hidden(ids, first, last, zbuf, b1):
+        """(len(ids),) bool: primitives all of whose samples in GL rows first..last (of the
+        band of rows below b1, depth buffer `zbuf`) lie behind the buffer, so that GL_LESS
+        fails there now and at any later depth. As samples() computes it, a sample's depth
+        is monotone in its column and in its row (products and sums each round
+        monotonically), so its least over the grid of the primitive's box is at a corner,
+        computed here with the very same operations: exact. The buffer is bounded by its
+        maxima over the band's rows in blocks of BLOCK columns (boxes over at most 4)."""
+        depth = []
+        for y in (first + 0.5, last + 0.5):
+            z_row = Gy[ids] * y
+            z_row += G0[ids]
+            for px in (c0[ids] + 0.5, c1[ids] - 0.5):
+                d = Gx[ids] * px
+                d += z_row
+                depth.append(d)
+        near = np.maximum(np.minimum(np.minimum(depth[0], depth[1]), np.minimum(depth[2], depth[3])), 0.0)
+        blocks = np.maximum.reduceat(zbuf.reshape(-1, width).max(axis=0), np.arange(0, width, BLOCK))
+        b_lo, b_hi = c0[ids].astype(np.intp) // BLOCK, (c1[ids] - 1).astype(np.intp) // BLOCK
+        far = blocks.take(b_lo)
+        for j in range(1, 4):
+            np.maximum(far, blocks.take(np.minimum(b_lo + j, b_hi)), out=far)
+        return (near > far) & (b_hi - b_lo < 4)
+
     def band(ids, b0, b1):
         """GL_LESS (against a buffer cleared to 1.0, glClearDepth) for rows b0..b1-1 of
-        primitives ids: the fragments of these rows, in pixel order."""
-        first = np.maximum(r0[ids], b0)
-        count = (np.minimum(r_last[ids], b1 - 1) - first + 1).astype(np.intp)
-        tr, y, lo, n = spans(ids, first, count)
+        primitives ids, into zbuf_image and winner_image (the winning primitive); returns the
+        pixels covered. Front faces go first: on a closed surface they hide the back faces,
+        which hidden() then drops before their spans are made (an early depth test). The
+        result does not depend on the order: a pixel's final depth is the least, and of the
+        samples at it the first primitive's wins (below)."""
         rows = slice((height - b1) * width, (height - b0) * width)
         zbuf, winner = zbuf_image[rows], winner_image[rows]
         # Samples are kept for the tie break below; if too many pile up, those already
         # behind the buffer are dropped.
         parts, kept = [], 0
-        for ra, rb in _groups(n, CHUNK):
-            pix, depth, rowid = samples(tr[ra:rb], y[ra:rb], lo[ra:rb], n[ra:rb], b1 - 0.5)
-            np.minimum.at(zbuf, pix, depth)
-            parts.append((pix, depth, rowid, tr[ra:rb]))
-            kept += len(pix)
-            if kept > 64 * CHUNK:
-                parts = [(p[k], d[k], i[k], tt) for p, d, i, tt in parts for k in [np.flatnonzero(d == zbuf[p])]]
-                kept = sum(len(p[0]) for p in parts)
+        facing = front[ids]
+        for phase, some in enumerate((ids[facing], ids[~facing])):
+            first = np.maximum(r0[some], b0)
+            last = np.minimum(r_last[some], b1 - 1)
+            if phase and parts and len(some):
+                k = ~hidden(some, first, last, zbuf, b1)
+                some, first, last = some[k], first[k], last[k]
+            if not len(some):
+                continue
+            tr, y, lo, n = spans(some, first, (last - first + 1).astype(np.intp))
+            for ra, rb in _groups(n, CHUNK):
+                pix, depth, rowid = samples(tr[ra:rb], y[ra:rb], lo[ra:rb], n[ra:rb], b1 - 0.5)
+                np.minimum.at(zbuf, pix, depth)
+                parts.append((pix, depth, rowid, tr[ra:rb]))
+                kept += len(pix)
+                if kept > 64 * CHUNK:
+                    parts = [(p[k], d[k], i[k], tt) for p, d, i, tt in parts for k in [np.flatnonzero(d == zbuf[p])]]
+                    kept = sum(len(p[0]) for p in parts)
 
         # Of the samples at a pixel's final depth the first primitive's wins: primitives
         # are in source order, so that is the earlier triangle, as in-order drawing keeps.
