@@ -17,6 +17,18 @@ def test_results_in_order_and_chunks_cover_the_range_once():
     assert (hits == 1).all()
 
 
+def test_chunks_come_in_even_shares_of_the_threads(monkeypatch):
+    """10 items in chunks of at most 3 on 2 threads: 4 chunks (not 3 + 1 idle share), none
+    over 3, covering the range once in order."""
+    monkeypatch.setenv(parallel.THREADS_ENV, "2")
+    seen = []
+    parallel.in_chunks(lambda lo, hi: seen.append((lo, hi)), 10, 3)
+    assert sorted(seen) == [(0, 2), (2, 5), (5, 7), (7, 10)]
+    seen.clear()
+    parallel.in_chunks(lambda lo, hi: seen.append((lo, hi)), 0, 3)
+    assert seen == []
+
+
 def test_an_error_in_a_thread_is_raised_to_the_caller():
     def fail(i):
         if i == 3:

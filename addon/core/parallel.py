@@ -62,5 +62,11 @@ def map_threads(fn, items: list) -> list:
 
 
 def in_chunks(fn, n: int, size: int) -> None:
-    """fn(lo, hi) over [0, n) in chunks of `size`."""
-    map_threads(lambda b: fn(*b), [(lo, min(lo + size, n)) for lo in range(0, n, size)])
+    """fn(lo, hi) over [0, n) in chunks of at most `size`, as many as a multiple of the threads
+    and of even size: 5 chunks on 2 threads would leave one thread idle for a fifth of the time."""
+    if n <= 0:
+        return
+    count, workers = -(-n // size), _cores()
+    if count > 1 and workers > 1:
+        count = -(-count // workers) * workers
+    map_threads(lambda b: fn(*b), [(i * n // count, (i + 1) * n // count) for i in range(count)])
