@@ -257,18 +257,19 @@ def rasterize(clip: np.ndarray, tris: np.ndarray, width: int, height: int, front
     def samples(tr, y, lo, n, top):
         """Band pixel index (band of rows below `top`), depth and row item of every sample in
         these spans."""
+        # per-span values spread over their samples with np.repeat (twice as fast as a gather)
         start = np.cumsum(n) - n
         rowid = np.repeat(np.arange(len(n)), n)
         k = np.arange(len(rowid))
-        px = (lo + 0.5 - start)[rowid]                          # col + .5, exactly
+        px = np.repeat(lo + 0.5 - start, n)                     # col + .5, exactly
         px += k
-        pix = ((top - y) * width + lo - start).astype(np.intp)[rowid]
+        pix = np.repeat(((top - y) * width + lo - start).astype(np.intp), n)
         pix += k
         z_row = Gy[tr] * y
         z_row += G0[tr]
-        depth = Gx[tr][rowid]
+        depth = np.repeat(Gx[tr], n)
         depth *= px
-        depth += z_row[rowid]
+        depth += np.repeat(z_row, n)
         return pix, np.maximum(depth, 0.0, out=depth), rowid
 
     def hidden(ids, first, last, zbuf, b1):
