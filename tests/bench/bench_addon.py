@@ -45,6 +45,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from common import count_nodes, cycles_scene_with_baseline, interleaved_times, plain_emission_material, wear
+
 ROOT = Path(__file__).resolve().parents[2]
 BUILDS = ("specialised", "uber")
 PRESETS = ROOT / "presets" / "scenes"
@@ -71,21 +73,6 @@ MIXED_LIGHTS = [
      "specular": [0.05, 0.05, 0.05, 1.0]},
 ]
 
-
-
-def plain_emission_material():
-    """The baseline: one Emission node into the output, nothing else."""
-    import bpy
-
-    from gl_lighting.blender import stored_state
-
-    plain = bpy.data.materials.new("plain emission")
-    nt = stored_state.node_tree(plain)
-    nt.nodes.clear()
-    em, out = nt.nodes.new("ShaderNodeEmission"), nt.nodes.new("ShaderNodeOutputMaterial")
-    em.inputs["Color"].default_value = (0.5, 0.4, 0.3, 1.0)
-    nt.links.new(em.outputs[0], out.inputs["Surface"])
-    return plain
 
 def scene_dict(lights: str, size=(96, 96)) -> dict:
     """A sphere in front of a backdrop plane that fills the frame (every pixel runs the material)."""
@@ -255,59 +242,31 @@ def _report_compile(lights: str, runs: list[dict]) -> dict:
 def bench_cycles_1080p(runs: int) -> dict:
     import bpy
 
-    from gl_lighting.blender import stored_state
-    from gl_lighting.blender.nodegen import compiler, per_vertex
-    from gl_lighting.blender.scene_io import exact_render, importer
-    from gl_lighting.core import scene as sc
+    from gl_lighting.blender.nodegen import compiler
+    from gl_lighting.blender.scene_io import exact_render
 
     print(f"(b) Cycles 1920x1080 (sphere + backdrop: every pixel shaded), median of {runs} renders, alternated:")
     out = {}
     for lights in ("8", "1d"):
-        bpy.ops.wm.read_homefile(use_empty=True)
-        s = sc.scene_from_dict(scene_dict(lights, size=(1920, 1080)))
-        built = importer.build_scene(s, method="pixel")
+        built, plain, gl = cycles_scene_with_baseline(scene_dict(lights, size=(1920, 1080)))
         scene = built.scene
-        exact_render.configure(scene, "cycles")
-        plain = bpy.data.materials.new("plain emission")
-        nt = stored_state.node_tree(plain)
-        nt.nodes.clear()
-        em, out_node = nt.nodes.new("ShaderNodeEmission"), nt.nodes.new("ShaderNodeOutputMaterial")
-        em.inputs["Color"].default_value = (0.5, 0.4, 0.3, 1.0)
-        em.inputs["Strength"].default_value = 1.0
-        nt.links.new(em.outputs[0], out_node.inputs["Surface"])
-        plain.cycles.emission_sampling = "NONE"  # as on the GL materials
-        gl = built.objects[0].material_slots[0].material
+        nodes_of = {}
 
         def use(mode):
-            for o in built.objects:
-                o.material_slots[0].material = plain if mode == "plain" else gl
-            if mode == "plain":  # no GL modifier either: its evaluation per render is the smooth method's cost
-                for o in built.objects:
-                    per_vertex.remove_modifier(o)
-            elif mode == "smooth":  # GL's per-vertex look: the equation in the modifier, 2 nodes per pixel
+            wear(built.objects, plain if mode == "plain" else gl, gl_modifier=mode != "plain")
+            if mode == "smooth":  # GL's per-vertex look: the equation in the modifier, 2 nodes per pixel
                 compiler.compile_scene(scene, method="smooth")
-            else:
+            elif mode != "plain":
                 compiler.compile_scene(scene, method="pixel", build=mode)  # rewires only when the build changes
+            if mode != "plain":
+                g = gl.node_tree.nodes["GL lighting"].node_tree
+                nodes_of[mode] = (g.name, count_nodes(g))
 
         def rnd():
             with exact_render._quiet():
                 bpy.ops.render.render(write_still=False, scene=scene.name)
 
-        modes = ("specialised", "plain", "uber", "smooth")
-        nodes_of = {}
-        for mode in modes:  # warm-up: shader compile, kernels, attributes
-            use(mode)
-            if mode != "plain":
-                g = gl.node_tree.nodes["GL lighting"].node_tree
-                nodes_of[mode] = (g.name, len([n for n in g.nodes if n.bl_idname != "NodeFrame"]))
-            rnd()
-        times = {m: [] for m in modes}
-        for _ in range(runs):
-            for mode in modes:
-                use(mode)
-                t = time.perf_counter()
-                rnd()
-                times[mode].append(time.perf_counter() - t)
+        times = interleaved_times(("specialised", "plain", "uber", "smooth"), use, rnd, runs)
         med = {k: statistics.median(v) for k, v in times.items()}
         ratio = med["specialised"] / med["plain"]
         label = "8 lights" if lights == "8" else "1 directional light"

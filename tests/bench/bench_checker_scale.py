@@ -25,6 +25,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from common import count_nodes, cycles_scene_with_baseline, interleaved_times, wear
+
 ROOT = Path(__file__).resolve().parents[2]
 STATES = {"flat": {"shade_model": "flat"},
           "two_side_normalize": {"light_model": {"two_side": True}, "normal_mode": "normalize"}}
@@ -135,56 +137,29 @@ def _spread(rows, kind, x, series) -> str:
 def lights_worker(counts, runs: int) -> list[dict]:
     import bpy
 
-    sys.path.insert(0, str(ROOT / "tests" / "bench"))
     from bench_addon import scene_dict
 
-    from gl_lighting.blender import stored_state
-    from gl_lighting.blender.nodegen import compiler, per_vertex
-    from gl_lighting.blender.scene_io import exact_render, importer
-    from gl_lighting.core import scene as sc
+    from gl_lighting.blender.nodegen import compiler
+    from gl_lighting.blender.scene_io import exact_render
 
     rows = []
     for lights in counts:
-        bpy.ops.wm.read_homefile(use_empty=True)
-        built = importer.build_scene(sc.scene_from_dict(scene_dict(str(lights), size=(1920, 1080))), method="pixel")
+        built, plain, gl = cycles_scene_with_baseline(scene_dict(str(lights), size=(1920, 1080)))
         scene = built.scene
-        exact_render.configure(scene, "cycles")
-        plain = bpy.data.materials.new("plain emission")
-        nt = stored_state.node_tree(plain)
-        nt.nodes.clear()
-        em, out_node = nt.nodes.new("ShaderNodeEmission"), nt.nodes.new("ShaderNodeOutputMaterial")
-        em.inputs["Color"].default_value = (0.5, 0.4, 0.3, 1.0)
-        nt.links.new(em.outputs[0], out_node.inputs["Surface"])
-        plain.cycles.emission_sampling = "NONE"  # as on the GL materials
-        gl = built.objects[0].material_slots[0].material
         nodes = {}
 
         def use(mode):
-            for o in built.objects:
-                o.material_slots[0].material = plain if mode == "plain Emission" else gl
-            if mode == "plain Emission":
-                for o in built.objects:
-                    per_vertex.remove_modifier(o)
-            else:
+            wear(built.objects, plain if mode == "plain Emission" else gl, gl_modifier=mode != "plain Emission")
+            if mode != "plain Emission":
                 compiler.compile_scene(scene, method="pixel" if mode == "per pixel" else "smooth")
                 g = gl.node_tree.nodes[compiler.MATERIAL_NODE].node_tree
-                nodes[mode] = len([n for n in g.nodes if n.bl_idname != "NodeFrame"])
+                nodes[mode] = count_nodes(g)
 
         def rnd():
             with exact_render._quiet():
                 bpy.ops.render.render(write_still=False, scene=scene.name)
 
-        modes = ("per pixel", "plain Emission", "per vertex")
-        for mode in modes:  # warm-up: kernels, shader compile
-            use(mode)
-            rnd()
-        times = {m: [] for m in modes}
-        for _ in range(runs):
-            for mode in modes:
-                use(mode)
-                t = time.perf_counter()
-                rnd()
-                times[mode].append(time.perf_counter() - t)
+        times = interleaved_times(("per pixel", "plain Emission", "per vertex"), use, rnd, runs)
         for mode, v in times.items():
             rows.append({"kind": "lights", "x": lights, "series": f"Cycles 1080p: {mode}",
                          "median_s": statistics.median(v), "min_s": min(v), "max_s": max(v), "runs": len(v),

@@ -12,24 +12,14 @@ about time.
 from __future__ import annotations
 
 import argparse
-import copy
-import sys
-from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[2]
-sys.path[:0] = [str(ROOT / "tests" / "blender")]
+from common import count_nodes, print_table, quads_with_states
 
 STATES = [None, {"shade_model": "flat"}, {"light_model": {"two_side": True}, "normal_mode": "normalize"}]
 
 
 def scene(n: int, k: int) -> dict:
-    from blender_helpers import QUAD, scene_dict
-
-    d = scene_dict(version=2)
-    d["objects"] = [{"name": f"o{i}", "mesh": copy.deepcopy(QUAD), "material": "m", "state": STATES[i % k],
-                     "transform": [{"translate": [(i % 10) * 0.2 - 1.0, (i // 10) * 0.2 - 1.0, 0.0]},
-                                   {"scale": [0.08, 0.08, 0.08]}]} for i in range(n)]
-    return d
+    return quads_with_states(n, STATES, k)
 
 
 def measure(n: int, k: int) -> dict:
@@ -43,13 +33,10 @@ def measure(n: int, k: int) -> dict:
     bpy.ops.wm.read_homefile(use_empty=True)
     built = importer.build_scene(sc.scene_from_dict(scene(n, k)))
 
-    def count(tree):
-        return len([x for x in tree.nodes if x.bl_idname != "NodeFrame"])
-
     shared = [g for g in bpy.data.node_groups if stored_state.is_own(g, "lighting") or stored_state.is_own(g, "rig")]
     own = [per_vertex.our_modifier(o).node_group for o in built.objects]
-    return {"objects": n, "states": k, "groups": len(shared), "group nodes": sum(count(g) for g in shared),
-            "object tree nodes": sum(count(t) for t in own), "per object": sum(count(t) for t in own) / n,
+    return {"objects": n, "states": k, "groups": len(shared), "group nodes": sum(count_nodes(g) for g in shared),
+            "object tree nodes": sum(count_nodes(t) for t in own), "per object": sum(count_nodes(t) for t in own) / n,
             "compile s": built.compile.seconds}
 
 
@@ -58,11 +45,7 @@ def main() -> None:
     ap.add_argument("--counts", type=int, nargs="+", default=[1, 10, 100])
     args = ap.parse_args()
     rows = [measure(n, k) for k in (1, 3) for n in args.counts]
-    keys = list(rows[0])
-    print("| " + " | ".join(keys) + " |")
-    print("|" + "---|" * len(keys))
-    for r in rows:
-        print("| " + " | ".join(f"{r[c]:.3f}" if isinstance(r[c], float) else str(r[c]) for c in keys) + " |")
+    print_table(rows)
 
 
 if __name__ == "__main__":

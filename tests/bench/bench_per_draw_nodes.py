@@ -14,15 +14,12 @@ the compile time (median, min and max over runs, each in a fresh file). Asserts 
 from __future__ import annotations
 
 import argparse
-import copy
 import csv
 import statistics
-import sys
 import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[2]
-sys.path[:0] = [str(ROOT / "tests" / "blender")]
+from common import ROOT, count_nodes, print_table, quads_with_states
 
 STATES = {
     "none": [None],
@@ -34,14 +31,7 @@ STATES = {
 
 
 def scene(n: int, states: str) -> dict:
-    from blender_helpers import QUAD, scene_dict
-
-    d = scene_dict(version=2)
-    pool = STATES[states]
-    d["objects"] = [{"name": f"o{i}", "mesh": copy.deepcopy(QUAD), "material": "m", "state": pool[i % len(pool)],
-                     "transform": [{"translate": [(i % 10) * 0.2 - 1.0, (i // 10) * 0.2 - 1.0, 0.0]},
-                                   {"scale": [0.08, 0.08, 0.08]}]} for i in range(n)]
-    return d
+    return quads_with_states(n, STATES[states], len(STATES[states]))
 
 
 def measure(n: int, states: str, runs: int) -> dict:
@@ -51,9 +41,6 @@ def measure(n: int, states: str, runs: int) -> dict:
     from gl_lighting.blender.nodegen import compiler, per_vertex
     from gl_lighting.blender.scene_io import importer
     from gl_lighting.core import scene as sc
-
-    def count(tree):
-        return len([x for x in tree.nodes if x.bl_idname != "NodeFrame"])
 
     times = []
     for _ in range(runs):
@@ -65,7 +52,7 @@ def measure(n: int, states: str, runs: int) -> dict:
     shared = [g for g in bpy.data.node_groups if stored_state.is_own(g, "lighting") or stored_state.is_own(g, "rig")]
     own = [per_vertex.our_modifier(o).node_group for o in built.objects]
     return {"objects": n, "states": states, "placements": len(built.placements), "groups": len(shared),
-            "group nodes": sum(count(g) for g in shared), "object tree nodes": sum(count(t) for t in own),
+            "group nodes": sum(count_nodes(g) for g in shared), "object tree nodes": sum(count_nodes(t) for t in own),
             "compile s median": statistics.median(times), "compile s min": min(times), "compile s max": max(times)}
 
 
@@ -113,10 +100,7 @@ def main() -> None:
         w.writeheader()
         w.writerows(rows)
     chart(rows, args.out / "chart-per-draw-nodes.png")
-    print("| " + " | ".join(keys) + " |")
-    print("|" + "---|" * len(keys))
-    for r in rows:
-        print("| " + " | ".join(f"{r[c]:.3f}" if isinstance(r[c], float) else str(r[c]) for c in keys) + " |")
+    print_table(rows)
 
 
 if __name__ == "__main__":

@@ -13,26 +13,16 @@ about time.
 from __future__ import annotations
 
 import argparse
-import copy
 import statistics
-import sys
-from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[2]
-sys.path[:0] = [str(ROOT / "tests" / "blender")]
+from common import count_nodes, print_table, quads_with_states
 
 STATES = [None, {"lighting": False},
           {"light_model": {"two_side": True}, "normal_mode": "normalize", "cull_face": "back"}]
 
 
 def scene(n: int, k: int) -> dict:
-    from blender_helpers import QUAD, scene_dict
-
-    d = scene_dict(version=2)
-    d["objects"] = [{"name": f"o{i}", "mesh": copy.deepcopy(QUAD), "material": "m", "state": STATES[i % k],
-                     "transform": [{"translate": [(i % 10) * 0.2 - 1.0, (i // 10) * 0.2 - 1.0, 0.0]},
-                                   {"scale": [0.08, 0.08, 0.08]}]} for i in range(n)]
-    return d
+    return quads_with_states(n, STATES, k)
 
 
 def measure(n: int, k: int) -> dict:
@@ -47,12 +37,9 @@ def measure(n: int, k: int) -> dict:
     importer.build_scene(sc.scene_from_dict(scene(n, k)), method="pixel", compile=False)
     seconds = compiler.compile_scene(bpy.context.scene, method="pixel").seconds
 
-    def count(tree):
-        return len([x for x in tree.nodes if x.bl_idname != "NodeFrame"])
-
     shared = [g for g in bpy.data.node_groups if stored_state.is_own(g, "lighting") or stored_state.is_own(g, "rig")]
-    return {"objects": n, "states": k, "groups": len(shared), "group nodes": sum(count(g) for g in shared),
-            "material nodes": count(bpy.data.materials["m"].node_tree), "compile s": seconds}
+    return {"objects": n, "states": k, "groups": len(shared), "group nodes": sum(count_nodes(g) for g in shared),
+            "material nodes": count_nodes(bpy.data.materials["m"].node_tree), "compile s": seconds}
 
 
 def main() -> None:
@@ -68,11 +55,7 @@ def main() -> None:
             t = [r["compile s"] for r in runs]
             row["compile s"] = f"{statistics.median(t):.3f} ({min(t):.3f}–{max(t):.3f})"
             rows.append(row)
-    keys = list(rows[0])
-    print("| " + " | ".join(keys) + " |")
-    print("|" + "---|" * len(keys))
-    for r in rows:
-        print("| " + " | ".join(str(r[c]) for c in keys) + " |")
+    print_table(rows)
 
 
 if __name__ == "__main__":
