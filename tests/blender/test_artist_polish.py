@@ -1,5 +1,5 @@
 """The artist's path from the factory startup file, the details a first session trips over:
-Apply takes the Principled BSDF's Base Color as the GL diffuse, Use as GL Light says what it
+Apply takes the colour the Principled BSDF's Base Color showed as the GL diffuse, Use as GL Light says what it
 changed on the Blender light, Set Up Exact Render is in sight, the Material tab speaks plainly,
 and a refused Custom Properties value stops being reported once it is corrected. Every result
 looked at in the same session."""
@@ -27,28 +27,38 @@ def principled(mat):
     return next(n for n in mat.node_tree.nodes if n.bl_idname == "ShaderNodeBsdfPrincipled")
 
 
+# Base Color is scene-linear; its swatch shows the sRGB encoding (IEC 61966-2-1: 12.92·c below
+# 0.0031308, else 1.055·c^(1/2.4) - 0.055), which is the display value GL keeps. By hand:
+# 0.8 -> 1.055·0.8^(1/2.4) - 0.055 = 0.906332; 0.6 -> 0.797738; 0.25 -> 0.537099;
+# 0.002 (below the threshold) -> 12.92·0.002 = 0.02584
+FACTORY_DIFFUSE = (0.906332, 0.906332, 0.906332, 1.0)
+
+
 def test_apply_takes_the_base_color_as_gl_diffuse(factory_startup, capsys):
     light, cube = bpy.data.objects["Light"], bpy.data.objects["Cube"]
     mat = cube.active_material
     bsdf = principled(mat)
     assert tuple(bsdf.inputs["Base Color"].default_value) == pytest.approx((0.8, 0.8, 0.8, 1.0))  # the factory's
-    bsdf.inputs["Base Color"].default_value = (0.6, 0.25, 0.05, 1.0)
+    bsdf.inputs["Base Color"].default_value = (0.6, 0.25, 0.002, 1.0)
+    bsdf.inputs["Alpha"].default_value = 0.75  # not a colour: kept as it is
     bpy.context.view_layer.update()
     use_as_gl_light(light)
     capsys.readouterr()
     apply_to(cube)
-    assert "GL Diffuse from the Principled BSDF's Base Color: 'Material'" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "GL Diffuse from the Principled BSDF's Base Color, as its swatch showed it" in out
+    assert "0.8 becomes 0.906): 'Material'" in out
     bpy.context.view_layer.update()
     for face in ("front", "back"):
-        assert tuple(mat[f"gl_{face}_diffuse"]) == pytest.approx((0.6, 0.25, 0.05, 1.0), abs=1e-7)
+        assert tuple(mat[f"gl_{face}_diffuse"]) == pytest.approx((0.797738, 0.537099, 0.02584, 0.75), abs=1e-6)
         assert tuple(mat[f"gl_{face}_ambient"]) == pytest.approx((0.2, 0.2, 0.2, 1.0))  # GL's initial
     # the lit colours are GL's equation with that diffuse: at a corner facing the light,
-    # 0.2 x 0.2 (scene ambient) + (n.L) x 0.6 in red, computed by hand in gl_by_hand
+    # 0.2 x 0.2 (scene ambient) + (n.L) x 0.797738 in red, computed by hand in gl_by_hand
     np.testing.assert_allclose(lit_corners(cube)[:, :3], gl_by_hand(cube, light, bpy.data.objects["Camera"], mat)[:, :3],
                                atol=1e-5)
-    assert lit_corners(cube)[:, 0].max() > 0.04 + 0.6 * 0.5
+    assert lit_corners(cube)[:, 0].max() > 0.04 + 0.797738 * 0.5
     # the user's nodes are kept aside as before, the Principled BSDF with its colour
-    assert tuple(principled(mat).inputs["Base Color"].default_value) == pytest.approx((0.6, 0.25, 0.05, 1.0))
+    assert tuple(principled(mat).inputs["Base Color"].default_value) == pytest.approx((0.6, 0.25, 0.002, 1.0))
     # only the first time: a later Apply keeps the GL diffuse the artist has since set
     mat.gl_material.front_diffuse = (0.1, 0.2, 0.3, 1.0)
     principled(mat).inputs["Base Color"].default_value = (1.0, 1.0, 0.0, 1.0)
@@ -58,13 +68,23 @@ def test_apply_takes_the_base_color_as_gl_diffuse(factory_startup, capsys):
     assert render_error(bpy.context.scene) <= 0.5
 
 
-def test_the_factory_material_keeps_gl_initial_diffuse(factory_startup):
-    """Blender's default Base Color, 0.8 grey, is GL's initial diffuse: the factory Cube is lit as before."""
+def test_the_factory_base_color_shows_the_same_after_apply(factory_startup):
+    """The factory Base Color, 0.8 scene-linear, shows as 0.906 in its swatch: the GL Diffuse is
+    0.906, and its swatch (COLOR_GAMMA: the numbers unconverted) shows 0.906 too."""
     light, cube = bpy.data.objects["Light"], bpy.data.objects["Cube"]
     bpy.context.view_layer.update()
     use_as_gl_light(light)
     apply_to(cube)
-    assert tuple(cube.active_material["gl_front_diffuse"]) == pytest.approx((0.8, 0.8, 0.8, 1.0), abs=1e-7)
+    mat = cube.active_material
+    assert tuple(mat["gl_front_diffuse"]) == pytest.approx(FACTORY_DIFFUSE, abs=1e-6)
+    assert tuple(mat["gl_back_diffuse"]) == pytest.approx(FACTORY_DIFFUSE, abs=1e-6)
+    # what the two swatches draw: Base Color is a COLOR (scene-linear, sRGB-encoded on screen),
+    # the GL Diffuse a COLOR_GAMMA (display values as they are)
+    assert principled(mat).inputs["Base Color"].bl_rna.properties["default_value"].subtype == "COLOR"
+    assert mat.gl_material.bl_rna.properties["front_diffuse"].subtype == "COLOR_GAMMA"
+    assert tuple(mat.gl_material.front_diffuse) == pytest.approx(FACTORY_DIFFUSE, abs=1e-6)
+    assert tuple(mat.gl_material.front_diffuse_rgb) == pytest.approx(FACTORY_DIFFUSE[:3], abs=1e-6)
+    assert mat.gl_material.bl_rna.properties["front_diffuse_rgb"].subtype == "COLOR_GAMMA"
 
 
 def test_a_textured_base_color_leaves_gl_initial_diffuse(factory_startup):

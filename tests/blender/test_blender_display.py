@@ -101,7 +101,9 @@ def test_material_viewport_color_follows_the_gl_diffuse(factory_startup):
     bpy.ops.gl_lighting.apply(scope="ACTIVE")
     mat = cube.active_material
     bpy.context.view_layer.update()
-    assert tuple(mat.diffuse_color) == pytest.approx((0.8, 0.8, 0.8, 1.0))  # GL's initial diffuse
+    # the GL diffuse taken from the factory Base Color 0.8 as its swatch shows it, sRGB-encoded
+    # by hand: 1.055·0.8^(1/2.4) - 0.055 = 0.906332
+    assert tuple(mat.diffuse_color) == pytest.approx((0.906332, 0.906332, 0.906332, 1.0), abs=1e-6)
     mat.gl_material.front_diffuse_rgb = (0.1, 0.6, 0.3)
     assert tuple(mat.diffuse_color) == pytest.approx((0.1, 0.6, 0.3, 1.0))
     mat["gl_front_diffuse"] = [1.5, -0.5, 0.25, 1.0]  # typed in Custom Properties: clamped as GL clamps

@@ -235,8 +235,9 @@ def test_keys_survive_without_the_add_on(factory_startup, tmp_path, addon):
 def test_factory_cube_and_light_keyed_from_the_panel(factory_startup):
     """The artist's own path: Use as GL Light on the factory 'Light', Apply on the 'Cube''s
     'Material', keys on the light's color from the panel. Each corner (flat cube: Blender's
-    corner normals are the face normals n) is lit 0.04 + 0.8·max(n·L, 0)·d_cl, L towards the
-    light (GL_LIGHT0 positional, not attenuated, no specular material)."""
+    corner normals are the face normals n) is lit 0.04 + d_m·max(n·L, 0)·d_cl, L towards the
+    light (GL_LIGHT0 positional, not attenuated, no specular material), d_m the factory Base
+    Color 0.8 as its swatch shows it: sRGB-encoded by hand, 1.055·0.8^(1/2.4) − 0.055 = 0.906332."""
     light, cube = bpy.data.objects["Light"], bpy.data.objects["Cube"]
     bpy.context.view_layer.objects.active = light
     bpy.ops.gl_lighting.light_make()
@@ -258,7 +259,7 @@ def test_factory_cube_and_light_keyed_from_the_panel(factory_startup):
         scene.frame_set(frame)
         got = lit(cube)[:, :3]
         assert got.shape == (len(me.loops), 3)  # one colour per corner
-        np.testing.assert_allclose(got, AMBIENT + 0.8 * n_dot_l * np.array(rgb), atol=1e-5)
+        np.testing.assert_allclose(got, AMBIENT + 0.906332 * n_dot_l * np.array(rgb), atol=1e-5)
 
 
 def test_a_key_on_a_front_with_nothing_stored_yet_creates_the_stored_value(factory_startup):

@@ -20,7 +20,7 @@ import numpy as np
 
 from ...core import state as st
 from ..nodegen import compiler, per_vertex, user_nodes
-from ..scene_io import space_mapping
+from ..scene_io import colour_management, space_mapping
 from .. import stored_state
 
 COLOR_GENERATED = "gl_color_generated"
@@ -108,11 +108,13 @@ def surface_principled(mat):
 
 
 def first_diffuse(mat):
-    """The GL diffuse a material made GL for the first time starts with: its Principled BSDF's
-    Base Color (unlinked), the numbers as they are, alpha the BSDF's Alpha; None (GL's initial
-    0.8) without one. The numbers carry over unconverted, as the GL front diffuse is copied into
-    the viewport colour: Blender's default Base Color 0.8 is GL's initial diffuse 0.8. Ambient is
-    left at GL's initial 0.2: GL never derives it from the diffuse (only glColorMaterial with
+    """The GL diffuse a material made GL for the first time starts with: the colour its Principled
+    BSDF's Base Color (unlinked) showed, alpha the BSDF's Alpha; None (GL's initial 0.8) without
+    one. Base Color is scene-linear and its swatch shows it sRGB-encoded; GL colours are display
+    values, shown unconverted: so each channel is sRGB-encoded (colour_management.
+    scene_linear_to_display) and the GL Diffuse swatch shows what the Base Color swatch showed
+    (the factory's 0.8 becomes 0.906). Alpha is not a colour and is kept. Ambient is left at GL's
+    initial 0.2: GL never derives it from the diffuse (only glColorMaterial with
     GL_AMBIENT_AND_DIFFUSE does)."""
     if stored_state.is_gl_material(mat) or any(f"gl_{f}_diffuse" in mat for f in stored_state.FACES):
         return None
@@ -120,7 +122,7 @@ def first_diffuse(mat):
     if bsdf is None or bsdf.inputs["Base Color"].is_linked:
         return None
     alpha = bsdf.inputs["Alpha"]
-    rgb = [float(c) for c in bsdf.inputs["Base Color"].default_value[:3]]
+    rgb = [colour_management.scene_linear_to_display(float(c)) for c in bsdf.inputs["Base Color"].default_value[:3]]
     return rgb + [1.0 if alpha.is_linked else float(alpha.default_value)]
 
 

@@ -129,8 +129,8 @@ class GL_LIGHTING_OT_apply(bpy.types.Operator):
             self.report({"WARNING"}, "every GL light is disabled: only emission and ambient light show")
         built = sum(1 for g in res.groups.values() if g["created"])
         # said once, the first time: the artist's colour carried over (apply_remove.first_diffuse)
-        base = (f"; GL Diffuse from the Principled BSDF's Base Color: {', '.join(repr(n) for n in from_base)}"
-                if from_base else "")
+        base = (f"; GL Diffuse from the Principled BSDF's Base Color, as its swatch showed it (scene-linear "
+                f"sRGB-encoded: 0.8 becomes 0.906): {', '.join(repr(n) for n in from_base)}" if from_base else "")
         if not built and not res.rewired:
             self.report({"INFO"}, f"GL lighting on {len(mats) + len(made)} material(s) is up to date: nothing to "
                                   f"rebuild{base}")

@@ -94,3 +94,14 @@ def issues(scene) -> list[tuple[str, str]]:
         else:
             out.append((f"{label} {current:g}", f"changes GL's colors (GL: {wanted:g})"))
     return out
+
+
+def scene_linear_to_display(c: float) -> float:
+    """One channel of a scene-linear colour (what Blender's COLOR swatches, a Principled BSDF's
+    Base Color among them, hold) as the display value its swatch shows: the sRGB transfer
+    function, IEC 61966-2-1:1999 §5.2 (12.92·c below 0.0031308, else 1.055·c^(1/2.4) − 0.055).
+    That display value is what a GL colour is (a COLOR_GAMMA swatch shows it unconverted), so
+    the colour the artist saw carries over to GL unchanged."""
+    if c <= 0.0031308:
+        return 12.92 * c
+    return 1.055 * c ** (1.0 / 2.4) - 0.055
