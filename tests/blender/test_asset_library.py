@@ -197,3 +197,42 @@ def test_dropping_gl_assets_on_the_factory_cube(built, factory_startup):
     jade = drop_material_asset(blend, "jade", cube)
     assert cube.active_material == jade and not status.material_status(bpy.context.scene, jade).stale
     assert render_error(bpy.context.scene) <= 0.5
+
+
+def test_a_dropped_asset_is_undone_and_redone(built, factory_startup):
+    """The drop is one undo step (the drop operator's, OPTYPE_UNDO, pushed after it, the add-on's
+    handlers having compiled on the depsgraph update): Edit ▸ Undo gives back the file as it was
+    before the drop, with no appended material, node group, modifier or mesh attribute left;
+    Redo gives the compiled drop again, and the add-on's handlers change nothing on either.
+    One thing stays, Blender's own doing: the Library record of the .blend appended from (Append
+    with Reuse Data keeps it; memory undo never takes a Library away: measured without the
+    add-on, a plain material appended and undone leaves it too). Nothing of it is in the file."""
+    from test_placement_undo import file_state
+
+    def without_library(state):
+        return {k: v for k, v in state.items() if k != "libraries"}
+
+    out, _ = built
+    light, cube = bpy.data.objects["Light"], bpy.data.objects["Cube"]
+    bpy.context.view_layer.update()
+    use_as_gl_light(light)
+    bpy.ops.ed.undo_push(message="GL light")
+    before = file_state()
+    drop_material_asset(out / "gl_lighting_assets.blend", "polished gold", cube)
+    bpy.ops.ed.undo_push(message="Drop Named Material")
+    dropped = file_state()
+    assert "polished gold" in dropped["materials"]
+    assert dropped["modifier groups"]["Cube"] == [("GL lighting", "NODES", "GL mesh Cube")]
+    assert set(dropped["node_groups"]) > set(before["node_groups"])
+    assert dropped["objects"]["Cube"]["slots"] == ["polished gold"]
+    bpy.ops.ed.undo()
+    bpy.context.view_layer.update()
+    assert without_library(file_state()) == without_library(before)
+    cube = bpy.data.objects["Cube"]  # undo reloads the data: old references are gone
+    assert cube.active_material.name == "Material" and not cube.modifiers
+    assert stored_state.ATTR_NORMAL not in cube.data.attributes
+    assert not [i for c in (bpy.data.materials, bpy.data.node_groups, bpy.data.images) for i in c if i.library]
+    bpy.ops.ed.redo()
+    bpy.context.view_layer.update()
+    assert file_state() == dropped
+    assert render_error(bpy.context.scene) <= 0.5
