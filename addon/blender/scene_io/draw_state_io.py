@@ -16,6 +16,7 @@ import json
 from dataclasses import replace
 
 from ...core import state as st
+from ...core.draw_state import DrawState
 from ...core.scene import Scene, SceneLight, SceneObject
 from .space_mapping import UnsupportedError
 
@@ -40,12 +41,16 @@ def placement_key(sl: SceneLight) -> str:
                       sort_keys=True, default=float)
 
 
-def object_props(s: Scene, index: int, obj: SceneObject, light_index=lambda i: i, extra=()) -> dict:
+def object_props(s: Scene, index: int, obj: SceneObject, light_index=lambda i: i, extra=(),
+                 base: DrawState | None = None) -> dict:
     """{property: value} of the object's own draw state (absent = as the scene); light_index
     maps the file's GL light numbers to those imported (a clash remapped); `extra`: the lights
-    extra_lights() adds to the top level. A light this draw sees with other values than the top
-    level's (re-specified between draws) comes back as gl_light<i>_placement: (path, SceneLight)."""
-    base, d = s.base_state(), s.draw_state(obj, f"objects[{index}].state")
+    extra_lights() adds to the top level; `base`: the state the Blender scene gives every object
+    (default: the file's top level; another when the import keeps the scene's own light model,
+    so that the object is still drawn as in its file). A light this draw sees with other values
+    than the top level's (re-specified between draws) comes back as gl_light<i>_placement:
+    (path, SceneLight)."""
+    base, d = base or s.base_state(), s.draw_state(obj, f"objects[{index}].state")
     path = f"objects[{index}].state"
     out = {}
     if d.cull_face is not None:  # a top-level glCullFace goes on every object, as glFrontFace does
@@ -66,7 +71,7 @@ def object_props(s: Scene, index: int, obj: SceneObject, light_index=lambda i: i
             out[f"gl_{name}"] = getattr(lm, name)
     if tuple(lm.ambient) != tuple(blm.ambient):
         out["gl_ambient"] = tuple(lm.ambient)
-    top = {sl.light.index: sl for sl in base.lights}
+    top = {sl.light.index: sl for sl in s.lights}  # the file's lights are imported as the scene's
     top.update({sl.light.index: sl for _path, sl in extra})
     for sl in d.lights:
         i = sl.light.index

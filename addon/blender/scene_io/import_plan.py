@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ...core import state as st
+from ...core.draw_state import DrawState
 from ...core.meshes import Mesh
 from ...core.scene import Scene, SceneLight, SceneObject
 from .. import stored_state
@@ -82,14 +83,15 @@ class ImportPlan:
     notes: list[str] = field(default_factory=list)  # what the import leaves as it was, for the report
 
 
-def _object_states(s: Scene, final: dict, method: str, extra, pl) -> tuple[list[dict], list[PlannedLight]]:
-    """Each object's draw-state properties (draw_state_io.py) and the light placements they
-    point at (a gl_light<i>_placement value is an index into that list; draws seeing one light
-    alike share a placement). Every method builds every per-draw state (per pixel:
-    compiler.PixelVariant)."""
+def _object_states(s: Scene, final: dict, method: str, extra, pl,
+                   base: DrawState | None = None) -> tuple[list[dict], list[PlannedLight]]:
+    """Each object's draw-state properties (draw_state_io.py; against `base`, the state the
+    Blender scene will give every object) and the light placements they point at (a
+    gl_light<i>_placement value is an index into that list; draws seeing one light alike share a
+    placement). Every method builds every per-draw state (per pixel: compiler.PixelVariant)."""
     out, placements, known = [], [], {}
     for i, obj in enumerate(s.objects):
-        props = draw_state_io.object_props(s, i, obj, lambda k: final.get(k, k), extra)
+        props = draw_state_io.object_props(s, i, obj, lambda k: final.get(k, k), extra, base)
         for name, value in list(props.items()):
             if not name.endswith("_placement"):
                 continue
@@ -123,11 +125,30 @@ def has_gl_state(scene) -> bool:
 
 
 def _light_model_differences(scene, s: Scene) -> list[str]:
-    lm = s.light_model
+    """The scene values (stored_state.SCENE_PROPS) in which the file's top level differs from the scene."""
+    lm, cm = s.light_model, s.color_material
     wanted = {"gl_lighting": s.lighting, "gl_ambient": tuple(lm.ambient), "gl_local_viewer": lm.local_viewer,
               "gl_two_side": lm.two_side, "gl_color_control": lm.color_control, "gl_normal_mode": s.normal_mode,
-              "gl_shade_model": s.shade_model}
-    return [name for name, value in wanted.items() if stored_state.read_scene_value(scene, name) != value]
+              "gl_shade_model": s.shade_model, "gl_color_material": cm.enabled}
+    if cm.enabled:
+        wanted.update(gl_color_material_face=cm.face, gl_color_material_mode=cm.mode)
+    return [name for name, value in wanted.items() if _plain(stored_state.read_scene_value(scene, name)) != value]
+
+
+def _plain(v):
+    return tuple(v) if hasattr(v, "__len__") and not isinstance(v, str) else v
+
+
+def _scene_base(scene, s: Scene) -> DrawState:
+    """The state the Blender scene gives an object without draw state of its own, when an import
+    keeps the scene's light model: its glLightModel, lighting, shade model, normal mode and
+    colour material; the file's lights (imported as the scene's), front face and culling."""
+    r = {name: _plain(stored_state.read_scene_value(scene, name)) for name in stored_state.SCENE_PROPS}
+    return dataclasses.replace(
+        s.base_state(), lighting=r["gl_lighting"], shade_model=r["gl_shade_model"], normal_mode=r["gl_normal_mode"],
+        light_model=st.LightModel(r["gl_ambient"], r["gl_local_viewer"], r["gl_two_side"], r["gl_color_control"]),
+        color_material=st.ColorMaterial(r["gl_color_material"], r["gl_color_material_face"],
+                                        r["gl_color_material_mode"]))
 
 
 def _check_scene_compiles(scene, method: str) -> list:
@@ -202,7 +223,11 @@ def plan(s: Scene, scene, options: ImportOptions = ImportOptions(), method: str 
     existing = _check_scene_compiles(scene, method)
     extra = draw_state_io.extra_lights(s)
     final = _indices(s, existing, options.light_clash, extra)
-    states, light_placements = _object_states(s, final, method, extra, pl)
+    # the objects are drawn as in their file whoever's light model the scene keeps: where the
+    # file's differs from the scene's, each object carries the file's as its own draw state
+    differ = _light_model_differences(scene, s) if has_gl_state(scene) else []
+    states, light_placements = _object_states(s, final, method, extra, pl,
+                                              None if write_model else _scene_base(scene, s))
     placements += [space_mapping.light_placement(s, pl, sl, path) for path, sl in extra]
 
     p = ImportPlan(s, scene, options, collection, method, write_model,
@@ -215,10 +240,17 @@ def plan(s: Scene, scene, options: ImportOptions = ImportOptions(), method: str 
         p.lights.append(PlannedLight(dataclasses.replace(sl.light, index=final[sl.light.index]), sl, lp))
     p.placements = light_placements
     p.remapped = {old: new for old, new in final.items() if old != new}
-    if not write_model:
-        differ = _light_model_differences(scene, s)
-        if differ:
-            p.notes.append(f"kept this scene's GL light model; the file's differs in {', '.join(differ)}")
+    if differ and not write_model:
+        p.notes.append(f"kept this scene's GL light model; the file's differs in {', '.join(differ)}: its "
+                       f"{len(s.objects)} object(s) carry the file's as their own draw state, so they are drawn "
+                       "as in the file")
+    elif differ:
+        mats = set(compiler.scene_materials(scene))
+        others = [o for o in scene.objects if o.type == "MESH" and any(sl.material in mats for sl in o.material_slots)]
+        if others:
+            p.notes.append(f"replaced this scene's GL light model with the file's (they differ in {', '.join(differ)}): "
+                           f"the {len(others)} GL object(s) already in the scene are drawn with the file's (Light "
+                           "Model: Unless Set or Keep Scene's keeps theirs)")
     if not p.set_camera:
         p.notes.append(f"kept the active camera {scene.camera.name!r}")
     if not options.set_resolution:
