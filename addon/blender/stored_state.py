@@ -134,6 +134,8 @@ ATTR_NORMAL = "gl_normal"            # POINT FLOAT_VECTOR: the GL normals as giv
 ATTR_NORMAL_UNIT = "gl_normal_unit"  # POINT FLOAT_VECTOR: n / |n M^-1| (GL_NORMALIZE's per-vertex step)
 ATTR_COLOR = "gl_color"              # POINT (or CORNER) FLOAT_COLOR: the current colour (glColor) per vertex,
 #                                      read by unlit trees and by GL_COLOR_MATERIAL's tracked channels
+ATTR_COLOR_GIVEN = "gl_color_given"  # gl_color as given, beside its per-vertex clamp (nodegen/colour_clamp.py):
+#                                      only in an evaluated mesh, read by the exporter
 # per-vertex glMaterial (a scene file's inline `materials`, core/meshes.py): POINT (or CORNER)
 # attributes, one per face and channel the mesh changes per vertex, read by the object's GL tree in
 # place of the material's constant (FLOAT_COLOR, or FLOAT for the shininess)

@@ -26,27 +26,13 @@ TOLERANCE_255 = 0.5
 N_SEEDS = 40  # issue 8: at least 40 random per-draw scenes through Blender, every method
 
 
-def _clamped_per_pixel(s):
-    """Objects whose pixels the per-pixel tree cannot match by design: lighting off with
-    per-vertex colours outside [0, 1] that vary (the tree clamps the interpolated colour, GL the
-    vertices'; docs/blender-mapping.md, Limits). Their pixels are left out and counted."""
-    out = []
-    for i, obj in enumerate(s.objects):
-        c = render.object_colors(obj, obj.mesh())[:, :3]
-        if not s.draw_state(obj).lighting and ((c < 0) | (c > 1)).any() and not (c == c[0]).all():
-            out.append(i)
-    return out
-
-
-def _render_error(s, leave_out=()):
+def _render_error(s):
     if "Cube" in bpy.data.objects:  # the factory file's own mesh stays, unrendered, as a user would hide it
         bpy.data.objects["Cube"].hide_render = True
     blender = exact_render.render(bpy.context.scene)
     ref = render.render(s, "pixel")
     mask = render.comparable(ref, blender.coverage, "pixel")
     assert int((blender.coverage != ref.coverage).sum()) == 0
-    for i in leave_out:
-        mask &= ref.object_id != i
     return compare.compare(blender.rgba, ref.rgba, mask), mask, blender
 
 
@@ -54,7 +40,7 @@ def _render_error(s, leave_out=()):
 def test_random_per_draw_scenes_lit_per_pixel_match_the_reference(factory_startup, seed):
     s = sc.scene_from_dict(full_per_draw_scene(seed))
     importer.build_scene(s, method="pixel")
-    stats, mask, _ = _render_error(s, _clamped_per_pixel(s))
+    stats, mask, _ = _render_error(s)
     assert mask.sum() > 50
     assert stats.max_error_255 <= TOLERANCE_255, (seed, stats)
 

@@ -43,7 +43,7 @@ import bpy
 from bpy.app.handlers import persistent
 
 from ...core.state import GLStateError
-from ..nodegen import compiler
+from ..nodegen import colour_clamp, compiler
 from .. import stored_state
 from . import progress
 
@@ -68,6 +68,10 @@ def signature(scene) -> tuple:
         return ("invalid", str(e))
     # its kind too: an object's culling tree tests facing by the eye's position or axis
     camera = (scene.camera.name, getattr(scene.camera.data, "type", None)) if scene.camera else None
+    try:
+        method = stored_state.scene_method(scene)
+    except GLStateError as e:
+        return ("invalid", str(e))
     # the meshes wearing GL materials: per vertex, each needs its modifier (a new object given
     # a GL material, or a material swapped on a slot, is a structural change)
     # and each one's own draw state (stored_state.OBJECT_PROPS): its keys and its tree's stores
@@ -78,15 +82,19 @@ def signature(scene) -> tuple:
                         # the placements it sees, by structure (their numbers and transforms are driven)
                         tuple(sorted((i, l.obj.name, l.enabled, l.directional, l.spot, l.attenuated)
                                      for i, l in stored_state.object_placements(o).items())),
-                        tuple(sorted(stored_state.vertex_materials(o))))  # glMaterial per vertex
+                        tuple(sorted(stored_state.vertex_materials(o))),  # glMaterial per vertex
+                        _needs_clamp(o, s, method))  # unlit per pixel: glColor out of range or not
                        for o in compiler.scene_mesh_objects(scene))
     except GLStateError as e:
         return ("invalid", str(e))
-    try:
-        method = stored_state.scene_method(scene)
-    except GLStateError as e:
-        return ("invalid", str(e))
     return (s, method, camera, lights, mats, meshes)
+
+
+def _needs_clamp(obj, settings, method: str) -> bool:
+    """Read only for objects drawn unlit per pixel (colour_clamp.py), so the handler stays cheap."""
+    if method != "pixel" or stored_state.read_object_state(obj).get("gl_lighting", settings.lighting):
+        return False
+    return colour_clamp.needs_clamp(obj)
 
 
 def _enabled(scene) -> bool:

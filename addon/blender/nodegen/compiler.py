@@ -38,7 +38,7 @@ from dataclasses import dataclass, field
 
 import bpy
 
-from . import disposal, draw_keys, equation, per_vertex, user_nodes
+from . import colour_clamp, disposal, draw_keys, equation, per_vertex, user_nodes
 from ...core.state import GLStateError
 from .. import stored_state
 from .drivers import (COS_CUTOFF, LEN_D, ROT_ROWS, camera_eye, drive_material_inputs, driven_nodes, eye_vars,
@@ -771,6 +771,21 @@ def object_draws(scene, method: str, normal_source: str):
     return objs
 
 
+def _object_keys(obj, draw_of: dict, keys: dict) -> list:
+    """The state keys an object is drawn with: its own draw's, or its GL materials' keys."""
+    if obj.name in draw_of:
+        return list(draw_of[obj.name].keys.values())
+    return [keys[m.name] for m in (sl.material for sl in obj.material_slots)
+            if stored_state.is_gl_material(m) and m.name in keys]
+
+
+def _unlit_out_of_range(obj, draw_of: dict, keys: dict) -> bool:
+    """Per pixel, lighting off, with a glColor outside [0, 1]: the object needs its colours
+    clamped per vertex (colour_clamp.py)."""
+    ks = _object_keys(obj, draw_of, keys)
+    return bool(ks) and all(k.method == "pixel" and not k.lighting for k in ks) and colour_clamp.needs_clamp(obj)
+
+
 def set_pixel_state(obj, number) -> None:
     """The object's gl_pixel_state (pixel_variants): written only when it changes, deleted when
     no material it wears selects by it."""
@@ -905,10 +920,11 @@ def compile_scene(scene, method: str | None = None, normal_source: str = "gl",
             if per_vertex.ensure_modifier(obj, entries, rig, relink=res.rig_relink, templates=templates):
                 res.rewired.append(obj.name)
         elif any(k.lighting and k.lights and k.normal_mode == "normalize" and k.normal_source == "gl"
-                 for k in (draw_of[obj.name].keys.values() if obj.name in draw_of else
-                           (keys[m.name] for m in (sl.material for sl in obj.material_slots)
-                            if stored_state.is_gl_material(m)))):
+                 for k in _object_keys(obj, draw_of, keys)):
             if per_vertex.ensure_unit_normal_modifier(obj, templates):  # GL_NORMALIZE's weights, per object
+                res.rewired.append(obj.name)
+        elif _unlit_out_of_range(obj, draw_of, keys):
+            if colour_clamp.ensure_clamp_modifier(obj, templates):  # glColor clamped per vertex (§2.14.8)
                 res.rewired.append(obj.name)
         elif per_vertex.remove_modifier(obj, dispose=disposal.retire):
             res.rewired.append(obj.name)

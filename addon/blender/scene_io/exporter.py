@@ -178,7 +178,7 @@ def _mesh_parts(obj, depsgraph, flat: bool = False) -> list[tuple[int, dict]]:
             mat_index = np.empty(nt, dtype=np.int64)
             me.loop_triangles.foreach_get("material_index", mat_index)
             tri_v, tri_l = tri_v.reshape(-1, 3), tri_l.reshape(-1, 3)
-        colour_attr = me.attributes.get(stored_state.ATTR_COLOR)
+        colour_attr = me.attributes.get(stored_state.ATTR_COLOR_GIVEN) or me.attributes.get(stored_state.ATTR_COLOR)
         colours = None
         if colour_attr is not None and colour_attr.domain == "POINT":
             colours = _vectors(colour_attr.data, "color", len(me.vertices), 4)
