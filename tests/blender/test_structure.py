@@ -115,21 +115,22 @@ def test_normal_modes_emit_their_own_step():
     assert normalize.nodes["surface normal attribute"].attribute_name == "gl_normal_unit"
 
 
-# exact node counts (frames excluded) per key: the structure, documented; see docs/blender-mapping.md
+# exact node counts (frames excluded) per key: the structure, documented; see docs/blender-mapping.md.
+# Without GL_NORMALIZE each light with a pow has one more node: min((n·ĥ)^s, 2^64) (equation.POW_BOUND)
 NODE_COUNTS = {
-    StateKey(lights=(D0,)): 27,
+    StateKey(lights=(D0,)): 28,
     StateKey(lights=(D0,), front_shininess_zero=True): 21,
-    StateKey(lights=(LightKey(0),)): 29,
-    StateKey(lights=(LightKey(0, attenuated=True),)): 36,
-    StateKey(lights=(LightKey(0, spot=True),)): 37,
-    StateKey(lights=(LightKey(1, spot=True, attenuated=True),)): 42,
-    StateKey(lights=(LightKey(0, True, spot=True),)): 30,
-    StateKey(lights=(D0,), local_viewer=True): 29,
-    StateKey(lights=(D0,), two_side=True): 39,
-    StateKey(lights=(D0,), separate_specular=True): 30,
-    StateKey(lights=(D0,), normal_mode="rescale"): 34,
+    StateKey(lights=(LightKey(0),)): 30,
+    StateKey(lights=(LightKey(0, attenuated=True),)): 37,
+    StateKey(lights=(LightKey(0, spot=True),)): 38,
+    StateKey(lights=(LightKey(1, spot=True, attenuated=True),)): 43,
+    StateKey(lights=(LightKey(0, True, spot=True),)): 31,
+    StateKey(lights=(D0,), local_viewer=True): 30,
+    StateKey(lights=(D0,), two_side=True): 40,
+    StateKey(lights=(D0,), separate_specular=True): 31,
+    StateKey(lights=(D0,), normal_mode="rescale"): 35,
     StateKey(lights=(D0,), normal_mode="normalize"): 28,
-    StateKey(lights=(D0, LightKey(1))): 41,
+    StateKey(lights=(D0, LightKey(1))): 43,
     StateKey(lights=()): 4,
     StateKey(lighting=False): 3,
 }

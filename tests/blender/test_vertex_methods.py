@@ -183,8 +183,9 @@ def test_geometry_groups_emit_only_what_the_key_needs():
 
     d = group(lights=(LightKey(0, directional=True),))
     assert frames(d) == ["GL_LIGHT0", "GL_SUM", "GL_VERTEX"]
-    # GL_VERTEX 10 (M, P, M⁻ᵀ, gl_normal or Blender's normal), GL_LIGHT0 11, GL_SUM 5, in/out 2
-    assert sum(count_nodes(d).values()) == 28 and count_nodes(d).get("ShaderNodeMath", 0) == 5
+    # GL_VERTEX 10 (M, P, M⁻ᵀ, gl_normal or Blender's normal), GL_LIGHT0 12 (with GL_NORMALIZE off,
+    # min((n·ĥ)^s, 2^64): equation.POW_BOUND), GL_SUM 5, in/out 2
+    assert sum(count_nodes(d).values()) == 29 and count_nodes(d).get("ShaderNodeMath", 0) == 6
     spot = group(lights=(LightKey(0, directional=False, spot=True),))
     assert count_nodes(spot, "GL_LIGHT0")["ShaderNodeMath"] > count_nodes(d, "GL_LIGHT0")["ShaderNodeMath"]
     s0 = group(lights=(LightKey(0, directional=True),), front_shininess_zero=True)

@@ -120,6 +120,23 @@ def add_group_sockets(b: Builder, inputs, outputs=None) -> None:
 
 # --- the equation -------------------------------------------------------------------------------
 
+# Unnormalised normals (GL_NORMALIZE off, normals longer than 1) make n·ĥ > 1, and (n·ĥ)^s
+# overflows float32 (5^120 = 7.5e83 > 3.4e38): Cycles shows an inf emission black, and inf·0 (f,
+# a spot or attenuation factor, a specular colour of 0) is NaN, where GL's 0·x = 0 (§2.1.1).
+# Bounded at P = 2^64 = sqrt(FLT_MAX), a specular term k·min(p, P) (k = f·att·spot·s_l·s_cm of
+# one light and channel, R the rest of that colour channel) equals GL's k·p when p ≤ P; when
+# p > P, k = 0 gives 0 as GL does, and |k| ≥ (1 + |R|)/P puts both R + k·P and R + k·p on the
+# same side of [0, 1], so the clamped colour (§2.14.8) is GL's. It can differ only for
+# 0 < |k| < 5.4e-20·(1 + |R|), or for two overflowing lights of opposite-signed specular products;
+# and k·P stays finite in float32 for |k| < FLT_MAX/P = 1.8e19 (docs/limits.md).
+POW_BOUND = 2.0 ** 64
+
+
+def normals_may_exceed_one(key: StateKey) -> bool:
+    """Whether n can be longer than 1: not under GL_NORMALIZE, nor with Blender's unit Normal."""
+    return key.normal_source == "gl" and key.normal_mode != "normalize"
+
+
 def emit_eye(b: Builder, key: StateKey, pos, inp):
     """ê, the unit vector towards the eye: GL's (0, 0, 1) of eye space (an input, from the rig), or
     with a local viewer normalise(eye − P) per point; None when no half vector is needed."""
@@ -182,6 +199,8 @@ def emit_lights(b: Builder, key: StateKey, n, pos, eye, mat: dict, inp, face: st
                 ndh = b.math("MAXIMUM", b.vmath("DOT_PRODUCT", n, h, name="n.h", label="n·ĥ"), 0.0,
                              name="n.h+", label="max(n·ĥ, 0)")
                 pw = b.math("POWER", ndh, mat["shininess"], name="n.h^s", label="(n·ĥ)^shininess")
+                if normals_may_exceed_one(key):
+                    pw = b.math("MINIMUM", pw, POW_BOUND, name="n.h^s bounded", label="min((n·ĥ)^s, 2⁶⁴)")
                 coef = b.math("MULTIPLY", pw, lit, name="spec coef", label="f·(n·ĥ)^s")
             else:
                 coef = lit  # shininess 0: 0⁰ = 1, the coefficient is f alone (Mesa's emit_degenerate_lit)
