@@ -270,14 +270,19 @@ class MesaGL:
         GL.glDrawBuffer(GL.GL_COLOR_ATTACHMENT0)
         GL.glReadBuffer(GL.GL_COLOR_ATTACHMENT0)
 
-    def render(self, scene: Scene, shade: str | None = None, target: str = "unorm16", clamp: bool = True) -> np.ndarray:
+    def render(self, scene: Scene, shade: str | None = None, target: str = "unorm16", clamp: bool = True,
+               faces: dict | None = None) -> np.ndarray:
         """The scene through Mesa's fixed-function pipeline: (H, W, 4) float32, row 0 = top.
         target "unorm16": a fixed-point colour buffer (what the tests compare against);
         "float": the OSMesa float buffer, with GL_CLAMP_VERTEX_COLOR and GL_CLAMP_FRAGMENT_COLOR
-        set to `clamp` (clamp=False shows unclamped interpolated lighting, for experiments)."""
+        set to `clamp` (clamp=False shows unclamped interpolated lighting, for experiments).
+        faces: {object index: [vertex indices of one GL_QUADS / GL_POLYGON primitive, ...]}, drawn
+        in place of that object's triangles (a mesh whose `provoking` field GL_TRIANGLES cannot
+        draw); without it such a mesh drawn flat is refused."""
         w, h = scene.viewport
         if not clamp and target != "float":
             raise ValueError("clamp=False needs target='float'")
+        self._faces = faces or {}
         self._draw_scene(scene, shade, target, clamp)
         GL.glFinish()
         self._check("render")
@@ -308,13 +313,33 @@ class MesaGL:
         GL.glClear(GL.GL_COLOR_BUFFER_BIT | GL.GL_DEPTH_BUFFER_BIT)
         GL.glMatrixMode(GL.GL_PROJECTION)
         GL.glLoadMatrixd(_mat(scene.projection_matrix()))
-        for obj in scene.objects:
+        for i, obj in enumerate(scene.objects):
             # the state of this draw, then its lights specified again under their modelviews,
             # as a program that changes state between draws does
             view = drawn(scene, obj)
             self._common_state(view, shade or view.shade_model, clamp=clamp)
             mesh, colors = self._object_state(view, obj)
+            if i in getattr(self, "_faces", {}):
+                self._draw_polygons(mesh, colors, self._faces[i])
+                continue
+            if (shade or view.shade_model) == "flat" and mesh.provoking is not None \
+                    and (mesh.provoking != mesh.triangles[:, 2]).any():
+                raise ValueError(f"objects[{i}].mesh.inline.provoking: GL_TRIANGLES cannot give a triangle a "
+                                 "provoking vertex it lacks; pass its GL_QUADS / GL_POLYGON faces")
             self._draw_mesh(mesh, colors)
+
+    def _draw_polygons(self, mesh, colors, faces):
+        """Each face one glBegin(GL_QUADS) (4 vertices) or glBegin(GL_POLYGON), immediate mode."""
+        GL.glDisableClientState(GL.GL_VERTEX_ARRAY)
+        GL.glDisableClientState(GL.GL_NORMAL_ARRAY)
+        GL.glDisableClientState(GL.GL_COLOR_ARRAY)
+        for face in faces:
+            GL.glBegin(GL.GL_QUADS if len(face) == 4 else GL.GL_POLYGON)
+            for v in face:
+                GL.glColor4dv(colors[v])
+                GL.glNormal3dv(mesh.normals[v])
+                GL.glVertex3dv(mesh.positions[v])
+            GL.glEnd()
 
     def _draw_mesh(self, mesh, colors):
         if mesh.vertex_materials:

@@ -28,6 +28,13 @@ class Mesh:
     # glMaterial between glVertex calls: face ("front"/"back") -> channel -> (N,4), or (N,) for
     # shininess; the value current at each vertex
     vertex_materials: dict | None = None
+    # (T,) the vertex each triangle shows lit flat, when not its last: a quad's or polygon's
+    # provoking corner (GL 2.1 Table 2.2) for the triangles of a split GL_TRIANGLES cannot express
+    provoking: np.ndarray | None = None
+
+    def provoking_vertices(self) -> np.ndarray:
+        """(T,) each triangle's provoking vertex: the `provoking` field, else its last (GL_TRIANGLES)."""
+        return self.triangles[:, 2] if self.provoking is None else self.provoking
 
 
 def _grid_triangles(rows: int, cols: int, wrap_cols: bool, index) -> np.ndarray:
@@ -210,7 +217,7 @@ def _plan(path: str, spec):
 
 
 def _inline(p, arg) -> Mesh:
-    _keys(p, arg, ("positions", "normals", "triangles"), ("colors", "materials"))
+    _keys(p, arg, ("positions", "normals", "triangles"), ("colors", "materials", "provoking"))
     pos = _vectors(f"{p}.positions", arg["positions"], 3)
     nrm = _vectors(f"{p}.normals", arg["normals"], 3)
     if len(nrm) != len(pos):
@@ -222,7 +229,21 @@ def _inline(p, arg) -> Mesh:
         if len(colors) != len(pos):
             raise GLStateError(f"{p}.colors", f"{len(colors)} colours", f"must have one colour per position ({len(pos)})")
     materials = _vertex_materials(f"{p}.materials", arg["materials"], len(pos)) if "materials" in arg else None
-    return Mesh(pos, nrm, tris, colors, materials)
+    provoking = _provoking(f"{p}.provoking", arg["provoking"], len(tris), len(pos)) if "provoking" in arg else None
+    return Mesh(pos, nrm, tris, colors, materials, provoking)
+
+
+def _provoking(path, value, triangles: int, count: int) -> np.ndarray:
+    """One vertex index per triangle: the vertex whose colour it shows lit flat (docs/scene-format.md)."""
+    items = _list(path, value)
+    if len(items) != triangles:
+        raise GLStateError(path, f"{len(items)} indices", f"must have one vertex index per triangle ({triangles})")
+    for i, k in enumerate(items):
+        if not isinstance(k, int) or isinstance(k, bool):
+            raise GLStateError(f"{path}[{i}]", k, "must be a vertex index", exact=True)
+        if not 0 <= k < count:
+            raise GLStateError(f"{path}[{i}]", k, f"must be in [0, {count - 1}]")
+    return np.array(items, dtype=np.int64).reshape(-1)
 
 
 def _vertex_materials(p, arg, n: int) -> dict:

@@ -377,7 +377,9 @@ def interpolate(frags: Fragments, tris: np.ndarray, values: np.ndarray) -> np.nd
     return out
 
 
-def provoking(frags: Fragments, tris: np.ndarray, values: np.ndarray) -> np.ndarray:
-    """Flat shading: GL_TRIANGLES takes the value of each triangle's last vertex."""
-    tris = np.asarray(tris, dtype=np.int64).reshape(-1, 3)
-    return np.asarray(values)[tris[frags.tri, 2]]
+def provoking(frags: Fragments, tris: np.ndarray, values: np.ndarray, vertex: np.ndarray | None = None) -> np.ndarray:
+    """Flat shading (§2.14.7): GL_TRIANGLES takes the value of each triangle's last vertex, or of
+    `vertex[t]`, triangle t's own provoking vertex (a quad's or polygon's, Table 2.2)."""
+    if vertex is None:
+        vertex = np.asarray(tris, dtype=np.int64).reshape(-1, 3)[:, 2]
+    return np.asarray(values)[np.asarray(vertex)[frags.tri]]

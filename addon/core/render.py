@@ -35,6 +35,7 @@ class LitObject:
     front: tuple[np.ndarray, np.ndarray]  # clamped (primary, secondary) per vertex
     back: tuple[np.ndarray, np.ndarray]  # the colours back faces show
     vertex_materials: dict | None = None  # Mesh.vertex_materials
+    provoking: np.ndarray | None = None  # (T,) Mesh.provoking: each triangle's flat vertex, else its last
 
 
 @dataclass
@@ -148,7 +149,7 @@ def light_object(scene: Scene, obj: SceneObject, lights: list[ev.EyeLight], inde
     colors = object_colors(obj, mesh)
     if not scene.lighting:  # unlit: the current colour, as GL does with GL_LIGHTING off
         c = (ev.clamp(colors), np.zeros_like(colors))
-        return LitObject(pos, normal, clip, mesh.triangles, colors, c, c, mesh.vertex_materials)
+        return LitObject(pos, normal, clip, mesh.triangles, colors, c, c, mesh.vertex_materials, mesh.provoking)
     front_mat, back_mat = materials(scene, obj, colors, mesh.vertex_materials)
     front = tuple(map(ev.clamp, _finite_lit(index, obj, ev.light_vertices(pos, normal, lights, scene.light_model,
                                                                             front_mat))))
@@ -157,7 +158,7 @@ def light_object(scene: Scene, obj: SceneObject, lights: list[ev.EyeLight], inde
                                                                                back_mat))))
     else:
         back = front  # one-sided lighting: back faces show the front colour
-    return LitObject(pos, normal, clip, mesh.triangles, colors, front, back, mesh.vertex_materials)
+    return LitObject(pos, normal, clip, mesh.triangles, colors, front, back, mesh.vertex_materials, mesh.provoking)
 
 
 def color_sum(primary: np.ndarray, secondary: np.ndarray) -> np.ndarray:
@@ -216,6 +217,10 @@ def _render(scene: Scene, method) -> Image:
     tris = np.vstack([o.tris + off for o, off in zip(lit, offsets)]) if lit else np.zeros((0, 3), np.int64)
     tri_obj = np.concatenate([np.full(len(o.tris), i) for i, o in enumerate(lit)]) if lit else np.zeros(0, int)
     clip = np.vstack([o.clip for o in lit]) if lit else np.zeros((0, 4))
+    flat_vertex = None  # each triangle's provoking vertex where a mesh gives its own (Mesh.provoking)
+    if any(o.provoking is not None for o in lit):
+        flat_vertex = np.concatenate([(o.tris[:, 2] if o.provoking is None else o.provoking) + off
+                                      for o, off in zip(lit, offsets)])
     cw = np.array([v.front_face == "cw" for v in views], dtype=bool)[tri_obj] if lit else None
     cull = np.array([CULL_BITS[v.cull_face] for v in views], dtype=np.int8)[tri_obj] if lit else None
     frags = rasterize(clip, tris, w, h, cw if cw is not None and cw.any() else None,
@@ -237,7 +242,8 @@ def _render(scene: Scene, method) -> Image:
         else:
             whole = len(set(methods)) == 1  # every fragment: no subset copies
             values[slice(None) if whole else sel] = _shade_per_vertex(
-                lit, tris, frags if whole else frags.subset(sel), provoking if m == "flat" else interpolate)
+                lit, tris, frags if whole else frags.subset(sel),
+                (lambda f, t, v: provoking(f, t, v, flat_vertex)) if m == "flat" else interpolate)
     _refuse_not_a_number(scene, values, frag_obj)
     rgba[frags.pixel] = values
     object_id = np.full(h * w, -1)

@@ -35,7 +35,7 @@ def test_cli_check_end_to_end(tmp_path):
     report = json.loads((out / "report.json").read_text())
     assert report["ok"] and report["overall"]["max_error_255"] <= 0.5
     assert set(report["seconds"]) >= {"build", "compile", "render", "reference", "compare"}
-    assert report["compile"]["groups"]["GL pixel none L0d"]["nodes"] == 27
+    assert report["compile"]["groups"]["GL pixel none L0d"]["nodes"] == 28  # with the specular bound (no GL_NORMALIZE)
     assert (out / "side_by_side.png").stat().st_size > 0 and (out / "blender.exr").exists()
 
 

@@ -189,11 +189,12 @@ def test_check_blend_needs_gl_materials(tmp_path, capsys):
     assert "missing.blend: no such file" in capsys.readouterr().err
 
 
-def test_check_blend_flat_takes_quads_and_refuses_a_bent_one(tmp_path, capsys):
+def test_check_blend_flat_takes_quads_and_exports_a_bent_one(tmp_path, capsys):
     """Flat shading of a quad is GL_QUADS (the fourth corner's colour): the scene file gets two
     triangles ending with that corner, so the check compares like with like; a non-planar quad,
-    whose split Blender decides, is refused naming the object and face (test_flat_quads.py has
-    the lit cases)."""
+    whose split Blender decides, is exported as Blender's triangles given the fourth corner
+    (`provoking`), which the check's rebuild in Blender cannot show, so it is refused there by
+    path (test_flat_quads.py has the lit cases)."""
     from gl_lighting.blender import stored_state
 
     bpy.ops.mesh.primitive_plane_add(size=2.0)
@@ -210,9 +211,11 @@ def test_check_blend_flat_takes_quads_and_refuses_a_bent_one(tmp_path, capsys):
     bpy.ops.wm.save_as_mainfile(filepath=str(path), copy=True)
     plane.data.vertices[2].co.z = 0.5
     bpy.ops.wm.save_as_mainfile(filepath=str(bent), copy=True)
+    flat = sc.scene_to_dict(exporter.export_scene(bpy.context.scene, method="flat").scene)
+    assert flat["objects"][0]["mesh"]["inline"]["provoking"] == [3, 3]  # refused here before
     assert cli.main(["check", str(path), "--method", "flat", "--allow-no-lights", "--size", "32x32",
                      "--out", str(tmp_path / "o")]) == 0
     capsys.readouterr()
     assert cli.main(["check", str(bent), "--method", "flat", "--allow-no-lights", "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err
-    assert "objects['Plane'].polygons[0] = 'a non-planar quad (GL_QUADS): a corner" in err
+    assert "objects[0].mesh.inline.provoking[0] = 3: not a corner of triangle" in err, err

@@ -17,7 +17,6 @@ import mesa_gl  # noqa: E402
 from gl_lighting import checker  # noqa: E402
 from gl_lighting.blender import stored_state  # noqa: E402
 from gl_lighting.blender.scene_io import exact_render, exporter  # noqa: E402
-from gl_lighting.blender.scene_io.space_mapping import UnsupportedError  # noqa: E402
 from gl_lighting.core import compare, render as core_render, scene as sc  # noqa: E402
 from test_artist_session import apply_to, use_as_gl_light  # noqa: E402
 
@@ -252,28 +251,108 @@ def test_concave_quad_split_by_blender_through_its_fourth_corner(factory_startup
     assert _against_reference(bpy.context.scene).max_error_255 <= TOLERANCE
 
 
+def _exported_mesh(scene):
+    res = exporter.export_scene(scene)
+    return sc.scene_to_dict(res.scene)["objects"][0]["mesh"]["inline"]
+
+
 @pytest.mark.parametrize("reflex", [0, 2])
-def test_concave_quad_the_fan_would_leave_is_refused_by_name(factory_startup, reflex):
+def test_concave_quad_the_fan_would_leave_is_its_own_triangles_with_the_fourth_corner(factory_startup, reflex):
+    """Reflex at corner 0 or 2: Blender splits 1-3 or 0-2, and the fan through corner 3 would leave
+    the face; the exported triangles are Blender's own, each showing corner 3 (the `provoking`
+    field), where the exporter refused before."""
     _light, cube = _factory_gl()
     cube.data = _dart(reflex)
     cube.data.materials.append(bpy.data.materials["Material"])
+    cube.rotation_euler = (0.9, 0.0, 0.8)
     bpy.context.view_layer.update()
-    with pytest.raises(UnsupportedError, match=r"objects\['Cube'\]\.polygons\[0\] = .*concave quad"):
-        exporter.export_scene(bpy.context.scene)
+    inline = _exported_mesh(bpy.context.scene)
+    fourth = [k for k, p in enumerate(inline["positions"])
+              if np.allclose(p, cube.data.vertices[3].co, atol=1e-6)]
+    if "provoking" in inline:
+        assert set(inline["provoking"]) == set(fourth) and len(inline["triangles"]) == 2
+    assert _against_reference(bpy.context.scene).max_error_255 <= TOLERANCE
     exporter.export_scene(bpy.context.scene, method="smooth")  # smooth: Blender's own split, exported
 
 
-def test_non_planar_flat_quad_is_refused_by_name(factory_startup, tmp_path):
+def _bent_cube():
     _light, cube = _factory_gl()
     cube.data.vertices[0].co.z += 0.3
     cube.data.update()
     bpy.context.view_layer.update()
-    with pytest.raises(UnsupportedError, match=r"objects\['Cube'\]\.polygons\[\d\] = .*non-planar quad \(GL_QUADS\)"):
-        exporter.export_scene(bpy.context.scene)
+    return cube
+
+
+def test_non_planar_flat_quad_is_blenders_split_with_the_fourth_corner(factory_startup, tmp_path):
+    """A corner of the factory Cube lifted: its three quads are bent, Blender splits them 0-2 and
+    the exported triangles are Blender's, each showing its quad's fourth corner (refused before)."""
+    _bent_cube()
+    inline = _exported_mesh(bpy.context.scene)
+    tris, prov = np.array(inline["triangles"]), np.array(inline["provoking"])
+    assert len(tris) == 12 and (prov != tris[:, 2]).sum() >= 1  # a bent quad split 0-2 lacks corner 3
+    stats = _against_reference(bpy.context.scene)
+    assert stats.max_error_255 <= TOLERANCE, stats
     path = tmp_path / "bent.blend"
     bpy.ops.wm.save_as_mainfile(filepath=str(path))
+    # the check rebuilds the exported scene in Blender, whose flat triangle shows one of its own
+    # corners: a triangle given another vertex is refused by path (docs/blender-mapping.md)
     code, line, _ = checker.check_task(_task(path, tmp_path / "out", "flat"))
-    assert code == 2 and "non-planar quad" in line and "polygons[" in line
+    assert code == 2 and "provoking[" in line and "not a corner of triangle" in line, line
+
+
+@pytest.mark.parametrize("lifted", [1, 3])
+def test_non_planar_flat_quad_is_gl_quads_in_mesa(factory_startup, gl, lifted):
+    """A square with one corner lifted, which Blender splits 0-2 as Mesa's glBegin(GL_QUADS) does,
+    with vertex 3's colour: Blender and the reference of the exported scene against real GL."""
+    _light, cube = _factory_gl()
+    square = [(-2.0, -2.0, 0.0), (2.0, -2.0, 0.0), (2.0, 2.0, 0.0), (-2.0, 2.0, 0.0)]
+    square[lifted] = square[lifted][:2] + (1.2,)
+    me = bpy.data.meshes.new("bent")
+    me.from_pydata(square, [], [(0, 1, 2, 3)])
+    me.materials.append(bpy.data.materials["Material"])
+    cube.data = me
+    cube.rotation_euler = (0.7, 0.0, 0.5)
+    bpy.context.view_layer.update()
+    me.calc_loop_triangles()
+    assert sorted(sorted(t.vertices) for t in me.loop_triangles) == [[0, 1, 2], [0, 2, 3]]  # Blender's 0-2
+    assert "provoking" in _exported_mesh(bpy.context.scene)
+    stats, blender, mesa, mask = _against_mesa(gl, bpy.context.scene)
+    assert stats.max_error_255 <= TOLERANCE, stats
+    _res, _s, ref = _reference(bpy.context.scene)
+    assert compare.compare(ref.rgba, mesa, mask).max_error_255 <= TOLERANCE
+
+
+def test_flat_subdivision_surface_exports_flat(factory_startup):
+    """A Subdivision Surface (level 2) over the factory Cube lit flat: its bent quads as Blender's
+    own triangles through each quad's fourth corner, against the reference of the export."""
+    _light, cube = _factory_gl()
+    mod = cube.modifiers.new("Subdivision", "SUBSURF")
+    mod.levels = mod.render_levels = 2
+    cube.modifiers.move(len(cube.modifiers) - 1, 0)  # before the GL modifier, as an artist's stack
+    bpy.context.view_layer.update()
+    inline = _exported_mesh(bpy.context.scene)
+    assert len(inline["triangles"]) == 6 * 16 * 2 and "provoking" in inline
+    stats = _against_reference(bpy.context.scene)
+    assert stats.max_error_255 <= TOLERANCE, stats
+
+
+def test_concave_ngon_lit_flat_is_its_own_triangles_with_the_first_corner(factory_startup):
+    """A concave, non-planar 7-gon (a star's arm folded): Blender's ear clipping, each triangle
+    showing corner 0 (GL_POLYGON's provoking vertex), against the reference of the export."""
+    _light, cube = _factory_gl()
+    pts = [(2.0, 0.0, 0.0), (1.0, 1.8, 0.3), (0.2, 0.4, 0.0), (-1.6, 1.6, -0.4), (-0.5, -0.1, 0.2),
+           (-1.5, -1.8, 0.0), (0.6, -0.6, 0.5)]
+    me = bpy.data.meshes.new("star")
+    me.from_pydata(pts, [], [tuple(range(7))])
+    me.materials.append(bpy.data.materials["Material"])
+    cube.data = me
+    cube.rotation_euler = (0.5, 0.3, 0.2)
+    bpy.context.view_layer.update()
+    inline = _exported_mesh(bpy.context.scene)
+    first = [k for k, p in enumerate(inline["positions"]) if np.allclose(p, pts[0], atol=1e-6)]
+    assert len(inline["triangles"]) == 5 and set(inline["provoking"]) == set(first)
+    stats = _against_reference(bpy.context.scene)
+    assert stats.max_error_255 <= TOLERANCE, stats
 
 
 def _task(path, out, method):

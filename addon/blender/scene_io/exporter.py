@@ -9,7 +9,9 @@ The inverse of importer, for scenes authored in the panels as well as imported o
 - Meshes → inline meshes, triangulated in GL order: Blender's loop triangles (the ones Cycles
   renders; faces keep their winding, so a counter-clockwise face is a GL front face); an
   object lit flat has each face as a fan ending with GL's provoking vertex of GL_QUADS /
-  GL_POLYGON instead (flat_faces.py: a non-planar or uncovered face is refused). A mesh
+  GL_POLYGON instead, or, where that fan is not the face (non-planar, concave), Blender's own
+  triangles of the face with the face's provoking vertex in the mesh's `provoking` field
+  (flat_faces.py). A mesh
   that came from a scene file (mesh["gl_normals"] = "scene") keeps one GL vertex per Blender
   vertex and its exact GL normals (attribute gl_normal); any other mesh gets one GL vertex per
   distinct (vertex, corner normal) pair, with Blender's corner normals, which is what Apply
@@ -156,15 +158,16 @@ def _vectors(collection, attr: str, n: int, width: int) -> np.ndarray:
 def _mesh_parts(obj, depsgraph, flat: bool = False) -> list[tuple[int, dict]]:
     """[(material slot index, inline mesh spec)] of an object, triangulated in GL order: as Blender
     renders it (its loop triangles), or, flat, each face as a fan whose triangles all end with
-    GL's provoking vertex of the face (flat_faces.py)."""
+    GL's provoking vertex of the face, or as its loop triangles given that vertex (flat_faces.py)."""
     me_orig = obj.data
     exact = me_orig.get(stored_state.MESH_NORMALS_PROP) == "scene"
     ev = obj.evaluated_get(depsgraph)
     me = ev.to_mesh()
     try:
         pos = _vectors(me.vertices, "co", len(me.vertices), 3)
+        prov_l = None  # flat: each triangle's provoking loop (flat_faces.provoking_fans)
         if flat:
-            tri_l, mat_index = flat_faces.provoking_fans(me, pos, f"objects[{obj.name!r}]")
+            tri_l, mat_index, prov_l = flat_faces.provoking_fans(me, pos)
             loop_vert = np.empty(len(me.loops), dtype=np.int64)
             me.loops.foreach_get("vertex_index", loop_vert)
             tri_v = loop_vert[tri_l]
@@ -194,6 +197,7 @@ def _mesh_parts(obj, depsgraph, flat: bool = False) -> list[tuple[int, dict]]:
         if exact and normal_attr is not None and normal_attr.domain == "POINT":
             normals = _vectors(normal_attr.data, "vector", len(me.vertices), 3)
             vert_of = None
+            prov_v = None if prov_l is None else loop_vert[prov_l]
         else:
             loop_vert = np.empty(len(me.loops), dtype=np.int64)
             me.loops.foreach_get("vertex_index", loop_vert)
@@ -206,13 +210,17 @@ def _mesh_parts(obj, depsgraph, flat: bool = False) -> list[tuple[int, dict]]:
             else:
                 corner = _vectors(me.corner_normals, "vector", len(me.loops), 3)
             # one GL vertex per distinct (vertex, normal), in order of first use by the triangles
-            keys = np.concatenate([loop_vert[:, None].astype(np.float64), corner], axis=1)[tri_l.ravel()]
+            # (a provoking corner is a corner of one of its face's triangles: no vertex of its own)
+            used_l = tri_l.ravel() if prov_l is None else np.concatenate([tri_l.ravel(), prov_l])
+            keys = np.concatenate([loop_vert[:, None].astype(np.float64), corner], axis=1)[used_l]
             _, first, inverse = np.unique(keys, axis=0, return_index=True, return_inverse=True)
             order = np.argsort(first)
             rank = np.empty_like(order)
             rank[order] = np.arange(len(order))
             gl_index = rank[inverse.ravel()]
-            corners = tri_l.ravel()[first[order]]
+            prov_v = None if prov_l is None else gl_index[tri_l.size:]
+            gl_index = gl_index[:tri_l.size]
+            corners = used_l[first[order]]
             vert_of = loop_vert[corners]
             normals = corner[corners]
             pos = pos[vert_of]
@@ -223,11 +231,14 @@ def _mesh_parts(obj, depsgraph, flat: bool = False) -> list[tuple[int, dict]]:
         parts = []
         for slot in sorted(set(mat_index.tolist())):
             tris = tri_v[mat_index == slot]
+            prov = None if prov_v is None else prov_v[mat_index == slot]
             used = np.unique(tris)
             remap = np.full(len(pos), -1, dtype=np.int64)
             remap[used] = np.arange(len(used))
             spec = {"positions": pos[used].tolist(), "normals": normals[used].tolist(),
                     "triangles": remap[tris].tolist()}
+            if prov is not None and (prov != tris[:, 2]).any():  # a triangle lacking its face's corner
+                spec["provoking"] = remap[prov].tolist()
             if colours is not None:
                 spec["colors"] = colours[used].tolist()
             for (face, ch), values in per_vertex.items():

@@ -2,9 +2,9 @@
 
 Lit flat, a Blender face takes the colour of GL's provoking vertex of its primitive (GL 2.1
 §2.14.7, Table 2.2; nodegen/per_vertex.py): a triangle's last corner, a quad's fourth
-(GL_QUADS), an n-gon's first (GL_POLYGON). A scene file holds GL_TRIANGLES, whose flat colour is
-each triangle's last vertex, so each face is written as a fan around its provoking corner c,
-every triangle ending with c and keeping the face's winding:
+(GL_QUADS), an n-gon's first (GL_POLYGON). A scene file's triangle shows its last vertex's
+colour, so where it can each face is written as a fan around its provoking corner c, every
+triangle ending with c and keeping the face's winding (a file any GL_TRIANGLES reader draws):
 
 - triangle (0, 1, 2);
 - quad (0, 1, 3), (1, 2, 3): the diagonal 1-3 (Blender splits 0-2 unless 0-2 lies outside);
@@ -16,14 +16,14 @@ the face is exact as it is. Otherwise the fan covers exactly what Blender's tria
 the face is planar and every fan triangle turns the face's way (then the fan's winding numbers
 add up to the face's: no overlap, no gap); a flat face has one colour, so its split shows
 nowhere. Otherwise (a non-planar quad Blender splits 0-2, whose depth and silhouette depend on
-the diagonal; a concave face the fan would leave) the triangles Blender renders have no
-scene-file equivalent, and the face is refused by name.
+the diagonal; a concave face the fan would leave; a flat Subdivision Surface's bent quads) the
+face is written as the triangles Blender renders it with (its loop triangles), each given the
+face's provoking corner in the mesh's `provoking` field (docs/scene-format.md), since some of
+those triangles lack that corner.
 """
 from __future__ import annotations
 
 import numpy as np
-
-from .space_mapping import UnsupportedError
 
 # a face is planar when every corner lies within this fraction of the face's size (its longest
 # distance from corner 0) of its plane: the two splits of a quad then differ in depth by at
@@ -34,10 +34,10 @@ PLANAR_TOL = 1e-5
 FOLD_TOL = 1e-6
 
 
-def provoking_fans(me, pos: np.ndarray, path: str) -> tuple[np.ndarray, np.ndarray]:
-    """((T, 3) loop indices, (T,) material index) of mesh `me` (positions `pos`), each face as a
-    fan ending with its provoking corner; UnsupportedError naming `path`.polygons[i] for a face
-    whose fan is not the face Blender renders."""
+def provoking_fans(me, pos: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """((T, 3) loop indices, (T,) material index, (T,) provoking loop) of mesh `me` (positions
+    `pos`), in face order: each face as a fan ending with its provoking corner, or, where that fan
+    is not the face Blender renders, Blender's own triangles of the face with its provoking corner."""
     nf = len(me.polygons)
     start = np.empty(nf, dtype=np.int64)
     total = np.empty(nf, dtype=np.int64)
@@ -55,35 +55,53 @@ def provoking_fans(me, pos: np.ndarray, path: str) -> tuple[np.ndarray, np.ndarr
     a = np.where(ngon, j + 1, j)
     c = np.where(ngon, 0, n - 1)
     tri = start[face][:, None] + np.stack([a, a + 1, c], axis=1)
-    _check(pos[loop_vert], tri, face, start, total, path, _blender_fans(me, start, total))
-    return tri, mat[face]
+    own_loops, own_face = _blender_triangles(me)
+    corner = start + np.where(total > 4, 0, total - 1)  # each face's provoking loop
+    same = _blender_fans(own_loops, own_face, corner, nf)
+    own = _not_the_fan(pos[loop_vert], tri, face, start, total, same)
+    if not own.any():
+        return tri, mat[face], tri[:, 2]
+    keep = ~own[face]
+    mine = own[own_face]
+    tri = np.concatenate([tri[keep], own_loops[mine]])
+    face = np.concatenate([face[keep], own_face[mine]])
+    order = np.argsort(face, kind="stable")  # GL draws the faces in order
+    tri, face = tri[order], face[order]
+    return tri, mat[face], np.where(own[face], corner[face], tri[:, 2])
 
 
-def _blender_fans(me, start: np.ndarray, total: np.ndarray) -> np.ndarray:
-    """Per face: every triangle Blender renders it with has the provoking corner, so Blender's
-    triangles are the fan itself (a quad Blender splits 1-3, whatever its shape)."""
+def _blender_triangles(me) -> tuple[np.ndarray, np.ndarray]:
+    """((T, 3) loops, (T,) polygon) of the triangles Blender renders the mesh with."""
     me.calc_loop_triangles()
     nt = len(me.loop_triangles)
     loops = np.empty(nt * 3, dtype=np.int64)
     me.loop_triangles.foreach_get("loops", loops)
     poly = np.empty(nt, dtype=np.int64)
     me.loop_triangles.foreach_get("polygon_index", poly)
-    provoking = start + np.where(total > 4, 0, total - 1)
-    has = (loops.reshape(-1, 3) == provoking[poly][:, None]).any(axis=1)
-    out = np.ones(len(start), dtype=bool)
+    return loops.reshape(-1, 3), poly
+
+
+def _blender_fans(loops: np.ndarray, poly: np.ndarray, corner: np.ndarray, nf: int) -> np.ndarray:
+    """Per face: every triangle Blender renders it with has the provoking corner, so Blender's
+    triangles are the fan itself (a quad Blender splits 1-3, whatever its shape)."""
+    has = (loops == corner[poly][:, None]).any(axis=1)
+    out = np.ones(nf, dtype=bool)
     np.logical_and.at(out, poly, has)
     return out
 
 
-def _check(corner_pos: np.ndarray, tri: np.ndarray, face: np.ndarray, start, total, path: str,
-           same: np.ndarray) -> None:
+def _not_the_fan(corner_pos: np.ndarray, tri: np.ndarray, face: np.ndarray, start, total,
+                 same: np.ndarray) -> np.ndarray:
+    """(F,) the faces whose fan would cover other pixels or depths than Blender's triangles: not
+    planar, or a fan that folds back (a concave face)."""
+    nf = len(total)
+    out = np.zeros(nf, dtype=bool)
     big = (total[face] > 3) & ~same[face]
     if not big.any():
-        return
+        return out
     tri, face = tri[big], face[big]
     p = corner_pos[tri]
     cross = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
-    nf = len(total)
     normal = np.zeros((nf, 3))
     np.add.at(normal, face, cross)
     folded = np.zeros(nf)
@@ -101,20 +119,4 @@ def _check(corner_pos: np.ndarray, tri: np.ndarray, face: np.ndarray, start, tot
     np.maximum.at(off, corner_face, np.abs(np.einsum("ij,ij->i", rel, unit[corner_face])))
     size = np.zeros(nf)
     np.maximum.at(size, corner_face, np.linalg.norm(rel, axis=1))
-    bad_plane = (off > PLANAR_TOL * size) & ~same
-    bad_fold &= ~same
-    for i in np.flatnonzero(bad_plane | bad_fold)[:1]:
-        kind = "quad (GL_QUADS)" if total[i] == 4 else f"{total[i]}-gon (GL_POLYGON)"
-        corner_name = "fourth" if total[i] == 4 else "first"
-        if bad_plane[i]:
-            value = f"a non-planar {kind}: a corner {off[i]:.3g} off its plane (face size {size[i]:.3g})"
-            why = ("Blender renders it with its own triangles (a quad split 0-2), whose depth and silhouette "
-                   "differ from the fan's through the provoking corner")
-        else:
-            value = f"a concave {kind}"
-            why = f"the fan of triangles ending with its {corner_name} corner would cover other pixels than the face"
-        raise UnsupportedError(
-            f"{path}.polygons[{i}]", value,
-            f"lit flat, a face shows its {corner_name} corner's colour (GL_FLAT, Table 2.2), and a scene file's "
-            f"triangle shows its own last vertex's: {why}, so no scene-file triangles reproduce it; make the face "
-            "planar and convex, triangulate it (Face > Triangulate Faces), or check --method smooth")
+    return ((off > PLANAR_TOL * size) | bad_fold) & ~same

@@ -116,6 +116,28 @@ def _check_triangles(path: str, mesh: Mesh) -> None:
                                    "a triangle repeating a vertex cannot be a Blender face (unsupported geometry)")
 
 
+def provoking_last(path: str, mesh: Mesh, flat: bool) -> Mesh:
+    """The mesh with each triangle turned (cyclically: its winding kept) so that its provoking
+    vertex (Mesh.provoking) is its last corner, the one Blender's flat tree shows (GL_TRIANGLES'
+    last). A triangle whose provoking vertex is not one of its corners (the exporter's split of a
+    bent quad or concave polygon) has no Blender triangle that shows it: drawn flat, it is refused
+    by `path`.provoking[t]; smooth, the field does not matter."""
+    if mesh.provoking is None:
+        return mesh
+    tris = mesh.triangles
+    at = tris == mesh.provoking[:, None]
+    missing = ~at.any(axis=1)
+    if flat and missing.any():
+        t = int(np.argmax(missing))
+        raise UnsupportedError(f"{path}.provoking[{t}]", int(mesh.provoking[t]),
+                               f"not a corner of triangle {tris[t].tolist()}: a Blender triangle lit flat shows one "
+                               "of its own corners, so no import shows another vertex's colour (the reference "
+                               "renders the file; import it smooth)")
+    k = np.where(missing, 2, np.argmax(at, axis=1))  # the provoking corner's place: 0, 1 or 2
+    turn = (np.arange(3)[None, :] + k[:, None] + 1) % 3
+    return dataclasses.replace(mesh, triangles=np.take_along_axis(tris, turn, axis=1), provoking=None)
+
+
 def has_gl_state(scene) -> bool:
     """The scene holds GL state of its own (set up by an import, the panels or Apply)."""
     return scene.get(stored_state.GL_TAG) == "scene" or "gl_method" in scene or any(
@@ -187,7 +209,8 @@ def plan(s: Scene, scene, options: ImportOptions = ImportOptions(), method: str 
     objects = []
     pl = space_mapping.placement(s)
     for i, obj in enumerate(s.objects):
-        mesh = obj.mesh()
+        flat = method == "flat" or (method is None and s.draw_state(obj).shade_model == "flat")
+        mesh = provoking_last(f"objects[{i}].mesh.inline", obj.mesh(), flat)
         _check_triangles(f"objects[{i}]", mesh)
         objects.append(PlannedObject(obj, mesh, space_mapping.object_matrix(s, pl, obj)))
     cp = space_mapping.camera_params(s)

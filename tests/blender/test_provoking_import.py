@@ -1,0 +1,47 @@
+"""Scene files with a per-triangle provoking vertex (`provoking`) imported into the factory
+startup file: a triangle whose provoking vertex is one of its corners is turned (its winding
+kept) so that Blender's flat tree, which shows a triangle's last corner, shows it; one whose
+provoking vertex it lacks is refused by path when drawn flat, before anything is written."""
+import numpy as np
+import pytest
+
+from blender_helpers import require_bpy
+
+bpy = require_bpy()
+
+from gl_lighting.blender.scene_io import exact_render, importer  # noqa: E402
+from gl_lighting.blender.scene_io.space_mapping import UnsupportedError  # noqa: E402
+from gl_lighting.core import compare, render, scene as sc  # noqa: E402
+from test_provoking_field import _quad, _scene  # noqa: E402
+
+
+def _flat_error(d):
+    s = sc.scene_from_dict(d)
+    importer.build_scene(s)
+    bpy.data.objects["Cube"].hide_render = True
+    blender = exact_render.render(bpy.context.scene)
+    ref = render.render(s, None)
+    mask = render.comparable(ref, blender.coverage, None)
+    assert mask.sum() > 300 and int((blender.coverage != ref.coverage).sum()) == 0
+    return compare.compare(blender.rgba, ref.rgba, mask).max_error_255
+
+
+def test_provoking_corners_are_turned_last(factory_startup):
+    # triangle 0 shows its first corner, triangle 1 its second: each a corner of its own
+    d = _scene(_quad(provoking=(0, 2)))
+    assert _flat_error(d) <= 0.5
+    me = bpy.data.objects["q"].data
+    assert [list(p.vertices)[-1] for p in me.polygons] == [0, 2]
+    plain = _scene(_quad(provoking=None))
+    assert np.abs(render.render(sc.scene_from_dict(d), None).rgba
+                  - render.render(sc.scene_from_dict(plain), None).rgba).max() * 255 > 2  # it shows
+
+
+def test_a_provoking_vertex_outside_its_triangle_is_refused_flat(factory_startup):
+    before = set(bpy.data.objects.keys()), set(bpy.data.meshes.keys())
+    with pytest.raises(UnsupportedError) as e:
+        importer.build_scene(sc.scene_from_dict(_scene(_quad(provoking=(3, 3)))))
+    assert e.value.path == "objects[0].mesh.inline.provoking[0]" and "not a corner of triangle [0, 1, 2]" in str(e.value)
+    assert (set(bpy.data.objects.keys()), set(bpy.data.meshes.keys())) == before
+    importer.build_scene(sc.scene_from_dict(_scene(_quad(provoking=(3, 3)), shade_model="smooth")))  # smooth: fine
+    assert "q" in bpy.data.objects
