@@ -193,8 +193,8 @@ def test_check_blend_flat_takes_quads_and_exports_a_bent_one(tmp_path, capsys):
     """Flat shading of a quad is GL_QUADS (the fourth corner's colour): the scene file gets two
     triangles ending with that corner, so the check compares like with like; a non-planar quad,
     whose split Blender decides, is exported as Blender's triangles given the fourth corner
-    (`provoking`), which the check's rebuild in Blender cannot show, so it is refused there by
-    path (test_flat_quads.py has the lit cases)."""
+    (`provoking`), which the check's rebuild merges back into the quad (test_flat_quads.py has
+    the lit cases)."""
     from gl_lighting.blender import stored_state
 
     bpy.ops.mesh.primitive_plane_add(size=2.0)
@@ -216,6 +216,4 @@ def test_check_blend_flat_takes_quads_and_exports_a_bent_one(tmp_path, capsys):
     assert cli.main(["check", str(path), "--method", "flat", "--allow-no-lights", "--size", "32x32",
                      "--out", str(tmp_path / "o")]) == 0
     capsys.readouterr()
-    assert cli.main(["check", str(bent), "--method", "flat", "--allow-no-lights", "--out", str(tmp_path / "o")]) == 2
-    err = capsys.readouterr().err
-    assert "objects[0].mesh.inline.provoking[0] = 3: not a corner of triangle" in err, err
+    assert cli.main(["check", str(bent), "--method", "flat", "--allow-no-lights", "--out", str(tmp_path / "o")]) == 0

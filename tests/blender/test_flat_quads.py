@@ -294,10 +294,10 @@ def test_non_planar_flat_quad_is_blenders_split_with_the_fourth_corner(factory_s
     assert stats.max_error_255 <= TOLERANCE, stats
     path = tmp_path / "bent.blend"
     bpy.ops.wm.save_as_mainfile(filepath=str(path))
-    # the check rebuilds the exported scene in Blender, whose flat triangle shows one of its own
-    # corners: a triangle given another vertex is refused by path (docs/blender-mapping.md)
+    # the check rebuilds the exported scene in Blender: the triangles lacking their provoking vertex
+    # become their bent quad again (import_plan.provoking_last), which Blender splits as before
     code, line, _ = checker.check_task(_task(path, tmp_path / "out", "flat"))
-    assert code == 2 and "provoking[" in line and "not a corner of triangle" in line, line
+    assert code == 0, line
 
 
 @pytest.mark.parametrize("lifted", [1, 3])
@@ -322,7 +322,7 @@ def test_non_planar_flat_quad_is_gl_quads_in_mesa(factory_startup, gl, lifted):
     assert compare.compare(ref.rgba, mesa, mask).max_error_255 <= TOLERANCE
 
 
-def test_flat_subdivision_surface_exports_flat(factory_startup):
+def test_flat_subdivision_surface_exports_flat(factory_startup, tmp_path):
     """A Subdivision Surface (level 2) over the factory Cube lit flat: its bent quads as Blender's
     own triangles through each quad's fourth corner, against the reference of the export."""
     _light, cube = _factory_gl()
@@ -334,6 +334,10 @@ def test_flat_subdivision_surface_exports_flat(factory_startup):
     assert len(inline["triangles"]) == 6 * 16 * 2 and "provoking" in inline
     stats = _against_reference(bpy.context.scene)
     assert stats.max_error_255 <= TOLERANCE, stats
+    path = tmp_path / "subsurf.blend"  # the check also rebuilds the export in Blender: quads again
+    bpy.ops.wm.save_as_mainfile(filepath=str(path))
+    code, line, _ = checker.check_task(_task(path, tmp_path / "out", "flat"))
+    assert code == 0, line
 
 
 def test_concave_ngon_lit_flat_is_its_own_triangles_with_the_first_corner(factory_startup):

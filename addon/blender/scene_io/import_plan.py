@@ -61,6 +61,9 @@ class PlannedObject:
     mesh: Mesh
     matrix_world: np.ndarray
     draw_state: dict = field(default_factory=dict)  # the object's own draw-state properties
+    # flat with triangles lacking their provoking vertex: every face, in order, as vertex lists
+    # (the file's triangles, and those groups merged back into the quad or polygon they split)
+    polygons: list | None = None
 
 
 @dataclass
@@ -116,26 +119,63 @@ def _check_triangles(path: str, mesh: Mesh) -> None:
                                    "a triangle repeating a vertex cannot be a Blender face (unsupported geometry)")
 
 
-def provoking_last(path: str, mesh: Mesh, flat: bool) -> Mesh:
-    """The mesh with each triangle turned (cyclically: its winding kept) so that its provoking
-    vertex (Mesh.provoking) is its last corner, the one Blender's flat tree shows (GL_TRIANGLES'
-    last). A triangle whose provoking vertex is not one of its corners (the exporter's split of a
-    bent quad or concave polygon) has no Blender triangle that shows it: drawn flat, it is refused
-    by `path`.provoking[t]; smooth, the field does not matter."""
+def provoking_last(path: str, mesh: Mesh, flat: bool) -> tuple[Mesh, list | None]:
+    """(the mesh with each triangle turned, cyclically so its winding is kept, to end with its
+    provoking vertex (Mesh.provoking), the corner Blender's flat tree shows of a triangle;
+    polygons or None). A triangle whose provoking vertex v it lacks (the exporter's split of a
+    bent quad or a concave polygon) has no Blender triangle that shows it: drawn flat, the run of
+    consecutive triangles provoked by v around it is merged back into the face it split, a quad
+    ending with v (GL_QUADS' fourth corner) or a polygon starting with v (GL_POLYGON's first),
+    which Blender splits again (importer.make_mesh checks it splits it into those very
+    triangles). A run whose outline is not one simple loop through v is refused by
+    `path`.provoking[t]. Smooth, the field plays no part."""
     if mesh.provoking is None:
-        return mesh
-    tris = mesh.triangles
-    at = tris == mesh.provoking[:, None]
+        return mesh, None
+    tris, prov = mesh.triangles, mesh.provoking
+    at = tris == prov[:, None]
     missing = ~at.any(axis=1)
-    if flat and missing.any():
-        t = int(np.argmax(missing))
-        raise UnsupportedError(f"{path}.provoking[{t}]", int(mesh.provoking[t]),
-                               f"not a corner of triangle {tris[t].tolist()}: a Blender triangle lit flat shows one "
-                               "of its own corners, so no import shows another vertex's colour (the reference "
-                               "renders the file; import it smooth)")
     k = np.where(missing, 2, np.argmax(at, axis=1))  # the provoking corner's place: 0, 1 or 2
     turn = (np.arange(3)[None, :] + k[:, None] + 1) % 3
-    return dataclasses.replace(mesh, triangles=np.take_along_axis(tris, turn, axis=1), provoking=None)
+    turned = dataclasses.replace(mesh, triangles=np.take_along_axis(tris, turn, axis=1), provoking=None)
+    if not flat or not missing.any():
+        return turned, None
+    polygons, t, n = [], 0, len(tris)
+    while t < n:
+        end = t + 1
+        while end < n and prov[end] == prov[t]:
+            end += 1
+        if not missing[t:end].any():
+            polygons.extend(turned.triangles[t:end].tolist())
+        else:
+            polygons.append(_outline(path, tris[t:end], int(prov[t]), t + int(np.argmax(missing[t:end]))))
+        t = end
+    return turned, polygons
+
+
+def _outline(path: str, tris: np.ndarray, v: int, first_missing: int) -> list[int]:
+    """The corners of the face the triangles split, in their winding: the boundary edges (those
+    used once) chained into one loop, turned so that v is last of a quad or first of a polygon."""
+    def refuse(why):
+        raise UnsupportedError(f"{path}.provoking[{first_missing}]", v,
+                               f"not a corner of its triangle, and {why}: a Blender triangle lit flat shows one of "
+                               "its own corners, so the import cannot show this vertex's colour (the reference "
+                               "renders the file; import it smooth)")
+    edges = {}
+    for a, b, c in tris.tolist():
+        for e in ((a, b), (b, c), (c, a)):
+            edges[e] = edges.get(e, 0) + 1
+    boundary = {a: b for (a, b) in edges if (b, a) not in edges}
+    if len(boundary) != len([e for e in edges if (e[1], e[0]) not in edges]) or v not in boundary:
+        refuse("its run of triangles provoked by the same vertex does not outline one face through it")
+    loop = [v]
+    while len(loop) <= len(boundary):
+        nxt = boundary[loop[-1]]
+        if nxt == v:
+            break
+        loop.append(nxt)
+    if len(loop) != len(boundary) or len(loop) != len(tris) + 2:
+        refuse("its run of triangles provoked by the same vertex is not one simple face")
+    return loop[1:] + [v] if len(loop) == 4 else loop
 
 
 def has_gl_state(scene) -> bool:
@@ -210,9 +250,9 @@ def plan(s: Scene, scene, options: ImportOptions = ImportOptions(), method: str 
     pl = space_mapping.placement(s)
     for i, obj in enumerate(s.objects):
         flat = method == "flat" or (method is None and s.draw_state(obj).shade_model == "flat")
-        mesh = provoking_last(f"objects[{i}].mesh.inline", obj.mesh(), flat)
+        mesh, polygons = provoking_last(f"objects[{i}].mesh.inline", obj.mesh(), flat)
         _check_triangles(f"objects[{i}]", mesh)
-        objects.append(PlannedObject(obj, mesh, space_mapping.object_matrix(s, pl, obj)))
+        objects.append(PlannedObject(obj, mesh, space_mapping.object_matrix(s, pl, obj), polygons=polygons))
     cp = space_mapping.camera_params(s)
     placements = [space_mapping.light_placement(s, pl, sl) for sl in s.lights]
 

@@ -132,17 +132,20 @@ def _set_matrix(obj, m: np.ndarray) -> None:
         obj.matrix_parent_inverse = target
 
 
-def _fill_triangles(me, positions: np.ndarray, triangles: np.ndarray) -> None:
+def _fill_triangles(me, positions: np.ndarray, triangles: np.ndarray, polygons: list | None = None) -> None:
     """What Mesh.from_pydata(positions, [], triangles) writes, from the arrays themselves:
     from_pydata goes through a Python tuple of every coordinate and index, most of the import
-    of a big mesh. Coordinates are rounded to float32 as Blender stores them either way."""
-    t = len(triangles)
+    of a big mesh. Coordinates are rounded to float32 as Blender stores them either way.
+    `polygons` (import_plan.provoking_last): the faces as vertex lists instead."""
+    sizes = np.full(len(triangles), 3) if polygons is None else np.array([len(f) for f in polygons], dtype=np.int64)
+    t = len(sizes)
     me.vertices.add(len(positions))
-    me.loops.add(3 * t)
+    me.loops.add(int(sizes.sum()))
     me.polygons.add(t)
     me.vertices.foreach_set("co", np.ascontiguousarray(positions, dtype=np.float32).ravel())
-    me.polygons.foreach_set("loop_start", np.arange(0, 3 * t, 3, dtype=np.int32))
-    corners = np.ascontiguousarray(triangles, dtype=np.int32).ravel()
+    me.polygons.foreach_set("loop_start", (np.cumsum(sizes) - sizes).astype(np.int32))
+    corners = np.ascontiguousarray(triangles if polygons is None else
+                                   np.concatenate([np.asarray(f) for f in polygons]) if t else [], dtype=np.int32).ravel()
     corner_vert = me.attributes.get(".corner_vert")  # Blender 4.0+; MeshLoop.vertex_index sets one at a time
     if corner_vert is not None:
         corner_vert.data.foreach_set("value", corners)
@@ -152,11 +155,25 @@ def _fill_triangles(me, positions: np.ndarray, triangles: np.ndarray) -> None:
         me.update(calc_edges=True)
 
 
-def make_mesh(name: str, obj, mesh, matrix_world: np.ndarray):
+def _split_as_the_file(me, triangles: np.ndarray) -> bool:
+    """Blender splits the merged faces into exactly the file's triangles (as vertex sets)."""
+    me.calc_loop_triangles()
+    got = np.empty(len(me.loop_triangles) * 3, dtype=np.int64)
+    me.loop_triangles.foreach_get("vertices", got)
+    return len(got) == triangles.size and np.array_equal(
+        np.unique(np.sort(got.reshape(-1, 3), axis=1), axis=0), np.unique(np.sort(triangles, axis=1), axis=0))
+
+
+def make_mesh(name: str, obj, mesh, matrix_world: np.ndarray, polygons: list | None = None):
     me = bpy.data.meshes.new(name)
-    _fill_triangles(me, mesh.positions, mesh.triangles)
+    _fill_triangles(me, mesh.positions, mesh.triangles, polygons)
     n = len(mesh.positions)
-    if len(me.vertices) != n or len(me.polygons) != len(mesh.triangles):
+    if polygons is not None and not _split_as_the_file(me, mesh.triangles):
+        bpy.data.meshes.remove(me)
+        raise UnsupportedError(f"objects[{obj.name}].mesh.inline.provoking", "triangles lacking their provoking vertex",
+                               "Blender splits the quads and polygons they come from otherwise, so lit flat no Blender "
+                               "face shows them as the file does (the reference renders the file; import it smooth)")
+    if len(me.vertices) != n or len(me.polygons) != (len(mesh.triangles) if polygons is None else len(polygons)):
         raise UnsupportedError(f"objects[{obj.name}].mesh", f"{len(mesh.triangles)} triangles",
                                "Blender did not keep every vertex and triangle (unsupported geometry)")
     normals = np.asarray(mesh.normals, dtype=float)
@@ -240,7 +257,7 @@ def write(p: ImportPlan, *, normal_source: str = "gl", compile: bool = True) -> 
             res.materials[name] = mat
         for planned in p.objects:
             obj = planned.source
-            me = make_mesh(obj.name, obj, planned.mesh, planned.matrix_world)
+            me = make_mesh(obj.name, obj, planned.mesh, planned.matrix_world, planned.polygons)
             me.materials.append(res.materials[obj.material])
             bobj = bpy.data.objects.new(obj.name, me)
             coll.objects.link(bobj)
