@@ -36,6 +36,7 @@ class LitObject:
     front: tuple[np.ndarray, np.ndarray]  # clamped (primary, secondary) per vertex
     back: tuple[np.ndarray, np.ndarray]  # the colours back faces show
     vertex_materials: dict | None = None  # Mesh.vertex_materials
+    provoking: np.ndarray | None = None  # (T,) Mesh.provoking: each triangle's flat vertex, else its last
 
 
 @dataclass
@@ -149,7 +150,7 @@ def light_object(scene: Scene, obj: SceneObject, lights: list[ev.EyeLight], inde
     colors = object_colors(obj, mesh)
     if not scene.lighting:  # unlit: the current colour, as GL does with GL_LIGHTING off
         c = (ev.clamp(colors), np.zeros_like(colors))
-        return LitObject(pos, normal, clip, mesh.triangles, colors, c, c, mesh.vertex_materials)
+        return LitObject(pos, normal, clip, mesh.triangles, colors, c, c, mesh.vertex_materials, mesh.provoking)
     front_mat, back_mat = materials(scene, obj, colors, mesh.vertex_materials)
     front = tuple(map(ev.clamp, _finite_lit(index, obj, ev.light_vertices(pos, normal, lights, scene.light_model,
                                                                             front_mat))))
@@ -158,7 +159,7 @@ def light_object(scene: Scene, obj: SceneObject, lights: list[ev.EyeLight], inde
                                                                                back_mat))))
     else:
         back = front  # one-sided lighting: back faces show the front colour
-    return LitObject(pos, normal, clip, mesh.triangles, colors, front, back, mesh.vertex_materials)
+    return LitObject(pos, normal, clip, mesh.triangles, colors, front, back, mesh.vertex_materials, mesh.provoking)
 
 
 def color_sum(primary: np.ndarray, secondary: np.ndarray) -> np.ndarray:
@@ -217,6 +218,10 @@ def _render(scene: Scene, method) -> Image:
     tris = np.vstack([o.tris + off for o, off in zip(lit, offsets)]) if lit else np.zeros((0, 3), np.int64)
     tri_obj = np.concatenate([np.full(len(o.tris), i) for i, o in enumerate(lit)]) if lit else np.zeros(0, int)
     clip = np.vstack([o.clip for o in lit]) if lit else np.zeros((0, 4))
+    flat_vertex = None  # each triangle's provoking vertex where a mesh gives its own (Mesh.provoking)
+    if any(o.provoking is not None for o in lit):
+        flat_vertex = np.concatenate([(o.tris[:, 2] if o.provoking is None else o.provoking) + off
+                                      for o, off in zip(lit, offsets)])
     cw = np.array([v.front_face == "cw" for v in views], dtype=bool)[tri_obj] if lit else None
     cull = np.array([CULL_BITS[v.cull_face] for v in views], dtype=np.int8)[tri_obj] if lit else None
     frags = rasterize(clip, tris, w, h, cw if cw is not None and cw.any() else None,
@@ -233,10 +238,12 @@ def _render(scene: Scene, method) -> Image:
             values[per_vertex] = _shade_per_vertex(lit, tris, frags.subset(per_vertex), interpolate)
             sel = sel & ~per_vertex
             values[sel] = _shade_per_pixel(scene, views, lit, tris, tri_obj, frags.subset(sel), obj_lights)
-        elif len(set(methods)) == 1:  # every fragment: no subset copies
-            values = _shade_per_vertex(lit, tris, frags, provoking if m == "flat" else interpolate)
         else:
-            values[sel] = _shade_per_vertex(lit, tris, frags.subset(sel), provoking if m == "flat" else interpolate)
+            shade = (lambda f, t, v: provoking(f, t, v, flat_vertex)) if m == "flat" else interpolate
+            if len(set(methods)) == 1:  # every fragment: no subset copies
+                values = _shade_per_vertex(lit, tris, frags, shade)
+            else:
+                values[sel] = _shade_per_vertex(lit, tris, frags.subset(sel), shade)
     _refuse_not_a_number(scene, values, frag_obj)
     return _image(scene, frags, values, frag_obj, methods, lambda: seams.on_seams(
         _seam_colours(lit, [m == "pixel" for m in methods]), tris, clip, frags, EDGE_BARY, SEAM_COLOUR))
