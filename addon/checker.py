@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from . import reporting
-from .core import compare, imageio, limits, render as core_render, scene as core_scene
+from .core import compare, imageio, limits, parallel, render as core_render, scene as core_scene
 from .core.meshes import mesh_size
 from .core.state import GLStateError
 
@@ -187,27 +187,62 @@ def check(scene_path, out_dir, engine: str = "cycles", method: str | None = None
                                None if size is None else f"{size[0]}x{size[1]}", limits.BLENDER_BYTES_PER_PIXEL,
                                limits.BLENDER_BYTES_PER_OBJECT)
     out = prepare_out(out_dir)
-
-    t = time.perf_counter()
+    reference = _start_reference(s, method)
     try:
-        import bpy
-    except ImportError as e:
-        raise CheckError(f"the check needs Blender's Python module: pip install bpy ({e})") from None
-    from .blender.nodegen import compiler
-    from .blender.scene_io import exact_render, importer
-    seconds["import_bpy"] = time.perf_counter() - t
-    exact_render.require_engine(engine)  # before any work: a Blender without EGL aborts in EEVEE
-    if reset:
-        bpy.ops.wm.read_homefile(use_empty=True)
-        return _check_in(bpy.context.scene, scene_path, s, out, engine, method, size, tolerance, normal_source,
-                         build, seconds)
-    from .blender.scene_io import scratch
+        t = time.perf_counter()
+        try:
+            import bpy
+        except ImportError as e:
+            raise CheckError(f"the check needs Blender's Python module: pip install bpy ({e})") from None
+        from .blender.scene_io import exact_render
+        seconds["import_bpy"] = time.perf_counter() - t
+        exact_render.require_engine(engine)  # before any work: a Blender without EGL aborts in EEVEE
+        if reset:
+            bpy.ops.wm.read_homefile(use_empty=True)
+            return _check_in(bpy.context.scene, scene_path, s, out, engine, method, size, tolerance, normal_source,
+                             build, seconds, reference)
+        from .blender.scene_io import scratch
 
-    with scratch.scratch_scene() as target:
-        return _check_in(target, scene_path, s, out, engine, method, size, tolerance, normal_source, build, seconds)
+        with scratch.scratch_scene() as target:
+            return _check_in(target, scene_path, s, out, engine, method, size, tolerance, normal_source, build,
+                             seconds, reference)
+    except Exception:
+        reference.wait()  # Blender's error is the one raised; no reference left running into the next task
+        raise
 
 
-def _check_in(target, scene_path, s, out, engine, method, size, tolerance, normal_source, build, seconds):
+def _reference(s, method):
+    """(per_draw, reference method, the reference Image, its seconds). Per-draw state: each object
+    by its own shade model (flat edge ties left out for flat ones only)."""
+    t = time.perf_counter()
+    per_draw = method != "pixel" and any(s.draw_state(o) != s.base_state() for o in s.objects)
+    ref_method = None if per_draw else method
+    ref = core_render.render(s, ref_method)
+    return per_draw, ref_method, ref, time.perf_counter() - t
+
+
+class _Now:
+    """_reference run where its result is asked for (one core: no thread beside Blender's)."""
+
+    def __init__(self, s, method):
+        self.args = (s, method)
+
+    def wait(self):
+        pass
+
+    def result(self):
+        return _reference(*self.args)
+
+
+def _start_reference(s, method):
+    """The reference, started before Blender on a thread of its own when there is a core for it:
+    it only reads the scene (numpy lets go of the GIL in its loops, Cycles while it renders), and
+    its result or its error arrives where the check used to compute it, after Blender's render."""
+    return parallel.Background(_reference, s, method) if parallel.cores() >= 2 else _Now(s, method)
+
+
+def _check_in(target, scene_path, s, out, engine, method, size, tolerance, normal_source, build, seconds,
+              reference):
     """check()'s Blender part, building into the Blender scene `target`."""
     from .blender.nodegen import compiler
     from .blender.scene_io import exact_render, importer
@@ -222,12 +257,9 @@ def _check_in(target, scene_path, s, out, engine, method, size, tolerance, norma
     rendered = exact_render.render(built.scene, str(out / "blender.exr"), engine=engine, keep=True)
     seconds["render"], seconds["read"] = rendered.seconds, rendered.read_seconds
 
-    # per-draw state: each object by its own shade model (flat edge ties left out for flat ones only)
-    per_draw = method != "pixel" and any(s.draw_state(o) != s.base_state() for o in s.objects)
-    ref_method = None if per_draw else method
     t = time.perf_counter()
-    ref = core_render.render(s, ref_method)
-    seconds["reference"] = time.perf_counter() - t
+    per_draw, ref_method, ref, seconds["reference"] = reference.result()
+    seconds["reference_wait"] = time.perf_counter() - t  # what the reference added after Blender's render
 
     t = time.perf_counter()
     covered = ref.coverage & rendered.coverage

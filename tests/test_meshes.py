@@ -1,5 +1,6 @@
 """Generated meshes: GLUT's counts and parametrisation, outward CCW winding, unit normals."""
 import math
+import time
 
 import numpy as np
 import pytest
@@ -64,3 +65,38 @@ def test_a_shape_built_again_from_its_parameters_is_a_fresh_copy():
     assert again.triangles.max() == len(again.positions) - 1
     other = meshes.mesh_from_spec("objects[2].mesh", {"sphere": {"radius": 1.0, "slices": 6, "stacks": 4}})
     assert np.allclose(np.linalg.norm(other.positions, axis=1), 1.0)  # another radius: another mesh
+
+
+def test_two_threads_asking_for_one_shape_at_once_get_it_built_once(monkeypatch):
+    """The check's reference runs on a thread beside Blender's import (checker._start_reference):
+    both ask for each generated shape, and the cache builds it once."""
+    import threading
+
+    from gl_lighting.core import meshes as m
+
+    monkeypatch.setattr(m, "_CACHE", {})
+    built = []
+    real = m._plan
+
+    def counting_plan(path, spec):
+        vertices, triangles, build = real(path, spec)
+
+        def slow_build():
+            built.append(path)
+            time.sleep(0.05)  # long enough for the other thread to ask meanwhile
+            return build()
+        return vertices, triangles, slow_build
+    monkeypatch.setattr(m, "_plan", counting_plan)
+    spec = {"sphere": {"radius": 1.0, "slices": 12, "stacks": 6}}
+    got = [None, None]
+
+    def ask(i):
+        got[i] = m.mesh_from_spec(f"objects[{i}].mesh", spec)
+    threads = [threading.Thread(target=ask, args=(i,)) for i in range(2)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert len(built) == 1
+    assert len(got[0].positions) == len(got[1].positions) == 2 + 12 * 5  # poles + 5 rings of 12 (glutSolidSphere)
+    assert np.array_equal(got[0].positions, got[1].positions) and got[0].positions is not got[1].positions

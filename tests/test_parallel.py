@@ -60,3 +60,23 @@ def test_a_budget_that_is_no_positive_integer_is_ignored(monkeypatch, value):
 def test_processes_share_the_cores(monkeypatch):
     monkeypatch.setenv(parallel.THREADS_ENV, "8")  # as if the machine had 8 cores
     assert [parallel.share_of_cores(n) for n in (1, 2, 3, 8, 16)] == [8, 4, 2, 1, 1]
+
+
+def test_background_work_hands_over_its_value_or_its_error():
+    assert parallel.Background(lambda a, b: a * b, 6, 7).result() == 42
+
+    def fail():
+        raise ValueError("lights[0].position: the reference's own message")
+    job = parallel.Background(fail)
+    job.wait()  # waiting does not raise: the error is the caller's to take with result()
+    with pytest.raises(ValueError, match=r"^lights\[0\]\.position: the reference's own message$"):
+        job.result()
+
+
+def test_background_work_runs_under_the_callers_errstate():
+    with np.errstate(divide="raise"):
+        job = parallel.Background(lambda: np.float64(1.0) / np.float64(0.0))
+    with pytest.raises(FloatingPointError):
+        job.result()
+    with np.errstate(divide="ignore"):
+        assert parallel.Background(lambda: np.float64(1.0) / np.float64(0.0)).result() == np.inf

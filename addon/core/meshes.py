@@ -9,6 +9,7 @@ for flat shading) is the one a strip would use.
 from __future__ import annotations
 
 import math
+import threading
 from dataclasses import dataclass
 
 import numpy as np
@@ -137,8 +138,11 @@ def _keys(path, spec, required, optional=()):
 
 # generated shapes last built, by their parameters: a scene's objects often share one shape, and a
 # check builds each object's mesh twice (for Blender and for the reference); held to a few entries
-# and CACHE_BYTES in all, handed out as copies
+# and CACHE_BYTES in all, handed out as copies; one lock, held while a shape is built, so that the
+# check's reference (on a thread of its own, parallel.Background) and its Blender import, asking
+# for the same shape at once, build it once
 _CACHE: dict = {}
+_CACHE_LOCK = threading.RLock()
 CACHE_ENTRIES, CACHE_BYTES = 4, 256 << 20
 
 
@@ -151,12 +155,13 @@ def mesh_from_spec(path: str, spec) -> Mesh:
     if kind == "inline" or estimate > CACHE_BYTES:
         return build()
     key = (kind, tuple(sorted((k, tuple(v) if isinstance(v, list) else v) for k, v in arg.items())))
-    mesh = _CACHE.pop(key, None)
-    if mesh is None:
-        mesh = build()
-    _CACHE[key] = mesh  # the most recent last
-    while len(_CACHE) > CACHE_ENTRIES or sum(_nbytes(m) for m in _CACHE.values()) > CACHE_BYTES:
-        del _CACHE[next(iter(_CACHE))]
+    with _CACHE_LOCK:
+        mesh = _CACHE.pop(key, None)
+        if mesh is None:
+            mesh = build()
+        _CACHE[key] = mesh  # the most recent last
+        while len(_CACHE) > CACHE_ENTRIES or sum(_nbytes(m) for m in _CACHE.values()) > CACHE_BYTES:
+            del _CACHE[next(iter(_CACHE))]
     return Mesh(mesh.positions.copy(), mesh.normals.copy(), mesh.triangles.copy())
 
 

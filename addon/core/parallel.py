@@ -25,7 +25,7 @@ def thread_budget() -> int | None:
     return int(value) if value.isdigit() and int(value) > 0 else None
 
 
-def _cores() -> int:
+def cores() -> int:
     """The cores this process may run on (a container's or taskset's limit, not the host's),
     or the budget it was given."""
     budget = thread_budget()
@@ -39,14 +39,14 @@ def _cores() -> int:
 
 def share_of_cores(processes: int) -> int:
     """Threads for each of `processes` processes sharing this machine's cores (at least one)."""
-    return max(1, _cores() // max(1, processes))
+    return max(1, cores() // max(1, processes))
 
 
 def map_threads(fn, items: list) -> list:
     """[fn(item) for item in items], spread over the cores, each under the caller's np.errstate
     (numpy keeps it per thread). The first error raised is raised here."""
     global _POOL
-    workers = _cores()
+    workers = cores()
     # inside a pool thread already, work goes serially: waiting on the pool from it could deadlock
     if len(items) < 2 or workers < 2 or threading.current_thread().name.startswith(_NAME):
         return [fn(item) for item in items]
@@ -64,3 +64,34 @@ def map_threads(fn, items: list) -> list:
 def in_chunks(fn, n: int, size: int) -> None:
     """fn(lo, hi) over [0, n) in chunks of `size`."""
     map_threads(lambda b: fn(*b), [(lo, min(lo + size, n)) for lo in range(0, n, size)])
+
+
+class Background:
+    """fn(*args) on a thread of its own, started at once under the caller's np.errstate (numpy
+    keeps it per thread): result() waits for it and returns its value or raises its error, as the
+    call itself would have there. For work that needs no lock with the caller's (the checker's
+    reference, which reads the scene while Blender renders it: numpy and Cycles both let go of
+    the GIL)."""
+
+    def __init__(self, fn, *args):
+        self._value, self._error = None, None
+        err = np.geterr()
+
+        def run():
+            try:
+                with np.errstate(**err):
+                    self._value = fn(*args)
+            except BaseException as e:  # handed to result()
+                self._error = e
+
+        self._thread = threading.Thread(target=run, name="gl-background", daemon=True)
+        self._thread.start()
+
+    def wait(self) -> None:
+        self._thread.join()
+
+    def result(self):
+        self._thread.join()
+        if self._error is not None:
+            raise self._error
+        return self._value

@@ -3,6 +3,7 @@ of one modifier tree, each reading its own object; the per-object figures come f
 over the image; meshes are written from numpy arrays. Values are checked against the scene
 file itself and the core's independent reference, starting from the factory startup file."""
 import json
+import threading
 
 import numpy as np
 import pytest
@@ -116,3 +117,27 @@ def test_one_pass_figures_do_not_change_with_the_object_order(factory_startup):
     for i, st in enumerate(stats):
         assert st.pixels == int((ref.object_id == i).sum()) > 0
         assert st.max_error_255 == pytest.approx((i + 1) * 0.255)
+
+
+def test_the_reference_on_its_own_thread_gives_the_report_computed_after_the_render(factory_startup, tmp_path,
+                                                                                     monkeypatch):
+    """The check starts the reference before Blender on a thread of its own (two cores or more):
+    the figures are those of the reference computed after Blender's render, as on one core."""
+    path = tmp_path / "nine.json"
+    path.write_text(json.dumps(_scene()))
+    reports = {}
+    for threads in ("1", "2"):
+        monkeypatch.setenv("GL_LIGHTING_THREADS", threads)
+        reports[threads] = checker.check(path, tmp_path / threads).report
+    assert reports["1"]["ok"] and reports["2"]["ok"]
+    assert not [t for t in threading.enumerate() if t.name == "gl-background"]  # none left running
+    for key in ("overall", "coverage", "objects"):
+        assert reports["1"][key] == reports["2"][key]
+    s = sc.scene_from_dict(_scene())
+    ref = render.render(s, None)  # the core's reference, here, against what the threaded check compared
+    rendered = exact_render.read_exr(str(tmp_path / "2" / "blender.exr"))
+    mask = render.comparable(ref, rendered[..., 3] > 0, None)
+    assert reports["2"]["overall"]["pixels"] == int(mask.sum())
+    assert reports["2"]["overall"]["max_error_255"] == pytest.approx(compare.compare(rendered, ref.rgba, mask)
+                                                                     .max_error_255, abs=0)
+
