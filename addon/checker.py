@@ -221,30 +221,38 @@ def _reference(s, method):
     return per_draw, ref_method, ref, time.perf_counter() - t
 
 
-class _Now:
-    """_reference run where its result is asked for (one core: no thread beside Blender's)."""
+class _Reference:
+    """_reference(s, method), started on a thread of its own by start() when there is a core for
+    it, else run where its result is asked for."""
 
     def __init__(self, s, method):
-        self.args = (s, method)
+        self.args, self.job = (s, method), None
+
+    def start(self):
+        if self.job is None and parallel.cores() >= 2:
+            self.job = parallel.Background(_reference, *self.args)
 
     def wait(self):
-        pass
+        if self.job is not None:
+            self.job.wait()
 
     def result(self):
-        return _reference(*self.args)
+        return self.job.result() if self.job is not None else _reference(*self.args)
 
 
-def _start_reference(s, method):
+def _start_reference(s, method) -> _Reference:
     """The reference, started before Blender on a thread of its own when there is a core for it:
     it only reads the scene (numpy lets go of the GIL in its loops, Cycles while it renders), and
     its result or its error arrives where the check used to compute it, after Blender's render."""
-    return parallel.Background(_reference, s, method) if parallel.cores() >= 2 else _Now(s, method)
+    ref = _Reference(s, method)
+    ref.start()
+    return ref
 
 
 def _check_in(target, scene_path, s, out, engine, method, size, tolerance, normal_source, build, seconds,
               reference):
     """check()'s Blender part, building into the Blender scene `target`."""
-    from .blender.nodegen import compiler
+    from .blender.nodegen import builder, compiler
     from .blender.scene_io import exact_render, importer
 
     # the sampler's offset is measured (once per process) before the scene is built: each render
@@ -252,7 +260,8 @@ def _check_in(target, scene_path, s, out, engine, method, size, tolerance, norma
     exact_render.sample_offset(engine)
     built = importer.build_scene(s, target, method=method, normal_source=normal_source, compile=False)
     seconds["build"] = built.seconds["build"]
-    comp = compiler.compile_scene(built.scene, method=method, normal_source=normal_source, build=build)
+    with builder.without_layout():  # the check's file is not opened: its trees need no node locations
+        comp = compiler.compile_scene(built.scene, method=method, normal_source=normal_source, build=build)
     seconds["compile"] = comp.seconds
     rendered = exact_render.render(built.scene, str(out / "blender.exr"), engine=engine, keep=True)
     seconds["render"], seconds["read"] = rendered.seconds, rendered.read_seconds

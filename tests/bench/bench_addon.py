@@ -339,20 +339,42 @@ def check_process(args: list[str], env=None) -> tuple[float, dict, str]:
     return wall, report, p.stdout.strip()
 
 
+def reference_process(scene: Path) -> float:
+    """The reference-only process of the same scene: `python -m gl_lighting render`."""
+    with tempfile.TemporaryDirectory(prefix="gl_bench_render_") as out:
+        t = time.perf_counter()
+        p = subprocess.run([sys.executable, "-m", "gl_lighting", "render", str(scene), "--out",
+                            str(Path(out) / "r.npy")], capture_output=True, text=True, cwd=ROOT)
+        wall = time.perf_counter() - t
+        if p.returncode != 0:
+            raise RuntimeError(f"render {scene} exited {p.returncode}: {p.stderr[-2000:]}")
+    return wall
+
+
 def bench_checker(runs: int = 3) -> dict:
+    """The check and the reference-only render of the default scene, interleaved, `runs` each."""
     args = [str(SPHERE.relative_to(ROOT))]  # the scene's own method: GL_SMOOTH, per vertex
-    results = [check_process(args) for _ in range(runs)]
+    results, refs = [], []
+    for _ in range(runs):
+        results.append(check_process(args))
+        refs.append(reference_process(SPHERE))
     walls = [w for w, _, _ in results]
     i = walls.index(statistics.median(walls))
     wall, report, line = results[i]
     stages = report["seconds"]
-    other = wall - sum(stages.values())
+    # the reference runs on a thread beside Blender (checker._start_reference): only what it
+    # added after Blender's render (reference_wait) is time of its own
+    serial = {k: v for k, v in stages.items() if k != "reference"}
+    other = wall - sum(serial.values())
+    ref = statistics.median(refs)
     print(f"(c) python -m gl_lighting check {' '.join(args)} --out DIR  ({report['size'][0]}x{report['size'][1]}, "
-          f"median of {runs}): {wall:.2f} s  (aim <= 5 s)")
+          f"median of {runs}): {wall:.2f} s [{min(walls):.2f}-{max(walls):.2f}]  (aim <= 5 s); reference-only "
+          f"process {ref:.2f} s [{min(refs):.2f}-{max(refs):.2f}]: check / reference {wall / ref:.2f} (aim <= 4)")
     print("    " + ", ".join(f"{k} {v:.3f}" for k, v in stages.items())
-          + f", python start + imports + exit {other:.3f} s")
+          + f"; python start + imports + exit {other:.3f} s (the reference on its own thread: not in the sum)")
     print(f"    {line}")
-    return {"wall": wall, "walls": walls, "stages": stages, "other": other, "summary": line}
+    return {"wall": wall, "walls": walls, "stages": stages, "other": other, "summary": line, "reference": ref,
+            "reference_walls": refs}
 
 
 # --- (e) the per-vertex modifier's cost per frame -------------------------------------------------

@@ -141,3 +141,25 @@ def test_the_reference_on_its_own_thread_gives_the_report_computed_after_the_ren
     assert reports["2"]["overall"]["max_error_255"] == pytest.approx(compare.compare(rendered, ref.rgba, mask)
                                                                      .max_error_255, abs=0)
 
+
+
+def test_trees_built_by_a_check_are_not_laid_out_and_others_are(factory_startup, tmp_path):
+    """A check's trees skip the layout (builder.without_layout: nobody opens its file); trees
+    built outside it, as the panels do, still get node locations."""
+    from gl_lighting.blender.nodegen import builder
+
+    s = sc.scene_from_dict(_scene())
+    built = importer.build_scene(s, bpy.data.scenes.new("GL"), method="smooth", compile=False)
+    with builder.without_layout():
+        compiler.compile_scene(built.scene, method="smooth")
+    groups = list(bpy.data.node_groups)  # the factory file has none: all are the compile's
+    assert len(groups) >= 3 and {tuple(n.location) for g in groups for n in g.nodes} == {(0.0, 0.0)}
+    names = [g.name for g in groups]
+    for o in built.objects:
+        per_vertex.remove_modifier(o)  # and its tree
+    for name in names:
+        if name in bpy.data.node_groups:
+            bpy.data.node_groups.remove(bpy.data.node_groups[name])
+    compiler.compile_scene(built.scene, method="smooth")
+    laid = {g.name: len({tuple(n.location) for n in g.nodes}) for g in bpy.data.node_groups}
+    assert len(laid) >= 3 and all(count > 1 for count in laid.values()) and max(laid.values()) > 10

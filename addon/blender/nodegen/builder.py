@@ -19,6 +19,20 @@ NodeSocket = bpy.types.NodeSocket
 
 # Vector Math operations whose result is the "Value" output, not "Vector"
 _VMATH_SCALAR = {"DOT_PRODUCT", "LENGTH", "DISTANCE"}
+_LAYOUT = [True]
+
+
+@contextmanager
+def without_layout():
+    """Trees built inside are not laid out (layout() does nothing): for a headless check, whose
+    file nobody opens. A node's location changes nothing Blender evaluates, and each one set
+    costs a node tree update (0.3-0.5 ms here: about a sixth of a compile)."""
+    before = _LAYOUT[0]
+    _LAYOUT[0] = False
+    try:
+        yield
+    finally:
+        _LAYOUT[0] = before
 
 
 def has_outputs(tree, outputs) -> bool:
@@ -185,6 +199,8 @@ class Builder:
         horizontal band of its own, stacked top to bottom in creation order, so frames never
         overlap and data flows rightwards inside and across them. `nodes` restricts the layout
         to those nodes (default: the whole tree); `origin` is the top-left corner."""
+        if not _LAYOUT[0]:
+            return
         source = self.tree.nodes if nodes is None else nodes
         nodes = [n for n in source if n.bl_idname != "NodeFrame"]
         gin, gout = self._group_in, self._group_out
