@@ -240,12 +240,22 @@ class _Reference:
         return self.job.result() if self.job is not None else _reference(*self.args)
 
 
+# the reference is array work (numpy lets go of the GIL in its loops) where each object's mesh is
+# big; for many small objects it is mostly Python, which a thread beside Blender's would only run
+# in turns with it, paying a GIL hand-over each time (measured: 400 spheres of 82 vertices checked
+# slower so on a loaded machine, 1M vertices faster)
+THREAD_VERTICES_PER_OBJECT = 10_000
+
+
 def _start_reference(s, method) -> _Reference:
-    """The reference, started before Blender on a thread of its own when there is a core for it:
-    it only reads the scene (numpy lets go of the GIL in its loops, Cycles while it renders), and
-    its result or its error arrives where the check used to compute it, after Blender's render."""
+    """The reference, started before Blender on a thread of its own when there is a core for it
+    and it is array work (THREAD_VERTICES_PER_OBJECT): it only reads the scene (numpy lets go of
+    the GIL in its loops, Cycles while it renders), and its result or its error arrives where the
+    check used to compute it, after Blender's render."""
     ref = _Reference(s, method)
-    ref.start()
+    vertices = sum(mesh_size(f"objects[{i}].mesh", o.mesh_spec, validated=True)[0] for i, o in enumerate(s.objects))
+    if vertices >= THREAD_VERTICES_PER_OBJECT * len(s.objects):
+        ref.start()
     return ref
 
 

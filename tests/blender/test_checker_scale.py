@@ -125,10 +125,15 @@ def test_the_reference_on_its_own_thread_gives_the_report_computed_after_the_ren
     the figures are those of the reference computed after Blender's render, as on one core."""
     path = tmp_path / "nine.json"
     path.write_text(json.dumps(_scene()))
+    monkeypatch.setattr(checker, "THREAD_VERTICES_PER_OBJECT", 1)  # these small spheres too
+    started = []
+    real = checker._Reference.start
+    monkeypatch.setattr(checker._Reference, "start", lambda self: (real(self), started.append(self.job)))
     reports = {}
     for threads in ("1", "2"):
         monkeypatch.setenv("GL_LIGHTING_THREADS", threads)
         reports[threads] = checker.check(path, tmp_path / threads).report
+    assert started[0] is None and started[1] is not None  # inline on one core, on a thread on two
     assert reports["1"]["ok"] and reports["2"]["ok"]
     assert not [t for t in threading.enumerate() if t.name == "gl-background"]  # none left running
     for key in ("overall", "coverage", "objects"):
