@@ -242,8 +242,8 @@ class _Reference:
 
 # the reference is array work (numpy lets go of the GIL in its loops) where each object's mesh is
 # big; for many small objects it is mostly Python, which a thread beside Blender's would only run
-# in turns with it, paying a GIL hand-over each time (measured: 400 spheres of 82 vertices checked
-# slower so on a loaded machine, 1M vertices faster)
+# in turns with it, paying a GIL hand-over each time (measured on a loaded machine: a check of 400
+# spheres of 82 vertices slower with the thread, of a 1M-vertex plane faster; docs/benchmarks.md)
 THREAD_VERTICES_PER_OBJECT = 10_000
 
 

@@ -27,8 +27,9 @@ numbers of a run and the aims).
     after a warm-up each; bpy.ops.render.render without writing a file (aim <= 1.3). The same
     for 1 directional light, and the uber group's time, for comparison.
 (c) The checker on the default scene as a whole process:
-    `python -m gl_lighting check presets/scenes/redbook-5-2-sphere.json --method pixel --out DIR`,
-    wall time (median of 3) and its stages from DIR/report.json (aim <= 5 s).
+    `python -m gl_lighting check presets/scenes/redbook-5-2-sphere.json --out DIR`, wall time
+    (median of 3) and its stages from DIR/report.json (aim <= 5 s), interleaved with the
+    reference-only `python -m gl_lighting render` of the same file: check / reference (aim <= 4).
 (d) EEVEE parity on every preset at 96 px wide (max error in 1/255, tolerance 1) and the EEVEE
     check of the default scene as a process, cold (fresh XDG_CACHE_HOME) and warm.
 """
