@@ -3,6 +3,7 @@ of one modifier tree, each reading its own object; the per-object figures come f
 over the image; meshes are written from numpy arrays. Values are checked against the scene
 file itself and the core's independent reference, starting from the factory startup file."""
 import json
+import threading
 
 import numpy as np
 import pytest
@@ -116,3 +117,54 @@ def test_one_pass_figures_do_not_change_with_the_object_order(factory_startup):
     for i, st in enumerate(stats):
         assert st.pixels == int((ref.object_id == i).sum()) > 0
         assert st.max_error_255 == pytest.approx((i + 1) * 0.255)
+
+
+def test_the_reference_on_its_own_thread_gives_the_report_computed_after_the_render(factory_startup, tmp_path,
+                                                                                     monkeypatch):
+    """The check starts the reference before Blender on a thread of its own (two cores or more):
+    the figures are those of the reference computed after Blender's render, as on one core."""
+    path = tmp_path / "nine.json"
+    path.write_text(json.dumps(_scene()))
+    monkeypatch.setattr(checker, "THREAD_VERTICES_PER_OBJECT", 1)  # these small spheres too
+    started = []
+    real = checker._Reference.start
+    monkeypatch.setattr(checker._Reference, "start", lambda self: (real(self), started.append(self.job)))
+    reports = {}
+    for threads in ("1", "2"):
+        monkeypatch.setenv("GL_LIGHTING_THREADS", threads)
+        reports[threads] = checker.check(path, tmp_path / threads).report
+    assert started[0] is None and started[1] is not None  # inline on one core, on a thread on two
+    assert reports["1"]["ok"] and reports["2"]["ok"]
+    assert not [t for t in threading.enumerate() if t.name == "gl-background"]  # none left running
+    for key in ("overall", "coverage", "objects"):
+        assert reports["1"][key] == reports["2"][key]
+    s = sc.scene_from_dict(_scene())
+    ref = render.render(s, None)  # the core's reference, here, against what the threaded check compared
+    rendered = exact_render.read_exr(str(tmp_path / "2" / "blender.exr"))
+    mask = render.comparable(ref, rendered[..., 3] > 0, None)
+    assert reports["2"]["overall"]["pixels"] == int(mask.sum())
+    assert reports["2"]["overall"]["max_error_255"] == pytest.approx(compare.compare(rendered, ref.rgba, mask)
+                                                                     .max_error_255, abs=0)
+
+
+
+def test_trees_built_by_a_check_are_not_laid_out_and_others_are(factory_startup, tmp_path):
+    """A check's trees skip the layout (builder.without_layout: nobody opens its file); trees
+    built outside it, as the panels do, still get node locations."""
+    from gl_lighting.blender.nodegen import builder
+
+    s = sc.scene_from_dict(_scene())
+    built = importer.build_scene(s, bpy.data.scenes.new("GL"), method="smooth", compile=False)
+    with builder.without_layout():
+        compiler.compile_scene(built.scene, method="smooth")
+    groups = list(bpy.data.node_groups)  # the factory file has none: all are the compile's
+    assert len(groups) >= 3 and {tuple(n.location) for g in groups for n in g.nodes} == {(0.0, 0.0)}
+    names = [g.name for g in groups]
+    for o in built.objects:
+        per_vertex.remove_modifier(o)  # and its tree
+    for name in names:
+        if name in bpy.data.node_groups:
+            bpy.data.node_groups.remove(bpy.data.node_groups[name])
+    compiler.compile_scene(built.scene, method="smooth")
+    laid = {g.name: len({tuple(n.location) for n in g.nodes}) for g in bpy.data.node_groups}
+    assert len(laid) >= 3 and all(count > 1 for count in laid.values()) and max(laid.values()) > 10
