@@ -18,7 +18,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import pytest
 
 import mesa_gl
 from gl_lighting.core import scene as sc

@@ -3,11 +3,9 @@ against their sources, the loader's refusals, and a library rendered by the refe
 real GL (Mesa)."""
 from __future__ import annotations
 
-import copy
 import json
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 from gl_lighting.core import compare, mtl, presets, render

@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 
 from gl_lighting.core import render, scene as sc
-from gl_lighting.core.state import GLStateError
 
 QUAD = {"inline": {"positions": [[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]],
                    "normals": [[0, 0, 1]] * 4, "triangles": [[0, 1, 2], [0, 2, 3]]}}

@@ -26,7 +26,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # tests/, for mesa_gl
 
 from gl_lighting.core import evaluate as ev  # noqa: E402
-from gl_lighting.core import render, state as st  # noqa: E402
+from gl_lighting.core import render  # noqa: E402
 from gl_lighting.core.scene import scene_from_dict  # noqa: E402
 
 MIXED = [dict(position=[1, 1, 1, 0]), dict(position=[2, 1, 3, 1]),

@@ -14,7 +14,6 @@ from test_artist_session import apply_to, gl_by_hand, lit_corners, render_error,
 
 bpy = require_bpy()
 
-from gl_lighting.blender import stored_state  # noqa: E402
 from gl_lighting.blender.editing import live_updates  # noqa: E402
 
 

@@ -4,14 +4,13 @@ Solid view and Material Preview look like GL (type, color, energy, cone, no shad
 material's viewport color follows its GL diffuse; glColorMaterial in the Scene tab."""
 import math
 
-import numpy as np
 import pytest
 
 from blender_helpers import require_bpy
 
 bpy = require_bpy()
 
-from gl_lighting.blender.editing import light_operators, properties  # noqa: E402
+from gl_lighting.blender.editing import light_operators  # noqa: E402
 from gl_lighting.blender.editing.panels import status  # noqa: E402
 from gl_lighting.blender.scene_io import exact_render  # noqa: E402
 

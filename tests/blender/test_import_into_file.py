@@ -7,7 +7,6 @@ remapped to the next free one (or the import is refused, and then nothing of the
 changed: a snapshot of bpy.data before and after); the options do what they say."""
 import json
 
-import numpy as np
 import pytest
 
 from blender_helpers import require_bpy, scene_dict, tree_snapshot

@@ -7,7 +7,6 @@ draws: test_light_placements.py; glMaterial per vertex: test_vertex_materials.py
 a projection matrix: test_matrix_culling.py)."""
 import copy
 
-import pytest
 
 from blender_helpers import require_bpy, scene_dict
 

@@ -24,7 +24,7 @@ from ...core.draw_state import DrawState
 from ...core.meshes import Mesh
 from ...core.scene import Scene, SceneLight, SceneObject
 from .. import stored_state
-from ..nodegen import compiler, per_vertex
+from ..nodegen import compiler
 from . import draw_state_io, space_mapping
 from .space_mapping import UnsupportedError
 
