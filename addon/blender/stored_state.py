@@ -123,6 +123,12 @@ CAMERA_PROPS = {
                         "own frame", None, None),
     "gl_eye_axis": ((0.0, 0.0, 1.0), "GL eye space's +Z (the infinite viewer) in this camera's own frame",
                     None, None),
+    # written only when the projection's near/far planes are oblique to the view and cut an object:
+    # the trees make a point with |z_clip| > w_clip transparent (GL clipped it away)
+    "gl_clip_z": ((0.0, 0.0, 0.0, 0.0), "The projection's z row, acting on points in this camera's own frame",
+                  None, None),
+    "gl_clip_w": ((0.0, 0.0, -1.0, 0.0), "The projection's w row, acting on points in this camera's own frame",
+                  None, None),
 }
 
 # scene["gl_method"]: "vertex" = GL's own (per vertex, smooth or flat by gl_shade_model), the default;
@@ -700,14 +706,28 @@ def read_eye_frame(obj):
     return pos, axis
 
 
-def write_camera(obj, eye_offset: float, eye_position=None, eye_axis=None) -> None:
+def read_clip_rows(obj):
+    """(gl_clip_z, gl_clip_w) of a camera whose oblique near/far planes cut an object (validated:
+    finite, the w row not zero), or None (Blender's clip_start/clip_end are GL's planes)."""
+    if obj is None or ("gl_clip_z" not in obj and "gl_clip_w" not in obj):
+        return None
+    z, w = _read(obj, CAMERA_PROPS, "gl_clip_z"), _read(obj, CAMERA_PROPS, "gl_clip_w")
+    if not any(w):
+        raise st.GLStateError(f"{id_path(obj)}.gl_clip_w", list(w), "must not be zero (the projection's w row)")
+    return z, w
+
+
+def write_camera(obj, eye_offset: float, eye_position=None, eye_axis=None, clip_rows=None) -> None:
     """The camera's GL eye: `eye_offset` in front of it, or (a general projection) at
-    `eye_position` with +Z along `eye_axis`, both in the camera's own frame."""
+    `eye_position` with +Z along `eye_axis`, both in the camera's own frame; `clip_rows`: the
+    projection's z and w rows in that frame, when its oblique near/far planes cut an object."""
     obj[GL_TAG] = "camera"
     _store(obj, CAMERA_PROPS, "gl_eye_offset", eye_offset)
     if eye_position is not None:
         _store(obj, CAMERA_PROPS, "gl_eye_position", tuple(eye_position))
         _store(obj, CAMERA_PROPS, "gl_eye_axis", tuple(eye_axis))
+    for name, row in zip(("gl_clip_z", "gl_clip_w"), clip_rows or ()):
+        _store(obj, CAMERA_PROPS, name, tuple(row))
 
 
 def register():

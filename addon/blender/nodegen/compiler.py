@@ -34,11 +34,11 @@ from __future__ import annotations
 
 import json
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import bpy
 
-from . import disposal, draw_keys, equation, per_vertex, user_nodes
+from . import clipping, disposal, draw_keys, equation, per_vertex, user_nodes
 from ...core.state import GLStateError
 from .. import stored_state
 from .drivers import (COS_CUTOFF, LEN_D, ROT_ROWS, camera_eye, drive_material_inputs, driven_nodes, eye_vars,
@@ -72,13 +72,16 @@ def build_lighting_group(key: StateKey):
     stored_state.tag_own(tree, "lighting")
     tree.description = f"GL 2.1 fixed-function lighting, per pixel, for the state key {key.to_json()}"
     b = Builder(tree)
-    equation.add_group_sockets(b, group_inputs(key), [("Color", "NodeSocketColor"), ("Culled", "NodeSocketFloat")]
-                               if key.cull else None)
+    extra = ([("Culled", "NodeSocketFloat")] if key.cull else []) + ([clipping.OUTPUT] if key.clip else [])
+    equation.add_group_sockets(b, group_inputs(key), [("Color", "NodeSocketColor")] + extra if extra else None)
     inp = b.group_input
 
     if not key.lighting:  # GL_LIGHTING off: the current colour
         if key.cull:
             _emit_culled(b, key, None)
+        if key.clip:
+            clipping.emit_clipped(b, b.node("ShaderNodeNewGeometry", "clip geometry", "Geometry").outputs["Position"],
+                                  inp)
         with b.frame("GL_UNLIT", "unlit "):
             attr = b.node("ShaderNodeAttribute", "glColor", "glColor", attribute_type="GEOMETRY",
                           attribute_name=stored_state.ATTR_COLOR)
@@ -155,6 +158,8 @@ def build_lighting_group(key: StateKey):
 
     if key.cull:
         _emit_culled(b, key, back, geo, cols if key.normal_source == "gl" else None)
+    if key.clip:
+        clipping.emit_clipped(b, geo("Position"), inp)
     eye = equation.emit_eye(b, key, pos, inp)
 
     sums = equation.emit_lights(b, key, n, pos, eye, mat, inp)
@@ -388,7 +393,7 @@ class PixelVariant:
                            [list(p) for p in self.vertex_materials]])
 
 
-def pixel_variants(draws, mats, rig) -> tuple[dict, dict, dict]:
+def pixel_variants(draws, mats, rig, clip: bool = False) -> tuple[dict, dict, dict]:
     """({material name: [PixelVariant]}, {material name: [the state numbers of each variant]},
     {object name: its state number}) per pixel: a material
     worn by objects of different draw states gets a group node per distinct variant and selects
@@ -407,7 +412,7 @@ def pixel_variants(draws, mats, rig) -> tuple[dict, dict, dict]:
                 continue
             used = {f"L{lk.index} " for lk in key.lights} if key.lighting else set()
             props = {prop for _, _, prop in material_sockets(key)}  # what the key reads of the material
-            v = PixelVariant(key, tuple(sorted((a, p) for a, p in placed.items() if a in used)),
+            v = PixelVariant(replace(key, clip=clip), tuple(sorted((a, p) for a, p in placed.items() if a in used)),
                              o.draw.ambient and key.lighting,
                              tuple(sorted((p, a) for p, a in o.vertex_materials.items() if p in props)))
             if v not in variants[name]:
@@ -425,19 +430,20 @@ def pixel_variants(draws, mats, rig) -> tuple[dict, dict, dict]:
     return variants, numbers, states
 
 
-def _wire_variants(b: Builder, mat, rig, variants) -> tuple:
+def _wire_variants(b: Builder, mat, rig, variants, camera=None) -> tuple:
     """The group nodes of a material's variants [(PixelVariant, group, state numbers)], each fed
     by the rig (its placements' outputs in place of the scene light's) and the material's
     drivers, and the colour of the object's own: a Mix per variant after the first, its factor
     1 exactly where gl_pixel_state is one of that variant's numbers (Compare within 0.5).
-    Returns (colour, culled): culled (None when no variant culls) selected likewise."""
+    Returns (colour, culled, clipped): culled (None when no variant culls) selected likewise;
+    clipped (None unless the keys clip) the first variant's (it depends on the camera only)."""
     lit = rig is not None and any(v.key.lighting for v, _, _ in variants)
     rig_node = b.node("ShaderNodeGroup", RIG_NODE, rig.name, node_tree=rig) if lit else None
     state = b.node("ShaderNodeAttribute", STATE_NODE, f"draw state ({PIXEL_STATE_PROP})", attribute_type="OBJECT",
                    attribute_name=PIXEL_STATE_PROP) if len(variants) > 1 else None
     ambient = b.node("ShaderNodeAttribute", AMBIENT_NODE, "object's ambient (gl_ambient)", attribute_type="OBJECT",
                      attribute_name="gl_ambient") if any(v.ambient for v, _, _ in variants) else None
-    colour = culled = None
+    colour = culled = clipped = None
     culls = any(v.key.cull for v, _, _ in variants)
     attributes = {}  # mesh attribute -> its Attribute node (interpolated per pixel, as the reference does)
     for v, _, _ in variants:
@@ -466,6 +472,9 @@ def _wire_variants(b: Builder, mat, rig, variants) -> tuple:
                     attr = attributes[per_vertex_props[prop]]
                     b.link(attr.outputs["Vector" if kind == equation.COLOUR else "Fac"], node.inputs[name])
             drive_material_inputs(node, mat, [sk for sk in sockets if sk[2] not in per_vertex_props])
+        if v.key.clip and clipped is None:
+            clipping.drive_inputs(node, camera)
+            clipped = node.outputs["Clipped"]
         own_culled = node.outputs["Culled"] if v.key.cull else 0.0
         if colour is None:
             colour, culled = node.outputs["Color"], own_culled if culls else None
@@ -480,10 +489,10 @@ def _wire_variants(b: Builder, mat, rig, variants) -> tuple:
         if culls:
             culled = b.mix("FLOAT", culled, own_culled, 0.0 if fac is None else fac,
                            name=f"{user_nodes.VARIANT_PREFIX}cull select {j}", label=f"culled in draw state {j}")
-    return colour, culled
+    return colour, culled, clipped
 
 
-def wire_material(mat, group, rig, key: StateKey, uber: bool = False, variants=None) -> None:
+def wire_material(mat, group, rig, key: StateKey, uber: bool = False, variants=None, camera=None) -> None:
     """Rebuild the add-on's part of the material's tree: rig → lighting group → Emission
     (strength 1) → output. The user's own nodes are never deleted: the first time, they are
     kept unlinked in a frame (user_nodes.py, given back by Remove); later rebuilds replace only the
@@ -497,9 +506,9 @@ def wire_material(mat, group, rig, key: StateKey, uber: bool = False, variants=N
     user_nodes.stash(mat, reserved_names=MATERIAL_NODES)
     kept = user_nodes.remove_gl_nodes(mat)
     b = Builder(tree)
-    culled = None
+    culled = clipped = None
     if variants is not None:
-        colour, culled = _wire_variants(b, mat, rig, variants)
+        colour, culled, clipped = _wire_variants(b, mat, rig, variants, camera)
     else:
         node = b.node("ShaderNodeGroup", MATERIAL_NODE, group.name, node_tree=group)
         if key.lighting and rig is not None:  # per vertex, the values go to the mesh's tree instead
@@ -508,11 +517,17 @@ def wire_material(mat, group, rig, key: StateKey, uber: bool = False, variants=N
                 if name in rig_node.outputs:
                     b.link(rig_node.outputs[name], node.inputs[name])
             drive_material_inputs(node, mat, uber_material_sockets() if uber else material_sockets(key))
+        if key.clip:  # oblique near/far planes (clipping.py): from the camera, whatever the method
+            clipping.drive_inputs(node, camera)
+            clipped = node.outputs["Clipped"]
         colour = node.outputs["Color"]
     emission = b.node("ShaderNodeEmission", EMISSION_NODE, "Emission (strength 1)")
     emission.inputs["Strength"].default_value = 1.0
     b.link(colour, emission.inputs["Color"])
     out = b.node("ShaderNodeOutputMaterial", OUTPUT_NODE, target="ALL")
+    if clipped is not None:  # clipped away by GL (clipping.py), or culled: nothing is written either way
+        culled = clipped if culled is None else b.math("MAXIMUM", culled, clipped, name=f"{user_nodes.VARIANT_PREFIX}hidden",
+                                                       label="culled or clipped")
     if culled is not None:  # GL_CULL_FACE: a culled face writes nothing, depth included: what is behind shows
         transparent = b.node("ShaderNodeBsdfTransparent", f"{user_nodes.VARIANT_PREFIX}transparent", "culled: nothing")
         shader = b.node("ShaderNodeMixShader", f"{user_nodes.VARIANT_PREFIX}culled", "culled faces")
@@ -586,7 +601,7 @@ def retarget_material(mat, group, rig, key: StateKey) -> bool:
     rig_node = tree.nodes.get(RIG_NODE)
     if rig_node is not None and rig_node.get(stored_state.GL_TAG) != user_nodes.NODE_TAG:
         rig_node = None
-    if old.method != key.method or (rig is None) != (rig_node is None) or not _wired(mat, node.node_tree, rig):
+    if old.method != key.method or old.clip or key.clip or (rig is None) != (rig_node is None) or not _wired(mat, node.node_tree, rig):
         return False
     chain = {(l.from_node.name, l.to_node.name) for l in tree.links if not l.is_muted}
     if not {(MATERIAL_NODE, EMISSION_NODE), (EMISSION_NODE, OUTPUT_NODE)} <= chain:
@@ -686,7 +701,8 @@ def _other_scene_key(other, mat, normal_source: str):
     try:
         settings = stored_state.read_scene(other)
         lights = [l for l in stored_state.scene_lights(other) if l.enabled] if settings.lighting else []
-        return material_key(mat, settings, lights, stored_state.scene_method(other), normal_source)
+        return replace(material_key(mat, settings, lights, stored_state.scene_method(other), normal_source),
+                       clip=scene_clips(other))
     except GLStateError:
         return None
 
@@ -749,13 +765,14 @@ def _checked(scene, mats, method, normal_source):
     mats = scene_materials(scene) if mats is None else mats
     settings = stored_state.read_scene(scene)
     lights = [l for l in stored_state.scene_lights(scene) if l.enabled] if settings.lighting else []
-    keys = {m.name: material_key(m, settings, lights, method, normal_source) for m in mats}
+    clip = scene_clips(scene)
+    keys = {m.name: replace(material_key(m, settings, lights, method, normal_source), clip=clip) for m in mats}
     per_object = object_draws(scene, method, normal_source)
     if per_object is not None and method == "pixel":  # the first variant's: the key the material is stored with
-        variants, _, _ = pixel_variants(per_object, mats, draw_keys.rig_lights(per_object))
+        variants, _, _ = pixel_variants(per_object, mats, draw_keys.rig_lights(per_object), clip)
         keys.update({n: vs[0].key for n, vs in variants.items() if vs})
     elif per_object is not None:
-        keys.update(shade_keys(per_object, [m for m in mats if m.name in keys]))
+        keys.update(shade_keys(per_object, [m for m in mats if m.name in keys], clip))
     check_shared(scene, mats, keys, method, normal_source)
     return keys, per_object
 
@@ -783,9 +800,15 @@ def set_pixel_state(obj, number) -> None:
         obj.update_tag()
 
 
-def shade_keys(objs, mats) -> dict:
+def shade_keys(objs, mats, clip: bool = False) -> dict:
     """{material name: the key of its shade group} over the objects wearing it."""
-    return {m.name: draw_keys.shade_key([o.keys[m.name] for o in objs if m.name in o.keys]) for m in mats}
+    return {m.name: replace(draw_keys.shade_key([o.keys[m.name] for o in objs if m.name in o.keys]), clip=clip)
+            for m in mats}
+
+
+def scene_clips(scene) -> bool:
+    """Does the scene's camera clip per shading point (oblique near/far planes: gl_clip_z/w)?"""
+    return stored_state.read_clip_rows(scene.camera) is not None
 
 
 def compile_scene(scene, method: str | None = None, normal_source: str = "gl",
@@ -816,7 +839,11 @@ def compile_scene(scene, method: str | None = None, normal_source: str = "gl",
     if draws is not None and build == "uber":
         raise ValueError("the uber build has no per-object draw state: compile with build='specialised'")
     pixel_draws = draws is not None and method == "pixel"
-    variants, numbers, states = pixel_variants(draws, mats, draw_keys.rig_lights(draws)) if pixel_draws \
+    clip = scene_clips(scene)
+    if clip and build == "uber":
+        raise ValueError("the uber build has no clipping on oblique near/far planes: compile with "
+                         "build='specialised'")
+    variants, numbers, states = pixel_variants(draws, mats, draw_keys.rig_lights(draws), clip) if pixel_draws \
         else ({}, {}, {})
     viewer = settings.local_viewer
     if draws is not None:
@@ -846,16 +873,17 @@ def compile_scene(scene, method: str | None = None, normal_source: str = "gl",
                 wired.append((v, group, n))
                 stale = stale or created
             if stale or not _variants_wired(m, rig, wired):
-                wire_material(m, wired[0][1], rig, key, variants=wired)
+                wire_material(m, wired[0][1], rig, key, variants=wired, camera=scene.camera)
                 res.rewired.append(m.name)
             res.keys[m.name] = key
             step()
             continue
         if lit_per_vertex:
             if draws is None:  # else each object's own keys' groups (below)
-                mesh_groups[m.name], created = ensure_group(key, per_vertex.build_mesh_group, "GeometryNodeTree",
+                mesh_key = replace(key, clip=False)  # clipping is per pixel, in the material (shade group)
+                mesh_groups[m.name], created = ensure_group(mesh_key, per_vertex.build_mesh_group, "GeometryNodeTree",
                                                             found)
-                _record(res, mesh_groups[m.name], created, key.to_json())
+                _record(res, mesh_groups[m.name], created, mesh_key.to_json())
             group, created = ensure_group(key, per_vertex.build_shade_group, found=found)
             material_rig = None
         elif uber and key.lighting:
@@ -869,7 +897,7 @@ def compile_scene(scene, method: str | None = None, normal_source: str = "gl",
             or VARIANTS_PROP in m
         if stale or not _wired(m, group, material_rig):
             if uber or VARIANTS_PROP in m or not retarget_material(m, group, material_rig, key):
-                wire_material(m, group, material_rig, key, uber=uber and key.lighting)
+                wire_material(m, group, material_rig, key, uber=uber and key.lighting, camera=scene.camera)
             res.rewired.append(m.name)
         res.keys[m.name] = key
         step()
@@ -900,7 +928,7 @@ def compile_scene(scene, method: str | None = None, normal_source: str = "gl",
                                            templates=templates):
                 res.rewired.append(obj.name)
         elif lit_per_vertex:
-            entries = [(m, mesh_groups[m.name], keys[m.name]) for m in
+            entries = [(m, mesh_groups[m.name], replace(keys[m.name], clip=False)) for m in
                        dict.fromkeys(s.material for s in obj.material_slots if stored_state.is_gl_material(s.material))]
             if per_vertex.ensure_modifier(obj, entries, rig, relink=res.rig_relink, templates=templates):
                 res.rewired.append(obj.name)

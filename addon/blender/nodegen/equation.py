@@ -6,6 +6,7 @@ in shader and geometry trees alike, so one emitter serves both.
 """
 from __future__ import annotations
 
+from . import clipping
 from .key import LightKey, StateKey
 from .builder import Builder
 
@@ -83,14 +84,15 @@ def material_sockets(key: StateKey) -> list[tuple[str, str, str]]:
 
 
 def group_inputs(key: StateKey) -> list[tuple[str, str]]:
+    clip = list(clipping.INPUTS) if key.clip else []  # from the camera (clipping.drive_inputs)
     if not key.lighting:
-        return []
+        return clip
     out = [(name, kind) for name, kind, _ in material_sockets(key)] + [("Scene ambient", COLOUR)]
     if uses_pow(key):
         out.append(("Eye position" if key.local_viewer else "Eye axis", "NodeSocketVector"))
     for lk in key.lights:
         out += light_sockets(lk)
-    return out
+    return out + clip
 
 
 # --- the lighting group -----------------------------------------------------------------------

@@ -62,6 +62,11 @@ class StateKey:
     # GL_CULL_FACE with glCullFace per pixel only ("" = disabled): the group's "Culled" output is 1
     # on the faces GL culls, which the material shows as a Transparent BSDF (they write nothing)
     cull: str = ""
+    # the projection's near/far planes are oblique to the view and cut an object (the camera holds
+    # gl_clip_z/w): the group's "Clipped" output is 1 where |z_clip| > w_clip, which the material shows
+    # as a Transparent BSDF (GL clipped the point away; what lies behind shows). A scene's keys
+    # have it only when its projection needs it, so ordinary scenes get no extra nodes.
+    clip: bool = False
 
     def __post_init__(self):
         st.check_choice("method", self.method, METHODS)
@@ -104,7 +109,8 @@ class StateKey:
     def canonical(self) -> "StateKey":
         facing = self.cull in ("front", "back")  # which faces are GL's front matters for culling them
         if not self.lighting:
-            return StateKey(method=self.method, lighting=False, cull=self.cull, front_cw=self.front_cw and facing)
+            return StateKey(method=self.method, lighting=False, cull=self.cull, front_cw=self.front_cw and facing,
+                            clip=self.clip)
         lights = tuple(sorted(replace(l, attenuated=l.attenuated and not l.directional) for l in self.lights))
         k = replace(self, lights=lights, back_shininess_zero=self.back_shininess_zero and self.two_side)
         face, mode = k._canonical_color_material()
@@ -127,6 +133,8 @@ class StateKey:
             del d["front_cw"]
         if not d["cull"]:  # no culling: likewise
             del d["cull"]
+        if not d["clip"]:  # planes Blender's camera clips on: likewise
+            del d["clip"]
         return json.dumps(d, sort_keys=True, separators=(",", ":"))
 
     @classmethod
@@ -143,6 +151,7 @@ class StateKey:
         """A readable node-group name, e.g. 'GL pixel none L0d L1psa lv 2s sep s0f'."""
         k = self.canonical()
         cull = {"": "", "front": " cull:f", "back": " cull:b", "front_and_back": " cull:fb"}[k.cull]
+        cull += " clip" if k.clip else ""
         if not k.lighting:
             return f"GL {k.method} unlit{cull}" + (" cw" if k.front_cw else "")
         parts = ["GL", k.method, k.normal_mode]

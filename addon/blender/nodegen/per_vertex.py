@@ -31,7 +31,7 @@ import json
 
 import bpy
 
-from . import disposal, equation
+from . import clipping, disposal, equation
 from .. import stored_state
 from .drivers import drive, drive_material_inputs, prop_var
 from .key import KEY_PROP, StateKey
@@ -216,6 +216,10 @@ def build_shade_group(key: StateKey):
     tree.description = f"GL colours computed per vertex ({key.method}), for the state key {key.to_json()}"
     b = Builder(tree)
     b.add_output("Color", "NodeSocketColor", "the clamped GL colour (primary + secondary)")
+    if key.clip:  # oblique near/far planes: clipped per pixel, from the camera (clipping.py)
+        for name, kind in clipping.INPUTS:
+            b.add_input(name, kind)
+        b.add_output(*clipping.OUTPUT)
     names = outputs(key)
 
     def read(name):
@@ -241,6 +245,9 @@ def build_shade_group(key: StateKey):
             colour = b.clamp01(b.vmath("ADD", colours[0], colours[1], name="colour sum", label="primary + secondary"),
                                name="final", label="sum clamped")
         b.group_output("Color", colour)
+    if key.clip:
+        clipping.emit_clipped(b, b.node("ShaderNodeNewGeometry", "clip geometry", "Geometry").outputs["Position"],
+                              b.group_input)
     b.layout()
     return tree
 

@@ -184,13 +184,19 @@ def transparent_layers(scene) -> int:
     Transparent BSDF (nodegen/compiler.py), which Cycles passes through as a transparent bounce;
     a ray crosses a closed convex surface at most twice, so 2 per culling object (a non-convex
     culling mesh can need more: raise Transparent Max Bounces by hand then). 0 per vertex, where
-    culled faces are deleted."""
+    culled faces are deleted. Under oblique near/far planes (nodegen/clipping.py) every method
+    shows the points GL clips away as a Transparent BSDF: 2 more per mesh object."""
+    meshes = [o for o in scene.objects if o.type == "MESH"]
+    try:
+        clipped = 2 * len(meshes) if stored_state.read_clip_rows(scene.camera) is not None else 0
+    except stored_state.st.GLStateError:  # a damaged camera is the compile's to refuse, not the render's
+        clipped = 0
     try:
         if stored_state.scene_method(scene) != "pixel":
-            return 0
+            return clipped
     except stored_state.st.GLStateError:  # an invalid method is the compile's to refuse, not the render's
-        return 0
-    return 2 * sum(1 for o in scene.objects if o.type == "MESH" and o.get("gl_cull_face", "none") != "none")
+        return clipped
+    return clipped + 2 * sum(1 for o in meshes if o.get("gl_cull_face", "none") != "none")
 
 
 def configure(scene, engine: str = "cycles", keep_color_management: bool = False,

@@ -114,6 +114,10 @@ def projection(scene) -> tuple[tuple[int, int], dict]:
     bottom, top = (-0.5 * ycor * h + dy) * pixsize, (0.5 * ycor * h + dy) * pixsize
     if stored_state.read_eye_frame(scene.camera) is not None:  # the camera's own box, seen from the GL eye
         own = (transforms.ortho if ortho else transforms.frustum)(left, right, bottom, top, near, far)
+        rows = stored_state.read_clip_rows(scene.camera)
+        if rows is not None:  # oblique near/far planes: P's own z row, scaled as the box's w row
+            z, w_row = (np.array(r, dtype=np.float64) for r in rows)
+            own[2] = z * (np.dot(own[3], w_row) / np.dot(w_row, w_row))
         return (w, h), {"matrix": (own @ _camera_from_eye(scene.camera)).tolist()}
     if ortho:
         offset = stored_state.read_eye_offset(scene.camera)

@@ -96,6 +96,14 @@ class ProjectionCamera:
     frustum: Frustum
     camera_from_eye: np.ndarray
     general: bool  # not a plain glFrustum/glOrtho: the GL eye is not the camera's own (gl_eye_position/axis)
+    # near/far planes oblique to the view that cut an object: P's z and w rows (2×4) in the camera's
+    # frame; the trees make a shading point with |z| > w transparent (GL clipped it away)
+    clip_rows: np.ndarray | None = None
+
+
+def _clip_rows(p: np.ndarray, camera_from_eye: np.ndarray) -> np.ndarray:
+    """P's z and w rows acting on camera-frame points: (z, w)_clip = rows · camera_from_eye⁻¹ · x."""
+    return p[[2, 3]] @ np.linalg.inv(camera_from_eye)
 
 
 def _rq(m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -110,16 +118,16 @@ def _depths(path, pz: np.ndarray, axis: np.ndarray, beta: float, scale: float, p
     """The camera depths d (along the view axis from the camera's origin) of GL's near (z_ndc = −1)
     and far (z_ndc = +1) planes (§2.11: clip volume −w ≤ z ≤ w). z_ndc along the axis is
     κ + β/(scale·d) (perspective) or κ·d + β (orthographic), with κ from the z row's component
-    along the axis; the planes must be perpendicular to it, as Blender's clip_start/clip_end are.
-    Oblique planes clip nothing when every vertex lies inside them (`depths`: the vertices' camera
-    depths, from `depths()`, None otherwise): the clip range then just holds them all."""
+    along the axis; Blender's clip_start/clip_end are planes perpendicular to it. Oblique planes
+    clip nothing when every vertex lies inside them (`depths`: the vertices' camera depths, from
+    `depths()`, None otherwise): the clip range then just holds them all. Oblique planes that cut
+    an object give None: the caller holds GL's whole view volume in the range (_volume_depths)
+    and the trees clip per shading point (ProjectionCamera.clip_rows)."""
     kappa = float(pz @ axis)
     if np.linalg.norm(pz - kappa * axis) > SKEW_TOL * max(np.linalg.norm(pz), 1.0):
         depths = depths()
         if depths is None:
-            raise UnsupportedError(path, "matrix", "its near and far planes (z_ndc = ±1) are oblique to the view "
-                                                   "direction and cut the scene's objects; Blender clips on planes "
-                                                   "perpendicular to it (unsupported)")
+            return None
         lo, hi = float(depths.min()), float(depths.max())
         return (0.5 * lo, 2.0 * hi) if perspective else (lo - 1.0, hi + 1.0)
     if perspective:  # z_ndc = κ − |β|/(scale·d) rises from −∞ at d = 0+ towards κ
@@ -131,6 +139,28 @@ def _depths(path, pz: np.ndarray, axis: np.ndarray, beta: float, scale: float, p
         far = abs(beta) / (scale * (kappa - 1)) if kappa > 1 else FAR_AT_INFINITY * near
         return near, far
     return (-1 - beta) / kappa, (1 - beta) / kappa
+
+
+_CORNERS = np.array([[x, y, z, 1.0] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)])
+
+
+def _volume_depths(path, p: np.ndarray, depth, scale: float, perspective: bool) -> tuple[float, float]:
+    """The least and greatest camera depth of GL's whole view volume (§2.11: −w ≤ x, y, z ≤ w,
+    w > 0), for near/far planes oblique to the view. Its points are P⁻¹·(x, y, z, 1)/h₃ over the
+    NDC cube where h₃ (affine in x, y, z) is > 0, with w_clip = 1/h₃. A perspective depth is
+    w_clip/|w row| = 1/(|w row|·h₃): least at the corner of greatest h₃ (always > 0: the near
+    plane can always be placed so that nothing GL keeps is cut), unbounded when h₃ ≤ 0 somewhere
+    on the cube; an orthographic depth is affine in x, y, z: both extremes at corners."""
+    h = _CORNERS @ np.linalg.inv(p).T
+    if perspective:
+        top = float(h[:, 3].max())
+        if top <= 0:
+            raise UnsupportedError(path, "matrix", "leaves no point of the view volume with w > 0: GL draws nothing")
+        near = 1.0 / (scale * top)
+        low = float(h[:, 3].min())
+        return near, (1.0 / (scale * low) if low > 0 else FAR_AT_INFINITY * near)
+    d = np.array([depth(c[:3] / c[3]) for c in h])
+    return float(d.min()), float(d.max())
 
 
 class _lazy:
@@ -223,8 +253,9 @@ def projection_camera(proj: np.ndarray, path: str = "projection",
         ray = np.cross(a, b)
         view = ray * np.sign(p[2, :3] @ ray) / np.linalg.norm(ray)  # z_ndc grows along the view: GL_LESS
         rot = np.vstack([a / np.linalg.norm(a), b / np.linalg.norm(b), -view])
-        near, far = _depths(path, p[2, :3], view, p[2, 3], 1.0, False,
-                            lambda: _points(points) @ view if _inside(p, points) else None)
+        planes = _depths(path, p[2, :3], view, p[2, 3], 1.0, False,
+                         lambda: _points(points) @ view if _inside(p, points) else None)
+        near, far = planes or _volume_depths(path, p, lambda e: float(e @ view), 1.0, False)
         back = near - 1.0 if near < 1e-6 else 0.0  # a Blender camera cannot see behind itself: step back
         origin = view * back
         near, far = near - back, far - back
@@ -235,7 +266,7 @@ def projection_camera(proj: np.ndarray, path: str = "projection",
         half = [1 / np.linalg.norm(a), 1 / np.linalg.norm(b)]
         f = Frustum(True, centre[0] - half[0], centre[0] + half[0], centre[1] - half[1], centre[1] + half[1],
                     near, far)
-        return ProjectionCamera(f, n, True)
+        return ProjectionCamera(f, n, True, None if planes else _clip_rows(p, n))
     m3, m = p[[0, 1, 3], :3], p[[0, 1, 3], 3]
     if abs(np.linalg.det(m3)) < 1e-12:
         raise UnsupportedError(path, "matrix", "has parallel lines of sight while w varies across them (its x, y "
@@ -259,13 +290,14 @@ def projection_camera(proj: np.ndarray, path: str = "projection",
         raise UnsupportedError(path, "matrix", "skews the image (its x and y image axes are not perpendicular); "
                                                "a Blender camera has no skew (unsupported)")
     view = pw / np.linalg.norm(pw)  # w grows along the view
-    near, far = _depths(path, pz, view, beta, np.linalg.norm(pw), True,
-                        lambda: (_points(points) - centre) @ view if _inside(p, points) else None)
+    planes = _depths(path, pz, view, beta, np.linalg.norm(pw), True,
+                     lambda: (_points(points) - centre) @ view if _inside(p, points) else None)
+    near, far = planes or _volume_depths(path, p, None, float(np.linalg.norm(pw)), True)
     n = np.eye(4)
     n[:3, :3], n[:3, 3] = q, -q @ centre
     f = Frustum(False, near * (k[0, 2] - 1) / k[0, 0], near * (k[0, 2] + 1) / k[0, 0],
                 near * (k[1, 2] - 1) / k[1, 1], near * (k[1, 2] + 1) / k[1, 1], near, far)
-    return ProjectionCamera(f, n, True)
+    return ProjectionCamera(f, n, True, None if planes else _clip_rows(p, n))
 
 
 @dataclass
@@ -284,6 +316,8 @@ class CameraParams:
     # GL eye coordinates -> the camera's local frame (4 rows); orthogonal, det −1 when mirrored
     camera_from_eye: tuple = ((1.0, 0.0, 0.0, 0.0), (0.0, 1.0, 0.0, 0.0), (0.0, 0.0, 1.0, 0.0), (0.0, 0.0, 0.0, 1.0))
     general: bool = False  # the GL eye is stored on the camera (eye_position, eye_axis)
+    # P's z and w rows in the camera's frame when oblique near/far planes cut an object (gl_clip_z/w)
+    clip_rows: tuple | None = None
 
     @property
     def eye_position(self) -> tuple[float, float, float]:
@@ -328,10 +362,13 @@ def camera_params(scene: Scene) -> CameraParams:
     n = tuple(tuple(float(v) for v in row) for row in pc.camera_from_eye)
     offset = 0.0 if pc.general else -float(pc.camera_from_eye[2, 3])
     shift = ((f.right + f.left) / (2 * width), (f.top + f.bottom) / (2 * width))
+    rows = None if pc.clip_rows is None else tuple(tuple(float(v) for v in row) for row in pc.clip_rows)
     if f.ortho:
-        return CameraParams(True, LENS, 36.0, width, *shift, f.near, f.far, offset, (w, h), aspect, n, pc.general)
+        return CameraParams(True, LENS, 36.0, width, *shift, f.near, f.far, offset, (w, h), aspect, n, pc.general,
+                            rows)
     plane = width / f.near  # viewplane width at distance 1
-    return CameraParams(False, LENS, LENS * plane, 0.0, *shift, f.near, f.far, 0.0, (w, h), aspect, n, pc.general)
+    return CameraParams(False, LENS, LENS * plane, 0.0, *shift, f.near, f.far, 0.0, (w, h), aspect, n, pc.general,
+                        rows)
 
 
 MIRROR_X = np.diag([-1.0, 1.0, 1.0, 1.0])
