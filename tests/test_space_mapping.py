@@ -140,8 +140,6 @@ def test_minus_p_draws_nothing():
 REFUSED = {
     "skew": (FRUSTUM @ np.array([[1, 0.3, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1.0]]), "skews the image"),
     "skewed ortho": (np.array([[1, 0.3, 0, 0], [0, 1, 0, 0], [0, 0, -0.2, 0], [0, 0, 0, 1.0]]), "skews the image"),
-    "cabinet": (np.array([[1, 0, 0.5, 0], [0, 1, 0, 0], [0, 0, -0.2, 0], [0, 0, 0, 1.0]]), "oblique"),
-    "oblique near plane": (np.array([[1, 0, 0, 0], [0, 1, 0, 0], [0.3, 0, -1.1, -2.1], [0, 0, -1, 0]]), "oblique"),
     "far nearer than near": (T.frustum(-0.5, 0.5, -0.5, 0.5, 20.0, 1.0), "keeps the farthest"),
     "singular": (np.diag([1.0, 1.0, 0.0, 1.0]), "is singular"),
     "w <= 0": (np.diag([1.0, 1.0, 1.0, -1.0]), "draws nothing"),
@@ -173,5 +171,36 @@ def test_oblique_planes_that_clip_nothing_hold_every_vertex():
     assert pc.frustum.ortho and pc.frustum.near == pytest.approx(1.0)
     assert pc.frustum.far - pc.frustum.near == pytest.approx(d.max() - d.min() + 2.0)
     assert pc.camera_from_eye[2, :3] == pytest.approx(-v)  # the camera's +Z is −v
-    with pytest.raises(sm.UnsupportedError, match="oblique"):
-        sm.projection_camera(cab, points=np.vstack([pts, [0.0, 0.0, -12.0]]))  # past the far plane
+    assert pc.clip_rows is None  # nothing to clip per point
+    assert sm.projection_camera(cab, points=np.vstack([pts, [0.0, 0.0, -12.0]])).clip_rows is not None  # cut
+
+
+def test_an_oblique_near_plane_that_cuts():
+    """P = [[1, 0, 0, 0], [0, 1, 0, 0], [0.3, 0, −1.1, −2.1], [0, 0, −1, 0]]: a camera at the eye
+    looking along −z (depth d = −z, x_ndc = x/d). Near (z = −w): 0.3·x + 2.1·d = 2.1, so along the
+    image column u = x/d the near depth is 2.1/(2.1 + 0.3·u), least at u = 1: 0.875. Far (z = w):
+    d·(0.1 + 0.3·u) = 2.1 never holds for u ≤ −1/3: the far plane is at infinity there."""
+    p = np.array([[1, 0, 0, 0], [0, 1, 0, 0], [0.3, 0, -1.1, -2.1], [0, 0, -1, 0.0]])
+    pc = sm.projection_camera(p)
+    assert not pc.frustum.ortho and pc.camera_from_eye == pytest.approx(np.eye(4))
+    assert pc.frustum.near == pytest.approx(0.875)
+    assert pc.frustum.far == pytest.approx(sm.FAR_AT_INFINITY * 0.875)
+    assert (pc.frustum.left, pc.frustum.right) == pytest.approx((-0.875, 0.875))
+    # the rows act on camera-frame points as P's z and w rows on eye points (up to one factor > 0)
+    rng = np.random.default_rng(3)
+    e = np.c_[rng.normal(size=(20, 3)), np.ones(20)]
+    got = e @ np.linalg.inv(pc.camera_from_eye).T @ pc.clip_rows.T
+    want = e @ p[[2, 3]].T
+    factor = got[0, 1] / want[0, 1]
+    assert factor > 0 and got == pytest.approx(factor * want)
+
+
+def test_a_cabinet_that_cuts_holds_the_whole_view_volume():
+    """Cabinet x_ndc = x + z/2, z_ndc = −0.2·z (near/far z = ∓5), view v = (1/2, 0, −1)/√1.25.
+    GL's volume is |x + z/2| ≤ 1, |y| ≤ 1, |z| ≤ 5; its depth v·e = (u/2 − 1.25·z)/√1.25 with
+    u = x + z/2 spans ±6.75/√1.25: the camera steps back to near 1, far 1 + 13.5/√1.25."""
+    cab = np.array([[1.0, 0, 0.5, 0], [0, 1.0, 0, 0], [0, 0, -0.2, 0], [0, 0, 0, 1.0]])
+    pc = sm.projection_camera(cab)
+    assert pc.frustum.ortho and pc.clip_rows is not None
+    assert pc.frustum.near == pytest.approx(1.0)
+    assert pc.frustum.far == pytest.approx(1.0 + 13.5 / np.sqrt(1.25))
