@@ -84,6 +84,10 @@ def frustum_of(proj: np.ndarray, path: str = "projection") -> Frustum:
 
 
 SKEW_TOL = 1e-9
+SKEW_WHY = ("; a Blender camera has no skew, and shearing the objects instead (Blender world = S · rigid) would "
+            "shear the positions, normals and light directions the trees light with: that needs the lighting done "
+            "on unsheared copies (per vertex before a final shear in the GL modifier, per pixel from positions and "
+            "normals stored before the shear) (unsupported)")
 FAR_AT_INFINITY = 1e12  # clip_end when GL's far plane is at or beyond infinity
 
 
@@ -208,13 +212,15 @@ def projection_camera(proj: np.ndarray, path: str = "projection",
     depth z_ndc = z/w only has to order points along each line as GL_LESS does and put the
     near and far planes where GL clips.
 
+    Near/far planes oblique to the view direction: when `points` (every vertex, in eye space, or
+    a callable giving them) lie inside them GL clips nothing there, and the camera's range holds
+    them; when they cut an object the range holds GL's whole view volume (_volume_depths) and
+    clip_rows (P's z and w rows in the camera's frame) let the trees hide what GL clips away.
+
     What no Blender camera can do is refused with the reason: a skew (the image's x and y axes
-    not perpendicular), near/far planes oblique to the view direction, a depth that runs
-    towards a perspective camera (GL keeps the farthest surface, a camera ray the nearest), a
-    singular P (depth constant along lines of sight, or a collapsed image), and projections
-    under which GL draws nothing. Oblique near/far planes are met when `points` (every vertex,
-    in eye space, or a callable giving them) lie inside them: GL clips nothing there, and the
-    camera's range holds them.
+    not perpendicular; SKEW_WHY), a depth that runs towards a perspective camera (GL keeps the
+    farthest surface, a camera ray the nearest), a singular P (depth constant along lines of
+    sight, or a collapsed image), and projections under which GL draws nothing.
 
     Lighting is untouched: it happens in eye space, and the camera only moves relative to it
     rigidly (camera_from_eye is orthogonal); the GL eye (the local viewer's position, the
@@ -249,7 +255,7 @@ def projection_camera(proj: np.ndarray, path: str = "projection",
         a, b = p[0, :3], p[1, :3]
         if abs(a @ b) > SKEW_TOL * np.linalg.norm(a) * np.linalg.norm(b):
             raise UnsupportedError(path, "matrix", "skews the image (its x and y rows are not perpendicular in "
-                                                   "eye space); a Blender camera has no skew (unsupported)")
+                                                   "eye space)" + SKEW_WHY)
         ray = np.cross(a, b)
         view = ray * np.sign(p[2, :3] @ ray) / np.linalg.norm(ray)  # z_ndc grows along the view: GL_LESS
         rot = np.vstack([a / np.linalg.norm(a), b / np.linalg.norm(b), -view])
@@ -287,8 +293,8 @@ def projection_camera(proj: np.ndarray, path: str = "projection",
     u, q = u @ d, d @ q
     k = u / -u[2, 2]  # glFrustum's rows: [[2n/(r−l), 0, (r+l)/(r−l)], [0, 2n/(t−b), (t+b)/(t−b)], [0, 0, −1]]
     if abs(k[0, 1]) > SKEW_TOL * max(k[0, 0], k[1, 1]):
-        raise UnsupportedError(path, "matrix", "skews the image (its x and y image axes are not perpendicular); "
-                                               "a Blender camera has no skew (unsupported)")
+        raise UnsupportedError(path, "matrix", "skews the image (its x and y image axes are not perpendicular)"
+                               + SKEW_WHY)
     view = pw / np.linalg.norm(pw)  # w grows along the view
     planes = _depths(path, pz, view, beta, np.linalg.norm(pw), True,
                      lambda: (_points(points) - centre) @ view if _inside(p, points) else None)
