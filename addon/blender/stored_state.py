@@ -129,6 +129,9 @@ CAMERA_PROPS = {
                   None, None),
     "gl_clip_w": ((0.0, 0.0, -1.0, 0.0), "The projection's w row, acting on points in this camera's own frame",
                   None, None),
+    # written only for a skewed projection: the objects' geometry is sheared by x += gl_shear·y in
+    # this camera's frame after GL's lighting (nodegen/shear.py), which sees it unsheared
+    "gl_shear": (0.0, "The projection's skew: x += shear·y in this camera's own frame", None, None),
 }
 
 # scene["gl_method"]: "vertex" = GL's own (per vertex, smooth or flat by gl_shade_model), the default;
@@ -717,7 +720,12 @@ def read_clip_rows(obj):
     return z, w
 
 
-def write_camera(obj, eye_offset: float, eye_position=None, eye_axis=None, clip_rows=None) -> None:
+def read_shear(obj) -> float:
+    """The camera's gl_shear (validated: a finite number), 0 when absent or no camera."""
+    return 0.0 if obj is None else _read(obj, CAMERA_PROPS, "gl_shear")
+
+
+def write_camera(obj, eye_offset: float, eye_position=None, eye_axis=None, clip_rows=None, shear=0.0) -> None:
     """The camera's GL eye: `eye_offset` in front of it, or (a general projection) at
     `eye_position` with +Z along `eye_axis`, both in the camera's own frame; `clip_rows`: the
     projection's z and w rows in that frame, when its oblique near/far planes cut an object."""
@@ -728,6 +736,8 @@ def write_camera(obj, eye_offset: float, eye_position=None, eye_axis=None, clip_
         _store(obj, CAMERA_PROPS, "gl_eye_axis", tuple(eye_axis))
     for name, row in zip(("gl_clip_z", "gl_clip_w"), clip_rows or ()):
         _store(obj, CAMERA_PROPS, name, tuple(row))
+    if shear:
+        _store(obj, CAMERA_PROPS, "gl_shear", shear)
 
 
 def register():

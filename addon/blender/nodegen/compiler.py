@@ -38,7 +38,7 @@ from dataclasses import dataclass, field, replace
 
 import bpy
 
-from . import clipping, disposal, draw_keys, equation, per_vertex, user_nodes
+from . import clipping, disposal, draw_keys, equation, per_vertex, shear, user_nodes
 from ...core.state import GLStateError
 from .. import stored_state
 from .drivers import (COS_CUTOFF, LEN_D, ROT_ROWS, camera_eye, drive_material_inputs, driven_nodes, eye_vars,
@@ -154,7 +154,7 @@ def build_lighting_group(key: StateKey):
                 mat[ch] = b.mix(dt, front, other, back, name=f"{ch} of face", label=f"{ch} (front/back)")
             else:
                 mat[ch] = front
-        pos = geo("Position") if has_lights else None
+        pos = (_unsheared_position(b) if key.shear else geo("Position")) if has_lights else None
 
     if key.cull:
         _emit_culled(b, key, back, geo, cols if key.normal_source == "gl" else None)
@@ -167,6 +167,14 @@ def build_lighting_group(key: StateKey):
     b.group_output("Color", colour)
     b.layout()
     return tree
+
+
+def _unsheared_position(b: Builder):
+    """A skewed projection's shading point before the shear (nodegen/shear.py): the stored
+    object-space vertex, interpolated (the shear is linear: the same barycentrics), to world."""
+    attr = b.node("ShaderNodeAttribute", "unsheared position", f"position before the shear ({shear.ATTR_POSITION})",
+                  attribute_type="GEOMETRY", attribute_name=shear.ATTR_POSITION)
+    return b.transform(attr.outputs["Vector"], "POINT", "OBJECT", "WORLD", name="P unsheared", label="P (world, unsheared)")
 
 
 def _gl_back(b: Builder, key: StateKey, geo, cols=None):
@@ -393,7 +401,7 @@ class PixelVariant:
                            [list(p) for p in self.vertex_materials]])
 
 
-def pixel_variants(draws, mats, rig, clip: bool = False) -> tuple[dict, dict, dict]:
+def pixel_variants(draws, mats, rig, clip: bool = False, sheared: bool = False) -> tuple[dict, dict, dict]:
     """({material name: [PixelVariant]}, {material name: [the state numbers of each variant]},
     {object name: its state number}) per pixel: a material
     worn by objects of different draw states gets a group node per distinct variant and selects
@@ -412,7 +420,7 @@ def pixel_variants(draws, mats, rig, clip: bool = False) -> tuple[dict, dict, di
                 continue
             used = {f"L{lk.index} " for lk in key.lights} if key.lighting else set()
             props = {prop for _, _, prop in material_sockets(key)}  # what the key reads of the material
-            v = PixelVariant(replace(key, clip=clip), tuple(sorted((a, p) for a, p in placed.items() if a in used)),
+            v = PixelVariant(replace(key, clip=clip, shear=sheared).canonical(), tuple(sorted((a, p) for a, p in placed.items() if a in used)),
                              o.draw.ambient and key.lighting,
                              tuple(sorted((p, a) for p, a in o.vertex_materials.items() if p in props)))
             if v not in variants[name]:
@@ -601,7 +609,7 @@ def retarget_material(mat, group, rig, key: StateKey) -> bool:
     rig_node = tree.nodes.get(RIG_NODE)
     if rig_node is not None and rig_node.get(stored_state.GL_TAG) != user_nodes.NODE_TAG:
         rig_node = None
-    if old.method != key.method or old.clip or key.clip or (rig is None) != (rig_node is None) or not _wired(mat, node.node_tree, rig):
+    if old.method != key.method or old.clip or key.clip or old.shear != key.shear or (rig is None) != (rig_node is None) or not _wired(mat, node.node_tree, rig):
         return False
     chain = {(l.from_node.name, l.to_node.name) for l in tree.links if not l.is_muted}
     if not {(MATERIAL_NODE, EMISSION_NODE), (EMISSION_NODE, OUTPUT_NODE)} <= chain:
@@ -702,7 +710,7 @@ def _other_scene_key(other, mat, normal_source: str):
         settings = stored_state.read_scene(other)
         lights = [l for l in stored_state.scene_lights(other) if l.enabled] if settings.lighting else []
         return replace(material_key(mat, settings, lights, stored_state.scene_method(other), normal_source),
-                       clip=scene_clips(other))
+                       clip=scene_clips(other), shear=bool(shear.scene_shear(other))).canonical()
     except GLStateError:
         return None
 
@@ -765,11 +773,12 @@ def _checked(scene, mats, method, normal_source):
     mats = scene_materials(scene) if mats is None else mats
     settings = stored_state.read_scene(scene)
     lights = [l for l in stored_state.scene_lights(scene) if l.enabled] if settings.lighting else []
-    clip = scene_clips(scene)
-    keys = {m.name: replace(material_key(m, settings, lights, method, normal_source), clip=clip) for m in mats}
+    clip, sheared = scene_clips(scene), bool(shear.scene_shear(scene))
+    keys = {m.name: replace(material_key(m, settings, lights, method, normal_source), clip=clip,
+                            shear=sheared).canonical() for m in mats}
     per_object = object_draws(scene, method, normal_source)
     if per_object is not None and method == "pixel":  # the first variant's: the key the material is stored with
-        variants, _, _ = pixel_variants(per_object, mats, draw_keys.rig_lights(per_object), clip)
+        variants, _, _ = pixel_variants(per_object, mats, draw_keys.rig_lights(per_object), clip, sheared)
         keys.update({n: vs[0].key for n, vs in variants.items() if vs})
     elif per_object is not None:
         keys.update(shade_keys(per_object, [m for m in mats if m.name in keys], clip))
@@ -840,10 +849,14 @@ def compile_scene(scene, method: str | None = None, normal_source: str = "gl",
         raise ValueError("the uber build has no per-object draw state: compile with build='specialised'")
     pixel_draws = draws is not None and method == "pixel"
     clip = scene_clips(scene)
-    if clip and build == "uber":
-        raise ValueError("the uber build has no clipping on oblique near/far planes: compile with "
+    shear_camera = scene.camera if shear.scene_shear(scene) else None
+    if (clip or shear_camera is not None) and build == "uber":
+        raise ValueError("the uber build has no clipping on oblique near/far planes and no skew: compile with "
                          "build='specialised'")
-    variants, numbers, states = pixel_variants(draws, mats, draw_keys.rig_lights(draws), clip) if pixel_draws \
+    if shear_camera is not None and normal_source != "gl":
+        raise ValueError("under a skewed projection Blender's normals are sheared: compile with normal_source 'gl'")
+    variants, numbers, states = pixel_variants(draws, mats, draw_keys.rig_lights(draws), clip,
+                                               shear_camera is not None) if pixel_draws \
         else ({}, {}, {})
     viewer = settings.local_viewer
     if draws is not None:
@@ -925,18 +938,22 @@ def compile_scene(scene, method: str | None = None, normal_source: str = "gl",
                 if scene.camera is not None and stored_state.read_eye_frame(scene.camera) is not None:
                     draw["camera"] = scene.camera.name  # a projection matrix: facing in the camera's image
             if per_vertex.ensure_modifier(obj, entries, rig, relink=res.rig_relink, draw=draw,
-                                           templates=templates):
+                                           templates=templates, shear_camera=shear_camera):
                 res.rewired.append(obj.name)
         elif lit_per_vertex:
             entries = [(m, mesh_groups[m.name], replace(keys[m.name], clip=False)) for m in
                        dict.fromkeys(s.material for s in obj.material_slots if stored_state.is_gl_material(s.material))]
-            if per_vertex.ensure_modifier(obj, entries, rig, relink=res.rig_relink, templates=templates):
+            if per_vertex.ensure_modifier(obj, entries, rig, relink=res.rig_relink, templates=templates,
+                                           shear_camera=shear_camera):
                 res.rewired.append(obj.name)
         elif any(k.lighting and k.lights and k.normal_mode == "normalize" and k.normal_source == "gl"
                  for k in (draw_of[obj.name].keys.values() if obj.name in draw_of else
                            (keys[m.name] for m in (sl.material for sl in obj.material_slots)
                             if stored_state.is_gl_material(m)))):
-            if per_vertex.ensure_unit_normal_modifier(obj, templates):  # GL_NORMALIZE's weights, per object
+            if per_vertex.ensure_unit_normal_modifier(obj, templates, shear_camera):  # GL_NORMALIZE's weights
+                res.rewired.append(obj.name)
+        elif shear_camera is not None:  # per pixel, a skewed projection: the shear alone
+            if per_vertex.ensure_unit_normal_modifier(obj, templates, shear_camera, unit=False):
                 res.rewired.append(obj.name)
         elif per_vertex.remove_modifier(obj, dispose=disposal.retire):
             res.rewired.append(obj.name)

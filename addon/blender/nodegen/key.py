@@ -67,6 +67,9 @@ class StateKey:
     # as a Transparent BSDF (GL clipped the point away; what lies behind shows). A scene's keys
     # have it only when its projection needs it, so ordinary scenes get no extra nodes.
     clip: bool = False
+    # per pixel, a skewed projection (nodegen/shear.py): the geometry is sheared after lighting, so
+    # the group lights the vertex's unsheared position (gl_position) instead of the shading point's
+    shear: bool = False
 
     def __post_init__(self):
         st.check_choice("method", self.method, METHODS)
@@ -117,7 +120,9 @@ class StateKey:
         k = replace(k, color_material_face=face, color_material_mode=mode, front_cw=self.front_cw and (self.two_side or facing))
         if not lights:  # e + a_cm·a_cs only: no normal, no viewer, no specular
             k = replace(k, local_viewer=False, separate_specular=False, front_shininess_zero=False,
-                        back_shininess_zero=False, normal_mode="none", normal_source="gl")
+                        back_shininess_zero=False, normal_mode="none", normal_source="gl", shear=False)
+        if k.method != "pixel":  # per vertex the modifier lights before it shears
+            k = replace(k, shear=False)
         return k
 
     def to_json(self) -> str:
@@ -135,6 +140,8 @@ class StateKey:
             del d["cull"]
         if not d["clip"]:  # planes Blender's camera clips on: likewise
             del d["clip"]
+        if not d["shear"]:  # no skew: likewise
+            del d["shear"]
         return json.dumps(d, sort_keys=True, separators=(",", ":"))
 
     @classmethod
@@ -151,7 +158,7 @@ class StateKey:
         """A readable node-group name, e.g. 'GL pixel none L0d L1psa lv 2s sep s0f'."""
         k = self.canonical()
         cull = {"": "", "front": " cull:f", "back": " cull:b", "front_and_back": " cull:fb"}[k.cull]
-        cull += " clip" if k.clip else ""
+        cull += (" clip" if k.clip else "") + (" skew" if k.shear else "")
         if not k.lighting:
             return f"GL {k.method} unlit{cull}" + (" cw" if k.front_cw else "")
         parts = ["GL", k.method, k.normal_mode]

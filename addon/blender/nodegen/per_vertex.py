@@ -31,7 +31,7 @@ import json
 
 import bpy
 
-from . import clipping, disposal, equation
+from . import clipping, disposal, equation, shear
 from .. import stored_state
 from .drivers import drive, drive_material_inputs, prop_var
 from .key import KEY_PROP, StateKey
@@ -360,7 +360,7 @@ def _geometry_builder(tree) -> Builder:
     return b
 
 
-def build_mesh_tree(tree, obj, entries, rig, domain: str, draw: dict | None = None) -> None:
+def build_mesh_tree(tree, obj, entries, rig, domain: str, draw: dict | None = None, shear_camera=None) -> None:
     """(Re)fill the object's modifier tree: for each GL material of the object, its key's group
     fed by the rig and the material's values, stored on that material's faces. `draw` (objects
     with their own draw state, draw_keys.py): {"stores": {material: outputs its shade group
@@ -420,6 +420,8 @@ def build_mesh_tree(tree, obj, entries, rig, domain: str, draw: dict | None = No
             rig_node = b.node("GeometryNodeGroup", "rig", rig.name, node_tree=rig)
         camera = bpy.data.objects.get(draw["camera"]) if draw.get("camera") else None
         geometry = _cull(b, geometry, rig_node, draw["cull"], draw.get("cw", False), draw.get("ortho", False), camera)
+    if shear_camera is not None:  # a skewed projection: sheared after the lighting (shear.py)
+        geometry = shear.append_shear(b, geometry, shear_camera)
     b.group_output("Geometry", geometry)
     b.layout()
 
@@ -511,7 +513,7 @@ def _keep_last(obj, mod) -> bool:
 
 
 def ensure_modifier(obj, entries, rig, relink: bool = False, draw: dict | None = None,
-                    templates: dict | None = None) -> bool:
+                    templates: dict | None = None, shear_camera=None) -> bool:
     """The object's GL modifier (last in the stack) and its tree, rebuilt only when its
     materials' keys or the rig changed, or the rig's outputs did (relink: their links are
     gone). `draw`: the object's own draw state (build_mesh_tree). `templates` (one dict per
@@ -520,6 +522,8 @@ def ensure_modifier(obj, entries, rig, relink: bool = False, draw: dict | None =
     anything changed."""
     domain = store_domain(obj, entries)
     text = _mesh_key_text(obj, entries, rig, domain, draw)
+    if shear_camera is not None:
+        text = json.dumps(json.loads(text) | {"shear": shear_camera.name}, sort_keys=True)
     mod = our_modifier(obj)
     tree = _own_tree(obj, mod)
     if tree is not None and tree.get(MESH_KEY_PROP) == text and not relink:
@@ -531,12 +535,13 @@ def ensure_modifier(obj, entries, rig, relink: bool = False, draw: dict | None =
     else:
         if tree is None:
             tree = _new_tree_for(obj)
-        if draw is not None or not (tree.get(MESH_LAYOUT_PROP) == layout and retarget_mesh_tree(tree, entries, rig)):
-            build_mesh_tree(tree, obj, entries, rig, domain, draw)
+        if draw is not None or shear_camera is not None or not (tree.get(MESH_LAYOUT_PROP) == layout
+                                                                and retarget_mesh_tree(tree, entries, rig)):
+            build_mesh_tree(tree, obj, entries, rig, domain, draw, shear_camera)
         if templates is not None:
             templates[shape] = (tree, obj)
     tree[MESH_KEY_PROP] = text
-    if draw is not None:  # its stores are not outputs(key): never retargeted in place
+    if draw is not None or shear_camera is not None:  # its stores are not outputs(key): never retargeted in place
         layout = ""
     tree[MESH_LAYOUT_PROP] = layout
     _use_tree(obj, mod, tree)
@@ -589,11 +594,16 @@ def _new_tree_for(obj):
     return tree
 
 
-def build_unit_normal_tree(tree, domain: str) -> None:
+def build_unit_normal_tree(tree, domain: str, unit: bool = True, shear_camera=None) -> None:
     """GL_NORMALIZE per pixel: gl_normal_unit = n / |n·M⁻¹| with this object's own M
     (space_mapping.unit_normal_weights, evaluated per object). A value baked into the mesh at
-    Apply holds one object's M, and linked duplicates share the mesh whatever their scale."""
+    Apply holds one object's M, and linked duplicates share the mesh whatever their scale.
+    `shear_camera`: a skewed projection's last stage (shear.py); `unit` False: that alone."""
     b = _geometry_builder(tree)
+    if not unit:
+        b.group_output("Geometry", shear.append_shear(b, b.group_input("Geometry"), shear_camera))
+        b.layout()
+        return
     with b.frame("GL_NORMALIZE", "unit "):
         m = b.node("GeometryNodeObjectInfo", "self", "M (this object)", transform_space="ORIGINAL")
         b.link(b.node("GeometryNodeSelfObject", "self object", "self object").outputs[0], m.inputs["Object"])
@@ -609,28 +619,32 @@ def build_unit_normal_tree(tree, domain: str) -> None:
         store.inputs["Name"].default_value = stored_state.ATTR_NORMAL_UNIT
         b.link(b.group_input("Geometry"), store.inputs["Geometry"])
         b.link(unit, b.enabled(store.inputs, "Value"))
-    b.group_output("Geometry", store.outputs["Geometry"])
+    geometry = store.outputs["Geometry"]
+    if shear_camera is not None:
+        geometry = shear.append_shear(b, geometry, shear_camera)
+    b.group_output("Geometry", geometry)
     b.layout()
 
 
-def ensure_unit_normal_modifier(obj, templates: dict | None = None) -> bool:
+def ensure_unit_normal_modifier(obj, templates: dict | None = None, shear_camera=None, unit: bool = True) -> bool:
     """The object's GL modifier computing gl_normal_unit (per pixel, GL_NORMALIZE), last in the
     stack; rebuilt only when what it stores changed (`templates`: as for ensure_modifier).
     Returns whether anything changed."""
     attr = obj.data.attributes.get(stored_state.ATTR_NORMAL)
     domain = attr.domain if attr is not None else "CORNER"
-    text = json.dumps({"object": obj.name, "unit_normals": domain}, sort_keys=True)
+    text = json.dumps({"object": obj.name, "unit_normals": domain if unit else None}
+                      | ({"shear": shear_camera.name} if shear_camera is not None else {}), sort_keys=True)
     mod = our_modifier(obj)
     tree = _own_tree(obj, mod)
     if tree is not None and tree.get(MESH_KEY_PROP) == text:
         return _keep_last(obj, mod)
-    shape = ("unit normals", domain)
+    shape = ("unit normals", domain if unit else None, shear_camera.name if shear_camera is not None else None)
     if tree is None and templates is not None and shape in templates:
         tree = _copy_tree(*templates[shape], obj)
     else:
         if tree is None:
             tree = _new_tree_for(obj)
-        build_unit_normal_tree(tree, domain)
+        build_unit_normal_tree(tree, domain, unit, shear_camera)
         if templates is not None:
             templates[shape] = (tree, obj)
     tree[MESH_KEY_PROP] = text

@@ -118,7 +118,8 @@ def projection(scene) -> tuple[tuple[int, int], dict]:
         if rows is not None:  # oblique near/far planes: P's own z row, scaled as the box's w row
             z, w_row = (np.array(r, dtype=np.float64) for r in rows)
             own[2] = z * (np.dot(own[3], w_row) / np.dot(w_row, w_row))
-        return (w, h), {"matrix": (own @ _camera_from_eye(scene.camera)).tolist()}
+        shear = space_mapping.shear_matrix(stored_state.read_shear(scene.camera))  # a skew: after the box
+        return (w, h), {"matrix": (own @ shear @ _camera_from_eye(scene.camera)).tolist()}
     if ortho:
         offset = stored_state.read_eye_offset(scene.camera)
         return (w, h), {"ortho": [left, right, bottom, top, near - offset, far - offset]}

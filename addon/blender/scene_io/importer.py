@@ -75,7 +75,7 @@ def make_camera(collection, pl: space_mapping.Placement, cp: space_mapping.Camer
     collection.objects.link(obj)
     obj.matrix_world = Matrix(pl.camera_matrix(cp).tolist())
     if cp.general:
-        stored_state.write_camera(obj, cp.eye_offset, cp.eye_position, cp.eye_axis, cp.clip_rows)
+        stored_state.write_camera(obj, cp.eye_offset, cp.eye_position, cp.eye_axis, cp.clip_rows, cp.shear)
     else:
         stored_state.write_camera(obj, cp.eye_offset)
     return obj

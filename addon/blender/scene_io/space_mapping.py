@@ -103,11 +103,22 @@ class ProjectionCamera:
     # near/far planes oblique to the view that cut an object: P's z and w rows (2×4) in the camera's
     # frame; the trees make a shading point with |z| > w transparent (GL clipped it away)
     clip_rows: np.ndarray | None = None
+    # a skew: the objects' geometry is sheared by x += shear·y in the camera's frame (H, shear_matrix)
+    # after GL's lighting, which sees it unsheared; clip_rows then act on sheared points
+    shear: float = 0.0
 
 
-def _clip_rows(p: np.ndarray, camera_from_eye: np.ndarray) -> np.ndarray:
-    """P's z and w rows acting on camera-frame points: (z, w)_clip = rows · camera_from_eye⁻¹ · x."""
-    return p[[2, 3]] @ np.linalg.inv(camera_from_eye)
+def shear_matrix(shear: float) -> np.ndarray:
+    """H (4×4) in the camera's frame: x += shear·y. It fixes the camera's origin and z axis, so
+    depths along each line of sight and the window's winding are kept."""
+    h = np.eye(4)
+    h[0, 1] = shear
+    return h
+
+
+def _clip_rows(p: np.ndarray, camera_from_eye: np.ndarray, shear: float = 0.0) -> np.ndarray:
+    """P's z and w rows acting on camera-frame points: (z, w)_clip = rows · (H·camera_from_eye)⁻¹ · x."""
+    return p[[2, 3]] @ np.linalg.inv(shear_matrix(shear) @ camera_from_eye)
 
 
 def _rq(m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -253,12 +264,14 @@ def projection_camera(proj: np.ndarray, path: str = "projection",
                                                    "GL clips everything and draws nothing")
         p = p / p[3, 3]
         a, b = p[0, :3], p[1, :3]
-        if abs(a @ b) > SKEW_TOL * np.linalg.norm(a) * np.linalg.norm(b):
-            raise UnsupportedError(path, "matrix", "skews the image (its x and y rows are not perpendicular in "
-                                                   "eye space)" + SKEW_WHY)
+        y_axis = b / np.linalg.norm(b)
+        a_perp = a - (a @ y_axis) * y_axis  # a skew (x and y rows not perpendicular): x += shear·y
+        shear = float(a @ y_axis) / np.linalg.norm(a_perp)
+        if abs(a @ b) <= SKEW_TOL * np.linalg.norm(a) * np.linalg.norm(b):
+            shear = 0.0
         ray = np.cross(a, b)
         view = ray * np.sign(p[2, :3] @ ray) / np.linalg.norm(ray)  # z_ndc grows along the view: GL_LESS
-        rot = np.vstack([a / np.linalg.norm(a), b / np.linalg.norm(b), -view])
+        rot = np.vstack([a_perp / np.linalg.norm(a_perp), y_axis, -view])
         planes = _depths(path, p[2, :3], view, p[2, 3], 1.0, False,
                          lambda: _points(points) @ view if _inside(p, points) else None)
         near, far = planes or _volume_depths(path, p, lambda e: float(e @ view), 1.0, False)
@@ -268,11 +281,12 @@ def projection_camera(proj: np.ndarray, path: str = "projection",
         n = np.eye(4)
         n[:3, :3], n[:3, 3] = rot, -rot @ origin
         # x_ndc = a·e + p03 = |a|·(X_cam − (l + r)/2) with r − l = 2/|a|
-        centre = [-(p[k, :3] @ origin + p[k, 3]) / np.linalg.norm(p[k, :3]) for k in (0, 1)]
-        half = [1 / np.linalg.norm(a), 1 / np.linalg.norm(b)]
+        scales = [np.linalg.norm(a_perp), np.linalg.norm(b)]  # x_ndc = |a⊥|·(X + shear·Y) + a·origin + p03
+        centre = [-(p[k, :3] @ origin + p[k, 3]) / scales[k] for k in (0, 1)]
+        half = [1 / scales[0], 1 / scales[1]]
         f = Frustum(True, centre[0] - half[0], centre[0] + half[0], centre[1] - half[1], centre[1] + half[1],
                     near, far)
-        return ProjectionCamera(f, n, True, None if planes else _clip_rows(p, n))
+        return ProjectionCamera(f, n, True, None if planes else _clip_rows(p, n, shear), shear)
     m3, m = p[[0, 1, 3], :3], p[[0, 1, 3], 3]
     if abs(np.linalg.det(m3)) < 1e-12:
         raise UnsupportedError(path, "matrix", "has parallel lines of sight while w varies across them (its x, y "
@@ -292,9 +306,8 @@ def projection_camera(proj: np.ndarray, path: str = "projection",
     d = np.diag(np.sign([u[0, 0], u[1, 1], -u[2, 2]]))
     u, q = u @ d, d @ q
     k = u / -u[2, 2]  # glFrustum's rows: [[2n/(r−l), 0, (r+l)/(r−l)], [0, 2n/(t−b), (t+b)/(t−b)], [0, 0, −1]]
-    if abs(k[0, 1]) > SKEW_TOL * max(k[0, 0], k[1, 1]):
-        raise UnsupportedError(path, "matrix", "skews the image (its x and y image axes are not perpendicular)"
-                               + SKEW_WHY)
+    # a skew k01: k = K'·H with K' skew-free and H: x += (k01/k00)·y in the camera's frame
+    shear = float(k[0, 1] / k[0, 0]) if abs(k[0, 1]) > SKEW_TOL * max(k[0, 0], k[1, 1]) else 0.0
     view = pw / np.linalg.norm(pw)  # w grows along the view
     planes = _depths(path, pz, view, beta, np.linalg.norm(pw), True,
                      lambda: (_points(points) - centre) @ view if _inside(p, points) else None)
@@ -303,7 +316,7 @@ def projection_camera(proj: np.ndarray, path: str = "projection",
     n[:3, :3], n[:3, 3] = q, -q @ centre
     f = Frustum(False, near * (k[0, 2] - 1) / k[0, 0], near * (k[0, 2] + 1) / k[0, 0],
                 near * (k[1, 2] - 1) / k[1, 1], near * (k[1, 2] + 1) / k[1, 1], near, far)
-    return ProjectionCamera(f, n, True, None if planes else _clip_rows(p, n))
+    return ProjectionCamera(f, n, True, None if planes else _clip_rows(p, n, shear), shear)
 
 
 @dataclass
@@ -324,6 +337,7 @@ class CameraParams:
     general: bool = False  # the GL eye is stored on the camera (eye_position, eye_axis)
     # P's z and w rows in the camera's frame when oblique near/far planes cut an object (gl_clip_z/w)
     clip_rows: tuple | None = None
+    shear: float = 0.0  # a skew: x += shear·y in the camera's frame, applied to the objects' geometry (gl_shear)
 
     @property
     def eye_position(self) -> tuple[float, float, float]:
@@ -371,10 +385,10 @@ def camera_params(scene: Scene) -> CameraParams:
     rows = None if pc.clip_rows is None else tuple(tuple(float(v) for v in row) for row in pc.clip_rows)
     if f.ortho:
         return CameraParams(True, LENS, 36.0, width, *shift, f.near, f.far, offset, (w, h), aspect, n, pc.general,
-                            rows)
+                            rows, pc.shear)
     plane = width / f.near  # viewplane width at distance 1
     return CameraParams(False, LENS, LENS * plane, 0.0, *shift, f.near, f.far, 0.0, (w, h), aspect, n, pc.general,
-                        rows)
+                        rows, pc.shear)
 
 
 MIRROR_X = np.diag([-1.0, 1.0, 1.0, 1.0])
