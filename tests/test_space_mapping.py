@@ -138,8 +138,6 @@ def test_minus_p_draws_nothing():
 
 
 REFUSED = {
-    "skew": (FRUSTUM @ np.array([[1, 0.3, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1.0]]), "skews the image"),
-    "skewed ortho": (np.array([[1, 0.3, 0, 0], [0, 1, 0, 0], [0, 0, -0.2, 0], [0, 0, 0, 1.0]]), "skews the image"),
     "far nearer than near": (T.frustum(-0.5, 0.5, -0.5, 0.5, 20.0, 1.0), "keeps the farthest"),
     "singular": (np.diag([1.0, 1.0, 0.0, 1.0]), "is singular"),
     "w <= 0": (np.diag([1.0, 1.0, 1.0, -1.0]), "draws nothing"),
@@ -204,3 +202,30 @@ def test_a_cabinet_that_cuts_holds_the_whole_view_volume():
     assert pc.frustum.ortho and pc.clip_rows is not None
     assert pc.frustum.near == pytest.approx(1.0)
     assert pc.frustum.far == pytest.approx(1.0 + 13.5 / np.sqrt(1.25))
+
+
+def _window(m, e):
+    c = e @ m.T
+    return c[:, :2] / c[:, 3:], c[:, 2] / c[:, 3]
+
+
+@pytest.mark.parametrize("m, shear", [
+    # glFrustum · (x += 0.3·y): k = F·SK has k01 = 0.3·k00, so H's shear is 0.3, the camera the eye's
+    (FRUSTUM @ np.array([[1, 0.3, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1.0]]), 0.3),
+    # x row (1, 0.3, 0), y row (0, 1, 0): x_ndc = X + 0.3·Y with the camera's y along the y row
+    (np.array([[1, 0.3, 0, 0], [0, 1, 0, 0], [0, 0, -0.2, 0], [0, 0, 0, 1.0]]), 0.3),
+])
+def test_a_skew_is_a_shear_after_a_skew_free_camera(m, shear):
+    """A skew (image axes not perpendicular) is the skew-free box of the camera after a shear H
+    (x += shear·y in the camera's frame): box · H · camera_from_eye has P's own window
+    coordinates and depth for every point."""
+    pc = sm.projection_camera(m)
+    assert pc.shear == pytest.approx(shear)
+    f = pc.frustum
+    box = (T.ortho if f.ortho else T.frustum)(f.left, f.right, f.bottom, f.top, f.near, f.far)
+    rebuilt = box @ sm.shear_matrix(pc.shear) @ pc.camera_from_eye
+    rng = np.random.default_rng(7)
+    e = np.c_[rng.uniform(-1, 1, (40, 2)), rng.uniform(-8, -2, 40), np.ones(40)]
+    (xy_a, z_a), (xy_b, z_b) = _window(m, e), _window(rebuilt, e)
+    assert xy_b == pytest.approx(xy_a, abs=1e-12)
+    assert np.argsort(z_b).tolist() == np.argsort(z_a).tolist()  # GL_LESS keeps the same point

@@ -141,6 +141,7 @@ LIGHTING_METHODS = ("vertex", "pixel")
 # mesh attributes written by the importer and read by the trees
 ATTR_NORMAL = "gl_normal"            # POINT FLOAT_VECTOR: the GL normals as given (object space)
 ATTR_NORMAL_UNIT = "gl_normal_unit"  # POINT FLOAT_VECTOR: n / |n M^-1| (GL_NORMALIZE's per-vertex step)
+ATTR_POSITION = "gl_position"        # POINT FLOAT_VECTOR: a skewed projection's vertex before the shear (nodegen/shear.py)
 ATTR_COLOR = "gl_color"              # POINT (or CORNER) FLOAT_COLOR: the current colour (glColor) per vertex,
 #                                      read by unlit trees and by GL_COLOR_MATERIAL's tracked channels
 # per-vertex glMaterial (a scene file's inline `materials`, core/meshes.py): POINT (or CORNER)

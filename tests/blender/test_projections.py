@@ -140,8 +140,6 @@ def test_mirrored_projection_shows_the_other_face():
 
 
 REFUSED = {
-    "skew": (T.frustum(-0.3, 0.5, -0.2, 0.4, 1.0, 20.0) @ np.array([[1, 0.3, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0],
-                                                                     [0, 0, 0, 1.0]]), "skews the image"),
     "far-nearer-than-near": (T.frustum(-0.5, 0.5, -0.5, 0.5, 20.0, 1.0), "farthest surface"),
     "singular": (np.diag([1.0, 1.0, 0.0, 1.0]), "is singular"),
     "nothing-visible": (np.diag([1.0, 1.0, 1.0, -1.0]), "draws nothing"),

@@ -19,7 +19,7 @@ from .. import stored_state
 from .builder import Builder
 from .drivers import drive, prop_var
 
-ATTR_POSITION = "gl_position"  # POINT FLOAT_VECTOR: the vertex before the shear (object space)
+ATTR_POSITION = stored_state.ATTR_POSITION  # POINT FLOAT_VECTOR: the vertex before the shear (object space)
 
 
 def _multiply(b: Builder, first, second, name: str):

@@ -168,6 +168,9 @@ def _mesh_parts(obj, depsgraph, flat: bool = False) -> list[tuple[int, dict]]:
     me = ev.to_mesh()
     try:
         pos = _vectors(me.vertices, "co", len(me.vertices), 3)
+        unsheared = me.attributes.get(stored_state.ATTR_POSITION)  # a skewed projection's: the vertices GL was given
+        if unsheared is not None and unsheared.domain == "POINT" and unsheared.data_type == "FLOAT_VECTOR":
+            pos = _vectors(unsheared.data, "vector", len(me.vertices), 3)
         if flat:
             tri_l, mat_index = flat_faces.provoking_fans(me, pos, f"objects[{obj.name!r}]")
             loop_vert = np.empty(len(me.loops), dtype=np.int64)

@@ -84,10 +84,6 @@ def frustum_of(proj: np.ndarray, path: str = "projection") -> Frustum:
 
 
 SKEW_TOL = 1e-9
-SKEW_WHY = ("; a Blender camera has no skew, and shearing the objects instead (Blender world = S · rigid) would "
-            "shear the positions, normals and light directions the trees light with: that needs the lighting done "
-            "on unsheared copies (per vertex before a final shear in the GL modifier, per pixel from positions and "
-            "normals stored before the shear) (unsupported)")
 FAR_AT_INFINITY = 1e12  # clip_end when GL's far plane is at or beyond infinity
 
 
@@ -219,7 +215,7 @@ def projection_camera(proj: np.ndarray, path: str = "projection",
     perspective camera at c, a direction (w row (0, 0, 0, d), d > 0) an orthographic one. With
     the rows x, y, w of P (first three columns) written as U·Q (RQ: U upper triangular, Q
     orthogonal, signs so that U's diagonal is +, +, −), Q is the camera's orientation, and U
-    is glFrustum's own x, y, w rows (focal lengths, centre shifts) when U has no skew. The
+    is glFrustum's own x, y, w rows (focal lengths, centre shifts), after H when it has a skew. The
     depth z_ndc = z/w only has to order points along each line as GL_LESS does and put the
     near and far planes where GL clips.
 
@@ -228,10 +224,14 @@ def projection_camera(proj: np.ndarray, path: str = "projection",
     them; when they cut an object the range holds GL's whole view volume (_volume_depths) and
     clip_rows (P's z and w rows in the camera's frame) let the trees hide what GL clips away.
 
-    What no Blender camera can do is refused with the reason: a skew (the image's x and y axes
-    not perpendicular; SKEW_WHY), a depth that runs towards a perspective camera (GL keeps the
-    farthest surface, a camera ray the nearest), a singular P (depth constant along lines of
-    sight, or a collapsed image), and projections under which GL draws nothing.
+    A skew (U₀₁ ≠ 0, or orthographic x and y rows not perpendicular) is U = K'·H with K' the
+    skew-free box (the camera) and H: x += shear·y in the camera's frame, which the trees apply
+    to the objects' geometry after lighting (`shear`, nodegen/shear.py).
+
+    What no Blender camera can do is refused with the reason: a depth that runs towards a
+    perspective camera (GL keeps the farthest surface, a camera ray the nearest), a singular P
+    (depth constant along lines of sight, or a collapsed image), and projections under which
+    GL draws nothing.
 
     Lighting is untouched: it happens in eye space, and the camera only moves relative to it
     rigidly (camera_from_eye is orthogonal); the GL eye (the local viewer's position, the
