@@ -189,3 +189,17 @@ def test_ordinary_projections_get_no_clipping_nodes(factory_startup, method):
             assert len(g.nodes) - sizes[plain] == 9 + (2 if method != "pixel" else 0)
     assert compared
     assert all(len(m.node_tree.nodes) == (4 if method == "pixel" else 3) + 2 for m in mats)
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_eevee_clips_too(factory_startup, name):
+    """EEVEE (visual parity, 1/255: half floats): the Transparent BSDF where GL clips."""
+    ok, detail = exact_render.egl_status()
+    if not ok:
+        pytest.skip(detail)
+    s, _ = build(CASES[name], "pixel")
+    blender = exact_render.render(bpy.context.scene, engine="eevee")
+    ref = render.render(s, "pixel")
+    mask = render.comparable(ref, blender.coverage, "pixel")
+    stats = compare.compare(blender.rgba, ref.rgba, mask)
+    assert mask.sum() > 300 and stats.max_error_255 <= 1.0, stats

@@ -172,3 +172,18 @@ def test_blender_normals_are_refused_under_a_skew(factory_startup):
     build(CASES["skewed frustum"], "pixel")
     with pytest.raises(ValueError, match="sheared"):
         compiler.compile_scene(bpy.context.scene, method="pixel", normal_source="blender")
+
+
+@pytest.mark.parametrize("method", ["pixel", "smooth"])
+@pytest.mark.parametrize("name", ["skewed frustum", "skewed ortho", "skewed frustum cutting the ball obliquely"])
+def test_eevee_draws_skews_and_cuts(factory_startup, name, method):
+    """EEVEE (visual parity, 1/255: half floats) shears and clips as Cycles does."""
+    ok, detail = exact_render.egl_status()
+    if not ok:
+        pytest.skip(detail)
+    s, _ = build(CASES[name], method)
+    blender = exact_render.render(bpy.context.scene, engine="eevee")
+    ref = render.render(s, method)
+    mask = render.comparable(ref, blender.coverage, method)
+    stats = compare.compare(blender.rgba, ref.rgba, mask)
+    assert mask.sum() > 300 and stats.max_error_255 <= 1.0, stats
