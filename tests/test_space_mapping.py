@@ -229,3 +229,27 @@ def test_a_skew_is_a_shear_after_a_skew_free_camera(m, shear):
     (xy_a, z_a), (xy_b, z_b) = _window(m, e), _window(rebuilt, e)
     assert xy_b == pytest.approx(xy_a, abs=1e-12)
     assert np.argsort(z_b).tolist() == np.argsort(z_a).tolist()  # GL_LESS keeps the same point
+
+
+@pytest.mark.parametrize("m", [
+    np.array([[1, 0, 0, 0], [0, 1, 0, 0], [0.3, 0, -1.1, -2.1], [0, 0, -1, 0.0]]),
+    np.array([[1, 0, 0.5, 0], [0, 1, 0, 0], [0, 0, -0.2, 0], [0, 0, 0, 1.0]]),
+    np.array([[1.2, 0.1, 0.2, 0], [0, 0.9, -0.1, 0], [0.4, -0.3, -1.3, -1.0], [0.05, 0, -1, 0.1]]),
+])
+def test_the_camera_range_holds_everything_gl_keeps(m):
+    """Every point GL keeps (−w ≤ x, y, z ≤ w, w > 0), found as P⁻¹ of NDC points, the cube's
+    faces and corners included (w small on the far side of an unbounded volume), lies within
+    the camera's clip range: nothing GL draws is cut by Blender's perpendicular planes."""
+    pc = sm.projection_camera(m)
+    assert pc.clip_rows is not None
+    rng = np.random.default_rng(11)
+    ndc = rng.uniform(-1, 1, (4000, 3))
+    ndc[:1000, 2] = -1.0  # on the near plane
+    ndc[1000:1500] = np.sign(ndc[1000:1500])  # the corners
+    h = np.c_[ndc, np.ones(len(ndc))] @ np.linalg.inv(m).T
+    kept = h[:, 3] > 0
+    e = h[kept] / h[kept, 3:]
+    cam = e @ (sm.shear_matrix(pc.shear) @ pc.camera_from_eye).T
+    depth = -cam[:, 2]
+    assert kept.sum() > 1000
+    assert depth.min() >= pc.frustum.near * (1 - 1e-9) and depth.max() <= pc.frustum.far * (1 + 1e-9)
