@@ -23,15 +23,14 @@ SKEWED_FRUSTUM = FRUSTUM @ SHEAR
 # x_ndc = (x + 0.4·y)/2 after a turn: x and y rows not perpendicular
 SKEWED_ORTHO = T.ortho(-2.0, 2.0, -2.0, 2.0, -10.0, 10.0) @ np.array(
     [[1.0, 0.4, 0, 0], [0, 1.0, 0, 0], [0, 0, 1.0, 0], [0, 0, 0, 1.0]]) @ T.rotate(10.0, 1.0, 0.0, 0.0)
-# an oblique near plane (z ≥ −w is plane(e) ≥ 0) through the ball, under the skewed frustum
-PLANE = np.array([0.3, 0.2, 0.5, 0.0]) @ T.translate(0.0, 0.0, 0.0)
 BALL = {"sphere": {"radius": 1.0, "slices": 24, "stacks": 16}}
 MODEL = {"local_viewer": True, "two_side": True, "ambient": [0.1, 0.1, 0.1, 1.0]}
 
 
 def _cut_by_an_oblique_plane():
-    """The skewed frustum with its near plane through the ball (seen from the view's eye at
-    (1, 2, 5) the ball's centre is at eye depth ≈ 5.48): plane(e) = (0.4, 0, −1)·e − 5.48."""
+    """The skewed frustum with an oblique near plane through the ball (z ≥ −w is plane(e) ≥ 0;
+    seen from the view's eye at (1, 2, 5) the ball's centre is at eye depth ≈ 5.48):
+    plane(e) = (0.4, 0, −1)·e − 5.48."""
     p = SKEWED_FRUSTUM.copy()
     plane = np.array([0.4, 0.0, -1.0, -5.48])
     p[2] = 0.1 * plane - p[3]
