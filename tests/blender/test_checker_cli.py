@@ -46,8 +46,8 @@ def test_beyond_tolerance_exits_1(tmp_path, capsys):
 
 @pytest.mark.parametrize("change, message", [
     (dict(lights=[]), "no enabled GL light"),
-    (dict(projection={"matrix": [[1, 0.5, 0, 0], [0, 1, 0, 0], [0, 0, -1, 0], [0, 0, 0, 1]]}),
-     "skews the image"),
+    (dict(projection={"matrix": [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 0, 0], [0, 0, 0, 1]]}),
+     "is singular"),
     (dict(projection={"frustum": [-1, 1, -1, 1, 20, 1]}), "GL_LESS keeps the farthest surface"),
     (dict(objects=[{"name": "bad", "mesh": {"inline": dict(QUAD["inline"], triangles=[[0, 1, 1]])}}]),
      "unsupported geometry"),
