@@ -123,6 +123,15 @@ CAMERA_PROPS = {
                         "own frame", None, None),
     "gl_eye_axis": ((0.0, 0.0, 1.0), "GL eye space's +Z (the infinite viewer) in this camera's own frame",
                     None, None),
+    # written only when the projection's near/far planes are oblique to the view and cut an object:
+    # the trees make a point with |z_clip| > w_clip transparent (GL clipped it away)
+    "gl_clip_z": ((0.0, 0.0, 0.0, 0.0), "The projection's z row, acting on points in this camera's own frame",
+                  None, None),
+    "gl_clip_w": ((0.0, 0.0, -1.0, 0.0), "The projection's w row, acting on points in this camera's own frame",
+                  None, None),
+    # written only for a skewed projection: the objects' geometry is sheared by x += gl_shear·y in
+    # this camera's frame after GL's lighting (nodegen/shear.py), which sees it unsheared
+    "gl_shear": (0.0, "The projection's skew: x += shear·y in this camera's own frame", None, None),
 }
 
 # scene["gl_method"]: "vertex" = GL's own (per vertex, smooth or flat by gl_shade_model), the default;
@@ -132,6 +141,7 @@ LIGHTING_METHODS = ("vertex", "pixel")
 # mesh attributes written by the importer and read by the trees
 ATTR_NORMAL = "gl_normal"            # POINT FLOAT_VECTOR: the GL normals as given (object space)
 ATTR_NORMAL_UNIT = "gl_normal_unit"  # POINT FLOAT_VECTOR: n / |n M^-1| (GL_NORMALIZE's per-vertex step)
+ATTR_POSITION = "gl_position"        # POINT FLOAT_VECTOR: a skewed projection's vertex before the shear (nodegen/shear.py)
 ATTR_COLOR = "gl_color"              # POINT (or CORNER) FLOAT_COLOR: the current colour (glColor) per vertex,
 #                                      read by unlit trees and by GL_COLOR_MATERIAL's tracked channels
 ATTR_COLOR_GIVEN = "gl_color_given"  # gl_color as given, beside its per-vertex clamp (nodegen/colour_clamp.py):
@@ -702,14 +712,35 @@ def read_eye_frame(obj):
     return pos, axis
 
 
-def write_camera(obj, eye_offset: float, eye_position=None, eye_axis=None) -> None:
+def read_clip_rows(obj):
+    """(gl_clip_z, gl_clip_w) of a camera whose oblique near/far planes cut an object (validated:
+    finite, the w row not zero), or None (Blender's clip_start/clip_end are GL's planes)."""
+    if obj is None or ("gl_clip_z" not in obj and "gl_clip_w" not in obj):
+        return None
+    z, w = _read(obj, CAMERA_PROPS, "gl_clip_z"), _read(obj, CAMERA_PROPS, "gl_clip_w")
+    if not any(w):
+        raise st.GLStateError(f"{id_path(obj)}.gl_clip_w", list(w), "must not be zero (the projection's w row)")
+    return z, w
+
+
+def read_shear(obj) -> float:
+    """The camera's gl_shear (validated: a finite number), 0 when absent or no camera."""
+    return 0.0 if obj is None else _read(obj, CAMERA_PROPS, "gl_shear")
+
+
+def write_camera(obj, eye_offset: float, eye_position=None, eye_axis=None, clip_rows=None, shear=0.0) -> None:
     """The camera's GL eye: `eye_offset` in front of it, or (a general projection) at
-    `eye_position` with +Z along `eye_axis`, both in the camera's own frame."""
+    `eye_position` with +Z along `eye_axis`, both in the camera's own frame; `clip_rows`: the
+    projection's z and w rows in that frame, when its oblique near/far planes cut an object."""
     obj[GL_TAG] = "camera"
     _store(obj, CAMERA_PROPS, "gl_eye_offset", eye_offset)
     if eye_position is not None:
         _store(obj, CAMERA_PROPS, "gl_eye_position", tuple(eye_position))
         _store(obj, CAMERA_PROPS, "gl_eye_axis", tuple(eye_axis))
+    for name, row in zip(("gl_clip_z", "gl_clip_w"), clip_rows or ()):
+        _store(obj, CAMERA_PROPS, name, tuple(row))
+    if shear:
+        _store(obj, CAMERA_PROPS, "gl_shear", shear)
 
 
 def register():

@@ -62,6 +62,14 @@ class StateKey:
     # GL_CULL_FACE with glCullFace per pixel only ("" = disabled): the group's "Culled" output is 1
     # on the faces GL culls, which the material shows as a Transparent BSDF (they write nothing)
     cull: str = ""
+    # the projection's near/far planes are oblique to the view and cut an object (the camera holds
+    # gl_clip_z/w): the group's "Clipped" output is 1 where |z_clip| > w_clip, which the material shows
+    # as a Transparent BSDF (GL clipped the point away; what lies behind shows). A scene's keys
+    # have it only when its projection needs it, so ordinary scenes get no extra nodes.
+    clip: bool = False
+    # per pixel, a skewed projection (nodegen/shear.py): the geometry is sheared after lighting, so
+    # the group lights the vertex's unsheared position (gl_position) instead of the shading point's
+    shear: bool = False
 
     def __post_init__(self):
         st.check_choice("method", self.method, METHODS)
@@ -104,14 +112,17 @@ class StateKey:
     def canonical(self) -> "StateKey":
         facing = self.cull in ("front", "back")  # which faces are GL's front matters for culling them
         if not self.lighting:
-            return StateKey(method=self.method, lighting=False, cull=self.cull, front_cw=self.front_cw and facing)
+            return StateKey(method=self.method, lighting=False, cull=self.cull, front_cw=self.front_cw and facing,
+                            clip=self.clip)
         lights = tuple(sorted(replace(l, attenuated=l.attenuated and not l.directional) for l in self.lights))
         k = replace(self, lights=lights, back_shininess_zero=self.back_shininess_zero and self.two_side)
         face, mode = k._canonical_color_material()
         k = replace(k, color_material_face=face, color_material_mode=mode, front_cw=self.front_cw and (self.two_side or facing))
         if not lights:  # e + a_cm·a_cs only: no normal, no viewer, no specular
             k = replace(k, local_viewer=False, separate_specular=False, front_shininess_zero=False,
-                        back_shininess_zero=False, normal_mode="none", normal_source="gl")
+                        back_shininess_zero=False, normal_mode="none", normal_source="gl", shear=False)
+        if k.method != "pixel":  # per vertex the modifier lights before it shears
+            k = replace(k, shear=False)
         return k
 
     def to_json(self) -> str:
@@ -127,6 +138,10 @@ class StateKey:
             del d["front_cw"]
         if not d["cull"]:  # no culling: likewise
             del d["cull"]
+        if not d["clip"]:  # planes Blender's camera clips on: likewise
+            del d["clip"]
+        if not d["shear"]:  # no skew: likewise
+            del d["shear"]
         return json.dumps(d, sort_keys=True, separators=(",", ":"))
 
     @classmethod
@@ -143,6 +158,7 @@ class StateKey:
         """A readable node-group name, e.g. 'GL pixel none L0d L1psa lv 2s sep s0f'."""
         k = self.canonical()
         cull = {"": "", "front": " cull:f", "back": " cull:b", "front_and_back": " cull:fb"}[k.cull]
+        cull += (" clip" if k.clip else "") + (" skew" if k.shear else "")
         if not k.lighting:
             return f"GL {k.method} unlit{cull}" + (" cw" if k.front_cw else "")
         parts = ["GL", k.method, k.normal_mode]

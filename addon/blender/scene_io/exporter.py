@@ -116,7 +116,12 @@ def projection(scene) -> tuple[tuple[int, int], dict]:
     bottom, top = (-0.5 * ycor * h + dy) * pixsize, (0.5 * ycor * h + dy) * pixsize
     if stored_state.read_eye_frame(scene.camera) is not None:  # the camera's own box, seen from the GL eye
         own = (transforms.ortho if ortho else transforms.frustum)(left, right, bottom, top, near, far)
-        return (w, h), {"matrix": (own @ _camera_from_eye(scene.camera)).tolist()}
+        rows = stored_state.read_clip_rows(scene.camera)
+        if rows is not None:  # oblique near/far planes: P's own z row, scaled as the box's w row
+            z, w_row = (np.array(r, dtype=np.float64) for r in rows)
+            own[2] = z * (np.dot(own[3], w_row) / np.dot(w_row, w_row))
+        shear = space_mapping.shear_matrix(stored_state.read_shear(scene.camera))  # a skew: after the box
+        return (w, h), {"matrix": (own @ shear @ _camera_from_eye(scene.camera)).tolist()}
     if ortho:
         offset = stored_state.read_eye_offset(scene.camera)
         return (w, h), {"ortho": [left, right, bottom, top, near - offset, far - offset]}
@@ -166,6 +171,9 @@ def _mesh_parts(obj, depsgraph, flat: bool = False) -> list[tuple[int, dict]]:
     try:
         pos = _vectors(me.vertices, "co", len(me.vertices), 3)
         prov_l = None  # flat: each triangle's provoking loop (flat_faces.provoking_fans)
+        unsheared = me.attributes.get(stored_state.ATTR_POSITION)  # a skewed projection's: the vertices GL was given
+        if unsheared is not None and unsheared.domain == "POINT" and unsheared.data_type == "FLOAT_VECTOR":
+            pos = _vectors(unsheared.data, "vector", len(me.vertices), 3)
         if flat:
             tri_l, mat_index, prov_l = flat_faces.provoking_fans(me, pos)
             loop_vert = np.empty(len(me.loops), dtype=np.int64)
