@@ -32,7 +32,7 @@ bpy = require_bpy()
 from test_exactness import CASES  # noqa: E402
 
 from gl_lighting import checker  # noqa: E402
-from gl_lighting.blender.nodegen import compiler
+from gl_lighting.blender.nodegen import compiler, pixel_variants
 from gl_lighting.blender.scene_io import exact_render, importer  # noqa: E402
 from gl_lighting.core import compare, render, scene as sc  # noqa: E402
 
@@ -221,7 +221,7 @@ def test_per_draw_scenes_lit_per_pixel_in_eevee(seed):
 
     s = sc.scene_from_dict(full_per_draw_scene(seed))
     importer.build_scene(s, method="pixel")
-    assert any(compiler.VARIANTS_PROP in m for m in bpy.data.materials)
+    assert any(pixel_variants.VARIANTS_PROP in m for m in bpy.data.materials)
     img = exact_render.render(bpy.context.scene, engine="eevee").rgba
     ref = render.render(s, "pixel")
     covered = img[..., 3] > 0

@@ -17,7 +17,7 @@ bpy = require_bpy()
 from per_draw_supported import full_per_draw_scene  # noqa: E402
 from gl_lighting.blender import stored_state  # noqa: E402
 from gl_lighting.blender.editing import apply_remove  # noqa: E402
-from gl_lighting.blender.nodegen import compiler  # noqa: E402
+from gl_lighting.blender.nodegen import compiler, pixel_variants  # noqa: E402
 from gl_lighting.blender.scene_io import exact_render, exporter, importer  # noqa: E402
 from gl_lighting.core import compare, render, scene as sc  # noqa: E402
 from gl_lighting.core.state import GLStateError  # noqa: E402
@@ -113,7 +113,7 @@ def test_each_state_renders_as_gl_and_nodes_grow_with_the_states_not_the_objects
     stats, mask, blender = _render_error(s)
     assert mask.sum() > 100 and stats.max_error_255 <= TOLERANCE_255, stats
     mat = bpy.data.materials["m"]
-    assert len(json.loads(mat[compiler.VARIANTS_PROP])) == 5
+    assert len(json.loads(mat[pixel_variants.VARIANTS_PROP])) == 5
     # 5 group nodes + rig + state + ambient + 4 × (Compare + Mix + culled Mix) + Transparent and
     # Mix Shader (culling) + Emission + Output, however many objects
     assert _material_nodes() == 5 + 1 + 1 + 1 + 4 * 3 + 2 + 2
@@ -127,7 +127,7 @@ def test_each_state_renders_as_gl_and_nodes_grow_with_the_states_not_the_objects
 
 def test_a_one_state_scene_lit_per_pixel_is_as_before(factory_startup):
     importer.build_scene(sc.scene_from_dict(_quads([None, None])), method="pixel")
-    assert _material_nodes() == 4 and compiler.VARIANTS_PROP not in bpy.data.materials["m"]
+    assert _material_nodes() == 4 and pixel_variants.VARIANTS_PROP not in bpy.data.materials["m"]
     assert not any("gl_pixel_state" in o for o in bpy.data.objects)
 
 
@@ -260,11 +260,11 @@ def test_remove_gives_the_user_material_back_and_clears_the_state_numbers(factor
             o.material_slots[0].material = mat
     stored_state.write_material(mat, stored_state.read_material(bpy.data.materials["m"]))
     compiler.compile_scene(bpy.context.scene)
-    assert compiler.VARIANTS_PROP in mat and "GL lighting 3" in mat.node_tree.nodes
+    assert pixel_variants.VARIANTS_PROP in mat and "GL lighting 3" in mat.node_tree.nodes
     assert user[0] in mat.node_tree.nodes  # kept aside, not deleted
     apply_remove.remove(bpy.context.scene, [mat])
     assert sorted(n.name for n in mat.node_tree.nodes) == user
-    assert compiler.VARIANTS_PROP not in mat
+    assert pixel_variants.VARIANTS_PROP not in mat
     assert not any("gl_pixel_state" in o for o in bpy.data.objects if o.material_slots
                    and o.material_slots[0].material == mat)
 
@@ -275,7 +275,7 @@ def test_a_state_set_in_the_ui_then_undone(factory_startup, addon):
     before = _snapshot()
     bpy.data.objects["o1"]["gl_lighting"] = False
     assert bpy.ops.gl_lighting.compile() == {"FINISHED"}
-    assert compiler.VARIANTS_PROP in bpy.data.materials["m"] and _material_nodes() > 4
+    assert pixel_variants.VARIANTS_PROP in bpy.data.materials["m"] and _material_nodes() > 4
     bpy.ops.ed.undo_push(message="unlit o1")
     bpy.ops.ed.undo()
     assert _snapshot() == before and _material_nodes() == 4
@@ -287,10 +287,10 @@ def test_switching_the_method_rewires_and_clears_the_state_numbers(factory_start
     scene = built.scene
     scene["gl_method"] = "vertex"
     compiler.compile_scene(scene)
-    assert compiler.VARIANTS_PROP not in bpy.data.materials["m"] and _material_nodes() == 3  # the shade group
+    assert pixel_variants.VARIANTS_PROP not in bpy.data.materials["m"] and _material_nodes() == 3  # the shade group
     assert not any("gl_pixel_state" in o for o in bpy.data.objects)
     scene["gl_method"] = "pixel"
     compiler.compile_scene(scene)
-    assert len(json.loads(bpy.data.materials["m"][compiler.VARIANTS_PROP])) == 5
+    assert len(json.loads(bpy.data.materials["m"][pixel_variants.VARIANTS_PROP])) == 5
     stats, mask, _ = _render_error(s)
     assert mask.sum() > 100 and stats.max_error_255 <= TOLERANCE_255, stats

@@ -19,7 +19,7 @@ import bpy
 import numpy as np
 
 from ...core import state as st
-from ..nodegen import compiler, per_vertex, user_nodes
+from ..nodegen import compiler, per_vertex, pixel_variants, user_nodes
 from ..scene_io import space_mapping
 from .. import stored_state
 
@@ -174,7 +174,7 @@ def remove(scene, mats, keep_values: bool = True) -> list[str]:
         else:
             remove_mesh_attributes(o)
             per_vertex.remove_modifier(o)
-            compiler.set_pixel_state(o, None)
+            pixel_variants.set_pixel_state(o, None)
     if recompile:
         compiler.compile_scene(scene)
     for g in list(bpy.data.node_groups):

@@ -25,7 +25,7 @@ nothing; changing structure (a light becomes directional, shininess becomes 0, .
 the key, and compile_scene() then builds (or finds) the right group.
 
 A material worn by objects of different draw states holds one group node per distinct state
-and picks the object's by its gl_pixel_state (PixelVariant; docs/blender-mapping.md).
+and picks the object's by its gl_pixel_state (pixel_variants.py; docs/blender-mapping.md).
 
 compile_scene(..., build="uber") compiles the all-features baseline instead (uber.py).
 The per-vertex and flat methods compute the same equation in geometry nodes (per_vertex.py).
@@ -46,21 +46,14 @@ from .drivers import (COS_CUTOFF, LEN_D, ROT_ROWS, camera_eye, drive_material_in
 from .equation import group_inputs, material_sockets, rig_sockets, uses_pow
 from .key import KEY_PROP, LightKey, StateKey
 from .builder import Builder, count_nodes
+from .pixel_variants import VARIANTS_PROP, pixel_variants, set_pixel_state, variants_text, variants_wired, wire_variants
 from .retarget import retarget
+from .user_nodes import EMISSION_NODE, MATERIAL_NODE, OUTPUT_NODE, RIG_NODE
 from .uber import BUILD_PROP, build_uber_group, ensure_uber_group, ensure_uber_rig, uber_group_inputs  # noqa: F401
 from .uber import uber_material_sockets
 
-MATERIAL_NODE = "GL lighting"
-RIG_NODE = "GL scene"
-EMISSION_NODE = "GL emission"
-OUTPUT_NODE = "GL output"
 RIG_PROP = "gl_rig_key"
-MATERIAL_NODES = (MATERIAL_NODE, RIG_NODE, EMISSION_NODE, OUTPUT_NODE)  # the add-on's nodes in a material
-# per pixel, a material worn by objects of different draw states (PixelVariant, wire_material)
-STATE_NODE = user_nodes.VARIANT_PREFIX + "state"
-AMBIENT_NODE = user_nodes.VARIANT_PREFIX + "ambient"
-PIXEL_STATE_PROP = "gl_pixel_state"  # on an object: its draw state's number, read by an Attribute node
-VARIANTS_PROP = "gl_pixel_variants"  # on a material: the draw states its tree selects among
+MATERIAL_NODES = user_nodes.NODE_NAMES  # the add-on's nodes in a material
 
 
 # --- the lighting group -----------------------------------------------------------------------
@@ -368,121 +361,6 @@ def ensure_rig(scene, lights, local_viewer: bool, tree_type: str = "ShaderNodeTr
 
 # --- materials ----------------------------------------------------------------------------------
 
-@dataclass(frozen=True)
-class PixelVariant:
-    """Per pixel, what one group node of a material computes for the objects of one draw state:
-    the key's group, fed from the rig's outputs of the placements those objects see (lights:
-    ("L0 ", "L0.1 ") pairs) and the light model ambient of the object itself (ambient)."""
-
-    key: StateKey
-    lights: tuple = ()
-    ambient: bool = False
-    vertex_materials: tuple = ()  # (material property, mesh attribute): glMaterial per vertex
-
-    @property
-    def plain(self) -> bool:
-        return not self.lights and not self.ambient and not self.key.cull and not self.vertex_materials
-
-    def text(self) -> str:
-        return json.dumps([self.key.to_json(), [list(p) for p in self.lights], self.ambient,
-                           [list(p) for p in self.vertex_materials]])
-
-
-def pixel_variants(draws, mats, rig) -> tuple[dict, dict, dict]:
-    """({material name: [PixelVariant]}, {material name: [the state numbers of each variant]},
-    {object name: its state number}) per pixel: a material
-    worn by objects of different draw states gets a group node per distinct variant and selects
-    among them by the object's gl_pixel_state (an Attribute node of type Object: a plain custom
-    property, read without the add-on). Numbers are given to the distinct combinations of
-    variants an object wears, so nodes grow with the distinct states, never with the objects.
-    Only objects wearing a material of several variants get a number (the others: None)."""
-    names = {m.name for m in mats}
-    variants = {n: [] for n in names}
-    worn = {}
-    for o in draws:
-        placed = draw_keys.socket_map(o, rig)
-        combo = []
-        for name, key in o.keys.items():
-            if name not in names:
-                continue
-            used = {f"L{lk.index} " for lk in key.lights} if key.lighting else set()
-            props = {prop for _, _, prop in material_sockets(key)}  # what the key reads of the material
-            v = PixelVariant(key, tuple(sorted((a, p) for a, p in placed.items() if a in used)),
-                             o.draw.ambient and key.lighting,
-                             tuple(sorted((p, a) for p, a in o.vertex_materials.items() if p in props)))
-            if v not in variants[name]:
-                variants[name].append(v)
-            combo.append((name, variants[name].index(v)))
-        worn[o.obj.name] = tuple(sorted(combo))
-    numbers, states = {}, {}
-    for obj_name, combo in worn.items():
-        if any(len(variants[n]) > 1 for n, _ in combo):
-            states[obj_name] = numbers.setdefault(combo, len(numbers))
-        else:
-            states[obj_name] = None
-    numbers = {n: [sorted({states[o] for o, combo in worn.items() if states[o] is not None and (n, j) in combo})
-                   for j in range(len(vs))] for n, vs in variants.items()}
-    return variants, numbers, states
-
-
-def _wire_variants(b: Builder, mat, rig, variants) -> tuple:
-    """The group nodes of a material's variants [(PixelVariant, group, state numbers)], each fed
-    by the rig (its placements' outputs in place of the scene light's) and the material's
-    drivers, and the colour of the object's own: a Mix per variant after the first, its factor
-    1 exactly where gl_pixel_state is one of that variant's numbers (Compare within 0.5).
-    Returns (colour, culled): culled (None when no variant culls) selected likewise."""
-    lit = rig is not None and any(v.key.lighting for v, _, _ in variants)
-    rig_node = b.node("ShaderNodeGroup", RIG_NODE, rig.name, node_tree=rig) if lit else None
-    state = b.node("ShaderNodeAttribute", STATE_NODE, f"draw state ({PIXEL_STATE_PROP})", attribute_type="OBJECT",
-                   attribute_name=PIXEL_STATE_PROP) if len(variants) > 1 else None
-    ambient = b.node("ShaderNodeAttribute", AMBIENT_NODE, "object's ambient (gl_ambient)", attribute_type="OBJECT",
-                     attribute_name="gl_ambient") if any(v.ambient for v, _, _ in variants) else None
-    colour = culled = None
-    culls = any(v.key.cull for v, _, _ in variants)
-    attributes = {}  # mesh attribute -> its Attribute node (interpolated per pixel, as the reference does)
-    for v, _, _ in variants:
-        for _, name in v.vertex_materials:
-            if name not in attributes:
-                attributes[name] = b.node("ShaderNodeAttribute", f"{user_nodes.VARIANT_PREFIX}vertex {len(attributes)}",
-                                          f"glMaterial per vertex ({name})", attribute_type="GEOMETRY",
-                                          attribute_name=name)
-    for j, (v, group, numbers) in enumerate(variants):
-        node = b.node("ShaderNodeGroup", MATERIAL_NODE if j == 0 else f"{user_nodes.VARIANT_PREFIX}{j}",
-                      group.name, node_tree=group)
-        if v.key.lighting and rig_node is not None:
-            renamed = dict(v.lights)
-            for name, _ in group_inputs(v.key):
-                if name == "Scene ambient" and v.ambient:
-                    b.link(ambient.outputs["Vector"], node.inputs[name])
-                    continue
-                prefix = name[:name.index(" ") + 1]
-                src = renamed.get(prefix, prefix) + name[len(prefix):]
-                if src in rig_node.outputs:
-                    b.link(rig_node.outputs[src], node.inputs[name])
-            per_vertex_props = dict(v.vertex_materials)
-            sockets = material_sockets(v.key)
-            for name, kind, prop in sockets:
-                if prop in per_vertex_props:
-                    attr = attributes[per_vertex_props[prop]]
-                    b.link(attr.outputs["Vector" if kind == equation.COLOUR else "Fac"], node.inputs[name])
-            drive_material_inputs(node, mat, [sk for sk in sockets if sk[2] not in per_vertex_props])
-        own_culled = node.outputs["Culled"] if v.key.cull else 0.0
-        if colour is None:
-            colour, culled = node.outputs["Color"], own_culled if culls else None
-            continue
-        fac = None
-        for n in numbers:
-            hit = b.math("COMPARE", state.outputs["Fac"], float(n), 0.5,
-                         name=f"{user_nodes.VARIANT_PREFIX}is {n}", label=f"{PIXEL_STATE_PROP} = {n}")
-            fac = hit if fac is None else b.math("ADD", fac, hit, name=f"{user_nodes.VARIANT_PREFIX}or {n}")
-        colour = b.mix("RGBA", colour, node.outputs["Color"], 0.0 if fac is None else fac,
-                       name=f"{user_nodes.VARIANT_PREFIX}select {j}", label=f"draw state {j}")
-        if culls:
-            culled = b.mix("FLOAT", culled, own_culled, 0.0 if fac is None else fac,
-                           name=f"{user_nodes.VARIANT_PREFIX}cull select {j}", label=f"culled in draw state {j}")
-    return colour, culled
-
-
 def wire_material(mat, group, rig, key: StateKey, uber: bool = False, variants=None) -> None:
     """Rebuild the add-on's part of the material's tree: rig → lighting group → Emission
     (strength 1) → output. The user's own nodes are never deleted: the first time, they are
@@ -499,7 +377,7 @@ def wire_material(mat, group, rig, key: StateKey, uber: bool = False, variants=N
     b = Builder(tree)
     culled = None
     if variants is not None:
-        colour, culled = _wire_variants(b, mat, rig, variants)
+        colour, culled = wire_variants(b, mat, rig, variants)
     else:
         node = b.node("ShaderNodeGroup", MATERIAL_NODE, group.name, node_tree=group)
         if key.lighting and rig is not None:  # per vertex, the values go to the mesh's tree instead
@@ -532,28 +410,9 @@ def wire_material(mat, group, rig, key: StateKey, uber: bool = False, variants=N
         mat.cycles.emission_sampling = "NONE"  # a display colour, not a light source: nothing to sample
     mat[KEY_PROP] = key.to_json()
     if variants is not None:
-        mat[VARIANTS_PROP] = _variants_text(variants)
+        mat[VARIANTS_PROP] = variants_text(variants)
     elif VARIANTS_PROP in mat:
         del mat[VARIANTS_PROP]
-
-
-def _variants_text(variants) -> str:
-    return json.dumps([[v.text(), g.name, list(n)] for v, g, n in variants])
-
-
-def _variants_wired(mat, rig, variants) -> bool:
-    nodes = mat.node_tree.nodes if mat.node_tree is not None else {}
-    if mat.get(VARIANTS_PROP) != _variants_text(variants):
-        return False
-    for j, (_, group, _) in enumerate(variants):
-        node = nodes.get(MATERIAL_NODE if j == 0 else f"{user_nodes.VARIANT_PREFIX}{j}")
-        if node is None or node.node_tree != group or node.get(stored_state.GL_TAG) != user_nodes.NODE_TAG:
-            return False
-    out = nodes.get(OUTPUT_NODE)
-    if out is None or not out.is_active_output:
-        return False
-    rn = nodes.get(RIG_NODE)
-    return rig is None or not any(v.key.lighting for v, _, _ in variants) or (rn is not None and rn.node_tree == rig)
 
 
 def _wired(mat, group, rig) -> bool:
@@ -771,18 +630,6 @@ def object_draws(scene, method: str, normal_source: str):
     return objs
 
 
-def set_pixel_state(obj, number) -> None:
-    """The object's gl_pixel_state (pixel_variants): written only when it changes, deleted when
-    no material it wears selects by it."""
-    if number is None:
-        if PIXEL_STATE_PROP in obj:
-            del obj[PIXEL_STATE_PROP]
-            obj.update_tag()
-    elif obj.get(PIXEL_STATE_PROP) != number:
-        obj[PIXEL_STATE_PROP] = number
-        obj.update_tag()
-
-
 def shade_keys(objs, mats) -> dict:
     """{material name: the key of its shade group} over the objects wearing it."""
     return {m.name: draw_keys.shade_key([o.keys[m.name] for o in objs if m.name in o.keys]) for m in mats}
@@ -845,7 +692,7 @@ def compile_scene(scene, method: str | None = None, normal_source: str = "gl",
                 _record(res, group, created, v.key.to_json())
                 wired.append((v, group, n))
                 stale = stale or created
-            if stale or not _variants_wired(m, rig, wired):
+            if stale or not variants_wired(m, rig, wired):
                 wire_material(m, wired[0][1], rig, key, variants=wired)
                 res.rewired.append(m.name)
             res.keys[m.name] = key

@@ -21,7 +21,7 @@ socket_map). Nodes grow with the placements and the distinct keys, not with the 
 
 Lit per pixel, the keys are the per-pixel groups' and also say the object's front face and
 culling (key.front_cw, key.cull); a material selects among them by the object's
-gl_pixel_state (compiler.pixel_variants).
+gl_pixel_state (pixel_variants.py).
 """
 from __future__ import annotations
 

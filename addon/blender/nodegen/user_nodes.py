@@ -33,8 +33,10 @@ STASH_FRAME = "GL original nodes"
 STASH_LABEL = "Original nodes (GL Lighting)"
 NODE_TAG = "node"
 FRAME_TAG = "stash"
-NODE_NAMES = ("GL lighting", "GL scene", "GL emission", "GL output")  # = compiler.MATERIAL_NODES
-# per pixel, a material of several draw states has more nodes of ours (compiler.PixelVariant):
+# the add-on's nodes in a material (compiler.wire_material): group, rig, Emission, output
+MATERIAL_NODE, RIG_NODE, EMISSION_NODE, OUTPUT_NODE = NODE_NAMES = ("GL lighting", "GL scene", "GL emission",
+                                                                    "GL output")
+# per pixel, a material of several draw states has more nodes of ours (pixel_variants.PixelVariant):
 # "GL lighting 1", "GL lighting state", "GL lighting is 2", "GL lighting select 1", ... A copy
 # the user makes gets Blender's ".001" suffix, which these names never have.
 VARIANT_PREFIX = "GL lighting "

@@ -86,7 +86,7 @@ def _object_states(s: Scene, final: dict, method: str, extra, pl) -> tuple[list[
     """Each object's draw-state properties (draw_state_io.py) and the light placements they
     point at (a gl_light<i>_placement value is an index into that list; draws seeing one light
     alike share a placement). Every method builds every per-draw state (per pixel:
-    compiler.PixelVariant)."""
+    pixel_variants.PixelVariant)."""
     out, placements, known = [], [], {}
     for i, obj in enumerate(s.objects):
         props = draw_state_io.object_props(s, i, obj, lambda k: final.get(k, k), extra)
