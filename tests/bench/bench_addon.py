@@ -325,6 +325,68 @@ def bench_cycles_1080p(runs: int) -> dict:
     return out
 
 
+def cycles_by_lights(runs: int = 3, counts=range(1, 9), size=(1920, 1080), methods=("pixel", "smooth", "plain")
+                     ) -> list[dict]:
+    """(b) as lights are added (the first k of MIXED_LIGHTS): per pixel, per vertex (smooth) and a
+    plain Emission material, rendered in turn after a warm-up each, `runs` times; one row per
+    light count and method with its nodes (per pixel: the lighting group's; per vertex: the shade
+    group's, what runs per pixel; plain: 0, the Emission alone) and the render times (s). For
+    docs/chart-pixel-nodes.png (chart.py)."""
+    import bpy
+
+    from gl_lighting.blender.nodegen import compiler, per_vertex
+    from gl_lighting.blender.scene_io import exact_render, importer
+    from gl_lighting.core import scene as sc
+
+    rows = []
+    for k in counts:
+        bpy.ops.wm.read_homefile(use_empty=True)
+        built = importer.build_scene(sc.scene_from_dict(scene_dict(str(k), size=size)), method="pixel")
+        scene = built.scene
+        exact_render.configure(scene, "cycles")
+        plain = plain_emission_material()
+        plain.cycles.emission_sampling = "NONE"  # as on the GL materials
+        gl = built.objects[0].material_slots[0].material
+
+        def use(mode):
+            for o in built.objects:
+                o.material_slots[0].material = plain if mode == "plain" else gl
+            if mode == "plain":
+                for o in built.objects:
+                    per_vertex.remove_modifier(o)
+            else:
+                compiler.compile_scene(scene, method=mode)
+
+        def rnd():
+            with exact_render._quiet():
+                bpy.ops.render.render(write_still=False, scene=scene.name)
+
+        nodes, times = {}, {m: [] for m in methods}
+        for mode in methods:  # warm-up: shader compile, kernels, attributes
+            use(mode)
+            if mode != "plain":
+                g = gl.node_tree.nodes["GL lighting"].node_tree
+                nodes[mode] = (g.name, len([n for n in g.nodes if n.bl_idname != "NodeFrame"]))
+            rnd()
+        for _ in range(runs):
+            for mode in methods:
+                use(mode)
+                t = time.perf_counter()
+                rnd()
+                times[mode].append(time.perf_counter() - t)
+        for mode in methods:
+            group, n = nodes.get(mode, ("Emission", 0))
+            rows.append({"lights": k, "method": mode, "group": group, "nodes": n,
+                         "median_s": statistics.median(times[mode]), "min_s": min(times[mode]),
+                         "max_s": max(times[mode]), "runs": len(times[mode])})
+        med = {r["method"]: r["median_s"] for r in rows if r["lights"] == k}
+        print(f"    {k} light(s): " + ", ".join(f"{m} {med[m]:.3f} s ({nodes.get(m, ('', 0))[1]} nodes)"
+                                           for m in methods)
+              + (f"; per pixel / plain {med['pixel'] / med['plain']:.2f}" if "plain" in med and "pixel" in med
+                 else ""), flush=True)
+    return rows
+
+
 # --- (c) the checker as a process ------------------------------------------------------------
 
 def check_process(args: list[str], env=None) -> tuple[float, dict, str]:

@@ -16,8 +16,11 @@ flat methods), which tests/test_mesa_conformance.py checks against Mesa to 0.05/
 (scene import), compile (node trees), render (incl. EEVEE's shader compile; file read), total
 (in one process), and the whole process for one frame (total + Python start, imports and exit,
 measured once per kind of method as child processes).
-Writes OUT/chart-speed-accuracy.{csv,png} and OUT/chart-nodes.{csv,png} (the specialised tree
-against the uber tree as lights are added: nodes, and EEVEE cold compile time).
+Writes OUT/chart-speed-accuracy.{csv,png}, OUT/chart-nodes.{csv,png} (the specialised tree
+against the uber tree as lights are added: nodes, and EEVEE cold compile time) and
+OUT/chart-pixel-nodes.{csv,png} (Cycles at 1920×1080 as lights are added, 1 to 8 of
+bench_addon.MIXED_LIGHTS: per pixel, per vertex and a plain Emission material; the per-pixel
+group's nodes against its render time). `--only pixel-nodes` makes that chart alone.
 """
 from __future__ import annotations
 
@@ -369,6 +372,64 @@ def plot_nodes(rows: list[dict], path: Path) -> None:
     plt.close(fig)
 
 
+def plot_pixel_nodes(rows: list[dict], path: Path) -> None:
+    """Left: Cycles 1080p render time as lights are added, per method (the bar: min to max over
+    the runs). Right: the per-pixel group's nodes against its render time."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    styles = {"pixel": ("o-", "per pixel (lighting group)"), "smooth": ("^-", "per vertex (GL_SMOOTH)"),
+              "plain": ("s--", "plain Emission")}
+    fig, (a, b) = plt.subplots(1, 2, figsize=(12, 4.5))
+    for method, (style, label) in styles.items():
+        pts = sorted((r for r in rows if r["method"] == method), key=lambda r: r["lights"])
+        if not pts:
+            continue
+        k = [r["lights"] for r in pts]
+        med = np.array([r["median_s"] for r in pts])
+        a.errorbar(k, med, yerr=[med - [r["min_s"] for r in pts], [r["max_s"] for r in pts] - med], fmt=style,
+                   capsize=3, label=label)
+    a.set_xlabel("GL lights (mixed kinds, bench_addon.MIXED_LIGHTS)")
+    a.set_ylabel("Cycles render, 1920×1080, 1 sample (s)")
+    a.set_ylim(bottom=0)
+    a.legend()
+    a.grid(alpha=0.3)
+    pix = sorted((r for r in rows if r["method"] == "pixel"), key=lambda r: r["lights"])
+    plain = {r["lights"]: r["median_s"] for r in rows if r["method"] == "plain"}
+    if pix:
+        b.plot([r["nodes"] for r in pix], [r["median_s"] for r in pix], "o-", label="per pixel")
+        for r in pix:
+            b.annotate(f"{r['lights']}", (r["nodes"], r["median_s"]), textcoords="offset points", xytext=(4, -10),
+                       fontsize=8)
+        if plain:
+            b.axhline(float(np.median(list(plain.values()))), color="grey", ls="--", lw=0.8,
+                      label="plain Emission (median)")
+        b.set_xlabel("nodes in the per-pixel lighting group (label: lights)")
+        b.set_ylabel("Cycles render, 1920×1080 (s)")
+        b.set_xlim(left=0)
+        b.set_ylim(bottom=0)
+        b.legend()
+        b.grid(alpha=0.3)
+    fig.suptitle("Per pixel against per vertex and plain Emission: nodes and Cycles render time")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def pixel_nodes(out: Path, runs: int = 3, quick: bool = False) -> None:
+    """quick: 1 and 8 lights at 192×108, one render each (a smoke run, not a measurement)."""
+    import bench_addon
+
+    size = (192, 108) if quick else (1920, 1080)
+    print(f"Cycles {size[0]}x{size[1]} as lights are added (per pixel, per vertex, plain Emission):", flush=True)
+    rows = bench_addon.cycles_by_lights(1 if quick else runs, (1, 8) if quick else range(1, 9), size)
+    write_csv(rows, out / "chart-pixel-nodes.csv", list(rows[0]))
+    plot_pixel_nodes(rows, out / "chart-pixel-nodes.png")
+    print(f"wrote {out / 'chart-pixel-nodes.png'} (+ .csv)")
+
+
 def write_csv(rows: list[dict], path: Path, fields) -> None:
     with open(path, "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=fields)
@@ -382,8 +443,13 @@ def main(argv=None) -> int:
     p.add_argument("--quick", action="store_true", help="one scene, one tessellation, one resolution")
     p.add_argument("--skip-eevee", action="store_true", help="no EEVEE runs (no EGL, or to save time)")
     p.add_argument("--out", type=Path, default=ROOT / "docs")
+    p.add_argument("--only", choices=("pixel-nodes",), help="make one chart alone")
+    p.add_argument("--runs", type=int, default=3, help="Cycles renders per method and light count (pixel-nodes)")
     args = p.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
+    if args.only == "pixel-nodes":
+        pixel_nodes(args.out, args.runs)
+        return 0
     eevee = not args.skip_eevee
     rows = speed_accuracy(args.quick, eevee)
     write_csv(rows, args.out / "chart-speed-accuracy.csv", FIELDS)
@@ -392,6 +458,7 @@ def main(argv=None) -> int:
     write_csv(node_rows, args.out / "chart-nodes.csv", list(node_rows[0]))
     plot_nodes(node_rows, args.out / "chart-nodes.png")
     print(f"wrote {args.out / 'chart-speed-accuracy.png'} (+ .csv) and {args.out / 'chart-nodes.png'} (+ .csv)")
+    pixel_nodes(args.out, args.runs, args.quick)
     return 0
 
 

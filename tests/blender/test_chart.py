@@ -26,8 +26,14 @@ def test_quick_chart(tmp_path):
     err = {k: float(r["max_error_255"]) for k, r in got.items()}
     assert err[("mesa", "smooth")] < 0.05 and err[("cycles", "smooth")] < 0.5 and err[("cycles", "flat")] < 0.5
     assert err[("cycles", "pixel")] > 2.0 and err[("cycles", "baseline")] > 2.0
-    for name in ("chart-speed-accuracy.png", "chart-nodes.png"):
+    for name in ("chart-speed-accuracy.png", "chart-nodes.png", "chart-pixel-nodes.png"):
         assert (tmp_path / name).stat().st_size > 1000
     nodes = list(csv.DictReader(open(tmp_path / "chart-nodes.csv")))
     assert [int(r["lights"]) for r in nodes] == list(range(1, 9))
     assert all(int(r["specialised_nodes"]) < int(r["uber_nodes"]) for r in nodes)
+    pixel = list(csv.DictReader(open(tmp_path / "chart-pixel-nodes.csv")))
+    assert sorted({(int(r["lights"]), r["method"]) for r in pixel}) == [
+        (k, m) for k in (1, 8) for m in ("pixel", "plain", "smooth")]
+    # the per-pixel group grows with the lights; per vertex the per-pixel part is the same 2 nodes
+    nodes = {(int(r["lights"]), r["method"]): int(r["nodes"]) for r in pixel}
+    assert nodes[(8, "pixel")] > nodes[(1, "pixel")] and nodes[(1, "smooth")] == nodes[(8, "smooth")]

@@ -35,7 +35,8 @@ def test_cli_check_end_to_end(tmp_path):
     report = json.loads((out / "report.json").read_text())
     assert report["ok"] and report["overall"]["max_error_255"] <= 0.5
     assert set(report["seconds"]) >= {"build", "compile", "render", "reference", "compare"}
-    assert report["compile"]["groups"]["GL pixel none L0d"]["nodes"] == 27
+    # one directional light: 24 nodes (test_structure.NODE_COUNTS derives it)
+    assert report["compile"]["groups"]["GL pixel none L0d"]["nodes"] == 24
     assert (out / "side_by_side.png").stat().st_size > 0 and (out / "blender.exr").exists()
 
 

@@ -57,7 +57,9 @@ def test_directional_light_has_no_distance_spot_or_attenuation_nodes():
     assert ("ShaderNodeVectorMath", "SUBTRACT") not in light  # VP̂ comes precomputed from the rig
     assert not any("spot" in n or "attenuation" in n for n in names(g))
     assert [i.name for i in g.interface.items_tree if i.item_type == "SOCKET" and i.name.startswith("L0")] == \
-        ["L0 ambient", "L0 diffuse", "L0 specular", "L0 direction"]
+        ["L0 ambient", "L0 diffuse", "L0 specular", "L0 direction", "L0 half"]  # ĥ: a constant, from the rig
+    assert "Eye axis" not in [i.name for i in g.interface.items_tree]  # no light computes ĥ itself
+    assert "surface geometry" not in names(g)  # no positional light, no local viewer: P is not read
 
 
 def test_positional_light_without_cone_or_attenuation():
@@ -71,13 +73,17 @@ def test_positional_light_without_cone_or_attenuation():
 def test_spot_and_attenuation_appear_only_with_their_bits():
     g = compiler.build_lighting_group(StateKey(lights=(LightKey(1, spot=True, attenuated=True),)))
     light = [n.name for n in g.nodes if n.parent and n.parent.label == "GL_LIGHT1"]
-    for part in ("L1 spot cos", "L1 spot pow", "L1 spot outside", "L1 spot", "L1 d", "L1 attenuation", "L1 att spot"):
+    for part in ("L1 spot cos", "L1 spot pow", "L1 spot outside", "L1 spot", "L1 d", "L1 att spot"):
         assert part in light
+    assert "L1 attenuation" not in light  # spot / (k0 + k1·d + k2·d²): one divide
     spot_only = compiler.build_lighting_group(StateKey(lights=(LightKey(1, spot=True),)))
     assert "L1 attenuation" not in names(spot_only) and "L1 spot" in names(spot_only)
+    attenuated = compiler.build_lighting_group(StateKey(lights=(LightKey(1, attenuated=True),)))
+    assert "L1 attenuation" in names(attenuated) and "L1 att spot" not in names(attenuated)
     directional_spot = compiler.build_lighting_group(StateKey(lights=(LightKey(0, True, spot=True),)))
-    assert "L0 spot pow" not in names(directional_spot)  # a constant factor from the rig
-    assert "L0 spot factor" in [i.name for i in directional_spot.interface.items_tree]
+    assert "L0 spot pow" not in names(directional_spot)  # a constant factor, in the rig's colours
+    assert [i.name for i in directional_spot.interface.items_tree if i.name.startswith("L0")] == \
+        ["L0 spotlit ambient", "L0 spotlit diffuse", "L0 spotlit specular", "L0 direction", "L0 half"]
 
 
 def test_shininess_zero_has_no_half_vector_and_no_pow():
@@ -115,22 +121,43 @@ def test_normal_modes_emit_their_own_step():
     assert normalize.nodes["surface normal attribute"].attribute_name == "gl_normal_unit"
 
 
-# exact node counts (frames excluded) per key: the structure, documented; see docs/blender-mapping.md
+# exact node counts (frames excluded) per key: the structure, documented; see docs/blender-mapping.md.
+# Derived by hand from the emitters, by frame (io = Group Input + Group Output = 2):
+# - GL_SURFACE, the scene's normal n·M⁻¹: 3 Vector Transform (columns of M⁻¹) + the normal attribute
+#   + 3 dot products + Combine XYZ = 8; + Geometry (Position) when a positional light or a local
+#   viewer reads P: 9. GL_RESCALE_NORMAL +7 (3 Separate XYZ, Combine, Length, Divide, Scale),
+#   GL_NORMALIZE +1 (Normalize). Two-sided: + det M⁻¹ (Cross, Dot), mirrored (Less Than), back
+#   (Subtract, Absolute), Geometry (Backfacing), sign (Multiply Add), ±n (Scale), and a front/back
+#   Mix per material channel (emission, ambient, diffuse, specular, shininess) = 8 + 13 = 21.
+# - a directional light, infinite viewer (ĥ from the rig): n·VP̂, max, f, n·ĥ, max, pow, f·pow = 7,
+#   + its Σ terms: a_cs + a_l (Add), d and s (Scale for the first light, Multiply Add after) = 10.
+#   A directional spot the same (its constant factor is in the rig's spotlit colours): 10.
+#   Shininess 0: n·VP̂, max, f + 3 sums = 6.
+# - a positional light: VP (Subtract), VP̂ (Normalize), n·VP̂, max, f, ĥ (Add, Normalize), n·ĥ, max,
+#   pow, f·pow = 11, + 3 sums = 14. Attenuation +3 (Length, 2 Multiply Add) + 1 (Divide: att, or
+#   spot/den with a cone) + w·(n·VP̂), w·coef (2 Multiply); a cone +5 (Dot, clamped Multiply, Power,
+#   Greater Than, Mix) and the same 2 products. With a weight, the first ambient term is a Multiply
+#   Add onto a_cs (no Add): positional attenuated 14 + 4 + 2 = 20, spot 14 + 5 + 2 = 21, spot and
+#   attenuation 14 + 3 + 5 + 1 + 2 = 25.
+# - a local viewer: ê = normalize(E − P) (GL_VIEWER: Subtract, Normalize) = 2, and the directional
+#   light computes ĥ itself (Add, Normalize): 12.
+# - GL_SUM: e + a·(a_cs + Σ a_l), + d·Σ, + s·Σ (3 Multiply Add), clamp (Mix) = 4; separate specular:
+#   e + a, + d (2), s·Σ (Multiply), 3 clamps, the colour sum (Add) = 7. No lights: e + a, clamp = 2.
 NODE_COUNTS = {
-    StateKey(lights=(D0,)): 27,
-    StateKey(lights=(D0,), front_shininess_zero=True): 21,
-    StateKey(lights=(LightKey(0),)): 29,
-    StateKey(lights=(LightKey(0, attenuated=True),)): 36,
-    StateKey(lights=(LightKey(0, spot=True),)): 37,
-    StateKey(lights=(LightKey(1, spot=True, attenuated=True),)): 42,
-    StateKey(lights=(LightKey(0, True, spot=True),)): 30,
-    StateKey(lights=(D0,), local_viewer=True): 29,
-    StateKey(lights=(D0,), two_side=True): 39,
-    StateKey(lights=(D0,), separate_specular=True): 30,
-    StateKey(lights=(D0,), normal_mode="rescale"): 34,
-    StateKey(lights=(D0,), normal_mode="normalize"): 28,
-    StateKey(lights=(D0, LightKey(1))): 41,
-    StateKey(lights=()): 4,
+    StateKey(lights=(D0,)): 8 + 2 + 10 + 4,  # 24
+    StateKey(lights=(D0,), front_shininess_zero=True): 8 + 2 + 6 + 4,  # 20
+    StateKey(lights=(LightKey(0),)): 9 + 2 + 14 + 4,  # 29
+    StateKey(lights=(LightKey(0, attenuated=True),)): 9 + 2 + 20 + 4,  # 35
+    StateKey(lights=(LightKey(0, spot=True),)): 9 + 2 + 21 + 4,  # 36
+    StateKey(lights=(LightKey(1, spot=True, attenuated=True),)): 9 + 2 + 25 + 4,  # 40
+    StateKey(lights=(LightKey(0, True, spot=True),)): 8 + 2 + 10 + 4,  # 24
+    StateKey(lights=(D0,), local_viewer=True): 9 + 2 + 2 + 12 + 4,  # 29
+    StateKey(lights=(D0,), two_side=True): 21 + 2 + 10 + 4,  # 37
+    StateKey(lights=(D0,), separate_specular=True): 8 + 2 + 10 + 7,  # 27
+    StateKey(lights=(D0,), normal_mode="rescale"): 8 + 7 + 2 + 10 + 4,  # 31
+    StateKey(lights=(D0,), normal_mode="normalize"): 8 + 1 + 2 + 10 + 4,  # 25
+    StateKey(lights=(D0, LightKey(1))): 9 + 2 + 10 + 14 + 4,  # 39
+    StateKey(lights=()): 2 + 2,  # 4
     StateKey(lighting=False): 3,
 }
 

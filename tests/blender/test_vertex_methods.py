@@ -183,8 +183,11 @@ def test_geometry_groups_emit_only_what_the_key_needs():
 
     d = group(lights=(LightKey(0, directional=True),))
     assert frames(d) == ["GL_LIGHT0", "GL_SUM", "GL_VERTEX"]
-    # GL_VERTEX 10 (M, P, M⁻ᵀ, gl_normal or Blender's normal), GL_LIGHT0 11, GL_SUM 5, in/out 2
-    assert sum(count_nodes(d).values()) == 28 and count_nodes(d).get("ShaderNodeMath", 0) == 5
+    # GL_VERTEX 8 (M: Object Info + Self Object; M⁻ᵀ: Invert, Transpose; gl_normal or Blender's
+    # normal: Named Attribute, Normal, Switch; n·M⁻¹: Transform Direction; no P: a directional light
+    # and the infinite viewer never read it), GL_LIGHT0 10 (n·VP̂, max, f, n·ĥ with ĥ from the rig,
+    # max, pow, f·pow; a_cs + a_l, Scale d, Scale s), GL_SUM 4 (3 Multiply Add, clamp), in/out 2
+    assert sum(count_nodes(d).values()) == 8 + 10 + 4 + 2 and count_nodes(d).get("ShaderNodeMath", 0) == 5
     spot = group(lights=(LightKey(0, directional=False, spot=True),))
     assert count_nodes(spot, "GL_LIGHT0")["ShaderNodeMath"] > count_nodes(d, "GL_LIGHT0")["ShaderNodeMath"]
     s0 = group(lights=(LightKey(0, directional=True),), front_shininess_zero=True)

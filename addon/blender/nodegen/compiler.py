@@ -144,7 +144,7 @@ def build_lighting_group(key: StateKey):
                 mat[ch] = b.mix(dt, front, other, back, name=f"{ch} of face", label=f"{ch} (front/back)")
             else:
                 mat[ch] = front
-        pos = geo("Position") if has_lights else None
+        pos = geo("Position") if equation.needs_position(key) else None
 
     if key.cull:
         _emit_culled(b, key, back, geo, cols if key.normal_source == "gl" else None)
@@ -231,9 +231,15 @@ def group_index() -> dict:
 
 # --- the scene rig ------------------------------------------------------------------------------
 
+# the rig's outputs per light kind; a new number rebuilds every rig built before (a rig only gains
+# outputs, so a group compiled before still finds all of its inputs). 2: directional half vectors
+# and spotlit colours
+RIG_OUTPUTS = 2
+
+
 def _rig_key_text(scene, lights, local_viewer: bool) -> str:
     return json.dumps({"scene": scene.name, "camera": scene.camera.name if scene.camera else None,
-                       "local_viewer": local_viewer,
+                       "local_viewer": local_viewer, "outputs": RIG_OUTPUTS,
                        "lights": [[l.obj.name, l.index, l.directional, l.spot, l.attenuated and not l.directional]
                                   for l in lights]}, sort_keys=True)
 
@@ -245,11 +251,12 @@ def _light_key(l: stored_state.LightData) -> LightKey:
 def _eye_by_drivers(b: Builder, vector, cam, local_viewer: bool) -> None:
     """The eye in world space from the camera's world transform: GL's +Z axis of eye space is the
     camera's +Z axis; a local viewer sits gl_eye_offset along it from the camera's origin. A
-    camera of a general projection holds the GL eye itself (gl_eye_position, gl_eye_axis)."""
+    camera of a general projection holds the GL eye itself (gl_eye_position, gl_eye_axis).
+    Returns the eye axis (None with a local viewer only)."""
     if cam is None:
         for lv in ((True, False) if local_viewer == "both" else (local_viewer,)):
             b.group_output("Eye position" if lv else "Eye axis", (0.0, 0.0, 0.0 if lv else 1.0))
-        return
+        return None if local_viewer is True else (0.0, 0.0, 1.0)
     q = quat_vars(cam)
     axis = [row[2] for row in ROT_ROWS]
     if local_viewer == "both":
@@ -257,10 +264,11 @@ def _eye_by_drivers(b: Builder, vector, cam, local_viewer: bool) -> None:
         local_viewer = False
     if not local_viewer:
         if "gl_eye_axis" in cam:
-            b.group_output("Eye axis", vector("eye axis", rotated("a"), dict(q, **eye_vars(cam, "gl_eye_axis"))))
+            eye = vector("eye axis", rotated("a"), dict(q, **eye_vars(cam, "gl_eye_axis")))
         else:
-            b.group_output("Eye axis", vector("eye axis", axis, q))
-        return
+            eye = vector("eye axis", axis, q)
+        b.group_output("Eye axis", eye)
+        return eye
     variables = dict(q, **{f"l{a}": transform_var(cam, f"LOC_{a.upper()}") for a in "xyz"})
     if "gl_eye_position" in cam:
         variables.update(eye_vars(cam, "gl_eye_position"))
@@ -271,6 +279,7 @@ def _eye_by_drivers(b: Builder, vector, cam, local_viewer: bool) -> None:
     else:
         exprs = [f"l{a}" for a in "xyz"]
     b.group_output("Eye position", vector("eye", exprs, variables))
+    return None
 
 
 def build_rig(tree, scene, lights: list[stored_state.LightData], local_viewer: bool) -> bool:
@@ -288,27 +297,40 @@ def build_rig(tree, scene, lights: list[stored_state.LightData], local_viewer: b
     with b.frame("GL_LIGHT_MODEL", "model "):
         b.group_output("Scene ambient", rgb("ambient", scene, "gl_ambient"))
         cam = scene.camera
+        eye_axis = None
         if b.tree.bl_idname == "GeometryNodeTree":  # no Vector Transform: the camera's transform by drivers
-            _eye_by_drivers(b, vector, cam, local_viewer)
+            eye_axis = _eye_by_drivers(b, vector, cam, local_viewer)
         else:
             for lv in ((True, False) if local_viewer == "both" else (local_viewer,)):
-                b.group_output("Eye position" if lv else "Eye axis", camera_eye(b, vector, cam, lv))
+                eye = camera_eye(b, vector, cam, lv)
+                b.group_output("Eye position" if lv else "Eye axis", eye)
+                eye_axis = eye_axis if lv else eye
     for l, lk, p in zip(lights, keys, equation.light_prefixes(l.index for l in lights)):
         o = l.obj
         with b.frame(f"GL_LIGHT{l.index}" if p == f"L{l.index} " else f"GL_LIGHT{l.index} {o.name}", p):
+            colours = {}
             for ch in ("ambient", "diffuse", "specular"):
-                b.group_output(p + ch, rgb(ch, o, f"gl_{ch}"))
+                colours[ch] = rgb(ch, o, f"gl_{ch}")
+                b.group_output(p + ch, colours[ch])
             q = quat_vars(o)
             if lk.directional:  # VP̂ = the object's +Z axis: a constant per light, on the CPU
-                b.group_output(p + "direction", vector("direction", [row[2] for row in ROT_ROWS], q))
+                vp = vector("direction", [row[2] for row in ROT_ROWS], q)
+                b.group_output(p + "direction", vp)
+                if eye_axis is not None:  # ĥ for the infinite viewer: once here, not in every group
+                    b.group_output(p + "half", b.vmath("NORMALIZE", b.vmath("ADD", vp, eye_axis, name="VP + e",
+                                                                            label="VP̂ + ê"),
+                                                       name="half", label="ĥ = normalize(VP̂ + ê)"))
                 if lk.spot:  # −ŝ·VP̂ = −d̂_z in the light's own frame: a constant too
                     cos = f"max(-dz/{LEN_D}, 0)"
                     variables = {"dx": prop_var(o, '["gl_spot_direction"][0]'),
                                  "dy": prop_var(o, '["gl_spot_direction"][1]'),
                                  "dz": prop_var(o, '["gl_spot_direction"][2]'),
                                  "e": prop_var(o, '["gl_spot_exponent"]'), "c": prop_var(o, '["gl_spot_cutoff"]')}
-                    b.group_output(p + "spot factor", value(
-                        "spot factor", f"pow({cos}, max(e, 0)) if {cos} >= {COS_CUTOFF} else 0", variables))
+                    factor = value("spot factor", f"pow({cos}, max(e, 0)) if {cos} >= {COS_CUTOFF} else 0", variables)
+                    b.group_output(p + "spot factor", factor)
+                    for ch, node in colours.items():
+                        b.group_output(p + equation.SPOTLIT + ch, b.scale(node, factor, name=f"spotlit {ch}",
+                                                                           label=f"spot·{ch}"))
             else:
                 loc = {a: transform_var(o, f"LOC_{a.upper()}") for a in "xyz"}
                 b.group_output(p + "position", vector("position", ["x", "y", "z"], loc))

@@ -27,12 +27,27 @@ def light_prefixes(indices) -> list[str]:
     return out
 
 
-def light_sockets(lk: LightKey, prefix: str | None = None) -> list[tuple[str, str]]:
+SPOTLIT = "spotlit "  # a directional spot's colours times its constant spot factor
+
+
+def light_sockets(lk: LightKey, prefix: str | None = None, half: bool = False, rig: bool = False
+                  ) -> list[tuple[str, str]]:
+    """The sockets of one light. half: a directional light's ĥ = normalize(VP̂ + ê) for the
+    infinite viewer. A directional spot's factor is a constant too, so a group takes its colours
+    already weighted by it (SPOTLIT). Both are computed once in the rig, not in every group; the
+    rig (rig=True) also keeps the plain colours and the spot factor that groups compiled before
+    read."""
     p = prefix or f"L{lk.index} "
-    out = [(p + "ambient", COLOUR), (p + "diffuse", COLOUR), (p + "specular", COLOUR)]
+    colours = [(p + ch, COLOUR) for ch in ("ambient", "diffuse", "specular")]
+    if lk.directional and lk.spot:
+        spotlit = [(p + SPOTLIT + ch, COLOUR) for ch in ("ambient", "diffuse", "specular")]
+        colours = colours + spotlit if rig else spotlit
+    out = colours
     if lk.directional:
         out.append((p + "direction", "NodeSocketVector"))  # VP̂, unit, towards the light
-        if lk.spot:
+        if half:
+            out.append((p + "half", "NodeSocketVector"))
+        if lk.spot and rig:
             out.append((p + "spot factor", "NodeSocketFloat"))
     else:
         out.append((p + "position", "NodeSocketVector"))
@@ -52,12 +67,28 @@ def rig_sockets(lights: tuple[LightKey, ...], local_viewer) -> list[tuple[str, s
     else:
         out.append(("Eye position" if local_viewer else "Eye axis", "NodeSocketVector"))
     for lk, prefix in zip(lights, light_prefixes(lk.index for lk in lights)):
-        out += light_sockets(lk, prefix)
+        out += light_sockets(lk, prefix, half=local_viewer is not True, rig=True)
     return out
 
 
 def faces(key: StateKey) -> tuple[str, ...]:
     return ("front", "back") if key.needs_back else ("front",)
+
+
+def rig_half(key: StateKey) -> bool:
+    """Do the key's directional lights take their half vector from the rig (infinite viewer)?"""
+    return uses_pow(key) and not key.local_viewer
+
+
+def needs_eye(key: StateKey) -> bool:
+    """Does the group need the eye (Eye position or Eye axis) itself? Not when every light's
+    half vector comes from the rig."""
+    return uses_pow(key) and (key.local_viewer or any(not lk.directional for lk in key.lights))
+
+
+def needs_position(key: StateKey) -> bool:
+    """Is the shaded point's position used: by a positional light's VP, or by a local viewer?"""
+    return any(not lk.directional for lk in key.lights) or (uses_pow(key) and key.local_viewer)
 
 
 def uses_pow(key: StateKey) -> bool:
@@ -86,10 +117,10 @@ def group_inputs(key: StateKey) -> list[tuple[str, str]]:
     if not key.lighting:
         return []
     out = [(name, kind) for name, kind, _ in material_sockets(key)] + [("Scene ambient", COLOUR)]
-    if uses_pow(key):
+    if needs_eye(key):
         out.append(("Eye position" if key.local_viewer else "Eye axis", "NodeSocketVector"))
     for lk in key.lights:
-        out += light_sockets(lk)
+        out += light_sockets(lk, half=rig_half(key))
     return out
 
 
@@ -122,8 +153,9 @@ def add_group_sockets(b: Builder, inputs, outputs=None) -> None:
 
 def emit_eye(b: Builder, key: StateKey, pos, inp):
     """ê, the unit vector towards the eye: GL's (0, 0, 1) of eye space (an input, from the rig), or
-    with a local viewer normalise(eye − P) per point; None when no half vector is needed."""
-    if not uses_pow(key):
+    with a local viewer normalise(eye − P) per point; None when no light needs it (no half
+    vector, or only directional lights, whose half vectors come from the rig)."""
+    if not needs_eye(key):
         return None
     if not key.local_viewer:
         return inp("Eye axis")
@@ -136,7 +168,8 @@ def emit_lights(b: Builder, key: StateKey, n, pos, eye, mat: dict, inp, face: st
     """Σ over the key's lights of att·spot·a_l, att·spot·(n·VP̂)·d_l and att·spot·f·(n·ĥ)^s·s_l
     (sockets, None for no light). `face` names the frames and nodes when a group lights both faces."""
     suffix, prefix = (f" ({face})", f"{face} ") if face else ("", "")
-    sums = {"a": None, "d": None, "s": None}
+    # Σ a_l starts at the light model's ambient: a_cs + Σ a_l takes no add of its own
+    sums = {"a": inp("Scene ambient") if key.lights else None, "d": None, "s": None}
 
     def accumulate(term: str, colour, weight, label: str):
         prev = sums[term]
@@ -152,33 +185,42 @@ def emit_lights(b: Builder, key: StateKey, n, pos, eye, mat: dict, inp, face: st
         with b.frame(f"GL_LIGHT{i}{suffix}", f"{prefix}L{i} "):
             li = lambda what: inp(f"L{i} {what}")  # noqa: E731
             factors = []
+            # a directional spot's constant factor is in its colours already (the rig's SPOTLIT)
+            spotlit = SPOTLIT if lk.directional and lk.spot else ""
+            colour = {ch: li(spotlit + ch) for ch in ("ambient", "diffuse", "specular")}
             if lk.directional:
                 vp = li("direction")
-                if lk.spot:
-                    factors.append(li("spot factor"))
             else:
                 to_light = b.vmath("SUBTRACT", li("position"), pos, name="VP", label="VP")
                 vp = b.vmath("NORMALIZE", to_light, name="VP unit", label="VP̂")
+                spot = den = None
                 if lk.attenuated:
                     d = b.vmath("LENGTH", to_light, name="d", label="d = |VP|")
                     t = b.math("MULTIPLY_ADD", li("k2"), d, li("k1"), name="k2 d + k1")
                     den = b.math("MULTIPLY_ADD", t, d, li("k0"), name="k0 + k1 d + k2 d2", label="k0 + k1·d + k2·d²")
-                    factors.append(b.math("DIVIDE", 1.0, den, name="attenuation", label="att"))
                 if lk.spot:
                     sd = b.vmath("DOT_PRODUCT", vp, li("spot direction"), name="spot dot", label="VP̂·ŝ")
                     cos = b.math("MULTIPLY", sd, -1.0, clamp=True, name="spot cos", label="max(−VP̂·ŝ, 0)")
                     pw = b.math("POWER", cos, li("spot exponent"), name="spot pow", label="cos^exponent")
                     outside = b.math("GREATER_THAN", li("spot cos cutoff"), cos, name="spot outside",
                                      label="cos < cos cutoff")
-                    factors.append(b.mix("FLOAT", pw, 0.0, outside, name="spot", label="spot"))
+                    spot = b.mix("FLOAT", pw, 0.0, outside, name="spot", label="spot")
+                if den is not None:  # att·spot = spot / (k0 + k1·d + k2·d²): one divide, no product
+                    factors.append(b.math("DIVIDE", 1.0 if spot is None else spot, den,
+                                          name="attenuation" if spot is None else "att spot",
+                                          label="att" if spot is None else "att·spot"))
+                elif spot is not None:
+                    factors.append(spot)
             weight = factors[0] if factors else None
-            if len(factors) == 2:
-                weight = b.math("MULTIPLY", factors[0], factors[1], name="att spot", label="att·spot")
             ndl_raw = b.vmath("DOT_PRODUCT", n, vp, name="n.VP", label="n·VP̂")
             ndl = b.math("MAXIMUM", ndl_raw, 0.0, name="n.VP+", label="max(n·VP̂, 0)")
             lit = b.math("GREATER_THAN", ndl_raw, 0.0, name="f", label="f (n·VP̂ > 0)")
             if uses_pow(key):
-                h = b.vmath("NORMALIZE", b.vmath("ADD", vp, eye, name="h", label="VP̂ + ê"), name="h unit", label="ĥ")
+                if lk.directional and rig_half(key):
+                    h = li("half")
+                else:
+                    h = b.vmath("NORMALIZE", b.vmath("ADD", vp, eye, name="h", label="VP̂ + ê"), name="h unit",
+                                label="ĥ")
                 ndh = b.math("MAXIMUM", b.vmath("DOT_PRODUCT", n, h, name="n.h", label="n·ĥ"), 0.0,
                              name="n.h+", label="max(n·ĥ, 0)")
                 pw = b.math("POWER", ndh, mat["shininess"], name="n.h^s", label="(n·ĥ)^shininess")
@@ -187,9 +229,9 @@ def emit_lights(b: Builder, key: StateKey, n, pos, eye, mat: dict, inp, face: st
                 coef = lit  # shininess 0: 0⁰ = 1, the coefficient is f alone (Mesa's emit_degenerate_lit)
             wd = ndl if weight is None else b.math("MULTIPLY", weight, ndl, name="w n.VP")
             wc = coef if weight is None else b.math("MULTIPLY", weight, coef, name="w coef")
-            accumulate("a", li("ambient"), weight, "Σ att·spot·a_l")
-            accumulate("d", li("diffuse"), wd, "Σ att·spot·(n·VP̂)·d_l")
-            accumulate("s", li("specular"), wc, "Σ att·spot·f·(n·ĥ)^s·s_l")
+            accumulate("a", colour["ambient"], weight, "a_cs + Σ att·spot·a_l")
+            accumulate("d", colour["diffuse"], wd, "Σ att·spot·(n·VP̂)·d_l")
+            accumulate("s", colour["specular"], wc, "Σ att·spot·f·(n·ĥ)^s·s_l")
     return sums
 
 
@@ -200,9 +242,7 @@ def emit_colours(b: Builder, key: StateKey, sums: dict, mat: dict, inp, face: st
     suffix, prefix = (f" ({face})", f"{face} ") if face else ("", "")
     has_lights = bool(key.lights)
     with b.frame("GL_SUM" + suffix, prefix + "sum "):
-        ambient = inp("Scene ambient")
-        if sums["a"] is not None:
-            ambient = b.vmath("ADD", ambient, sums["a"], name="ambient", label="a_cs + Σ a_l")
+        ambient = inp("Scene ambient") if sums["a"] is None else sums["a"]  # a_cs + Σ a_l
         prim = b.vmath("MULTIPLY_ADD", mat["ambient"], ambient, mat["emission"], name="e + a", label="e + a·(…)")
         secondary = None
         if has_lights:

@@ -149,10 +149,11 @@ def _lit_outputs(b: Builder, key: StateKey, inp, current_colour) -> dict:
             det = _matrix_node(b, "FunctionNodeMatrixDeterminant", matrix, "det M", "det M")
             mirrored = b.math("LESS_THAN", det, 0.0, name="mirrored", label="det M < 0")
         n = pos = None
-        if has_lights:
+        if equation.needs_position(key):  # positional lights, a local viewer
             pos = _transform(b, "FunctionNodeTransformPoint", b.node("GeometryNodeInputPosition", "position",
                                                                       "position").outputs[0], matrix,
                              "P world", "P (world)")
+        if has_lights:
             inv_t = _matrix_node(b, "FunctionNodeTransposeMatrix",
                                  _matrix_node(b, "FunctionNodeInvertMatrix", matrix, "M^-1", "M⁻¹"), "M^-T", "M⁻ᵀ")
             if key.normal_source == "gl":
