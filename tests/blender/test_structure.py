@@ -1,4 +1,6 @@
 """The compiler's output: canonical keys, minimal trees per key, sharing, no rebuild on edits."""
+import json
+
 import pytest
 
 from blender_helpers import require_bpy, scene_dict
@@ -248,3 +250,30 @@ def test_every_driver_is_a_valid_simple_expression():
     assert all(d.is_simple_expression and d.is_valid for d in drivers)
     lighting = [g for g in bpy.data.node_groups if "gl_state_key" in g]
     assert all(g.animation_data is None or not g.animation_data.drivers for g in lighting)  # pure functions
+
+
+def test_a_rig_built_before_the_half_vectors_is_rebuilt_with_them():
+    """A rig of a file compiled before directional lights took ĥ (and a directional spot its
+    spotlit colours) from the rig has neither output and an older key text: the next compile
+    rebuilds it, and the group reads them again (else ĥ would be an unlinked 0)."""
+    d = scene_dict()
+    d["lights"].append({"index": 2, "position": [0.0, 0.0, 1.0, 0.0], "spot_direction": [0.0, 0.0, -1.0],
+                        "spot_cutoff": 60.0, "spot_exponent": 2.0, "diffuse": [0.2, 0.1, 0.1, 1.0]})
+    built = importer.build_scene(sc.scene_from_dict(d), method="pixel")
+    mat = built.materials["m"]
+    rig = mat.node_tree.nodes[compiler.RIG_NODE].node_tree
+    # as the previous rig was: no "half" nor "spotlit" outputs, its key text without "outputs"
+    for item in [i for i in rig.interface.items_tree if i.item_type == "SOCKET"
+                 and (i.name.endswith(" half") or " spotlit " in i.name)]:
+        rig.interface.remove(item)
+    text = json.loads(rig[compiler.RIG_PROP])
+    del text["outputs"]
+    rig[compiler.RIG_PROP] = json.dumps(text, sort_keys=True)
+    group_node = mat.node_tree.nodes[compiler.MATERIAL_NODE]
+    assert not group_node.inputs["L0 half"].is_linked
+    res = compiler.compile_scene(built.scene)
+    assert res.rig_rebuilt and res.rig_relink
+    group_node = mat.node_tree.nodes[compiler.MATERIAL_NODE]
+    for name in ("L0 half", "L2 half", "L2 spotlit ambient", "L2 spotlit diffuse", "L2 spotlit specular"):
+        link = group_node.inputs[name].links[0]
+        assert link.from_node.name == compiler.RIG_NODE and link.from_socket.name == name
