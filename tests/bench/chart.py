@@ -374,7 +374,7 @@ def plot_nodes(rows: list[dict], path: Path) -> None:
 
 def plot_pixel_nodes(rows: list[dict], path: Path) -> None:
     """Left: Cycles 1080p render time as lights are added, per method (the bar: min to max over
-    the runs). Right: the per-pixel group's nodes against its render time."""
+    the runs). Right: the group's nodes against the render time ÷ plain Emission."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -396,18 +396,22 @@ def plot_pixel_nodes(rows: list[dict], path: Path) -> None:
     a.set_ylim(bottom=0)
     a.legend()
     a.grid(alpha=0.3)
-    pix = sorted((r for r in rows if r["method"] == "pixel"), key=lambda r: r["lights"])
+    # right: ÷ the plain material of the same light count, rendered in turn in the same process (a
+    # ratio taken side by side holds on a shared machine, where the absolute times do not)
     plain = {r["lights"]: r["median_s"] for r in rows if r["method"] == "plain"}
-    if pix:
-        b.plot([r["nodes"] for r in pix], [r["median_s"] for r in pix], "o-", label="per pixel")
-        for r in pix:
-            b.annotate(f"{r['lights']}", (r["nodes"], r["median_s"]), textcoords="offset points", xytext=(4, -10),
-                       fontsize=8)
-        if plain:
-            b.axhline(float(np.median(list(plain.values()))), color="grey", ls="--", lw=0.8,
-                      label="plain Emission (median)")
-        b.set_xlabel("nodes in the per-pixel lighting group (label: lights)")
-        b.set_ylabel("Cycles render, 1920×1080 (s)")
+    for method, style, label in (("pixel", "o-", "per pixel (label: lights)"), ("smooth", "^", "per vertex")):
+        pts = sorted((r for r in rows if r["method"] == method and r["lights"] in plain), key=lambda r: r["lights"])
+        if not pts:
+            continue
+        b.plot([r["nodes"] for r in pts], [r["median_s"] / plain[r["lights"]] for r in pts], style, label=label)
+        if method == "pixel":
+            for r in pts:
+                b.annotate(f"{r['lights']}", (r["nodes"], r["median_s"] / plain[r["lights"]]),
+                           textcoords="offset points", xytext=(4, -10), fontsize=8)
+    if plain:
+        b.axhline(1.0, color="grey", ls="--", lw=0.8, label="plain Emission")
+        b.set_xlabel("nodes in the material's group (per vertex: its shade group)")
+        b.set_ylabel("render time ÷ plain Emission (same run)")
         b.set_xlim(left=0)
         b.set_ylim(bottom=0)
         b.legend()
