@@ -184,7 +184,7 @@ def emit_lights(b: Builder, key: StateKey, n, pos, eye, mat: dict, inp, face: st
         i = lk.index
         with b.frame(f"GL_LIGHT{i}{suffix}", f"{prefix}L{i} "):
             li = lambda what: inp(f"L{i} {what}")  # noqa: E731
-            factors = []
+            weight = None  # att·spot, None for 1
             # a directional spot's constant factor is in its colours already (the rig's SPOTLIT)
             spotlit = SPOTLIT if lk.directional and lk.spot else ""
             colour = {ch: li(spotlit + ch) for ch in ("ambient", "diffuse", "specular")}
@@ -205,13 +205,11 @@ def emit_lights(b: Builder, key: StateKey, n, pos, eye, mat: dict, inp, face: st
                     outside = b.math("GREATER_THAN", li("spot cos cutoff"), cos, name="spot outside",
                                      label="cos < cos cutoff")
                     spot = b.mix("FLOAT", pw, 0.0, outside, name="spot", label="spot")
+                weight = spot
                 if den is not None:  # att·spot = spot / (k0 + k1·d + k2·d²): one divide, no product
-                    factors.append(b.math("DIVIDE", 1.0 if spot is None else spot, den,
-                                          name="attenuation" if spot is None else "att spot",
-                                          label="att" if spot is None else "att·spot"))
-                elif spot is not None:
-                    factors.append(spot)
-            weight = factors[0] if factors else None
+                    weight = b.math("DIVIDE", 1.0 if spot is None else spot, den,
+                                    name="attenuation" if spot is None else "att spot",
+                                    label="att" if spot is None else "att·spot")
             ndl_raw = b.vmath("DOT_PRODUCT", n, vp, name="n.VP", label="n·VP̂")
             ndl = b.math("MAXIMUM", ndl_raw, 0.0, name="n.VP+", label="max(n·VP̂, 0)")
             lit = b.math("GREATER_THAN", ndl_raw, 0.0, name="f", label="f (n·VP̂ > 0)")
