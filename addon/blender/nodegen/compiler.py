@@ -15,8 +15,9 @@ A GL material's node tree is four nodes:
 - The RIG (`GL scene <scene>`) has no inputs: it reads the scene's GL lights, light model
   and camera through drivers with simple expressions (no Python needed to evaluate) and
   outputs what the lighting groups consume: world-space light positions, the unit direction
-  VP̂ and constant spot factor of directional lights (computed on the CPU, as Mesa does),
-  colours, attenuation factors, the eye.
+  VP̂ and constant spot factor of directional lights (computed on the CPU, as Mesa does), their
+  half vector for the infinite viewer and a directional spot's colours times its factor (once
+  per scene, not in every group), colours, attenuation factors, the eye.
 - Material values reach the group node's inputs through drivers reading the material's
   custom properties.
 
