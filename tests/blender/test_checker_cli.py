@@ -35,7 +35,9 @@ def test_cli_check_end_to_end(tmp_path):
     report = json.loads((out / "report.json").read_text())
     assert report["ok"] and report["overall"]["max_error_255"] <= 0.5
     assert set(report["seconds"]) >= {"build", "compile", "render", "reference", "compare"}
-    assert report["compile"]["groups"]["GL pixel none L0d"]["nodes"] == 28  # with the specular bound (no GL_NORMALIZE)
+    # one directional light: 24 nodes (test_structure.NODE_COUNTS derives it) + the specular bound
+    # min((n·ĥ)^s, 2^64) of a light without GL_NORMALIZE (equation.POW_BOUND)
+    assert report["compile"]["groups"]["GL pixel none L0d"]["nodes"] == 25
     assert (out / "side_by_side.png").stat().st_size > 0 and (out / "blender.exr").exists()
 
 

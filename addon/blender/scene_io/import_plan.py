@@ -91,7 +91,7 @@ def _object_states(s: Scene, final: dict, method: str, extra, pl,
     """Each object's draw-state properties (draw_state_io.py; against `base`, the state the
     Blender scene will give every object) and the light placements they point at (a
     gl_light<i>_placement value is an index into that list; draws seeing one light alike share a
-    placement). Every method builds every per-draw state (per pixel: compiler.PixelVariant)."""
+    placement). Every method builds every per-draw state (per pixel: pixel_variants.PixelVariant)."""
     out, placements, known = [], [], {}
     for i, obj in enumerate(s.objects):
         props = draw_state_io.object_props(s, i, obj, lambda k: final.get(k, k), extra, base)
