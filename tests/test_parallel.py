@@ -92,3 +92,31 @@ def test_background_work_runs_under_the_callers_errstate():
         job.result()
     with np.errstate(divide="ignore"):
         assert parallel.Background(lambda: np.float64(1.0) / np.float64(0.0)).result() == np.inf
+
+
+_RACE = """
+import numpy as np
+from gl_lighting.core import parallel
+
+# started at the default state: it and the pool threads it uses take that state over
+job = parallel.Background(lambda: [parallel.map_threads(lambda i: i, [0, 1, 2, 3]) for _ in range(3000)])
+with np.errstate(invalid="ignore", divide="ignore"):
+    z = np.zeros(8)
+    while job._thread.is_alive():
+        z / z  # a RuntimeWarning is an error here (-W error::RuntimeWarning)
+job.result()
+print("quiet")
+"""
+
+
+def test_threads_taking_the_default_errstate_leave_other_threads_ignoring():
+    """0/0 inside np.errstate(invalid="ignore") stays quiet while pool and background threads
+    enter the default state they were handed (numpy 1.x counted that as leaving a non-default
+    state, and for a while no thread's own state was read: the warnings test_raster showed)."""
+    import os
+    import subprocess
+    import sys
+    env = dict(os.environ, **{parallel.THREADS_ENV: "2"})
+    run = subprocess.run([sys.executable, "-W", "error::RuntimeWarning", "-c", _RACE], env=env,
+                         capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0 and run.stdout.strip() == "quiet", run.stderr[-2000:]

@@ -54,11 +54,20 @@ def map_threads(fn, items: list) -> list:
         if _POOL is None:
             _POOL = ThreadPoolExecutor(workers, thread_name_prefix=_NAME)
     err = np.geterr()
+    return list(_POOL.map(lambda item: under_errstate(err, fn, item), items))
 
-    def run(item):
-        with np.errstate(**err):
-            return fn(item)
-    return list(_POOL.map(run, items))
+
+def under_errstate(err: dict, fn, *args):
+    """fn(*args) under np.errstate(**err), entered only where this thread's state differs.
+    numpy 1.x keeps one process-wide count of the threads whose state is not the default, and
+    its loops read no thread's own state while that count is 0; setting the default state
+    lowers the count even in a thread that already had it (on entry and on exit), so a pool
+    thread entering the caller's default state made the others' np.errstate(invalid="ignore")
+    blocks warn (seen in test_raster)."""
+    if np.geterr() == err:
+        return fn(*args)
+    with np.errstate(**err):
+        return fn(*args)
 
 
 def in_chunks(fn, n: int, size: int) -> None:
@@ -85,8 +94,7 @@ class Background:
 
         def run():
             try:
-                with np.errstate(**err):
-                    self._value = fn(*args)
+                self._value = under_errstate(err, fn, *args)
             except BaseException as e:  # handed to result()
                 self._error = e
 
