@@ -128,6 +128,17 @@ _SAFE = 1e8
 BLOCK = 16  # columns: the early depth test bounds a band's depth buffer over blocks this wide
 
 
+SETUP_CHUNK = 1 << 13  # primitives set up at once
+
+
+def _lowest(v):
+    return np.minimum(np.minimum(v[0], v[1]), v[2])
+
+
+def _highest(v):
+    return np.maximum(np.maximum(v[0], v[1]), v[2])
+
+
 CULL_BACK, CULL_FRONT = 1, 2  # bits of rasterize's `cull`: glCullFace(GL_BACK), (GL_FRONT); both = FRONT_AND_BACK
 
 
@@ -140,87 +151,103 @@ def rasterize(clip: np.ndarray, tris: np.ndarray, width: int, height: int, front
     tris = np.asarray(tris, dtype=np.int64).reshape(-1, 3)
     verts, prims, src, piece, maps = _primitives(clip, tris)
 
-    # Window coordinates per vertex, then per corner.  (Everything per triangle is kept as
-    # 1-D arrays, one per corner or edge: numpy is much slower on the columns of (M, 3).)
-    with np.errstate(divide="ignore", invalid="ignore"):         # unused vertices may have w = 0
-        inv_w = 1.0 / verts[:, 3]
-        per_vertex = [(verts[:, 0] * inv_w + 1.0) * 0.5 * width, (verts[:, 1] * inv_w + 1.0) * 0.5 * height,
-                      (verts[:, 2] * inv_w + 1.0) * 0.5, inv_w]
-    corners = [prims[:, k].copy() for k in range(3)]
-    wx, wy, wz, iw = ([a.take(c) for c in corners] for a in per_vertex)
+    # Everything per primitive goes in chunks of primitives over the threads, into arrays made
+    # here: rows per edge (edge i is opposite vertex i) or per corner, and per span slot (below).
+    M = len(prims)
+    m = np.arange(M)
+    A, B, C, iw, SA, SB, SC, s, hP, hQ = (np.empty((3, M)) for _ in range(10))
+    Gx, Gy, G0, c0, c1, r0, clamp_lone, clamp_pair = (np.empty(M) for _ in range(8))
+    front, nrow = np.empty(M, bool), np.empty(M, np.intp)
+    front_cw = None if front_cw is None else np.asarray(front_cw, dtype=bool)
+    cull = None if cull is None else np.asarray(cull)
 
-    # Edge i is opposite vertex i.  Its coefficients are computed from the lexicographically
-    # smaller endpoint, so an edge shared by two triangles gets bit-identical coefficients up
-    # to sign, and samples on it are classified exactly oppositely (no cracks, no double hits).
-    # E_i(p) = A p.x + (B p.y + C), positive inside whatever the winding.
-    A, B, C = [], [], []
-    for i in range(3):
-        ax, ay, bx, by = wx[(i + 1) % 3], wy[(i + 1) % 3], wx[(i + 2) % 3], wy[(i + 2) % 3]
-        swap = (ax > bx) | ((ax == bx) & (ay > by))
-        x0, y0 = np.where(swap, bx, ax), np.where(swap, by, ay)
-        dx, dy = np.where(swap, ax, bx) - x0, np.where(swap, ay, by) - y0
-        flip = np.where(swap, -1.0, 1.0)
-        if i == 0:
-            area2 = flip * (dx * (wy[0] - y0) - dy * (wx[0] - x0))
-        sgn = flip * np.sign(area2)
-        A.append(-sgn * dy)
-        B.append(sgn * dx)
-        C.append(sgn * (dy * x0 - dx * y0))
-    ok = np.isfinite(area2) & (area2 != 0)                      # degenerate: no fragments
-    front = area2 > 0
-    if front_cw is not None:
-        front = front != np.asarray(front_cw, dtype=bool)[src]
-    if cull is not None:
-        c = np.asarray(cull)[src]
-        ok &= ~((((c & CULL_BACK) != 0) & ~front) | (((c & CULL_FRONT) != 0) & front))
-    # Samples exactly on an edge count when the inward normal (A, B) points right, or
-    # straight down: i.e. sample at p + (eps, -eps^2).  Neighbours across an edge have
-    # opposite normals, so exactly one of them takes the sample (shared vertices included).
-    tie = [(a > 0) | ((a == 0) & (b < 0)) for a, b in zip(A, B)]
-    # Depth is linear in window space (GL 2.1 eq. 3.7): z = Gx p.x + Gy p.y + G0.  Written
-    # relative to z0 so a constant-depth triangle gives exactly z0 everywhere (exact ties).
-    with np.errstate(divide="ignore", invalid="ignore"):
-        dz1, dz2 = (wz[1] - wz[0]) / np.abs(area2), (wz[2] - wz[0]) / np.abs(area2)
-        Gx, Gy, G0 = dz1 * A[1] + dz2 * A[2], dz1 * B[1] + dz2 * B[2], wz[0] + (dz1 * C[1] + dz2 * C[2])
+    def setup(lo, hi):
+        # Window coordinates per corner.  (Everything per triangle is kept as 1-D arrays, one
+        # per corner or edge: numpy is much slower on the columns of (M, 3).)
+        corners = [prims[lo:hi, k].copy() for k in range(3)]
+        wx, wy, wz = [], [], []
+        for k, c in enumerate(corners):
+            iw[k, lo:hi] = inv_w = 1.0 / verts[:, 3].take(c)    # inside w > 0 (clipped)
+            wx.append((verts[:, 0].take(c) * inv_w + 1.0) * 0.5 * width)
+            wy.append((verts[:, 1].take(c) * inv_w + 1.0) * 0.5 * height)
+            wz.append((verts[:, 2].take(c) * inv_w + 1.0) * 0.5)
 
-    # Pixel-centre bounding boxes clamped to the viewport (all the x/y clipping needed);
-    # columns [c0, c1), rows [r0, r1].
-    def lowest(v):
-        return np.minimum(np.minimum(v[0], v[1]), v[2])
+        # Its coefficients are computed from the lexicographically smaller endpoint, so an
+        # edge shared by two triangles gets bit-identical coefficients up to sign, and samples
+        # on it are classified exactly oppositely (no cracks, no double hits).
+        # E_i(p) = A p.x + (B p.y + C), positive inside whatever the winding.
+        a, b, cc = A[:, lo:hi], B[:, lo:hi], C[:, lo:hi]
+        for i in range(3):
+            ax, ay, bx, by = wx[(i + 1) % 3], wy[(i + 1) % 3], wx[(i + 2) % 3], wy[(i + 2) % 3]
+            swap = (ax > bx) | ((ax == bx) & (ay > by))
+            x0, y0 = np.where(swap, bx, ax), np.where(swap, by, ay)
+            dx, dy = np.where(swap, ax, bx) - x0, np.where(swap, ay, by) - y0
+            flip = np.where(swap, -1.0, 1.0)
+            if i == 0:
+                area2 = flip * (dx * (wy[0] - y0) - dy * (wx[0] - x0))
+            sgn = flip * np.sign(area2)
+            a[i] = -sgn * dy
+            b[i] = sgn * dx
+            cc[i] = sgn * (dy * x0 - dx * y0)
+        ok = np.isfinite(area2) & (area2 != 0)                  # degenerate: no fragments
+        fr = area2 > 0
+        if front_cw is not None:
+            fr = fr != front_cw[src[lo:hi]]
+        if cull is not None:
+            cu = cull[src[lo:hi]]
+            ok &= ~((((cu & CULL_BACK) != 0) & ~fr) | (((cu & CULL_FRONT) != 0) & fr))
+        front[lo:hi] = fr
+        # Samples exactly on an edge count when the inward normal (A, B) points right, or
+        # straight down: i.e. sample at p + (eps, -eps^2).  Neighbours across an edge have
+        # opposite normals, so exactly one of them takes the sample (shared vertices included).
+        tie = [(a[i] > 0) | ((a[i] == 0) & (b[i] < 0)) for i in range(3)]
+        # Depth is linear in window space (GL 2.1 eq. 3.7): z = Gx p.x + Gy p.y + G0.  Written
+        # relative to z0 so a constant-depth triangle gives exactly z0 everywhere (exact ties).
+        with np.errstate(divide="ignore", invalid="ignore"):
+            dz1, dz2 = (wz[1] - wz[0]) / np.abs(area2), (wz[2] - wz[0]) / np.abs(area2)
+            Gx[lo:hi], Gy[lo:hi] = dz1 * a[1] + dz2 * a[2], dz1 * b[1] + dz2 * b[2]
+            G0[lo:hi] = wz[0] + (dz1 * cc[1] + dz2 * cc[2])
 
-    def highest(v):
-        return np.maximum(np.maximum(v[0], v[1]), v[2])
-    # The box is only a cull, so it is widened by BOX_MARGIN: a sample within rounding of a
-    # vertex's row or column (an edge through pixel centres, as a sphere's meridian at y = 0 in
-    # an odd-sized viewport) is then settled by the edge functions, which neighbours share bit
-    # for bit, and not by the vertices, which decide it for one neighbour only (holes, seen).
-    c0 = np.clip(np.ceil(lowest(wx) - 0.5 - BOX_MARGIN), 0, width)
-    c1 = np.clip(np.floor(highest(wx) - 0.5 + BOX_MARGIN), -1, width - 1) + 1
-    r0 = np.clip(np.ceil(lowest(wy) - 0.5 - BOX_MARGIN), 0, height)
-    r1 = np.clip(np.floor(highest(wy) - 0.5 + BOX_MARGIN), -1, height - 1)
-    nrow = np.where(ok & (c1 > c0), np.maximum(r1 - r0 + 1, 0), 0).astype(np.intp)
+        # Pixel-centre bounding boxes clamped to the viewport (all the x/y clipping needed);
+        # columns [c0, c1), rows [r0, r1].  The box is only a cull, so it is widened by
+        # BOX_MARGIN: a sample within rounding of a vertex's row or column (an edge through
+        # pixel centres, as a sphere's meridian at y = 0 in an odd-sized viewport) is then
+        # settled by the edge functions, which neighbours share bit for bit, and not by the
+        # vertices, which decide it for one neighbour only (holes, seen).
+        c0[lo:hi] = b0 = np.clip(np.ceil(_lowest(wx) - 0.5 - BOX_MARGIN), 0, width)
+        c1[lo:hi] = b1 = np.clip(np.floor(_highest(wx) - 0.5 + BOX_MARGIN), -1, width - 1) + 1
+        r0[lo:hi] = top = np.clip(np.ceil(_lowest(wy) - 0.5 - BOX_MARGIN), 0, height)
+        r1 = np.clip(np.floor(_highest(wy) - 0.5 + BOX_MARGIN), -1, height - 1)
+        nrow[lo:hi] = np.where(ok & (b1 > b0), np.maximum(r1 - top + 1, 0), 0)
 
-    # Row spans: exactly the samples that testing E_i at every pixel centre of the box would
-    # take.  Along a row E is monotone, rounding included.  Where A > 0 the edge starts the
-    # span at T, the first column with E >= 0 (the tie rule); where A < 0 it ends it at T,
-    # the first with E <= 0; A = 0 keeps or empties the row.  With s = +1 on tie edges and
-    # -1 on the others, T is the first column where F = s E = |A| (col + .5) + s (B y + C)
-    # >= 0 (exactly: rounding is symmetric), and s T = rint(-(B y + C) / |A|) except close
-    # to the rounding steps, where F itself settles it.  So, with v = max(s T, clamp) per
-    # side, the span is [v_left, -v_right).  One side has one edge ("lone"), the other two:
-    # slots 0, and 1 and 2.
-    s = [np.where(t, 1.0, -1.0) for t in tie]
-    total = s[0] + s[1] + s[2]
-    lone = np.where(s[0] != total, 0, np.where(s[1] != total, 1, 2))
-    m = np.arange(len(prims))
-    flat = np.concatenate([j * len(m) + m for j in (lone, np.where(lone == 0, 1, 0), np.where(lone == 2, 1, 2))])
-    SA, SB, SC, s = (np.concatenate(v).take(flat) for v in (A, B, C, s))       # slot j of t at j M + t
-    with np.errstate(divide="ignore", invalid="ignore"):
-        hP, hQ = SB / -np.abs(SA), SC / -np.abs(SA)
-    unsafe = ~(np.abs(hP) * (height + 1) + np.abs(hQ) < _SAFE)
-    hP[unsafe], hQ[unsafe] = 0.0, 2.0 ** 40 + 0.5                # a step: always settled
-    hP, hQ = hP.reshape(3, -1), hQ.reshape(3, -1)
-    clamp_lone, clamp_pair = np.where(s[:len(m)] > 0, c0, -c1), np.where(s[:len(m)] > 0, -c1, c0)
+        # Row spans: exactly the samples that testing E_i at every pixel centre of the box
+        # would take.  Along a row E is monotone, rounding included.  Where A > 0 the edge
+        # starts the span at T, the first column with E >= 0 (the tie rule); where A < 0 it
+        # ends it at T, the first with E <= 0; A = 0 keeps or empties the row.  With s = +1 on
+        # tie edges and -1 on the others, T is the first column where F = s E = |A| (col + .5)
+        # + s (B y + C) >= 0 (exactly: rounding is symmetric), and s T = rint(-(B y + C) / |A|)
+        # except close to the rounding steps, where F itself settles it.  So, with v = max(s T,
+        # clamp) per side, the span is [v_left, -v_right).  One side has one edge ("lone"), the
+        # other two: slots 0, and 1 and 2.
+        sg = [np.where(t, 1.0, -1.0) for t in tie]
+        total = sg[0] + sg[1] + sg[2]
+        lone = np.where(sg[0] != total, 0, np.where(sg[1] != total, 1, 2))
+        # slot 0 the lone edge, slots 1 and 2 the others in order (np.where: np.choose is ~7x slower)
+        l0, l1, l2 = lone == 0, lone == 1, lone == 2
+        for slot, e in ((SA, a), (SB, b), (SC, cc), (s, sg)):
+            slot[0, lo:hi] = np.where(l0, e[0], np.where(l1, e[1], e[2]))
+            slot[1, lo:hi] = np.where(l0, e[1], e[0])
+            slot[2, lo:hi] = np.where(l2, e[1], e[2])
+        sa = SA[:, lo:hi]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            p, q = SB[:, lo:hi] / -np.abs(sa), SC[:, lo:hi] / -np.abs(sa)
+        unsafe = ~(np.abs(p) * (height + 1) + np.abs(q) < _SAFE)
+        p[unsafe], q[unsafe] = 0.0, 2.0 ** 40 + 0.5              # a step: always settled
+        hP[:, lo:hi], hQ[:, lo:hi] = p, q
+        clamp_lone[lo:hi] = np.where(s[0, lo:hi] > 0, b0, -b1)
+        clamp_pair[lo:hi] = np.where(s[0, lo:hi] > 0, -b1, b0)
+    in_chunks(setup, M, SETUP_CHUNK)
+    SA, SB, SC, s = (v.reshape(-1) for v in (SA, SB, SC, s))   # slot j of t at j M + t
 
     def spans(ids, first, count):
         """The (triangle, row) items for `count` rows from row `first` of primitives `ids`:
@@ -305,6 +332,7 @@ def rasterize(clip: np.ndarray, tris: np.ndarray, width: int, height: int, front
         samples at it the first primitive's wins (below)."""
         rows = slice((height - b1) * width, (height - b0) * width)
         zbuf, winner = zbuf_image[rows], winner_image[rows]
+        zbuf[:], winner[:] = 1.0, -1
         # Samples are kept for the tie break below; if too many pile up, those already
         # behind the buffer are dropped.
         parts, kept = [], 0
@@ -360,8 +388,8 @@ def rasterize(clip: np.ndarray, tris: np.ndarray, width: int, height: int, front
              for k, (a, b) in enumerate(zip(np.r_[0, ends[:-1]], ends)) if b > a]
     # Bands write disjoint rows of one depth buffer and one buffer of winning primitives (read
     # where a fragment passed, below) and return those pixels, top band first: in pixel order.
-    zbuf_image = np.ones(height * width)
-    winner_image = np.full(height * width, -1, np.intp)
+    zbuf_image = np.empty(height * width)                       # each band clears its rows
+    winner_image = np.empty(height * width, np.intp)
     pix = map_threads(lambda item: band(*item), bands)
     pix = np.concatenate(pix) if pix else np.zeros(0, np.intp)
     t, depth, tri, facing = np.empty(len(pix), np.intp), np.empty(len(pix)), np.empty(len(pix), np.intp), \
