@@ -161,16 +161,19 @@ def rasterize(clip: np.ndarray, tris: np.ndarray, width: int, height: int, front
     front_cw = None if front_cw is None else np.asarray(front_cw, dtype=bool)
     cull = None if cull is None else np.asarray(cull)
 
+    # Window coordinates per vertex (take() copies a strided column whole, at every call)
+    with np.errstate(divide="ignore", invalid="ignore"):         # unused vertices may have w = 0
+        inv_w = 1.0 / verts[:, 3]
+        per_vertex = [(verts[:, 0] * inv_w + 1.0) * 0.5 * width, (verts[:, 1] * inv_w + 1.0) * 0.5 * height,
+                      (verts[:, 2] * inv_w + 1.0) * 0.5, inv_w]
+
     def setup(lo, hi):
-        # Window coordinates per corner.  (Everything per triangle is kept as 1-D arrays, one
-        # per corner or edge: numpy is much slower on the columns of (M, 3).)
+        # Per corner.  (Everything per triangle is kept as 1-D arrays, one per corner or edge:
+        # numpy is much slower on the columns of (M, 3).)
         corners = [prims[lo:hi, k].copy() for k in range(3)]
-        wx, wy, wz = [], [], []
+        wx, wy, wz = ([v.take(c) for c in corners] for v in per_vertex[:3])
         for k, c in enumerate(corners):
-            iw[k, lo:hi] = inv_w = 1.0 / verts[:, 3].take(c)    # inside w > 0 (clipped)
-            wx.append((verts[:, 0].take(c) * inv_w + 1.0) * 0.5 * width)
-            wy.append((verts[:, 1].take(c) * inv_w + 1.0) * 0.5 * height)
-            wz.append((verts[:, 2].take(c) * inv_w + 1.0) * 0.5)
+            per_vertex[3].take(c, out=iw[k, lo:hi])
 
         # Its coefficients are computed from the lexicographically smaller endpoint, so an
         # edge shared by two triangles gets bit-identical coefficients up to sign, and samples
@@ -186,9 +189,9 @@ def rasterize(clip: np.ndarray, tris: np.ndarray, width: int, height: int, front
             if i == 0:
                 area2 = flip * (dx * (wy[0] - y0) - dy * (wx[0] - x0))
             sgn = flip * np.sign(area2)
-            a[i] = -sgn * dy
-            b[i] = sgn * dx
-            cc[i] = sgn * (dy * x0 - dx * y0)
+            np.multiply(-sgn, dy, out=a[i])
+            np.multiply(sgn, dx, out=b[i])
+            np.multiply(sgn, dy * x0 - dx * y0, out=cc[i])
         ok = np.isfinite(area2) & (area2 != 0)                  # degenerate: no fragments
         fr = area2 > 0
         if front_cw is not None:
