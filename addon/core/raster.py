@@ -128,7 +128,7 @@ _SAFE = 1e8
 BLOCK = 16  # columns: the early depth test bounds a band's depth buffer over blocks this wide
 
 
-SETUP_CHUNK = 1 << 13  # primitives set up at once
+SETUP_CHUNK = 1 << 15  # primitives set up at once (one chunk per thread for the bench sphere)
 
 
 def _lowest(v):
