@@ -321,19 +321,13 @@ def cycles_by_lights(runs: int = 3, counts=range(1, 9), size=(1920, 1080), metho
             with exact_render._quiet():
                 bpy.ops.render.render(write_still=False, scene=scene.name)
 
-        nodes, times = {}, {m: [] for m in methods}
-        for mode in methods:  # warm-up: shader compile, kernels, attributes
-            use(mode)
+        nodes = {}
+        for mode in methods:
             if mode != "plain":
+                use(mode)
                 g = gl.node_tree.nodes["GL lighting"].node_tree
                 nodes[mode] = (g.name, len([n for n in g.nodes if n.bl_idname != "NodeFrame"]))
-            rnd()
-        for _ in range(runs):
-            for mode in methods:
-                use(mode)
-                t = time.perf_counter()
-                rnd()
-                times[mode].append(time.perf_counter() - t)
+        times = interleaved_times(methods, use, rnd, runs)  # with its warm-up: shaders, kernels, attributes
         for mode in methods:
             group, n = nodes.get(mode, ("Emission", 0))
             rows.append({"lights": k, "method": mode, "group": group, "nodes": n,

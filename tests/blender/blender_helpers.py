@@ -110,11 +110,33 @@ def against_reference(s, method=None):
     from gl_lighting.blender.scene_io import exact_render, importer
 
     importer.build_scene(s, **({} if method is None else {"method": method}))
-    blender = exact_render.render(bpy.context.scene)
+    _, mask, stats = versus_reference(exact_render.render(bpy.context.scene), s, method)
+    return mask, stats
+
+
+def camera_moved_and_exported(camera, dx: float, turn: float):
+    """Render, move the camera by dx along x and turn it by `turn` radians about its Y, render
+    again: (before, moved, the scene exported from Blender after the move)."""
+    import bpy
+
+    from gl_lighting.blender.scene_io import exact_render, exporter
+    from gl_lighting.core import scene as sc
+
+    before = exact_render.render(bpy.context.scene)
+    camera.location.x += dx
+    camera.rotation_euler.rotate_axis("Y", turn)
+    bpy.context.view_layer.update()
+    moved = exact_render.render(bpy.context.scene)
+    return before, moved, sc.scene_from_dict(exporter.export_to_dict(bpy.context.scene))
+
+
+def versus_reference(blender, s, method=None):
+    """A Blender render (exact_render.Image) against the reference of the scene `s` over the
+    comparable pixels, where coverage must agree: (reference image, mask, figures)."""
     ref = render.render(s, method)
     mask = render.comparable(ref, blender.coverage, method)
     assert not (mask & (blender.coverage != ref.coverage)).any()
-    return mask, compare.compare(blender.rgba, ref.rgba, mask)
+    return ref, mask, compare.compare(blender.rgba, ref.rgba, mask)
 
 
 def rendered_before_and_after_reopening_without_the_add_on(tmp_path, build):

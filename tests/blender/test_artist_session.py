@@ -44,6 +44,17 @@ def apply_to(obj):
         assert bpy.ops.gl_lighting.apply(scope="ACTIVE") == {"FINISHED"}
 
 
+def factory_gl_cube():
+    """Use as GL Light on the factory 'Light', Apply on the 'Cube' (its quads: lit flat, GL_QUADS'
+    fourth corner, which the exporter's triangles keep): (light, cube)."""
+    light, cube = bpy.data.objects["Light"], bpy.data.objects["Cube"]
+    bpy.context.view_layer.update()
+    use_as_gl_light(light)
+    apply_to(cube)
+    bpy.context.view_layer.update()
+    return light, cube
+
+
 def lit_corners(obj) -> np.ndarray:
     """The evaluated primary colour per face corner (the GL modifier's output)."""
     me = obj.evaluated_get(bpy.context.evaluated_depsgraph_get()).data

@@ -16,7 +16,7 @@ from gl_lighting.blender.editing.panels import draw_state_tab  # noqa: E402
 from gl_lighting.blender.nodegen import per_vertex  # noqa: E402
 from gl_lighting.blender.scene_io import exact_render  # noqa: E402
 from test_addon_ui import draw, fields  # noqa: E402
-from test_artist_session import apply_to, gl_by_hand, lit_corners, render_error, use_as_gl_light  # noqa: E402
+from test_artist_session import factory_gl_cube, gl_by_hand, lit_corners, render_error  # noqa: E402
 
 TOLERANCE = 0.5
 
@@ -24,17 +24,6 @@ TOLERANCE = 0.5
 @pytest.fixture(autouse=True)
 def registered(addon):
     yield addon
-
-
-def _factory_gl_cube():
-    """Use as GL Light on 'Light', Apply on the Cube (its quads: lit flat, GL_QUADS' fourth corner,
-    which the exporter's triangles keep)."""
-    light, cube = bpy.data.objects["Light"], bpy.data.objects["Cube"]
-    bpy.context.view_layer.update()
-    use_as_gl_light(light)
-    apply_to(cube)
-    bpy.context.view_layer.update()
-    return light, cube
 
 
 def _object_context(obj):
@@ -50,7 +39,7 @@ def _tree_groups(obj):
 
 
 def test_panel_shows_every_field_as_scene_on_the_factory_cube(factory_startup):
-    _light, cube = _factory_gl_cube()
+    _light, cube = factory_gl_cube()
     log = draw(draw_state_tab.OBJECT_PT_gl_draw_state, _object_context(cube))
     drawn = fields(log)
     assert set(draw_state_props.FIELDS) <= set(drawn) and "own_ambient" in drawn and "light0" in drawn
@@ -60,7 +49,7 @@ def test_panel_shows_every_field_as_scene_on_the_factory_cube(factory_startup):
 
 
 def test_lighting_off_on_the_factory_cube_recompiles_live_and_shows_gl_color(factory_startup):
-    light, cube = _factory_gl_cube()
+    light, cube = factory_gl_cube()
     mat = cube.active_material
     lit = gl_by_hand(cube, light, bpy.data.objects["Camera"], mat)
     np.testing.assert_allclose(lit_corners(cube)[:, :3], lit[:, :3], atol=1e-5)
@@ -77,7 +66,7 @@ def test_lighting_off_on_the_factory_cube_recompiles_live_and_shows_gl_color(fac
 
 
 def test_flat_and_two_sided_copy_beside_the_smooth_cube_renders_as_the_reference(factory_startup):
-    _light, cube = _factory_gl_cube()  # quads: the flat copy's exported through GL_QUADS' vertex
+    _light, cube = factory_gl_cube()  # quads: the flat copy's exported through GL_QUADS' vertex
     other = cube.copy()  # shares 'Material' and the mesh
     other.location = (2.5, 0.0, 0.0)
     bpy.context.collection.objects.link(other)
@@ -93,7 +82,7 @@ def test_flat_and_two_sided_copy_beside_the_smooth_cube_renders_as_the_reference
 
 
 def test_a_light_switched_off_for_one_object(factory_startup):
-    light, cube = _factory_gl_cube()
+    light, cube = factory_gl_cube()
     cube.gl_draw.light0 = "FALSE"
     bpy.context.view_layer.update()
     assert cube["gl_light0_enabled"] in (False, 0)
@@ -107,7 +96,7 @@ def test_a_light_switched_off_for_one_object(factory_startup):
 
 
 def test_an_edit_undoes(factory_startup):
-    _light, cube = _factory_gl_cube()
+    _light, cube = factory_gl_cube()
     bpy.ops.ed.undo_push(message="before")
     cube.gl_draw.shade_model = "FLAT"
     bpy.ops.ed.undo_push(message="flat")
@@ -120,7 +109,7 @@ def test_an_edit_undoes(factory_startup):
 
 
 def test_saved_file_with_object_states_renders_the_same_without_the_add_on(factory_startup, tmp_path):
-    _light, cube = _factory_gl_cube()
+    _light, cube = factory_gl_cube()
     other = cube.copy()
     other.location = (2.5, 0.0, 0.0)
     bpy.context.collection.objects.link(other)
@@ -153,7 +142,7 @@ def test_saved_file_with_object_states_renders_the_same_without_the_add_on(facto
 def test_culling_front_faces_of_the_factory_cube_shows_its_inside(factory_startup):
     """glCullFace(GL_FRONT) on the Cube: the faces toward the camera go (the tree deletes them),
     the inside of the far faces shows, lit one-sided with the front material, as the reference."""
-    _light, cube = _factory_gl_cube()
+    _light, cube = factory_gl_cube()
     scene = bpy.context.scene
     lit_before = lit_corners(cube)
     cube.gl_draw.cull_face = "FRONT"
@@ -172,7 +161,7 @@ def test_an_invalid_value_typed_in_custom_properties_is_ignored_as_gl_ignores_it
     Properties panel, the last valid value is written back and the refusal is shown."""
     from gl_lighting.blender.editing import live_updates
 
-    _light, cube = _factory_gl_cube()
+    _light, cube = factory_gl_cube()
     cube.gl_draw.shade_model = "FLAT"
     bpy.context.view_layer.update()
     cube["gl_shade_model"] = "faceted"

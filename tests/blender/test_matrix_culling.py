@@ -7,11 +7,12 @@ eye. Imported into the factory startup file; Cycles against the reference and ag
 import numpy as np
 import pytest
 
-from blender_helpers import rendered_before_and_after_reopening_without_the_add_on, require_bpy, scene_dict
+from blender_helpers import (rendered_before_and_after_reopening_without_the_add_on, require_bpy, scene_dict,
+                             camera_moved_and_exported, versus_reference)
 
 bpy = require_bpy()
 
-from gl_lighting.blender.scene_io import exact_render, exporter, importer  # noqa: E402
+from gl_lighting.blender.scene_io import exact_render, importer  # noqa: E402
 from gl_lighting.core import compare, render, scene as sc, transforms as tf  # noqa: E402
 
 TOLERANCE_255 = 0.5
@@ -63,12 +64,9 @@ def test_culling_under_a_projection_matrix_matches_the_reference(factory_startup
     assert "gl_eye_position" in built.camera  # a general projection's camera, not a glFrustum/glOrtho
     bpy.data.objects["Cube"].hide_render = True
     blender = exact_render.render(bpy.context.scene)
-    ref = render.render(s, None)
-    mask = render.comparable(ref, blender.coverage, None)
     # a pixel centre on the edge to a culled triangle is the tie rule's: no coverage differs inside
-    assert not (mask & (blender.coverage != ref.coverage)).any()
+    ref, mask, stats = versus_reference(blender, s)
     assert int((blender.coverage != ref.coverage).sum()) < 0.02 * ref.coverage.sum()
-    stats = compare.compare(blender.rgba, ref.rgba, mask)
     assert mask.sum() > 500 and stats.max_error_255 <= TOLERANCE_255, stats
     assert _culled_somewhere(s) > 20
 
@@ -96,16 +94,9 @@ def test_culling_follows_the_camera_live(factory_startup):
     s = sc.scene_from_dict(_scene(PROJECTIONS["moved frustum"], STATES))
     built = importer.build_scene(s)
     bpy.data.objects["Cube"].hide_render = True
-    before = exact_render.render(bpy.context.scene)
-    built.camera.location.x += 0.6
-    built.camera.rotation_euler.rotate_axis("Y", 0.15)
-    bpy.context.view_layer.update()
-    moved = exact_render.render(bpy.context.scene)
-    again = sc.scene_from_dict(exporter.export_to_dict(bpy.context.scene))
-    ref = render.render(again, None)
-    mask = render.comparable(ref, moved.coverage, None)
-    assert not (mask & (moved.coverage != ref.coverage)).any()
-    assert compare.compare(moved.rgba, ref.rgba, mask).max_error_255 <= TOLERANCE_255
+    before, moved, again = camera_moved_and_exported(built.camera, 0.6, 0.15)
+    _, _, stats = versus_reference(moved, again)
+    assert stats.max_error_255 <= TOLERANCE_255
     assert np.abs(moved.rgba - before.rgba).max() > 0.05
 
 

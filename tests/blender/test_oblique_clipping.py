@@ -9,7 +9,8 @@ both are GL's interpolated glColor); ordinary scenes get no clipping nodes."""
 import numpy as np
 import pytest
 
-from blender_helpers import rendered_before_and_after_reopening_without_the_add_on, require_bpy, scene_dict
+from blender_helpers import (rendered_before_and_after_reopening_without_the_add_on, require_bpy, scene_dict,
+                             versus_reference)
 
 bpy = require_bpy()
 
@@ -72,11 +73,8 @@ def test_cut_objects_match_the_reference(factory_startup, name, method):
     s, built = build(CASES[name], method)
     assert "gl_clip_z" in built.camera and "gl_clip_w" in built.camera
     blender = exact_render.render(bpy.context.scene)
-    ref = render.render(s, method)
-    mask = render.comparable(ref, blender.coverage, method)
-    assert not (mask & (blender.coverage != ref.coverage)).any()
+    ref, mask, stats = versus_reference(blender, s, method)
     assert int((blender.coverage != ref.coverage).sum()) < 0.03 * ref.coverage.sum()
-    stats = compare.compare(blender.rgba, ref.rgba, mask)
     print(name, method, stats)
     assert mask.sum() > 300 and stats.max_error_255 <= TOL, stats
     # not vacuous: GL's clipping changes many of the compared pixels
@@ -89,17 +87,22 @@ def test_cut_objects_match_the_reference(factory_startup, name, method):
 def test_cut_objects_match_mesa_per_vertex(factory_startup, gl, name):
     s, _ = build(CASES[name], "smooth")
     blender = exact_render.render(bpy.context.scene)
-    mesa = gl.render(s, "smooth")
-    mesa_tri = gl.triangle_ids(s)
-    ours = render.render(s, "smooth")
-    both = compare.interior_mask(blender.coverage) & compare.interior_mask(mesa_tri >= 0)
-    # GL keeps what Blender shows: inside both, the same triangle
-    assert int((both & (mesa_tri != ours.triangle)).sum()) < 0.01 * both.sum()
+    mesa, mesa_tri, ours, both = _versus_mesa(gl, s, blender, "smooth")
     assert not (compare.interior_mask(blender.coverage) & (mesa_tri < 0)).any()
     mask = both & (mesa_tri == ours.triangle) & render.comparable(ours, blender.coverage, "smooth")
     stats = compare.compare(blender.rgba, mesa, mask)
     print(name, stats)
     assert mask.sum() > 300 and stats.max_error_255 <= TOL, stats
+
+
+def _versus_mesa(gl, s, blender, method):
+    """Mesa's image of `s` (GL's own per-vertex lighting), its triangle per pixel, the reference
+    by `method`, and the pixels interior to both Blender's and Mesa's coverage, where GL keeps
+    what Blender shows: inside both, the same triangle (all but 1 %)."""
+    mesa, mesa_tri, ours = gl.render(s, "smooth"), gl.triangle_ids(s), render.render(s, method)
+    both = compare.interior_mask(blender.coverage) & compare.interior_mask(mesa_tri >= 0)
+    assert int((both & (mesa_tri != ours.triangle)).sum()) < 0.01 * both.sum()
+    return mesa, mesa_tri, ours, both
 
 
 def _coloured_ball(d):
@@ -123,11 +126,7 @@ def test_cut_unlit_colours_per_pixel_match_mesa(factory_startup, gl, name):
     s, built = build(d, "pixel")
     assert "gl_clip_z" in built.camera
     blender = exact_render.render(bpy.context.scene)
-    mesa = gl.render(s, "smooth")
-    mesa_tri = gl.triangle_ids(s)
-    ours = render.render(s, "pixel")
-    both = compare.interior_mask(blender.coverage) & compare.interior_mask(mesa_tri >= 0)
-    assert int((both & (mesa_tri != ours.triangle)).sum()) < 0.01 * both.sum()
+    mesa, mesa_tri, ours, both = _versus_mesa(gl, s, blender, "pixel")
     mask = both & (mesa_tri == ours.triangle)
     stats = compare.compare(blender.rgba, mesa, mask)
     print(name, stats)

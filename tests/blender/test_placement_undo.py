@@ -10,7 +10,7 @@ from blender_helpers import require_bpy, tree_snapshot
 bpy = require_bpy()
 
 from gl_lighting.blender import stored_state  # noqa: E402
-from test_artist_session import apply_to, use_as_gl_light  # noqa: E402
+from test_artist_session import factory_gl_cube  # noqa: E402
 from test_import_into_file import data_snapshot  # noqa: E402
 
 
@@ -43,15 +43,6 @@ def file_state() -> dict:
     return out
 
 
-def gl_factory_file():
-    light, cube = bpy.data.objects["Light"], bpy.data.objects["Cube"]
-    bpy.context.view_layer.update()
-    use_as_gl_light(light)
-    apply_to(cube)
-    bpy.context.view_layer.update()
-    return light, cube
-
-
 def on_cube(op, **kw):
     cube = bpy.data.objects["Cube"]
     with bpy.context.temp_override(object=cube, active_object=cube, selected_objects=[cube]):
@@ -59,7 +50,7 @@ def on_cube(op, **kw):
 
 
 def test_re_specify_then_undo_and_redo(factory_startup):
-    light, cube = gl_factory_file()
+    light, cube = factory_gl_cube()
     assert stored_state.read_light(light).index == 0
     bpy.ops.ed.undo_push(message="GL file")
     before = file_state()
@@ -83,7 +74,7 @@ def test_re_specify_then_undo_and_redo(factory_startup):
 
 
 def test_see_the_scene_light_then_undo_and_redo(factory_startup):
-    gl_factory_file()
+    factory_gl_cube()
     assert on_cube(bpy.ops.gl_lighting.light_placement_add, index=0) == {"FINISHED"}
     bpy.context.view_layer.update()
     bpy.ops.ed.undo_push(message="placed")

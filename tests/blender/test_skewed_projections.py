@@ -9,7 +9,8 @@ add-on."""
 import numpy as np
 import pytest
 
-from blender_helpers import rendered_before_and_after_reopening_without_the_add_on, require_bpy, scene_dict
+from blender_helpers import (rendered_before_and_after_reopening_without_the_add_on, require_bpy, scene_dict,
+                             camera_moved_and_exported, versus_reference)
 
 bpy = require_bpy()
 
@@ -135,16 +136,9 @@ def test_the_shear_follows_the_camera_live(factory_startup):
     """The camera moved after import: the shear reads its transform (no recompile), and the scene
     exported from Blender (the box, the shear and the GL eye read back) is what Cycles draws."""
     s, built = build(CASES["skewed frustum"], "pixel")
-    before = exact_render.render(bpy.context.scene)
-    built.camera.location.x += 0.3
-    built.camera.rotation_euler.rotate_axis("Y", 0.1)
-    bpy.context.view_layer.update()
-    moved = exact_render.render(bpy.context.scene)
-    again = sc.scene_from_dict(exporter.export_to_dict(bpy.context.scene))
-    ref = render.render(again, "pixel")
-    mask = render.comparable(ref, moved.coverage, "pixel")
-    assert not (mask & (moved.coverage != ref.coverage)).any()
-    assert mask.sum() > 300 and compare.compare(moved.rgba, ref.rgba, mask).max_error_255 <= TOL
+    before, moved, again = camera_moved_and_exported(built.camera, 0.3, 0.1)
+    _, mask, stats = versus_reference(moved, again, "pixel")
+    assert mask.sum() > 300 and stats.max_error_255 <= TOL
     assert np.abs(moved.rgba - before.rgba).max() > 0.05
 
 
