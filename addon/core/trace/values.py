@@ -125,7 +125,3 @@ class _Parser:
 def parse_arguments(text: str) -> dict:
     """`a = 1, b = {1, 2}` -> {"a": 1, "b": [1, 2]}; ValueError on text it cannot read."""
     return _Parser(text).arguments()
-
-
-def parse_value(text: str):
-    return _Parser(text).value()
