@@ -14,6 +14,7 @@ from blender_helpers import (rendered_before_and_after_reopening_without_the_add
 
 bpy = require_bpy()
 
+from gl_lighting.blender.nodegen import per_vertex  # noqa: E402
 from gl_lighting.blender.scene_io import exact_render, exporter, importer  # noqa: E402
 from gl_lighting.core import compare, render, scene as sc, transforms as T  # noqa: E402
 
@@ -113,6 +114,31 @@ def test_skewed_unlit_colours_per_pixel_match_mesa(factory_startup, gl):
     ours = render.render(s, "pixel")
     both = compare.interior_mask(blender.coverage) & compare.interior_mask(mesa_tri >= 0)
     assert int((both & (mesa_tri != ours.triangle)).sum()) < 0.01 * both.sum()
+    stats = compare.compare(blender.rgba, mesa, both & (mesa_tri == ours.triangle))
+    assert stats.pixels > 300 and stats.max_error_255 <= TOL, stats
+
+
+def test_skewed_unlit_colours_outside_0_1_are_clamped_per_vertex(factory_startup, gl):
+    """Lighting off, glColor outside [0, 1] (0.5 + 1.2·sin): GL clamps each vertex's colour before
+    it is interpolated (§2.14.8). Under a skew the object's one GL modifier clamps and then shears;
+    Mesa (GL's own clamp and interpolation) and the reference agree with Cycles."""
+    base = sc.scene_from_dict(scene_dict(**CASES["skewed frustum"]))
+    m = base.objects[0].mesh()
+    pos = np.asarray(m.positions, dtype=float)
+    colours = np.c_[0.5 + 1.2 * np.sin(3 * pos), np.ones(len(pos))]
+    assert (colours < 0).any() and (colours > 1).any()
+    obj = dict(scene_dict()["objects"][0], mesh={"inline": {
+        "positions": pos.tolist(), "normals": np.asarray(m.normals).tolist(),
+        "triangles": np.asarray(m.triangles).tolist(), "colors": colours.tolist()}})
+    s, built = build(dict(CASES["skewed frustum"], lighting=False, objects=[obj]), "pixel")
+    tree = per_vertex.our_modifier(built.objects[0]).node_group
+    assert "clamp store clamped colour" in tree.nodes and "skew sheared" in tree.nodes  # clamp, then shear
+    blender = exact_render.render(bpy.context.scene)
+    _, mask, stats = versus_reference(blender, s, "pixel")
+    assert mask.sum() > 300 and stats.max_error_255 <= TOL, stats
+    mesa, mesa_tri = gl.render(s, "smooth"), gl.triangle_ids(s)
+    ours = render.render(s, "pixel")
+    both = compare.interior_mask(blender.coverage) & compare.interior_mask(mesa_tri >= 0)
     stats = compare.compare(blender.rgba, mesa, both & (mesa_tri == ours.triangle))
     assert stats.pixels > 300 and stats.max_error_255 <= TOL, stats
 

@@ -20,7 +20,7 @@ import json
 import numpy as np
 
 from .. import stored_state
-from . import per_vertex as pv
+from . import per_vertex as pv, shear
 
 
 def needs_clamp(obj) -> bool:
@@ -34,7 +34,9 @@ def needs_clamp(obj) -> bool:
     return bool(((c < 0.0) | (c > 1.0)).any())
 
 
-def build_clamp_tree(tree, domain: str) -> None:
+def build_clamp_tree(tree, domain: str, shear_camera=None) -> None:
+    """gl_color clamped per vertex (and the values as given kept), then, under a skewed projection
+    (`shear_camera`), the shear of shear.py as the last stage, as every GL modifier ends."""
     b = pv._geometry_builder(tree)
     with b.frame("GL_UNLIT_CLAMP", "clamp "):
         colour, _ = pv._named_attribute(b, stored_state.ATTR_COLOR, "FLOAT_COLOR", "colour attribute", "glColor")
@@ -49,27 +51,31 @@ def build_clamp_tree(tree, domain: str) -> None:
         b.link(given.outputs["Geometry"], store.inputs["Geometry"])
         b.link(b.clamp01(colour, name="clamp per vertex", label="clamp [0, 1] per vertex (§2.14.8)"),
                b.enabled(store.inputs, "Value"))
-    b.group_output("Geometry", store.outputs["Geometry"])
+    geometry = store.outputs["Geometry"]
+    if shear_camera is not None:
+        geometry = shear.append_shear(b, geometry, shear_camera)
+    b.group_output("Geometry", geometry)
     b.layout()
 
 
-def ensure_clamp_modifier(obj, templates: dict | None = None) -> bool:
+def ensure_clamp_modifier(obj, templates: dict | None = None, shear_camera=None) -> bool:
     """The object's GL modifier clamping gl_color per vertex, last in the stack; rebuilt only when
     what it stores changed (`templates`: as for per_vertex.ensure_modifier). Returns whether
     anything changed."""
     domain = obj.data.attributes[stored_state.ATTR_COLOR].domain
-    text = json.dumps({"object": obj.name, "clamped_colour": domain}, sort_keys=True)
+    text = json.dumps({"object": obj.name, "clamped_colour": domain}
+                      | ({"shear": shear_camera.name} if shear_camera is not None else {}), sort_keys=True)
     mod = pv.our_modifier(obj)
     tree = pv._own_tree(obj, mod)
     if tree is not None and tree.get(pv.MESH_KEY_PROP) == text:
         return pv._keep_last(obj, mod)
-    shape = ("clamped colour", domain)
+    shape = ("clamped colour", domain, shear_camera.name if shear_camera is not None else None)
     if tree is None and templates is not None and shape in templates:
         tree = pv._copy_tree(*templates[shape], obj)
     else:
         if tree is None:
             tree = pv._new_tree_for(obj)
-        build_clamp_tree(tree, domain)
+        build_clamp_tree(tree, domain, shear_camera)
         if templates is not None:
             templates[shape] = (tree, obj)
     tree[pv.MESH_KEY_PROP] = text

@@ -831,11 +831,11 @@ def compile_scene(scene, method: str | None = None, normal_source: str = "gl",
                  for k in _object_keys(obj, draw_of, keys)):
             if per_vertex.ensure_unit_normal_modifier(obj, templates, shear_camera):  # GL_NORMALIZE's weights
                 res.rewired.append(obj.name)
+        elif _unlit_out_of_range(obj, draw_of, keys):  # glColor clamped per vertex (§2.14.8), then any shear
+            if colour_clamp.ensure_clamp_modifier(obj, templates, shear_camera):
+                res.rewired.append(obj.name)
         elif shear_camera is not None:  # per pixel, a skewed projection: the shear alone
             if per_vertex.ensure_unit_normal_modifier(obj, templates, shear_camera, unit=False):
-                res.rewired.append(obj.name)
-        elif _unlit_out_of_range(obj, draw_of, keys):
-            if colour_clamp.ensure_clamp_modifier(obj, templates):  # glColor clamped per vertex (§2.14.8)
                 res.rewired.append(obj.name)
         elif per_vertex.remove_modifier(obj, dispose=disposal.retire):
             res.rewired.append(obj.name)
