@@ -279,22 +279,15 @@ class MesaGL:
         faces: {object index: [vertex indices of one GL_QUADS / GL_POLYGON primitive, ...]}, drawn
         in place of that object's triangles (a mesh whose `provoking` field GL_TRIANGLES cannot
         draw); without it such a mesh drawn flat is refused."""
-        w, h = scene.viewport
         if not clamp and target != "float":
             raise ValueError("clamp=False needs target='float'")
-        self._faces = faces or {}
-        self._draw_scene(scene, shade, target, clamp)
-        GL.glFinish()
+        self._draw_scene(scene, shade, target, clamp, faces or {})
         self._check("render")
-        if target == "float":
-            img = np.frombuffer(self._buffers[(w, h)], np.float32).reshape(h, w, 4)
-        else:
-            data = GL.glReadPixels(0, 0, w, h, GL.GL_RGBA, GL.GL_FLOAT)
-            img = np.frombuffer(data, np.float32).reshape(h, w, 4)
-            GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, 0)
-        return img[::-1].copy()
+        return self.end_frame(scene, target)
 
-    def _draw_scene(self, scene: Scene, shade: str, target: str, clamp: bool = True):
+    def begin_frame(self, scene: Scene, target: str = "unorm16") -> None:
+        """The scene's frame cleared and its projection loaded, depth GL_LESS: what every draw of
+        the scene starts from (target as for render)."""
         w, h = scene.viewport
         self._make_current(w, h)
         GL.glUseProgram(0)
@@ -313,14 +306,29 @@ class MesaGL:
         GL.glClear(GL.GL_COLOR_BUFFER_BIT | GL.GL_DEPTH_BUFFER_BIT)
         GL.glMatrixMode(GL.GL_PROJECTION)
         GL.glLoadMatrixd(_mat(scene.projection_matrix()))
+
+    def end_frame(self, scene: Scene, target: str = "unorm16") -> np.ndarray:
+        """The frame begin_frame started, once drawn: (H, W, 4) float32, row 0 = top."""
+        w, h = scene.viewport
+        GL.glFinish()
+        if target == "float":
+            img = np.frombuffer(self._buffers[(w, h)], np.float32).reshape(h, w, 4)
+        else:
+            data = GL.glReadPixels(0, 0, w, h, GL.GL_RGBA, GL.GL_FLOAT)
+            img = np.frombuffer(data, np.float32).reshape(h, w, 4)
+            GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, 0)
+        return img[::-1].copy()
+
+    def _draw_scene(self, scene: Scene, shade: str, target: str, clamp: bool, faces: dict):
+        self.begin_frame(scene, target)
         for i, obj in enumerate(scene.objects):
             # the state of this draw, then its lights specified again under their modelviews,
             # as a program that changes state between draws does
             view = drawn(scene, obj)
             self._common_state(view, shade or view.shade_model, clamp=clamp)
             mesh, colors = self._object_state(view, obj)
-            if i in getattr(self, "_faces", {}):
-                self._draw_polygons(mesh, colors, self._faces[i])
+            if i in faces:
+                self._draw_polygons(mesh, colors, faces[i])
                 continue
             if (shade or view.shade_model) == "flat" and mesh.provoking is not None \
                     and (mesh.provoking != mesh.triangles[:, 2]).any():

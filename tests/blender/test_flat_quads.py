@@ -76,19 +76,7 @@ def mesa_faces(gl, scene, res, s):
     GL_QUADS or GL_POLYGON by its corner count, vertices in the face's corner order, glShadeModel
     by the object's draw state; unorm16 colour buffer, depth GL_LESS (row 0 = top)."""
     GL = mesa_gl.GL  # loaded by the context, on the osmesa platform
-    w, h = s.viewport
-    gl._make_current(w, h)
-    GL.glUseProgram(0)
-    gl._image_target(w, h)
-    GL.glViewport(0, 0, w, h)
-    GL.glEnable(GL.GL_DEPTH_TEST)
-    GL.glDepthFunc(GL.GL_LESS)
-    GL.glDepthMask(GL.GL_TRUE)
-    GL.glClearColor(*s.clear_color)
-    GL.glClearDepth(1.0)
-    GL.glClear(GL.GL_COLOR_BUFFER_BIT | GL.GL_DEPTH_BUFFER_BIT)
-    GL.glMatrixMode(GL.GL_PROJECTION)
-    GL.glLoadMatrixd(mesa_gl._mat(s.projection_matrix()))
+    gl.begin_frame(s)
     GL.glDisableClientState(GL.GL_VERTEX_ARRAY)
     GL.glDisableClientState(GL.GL_NORMAL_ARRAY)
     GL.glDisableClientState(GL.GL_COLOR_ARRAY)
@@ -107,10 +95,7 @@ def mesa_faces(gl, scene, res, s):
                 GL.glNormal3dv(nor[li])
                 GL.glVertex3dv(co[li])
             GL.glEnd()
-    GL.glFinish()
-    data = GL.glReadPixels(0, 0, w, h, GL.GL_RGBA, GL.GL_FLOAT)
-    GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, 0)
-    return np.frombuffer(data, np.float32).reshape(h, w, 4)[::-1].copy()
+    return gl.end_frame(s)
 
 
 def _against_mesa(gl, scene):
