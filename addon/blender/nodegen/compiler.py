@@ -487,7 +487,8 @@ def retarget_material(mat, group, rig, key: StateKey) -> bool:
     rig_node = tree.nodes.get(RIG_NODE)
     if rig_node is not None and rig_node.get(stored_state.GL_TAG) != user_nodes.NODE_TAG:
         rig_node = None
-    if old.method != key.method or old.clip or key.clip or old.shear != key.shear or (rig is None) != (rig_node is None) or not _wired(mat, node.node_tree, rig):
+    if (old.method != key.method or old.clip or key.clip or old.shear != key.shear
+            or (rig is None) != (rig_node is None) or not _wired(mat, node.node_tree, rig)):
         return False
     chain = {(l.from_node.name, l.to_node.name) for l in tree.links if not l.is_muted}
     if not {(MATERIAL_NODE, EMISSION_NODE), (EMISSION_NODE, OUTPUT_NODE)} <= chain:
@@ -646,7 +647,9 @@ def check_scene(scene, mats=None, method: str | None = None, normal_source: str 
 
 
 def _checked(scene, mats, method, normal_source):
-    """check_scene's keys and the objects' draw keys it read (object_draws), for compile_scene."""
+    """check_scene's keys, the objects' draw keys it read (object_draws), per pixel their
+    pixel_variants (else empty), and whether the scene's camera clips (oblique planes) and shears
+    (a skew): what compile_scene goes on with."""
     method = method or stored_state.scene_method(scene)
     mats = scene_materials(scene) if mats is None else mats
     settings = stored_state.read_scene(scene)
@@ -655,13 +658,14 @@ def _checked(scene, mats, method, normal_source):
     keys = {m.name: replace(material_key(m, settings, lights, method, normal_source), clip=clip,
                             shear=sheared).canonical() for m in mats}
     per_object = object_draws(scene, method, normal_source)
+    variants = ({}, {}, {})
     if per_object is not None and method == "pixel":  # the first variant's: the key the material is stored with
-        variants, _, _ = pixel_variants(per_object, mats, draw_keys.rig_lights(per_object), clip, sheared)
-        keys.update({n: vs[0].key for n, vs in variants.items() if vs})
+        variants = pixel_variants(per_object, mats, draw_keys.rig_lights(per_object), clip, sheared)
+        keys.update({n: vs[0].key for n, vs in variants[0].items() if vs})
     elif per_object is not None:
         keys.update(shade_keys(per_object, [m for m in mats if m.name in keys], clip))
     check_shared(scene, mats, keys, method, normal_source)
-    return keys, per_object
+    return keys, per_object, variants, clip, sheared
 
 
 def object_draws(scene, method: str, normal_source: str):
@@ -671,8 +675,7 @@ def object_draws(scene, method: str, normal_source: str):
     objects = scene_mesh_objects(scene)
     if not any(draw_keys.has_overrides(o) for o in objects):
         return None
-    objs = draw_keys.object_keys(scene, objects, method, normal_source)
-    return objs
+    return draw_keys.object_keys(scene, objects, method, normal_source)
 
 
 def _object_keys(obj, draw_of: dict, keys: dict) -> list:
@@ -723,22 +726,16 @@ def compile_scene(scene, method: str | None = None, normal_source: str = "gl",
     lights = [l for l in stored_state.scene_lights(scene) if l.enabled] if settings.lighting else []
     res = CompileResult()
     mats = scene_materials(scene)
-    keys, per_object = _checked(scene, mats, method, normal_source)
+    keys, draws, (variants, numbers, states), clip, sheared = _checked(scene, mats, method, normal_source)
     lit_per_vertex = method in per_vertex.METHODS
-    draws = per_object
     if draws is not None and build == "uber":
         raise ValueError("the uber build has no per-object draw state: compile with build='specialised'")
-    pixel_draws = draws is not None and method == "pixel"
-    clip = scene_clips(scene)
-    shear_camera = scene.camera if shear.scene_shear(scene) else None
+    shear_camera = scene.camera if sheared else None
     if (clip or shear_camera is not None) and build == "uber":
         raise ValueError("the uber build has no clipping on oblique near/far planes and no skew: compile with "
                          "build='specialised'")
     if shear_camera is not None and normal_source != "gl":
         raise ValueError("under a skewed projection Blender's normals are sheared: compile with normal_source 'gl'")
-    variants, numbers, states = pixel_variants(draws, mats, draw_keys.rig_lights(draws), clip,
-                                               shear_camera is not None) if pixel_draws \
-        else ({}, {}, {})
     viewer = settings.local_viewer
     if draws is not None:
         lights, viewer = draw_keys.rig_lights(draws), draw_keys.rig_viewers(draws)

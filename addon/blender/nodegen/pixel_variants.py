@@ -61,7 +61,8 @@ def pixel_variants(draws, mats, rig, clip: bool = False, sheared: bool = False) 
                 continue
             used = {f"L{lk.index} " for lk in key.lights} if key.lighting else set()
             props = {prop for _, _, prop in material_sockets(key)}  # what the key reads of the material
-            v = PixelVariant(replace(key, clip=clip, shear=sheared).canonical(), tuple(sorted((a, p) for a, p in placed.items() if a in used)),
+            v = PixelVariant(replace(key, clip=clip, shear=sheared).canonical(),
+                             tuple(sorted((a, p) for a, p in placed.items() if a in used)),
                              o.draw.ambient and key.lighting,
                              tuple(sorted((p, a) for p, a in o.vertex_materials.items() if p in props)))
             if v not in variants[name]:
