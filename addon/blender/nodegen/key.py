@@ -130,18 +130,16 @@ class StateKey:
         return _key_text(self)
 
     def _text(self) -> str:
-        d = asdict(self.canonical())
-        d["lights"] = [asdict(l) for l in self.canonical().lights]
+        k = self.canonical()
+        d = asdict(k)
+        d["lights"] = [asdict(l) for l in k.lights]
         if not d["color_material_face"]:  # disabled: the text of a key without colour material
             del d["color_material_face"], d["color_material_mode"]
-        if not d["front_cw"]:  # counter-clockwise: the text every key had before the field
-            del d["front_cw"]
-        if not d["cull"]:  # no culling: likewise
-            del d["cull"]
-        if not d["clip"]:  # planes Blender's camera clips on: likewise
-            del d["clip"]
-        if not d["shear"]:  # no skew: likewise
-            del d["shear"]
+        # fields added later, at their defaults (counter-clockwise, no culling, planes Blender's
+        # camera clips on, no skew): left out, so a key without them has the text it always had
+        for name in ("front_cw", "cull", "clip", "shear"):
+            if not d[name]:
+                del d[name]
         return json.dumps(d, sort_keys=True, separators=(",", ":"))
 
     @classmethod
