@@ -405,10 +405,7 @@ def check_blend(blend_path, out_dir, engine: str = "cycles", method: str | None 
     # the .blend as saved: its own trees (brought up to date if its structure changed), rendered
     comp = compiler.compile_scene(scene, method=method)
     rendered = exact_render.render(scene, str(out / "blend_file.exr"), engine=engine, keep=True)
-    # per-draw state: each object by its own shade model, as _check_in compares the scene file
-    per_draw = method != "pixel" and any(s.draw_state(o) != s.base_state() for o in s.objects)
-    ref_method = None if per_draw else method
-    ref = core_render.render(s, ref_method)
+    _, ref_method, ref, _ = _reference(s, method)  # per-draw state as _check_in compares the scene file
     mask = core_render.comparable(ref, rendered.coverage, ref_method)
     tol = TOLERANCE_255[engine] if tolerance is None else tolerance
     blend_stats = _stats(rendered.rgba, ref.rgba, mask)

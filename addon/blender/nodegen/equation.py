@@ -39,11 +39,10 @@ def light_sockets(lk: LightKey, prefix: str | None = None, half: bool = False, r
     rig (rig=True) also keeps the plain colours and the spot factor that groups compiled before
     read."""
     p = prefix or f"L{lk.index} "
-    colours = [(p + ch, COLOUR) for ch in ("ambient", "diffuse", "specular")]
+    out = [(p + ch, COLOUR) for ch in ("ambient", "diffuse", "specular")]
     if lk.directional and lk.spot:
         spotlit = [(p + SPOTLIT + ch, COLOUR) for ch in ("ambient", "diffuse", "specular")]
-        colours = colours + spotlit if rig else spotlit
-    out = colours
+        out = out + spotlit if rig else spotlit
     if lk.directional:
         out.append((p + "direction", "NodeSocketVector"))  # VP̂, unit, towards the light
         if half:
