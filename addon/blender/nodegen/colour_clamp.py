@@ -15,8 +15,6 @@ recompiles.
 """
 from __future__ import annotations
 
-import json
-
 import numpy as np
 
 from .. import stored_state
@@ -63,23 +61,5 @@ def ensure_clamp_modifier(obj, templates: dict | None = None, shear_camera=None)
     what it stores changed (`templates`: as for per_vertex.ensure_modifier). Returns whether
     anything changed."""
     domain = obj.data.attributes[stored_state.ATTR_COLOR].domain
-    text = json.dumps({"object": obj.name, "clamped_colour": domain}
-                      | ({"shear": shear_camera.name} if shear_camera is not None else {}), sort_keys=True)
-    mod = pv.our_modifier(obj)
-    tree = pv._own_tree(obj, mod)
-    if tree is not None and tree.get(pv.MESH_KEY_PROP) == text:
-        return pv._keep_last(obj, mod)
-    shape = ("clamped colour", domain, shear_camera.name if shear_camera is not None else None)
-    if tree is None and templates is not None and shape in templates:
-        tree = pv._copy_tree(*templates[shape], obj)
-    else:
-        if tree is None:
-            tree = pv._new_tree_for(obj)
-        build_clamp_tree(tree, domain, shear_camera)
-        if templates is not None:
-            templates[shape] = (tree, obj)
-    tree[pv.MESH_KEY_PROP] = text
-    if pv.MESH_LAYOUT_PROP in tree:
-        del tree[pv.MESH_LAYOUT_PROP]
-    pv._use_tree(obj, mod, tree)
-    return True
+    return pv.ensure_plain_modifier(obj, {"clamped_colour": domain}, shear_camera, templates,
+                                    lambda tree: build_clamp_tree(tree, domain, shear_camera))

@@ -633,19 +633,30 @@ def ensure_unit_normal_modifier(obj, templates: dict | None = None, shear_camera
     Returns whether anything changed."""
     attr = obj.data.attributes.get(stored_state.ATTR_NORMAL)
     domain = attr.domain if attr is not None else "CORNER"
-    text = json.dumps({"object": obj.name, "unit_normals": domain if unit else None}
-                      | ({"shear": shear_camera.name} if shear_camera is not None else {}), sort_keys=True)
+    what = {"unit_normals": domain if unit else None}
+    return ensure_plain_modifier(obj, what, shear_camera, templates,
+                                 lambda tree: build_unit_normal_tree(tree, domain, unit, shear_camera))
+
+
+def ensure_plain_modifier(obj, what: dict, shear_camera, templates: dict | None, build) -> bool:
+    """The object's GL modifier with a tree that lights nothing (GL_NORMALIZE's weights, the
+    unlit clamp, a skew's shear), described by `what` (with the shear's camera), filled by
+    build(tree); kept when the description is the one stored, a copy of a tree built for the
+    same description in this compile (`templates`) where there is one. Returns whether anything
+    changed."""
+    shared = what | ({"shear": shear_camera.name} if shear_camera is not None else {})
+    text = json.dumps({"object": obj.name} | shared, sort_keys=True)
     mod = our_modifier(obj)
     tree = _own_tree(obj, mod)
     if tree is not None and tree.get(MESH_KEY_PROP) == text:
         return _keep_last(obj, mod)
-    shape = ("unit normals", domain if unit else None, shear_camera.name if shear_camera is not None else None)
+    shape = json.dumps(shared, sort_keys=True)
     if tree is None and templates is not None and shape in templates:
         tree = _copy_tree(*templates[shape], obj)
     else:
         if tree is None:
             tree = _new_tree_for(obj)
-        build_unit_normal_tree(tree, domain, unit, shear_camera)
+        build(tree)
         if templates is not None:
             templates[shape] = (tree, obj)
     tree[MESH_KEY_PROP] = text
