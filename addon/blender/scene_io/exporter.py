@@ -170,14 +170,14 @@ def _mesh_parts(obj, depsgraph, flat: bool = False) -> list[tuple[int, dict]]:
     me = ev.to_mesh()
     try:
         pos = _vectors(me.vertices, "co", len(me.vertices), 3)
+        loop_vert = np.empty(len(me.loops), dtype=np.int64)
+        me.loops.foreach_get("vertex_index", loop_vert)
         prov_l = None  # flat: each triangle's provoking loop (flat_faces.provoking_fans)
         unsheared = me.attributes.get(stored_state.ATTR_POSITION)  # a skewed projection's: the vertices GL was given
         if unsheared is not None and unsheared.domain == "POINT" and unsheared.data_type == "FLOAT_VECTOR":
             pos = _vectors(unsheared.data, "vector", len(me.vertices), 3)
         if flat:
-            tri_l, mat_index, prov_l = flat_faces.provoking_fans(me, pos)
-            loop_vert = np.empty(len(me.loops), dtype=np.int64)
-            me.loops.foreach_get("vertex_index", loop_vert)
+            tri_l, mat_index, prov_l = flat_faces.provoking_fans(me, pos, loop_vert)
             tri_v = loop_vert[tri_l]
         else:
             me.calc_loop_triangles()
@@ -207,8 +207,6 @@ def _mesh_parts(obj, depsgraph, flat: bool = False) -> list[tuple[int, dict]]:
             vert_of = None
             prov_v = None if prov_l is None else loop_vert[prov_l]
         else:
-            loop_vert = np.empty(len(me.loops), dtype=np.int64)
-            me.loops.foreach_get("vertex_index", loop_vert)
             # the normals the trees read: Apply's gl_normal as the modifiers before ours left it
             # (interpolated over a subdivision or a bevel), else Blender's own corner normals
             if normal_attr is not None and normal_attr.domain == "CORNER":

@@ -34,9 +34,9 @@ PLANAR_TOL = 1e-5
 FOLD_TOL = 1e-6
 
 
-def provoking_fans(me, pos: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def provoking_fans(me, pos: np.ndarray, loop_vert: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """((T, 3) loop indices, (T,) material index, (T,) provoking loop) of mesh `me` (positions
-    `pos`), in face order: each face as a fan ending with its provoking corner, or, where that fan
+    `pos`, each loop's vertex `loop_vert`), in face order: each face as a fan ending with its provoking corner, or, where that fan
     is not the face Blender renders, Blender's own triangles of the face with its provoking corner."""
     nf = len(me.polygons)
     start = np.empty(nf, dtype=np.int64)
@@ -45,8 +45,6 @@ def provoking_fans(me, pos: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndar
     me.polygons.foreach_get("loop_start", start)
     me.polygons.foreach_get("loop_total", total)
     me.polygons.foreach_get("material_index", mat)
-    loop_vert = np.empty(len(me.loops), dtype=np.int64)
-    me.loops.foreach_get("vertex_index", loop_vert)
     counts = np.maximum(total - 2, 0)
     face = np.repeat(np.arange(nf), counts)
     j = np.arange(len(face)) - np.repeat(np.cumsum(counts) - counts, counts)
