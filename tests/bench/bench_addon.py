@@ -46,7 +46,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from common import count_nodes, cycles_scene_with_baseline, interleaved_times, plain_emission_material, wear
+from common import (count_nodes, cycles_scene_with_baseline, interleaved_times, machine_line, plain_emission_material,
+                    wear)
 
 ROOT = Path(__file__).resolve().parents[2]
 BUILDS = ("specialised", "uber")
@@ -502,7 +503,7 @@ def main(argv=None) -> int:
         if not ok:
             print(f"EEVEE cannot start here ({detail}): its parts are left out")
             eevee = False
-    print(f"Blender {bpy.app.version_string}, {os.cpu_count()} CPU(s)")
+    print(machine_line(), flush=True)
     results = {"blender": bpy.app.version_string, "cpus": os.cpu_count()}
     if "a" in args.only:
         results["a"] = bench_nodes_and_compile(args.repeats, eevee)
@@ -516,6 +517,7 @@ def main(argv=None) -> int:
         results["e"] = bench_modifier()
     if args.json:
         args.json.write_text(json.dumps(results, indent=2) + "\n")
+    print(machine_line("end"))
     return 0
 
 

@@ -31,6 +31,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from common import machine_line
+
 ROOT = Path(__file__).resolve().parents[2]
 
 
@@ -200,11 +202,11 @@ def main() -> None:
     ap.add_argument("--size", default="64x64")
     ap.add_argument("--rounds", type=int, default=2, help="each comparison alternated this many times")
     args = ap.parse_args()
-    print(f"{os.cpu_count()} CPUs; load average before: {load()}", flush=True)
+    print(machine_line(), flush=True)
     for part in args.part.split(","):
         print(f"--- {part}", flush=True)
         {"jobs": part_jobs, "overhead": part_overhead, "sizes": part_sizes}[part](args)
-    print(f"load average after: {load()}")
+    print(machine_line("end"))
 
 
 if __name__ == "__main__":

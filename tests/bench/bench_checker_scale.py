@@ -25,7 +25,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from common import count_nodes, cycles_scene_with_baseline, interleaved_times, wear
+from common import count_nodes, cycles_scene_with_baseline, interleaved_times, machine_line, wear
 
 ROOT = Path(__file__).resolve().parents[2]
 STATES = {"flat": {"shade_model": "flat"},
@@ -236,14 +236,14 @@ def main() -> None:
     objects = objects if args.objects is None else args.objects
     vertices = vertices if args.vertices is None else args.vertices
     repeat = 1 if args.quick else args.repeat
-    print(f"load before: {os.getloadavg()}; {os.cpu_count()} cores; repeat {repeat}")
+    print(f"{machine_line()}; repeat {repeat}", flush=True)
     rows = []
     with tempfile.TemporaryDirectory(prefix="bench_checker_scale_") as tmp:
         rows += bench_processes("objects", objects, objects_scene, Path(tmp), repeat, pkgs, args.before)
         rows += bench_processes("vertices", vertices, vertices_scene, Path(tmp), repeat, pkgs, args.before)
     if not args.skip_lights:
         rows += bench_lights(light_counts, repeat, pkgs)
-    print(f"load after: {os.getloadavg()}")
+    print(machine_line("end"))
     for kind, sizes in (("objects", objects), ("vertices", vertices)):
         for x in sizes:
             c, r = _med(rows, kind, x, "check"), _med(rows, kind, x, "reference render")
@@ -274,7 +274,7 @@ def main() -> None:
         print(f"{x} lights at 1080p: per pixel ({n} nodes) {pp:.3f} s, per vertex {pv:.3f} s, plain Emission "
               f"{pl:.3f} s: per pixel / plain {pp / pl:.2f}, per vertex / plain {pv / pl:.2f}")
     args.out.mkdir(parents=True, exist_ok=True)
-    if args.objects is not None or args.vertices is not None or args.skip_lights:
+    if args.quick or args.objects is not None or args.vertices is not None or args.skip_lights:
         print("a partial run: the chart and its csv are left as they are")
         return
     with open(args.out / "chart-scaling.csv", "w", newline="") as f:

@@ -16,12 +16,15 @@ import gl_lighting
 from gl_lighting.blender import stored_state
 from gl_lighting.blender.editing import animation
 
+from common import machine_line
+
 
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--ids", type=int, default=150, help="animated materials, and as many animated objects")
     ap.add_argument("--repeats", type=int, default=50)
     args = ap.parse_args()
+    print(machine_line(), flush=True)
     gl_lighting.register()
     bpy.ops.wm.read_homefile(use_factory_startup=True)
     mats = []
@@ -46,6 +49,7 @@ def main():
     move = time.perf_counter() - t
     print(f"per-frame scan of {2 * args.ids} animated IDs, nothing to move: {scan * 1e3:.2f} ms")
     print(f"moving {moved} front F-curves (10 materials x RGB) onto the stored state: {move * 1e3:.1f} ms")
+    print(machine_line("end"))
 
 
 if __name__ == "__main__":

@@ -23,6 +23,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from common import machine_line
+
 ROOT = Path(__file__).resolve().parents[2]
 TEAPOTS = ROOT / "presets" / "materials" / "redbook-teapots.json"
 STAGES = ("import_bpy", "load", "build_compile", "reference", "render", "compare", "contact_sheet")
@@ -80,4 +82,7 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    print(machine_line(), flush=True)
+    status = main()
+    print(machine_line("end"))
+    raise SystemExit(status)

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import argparse
 
-from common import count_nodes, print_table, quads_with_states
+from common import count_nodes, machine_line, print_table, quads_with_states
 
 STATES = [None, {"shade_model": "flat"}, {"light_model": {"two_side": True}, "normal_mode": "normalize"}]
 
@@ -44,8 +44,10 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--counts", type=int, nargs="+", default=[1, 10, 100])
     args = ap.parse_args()
+    print(machine_line(), flush=True)
     rows = [measure(n, k) for k in (1, 3) for n in args.counts]
     print_table(rows)
+    print(machine_line("end"))
 
 
 if __name__ == "__main__":

@@ -19,7 +19,7 @@ import statistics
 import time
 from pathlib import Path
 
-from common import ROOT, count_nodes, print_table, quads_with_states
+from common import ROOT, count_nodes, machine_line, print_table, quads_with_states
 
 STATES = {
     "none": [None],
@@ -93,6 +93,7 @@ def main() -> None:
     ap.add_argument("--runs", type=int, default=3)
     ap.add_argument("--out", type=Path, default=ROOT / "docs")
     args = ap.parse_args()
+    print(machine_line(), flush=True)
     rows = [measure(n, k, args.runs) for k in ("none", "1", "3") for n in args.counts]
     keys = list(rows[0])
     with open(args.out / "chart-per-draw-nodes.csv", "w", newline="") as f:
@@ -101,6 +102,7 @@ def main() -> None:
         w.writerows(rows)
     chart(rows, args.out / "chart-per-draw-nodes.png")
     print_table(rows)
+    print(machine_line("end"))
 
 
 if __name__ == "__main__":

@@ -15,7 +15,7 @@ from __future__ import annotations
 import argparse
 import statistics
 
-from common import count_nodes, print_table, quads_with_states
+from common import count_nodes, machine_line, print_table, quads_with_states
 
 STATES = [None, {"lighting": False},
           {"light_model": {"two_side": True}, "normal_mode": "normalize", "cull_face": "back"}]
@@ -47,6 +47,7 @@ def main() -> None:
     ap.add_argument("--counts", type=int, nargs="+", default=[1, 10, 100])
     ap.add_argument("--runs", type=int, default=3)
     args = ap.parse_args()
+    print(machine_line(), flush=True)
     rows = []
     for k in (1, 3):
         for n in args.counts:
@@ -56,6 +57,7 @@ def main() -> None:
             row["compile s"] = f"{statistics.median(t):.3f} ({min(t):.3f}–{max(t):.3f})"
             rows.append(row)
     print_table(rows)
+    print(machine_line("end"))
 
 
 if __name__ == "__main__":

@@ -25,6 +25,8 @@ import time
 from io import BytesIO
 from pathlib import Path
 
+from common import machine_line
+
 ROOT = Path(__file__).resolve().parents[2]
 MATERIALS = 150
 
@@ -113,6 +115,7 @@ def main(argv=None) -> int:
     if a.worker:
         print(json.dumps(worker(a.worker[0], int(a.worker[1]))))
         return 0
+    print(machine_line(), flush=True)
     after = str(ROOT / "addon")
     with tempfile.TemporaryDirectory(prefix="gl_bench_rev_") as tmp:
         before = export_revision(a.before, tmp)
@@ -125,6 +128,7 @@ def main(argv=None) -> int:
                     r = run(path, method, a.repeats)
                     print(f"{method:8} {label:>14} {r['spot_off']:11.3f} {r['spot_on']:10.3f} {r['cpu']:7.3f} "
                           f"{r['camera']:9.3f} {r['import_seconds']:9.2f}")
+    print(machine_line("end"))
     return 0
 
 

@@ -25,6 +25,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # tests/, for mesa_gl
 
+from common import machine_line  # noqa: E402
 from gl_lighting.core import evaluate as ev  # noqa: E402
 from gl_lighting.core import render  # noqa: E402
 from gl_lighting.core.scene import scene_from_dict  # noqa: E402
@@ -128,6 +129,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--runs", type=int, default=7)
     args = ap.parse_args()
+    print(machine_line(), flush=True)
     try:
         import mesa_gl
         gl = mesa_gl.context()
@@ -158,6 +160,7 @@ def main():
             if tm:
                 line += f", llvmpipe {spread([vp.n * len(vp.lights) / t / 1e6 for t in tm])} M"
         print(line, flush=True)
+    print(machine_line("end"))
 
 
 if __name__ == "__main__":

@@ -16,6 +16,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import bench_reference as br  # noqa: E402
+from common import machine_line  # noqa: E402
 from gl_lighting.core import render  # noqa: E402
 from gl_lighting.core.scene import scene_from_dict  # noqa: E402
 
@@ -30,4 +31,6 @@ def main():
 
 
 if __name__ == "__main__":
+    print(machine_line(), flush=True)  # outside the count: N = 0 pays it too
     main()
+    print(machine_line("end"))

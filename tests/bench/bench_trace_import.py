@@ -15,6 +15,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import trace_capture as tc  # noqa: E402
+from common import machine_line  # noqa: E402
 from gl_lighting.core.trace import dump, importer  # noqa: E402
 
 
@@ -117,4 +118,6 @@ def main(extra):
 
 
 if __name__ == "__main__":
+    print(machine_line(), flush=True)
     main(sys.argv[1:])
+    print(machine_line("end"))

@@ -37,6 +37,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[2]
 sys.path[:0] = [str(ROOT / "tests"), str(ROOT / "tests" / "bench")]
 
+from common import machine_line  # noqa: E402
 from gl_lighting.core import compare, render as core_render, scene as sc  # noqa: E402
 
 PRESETS = ROOT / "presets" / "scenes"
@@ -467,4 +468,7 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    print(machine_line(), flush=True)
+    status = main()
+    print(machine_line("end"))
+    sys.exit(status)

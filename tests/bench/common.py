@@ -1,16 +1,78 @@
-"""What several bench scripts share: the plain Emission baseline material, the interleaved
-render timing against it, the "N quads sharing K states" scene, and the printed table.
+"""What several bench scripts share: the line saying where and under what load a run ran, the
+plain Emission baseline material, the interleaved render timing against it, the "N quads sharing
+K states" scene, and the printed table.
 
 Import it from a script run as `python tests/bench/<script>.py` (its folder is on sys.path).
 """
 from __future__ import annotations
 
 import copy
+import datetime
+import importlib.metadata
+import importlib.util
+import os
+import platform
+import subprocess
 import sys
 import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
+
+
+def _cpu_model() -> str:
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
+def _memory_gib() -> str:
+    try:
+        kib = next(int(l.split()[1]) for l in Path("/proc/meminfo").read_text().splitlines()
+                   if l.startswith("MemTotal:"))
+        return f"{kib / 2**20:.1f} GiB"
+    except (OSError, StopIteration, ValueError):
+        return "? GiB"
+
+
+def _version(dist: str) -> str:
+    try:
+        return importlib.metadata.version(dist)
+    except importlib.metadata.PackageNotFoundError:
+        return "none"
+
+
+def _tree_commit() -> str:
+    """The commit of the gl_lighting being measured: the tree PYTHONPATH resolves it to (found
+    without importing it), "+dirty" when that tree has uncommitted changes."""
+    spec = importlib.util.find_spec("gl_lighting")
+    where = Path(spec.origin).resolve().parent if spec and spec.origin else ROOT
+    try:
+        run = lambda *a: subprocess.run(["git", "-C", str(where), *a], capture_output=True,  # noqa: E731
+                                        text=True, timeout=10).stdout.strip()
+        commit = run("rev-parse", "--short", "HEAD")
+        dirty = run("status", "--porcelain", "--untracked-files=no")
+    except (OSError, subprocess.SubprocessError):
+        return f"{where} (no git)"
+    return f"{where} at {commit or '?'}{'+dirty' if dirty else ''}"
+
+
+def machine_line(when: str = "start") -> str:
+    """Where and under what load a bench ran, for its output (print it at the start and the end
+    of a run): the CPU model and count, memory, the versions measured, the 1/5/15-minute load
+    average, UTC time and the commit of the gl_lighting tree. Numbers without it cannot be
+    compared across runs on a shared machine (issue 14)."""
+    load = " / ".join(f"{x:.2f}" for x in os.getloadavg())
+    now = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M:%S UTC")
+    threads = " ".join(f"{k}={os.environ[k]}" for k in ("GL_LIGHTING_THREADS", "OPENBLAS_NUM_THREADS")
+                       if k in os.environ)
+    return (f"[bench {when}] {now}; load {load}; {os.cpu_count()} x {_cpu_model()}, {_memory_gib()}; "
+            f"Python {platform.python_version()}, numpy {_version('numpy')}, bpy {_version('bpy')}"
+            f"{'; ' + threads if threads else ''}; gl_lighting {_tree_commit()}")
 
 
 def plain_emission_material():

@@ -12,6 +12,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+from common import machine_line
+
 ROOT = Path(__file__).resolve().parents[2]
 SPHERE = ROOT / "presets" / "scenes" / "redbook-5-2-sphere.json"
 
@@ -71,4 +73,6 @@ def main():
 
 
 if __name__ == "__main__":
+    print(machine_line(), flush=True)
     main()
+    print(machine_line("end"))
