@@ -36,16 +36,21 @@ demo: $(STAMP)
 test: $(STAMP) osmesa tracing
 	GL_LIGHTING_REQUIRE_MESA=1 GL_LIGHTING_REQUIRE_EEVEE=1 $(PY) -m pytest -q
 
+# the reference against llvmpipe, trace import, batch checks, and the checker's scaling
+# (docs/chart-scaling.{csv,png}, rewritten by this full run only); best run on a quiet machine
 bench: $(STAMP) osmesa tracing
 	$(PY) tests/bench/bench_reference.py
 	$(PY) tests/bench/bench_trace_import.py
 	$(PY) tests/bench/bench_batch.py
 	$(PY) tests/bench/bench_checker_scale.py --out docs
 
-# every method's speed against its accuracy, and the specialised vs uber trees as lights are
-# added: docs/chart-*.png with the raw numbers beside them (docs/chart-*.csv); several minutes
+# every method's speed against its accuracy, the specialised vs uber trees and per-pixel nodes
+# against Cycles time as lights are added, nodes and compile time of light placements:
+# docs/chart-*.png with the raw numbers beside them (docs/chart-*.csv); several minutes.
+# The checker's scaling chart (docs/chart-scaling.png) is make bench's last step.
 chart: $(STAMP) osmesa
 	$(PY) tests/bench/chart.py --out docs
+	$(PY) tests/bench/bench_per_draw_nodes.py --out docs
 
 # every method over the edge cases of presets/stability: docs/stability.md (and .csv)
 stability: $(STAMP) osmesa
