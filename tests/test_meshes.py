@@ -100,3 +100,24 @@ def test_two_threads_asking_for_one_shape_at_once_get_it_built_once(monkeypatch)
     assert len(built) == 1
     assert len(got[0].positions) == len(got[1].positions) == 2 + 12 * 5  # poles + 5 rings of 12 (glutSolidSphere)
     assert np.array_equal(got[0].positions, got[1].positions) and got[0].positions is not got[1].positions
+
+
+def test_a_million_vertex_plane_is_built_once_for_blender_and_the_reference(monkeypatch):
+    """A check asks for each shape twice; a 1M-vertex plane's arrays (96 MB) fit the cache although
+    the memory estimate of rendering it (limits.mesh_bytes, 1.5 GB) does not."""
+    from gl_lighting.core import meshes as m
+
+    monkeypatch.setattr(m, "_CACHE", {})
+    built = []
+    real = m.plane
+
+    def counting_plane(*args):
+        built.append(args)
+        return real(*args)
+    monkeypatch.setattr(m, "plane", counting_plane)
+    spec = {"plane": {"size": [3.6, 3.6], "divisions": [999, 999]}}
+    first = m.mesh_from_spec("objects[0].mesh", spec)
+    again = m.mesh_from_spec("objects[0].mesh", spec)
+    assert len(built) == 1
+    assert len(again.positions) == 1000 * 1000 and len(again.triangles) == 2 * 999 * 999
+    assert np.array_equal(first.triangles, again.triangles) and first.triangles is not again.triangles

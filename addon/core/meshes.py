@@ -145,9 +145,9 @@ def _keys(path, spec, required, optional=()):
 
 # generated shapes last built, by their parameters: a scene's objects often share one shape, and a
 # check builds each object's mesh twice (for Blender and for the reference); held to a few entries
-# and CACHE_BYTES in all, handed out as copies; one lock, held while a shape is built, so that the
-# check's reference (on a thread of its own, parallel.Background) and its Blender import, asking
-# for the same shape at once, build it once
+# and CACHE_BYTES of their arrays in all (a 1M-vertex plane's are 96 MB), handed out as copies; one
+# lock, held while a shape is built, so that the check's reference (on a thread of its own,
+# parallel.Background) and its Blender import, asking for the same shape at once, build it once
 _CACHE: dict = {}
 _CACHE_LOCK = threading.RLock()
 CACHE_ENTRIES, CACHE_BYTES = 4, 256 << 20
@@ -159,7 +159,9 @@ def mesh_from_spec(path: str, spec) -> Mesh:
     estimate = limits.mesh_bytes(vertices, triangles)
     limits.require(path, spec, estimate, f"a mesh of {vertices} vertices and {triangles} triangles")
     (kind, arg), = spec.items()
-    if kind == "inline" or estimate > CACHE_BYTES:
+    # the shape's own arrays (float64 positions and normals, int64 triangles), not the estimate
+    # above, which holds everything a render of it needs besides
+    if kind == "inline" or vertices * 48 + triangles * 24 > CACHE_BYTES:
         return build()
     key = (kind, tuple(sorted((k, tuple(v) if isinstance(v, list) else v) for k, v in arg.items())))
     with _CACHE_LOCK:

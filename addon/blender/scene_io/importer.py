@@ -142,7 +142,9 @@ def _fill_triangles(me, positions: np.ndarray, triangles: np.ndarray, polygons: 
     me.vertices.add(len(positions))
     me.loops.add(int(sizes.sum()))
     me.polygons.add(t)
-    me.vertices.foreach_set("co", np.ascontiguousarray(positions, dtype=np.float32).ravel())
+    # the "position" attribute takes the array as one copy; MeshVertex.co is set one vertex at a
+    # time (0.1 s for a million vertices)
+    me.attributes["position"].data.foreach_set("vector", np.ascontiguousarray(positions, dtype=np.float32).ravel())
     me.polygons.foreach_set("loop_start", (np.cumsum(sizes) - sizes).astype(np.int32))
     corners = np.ascontiguousarray(triangles if polygons is None else
                                    np.concatenate([np.asarray(f) for f in polygons]) if t else [], dtype=np.int32).ravel()
