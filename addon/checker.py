@@ -273,7 +273,7 @@ def _check_in(target, scene_path, s, out, engine, method, size, tolerance, norma
     with builder.without_layout():  # the check's file is not opened: its trees need no node locations
         comp = compiler.compile_scene(built.scene, method=method, normal_source=normal_source, build=build)
     seconds["compile"] = comp.seconds
-    rendered = exact_render.render(built.scene, str(out / "blender.exr"), engine=engine, keep=True)
+    rendered = exact_render.render(built.scene, str(out / "blender.exr"), engine=engine, keep=True, viewport=False)
     seconds["render"], seconds["read"] = rendered.seconds, rendered.read_seconds
 
     t = time.perf_counter()

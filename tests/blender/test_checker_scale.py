@@ -148,6 +148,30 @@ def test_the_reference_on_its_own_thread_gives_the_report_computed_after_the_ren
 
 
 
+def test_a_render_without_the_viewports_modifiers_is_the_same_image_and_shows_them_again(factory_startup):
+    """viewport=False (the check's render): the render operator's evaluation of the view layer
+    runs without the modifiers, which are shown again afterwards; the render itself evaluates
+    them by their render visibility, so the image is the same, and the reference's."""
+    s = sc.scene_from_dict(_scene())
+    target = bpy.data.scenes.new("GL")
+    built = importer.build_scene(s, target, method="smooth")
+    bpy.context.window.scene = target
+    shown = []
+    handler = lambda *_: shown.append([m.show_viewport for o in built.objects for m in o.modifiers])  # noqa: E731
+    bpy.app.handlers.render_pre.append(handler)
+    try:
+        without = exact_render.render(target, viewport=False)
+        with_viewport = exact_render.render(target)
+    finally:
+        bpy.app.handlers.render_pre.remove(handler)
+    assert shown[0] == [False] * 9 and shown[1] == [True] * 9  # one GL modifier per object
+    assert all(m.show_viewport and m.show_render for o in built.objects for m in o.modifiers)
+    assert np.array_equal(without.rgba, with_viewport.rgba)
+    ref = render.render(s, None)
+    mask = render.comparable(ref, without.coverage, None)
+    assert mask.sum() > 500 and compare.compare(without.rgba, ref.rgba, mask).max_error_255 < 0.5
+
+
 def test_trees_built_by_a_check_are_not_laid_out_and_others_are(factory_startup, tmp_path):
     """A check's trees skip the layout (builder.without_layout: nobody opens its file); trees
     built outside it, as the panels do, still get node locations."""

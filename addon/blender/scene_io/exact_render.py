@@ -351,12 +351,34 @@ def read_exr(path: str) -> np.ndarray:
     return px.reshape(h, w, -1)[::-1].copy()  # Blender's rows start at the bottom
 
 
+@contextlib.contextmanager
+def _viewport_modifiers_off(scene, enabled: bool = True):
+    """The scene's modifiers hidden in the viewport for the duration (and shown again): the render
+    operator evaluates the view layer before it builds the render's own evaluation (which follows
+    each modifier's render visibility), so each Geometry Nodes modifier ran twice; for a caller
+    that never looks at the viewport (the check) the first is waste: 0.07-0.12 s of evaluation
+    for a 1M-vertex mesh lit per vertex, and its evaluated copy held in memory while Cycles builds."""
+    if not enabled:
+        yield
+        return
+    hidden = [m for o in scene.objects if o.library is None and o.override_library is None
+              for m in o.modifiers if m.show_viewport]
+    for m in hidden:
+        m.show_viewport = False
+    try:
+        yield
+    finally:
+        for m in hidden:
+            m.show_viewport = True
+
+
 def render(scene, path: str | None = None, engine: str = "cycles", keep: bool = False,
-           centre_samples: bool = True, quiet: bool = True) -> Rendered:
+           centre_samples: bool = True, quiet: bool = True, viewport: bool = True) -> Rendered:
     """Render the scene's camera view to an EXR and read it back (engine "cycles" or "eevee").
     With centre_samples the camera is shifted by the sampler's measured offset for the
     duration of the render (and restored), so that samples sit on pixel centres as GL's do;
-    EEVEE's already do (SAMPLES_CENTRED)."""
+    EEVEE's already do (SAMPLES_CENTRED). viewport=False: the view layer is not evaluated
+    with the modifiers for the render (_viewport_modifiers_off; a headless caller's choice)."""
     if scene.camera is None:
         raise RenderError("the scene has no camera: import a GL scene or set scene.camera")
     if scene.camera.type != "CAMERA":
@@ -380,7 +402,7 @@ def render(scene, path: str | None = None, engine: str = "cycles", keep: bool = 
         cam.dof.use_dof = False  # GL has no depth of field: one sharp ray/sample per pixel
         if budget is not None:  # a batch worker beside others: its share of the cores, not all
             scene.render.threads_mode, scene.render.threads = "FIXED", budget
-        with _quiet(quiet):
+        with _quiet(quiet), _viewport_modifiers_off(scene, not viewport):
             bpy.ops.render.render(write_still=True, scene=scene.name)
     finally:
         cam.shift_x, cam.shift_y = shift

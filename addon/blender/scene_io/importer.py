@@ -197,7 +197,7 @@ def make_mesh(name: str, obj, mesh, matrix_world: np.ndarray, polygons: list | N
                 a.data.foreach_set("color", np.asarray(values, dtype=np.float32).ravel())
     me[stored_state.MESH_NORMALS_PROP] = "scene"
     me.shade_smooth()
-    length = np.linalg.norm(normals, axis=1, keepdims=True)
+    length = space_mapping.row_lengths(normals)
     if np.all(length > 0):  # custom normals, for display and other renderers
         set_custom_normals(me, normals / length)
     return me
