@@ -151,6 +151,23 @@ class _LightBatch:
         """(3 terms, 3 RGB, D + L): directional lights first, as _light_terms stacks them."""
         return np.concatenate([self.dir_colours, self.colours], axis=2)
 
+    # What every chunk would otherwise test again (a numpy call costs microseconds; a chunk
+    # makes about a hundred of them):
+    @cached_property
+    def attenuated(self) -> bool:
+        """Some positional light has k other than (1, 0, 0)."""
+        return bool(np.any(self.k[1:] != 0) or np.any(self.k[0] != 1))
+
+    @cached_property
+    def vp_len2(self) -> np.ndarray:
+        """(D + L, 1) ‖VP̂‖² as far as it is known per light: 0 for a directional light at
+        (0, 0, 0, 0), else 1 (a positional light's is 0 only at the light itself)."""
+        return np.concatenate([np.any(self.dir_vp != 0, axis=1, keepdims=True), np.ones((len(self.xyz), 1))])
+
+    @cached_property
+    def unit_vp(self) -> bool:
+        return bool(np.all(self.vp_len2 == 1.0))
+
     @classmethod
     def of(cls, lights: list[EyeLight]) -> "_LightBatch":
         # lights with a cone first, so their rows are a slice (a view, not a copy)
@@ -187,7 +204,13 @@ def light_vertices(pos: np.ndarray, normal: np.ndarray, lights: list[EyeLight], 
         return _by_shininess(pos, normal, lights, model, mat)
     n_vert = len(pos)
     separate = model.color_control == "separate_specular"
-    out = np.zeros((2, 4, n_vert))  # channels first: every row the loop writes is contiguous
+    # channels first: every row the loop writes is contiguous. Two arrays, not one (2, 4, N), and
+    # every row written by the chunks (on their threads) and nowhere else: fresh memory costs a
+    # page fault per 4 KiB at its first write (~3 µs each on a VM, a tenth of the time at 1M
+    # vertices), and glibc reuses freed blocks of up to 32 MiB (1M vertices' 4 rows) where it maps
+    # larger ones afresh at every call
+    prim_out, sec_out = np.empty((4, n_vert)), np.empty((4, n_vert))
+    alpha = mat.alpha if np.ndim(mat.alpha) else None
     pos, normal = np.asarray(pos, dtype=float), np.asarray(normal, dtype=float)
     batch = _LightBatch.of(lights) if lights else None
     scene_ambient = np.array(model.ambient[:3])
@@ -202,8 +225,12 @@ def light_vertices(pos: np.ndarray, normal: np.ndarray, lights: list[EyeLight], 
     def chunk(lo, hi):
         a, d, s, e = (_chunk_of(c, lo, hi) for c in (mat.ambient, mat.diffuse, mat.specular, mat.emission))
         prim = e + a * scene_ambient[:, None]
+        prim_out[3, lo:hi] = mat.alpha if alpha is None else alpha[lo:hi]
+        sec_out[3, lo:hi] = 1.0  # c_sec's alpha is 1 (§2.14.1); it never reaches a pixel (the colour sum adds RGB)
+        if not separate or batch is None:
+            sec_out[:3, lo:hi] = 0.0
         if batch is None:
-            out[0, :3, lo:hi] = prim
+            prim_out[:3, lo:hi] = prim
             return
         # a chunk's transpose stays in cache; transposing whole arrays up front costs more
         terms = _light_terms(np.ascontiguousarray(pos[lo:hi].T), np.ascontiguousarray(normal[lo:hi].T),
@@ -213,24 +240,22 @@ def light_vertices(pos: np.ndarray, normal: np.ndarray, lights: list[EyeLight], 
             # fight the chunk threads (10 times slower on a loaded machine, measured)
             flat = terms.reshape(-1, hi - lo)
             if separate:
-                np.einsum("ij,jn->in", weights[:, 2 * n_lights:], flat[2 * n_lights:], out=out[1, :3, lo:hi])
+                np.einsum("ij,jn->in", weights[:, 2 * n_lights:], flat[2 * n_lights:], out=sec_out[:3, lo:hi])
                 flat, w = flat[:2 * n_lights], weights[:, :2 * n_lights]
             else:
                 w = weights
-            lit = np.einsum("ij,jn->in", w, flat, out=out[0, :3, lo:hi])
+            lit = np.einsum("ij,jn->in", w, flat, out=prim_out[:3, lo:hi])
             lit += prim
             return
         amb, dif, spe = np.matmul(batch.all_colours, terms)
         prim = prim + a * amb + d * dif
         if separate:
-            out[1, :3, lo:hi] = s * spe
+            np.multiply(s, spe, out=sec_out[:3, lo:hi])
         else:
             prim += s * spe
-        out[0, :3, lo:hi] = prim
+        prim_out[:3, lo:hi] = prim
     in_chunks(chunk, n_vert, CHUNK)
-    out[0, 3] = mat.alpha
-    out[1, 3] = 1.0  # c_sec's alpha is 1 (§2.14.1); it never reaches a pixel (the colour sum adds RGB)
-    return out[0].T, out[1].T
+    return prim_out.T, sec_out.T
 
 
 def _by_shininess(pos, normal, lights, model, mat: FaceMaterial) -> tuple[np.ndarray, np.ndarray]:
@@ -266,21 +291,20 @@ def _light_terms(pos: np.ndarray, normal: np.ndarray, b: _LightBatch, local_view
     n_vp, vp_e = np.empty((2, n_dir + len(b.xyz), n))
     terms = np.empty((3, n_dir + len(b.xyz), n))  # att·spot, its product with n·VP̂, the specular weight
     factor = terms[0]
-    vp_len2 = np.ones((len(n_vp), 1))  # ‖VP̂‖²: 1, or 0 for a zero vector
+    vp_len2, unit_vp = b.vp_len2, b.unit_vp  # ‖VP̂‖²: 1, or 0 for a zero vector
     if n_dir:
         np.matmul(b.dir_vp, normal, out=n_vp[:n_dir])
         if eye is None:
             vp_e[:n_dir] = b.dir_vp[:, 2:]
         else:
             np.matmul(b.dir_vp, eye, out=vp_e[:n_dir])
-        vp_len2[:n_dir] = np.any(b.dir_vp != 0, axis=1, keepdims=True)
         factor[:n_dir] = b.dir_spot
     if len(b.xyz):
         vp = b.xyz - pos[None]  # (L,3,n): unnormalised vertex-to-light vectors
         d2 = np.einsum("lkn,lkn->ln", vp, vp)
         d = np.sqrt(d2)
         att = factor[n_dir:]
-        if np.any(b.k[1:] != 0) or np.any(b.k[0] != 1):
+        if b.attenuated:
             np.multiply(d2, b.k[2], out=att)
             att += np.multiply(d, b.k[1], out=d2)
             att += b.k[0]
@@ -289,15 +313,19 @@ def _light_terms(pos: np.ndarray, normal: np.ndarray, b: _LightBatch, local_view
             att[:] = 1.0
         inv_d = _reciprocal(d)  # 0 at the light itself: the zero-vector policy
         if inv_d.min() == 0.0:
-            vp_len2 = np.concatenate([np.broadcast_to(vp_len2[:n_dir], (n_dir, n)), inv_d > 0])
+            vp_len2, unit_vp = np.concatenate([np.broadcast_to(vp_len2[:n_dir], (n_dir, n)), inv_d > 0]), False
         if b.spots:
             cos_spot = np.einsum("lkn,lk->ln", vp[:b.spots], b.spot_direction[:b.spots, :, 0])
             cos_spot *= inv_d[:b.spots]
             np.negative(cos_spot, out=cos_spot)
             np.maximum(cos_spot, 0.0, out=cos_spot)
             for j in range(b.spots):  # eq. 2.5
+                inside = cos_spot[j] >= b.cos_cutoff[j]
+                if b.spot_exponent[j, 0] == 0.0:  # 0⁰ = 1 (§2.1.1): the cone alone
+                    att[j] *= inside
+                    continue
                 spot = _power(cos_spot[j], b.spot_exponent[j, 0])
-                spot *= cos_spot[j] >= b.cos_cutoff[j]
+                spot *= inside
                 att[j] *= spot
         np.einsum("lkn,kn->ln", vp, normal, out=n_vp[n_dir:])
         n_vp[n_dir:] *= inv_d
@@ -306,7 +334,7 @@ def _light_terms(pos: np.ndarray, normal: np.ndarray, b: _LightBatch, local_view
         else:
             np.einsum("lkn,kn->ln", vp, eye, out=vp_e[n_dir:])
             vp_e[n_dir:] *= inv_d
-    _specular_terms(terms, n_vp, vp_e, vp_len2, n_e, e_len2, shininess)
+    _specular_terms(terms, n_vp, vp_e, vp_len2 if not unit_vp else 1.0, n_e, e_len2, shininess)
     return terms
 
 
@@ -328,7 +356,7 @@ def _specular_terms(terms, n_vp, vp_e, vp_len2, n_e, e_len2, shininess: float) -
     or 0 for the zero vectors of the zero-length policy."""
     factor = terms[0]
     h_len2 = np.multiply(vp_e, 2.0, out=vp_e)
-    if np.ndim(e_len2) == 0 and np.all(vp_len2 == 1.0):
+    if np.ndim(e_len2) == 0 and np.ndim(vp_len2) == 0:  # both 1: the common case
         h_len2 += 2.0
     else:
         h_len2 += vp_len2
