@@ -128,7 +128,7 @@ _SAFE = 1e8
 BLOCK = 16  # columns: the early depth test bounds a band's depth buffer over blocks this wide
 
 
-SETUP_CHUNK = 1 << 15  # primitives set up at once (one chunk per thread for the bench sphere)
+SETUP_CHUNK = 1 << 14  # primitives set up at once (the bench sphere's 20k in two chunks, one per thread)
 
 
 def _lowest(v):
