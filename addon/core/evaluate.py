@@ -364,12 +364,19 @@ def _specular_terms(terms, n_vp, vp_e, vp_len2, n_e, e_len2, shininess: float) -
     # a half vector shorter than 1e-12 counts as zero: n·h would be all rounding error
     ndh = n_vp + n_e
     np.maximum(ndh, 0.0, out=ndh)
-    if h_len2.min() > 1e-24:
-        ndh /= np.sqrt(h_len2, out=h_len2)
-    else:
-        ndh *= (h_len2 > 1e-24) / np.sqrt(np.maximum(h_len2, 1e-24, out=h_len2), out=h_len2)
+    # (n·ĥ)^s = ((n·VP̂ + n·e)² / ‖VP̂ + e‖²)^(s/2) where s/2 is a whole number or s none: no
+    # square root (4-5 times a product's cost here), and a product fewer in the powering; the
+    # squared base is rounded twice, as the root and quotient were, so the error stays ~s ulp
+    halve = float(shininess) != int(shininess) or int(shininess) % 2 == 0
+    if halve:
+        ndh *= ndh
+    big = h_len2.min() > 1e-24
+    if not big:
+        ndh *= h_len2 > 1e-24
+        np.maximum(h_len2, 1e-24, out=h_len2)
+    ndh /= h_len2 if halve else np.sqrt(h_len2, out=h_len2)
     ndl = np.maximum(n_vp, 0.0, out=n_vp)
-    coef = _power(ndh, shininess)
+    coef = _power(ndh, shininess / 2 if halve else shininess)
     coef *= ndl > 0.0  # f_i of eq. 2.2
     np.multiply(coef, factor, out=terms[2])
     np.multiply(factor, ndl, out=terms[1])
