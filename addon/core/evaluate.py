@@ -61,13 +61,21 @@ def _normalise(v: np.ndarray, axis: int = -1) -> np.ndarray:
     return np.divide(v, length, out=np.zeros_like(v), where=length > 0)
 
 
+def rows_times(rows: np.ndarray, matrix: np.ndarray) -> np.ndarray:
+    """rows (N,k) @ matrix (k,j) or (k,), the k products of each summed in order, without BLAS:
+    OpenBLAS takes a gemv over ~9k elements (a vertex row times a 3-vector, at 10k vertices)
+    or a gemm over 262k products to its own threads, which then spin for 30-40 ms (measured):
+    on two cores that takes one from the chunk threads for a whole 512² render."""
+    return np.einsum("nk,k...->n...", rows, matrix)
+
+
 def eye_normals(normals: np.ndarray, modelview: np.ndarray, mode: str) -> np.ndarray:
     """§2.11.3: n' = n · M⁻¹ (row vector), then GL_RESCALE_NORMAL or GL_NORMALIZE."""
     m = np.asarray(modelview, dtype=float)
     if np.linalg.det(m) == 0.0:
         return np.zeros_like(normals, dtype=float)
     inv = np.linalg.inv(m)[:3, :3]
-    n = np.asarray(normals, dtype=float) @ inv
+    n = rows_times(np.asarray(normals, dtype=float), inv)
     if mode == "rescale":
         row = np.linalg.norm(inv[2])
         n = n * (1.0 / row if row > 1e-12 else 1.0)
@@ -78,8 +86,9 @@ def eye_normals(normals: np.ndarray, modelview: np.ndarray, mode: str) -> np.nda
 
 def eye_positions(positions: np.ndarray, modelview: np.ndarray) -> np.ndarray:
     """Eye-space points, w-divided (lighting is undefined for eye w = 0; those become 0)."""
-    p = np.asarray(positions, dtype=float) @ modelview[:3, :3].T + modelview[:3, 3]
-    w = np.asarray(positions, dtype=float) @ modelview[3, :3] + modelview[3, 3]
+    positions = np.asarray(positions, dtype=float)
+    p = rows_times(positions, modelview[:3, :3].T) + modelview[:3, 3]
+    w = rows_times(positions, modelview[3, :3]) + modelview[3, 3]
     if np.all(w == 1.0):
         return p
     return np.divide(p, w[:, None], out=np.zeros_like(p), where=w[:, None] != 0)
@@ -293,11 +302,12 @@ def _light_terms(pos: np.ndarray, normal: np.ndarray, b: _LightBatch, local_view
     factor = terms[0]
     vp_len2, unit_vp = b.vp_len2, b.unit_vp  # ‖VP̂‖²: 1, or 0 for a zero vector
     if n_dir:
-        np.matmul(b.dir_vp, normal, out=n_vp[:n_dir])
+        # einsum, not matmul: one directional light makes it a gemv (see rows_times)
+        np.einsum("lk,kn->ln", b.dir_vp, normal, out=n_vp[:n_dir])
         if eye is None:
             vp_e[:n_dir] = b.dir_vp[:, 2:]
         else:
-            np.matmul(b.dir_vp, eye, out=vp_e[:n_dir])
+            np.einsum("lk,kn->ln", b.dir_vp, eye, out=vp_e[:n_dir])
         factor[:n_dir] = b.dir_spot
     if len(b.xyz):
         vp = b.xyz - pos[None]  # (L,3,n): unnormalised vertex-to-light vectors

@@ -145,8 +145,8 @@ def light_object(scene: Scene, obj: SceneObject, lights: list[ev.EyeLight], inde
     mv = scene.object_modelview(obj)
     pos = ev.eye_positions(mesh.positions, mv)
     normal = ev.eye_normals(mesh.normals, mv, scene.normal_mode)
-    homo = np.hstack([mesh.positions, np.ones((len(mesh.positions), 1))])
-    clip = homo @ (scene.projection_matrix() @ mv).T
+    mvp = scene.projection_matrix() @ mv
+    clip = ev.rows_times(np.asarray(mesh.positions, dtype=float), mvp[:, :3].T) + mvp[:, 3]
     colors = object_colors(obj, mesh)
     if not scene.lighting:  # unlit: the current colour, as GL does with GL_LIGHTING off
         c = (ev.clamp(colors), np.zeros_like(colors))

@@ -4,7 +4,9 @@
 
 Each case times the reference and llvmpipe on the same work, interleaved (reference, Mesa,
 reference, Mesa, ...) after one warm-up each, so both see the same load; the ratio is taken per
-pair and its median and spread (min–max over the pairs) printed. Aims (issue 14):
+pair and its median and spread (min–max over the pairs) printed. On a shared machine the wall
+ratio follows the others' load; the CPU ratio (process user + system time, every thread, so
+llvmpipe's own threads too) much less, and is printed next to it. Aims (issue 14):
 1. a 512² image of the 20k-triangle bench sphere, smooth: within 3× of llvmpipe;
 2. the same sphere at 1920×1080 with 8 mixed lights, smooth: within 5×;
 3. per-vertex lighting, 8 mixed lights, 1M vertices: within 3× of llvmpipe's vertex path (the
@@ -16,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import ctypes
+import resource
 import statistics
 import sys
 import time
@@ -105,18 +108,25 @@ class VertexPath:
         GL.glBindBuffer(GL.GL_ARRAY_BUFFER, 0)
 
 
+def _cpu() -> float:
+    r = resource.getrusage(resource.RUSAGE_SELF)
+    return r.ru_utime + r.ru_stime
+
+
 def side_by_side(ref, mesa, runs):
-    """(reference times, Mesa times), interleaved after one warm-up each."""
+    """(reference times, Mesa times, reference CPU times, Mesa CPU times), interleaved after
+    one warm-up each."""
     ref(), mesa and mesa()
-    tr, tm = [], []
+    tr, tm, cr, cm = [], [], [], []
     for _ in range(runs):
-        for fn, out in ((ref, tr), (mesa, tm)):
+        for fn, out, cpu in ((ref, tr, cr), (mesa, tm, cm)):
             if fn is None:
                 continue
-            t = time.perf_counter()
+            c, t = _cpu(), time.perf_counter()
             fn()
             out.append(time.perf_counter() - t)
-    return tr, tm
+            cpu.append(_cpu() - c)
+    return tr, tm, cr, cm
 
 
 def spread(xs, scale=1.0, fmt="{:.1f}"):
@@ -147,11 +157,15 @@ def main():
         else:
             ref = lambda s=scene: render.render(s, "smooth")  # noqa: E731
             mesa = (lambda s=scene: gl.render(s, "smooth")) if gl else None
-        tr, tm = side_by_side(ref, mesa, args.runs)
+        tr, tm, cr, cm = side_by_side(ref, mesa, args.runs)
         line = f"  {label:52s} reference {spread(tr, 1e3)} ms"
         if tm:
             ratios = [a / b for a, b in zip(tr, tm)]
             line += f"   llvmpipe {spread(tm, 1e3)} ms   ratio {spread(ratios, fmt='{:.2f}')}x (aim {aim:g}x)"
+        line += f"\n  {'':52s} CPU: reference {spread(cr, 1e3)} ms"
+        if cm:
+            line += (f"   llvmpipe {spread(cm, 1e3)} ms   ratio "
+                     f"{spread([a / b for a, b in zip(cr, cm)], fmt='{:.2f}')}x")
         if scene is None:
             rates = [vp.n * len(vp.lights) / t / 1e6 for t in tr]
             line += f"\n  {'':52s} reference {spread(rates)} M vertex·lights/s"
