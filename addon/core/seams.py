@@ -48,8 +48,11 @@ def on_seams(colour: np.ndarray, tris: np.ndarray, clip: np.ndarray, frags: Frag
 
 def _points(clip: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Per vertex, an id of its clip-space point (equal bits, equal id) and whether other
-    vertices share it. The rows are hashed to 64 bits to be sorted fast; a collision, found by
-    comparing each row with one of its id's, falls back to sorting the rows themselves."""
+    vertices share it. The rows are hashed to 64 bits; a vertex alone in its bucket of the
+    hash's top bits (4 buckets or more a vertex) shares no point and keeps its own index as id,
+    so only the crowded ones are sorted (a seventh of a smooth mesh's vertices, not all). A
+    hash collision, found by comparing each crowded row with one of its id's, falls back to
+    sorting those rows themselves."""
     clip = np.ascontiguousarray(clip, dtype=np.float64)
     bits, h = clip.view(np.uint64), np.zeros(len(clip), np.uint64)
     for col in range(4):  # splitmix64's finaliser over the four coordinates' bits
@@ -59,10 +62,19 @@ def _points(clip: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         h ^= h >> np.uint64(27)
         h *= np.uint64(0x94D049BB133111EB)
         h ^= h >> np.uint64(31)
-    _, point, count = np.unique(h, return_inverse=True, return_counts=True)
-    some = np.empty(len(count), np.intp)
-    some[point] = np.arange(len(point))  # a vertex of each id
-    if not (clip == clip[some[point]]).all():
-        _, point, count = np.unique(clip.view(np.dtype((np.void, 32))).ravel(), return_inverse=True,
-                                    return_counts=True)
-    return point.ravel(), count[point.ravel()] > 1
+    n = len(clip)
+    top = min(max(4 * n, 1).bit_length(), 62)
+    bucket = (h >> np.uint64(64 - top)).astype(np.intp)
+    crowded = np.flatnonzero(np.bincount(bucket, minlength=1 << top)[bucket] > 1)
+    point, shared = np.arange(n), np.zeros(n, bool)
+    if len(crowded):
+        _, sub, count = np.unique(h[crowded], return_inverse=True, return_counts=True)
+        some = np.empty(len(count), np.intp)
+        some[sub] = crowded  # a vertex of each id
+        if not (clip[crowded] == clip[some[sub]]).all():
+            _, sub, count = np.unique(clip[crowded].view(np.dtype((np.void, 32))).ravel(), return_inverse=True,
+                                      return_counts=True)
+        sub = sub.ravel()
+        point[crowded] = n + sub  # past the lone vertices' own indices
+        shared[crowded] = count[sub] > 1
+    return point, shared
