@@ -134,7 +134,7 @@ def face_material(material: Material, face: str, color_material: ColorMaterial,
     return FaceMaterial(alpha=alpha, shininess=shininess, **chans)
 
 
-CHUNK = 8192  # vertices per pass: smaller chunks keep more in cache but cost more in numpy calls (measured)
+CHUNK = 12288  # vertices per pass: smaller chunks keep more in cache but cost more in numpy calls (measured: 8 lights, 1M vertices)
 
 
 @dataclass
