@@ -16,7 +16,7 @@ from functools import cached_property
 
 import numpy as np
 
-from .parallel import in_chunks
+from .parallel import cores, in_chunks
 from .state import ColorMaterial, Light, LightModel, Material
 
 
@@ -263,7 +263,8 @@ def light_vertices(pos: np.ndarray, normal: np.ndarray, lights: list[EyeLight], 
         else:
             prim += s * spe
         prim_out[:3, lo:hi] = prim
-    in_chunks(chunk, n_vert, CHUNK)
+    # a mesh smaller than two chunks still goes over every thread, in pieces of 2048 or more
+    in_chunks(chunk, n_vert, min(CHUNK, max(2048, -(-n_vert // cores()))))
     return prim_out.T, sec_out.T
 
 
