@@ -16,7 +16,7 @@ from functools import cached_property
 
 import numpy as np
 
-from .parallel import in_chunks
+from .parallel import cores, in_chunks
 from .state import ColorMaterial, Light, LightModel, Material
 
 
@@ -61,13 +61,21 @@ def _normalise(v: np.ndarray, axis: int = -1) -> np.ndarray:
     return np.divide(v, length, out=np.zeros_like(v), where=length > 0)
 
 
+def rows_times(rows: np.ndarray, matrix: np.ndarray) -> np.ndarray:
+    """rows (N,k) @ matrix (k,j) or (k,), the k products of each summed in order, without BLAS:
+    OpenBLAS takes a gemv over ~9k elements (a vertex row times a 3-vector, at 10k vertices)
+    or a gemm over 262k products to its own threads, which then spin for 30-40 ms (measured):
+    on two cores that takes one from the chunk threads for a whole 512² render."""
+    return np.einsum("nk,k...->n...", rows, matrix)
+
+
 def eye_normals(normals: np.ndarray, modelview: np.ndarray, mode: str) -> np.ndarray:
     """§2.11.3: n' = n · M⁻¹ (row vector), then GL_RESCALE_NORMAL or GL_NORMALIZE."""
     m = np.asarray(modelview, dtype=float)
     if np.linalg.det(m) == 0.0:
         return np.zeros_like(normals, dtype=float)
     inv = np.linalg.inv(m)[:3, :3]
-    n = np.asarray(normals, dtype=float) @ inv
+    n = rows_times(np.asarray(normals, dtype=float), inv)
     if mode == "rescale":
         row = np.linalg.norm(inv[2])
         n = n * (1.0 / row if row > 1e-12 else 1.0)
@@ -78,8 +86,9 @@ def eye_normals(normals: np.ndarray, modelview: np.ndarray, mode: str) -> np.nda
 
 def eye_positions(positions: np.ndarray, modelview: np.ndarray) -> np.ndarray:
     """Eye-space points, w-divided (lighting is undefined for eye w = 0; those become 0)."""
-    p = np.asarray(positions, dtype=float) @ modelview[:3, :3].T + modelview[:3, 3]
-    w = np.asarray(positions, dtype=float) @ modelview[3, :3] + modelview[3, 3]
+    positions = np.asarray(positions, dtype=float)
+    p = rows_times(positions, modelview[:3, :3].T) + modelview[:3, 3]
+    w = rows_times(positions, modelview[3, :3]) + modelview[3, 3]
     if np.all(w == 1.0):
         return p
     return np.divide(p, w[:, None], out=np.zeros_like(p), where=w[:, None] != 0)
@@ -125,7 +134,7 @@ def face_material(material: Material, face: str, color_material: ColorMaterial,
     return FaceMaterial(alpha=alpha, shininess=shininess, **chans)
 
 
-CHUNK = 8192  # vertices per pass: smaller chunks keep more in cache but cost more in numpy calls (measured)
+CHUNK = 12288  # vertices per pass: smaller chunks keep more in cache but cost more in numpy calls (measured: 8 lights, 1M vertices)
 
 
 @dataclass
@@ -150,6 +159,23 @@ class _LightBatch:
     def all_colours(self) -> np.ndarray:
         """(3 terms, 3 RGB, D + L): directional lights first, as _light_terms stacks them."""
         return np.concatenate([self.dir_colours, self.colours], axis=2)
+
+    # What every chunk would otherwise test again (a numpy call costs microseconds; a chunk
+    # makes about a hundred of them):
+    @cached_property
+    def attenuated(self) -> bool:
+        """Some positional light has k other than (1, 0, 0)."""
+        return bool(np.any(self.k[1:] != 0) or np.any(self.k[0] != 1))
+
+    @cached_property
+    def vp_len2(self) -> np.ndarray:
+        """(D + L, 1) ‖VP̂‖² as far as it is known per light: 0 for a directional light at
+        (0, 0, 0, 0), else 1 (a positional light's is 0 only at the light itself)."""
+        return np.concatenate([np.any(self.dir_vp != 0, axis=1, keepdims=True), np.ones((len(self.xyz), 1))])
+
+    @cached_property
+    def unit_vp(self) -> bool:
+        return bool(np.all(self.vp_len2 == 1.0))
 
     @classmethod
     def of(cls, lights: list[EyeLight]) -> "_LightBatch":
@@ -187,7 +213,13 @@ def light_vertices(pos: np.ndarray, normal: np.ndarray, lights: list[EyeLight], 
         return _by_shininess(pos, normal, lights, model, mat)
     n_vert = len(pos)
     separate = model.color_control == "separate_specular"
-    out = np.zeros((2, 4, n_vert))  # channels first: every row the loop writes is contiguous
+    # channels first: every row the loop writes is contiguous. Two arrays, not one (2, 4, N), and
+    # every row written by the chunks (on their threads) and nowhere else: fresh memory costs a
+    # page fault per 4 KiB at its first write (~3 µs each on a VM, a tenth of the time at 1M
+    # vertices), and glibc reuses freed blocks of up to 32 MiB (1M vertices' 4 rows) where it maps
+    # larger ones afresh at every call
+    prim_out, sec_out = np.empty((4, n_vert)), np.empty((4, n_vert))
+    alpha = mat.alpha if np.ndim(mat.alpha) else None
     pos, normal = np.asarray(pos, dtype=float), np.asarray(normal, dtype=float)
     batch = _LightBatch.of(lights) if lights else None
     scene_ambient = np.array(model.ambient[:3])
@@ -202,8 +234,12 @@ def light_vertices(pos: np.ndarray, normal: np.ndarray, lights: list[EyeLight], 
     def chunk(lo, hi):
         a, d, s, e = (_chunk_of(c, lo, hi) for c in (mat.ambient, mat.diffuse, mat.specular, mat.emission))
         prim = e + a * scene_ambient[:, None]
+        prim_out[3, lo:hi] = mat.alpha if alpha is None else alpha[lo:hi]
+        sec_out[3, lo:hi] = 1.0  # c_sec's alpha is 1 (§2.14.1); it never reaches a pixel (the colour sum adds RGB)
+        if not separate or batch is None:
+            sec_out[:3, lo:hi] = 0.0
         if batch is None:
-            out[0, :3, lo:hi] = prim
+            prim_out[:3, lo:hi] = prim
             return
         # a chunk's transpose stays in cache; transposing whole arrays up front costs more
         terms = _light_terms(np.ascontiguousarray(pos[lo:hi].T), np.ascontiguousarray(normal[lo:hi].T),
@@ -213,24 +249,23 @@ def light_vertices(pos: np.ndarray, normal: np.ndarray, lights: list[EyeLight], 
             # fight the chunk threads (10 times slower on a loaded machine, measured)
             flat = terms.reshape(-1, hi - lo)
             if separate:
-                np.einsum("ij,jn->in", weights[:, 2 * n_lights:], flat[2 * n_lights:], out=out[1, :3, lo:hi])
+                np.einsum("ij,jn->in", weights[:, 2 * n_lights:], flat[2 * n_lights:], out=sec_out[:3, lo:hi])
                 flat, w = flat[:2 * n_lights], weights[:, :2 * n_lights]
             else:
                 w = weights
-            lit = np.einsum("ij,jn->in", w, flat, out=out[0, :3, lo:hi])
+            lit = np.einsum("ij,jn->in", w, flat, out=prim_out[:3, lo:hi])
             lit += prim
             return
         amb, dif, spe = np.matmul(batch.all_colours, terms)
         prim = prim + a * amb + d * dif
         if separate:
-            out[1, :3, lo:hi] = s * spe
+            np.multiply(s, spe, out=sec_out[:3, lo:hi])
         else:
             prim += s * spe
-        out[0, :3, lo:hi] = prim
-    in_chunks(chunk, n_vert, CHUNK)
-    out[0, 3] = mat.alpha
-    out[1, 3] = 1.0  # c_sec's alpha is 1 (§2.14.1); it never reaches a pixel (the colour sum adds RGB)
-    return out[0].T, out[1].T
+        prim_out[:3, lo:hi] = prim
+    # a mesh smaller than two chunks still goes over every thread, in pieces of 2048 or more
+    in_chunks(chunk, n_vert, min(CHUNK, max(2048, -(-n_vert // cores()))))
+    return prim_out.T, sec_out.T
 
 
 def _by_shininess(pos, normal, lights, model, mat: FaceMaterial) -> tuple[np.ndarray, np.ndarray]:
@@ -266,21 +301,21 @@ def _light_terms(pos: np.ndarray, normal: np.ndarray, b: _LightBatch, local_view
     n_vp, vp_e = np.empty((2, n_dir + len(b.xyz), n))
     terms = np.empty((3, n_dir + len(b.xyz), n))  # att·spot, its product with n·VP̂, the specular weight
     factor = terms[0]
-    vp_len2 = np.ones((len(n_vp), 1))  # ‖VP̂‖²: 1, or 0 for a zero vector
+    vp_len2, unit_vp = b.vp_len2, b.unit_vp  # ‖VP̂‖²: 1, or 0 for a zero vector
     if n_dir:
-        np.matmul(b.dir_vp, normal, out=n_vp[:n_dir])
+        # einsum, not matmul: one directional light makes it a gemv (see rows_times)
+        np.einsum("lk,kn->ln", b.dir_vp, normal, out=n_vp[:n_dir])
         if eye is None:
             vp_e[:n_dir] = b.dir_vp[:, 2:]
         else:
-            np.matmul(b.dir_vp, eye, out=vp_e[:n_dir])
-        vp_len2[:n_dir] = np.any(b.dir_vp != 0, axis=1, keepdims=True)
+            np.einsum("lk,kn->ln", b.dir_vp, eye, out=vp_e[:n_dir])
         factor[:n_dir] = b.dir_spot
     if len(b.xyz):
         vp = b.xyz - pos[None]  # (L,3,n): unnormalised vertex-to-light vectors
         d2 = np.einsum("lkn,lkn->ln", vp, vp)
         d = np.sqrt(d2)
         att = factor[n_dir:]
-        if np.any(b.k[1:] != 0) or np.any(b.k[0] != 1):
+        if b.attenuated:
             np.multiply(d2, b.k[2], out=att)
             att += np.multiply(d, b.k[1], out=d2)
             att += b.k[0]
@@ -289,15 +324,19 @@ def _light_terms(pos: np.ndarray, normal: np.ndarray, b: _LightBatch, local_view
             att[:] = 1.0
         inv_d = _reciprocal(d)  # 0 at the light itself: the zero-vector policy
         if inv_d.min() == 0.0:
-            vp_len2 = np.concatenate([np.broadcast_to(vp_len2[:n_dir], (n_dir, n)), inv_d > 0])
+            vp_len2, unit_vp = np.concatenate([np.broadcast_to(vp_len2[:n_dir], (n_dir, n)), inv_d > 0]), False
         if b.spots:
             cos_spot = np.einsum("lkn,lk->ln", vp[:b.spots], b.spot_direction[:b.spots, :, 0])
             cos_spot *= inv_d[:b.spots]
             np.negative(cos_spot, out=cos_spot)
             np.maximum(cos_spot, 0.0, out=cos_spot)
             for j in range(b.spots):  # eq. 2.5
+                inside = cos_spot[j] >= b.cos_cutoff[j]
+                if b.spot_exponent[j, 0] == 0.0:  # 0⁰ = 1 (§2.1.1): the cone alone
+                    att[j] *= inside
+                    continue
                 spot = _power(cos_spot[j], b.spot_exponent[j, 0])
-                spot *= cos_spot[j] >= b.cos_cutoff[j]
+                spot *= inside
                 att[j] *= spot
         np.einsum("lkn,kn->ln", vp, normal, out=n_vp[n_dir:])
         n_vp[n_dir:] *= inv_d
@@ -306,7 +345,7 @@ def _light_terms(pos: np.ndarray, normal: np.ndarray, b: _LightBatch, local_view
         else:
             np.einsum("lkn,kn->ln", vp, eye, out=vp_e[n_dir:])
             vp_e[n_dir:] *= inv_d
-    _specular_terms(terms, n_vp, vp_e, vp_len2, n_e, e_len2, shininess)
+    _specular_terms(terms, n_vp, vp_e, vp_len2 if not unit_vp else 1.0, n_e, e_len2, shininess)
     return terms
 
 
@@ -328,7 +367,7 @@ def _specular_terms(terms, n_vp, vp_e, vp_len2, n_e, e_len2, shininess: float) -
     or 0 for the zero vectors of the zero-length policy."""
     factor = terms[0]
     h_len2 = np.multiply(vp_e, 2.0, out=vp_e)
-    if np.ndim(e_len2) == 0 and np.all(vp_len2 == 1.0):
+    if np.ndim(e_len2) == 0 and np.ndim(vp_len2) == 0:  # both 1: the common case
         h_len2 += 2.0
     else:
         h_len2 += vp_len2
@@ -336,12 +375,19 @@ def _specular_terms(terms, n_vp, vp_e, vp_len2, n_e, e_len2, shininess: float) -
     # a half vector shorter than 1e-12 counts as zero: n·h would be all rounding error
     ndh = n_vp + n_e
     np.maximum(ndh, 0.0, out=ndh)
-    if h_len2.min() > 1e-24:
-        ndh /= np.sqrt(h_len2, out=h_len2)
-    else:
-        ndh *= (h_len2 > 1e-24) / np.sqrt(np.maximum(h_len2, 1e-24, out=h_len2), out=h_len2)
+    # (n·ĥ)^s = ((n·VP̂ + n·e)² / ‖VP̂ + e‖²)^(s/2) where s/2 is a whole number or s none: no
+    # square root (4-5 times a product's cost here), and a product fewer in the powering; the
+    # squared base is rounded twice, as the root and quotient were, so the error stays ~s ulp
+    halve = float(shininess) != int(shininess) or int(shininess) % 2 == 0
+    if halve:
+        ndh *= ndh
+    big = h_len2.min() > 1e-24
+    if not big:
+        ndh *= h_len2 > 1e-24
+        np.maximum(h_len2, 1e-24, out=h_len2)
+    ndh /= h_len2 if halve else np.sqrt(h_len2, out=h_len2)
     ndl = np.maximum(n_vp, 0.0, out=n_vp)
-    coef = _power(ndh, shininess)
+    coef = _power(ndh, shininess / 2 if halve else shininess)
     coef *= ndl > 0.0  # f_i of eq. 2.2
     np.multiply(coef, factor, out=terms[2])
     np.multiply(factor, ndl, out=terms[1])
