@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from . import reporting
-from .core import compare, imageio, limits, parallel, render as core_render, scene as core_scene
+from .core import compare, forked, imageio, limits, parallel, render as core_render, scene as core_scene
 from .core.meshes import mesh_size
 from .core.state import GLStateError
 
@@ -39,6 +39,8 @@ HEAT_FLOOR_255 = 1e-4  # the heatmap is log-scaled from this error (black) to th
 class CheckError(RuntimeError):
     """The check could not run (bad arguments, no bpy, nothing to check)."""
 
+
+CHECK_SCENE = "GL lighting check"  # the scene a check with reset=True builds into (the window's stays empty)
 
 METHODS = ("smooth", "flat", "pixel")  # GL_SMOOTH (per vertex, Gouraud), GL_FLAT, per pixel (a deviation)
 METHOD_ALIASES = {"vertex": "smooth", "gouraud": "smooth"}
@@ -199,8 +201,11 @@ def check(scene_path, out_dir, engine: str = "cycles", method: str | None = None
         exact_render.require_engine(engine)  # before any work: a Blender without EGL aborts in EEVEE
         if reset:
             bpy.ops.wm.read_homefile(use_empty=True)
-            return _check_in(bpy.context.scene, scene_path, s, out, engine, method, size, tolerance, normal_source,
-                             build, seconds, reference)
+            # built in a scene of its own, not the window's: every operator (the render's too) first
+            # evaluates the window's view layer, which would be every object's modifiers and drivers
+            # evaluated once more before the render's own evaluation (1000 objects: 0.8 s of 1.7 s)
+            return _check_in(bpy.data.scenes.new(CHECK_SCENE), scene_path, s, out, engine, method, size, tolerance,
+                             normal_source, build, seconds, reference)
         from .blender.scene_io import scratch
 
         with scratch.scratch_scene() as target:
@@ -222,13 +227,20 @@ def _reference(s, method):
 
 
 class _Reference:
-    """_reference(s, method), started on a thread of its own by start() when there is a core for
-    it, else run where its result is asked for."""
+    """_reference(s, method), started on a core of its own when there is one (fork() or start()),
+    else run where its result is asked for."""
 
     def __init__(self, s, method):
         self.args, self.job = (s, method), None
 
+    def fork(self):
+        """In a child process (forked.Forked): only before bpy is imported and while no other
+        thread runs (forked.can_fork)."""
+        if self.job is None and parallel.cores() >= 2 and forked.can_fork():
+            self.job = forked.Forked(_reference, *self.args)
+
     def start(self):
+        """On a thread of its own."""
         if self.job is None and parallel.cores() >= 2:
             self.job = parallel.Background(_reference, *self.args)
 
@@ -240,22 +252,26 @@ class _Reference:
         return self.job.result() if self.job is not None else _reference(*self.args)
 
 
-# the reference is array work (numpy lets go of the GIL in its loops) where each object's mesh is
-# big; for many small objects it is mostly Python, which a thread beside Blender's would only run
-# in turns with it, paying a GIL hand-over each time (measured on a loaded machine: a check of 400
-# spheres of 82 vertices slower with the thread, of a 1M-vertex plane faster; docs/benchmarks.md)
+# on a thread, the reference is worth it only where it is array work (numpy lets go of the GIL in
+# its loops), where each object's mesh is big; for many small objects it is mostly Python, which a
+# thread beside Blender's would only run in turns with it, paying a GIL hand-over each time
+# (measured on a loaded machine: a check of 400 spheres of 82 vertices slower with the thread, of
+# a 1M-vertex plane faster; docs/benchmarks.md). A child process has no such hand-overs.
 THREAD_VERTICES_PER_OBJECT = 10_000
 
 
 def _start_reference(s, method) -> _Reference:
-    """The reference, started before Blender on a thread of its own when there is a core for it
-    and it is array work (THREAD_VERTICES_PER_OBJECT): it only reads the scene (numpy lets go of
-    the GIL in its loops, Cycles while it renders), and its result or its error arrives where the
-    check used to compute it, after Blender's render."""
+    """The reference, started before Blender on a core of its own when there is one: in a forked
+    child where this process may fork (the command line's check: bpy not yet imported), else on
+    a thread where it is array work (THREAD_VERTICES_PER_OBJECT). It only reads the scene, and
+    its result or its error arrives where the check used to compute it, after Blender's render."""
     ref = _Reference(s, method)
-    vertices = sum(mesh_size(f"objects[{i}].mesh", o.mesh_spec, validated=True)[0] for i, o in enumerate(s.objects))
-    if vertices >= THREAD_VERTICES_PER_OBJECT * len(s.objects):
-        ref.start()
+    ref.fork()
+    if ref.job is None:
+        vertices = sum(mesh_size(f"objects[{i}].mesh", o.mesh_spec, validated=True)[0]
+                       for i, o in enumerate(s.objects))
+        if vertices >= THREAD_VERTICES_PER_OBJECT * len(s.objects):
+            ref.start()
     return ref
 
 

@@ -168,3 +168,44 @@ def test_trees_built_by_a_check_are_not_laid_out_and_others_are(factory_startup,
     compiler.compile_scene(built.scene, method="smooth")
     laid = {g.name: len({tuple(n.location) for n in g.nodes}) for g in bpy.data.node_groups}
     assert len(laid) >= 3 and all(count > 1 for count in laid.values()) and max(laid.values()) > 10
+
+
+_FORKED_CHECK = """
+import json, sys
+from gl_lighting import checker
+from gl_lighting.core import forked
+
+made = []
+real = forked.Forked.__init__
+forked.Forked.__init__ = lambda self, *a: (made.append(sys.modules.get("bpy") is None), real(self, *a))[1]
+result = checker.check(sys.argv[1], sys.argv[2], reset=True)
+print(json.dumps({"forked": made, "report": checker.strict(result.report)}))
+"""
+
+
+@pytest.mark.parametrize("threads", ["2", "1"])
+def test_the_reference_in_a_child_process_gives_the_report_computed_here(factory_startup, tmp_path, threads):
+    """A process that has not imported bpy yet (the command line's check) forks the reference
+    into a child before Blender starts, with two cores; with one (a batch worker's share) it runs
+    inline. The figures are those of the reference computed here against Blender's image."""
+    import subprocess
+    import sys
+
+    path = tmp_path / "nine.json"
+    path.write_text(json.dumps(_scene()))
+    p = subprocess.run([sys.executable, "-c", _FORKED_CHECK, str(path), str(tmp_path / "o")], capture_output=True,
+                       text=True, timeout=300, env=dict(__import__("os").environ, GL_LIGHTING_THREADS=threads))
+    assert p.returncode == 0, p.stderr[-3000:]
+    got = json.loads(p.stdout.strip().splitlines()[-1])
+    assert got["forked"] == ([True] if threads == "2" else [])  # forked before bpy was imported
+    report = got["report"]
+    s = sc.scene_from_dict(_scene())
+    ref = render.render(s, None)
+    rendered = exact_render.read_exr(str(tmp_path / "o" / "blender.exr"))
+    mask = render.comparable(ref, rendered[..., 3] > 0, None)
+    assert report["ok"] and report["overall"]["pixels"] == int(mask.sum()) > 500
+    assert report["overall"]["max_error_255"] == pytest.approx(compare.compare(rendered, ref.rgba, mask)
+                                                               .max_error_255, abs=0)
+    for i, st in enumerate(compare.compare_labels(rendered, ref.rgba, mask, ref.object_id, 9)):
+        assert report["objects"][f"o{i}"]["pixels"] == st.pixels > 20
+        assert report["objects"][f"o{i}"]["max_error_255"] == pytest.approx(st.max_error_255, abs=0)
