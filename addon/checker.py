@@ -287,7 +287,9 @@ def _check_in(target, scene_path, s, out, engine, method, size, tolerance, norma
     built = importer.build_scene(s, target, method=method, normal_source=normal_source, compile=False)
     seconds["build"] = built.seconds["build"]
     with builder.without_layout():  # the check's file is not opened: its trees need no node locations
-        comp = compiler.compile_scene(built.scene, method=method, normal_source=normal_source, build=build)
+        # objects of one draw state share one modifier tree where it reads nothing of its object
+        comp = compiler.compile_scene(built.scene, method=method, normal_source=normal_source, build=build,
+                                      share_trees=True)
     seconds["compile"] = comp.seconds
     rendered = exact_render.render(built.scene, str(out / "blender.exr"), engine=engine, keep=True)
     seconds["render"], seconds["read"] = rendered.seconds, rendered.read_seconds

@@ -209,3 +209,41 @@ def test_the_reference_in_a_child_process_gives_the_report_computed_here(factory
     for i, st in enumerate(compare.compare_labels(rendered, ref.rgba, mask, ref.object_id, 9)):
         assert report["objects"][f"o{i}"]["pixels"] == st.pixels > 20
         assert report["objects"][f"o{i}"]["max_error_255"] == pytest.approx(st.max_error_255, abs=0)
+
+
+def test_shared_trees_render_each_object_as_its_own_and_a_later_compile_gives_each_its_own(factory_startup):
+    """The checker's compile (share_trees): objects of one draw state whose tree reads nothing of
+    the object share one tree (Self Object gives each its own matrices); one whose drivers read
+    its own object keeps a tree of its own. Rendered as the reference lights each object; the
+    next ordinary compile gives every object a tree of its own again, rendering the same."""
+    d = _scene()
+    d["objects"].append(dict(d["objects"][2], name="o9", transform=[{"translate": [-0.4, -0.4, 0.3]}]))
+    s = sc.scene_from_dict(d)
+    target = bpy.data.scenes.new("GL")
+    built = importer.build_scene(s, target, method="smooth", compile=False)
+    compiler.compile_scene(target, method="smooth", share_trees=True)
+    trees = {o.name: per_vertex.our_modifier(o).node_group for o in built.objects}
+    assert trees["o0"] == trees["o3"] == trees["o6"] and trees["o1"] == trees["o4"] == trees["o7"]
+    assert trees["o0"] != trees["o1"] and trees["o0"].users == 3
+    # o2 and o9 draw with the same ambient of their own, read from each object by a driver: a copy each
+    assert trees["o2"] != trees["o9"] and trees["o2"].users == trees["o9"].users == 1
+    for name in ("o2", "o9"):
+        ids = {v.targets[0].id for fc in trees[name].animation_data.drivers for v in fc.driver.variables
+               if v.targets[0].id_type == "OBJECT"}
+        assert ids == {bpy.data.objects[name]}
+    bpy.context.window.scene = target
+    ref = render.render(s, None)
+
+    def figures():
+        rendered = exact_render.render(target)
+        mask = render.comparable(ref, rendered.coverage, None)
+        return [(st.pixels, st.max_error_255) for st in
+                compare.compare_labels(rendered.rgba, ref.rgba, mask, ref.object_id, len(d["objects"]))]
+
+    shared = figures()
+    assert all(pixels > 20 and err < 0.5 for pixels, err in shared), shared
+    compiler.compile_scene(target, method="smooth")
+    own = {o.name: per_vertex.our_modifier(o).node_group for o in built.objects}
+    assert len({t.name for t in own.values()}) == len(own) and all(t.users == 1 for t in own.values())
+    assert all(t["gl_object"] == name for name, t in own.items())
+    assert figures() == shared

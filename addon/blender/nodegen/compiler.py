@@ -705,13 +705,14 @@ def scene_clips(scene) -> bool:
 
 
 def compile_scene(scene, method: str | None = None, normal_source: str = "gl",
-                  build: str = "specialised", progress=None) -> CompileResult:
+                  build: str = "specialised", progress=None, share_trees: bool = False) -> CompileResult:
     """Compile every GL material of the scene; builds only groups whose key is new.
     method "smooth" / "flat": GL's per-vertex colours in each mesh's modifier (per_vertex.py);
     "pixel": the equation per shading point in the material. build="uber": every lit material
     gets the one all-features per-pixel group instead (uber.py); unlit materials keep their
     (three-node) group, which has nothing to switch. progress(done, total) is called after each
-    material and each object."""
+    material and each object. share_trees: objects whose modifier trees would be copies reading
+    nothing of their own object share one (per_vertex.Templates; the checker's compile)."""
     method = method or stored_state.scene_method(scene)
     if build not in BUILDS:
         raise ValueError(f"build {build!r}: must be one of {', '.join(BUILDS)}")
@@ -793,7 +794,8 @@ def compile_scene(scene, method: str | None = None, normal_source: str = "gl",
         res.keys[m.name] = key
         step()
     draw_of = {o.obj.name: o for o in draws} if draws is not None else {}
-    templates = {}  # objects needing the same new tree get copies of the first (per_vertex.ensure_modifier)
+    # objects needing the same new tree get copies of the first, or share it (per_vertex.Templates)
+    templates = per_vertex.Templates(share=share_trees)
     for obj in objects:
         step()
         if lit_per_vertex and obj.name in draw_of:

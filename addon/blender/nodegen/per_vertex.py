@@ -532,7 +532,7 @@ def ensure_modifier(obj, entries, rig, relink: bool = False, draw: dict | None =
     layout = _layout_text(obj, entries, rig, domain)
     shape = json.dumps([json.loads(text) | {"object": None}, json.loads(layout) | {"object": None}], sort_keys=True)
     if tree is None and templates is not None and shape in templates:
-        tree = _copy_tree(*templates[shape], obj)
+        tree = _from_template(templates, shape, obj)
     else:
         if tree is None:
             tree = _new_tree_for(obj)
@@ -568,6 +568,34 @@ def _own_tree(obj, mod):
     if tree is None or (tree.get("gl_object") == obj.name and tree.users == 1):
         return tree
     return None
+
+
+class Templates(dict):
+    """shape -> (tree, the object it was built for): the new trees of one compile, for objects
+    needing the same. share=True (the checker's compile: a file nobody edits): an object whose
+    tree would read nothing of the object itself (no driver reads the object the tree was built
+    for; matrices come from Self Object) uses that tree instead of a copy, so Blender copies,
+    drives and evaluates one tree per draw state rather than one per object. A shared tree is no
+    object's own (_own_tree: more than one user), so a later compile gives each object a tree of
+    its own again, as it does for a duplicated object."""
+
+    def __init__(self, share: bool = False):
+        super().__init__()
+        self.share = share
+        self.reads_object = {}  # shape -> does its tree read its object (a driver on it)
+
+
+def _from_template(templates, shape: str, obj):
+    template, template_obj = templates[shape]
+    if getattr(templates, "share", False):
+        reads = templates.reads_object.get(shape)
+        if reads is None:
+            ad = template.animation_data
+            reads = templates.reads_object[shape] = any(
+                t.id == template_obj for fc in (ad.drivers if ad else ()) for v in fc.driver.variables for t in v.targets)
+        if not reads:
+            return template
+    return _copy_tree(template, template_obj, obj)
 
 
 def _copy_tree(template, template_obj, obj):
@@ -652,7 +680,7 @@ def ensure_plain_modifier(obj, what: dict, shear_camera, templates: dict | None,
         return _keep_last(obj, mod)
     shape = json.dumps(shared, sort_keys=True)
     if tree is None and templates is not None and shape in templates:
-        tree = _copy_tree(*templates[shape], obj)
+        tree = _from_template(templates, shape, obj)
     else:
         if tree is None:
             tree = _new_tree_for(obj)
