@@ -316,11 +316,14 @@ def _check_in(target, scene_path, s, out, engine, method, size, tolerance, norma
         "view_is_rigid": built.placement.view_is_rigid,
     }
     per_object = compare.compare_labels(rendered.rgba, ref.rgba, mask, ref.object_id, len(s.objects))
+    of_material = {}  # name -> (state key, group): read once per material, not once per object
     for i, obj in enumerate(s.objects):
         mat = built.materials[obj.material]
-        report["objects"][obj.name] = dict(per_object[i].to_dict(), material=mat.name,
-                                           state_key=comp.keys[mat.name].to_json(),
-                                           group=mat.node_tree.nodes[compiler.MATERIAL_NODE].node_tree.name)
+        if mat.name not in of_material:
+            of_material[mat.name] = (comp.keys[mat.name].to_json(),
+                                     mat.node_tree.nodes[compiler.MATERIAL_NODE].node_tree.name)
+        key, group = of_material[mat.name]
+        report["objects"][obj.name] = dict(per_object[i].to_dict(), material=mat.name, state_key=key, group=group)
         if per_draw:
             d = s.draw_state(obj)
             report["objects"][obj.name]["draw_state"] = {
