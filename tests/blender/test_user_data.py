@@ -134,6 +134,28 @@ def test_a_damaged_record_is_refused_before_remove_changes_anything(what, damage
     assert data_snapshot() == before
 
 
+def test_an_object_in_two_scenes_lit_per_vertex_is_refused_naming_the_other_scene():
+    """Lit per vertex, the Cube's modifier reads one scene's rig: linked into two more scenes
+    (with the same light and method, so its material would compile the same for each) it is
+    refused, naming the first other scene that holds it, and its modifiers are left as they were."""
+    scene, light, _ = factory(method="vertex")
+    cube = bpy.data.objects["Cube"]
+    for name in ("Second", "Third"):
+        other = bpy.data.scenes.new(name)
+        other.collection.objects.link(cube)
+        other.collection.objects.link(light)
+        other["gl_method"] = "vertex"
+    before = [m.name for m in cube.modifiers]
+    with pytest.raises(GLStateError, match=escaped("objects['Cube'] = \"in scenes 'Scene' and 'Second'\"")
+                       + ".*give the other scene its own copy of the object"):
+        compiler.compile_scene(scene)
+    assert [m.name for m in cube.modifiers] == before
+    for name in ("Second", "Third"):
+        bpy.data.scenes[name].collection.objects.unlink(cube)
+    compiler.compile_scene(scene)  # in one scene again: compiled
+    assert per_vertex.our_modifier(cube) is not None
+
+
 def test_a_material_shared_by_two_scenes_is_never_compiled_wrong_for_either():
     """Scene 'Scene' lights the factory Cube per vertex; a second scene shows the same Material
     on its own mesh, lit per pixel. One material has one tree: compiling the second scene would

@@ -621,17 +621,33 @@ def check_shared(scene, mats, keys: dict, method: str, normal_source: str = "gl"
                     "with the same GL state")
     if method in per_vertex.METHODS:
         names = {m.name for m in mats if keys[m.name].lighting}
+        elsewhere = _elsewhere(scene)
         for obj in scene.objects:
             if obj.type != "MESH" or not any(sl.material is not None and sl.material.name in names
                                              for sl in obj.material_slots):
                 continue
-            check_one_scene(scene, obj)
+            check_one_scene(scene, obj, elsewhere)
 
 
-def check_one_scene(scene, obj) -> None:
+def _elsewhere(scene) -> dict:
+    """{object pointer: the first other scene holding it}, read once for all objects:
+    Object.users_scene lists every scene's objects for each object it is asked about (1000
+    objects: 0.16 s of a compile)."""
+    out = {}
+    for other in bpy.data.scenes:
+        if other != scene:
+            for o in other.objects:
+                out.setdefault(o.as_pointer(), other)
+    return out
+
+
+def check_one_scene(scene, obj, elsewhere: dict | None = None) -> None:
     """Lit per vertex, an object's GL modifier reads one scene's rig: the object may not be in
-    another scene too (GLStateError)."""
-    others = [s for s in obj.users_scene if s != scene]
+    another scene too (GLStateError). elsewhere: _elsewhere(scene), when checking many objects."""
+    if elsewhere is None:
+        others = [s for s in obj.users_scene if s != scene]
+    else:
+        others = [elsewhere[obj.as_pointer()]] if obj.as_pointer() in elsewhere else []
     if others:
         raise GLStateError(
             f"objects[{obj.name!r}]", f"in scenes {scene.name!r} and {others[0].name!r}",

@@ -110,6 +110,11 @@ class StateKey:
         return face, mode
 
     def canonical(self) -> "StateKey":
+        """The key with what cannot change the image left at its defaults (computed once per
+        distinct key: a compile asks for it several times per object)."""
+        return _canonical(self)
+
+    def _canonical(self) -> "StateKey":
         facing = self.cull in ("front", "back")  # which faces are GL's front matters for culling them
         if not self.lighting:
             return StateKey(method=self.method, lighting=False, cull=self.cull, front_cw=self.front_cw and facing,
@@ -191,3 +196,9 @@ def from_gl(state: st.GLState, pair: st.MaterialPair, method: str = "pixel",
                     color_material_face=state.color_material.face if state.color_material.enabled else "",
                     color_material_mode=state.color_material.mode if state.color_material.enabled else "",
                     ).canonical()
+
+
+@lru_cache(maxsize=1024)
+def _canonical(key: StateKey) -> StateKey:
+    # keyed by the key's value: its fields are strings, booleans and a tuple of LightKeys
+    return key._canonical()
