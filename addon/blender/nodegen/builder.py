@@ -24,9 +24,11 @@ _LAYOUT = [True]
 
 @contextmanager
 def without_layout():
-    """Trees built inside are not laid out (layout() does nothing): for a headless check, whose
-    file nobody opens. A node's location changes nothing Blender evaluates, and each one set
-    costs a node tree update (0.3-0.5 ms here: about a sixth of a compile)."""
+    """Trees built inside are not laid out (layout() does nothing) and get none of what only the
+    node editor shows: no frames, no labels. For a headless check, whose file nobody opens. A
+    node's location, label or frame changes nothing Blender evaluates, and each one set costs a
+    node tree update (0.15-0.5 ms here: the locations about a sixth of a compile, the labels and
+    frames about a quarter of what is left)."""
     before = _LAYOUT[0]
     _LAYOUT[0] = False
     try:
@@ -57,10 +59,12 @@ class Builder:
         node = self.tree.nodes.new(idname)
         if name:
             node.name = self._prefix + name
-        if label:
+        if label and _LAYOUT[0]:
             node.label = label
         for key, value in props.items():
-            setattr(node, key, value)
+            # a plain value already there is not set again: each set is a node tree update
+            if not (isinstance(value, (str, bool, int)) and getattr(node, key) == value):
+                setattr(node, key, value)
         if self._frame is not None:
             node.parent = self._frame
         self.created.append(node)
@@ -79,7 +83,7 @@ class Builder:
             self.link(value, dst)
         elif isinstance(value, (tuple, list)) and len(dst.default_value) != len(value):
             dst.default_value = tuple(value) + (1.0,) * (len(dst.default_value) - len(value))
-        else:
+        elif not (isinstance(value, (int, float)) and dst.default_value == value):  # one update less
             dst.default_value = value
 
     @staticmethod
@@ -182,8 +186,16 @@ class Builder:
     # --- frames and layout ------------------------------------------------------------------
     @contextmanager
     def frame(self, label: str, prefix: str = ""):
-        """Nodes made inside are parented to a frame labelled `label`, named with `prefix`."""
+        """Nodes made inside are parented to a frame labelled `label`, named with `prefix`
+        (without_layout: named alone, no frame: None is yielded)."""
         outer, outer_prefix = self._frame, self._prefix
+        if not _LAYOUT[0]:
+            self._prefix = outer_prefix + prefix
+            try:
+                yield None
+            finally:
+                self._prefix = outer_prefix
+            return
         frame = self.tree.nodes.new("NodeFrame")
         frame.name = frame.label = label
         frame.label_size = 16
