@@ -212,7 +212,7 @@ def check(scene_path, out_dir, engine: str = "cycles", method: str | None = None
             return _check_in(target, scene_path, s, out, engine, method, size, tolerance, normal_source, build,
                              seconds, reference)
     except Exception:
-        reference.wait()  # Blender's error is the one raised; no reference left running into the next task
+        reference.abandon()  # Blender's error is the one raised; no reference left running into the next task
         raise
 
 
@@ -247,6 +247,14 @@ class _Reference:
     def wait(self):
         if self.job is not None:
             self.job.wait()
+
+    def abandon(self):
+        """The check failed before the reference was needed: a child process is ended, a thread
+        (which cannot be) waited for, so that no reference runs on into a batch's next task."""
+        if isinstance(self.job, forked.Forked):
+            self.job.cancel()
+        else:
+            self.wait()
 
     def result(self):
         return self.job.result() if self.job is not None else _reference(*self.args)

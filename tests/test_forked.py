@@ -83,3 +83,14 @@ def test_error_parts_rebuild_an_exception_whose_init_takes_fields():
     # a class that cannot be found again keeps its name and message
     lost = forked._rebuilt("no_such_module", "Err", ("its message",), {})
     assert type(lost) is RuntimeError and str(lost) == "no_such_module.Err: its message"
+
+
+def test_cancel_ends_a_long_child_at_once_and_reaps_it():
+    code = ("import os, time\nfrom gl_lighting.core import forked\n"
+            "job = forked.Forked(time.sleep, 60)\nt = time.perf_counter()\njob.cancel()\n"
+            "print(time.perf_counter() - t < 5)\n"
+            "try:\n    job.result()\nexcept RuntimeError as e:\n    print(e)\n"
+            "try:\n    os.waitid(os.P_ALL, 0, os.WEXITED | os.WNOHANG)\nexcept ChildProcessError:\n    print('reaped')\n")
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0, p.stderr
+    assert p.stdout.split("\n")[:3] == ["True", "the reference's process was cancelled", "reaped"]

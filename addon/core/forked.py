@@ -12,6 +12,7 @@ import functools
 import importlib
 import os
 import pickle
+import signal
 import sys
 import threading
 
@@ -98,6 +99,17 @@ class Forked:
 
     def wait(self) -> None:
         self._finish()
+
+    def cancel(self) -> None:
+        """Ends the child now (its result is not wanted: the caller failed first) and reaps it."""
+        if self._outcome is None:
+            try:
+                os.kill(self._pid, signal.SIGKILL)
+            except ProcessLookupError:  # already ended, not yet reaped
+                pass
+            os.close(self._read)
+            os.waitpid(self._pid, 0)
+            self._outcome = ("error", ("builtins", "RuntimeError", ("the reference's process was cancelled",), {}))
 
     def result(self):
         kind, value = self._finish()

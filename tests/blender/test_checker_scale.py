@@ -247,3 +247,46 @@ def test_shared_trees_render_each_object_as_its_own_and_a_later_compile_gives_ea
     assert len({t.name for t in own.values()}) == len(own) and all(t.users == 1 for t in own.values())
     assert all(t["gl_object"] == name for name, t in own.items())
     assert figures() == shared
+
+
+_FAILING_CHECK = """
+import os, sys, time
+from gl_lighting import checker
+
+def slow_failing_reference(s, method):
+    time.sleep(60)
+    raise ValueError("the reference's own failure")
+
+checker._reference = slow_failing_reference  # what the forked child runs
+os.makedirs(os.path.join(sys.argv[2], "blender.exr"))  # Blender cannot write its render there
+t = time.perf_counter()
+try:
+    checker.check(sys.argv[1], sys.argv[2], reset=True)
+except Exception as e:
+    print("raised:", type(e).__name__, str(e).splitlines()[0][:300])
+print("quick:", time.perf_counter() - t < 30)
+try:
+    os.waitid(os.P_ALL, 0, os.WEXITED | os.WNOHANG)
+    print("a child is left")
+except ChildProcessError:
+    print("no child left")
+"""
+
+
+def test_when_blender_fails_its_error_is_raised_and_the_forked_reference_is_ended(tmp_path):
+    """Blender fails for real (its render's file is a directory): its error is the one the check
+    raises; the reference's child (still working, and failing too) is ended at once rather than
+    waited for, and reaped."""
+    import os
+    import subprocess
+    import sys
+
+    path = tmp_path / "nine.json"
+    path.write_text(json.dumps(_scene()))
+    p = subprocess.run([sys.executable, "-c", _FAILING_CHECK, str(path), str(tmp_path / "o")], capture_output=True,
+                       text=True, timeout=300, env=dict(os.environ, GL_LIGHTING_THREADS="2"))
+    assert p.returncode == 0, p.stderr[-3000:]
+    raised, quick, left = p.stdout.strip().splitlines()[-3:]
+    assert raised.startswith("raised: RuntimeError") and "Error writing render result" in raised, raised
+    assert "the reference's own failure" not in p.stdout + p.stderr
+    assert (quick, left) == ("quick: True", "no child left")
