@@ -166,7 +166,8 @@ def check(scene_path, out_dir, engine: str = "cycles", method: str | None = None
     reset=False (the default, for scripts in a user's session): the scene is built in a scene of
     its own, removed afterwards with everything the check added; the open file is left as it was.
     reset=True: the file is replaced by an empty one first (what the command line and the batch
-    workers do: their file is their own). build="uber": compile the all-features baseline group
+    workers do: their file is their own), and the scene built into a new scene of it (CHECK_SCENE;
+    the window's stays empty). build="uber": compile the all-features baseline group
     instead of the specialised one (compiler.compile_scene; the benchmark's comparison)."""
     seconds = {}
     t = time.perf_counter()
@@ -294,7 +295,7 @@ def _check_in(target, scene_path, s, out, engine, method, size, tolerance, norma
     exact_render.sample_offset(engine)
     built = importer.build_scene(s, target, method=method, normal_source=normal_source, compile=False)
     seconds["build"] = built.seconds["build"]
-    with builder.without_layout():  # the check's file is not opened: its trees need no node locations
+    with builder.without_layout():  # the check's file is not opened: no node locations, labels, frames
         # objects of one draw state share one modifier tree where it reads nothing of its object
         comp = compiler.compile_scene(built.scene, method=method, normal_source=normal_source, build=build,
                                       share_trees=True)
