@@ -192,3 +192,125 @@ def test_trees_built_by_a_check_are_not_laid_out_and_others_are(factory_startup,
     compiler.compile_scene(built.scene, method="smooth")
     laid = {g.name: len({tuple(n.location) for n in g.nodes}) for g in bpy.data.node_groups}
     assert len(laid) >= 3 and all(count > 1 for count in laid.values()) and max(laid.values()) > 10
+
+
+_FORKED_CHECK = """
+import json, sys
+from gl_lighting import checker
+from gl_lighting.core import forked
+
+made = []
+real = forked.Forked.__init__
+forked.Forked.__init__ = lambda self, *a: (made.append(sys.modules.get("bpy") is None), real(self, *a))[1]
+result = checker.check(sys.argv[1], sys.argv[2], reset=True)
+print(json.dumps({"forked": made, "report": checker.strict(result.report)}))
+"""
+
+
+@pytest.mark.parametrize("threads", ["2", "1"])
+def test_the_reference_in_a_child_process_gives_the_report_computed_here(factory_startup, tmp_path, threads):
+    """A process that has not imported bpy yet (the command line's check) forks the reference
+    into a child before Blender starts, with two cores; with one (a batch worker's share) it runs
+    inline. The figures are those of the reference computed here against Blender's image."""
+    import subprocess
+    import sys
+
+    path = tmp_path / "nine.json"
+    path.write_text(json.dumps(_scene()))
+    p = subprocess.run([sys.executable, "-c", _FORKED_CHECK, str(path), str(tmp_path / "o")], capture_output=True,
+                       text=True, timeout=300, env=dict(__import__("os").environ, GL_LIGHTING_THREADS=threads))
+    assert p.returncode == 0, p.stderr[-3000:]
+    got = json.loads(p.stdout.strip().splitlines()[-1])
+    assert got["forked"] == ([True] if threads == "2" else [])  # forked before bpy was imported
+    report = got["report"]
+    s = sc.scene_from_dict(_scene())
+    ref = render.render(s, None)
+    rendered = exact_render.read_exr(str(tmp_path / "o" / "blender.exr"))
+    mask = render.comparable(ref, rendered[..., 3] > 0, None)
+    assert report["ok"] and report["overall"]["pixels"] == int(mask.sum()) > 500
+    assert report["overall"]["max_error_255"] == pytest.approx(compare.compare(rendered, ref.rgba, mask)
+                                                               .max_error_255, abs=0)
+    for i, st in enumerate(compare.compare_labels(rendered, ref.rgba, mask, ref.object_id, 9)):
+        assert report["objects"][f"o{i}"]["pixels"] == st.pixels > 20
+        assert report["objects"][f"o{i}"]["max_error_255"] == pytest.approx(st.max_error_255, abs=0)
+
+
+def test_shared_trees_render_each_object_as_its_own_and_a_later_compile_gives_each_its_own(factory_startup):
+    """The checker's compile (share_trees): objects of one draw state whose tree reads nothing of
+    the object share one tree (Self Object gives each its own matrices); one whose drivers read
+    its own object keeps a tree of its own. Rendered as the reference lights each object; the
+    next ordinary compile gives every object a tree of its own again, rendering the same."""
+    d = _scene()
+    d["objects"].append(dict(d["objects"][2], name="o9", transform=[{"translate": [-0.4, -0.4, 0.3]}]))
+    s = sc.scene_from_dict(d)
+    target = bpy.data.scenes.new("GL")
+    built = importer.build_scene(s, target, method="smooth", compile=False)
+    compiler.compile_scene(target, method="smooth", share_trees=True)
+    trees = {o.name: per_vertex.our_modifier(o).node_group for o in built.objects}
+    assert trees["o0"] == trees["o3"] == trees["o6"] and trees["o1"] == trees["o4"] == trees["o7"]
+    assert trees["o0"] != trees["o1"] and trees["o0"].users == 3
+    # o2 and o9 draw with the same ambient of their own, read from each object by a driver: a copy each
+    assert trees["o2"] != trees["o9"] and trees["o2"].users == trees["o9"].users == 1
+    for name in ("o2", "o9"):
+        ids = {v.targets[0].id for fc in trees[name].animation_data.drivers for v in fc.driver.variables
+               if v.targets[0].id_type == "OBJECT"}
+        assert ids == {bpy.data.objects[name]}
+    bpy.context.window.scene = target
+    ref = render.render(s, None)
+
+    def figures():
+        rendered = exact_render.render(target)
+        mask = render.comparable(ref, rendered.coverage, None)
+        return [(st.pixels, st.max_error_255) for st in
+                compare.compare_labels(rendered.rgba, ref.rgba, mask, ref.object_id, len(d["objects"]))]
+
+    shared = figures()
+    assert all(pixels > 20 and err < 0.5 for pixels, err in shared), shared
+    compiler.compile_scene(target, method="smooth")
+    own = {o.name: per_vertex.our_modifier(o).node_group for o in built.objects}
+    assert len({t.name for t in own.values()}) == len(own) and all(t.users == 1 for t in own.values())
+    assert all(t["gl_object"] == name for name, t in own.items())
+    assert figures() == shared
+
+
+_FAILING_CHECK = """
+import os, sys, time
+from gl_lighting import checker
+
+def slow_failing_reference(s, method):
+    time.sleep(60)
+    raise ValueError("the reference's own failure")
+
+checker._reference = slow_failing_reference  # what the forked child runs
+os.makedirs(os.path.join(sys.argv[2], "blender.exr"))  # Blender cannot write its render there
+t = time.perf_counter()
+try:
+    checker.check(sys.argv[1], sys.argv[2], reset=True)
+except Exception as e:
+    print("raised:", type(e).__name__, str(e).splitlines()[0][:300])
+print("quick:", time.perf_counter() - t < 30)
+try:
+    os.waitid(os.P_ALL, 0, os.WEXITED | os.WNOHANG)
+    print("a child is left")
+except ChildProcessError:
+    print("no child left")
+"""
+
+
+def test_when_blender_fails_its_error_is_raised_and_the_forked_reference_is_ended(tmp_path):
+    """Blender fails for real (its render's file is a directory): its error is the one the check
+    raises; the reference's child (still working, and failing too) is ended at once rather than
+    waited for, and reaped."""
+    import os
+    import subprocess
+    import sys
+
+    path = tmp_path / "nine.json"
+    path.write_text(json.dumps(_scene()))
+    p = subprocess.run([sys.executable, "-c", _FAILING_CHECK, str(path), str(tmp_path / "o")], capture_output=True,
+                       text=True, timeout=300, env=dict(os.environ, GL_LIGHTING_THREADS="2"))
+    assert p.returncode == 0, p.stderr[-3000:]
+    raised, quick, left = p.stdout.strip().splitlines()[-3:]
+    assert raised.startswith("raised: RuntimeError") and "Error writing render result" in raised, raised
+    assert "the reference's own failure" not in p.stdout + p.stderr
+    assert (quick, left) == ("quick: True", "no child left")

@@ -621,17 +621,33 @@ def check_shared(scene, mats, keys: dict, method: str, normal_source: str = "gl"
                     "with the same GL state")
     if method in per_vertex.METHODS:
         names = {m.name for m in mats if keys[m.name].lighting}
+        elsewhere = _elsewhere(scene)
         for obj in scene.objects:
             if obj.type != "MESH" or not any(sl.material is not None and sl.material.name in names
                                              for sl in obj.material_slots):
                 continue
-            check_one_scene(scene, obj)
+            check_one_scene(scene, obj, elsewhere)
 
 
-def check_one_scene(scene, obj) -> None:
+def _elsewhere(scene) -> dict:
+    """{object pointer: the first other scene holding it}, read once for all objects:
+    Object.users_scene lists every scene's objects for each object it is asked about (1000
+    objects: 0.16 s of a compile)."""
+    out = {}
+    for other in bpy.data.scenes:
+        if other != scene:
+            for o in other.objects:
+                out.setdefault(o.as_pointer(), other)
+    return out
+
+
+def check_one_scene(scene, obj, elsewhere: dict | None = None) -> None:
     """Lit per vertex, an object's GL modifier reads one scene's rig: the object may not be in
-    another scene too (GLStateError)."""
-    others = [s for s in obj.users_scene if s != scene]
+    another scene too (GLStateError). elsewhere: _elsewhere(scene), when checking many objects."""
+    if elsewhere is None:
+        others = [s for s in obj.users_scene if s != scene]
+    else:
+        others = [elsewhere[obj.as_pointer()]] if obj.as_pointer() in elsewhere else []
     if others:
         raise GLStateError(
             f"objects[{obj.name!r}]", f"in scenes {scene.name!r} and {others[0].name!r}",
@@ -705,13 +721,14 @@ def scene_clips(scene) -> bool:
 
 
 def compile_scene(scene, method: str | None = None, normal_source: str = "gl",
-                  build: str = "specialised", progress=None) -> CompileResult:
+                  build: str = "specialised", progress=None, share_trees: bool = False) -> CompileResult:
     """Compile every GL material of the scene; builds only groups whose key is new.
     method "smooth" / "flat": GL's per-vertex colours in each mesh's modifier (per_vertex.py);
     "pixel": the equation per shading point in the material. build="uber": every lit material
     gets the one all-features per-pixel group instead (uber.py); unlit materials keep their
     (three-node) group, which has nothing to switch. progress(done, total) is called after each
-    material and each object."""
+    material and each object. share_trees: objects whose modifier trees would be copies reading
+    nothing of their own object share one (per_vertex.Templates; the checker's compile)."""
     method = method or stored_state.scene_method(scene)
     if build not in BUILDS:
         raise ValueError(f"build {build!r}: must be one of {', '.join(BUILDS)}")
@@ -793,7 +810,8 @@ def compile_scene(scene, method: str | None = None, normal_source: str = "gl",
         res.keys[m.name] = key
         step()
     draw_of = {o.obj.name: o for o in draws} if draws is not None else {}
-    templates = {}  # objects needing the same new tree get copies of the first (per_vertex.ensure_modifier)
+    # objects needing the same new tree get copies of the first, or share it (per_vertex.Templates)
+    templates = per_vertex.Templates(share=share_trees)
     for obj in objects:
         step()
         if lit_per_vertex and obj.name in draw_of:
