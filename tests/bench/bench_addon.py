@@ -285,6 +285,17 @@ def bench_cycles_1080p(runs: int) -> dict:
     return out
 
 
+def _per_point(material_tree, group):
+    """The nodes of the material's group and rig that run per shading point (builder.per_point_nodes;
+    "" for an add-on without it, e.g. an older commit's)."""
+    from gl_lighting.blender.nodegen import builder, user_nodes
+
+    if not hasattr(builder, "per_point_nodes"):
+        return ""
+    rig = material_tree.nodes.get(user_nodes.RIG_NODE)
+    return builder.per_point_nodes(group) + (builder.per_point_nodes(rig.node_tree) if rig is not None else 0)
+
+
 def cycles_by_lights(runs: int = 3, counts=range(1, 9), size=(1920, 1080), methods=("pixel", "smooth", "plain")
                      ) -> list[dict]:
     """(b) as lights are added (the first k of MIXED_LIGHTS): per pixel, per vertex (smooth) and a
@@ -321,16 +332,17 @@ def cycles_by_lights(runs: int = 3, counts=range(1, 9), size=(1920, 1080), metho
             with exact_render._quiet():
                 bpy.ops.render.render(write_still=False, scene=scene.name)
 
-        nodes = {}
+        nodes, per_point = {}, {}
         for mode in methods:
             if mode != "plain":
                 use(mode)
                 g = gl.node_tree.nodes["GL lighting"].node_tree
                 nodes[mode] = (g.name, len([n for n in g.nodes if n.bl_idname != "NodeFrame"]))
+                per_point[mode] = _per_point(gl.node_tree, g)
         times = interleaved_times(methods, use, rnd, runs)  # with its warm-up: shaders, kernels, attributes
         for mode in methods:
             group, n = nodes.get(mode, ("Emission", 0))
-            rows.append({"lights": k, "method": mode, "group": group, "nodes": n,
+            rows.append({"lights": k, "method": mode, "group": group, "nodes": n, "per_point": per_point.get(mode, 0),
                          "median_s": statistics.median(times[mode]), "min_s": min(times[mode]),
                          "max_s": max(times[mode]), "runs": len(times[mode])})
         med = {r["method"]: r["median_s"] for r in rows if r["lights"] == k}

@@ -372,9 +372,10 @@ def plot_nodes(rows: list[dict], path: Path) -> None:
     plt.close(fig)
 
 
-def plot_pixel_nodes(rows: list[dict], path: Path) -> None:
+def plot_pixel_nodes(rows: list[dict], path: Path, before: list[dict] | None = None) -> None:
     """Left: Cycles 1080p render time as lights are added, per method (the bar: min to max over
-    the runs). Right: the group's nodes against the render time ÷ plain Emission."""
+    the runs). Right: the group's nodes, and those of them that run per shading point, against the
+    render time ÷ plain Emission. before: rows of an older commit's run (its per-pixel curve)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -391,6 +392,12 @@ def plot_pixel_nodes(rows: list[dict], path: Path) -> None:
         med = np.array([r["median_s"] for r in pts])
         a.errorbar(k, med, yerr=[med - [r["min_s"] for r in pts], [r["max_s"] for r in pts] - med], fmt=style,
                    capsize=3, label=label)
+    if before:
+        pts = sorted((r for r in before if r["method"] == "pixel"), key=lambda r: r["lights"])
+        med = np.array([r["median_s"] for r in pts])
+        a.errorbar([r["lights"] for r in pts], med, yerr=[med - [r["min_s"] for r in pts],
+                                                            [r["max_s"] for r in pts] - med],
+                   fmt="o:", color="grey", capsize=3, label="per pixel, before (its own run)")
     a.set_xlabel("GL lights (mixed kinds, bench_addon.MIXED_LIGHTS)")
     a.set_ylabel("Cycles render, 1920×1080, 1 sample (s)")
     a.set_ylim(bottom=0)
@@ -398,19 +405,28 @@ def plot_pixel_nodes(rows: list[dict], path: Path) -> None:
     a.grid(alpha=0.3)
     # right: ÷ the plain material of the same light count, rendered in turn in the same process (a
     # ratio taken side by side holds on a shared machine, where the absolute times do not)
-    plain = {r["lights"]: r["median_s"] for r in rows if r["method"] == "plain"}
-    for method, style, label in (("pixel", "o-", "per pixel (label: lights)"), ("smooth", "^", "per vertex")):
-        pts = sorted((r for r in rows if r["method"] == method and r["lights"] in plain), key=lambda r: r["lights"])
+    series = [(rows, "pixel", "nodes", "o-", None, "per pixel: group nodes (label: lights)"),
+              (rows, "pixel", "per_point", "D-", None, "per pixel: nodes run per shading point"),
+              (rows, "smooth", "nodes", "^", None, "per vertex")]
+    if before:
+        series += [(before, "pixel", "nodes", "o:", "grey", "per pixel before: group nodes"),
+                   (before, "pixel", "per_point", "D:", "grey", "per pixel before: per shading point")]
+    for data, method, count, style, colour, label in series:
+        plain = {r["lights"]: r["median_s"] for r in data if r["method"] == "plain"}
+        pts = sorted((r for r in data if r["method"] == method and r["lights"] in plain
+                      and r.get(count, "") not in ("", None)), key=lambda r: r["lights"])
         if not pts:
             continue
-        b.plot([r["nodes"] for r in pts], [r["median_s"] / plain[r["lights"]] for r in pts], style, label=label)
-        if method == "pixel":
+        b.plot([r[count] for r in pts], [r["median_s"] / plain[r["lights"]] for r in pts], style, color=colour,
+               label=label)
+        if method == "pixel" and count == "nodes" and data is rows:
             for r in pts:
                 b.annotate(f"{r['lights']}", (r["nodes"], r["median_s"] / plain[r["lights"]]),
                            textcoords="offset points", xytext=(4, -10), fontsize=8)
+    plain = {r["lights"]: r["median_s"] for r in rows if r["method"] == "plain"}
     if plain:
         b.axhline(1.0, color="grey", ls="--", lw=0.8, label="plain Emission")
-        b.set_xlabel("nodes in the material's group (per vertex: its shade group)")
+        b.set_xlabel("nodes in the material's group (per vertex: its shade group); per point: with the rig's")
         b.set_ylabel("render time ÷ plain Emission (same run)")
         b.set_xlim(left=0)
         b.set_ylim(bottom=0)
@@ -422,16 +438,35 @@ def plot_pixel_nodes(rows: list[dict], path: Path) -> None:
     plt.close(fig)
 
 
-def pixel_nodes(out: Path, runs: int = 3, quick: bool = False) -> None:
-    """quick: 1 and 8 lights at 192×108, one render each (a smoke run, not a measurement)."""
+def pixel_nodes(out: Path, runs: int = 3, quick: bool = False, before: Path | None = None) -> None:
+    """quick: 1 and 8 lights at 192×108, one render each (a smoke run, not a measurement).
+    before: a chart-pixel-nodes.csv of an older commit (this function run with PYTHONPATH on its
+    add-on), drawn beside this run's and copied as chart-pixel-nodes-before.csv."""
     import bench_addon
 
     size = (192, 108) if quick else (1920, 1080)
     print(f"Cycles {size[0]}x{size[1]} as lights are added (per pixel, per vertex, plain Emission):", flush=True)
     rows = bench_addon.cycles_by_lights(1 if quick else runs, (1, 8) if quick else range(1, 9), size)
     write_csv(rows, out / "chart-pixel-nodes.csv", list(rows[0]))
-    plot_pixel_nodes(rows, out / "chart-pixel-nodes.png")
+    old = read_csv(before) if before is not None else None
+    if old is not None and before.resolve() != (out / "chart-pixel-nodes-before.csv").resolve():
+        write_csv(old, out / "chart-pixel-nodes-before.csv", list(old[0]))
+    plot_pixel_nodes(rows, out / "chart-pixel-nodes.png", old)
     print(f"wrote {out / 'chart-pixel-nodes.png'} (+ .csv)")
+
+
+def read_csv(path: Path) -> list[dict]:
+    """Rows of write_csv, numbers back as numbers ("" stays "")."""
+    def value(v: str):
+        try:
+            return int(v)
+        except ValueError:
+            try:
+                return float(v)
+            except ValueError:
+                return v
+    with open(path, newline="") as f:
+        return [{k: value(v) for k, v in r.items()} for r in csv.DictReader(f)]
 
 
 def write_csv(rows: list[dict], path: Path, fields) -> None:
@@ -449,10 +484,11 @@ def main(argv=None) -> int:
     p.add_argument("--out", type=Path, default=ROOT / "docs")
     p.add_argument("--only", choices=("pixel-nodes",), help="make one chart alone")
     p.add_argument("--runs", type=int, default=3, help="Cycles renders per method and light count (pixel-nodes)")
+    p.add_argument("--before", type=Path, help="pixel-nodes: an older commit's chart-pixel-nodes.csv to draw beside")
     args = p.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
     if args.only == "pixel-nodes":
-        pixel_nodes(args.out, args.runs)
+        pixel_nodes(args.out, args.runs, before=args.before)
         return 0
     eevee = not args.skip_eevee
     rows = speed_accuracy(args.quick, eevee)

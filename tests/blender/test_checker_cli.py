@@ -35,9 +35,9 @@ def test_cli_check_end_to_end(tmp_path):
     report = json.loads((out / "report.json").read_text())
     assert report["ok"] and report["overall"]["max_error_255"] <= 0.5
     assert set(report["seconds"]) >= {"build", "compile", "render", "reference", "compare"}
-    # one directional light: 24 nodes (test_structure.NODE_COUNTS derives it) + the specular bound
-    # min((n·ĥ)^s, 2^64) of a light without GL_NORMALIZE (equation.POW_BOUND)
-    assert report["compile"]["groups"]["GL pixel none L0d"]["nodes"] == 25
+    # one directional light without GL_NORMALIZE: 27 nodes, test_structure.NODE_COUNTS derives them
+    # (the material's products and the specular bound 2^(64/s) among them, constants Cycles folds)
+    assert report["compile"]["groups"]["GL pixel none L0d"]["nodes"] == 27
     assert (out / "side_by_side.png").stat().st_size > 0 and (out / "blender.exr").exists()
 
 

@@ -148,7 +148,13 @@ def test_structure(face, mode, two_side, tracked):
     n_on = len([n for n in on.nodes if n.bl_idname != "NodeFrame"])
     assert attrs_off == 0
     assert len(colour_attributes(on)) == 1
-    assert n_on == n_off + 1
+    # one Attribute more; one-sided, the key L0d L1psa without glColor multiplies the material into
+    # each light's colours (test_structure.NODE_COUNTS): with a channel from glColor those 8 products
+    # go (e + a, 3 per light, the directional light's ambient Add) and the sums after the lights come
+    # back, 1 more for the directional light (a_cs + a_l), 2 for the spot (w·(n·VP̂), w·coef for 3
+    # terms, not 1 for its whole colour) and 3 in GL_SUM (e + a, + d·Σ, + s·Σ before the clamp)
+    products = 0 if two_side else -8 + 1 + 2 + 3
+    assert n_on == n_off + 1 + products
     assert inputs_off - inputs_on == tracked and inputs_on <= inputs_off
     assert replace(key_on, color_material_face="", color_material_mode="") == key_off
 

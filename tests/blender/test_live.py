@@ -176,6 +176,57 @@ def test_animated_light_renders_right_on_every_frame():
     assert max(errors) < 0.02, errors
 
 
+def test_keyed_colours_and_camera_render_right_per_pixel():
+    """Per pixel the group multiplies the material's colours into each light's (a_l·a_cm, d_l·d_cm,
+    s_l·s_cm, e_cm + a_cm·a_cs: nodes of its inputs, which Cycles folds) and the eye comes from the
+    camera by drivers (the directional light's ĥ folds with it): none of that is baked. Keys on
+    both lights' colours, the material's, the light model's ambient and the camera's transform
+    over two frames; each frame, rendered out of order, is the reference of its own GL scene."""
+    a = scene_dict(viewport=[72, 72])
+    b = scene_dict(viewport=[72, 72])
+    b["lights"][0].update(ambient=[0.1, 0.02, 0.05, 1.0], diffuse=[0.1, 0.25, 0.2, 1.0], specular=[0.3, 0.1, 0.1, 1.0])
+    b["lights"][1].update(ambient=[0.02, 0.06, 0.0, 1.0], diffuse=[0.1, 0.3, 0.2, 1.0], specular=[0.05, 0.2, 0.1, 1.0])
+    b["materials"]["m"]["front"].update(ambient=[0.3, 0.5, 0.2, 1.0], diffuse=[0.5, 0.7, 0.3, 1.0],
+                                        specular=[0.2, 0.4, 0.6, 1.0], emission=[0.0, 0.05, 0.1, 1.0])
+    b["light_model"]["ambient"] = [0.2, 0.1, 0.05, 1.0]
+    b["view"] = [{"look_at": {"eye": [2.0, 1.0, 4.5], "center": [0.0, 0.2, 0.0], "up": [0.0, 1.0, 0.0]}}]
+    sa, sb = sc.scene_from_dict(a), sc.scene_from_dict(b)
+    built = imported(viewport=[72, 72])
+    scene, mat, cam = built.scene, built.materials["m"], built.scene.camera
+    assert group_of(mat).name == "GL pixel none L0d L1psa" and "GL_PRODUCTS" in [n.label for n in group_of(mat).nodes]
+    from mathutils import Matrix
+
+    keyed = [(light(0), f"gl_{ch}", sb.lights[0]) for ch in ("ambient", "diffuse", "specular")]
+    keyed += [(light(1), f"gl_{ch}", sb.lights[1]) for ch in ("ambient", "diffuse", "specular")]
+    front = sb.materials["m"].front
+    for frame in (1, 2):
+        for obj, prop, sl in keyed:
+            if frame == 2:
+                obj[prop] = list(getattr(sl.light, prop[3:]))
+            obj.keyframe_insert(f'["{prop}"]', frame=frame)
+        for ch in ("ambient", "diffuse", "specular", "emission"):
+            if frame == 2:
+                mat[f"gl_front_{ch}"] = list(getattr(front, ch))
+            mat.keyframe_insert(f'["gl_front_{ch}"]', frame=frame)
+        if frame == 2:
+            scene["gl_ambient"] = list(sb.light_model.ambient)
+            pl = space_mapping.placement(sb)
+            cam.matrix_world = Matrix(pl.camera_matrix(space_mapping.camera_params(sb)).tolist())
+        scene.keyframe_insert('["gl_ambient"]', frame=frame)
+        cam.keyframe_insert("location", frame=frame)
+        cam.keyframe_insert("rotation_euler", frame=frame)
+    errors = []
+    for frame, s in ((2, sb), (1, sa), (2, sb)):
+        scene.frame_set(frame)
+        blender = exact_render.render(scene).rgba
+        ref = render.render(s, "pixel")
+        mask = compare.interior_mask(ref.coverage & (blender[..., 3] > 0))
+        errors.append(compare.compare(blender, ref.rgba, mask).max_error_255)
+        assert mask.sum() > 300
+    assert np.abs(render.render(sa, "pixel").rgba - render.render(sb, "pixel").rgba).max() > 0.05
+    assert max(errors) < 0.02, errors
+
+
 @pytest.mark.parametrize("method", ["pixel", "smooth"])
 def test_keyframed_structure_recompiles_per_frame(method):
     """A keyframed structural value (LIGHT1's gl_enabled: on at frame 1, off at frame 2) takes

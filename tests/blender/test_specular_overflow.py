@@ -93,8 +93,19 @@ def test_mesa_departs_where_a_zero_meets_the_overflow(gl):
 
 
 def _pow_bounds(tree):
-    return sum(1 for n in tree.nodes if n.bl_idname == "ShaderNodeMath" and n.operation == "MINIMUM"
-               and "n.h^s bounded" in n.name)
+    """The bounded bases clamp(n·ĥ, 0, P^(1/s)) (equation.POW_BOUND): a Clamp whose max is 2^(64/s),
+    Math POWER of 2 and 64/s of the Shininess input."""
+    def bound_of_shininess(sock):
+        if not sock.links:
+            return False
+        pw = sock.links[0].from_node
+        if pw.bl_idname != "ShaderNodeMath" or pw.operation != "POWER" or pw.inputs[0].default_value != 2.0:
+            return False
+        div = pw.inputs[1].links[0].from_node
+        return (div.operation == "DIVIDE" and div.inputs[0].default_value == 64.0
+                and div.inputs[1].links[0].from_socket.name == "Front shininess")
+    return sum(1 for n in tree.nodes if n.bl_idname == "ShaderNodeClamp" and n.clamp_type == "MINMAX"
+               and bound_of_shininess(n.inputs["Max"]))
 
 
 @pytest.mark.parametrize("normal_mode, bounds", [("none", 1), ("rescale", 1), ("normalize", 0)])

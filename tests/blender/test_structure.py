@@ -110,8 +110,15 @@ def test_one_sided_has_no_back_material_and_no_backfacing():
 def test_secondary_colour_only_with_separate_specular():
     single = compiler.build_lighting_group(StateKey(lights=(D0,)))
     separate = compiler.build_lighting_group(StateKey(lights=(D0,), separate_specular=True))
-    assert "sum secondary" not in names(single) and "sum + s" in names(single)
-    assert {"sum secondary", "sum secondary clamped", "sum colour sum", "sum final"} <= set(names(separate))
+    # one-sided, the sums are the colours (equation.premultiplies): the specular goes into the
+    # primary sum, or into a sum of its own, clamped on its own
+    assert "L0 sum s" in names(single) and "sum secondary clamped" not in names(single)
+    assert single.nodes["L0 sum s"].inputs[2].links[0].from_node.name == "L0 sum d"  # onto the primary
+    assert {"sum secondary clamped", "sum colour sum", "sum final"} <= set(names(separate))
+    assert separate.nodes["L0 sum s"].operation == "SCALE"  # a sum of its own
+    two = names(compiler.build_lighting_group(StateKey(lights=(D0,), two_side=True, separate_specular=True)))
+    assert "sum secondary" in two and "sum + s" not in two and "sum + s" in names(
+        compiler.build_lighting_group(StateKey(lights=(D0,), two_side=True)))
 
 
 def test_normal_modes_emit_their_own_step():
@@ -131,39 +138,65 @@ def test_normal_modes_emit_their_own_step():
 #   GL_NORMALIZE +1 (Normalize). Two-sided: + det M⁻¹ (Cross, Dot), mirrored (Less Than), back
 #   (Subtract, Absolute), Geometry (Backfacing), sign (Multiply Add), ±n (Scale), and a front/back
 #   Mix per material channel (emission, ambient, diffuse, specular, shininess) = 8 + 13 = 21.
+# - GL_SPECULAR_BOUND, without GL_NORMALIZE (normals may be longer than 1) and with a pow: P^(1/s)
+#   = 2^(64/s) (Divide, Power) = 2 per group (equation.POW_BOUND); each light's max(n·ĥ, 0) is
+#   then the Clamp to [0, P^(1/s)], so a light costs the same with or without it.
+# One-sided, no glColor channel (equation.premultiplies: the material's colours go into each
+# light's before the sums):
+# - GL_PRODUCTS: e_cm + a_cm·a_cs (Multiply Add) 1, per light a_l·a_cm, d_l·d_cm, s_l·s_cm (3
+#   Multiply), per light of weight 1 (directional, or positional without cone and attenuation) the
+#   Add of its ambient product: directional or plain positional 4, weighted 3.
 # - a directional light, infinite viewer (ĥ from the rig): n·VP̂, max, f, n·ĥ, max, pow, f·pow = 7,
-#   + its Σ terms: a_cs + a_l (Add), d and s (Scale for the first light, Multiply Add after) = 10.
-#   A directional spot the same (its constant factor is in the rig's spotlit colours): 10.
-#   Shininess 0: n·VP̂, max, f + 3 sums = 6.
+#   + d and s (2 Multiply Add onto the colour) = 9. A directional spot the same (its constant
+#   factor is in the rig's spotlit colours): 9. Shininess 0: n·VP̂, max, f + 2 = 5. Separate
+#   specular: the d Multiply Add, s a Scale (the first light) or Multiply Add into its own sum: 9.
 # - a positional light: VP (Subtract), VP̂ (Normalize), n·VP̂, max, f, ĥ (Add, Normalize), n·ĥ, max,
-#   pow, f·pow = 11, + 3 sums = 14. Attenuation +3 (Length, 2 Multiply Add) + 1 (Divide: att, or
-#   spot/den with a cone) + w·(n·VP̂), w·coef (2 Multiply); a cone +5 (Dot, clamped Multiply, Power,
-#   Greater Than, Mix) and the same 2 products. With a weight, the first ambient term is a Multiply
-#   Add onto a_cs (no Add): positional attenuated 14 + 4 + 2 = 20, spot 14 + 5 + 2 = 21, spot and
-#   attenuation 14 + 3 + 5 + 1 + 2 = 25.
+#   pow, f·pow = 11, + 2 Multiply Add = 13. Attenuation +3 (Length, 2 Multiply Add) + 1 (Divide: att,
+#   or spot/den with a cone); a cone +5 (Dot, clamped Multiply, Power, Greater Than, Mix); with a
+#   weight the light's colour is a_l·a_cm + d·(n·VP̂) + s·coef (2 Multiply Add) and the weight
+#   multiplies it into the sum once (1 Multiply Add), 3 instead of 2: attenuated 13 + 4 + 1 = 18,
+#   spot 13 + 5 + 1 = 19, spot and attenuation 13 + 3 + 5 + 1 + 1 = 23.
 # - a local viewer: ê = normalize(E − P) (GL_VIEWER: Subtract, Normalize) = 2, and the directional
-#   light computes ĥ itself (Add, Normalize): 12.
-# - GL_SUM: e + a·(a_cs + Σ a_l), + d·Σ, + s·Σ (3 Multiply Add), clamp (Mix) = 4; separate specular:
-#   e + a, + d (2), s·Σ (Multiply), 3 clamps, the colour sum (Add) = 7. No lights: e + a, clamp = 2.
-# - without GL_NORMALIZE (normals may be longer than 1), each light with a pow has one more node,
-#   min((n·ĥ)^s, 2^64) (equation.POW_BOUND): B = 1 per such light below.
+#   light computes ĥ itself (Add, Normalize): 11.
+# - GL_SUM: the sum is the colour: clamp (Mix) = 1; separate specular: 2 clamps, the colour sum
+#   (Add), its clamp = 4.
+# Two-sided (the material is picked per pixel: no products):
+# - a directional light: 7 + its Σ terms: a_cs + a_l (Add), d and s (Scale for the first light,
+#   Multiply Add after) = 10; GL_SUM: e + a·(a_cs + Σ a_l), + d·Σ, + s·Σ (3 Multiply Add), clamp = 4.
+# No lights: GL_SUM e + a, clamp = 2.
 NODE_COUNTS = {
-    StateKey(lights=(D0,)): 8 + 2 + 10 + 4 + 1,  # 25
-    StateKey(lights=(D0,), front_shininess_zero=True): 8 + 2 + 6 + 4,  # 20
-    StateKey(lights=(LightKey(0),)): 9 + 2 + 14 + 4 + 1,  # 30
-    StateKey(lights=(LightKey(0, attenuated=True),)): 9 + 2 + 20 + 4 + 1,  # 36
-    StateKey(lights=(LightKey(0, spot=True),)): 9 + 2 + 21 + 4 + 1,  # 37
-    StateKey(lights=(LightKey(1, spot=True, attenuated=True),)): 9 + 2 + 25 + 4 + 1,  # 41
-    StateKey(lights=(LightKey(0, True, spot=True),)): 8 + 2 + 10 + 4 + 1,  # 25
-    StateKey(lights=(D0,), local_viewer=True): 9 + 2 + 2 + 12 + 4 + 1,  # 30
-    StateKey(lights=(D0,), two_side=True): 21 + 2 + 10 + 4 + 1,  # 38
-    StateKey(lights=(D0,), separate_specular=True): 8 + 2 + 10 + 7 + 1,  # 28
-    StateKey(lights=(D0,), normal_mode="rescale"): 8 + 7 + 2 + 10 + 4 + 1,  # 32
-    StateKey(lights=(D0,), normal_mode="normalize"): 8 + 1 + 2 + 10 + 4,  # 25
-    StateKey(lights=(D0, LightKey(1))): 9 + 2 + 10 + 14 + 4 + 2,  # 41
+    StateKey(lights=(D0,)): 8 + 2 + 4 + 1 + 2 + 9 + 1,  # 27
+    StateKey(lights=(D0,), front_shininess_zero=True): 8 + 2 + 4 + 1 + 5 + 1,  # 21
+    StateKey(lights=(LightKey(0),)): 9 + 2 + 4 + 1 + 2 + 13 + 1,  # 32
+    StateKey(lights=(LightKey(0, attenuated=True),)): 9 + 2 + 3 + 1 + 2 + 18 + 1,  # 36
+    StateKey(lights=(LightKey(0, spot=True),)): 9 + 2 + 3 + 1 + 2 + 19 + 1,  # 37
+    StateKey(lights=(LightKey(1, spot=True, attenuated=True),)): 9 + 2 + 3 + 1 + 2 + 23 + 1,  # 41
+    StateKey(lights=(LightKey(0, True, spot=True),)): 8 + 2 + 4 + 1 + 2 + 9 + 1,  # 27
+    StateKey(lights=(D0,), local_viewer=True): 9 + 2 + 2 + 4 + 1 + 2 + 11 + 1,  # 32
+    StateKey(lights=(D0,), two_side=True): 21 + 2 + 2 + 10 + 4,  # 39
+    StateKey(lights=(D0,), separate_specular=True): 8 + 2 + 4 + 1 + 2 + 9 + 4,  # 30
+    StateKey(lights=(D0,), normal_mode="rescale"): 8 + 7 + 2 + 4 + 1 + 2 + 9 + 1,  # 34
+    StateKey(lights=(D0,), normal_mode="normalize"): 8 + 1 + 2 + 4 + 1 + 9 + 1,  # 26
+    StateKey(lights=(D0, LightKey(1))): 9 + 2 + 1 + 4 + 4 + 2 + 9 + 13 + 1,  # 45 (products 1 + 4 + 4)
     StateKey(lights=()): 2 + 2,  # 4
     StateKey(lighting=False): 3,
 }
+
+# Of those, the nodes Cycles runs per shading point (builder.per_point_nodes): all but the group's
+# I/O and what depends on its inputs alone (drivers and the rig: constants Cycles folds), i.e. the
+# products, the specular bound of one-sided keys, and a_cs + a_l of unweighted lights two-sided.
+PER_POINT = {
+    StateKey(lights=(D0,)): 27 - 2 - 5 - 2,  # 18
+    StateKey(lights=(LightKey(1, spot=True, attenuated=True),)): 41 - 2 - 4 - 2,  # 33
+    StateKey(lights=(D0,), two_side=True): 39 - 2 - 1,  # 36: the Mix of s makes the bound per point
+    StateKey(lights=(D0, LightKey(1))): 45 - 2 - 9 - 2,  # 32
+    StateKey(lights=(D0,), normal_mode="normalize"): 26 - 2 - 5,  # 19: no bound under GL_NORMALIZE
+}
+
+
+@pytest.mark.parametrize("key", list(PER_POINT), ids=[k.name() for k in PER_POINT])
+def test_per_point_nodes_per_key(key):
+    assert builder.per_point_nodes(compiler.build_lighting_group(key)) == PER_POINT[key]
 
 
 @pytest.mark.parametrize("key", list(NODE_COUNTS), ids=[k.name() for k in NODE_COUNTS])
@@ -176,7 +209,10 @@ def test_node_count_per_key(key):
         expected = ["GL_UNLIT"]
     else:
         viewer = ["GL_VIEWER"] if key.local_viewer and compiler.uses_pow(key) else []
-        expected = ["GL_SURFACE"] + viewer + [f"GL_LIGHT{l.index}" for l in key.lights] + ["GL_SUM"]
+        products = ["GL_PRODUCTS"] if compiler.equation.premultiplies(key) else []
+        bound = ["GL_SPECULAR_BOUND"] if compiler.uses_pow(key) and key.normal_mode != "normalize" else []
+        expected = (["GL_SURFACE"] + viewer + products + bound + [f"GL_LIGHT{l.index}" for l in key.lights]
+                    + ["GL_SUM"])
     assert frames == expected
 
 

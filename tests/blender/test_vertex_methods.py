@@ -182,19 +182,22 @@ def test_geometry_groups_emit_only_what_the_key_needs():
         return sorted(n.label for n in g.nodes if n.bl_idname == "NodeFrame")
 
     d = group(lights=(LightKey(0, directional=True),))
-    assert frames(d) == ["GL_LIGHT0", "GL_SUM", "GL_VERTEX"]
+    assert frames(d) == ["GL_LIGHT0", "GL_SPECULAR_BOUND", "GL_SUM", "GL_VERTEX"]
     # GL_VERTEX 8 (M: Object Info + Self Object; M⁻ᵀ: Invert, Transpose; gl_normal or Blender's
     # normal: Named Attribute, Normal, Switch; n·M⁻¹: Transform Direction; no P: a directional light
-    # and the infinite viewer never read it), GL_LIGHT0 11 (n·VP̂, max, f, n·ĥ with ĥ from the rig,
-    # max, pow, min(pow, 2^64) as GL_NORMALIZE is off (equation.POW_BOUND), f·pow; a_cs + a_l,
-    # Scale d, Scale s), GL_SUM 4 (3 Multiply Add, clamp), in/out 2
-    assert sum(count_nodes(d).values()) == 8 + 11 + 4 + 2 and count_nodes(d).get("ShaderNodeMath", 0) == 6
+    # and the infinite viewer never read it), GL_SPECULAR_BOUND 2 (64/s, 2^(64/s): GL_NORMALIZE is
+    # off, equation.POW_BOUND), GL_LIGHT0 10 (n·VP̂, max, f, n·ĥ with ĥ from the rig, its Clamp to
+    # [0, 2^(64/s)], pow, f·pow; a_cs + a_l, Scale d, Scale s), GL_SUM 4 (3 Multiply Add, clamp),
+    # in/out 2; Math: max, f, pow, f·pow and the bound's 2
+    assert sum(count_nodes(d).values()) == 8 + 2 + 10 + 4 + 2 and count_nodes(d).get("ShaderNodeMath", 0) == 6
+    assert count_nodes(d, "GL_LIGHT0")["ShaderNodeClamp"] == 1
     spot = group(lights=(LightKey(0, directional=False, spot=True),))
     assert count_nodes(spot, "GL_LIGHT0")["ShaderNodeMath"] > count_nodes(d, "GL_LIGHT0")["ShaderNodeMath"]
     s0 = group(lights=(LightKey(0, directional=True),), front_shininess_zero=True)
     assert not any(n.bl_idname == "ShaderNodeMath" and n.operation == "POWER" for n in s0.nodes)
     two = group(lights=(LightKey(0, directional=True),), two_side=True)
-    assert frames(two) == ["GL_LIGHT0 (back)", "GL_LIGHT0 (front)", "GL_SUM (back)", "GL_SUM (front)", "GL_VERTEX"]
+    assert frames(two) == ["GL_LIGHT0 (back)", "GL_LIGHT0 (front)", "GL_SPECULAR_BOUND (back)",
+                           "GL_SPECULAR_BOUND (front)", "GL_SUM (back)", "GL_SUM (front)", "GL_VERTEX"]
     assert [s.name for s in two.interface.items_tree if getattr(s, "in_out", "") == "OUTPUT"] == ["Front primary", "Back primary"]
     flat = group(method="flat", lights=(LightKey(0, directional=True),))
     assert "GL_FLAT" in frames(flat) and "GL_FLAT" not in frames(d)

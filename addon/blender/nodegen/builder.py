@@ -119,6 +119,13 @@ class Builder:
         self.feed(self._by_id(n.inputs, f"B_{suffix}"), b)
         return self._by_id(n.outputs, f"Result_{suffix}")
 
+    def clamp(self, value, lo, hi, *, name=None, label=None) -> NodeSocket:
+        """min(max(value, lo), hi): one Clamp node (MINMAX)."""
+        n = self.node("ShaderNodeClamp", name, label, clamp_type="MINMAX")
+        for sock, v in zip(n.inputs, (value, lo, hi)):
+            self.feed(sock, v)
+        return n.outputs[0]
+
     def clamp01(self, colour, *, name=None, label="clamp [0, 1]") -> NodeSocket:
         """Each channel clamped to [0, 1] (a Mix at factor 0 with a clamped result)."""
         return self.mix("RGBA", colour, (0.0, 0.0, 0.0, 1.0), 0.0, clamp_result=True, name=name, label=label)
@@ -270,3 +277,25 @@ def count_nodes(tree, frame_label: str | None = None) -> dict[str, int]:
             continue
         counts[n.bl_idname] = counts.get(n.bl_idname, 0) + 1
     return counts
+
+
+# nodes whose value varies over a shading point; Cycles folds every other node whose inputs are all
+# constant (the group's inputs are: rig outputs and material values come from drivers)
+PER_POINT_SOURCES = {"ShaderNodeNewGeometry", "ShaderNodeAttribute", "ShaderNodeVectorTransform",
+                     "ShaderNodeTexCoord", "ShaderNodeObjectInfo"}
+
+
+def per_point_nodes(tree) -> int:
+    """How many of a lighting group's nodes run per shading point: the sources above and every
+    node fed by one (the group's inputs taken as constants, frames and group I/O not counted)."""
+    fed: dict = {}
+
+    def varies(node) -> bool:
+        if node.name not in fed:
+            fed[node.name] = False  # no cycles in a shader tree; guards the recursion anyway
+            fed[node.name] = node.bl_idname in PER_POINT_SOURCES or any(
+                varies(link.from_node) for sock in node.inputs for link in sock.links)
+        return fed[node.name]
+
+    return sum(1 for n in tree.nodes if n.bl_idname not in ("NodeFrame", "NodeGroupInput", "NodeGroupOutput")
+               and varies(n))

@@ -42,7 +42,7 @@ import bpy
 from . import clipping, colour_clamp, disposal, draw_keys, equation, per_vertex, shear, user_nodes
 from ...core.state import GLStateError
 from .. import stored_state
-from .drivers import (COS_CUTOFF, LEN_D, ROT_ROWS, camera_eye, drive_material_inputs, driven_nodes, eye_vars,
+from .drivers import (COS_CUTOFF, LEN_D, ROT_ROWS, drive_material_inputs, driven_nodes, eye_vars,
                       prop_var, quat_vars, rotated, revive, transform_var)
 from .equation import group_inputs, material_sockets, rig_sockets, uses_pow
 from .key import KEY_PROP, LightKey, StateKey
@@ -104,6 +104,8 @@ def build_lighting_group(key: StateKey):
                 attr = b.node("ShaderNodeAttribute", "normal attribute", f"n ({attr_name})",
                               attribute_type="GEOMETRY", attribute_name=attr_name)
                 n_obj = attr.outputs["Vector"]
+                # the columns of M⁻¹ dotted with n; not the Vector Transform of a NORMAL, which is
+                # M⁻ᵀ·n normalised in Cycles but not in EEVEE (32/255 off under GL_NORMALIZE and a shear)
                 n = b.combine(*(b.vmath("DOT_PRODUCT", c, n_obj, name=f"n.c{i}", label=f"(n·M⁻¹){'xyz'[i]}")
                                 for i, c in enumerate(cols)), name="n M^-1", label="n·M⁻¹ (world)").outputs[0]
                 if key.normal_mode == "rescale":
@@ -156,7 +158,7 @@ def build_lighting_group(key: StateKey):
         clipping.emit_clipped(b, geo("Position"), inp)
     eye = equation.emit_eye(b, key, pos, inp)
 
-    sums = equation.emit_lights(b, key, n, pos, eye, mat, inp)
+    sums = equation.emit_lights(b, key, n, pos, eye, mat, inp, products=equation.premultiplies(key))
     colour, _ = equation.emit_colours(b, key, sums, mat, inp, add=True)
     b.group_output("Color", colour)
     b.layout()
@@ -247,8 +249,8 @@ def group_index() -> dict:
 
 # the rig's outputs per light kind; a new number rebuilds every rig built before (a rig only gains
 # outputs, so a group compiled before still finds all of its inputs). 2: directional half vectors
-# and spotlit colours
-RIG_OUTPUTS = 2
+# and spotlit colours; 3: the shader rig's eye by drivers (it was a Vector Transform)
+RIG_OUTPUTS = 3
 
 
 def _rig_key_text(scene, lights, local_viewer: bool) -> str:
@@ -310,15 +312,10 @@ def build_rig(tree, scene, lights: list[stored_state.LightData], local_viewer: b
 
     with b.frame("GL_LIGHT_MODEL", "model "):
         b.group_output("Scene ambient", rgb("ambient", scene, "gl_ambient"))
-        cam = scene.camera
-        eye_axis = None
-        if b.tree.bl_idname == "GeometryNodeTree":  # no Vector Transform: the camera's transform by drivers
-            eye_axis = _eye_by_drivers(b, vector, cam, local_viewer)
-        else:
-            for lv in ((True, False) if local_viewer == "both" else (local_viewer,)):
-                eye = camera_eye(b, vector, cam, lv)
-                b.group_output("Eye position" if lv else "Eye axis", eye)
-                eye_axis = eye_axis if lv else eye
+        # the scene camera's transform by drivers, in shader and geometry rigs alike: a constant
+        # for the render, so Cycles folds what depends on it alone (a directional light's ĥ for
+        # the infinite viewer); a Vector Transform (camera → world) would run per shading point
+        eye_axis = _eye_by_drivers(b, vector, scene.camera, local_viewer)
     for l, lk, p in zip(lights, keys, equation.light_prefixes(l.index for l in lights)):
         o = l.obj
         with b.frame(f"GL_LIGHT{l.index}" if p == f"L{l.index} " else f"GL_LIGHT{l.index} {o.name}", p):

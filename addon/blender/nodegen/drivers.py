@@ -12,8 +12,6 @@ its targets, and revive() clears the flag of our drivers whose targets resolve a
 """
 from __future__ import annotations
 
-from .equation import COLOUR
-
 def prop_var(idblock, path: str):
     return ("SINGLE_PROP", idblock, path)
 
@@ -131,6 +129,7 @@ def driven_nodes(b):
 
 def drive_material_inputs(node, mat, sockets) -> None:
     """The group node's material inputs follow the material's custom properties (drivers)."""
+    from .equation import COLOUR  # here: equation → clipping → drivers would be circular at import
     for name, kind, prop in sockets:
         sock = node.inputs[name]
         if kind == COLOUR:

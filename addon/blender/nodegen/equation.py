@@ -161,7 +161,13 @@ def add_group_sockets(b: Builder, inputs, outputs=None) -> None:
 # same side of [0, 1], so the clamped colour (§2.14.8) is GL's. It can differ only for
 # 0 < |k| < 5.4e-20·(1 + |R|), or for two overflowing lights of opposite-signed specular products;
 # and k·P stays finite in float32 for |k| < FLT_MAX/P = 1.8e19 (docs/limits.md).
+# The bound is put on the base, in the Clamp that also does max(n·ĥ, 0): pow is increasing for
+# s > 0, so clamp(n·ĥ, 0, P^(1/s))^s = min(max(n·ĥ, 0)^s, P) with one node fewer per light; for
+# s = 0 Blender's safe 64/0 = 0 makes the bound 1, and x⁰ = 1 either way. P^(1/s) = 2^(64/s)
+# depends on the shininess alone, a constant Cycles folds (inf in float32 for s ≤ 0.5: no bound,
+# and none is needed, x^s ≤ FLT_MAX^s stays finite).
 POW_BOUND = 2.0 ** 64
+POW_BOUND_LOG2 = 64.0
 
 
 def normals_may_exceed_one(key: StateKey) -> bool:
@@ -182,12 +188,62 @@ def emit_eye(b: Builder, key: StateKey, pos, inp):
                        name="e", label="ê (local viewer)")
 
 
-def emit_lights(b: Builder, key: StateKey, n, pos, eye, mat: dict, inp, face: str = "") -> dict:
+def premultiplies(key: StateKey) -> bool:
+    """Does the per-pixel group multiply the material's colours into each light's before the
+    sums (emit_lights' products)? Only where the material is one constant per group node: one
+    face (two-sided, the face's material is picked per pixel) and no channel from glColor."""
+    return (key.lighting and bool(key.lights) and not key.needs_back
+            and not any(key.tracks("front", ch) for ch in ("emission", "ambient", "diffuse", "specular")))
+
+
+def emit_lights(b: Builder, key: StateKey, n, pos, eye, mat: dict, inp, face: str = "",
+                products: bool = False) -> dict:
     """Σ over the key's lights of att·spot·a_l, att·spot·(n·VP̂)·d_l and att·spot·f·(n·ĥ)^s·s_l
-    (sockets, None for no light). `face` names the frames and nodes when a group lights both faces."""
+    (sockets, None for no light). `face` names the frames and nodes when a group lights both faces.
+
+    products (premultiplies(key)): the material's colours are multiplied into each light's first
+    (a_l·a_cm, d_l·d_cm, s_l·s_cm: nodes of the group's inputs alone, constants Cycles folds, and
+    live as those inputs are) and the sums are GL's colours themselves: {"p": e_cm + a_cm·a_cs +
+    Σ …, "s": the specular sum with GL_SEPARATE_SPECULAR_COLOR}. The constant part (emission,
+    the scene's and the unweighted lights' ambient) is summed first, so it folds too; per pixel a
+    light then costs two multiply-adds, an attenuated or spot one three (its weight applied once
+    to its whole colour), and the material's three products after the sums go."""
     suffix, prefix = (f" ({face})", f"{face} ") if face else ("", "")
     # Σ a_l starts at the light model's ambient: a_cs + Σ a_l takes no add of its own
     sums = {"a": inp("Scene ambient") if key.lights else None, "d": None, "s": None}
+    product = {}
+    if products:
+        with b.frame(f"GL_PRODUCTS{suffix}", f"{prefix}product "):
+            base = b.vmath("MULTIPLY_ADD", mat["ambient"], inp("Scene ambient"), mat["emission"], name="e + a",
+                           label="e_cm + a_cm·a_cs")
+            for lk in key.lights:
+                spotlit = SPOTLIT if lk.directional and lk.spot else ""
+                for ch in ("ambient", "diffuse", "specular"):
+                    product[lk.index, ch] = b.vmath("MULTIPLY", inp(f"L{lk.index} {spotlit}{ch}"), mat[ch],
+                                                    name=f"L{lk.index} {ch}", label=f"L{lk.index} {ch}·{ch}_cm")
+                if lk.directional or not (lk.spot or lk.attenuated):  # weight 1: the ambient is a constant
+                    base = b.vmath("ADD", product[lk.index, "ambient"], base, name=f"+ L{lk.index} ambient",
+                                   label=f"+ L{lk.index} a_l·a_cm")
+        sums = {"p": base, "s": None}
+
+    def add_products(i: int, weight, ndl, coef):
+        a, d, s = (product[i, ch] for ch in ("ambient", "diffuse", "specular"))
+        separate = key.separate_specular
+        if weight is None:
+            sums["p"] = b.vmath("MULTIPLY_ADD", d, ndl, sums["p"], name="sum d", label="+ (n·VP̂)·d_l·d_cm")
+            if not separate:
+                sums["p"] = b.vmath("MULTIPLY_ADD", s, coef, sums["p"], name="sum s", label="+ f·(n·ĥ)^s·s_l·s_cm")
+        else:  # one weight for the light's whole colour
+            own = b.vmath("MULTIPLY_ADD", d, ndl, a, name="own", label="a_l·a_cm + (n·VP̂)·d_l·d_cm")
+            if not separate:
+                own = b.vmath("MULTIPLY_ADD", s, coef, own, name="own s", label="+ f·(n·ĥ)^s·s_l·s_cm")
+            sums["p"] = b.vmath("MULTIPLY_ADD", own, weight, sums["p"], name="sum", label="+ att·spot·(…)")
+            if separate:
+                coef = b.math("MULTIPLY", weight, coef, name="w coef")
+        if separate:
+            sums["s"] = (b.scale(s, coef, name="sum s", label="Σ att·spot·f·(n·ĥ)^s·s_l·s_cm") if sums["s"] is None
+                         else b.vmath("MULTIPLY_ADD", s, coef, sums["s"], name="sum s",
+                                      label="Σ att·spot·f·(n·ĥ)^s·s_l·s_cm"))
 
     def accumulate(term: str, colour, weight, label: str):
         prev = sums[term]
@@ -197,6 +253,12 @@ def emit_lights(b: Builder, key: StateKey, n, pos, eye, mat: dict, inp, face: st
             sums[term] = b.scale(colour, weight, name=f"sum {term}", label=label)
         else:
             sums[term] = b.vmath("MULTIPLY_ADD", colour, weight, prev, name=f"sum {term}", label=label)
+
+    bound = None  # P^(1/s) = 2^(64/s), once per group: a constant Cycles folds (one-sided)
+    if uses_pow(key) and normals_may_exceed_one(key):
+        with b.frame(f"GL_SPECULAR_BOUND{suffix}", f"{prefix}bound "):
+            bound = b.math("POWER", 2.0, b.math("DIVIDE", POW_BOUND_LOG2, mat["shininess"], name="64/s"),
+                           name="P^(1/s)", label="2^(64/s) = P^(1/s)")
 
     for lk in key.lights:
         i = lk.index
@@ -237,14 +299,18 @@ def emit_lights(b: Builder, key: StateKey, n, pos, eye, mat: dict, inp, face: st
                 else:
                     h = b.vmath("NORMALIZE", b.vmath("ADD", vp, eye, name="h", label="VP̂ + ê"), name="h unit",
                                 label="ĥ")
-                ndh = b.math("MAXIMUM", b.vmath("DOT_PRODUCT", n, h, name="n.h", label="n·ĥ"), 0.0,
-                             name="n.h+", label="max(n·ĥ, 0)")
+                ndh = b.vmath("DOT_PRODUCT", n, h, name="n.h", label="n·ĥ")
+                if normals_may_exceed_one(key):  # min((n·ĥ)^s, P) as the base's bound: one Clamp
+                    ndh = b.clamp(ndh, 0.0, bound, name="n.h+ bounded", label="clamp(n·ĥ, 0, P^(1/s))")
+                else:
+                    ndh = b.math("MAXIMUM", ndh, 0.0, name="n.h+", label="max(n·ĥ, 0)")
                 pw = b.math("POWER", ndh, mat["shininess"], name="n.h^s", label="(n·ĥ)^shininess")
-                if normals_may_exceed_one(key):
-                    pw = b.math("MINIMUM", pw, POW_BOUND, name="n.h^s bounded", label="min((n·ĥ)^s, 2⁶⁴)")
                 coef = b.math("MULTIPLY", pw, lit, name="spec coef", label="f·(n·ĥ)^s")
             else:
                 coef = lit  # shininess 0: 0⁰ = 1, the coefficient is f alone (Mesa's emit_degenerate_lit)
+            if products:
+                add_products(i, weight, ndl, coef)
+                continue
             wd = ndl if weight is None else b.math("MULTIPLY", weight, ndl, name="w n.VP")
             wc = coef if weight is None else b.math("MULTIPLY", weight, coef, name="w coef")
             accumulate("a", colour["ambient"], weight, "a_cs + Σ att·spot·a_l")
@@ -260,10 +326,13 @@ def emit_colours(b: Builder, key: StateKey, sums: dict, mat: dict, inp, face: st
     suffix, prefix = (f" ({face})", f"{face} ") if face else ("", "")
     has_lights = bool(key.lights)
     with b.frame("GL_SUM" + suffix, prefix + "sum "):
-        ambient = inp("Scene ambient") if sums["a"] is None else sums["a"]  # a_cs + Σ a_l
-        prim = b.vmath("MULTIPLY_ADD", mat["ambient"], ambient, mat["emission"], name="e + a", label="e + a·(…)")
-        secondary = None
-        if has_lights:
+        if "p" in sums:  # emit_lights' products: the sums are the colours
+            prim, secondary = sums["p"], sums["s"]
+        else:
+            ambient = inp("Scene ambient") if sums["a"] is None else sums["a"]  # a_cs + Σ a_l
+            prim = b.vmath("MULTIPLY_ADD", mat["ambient"], ambient, mat["emission"], name="e + a", label="e + a·(…)")
+            secondary = None
+        if has_lights and "p" not in sums:
             prim = b.vmath("MULTIPLY_ADD", mat["diffuse"], sums["d"], prim, name="+ d", label="+ d_cm·Σ")
             if key.separate_specular:
                 secondary = b.vmath("MULTIPLY", mat["specular"], sums["s"], name="secondary", label="s_cm·Σ")
