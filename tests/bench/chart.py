@@ -20,7 +20,10 @@ Writes OUT/chart-speed-accuracy.{csv,png}, OUT/chart-nodes.{csv,png} (the specia
 against the uber tree as lights are added: nodes, and EEVEE cold compile time) and
 OUT/chart-pixel-nodes.{csv,png} (Cycles at 1920×1080 as lights are added, 1 to 8 of
 bench_addon.MIXED_LIGHTS: per pixel, per vertex and a plain Emission material; the per-pixel
-group's nodes against its render time). `--only pixel-nodes` makes that chart alone.
+group's nodes, and those that run per shading point, against its render time). `--only
+pixel-nodes` makes that chart alone; `--before OLD.csv` (the same run on an older commit's add-on,
+PYTHONPATH on it) draws that commit's per-pixel curve beside it and keeps it as
+OUT/chart-pixel-nodes-before.csv.
 """
 from __future__ import annotations
 
@@ -426,7 +429,7 @@ def plot_pixel_nodes(rows: list[dict], path: Path, before: list[dict] | None = N
     plain = {r["lights"]: r["median_s"] for r in rows if r["method"] == "plain"}
     if plain:
         b.axhline(1.0, color="grey", ls="--", lw=0.8, label="plain Emission")
-        b.set_xlabel("nodes in the material's group (per vertex: its shade group); per point: with the rig's")
+        b.set_xlabel("nodes: the material's group (per vertex: its shade group); per point: group + rig")
         b.set_ylabel("render time ÷ plain Emission (same run)")
         b.set_xlim(left=0)
         b.set_ylim(bottom=0)

@@ -37,3 +37,7 @@ def test_quick_chart(tmp_path):
     # the per-pixel group grows with the lights; per vertex the per-pixel part is the same 2 nodes
     nodes = {(int(r["lights"]), r["method"]): int(r["nodes"]) for r in pixel}
     assert nodes[(8, "pixel")] > nodes[(1, "pixel")] and nodes[(1, "smooth")] == nodes[(8, "smooth")]
+    # per shading point, 1 directional light: test_structure.PER_POINT's 18 (the group's 27 nodes
+    # but its I/O, 5 products and the 2-node bound), none in the rig (its eye is by drivers)
+    per_point = {(int(r["lights"]), r["method"]): int(r["per_point"]) for r in pixel}
+    assert per_point[(1, "pixel")] == 18 and per_point[(8, "pixel")] < nodes[(8, "pixel")]
