@@ -40,6 +40,19 @@ def test_key_canonicalisation_drops_what_cannot_matter():
     assert a.canonical().lights == (D0, LightKey(3)) and StateKey.from_json(a.to_json()) == a.canonical()
 
 
+def test_vertex_material_is_kept_only_where_it_changes_the_tree():
+    """glMaterial per vertex per pixel (pixel_variants): the group must not multiply the material
+    into each light's colours; two-sided, without lights or per vertex there are no products."""
+    k = StateKey(lights=(D0,), vertex_material=True)
+    assert k.canonical().vertex_material and k.name() == "GL pixel none L0d vm"
+    assert not compiler.equation.premultiplies(k) and compiler.equation.premultiplies(StateKey(lights=(D0,)))
+    for other in (StateKey(lights=(D0,), two_side=True, vertex_material=True),
+                  StateKey(lights=(), vertex_material=True), StateKey(method="smooth", lights=(D0,), vertex_material=True)):
+        assert not other.canonical().vertex_material
+    assert "vertex_material" not in StateKey(lights=(D0,)).to_json()  # keys without it keep their text
+    assert StateKey.from_json(k.to_json()) == k
+
+
 def test_key_of_core_state_drops_disabled_lights():
     from gl_lighting.blender.nodegen import key
 

@@ -144,3 +144,25 @@ def test_random_per_draw_scenes_with_vertex_materials_match_the_reference(seed):
 @pytest.mark.parametrize("seed", SEEDS)
 def test_random_per_draw_scenes_with_vertex_materials_match_mesa(gl, seed):
     compare_with_mesa(gl, seed, sc.scene_from_dict(full_per_draw_scene(seed)))
+
+
+def test_per_pixel_a_material_per_vertex_is_applied_after_the_sums(factory_startup):
+    """Per pixel a one-sided key multiplies its constant material into each light's colours
+    (GL_PRODUCTS, equation.premultiplies); glMaterial per vertex varies per pixel, so that draw
+    state's group (key field vertex_material, " vm") keeps the material after the sums, while the
+    ball wearing the same material keeps the products; both render as the reference's per pixel."""
+    s = sc.scene_from_dict(_quad_scene({"front": {"diffuse": DIFFUSE}}))
+    built = importer.build_scene(s, method="pixel")
+    mat = built.objects[0].material_slots[0].material
+    groups = {n.node_tree.name: n.node_tree for n in mat.node_tree.nodes if n.bl_idname == "ShaderNodeGroup"
+              and "gl_state_key" in n.node_tree}
+    assert sorted(groups) == ["GL pixel none L0d L1psa", "GL pixel none L0d L1psa vm"]
+    frames = {name: {n.label for n in g.nodes if n.bl_idname == "NodeFrame"} for name, g in groups.items()}
+    assert "GL_PRODUCTS" in frames["GL pixel none L0d L1psa"]
+    assert "GL_PRODUCTS" not in frames["GL pixel none L0d L1psa vm"]
+    bpy.data.objects["Cube"].hide_render = True
+    blender = exact_render.render(bpy.context.scene)
+    ref = render.render(s, "pixel")
+    mask = compare.interior_mask(ref.coverage & (blender.rgba[..., 3] > 0))
+    stats = compare.compare(blender.rgba, ref.rgba, mask)
+    assert mask.sum() > 1000 and stats.max_error_255 <= 0.02, stats

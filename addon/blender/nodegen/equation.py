@@ -191,8 +191,9 @@ def emit_eye(b: Builder, key: StateKey, pos, inp):
 def premultiplies(key: StateKey) -> bool:
     """Does the per-pixel group multiply the material's colours into each light's before the
     sums (emit_lights' products)? Only where the material is one constant per group node: one
-    face (two-sided, the face's material is picked per pixel) and no channel from glColor."""
-    return (key.lighting and bool(key.lights) and not key.needs_back
+    face (two-sided, the face's material is picked per pixel), no channel from glColor and no
+    glMaterial per vertex (key.vertex_material)."""
+    return (key.lighting and bool(key.lights) and not key.needs_back and not key.vertex_material
             and not any(key.tracks("front", ch) for ch in ("emission", "ambient", "diffuse", "specular")))
 
 

@@ -70,6 +70,10 @@ class StateKey:
     # per pixel, a skewed projection (nodegen/shear.py): the geometry is sheared after lighting, so
     # the group lights the vertex's unsheared position (gl_position) instead of the shading point's
     shear: bool = False
+    # per pixel, glMaterial per vertex (pixel_variants.py): some material inputs come from mesh
+    # attributes, per pixel, so the group does not multiply the material into each light's colours
+    # (equation.premultiplies); only where that would change the tree
+    vertex_material: bool = False
 
     def __post_init__(self):
         st.check_choice("method", self.method, METHODS)
@@ -123,6 +127,8 @@ class StateKey:
                         back_shininess_zero=False, normal_mode="none", normal_source="gl", shear=False)
         if k.method != "pixel":  # per vertex the modifier lights before it shears
             k = replace(k, shear=False)
+        if k.method != "pixel" or not lights or k.two_side:  # no products to leave out
+            k = replace(k, vertex_material=False)
         return k
 
     def to_json(self) -> str:
@@ -137,7 +143,7 @@ class StateKey:
             del d["color_material_face"], d["color_material_mode"]
         # fields added later, at their defaults (counter-clockwise, no culling, planes Blender's
         # camera clips on, no skew): left out, so a key without them has the text it always had
-        for name in ("front_cw", "cull", "clip", "shear"):
+        for name in ("front_cw", "cull", "clip", "shear", "vertex_material"):
             if not d[name]:
                 del d[name]
         return json.dumps(d, sort_keys=True, separators=(",", ":"))
@@ -156,7 +162,7 @@ class StateKey:
         """A readable node-group name, e.g. 'GL pixel none L0d L1psa lv 2s sep s0f'."""
         k = self.canonical()
         cull = {"": "", "front": " cull:f", "back": " cull:b", "front_and_back": " cull:fb"}[k.cull]
-        cull += (" clip" if k.clip else "") + (" skew" if k.shear else "")
+        cull += (" clip" if k.clip else "") + (" skew" if k.shear else "") + (" vm" if k.vertex_material else "")
         if not k.lighting:
             return f"GL {k.method} unlit{cull}" + (" cw" if k.front_cw else "")
         parts = ["GL", k.method, k.normal_mode]

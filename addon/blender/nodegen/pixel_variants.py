@@ -61,10 +61,11 @@ def pixel_variants(draws, mats, rig, clip: bool = False, sheared: bool = False) 
                 continue
             used = {f"L{lk.index} " for lk in key.lights} if key.lighting else set()
             props = {prop for _, _, prop in material_sockets(key)}  # what the key reads of the material
-            v = PixelVariant(replace(key, clip=clip, shear=sheared).canonical(),
+            per_vertex = tuple(sorted((p, a) for p, a in o.vertex_materials.items() if p in props))
+            # a material varying per pixel: its group multiplies it after the sums, not into each light
+            v = PixelVariant(replace(key, clip=clip, shear=sheared, vertex_material=bool(per_vertex)).canonical(),
                              tuple(sorted((a, p) for a, p in placed.items() if a in used)),
-                             o.draw.ambient and key.lighting,
-                             tuple(sorted((p, a) for p, a in o.vertex_materials.items() if p in props)))
+                             o.draw.ambient and key.lighting, per_vertex)
             if v not in variants[name]:
                 variants[name].append(v)
             combo.append((name, variants[name].index(v)))
