@@ -194,7 +194,8 @@ def check(scene_path, out_dir, engine: str = "cycles", method: str | None = None
     try:
         t = time.perf_counter()
         try:
-            import bpy
+            with parallel.without_gc():
+                import bpy
         except ImportError as e:
             raise CheckError(f"the check needs Blender's Python module: pip install bpy ({e})") from None
         from .blender.scene_io import exact_render

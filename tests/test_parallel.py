@@ -120,3 +120,23 @@ def test_threads_taking_the_default_errstate_leave_other_threads_ignoring():
     run = subprocess.run([sys.executable, "-W", "error::RuntimeWarning", "-c", _RACE], env=env,
                          capture_output=True, text=True, timeout=300)
     assert run.returncode == 0 and run.stdout.strip() == "quiet", run.stderr[-2000:]
+
+
+def test_without_gc_pauses_collection_and_leaves_it_as_it_was():
+    import gc
+    was = gc.isenabled()
+    try:
+        for before in (True, False):
+            (gc.enable if before else gc.disable)()
+            with parallel.without_gc():
+                assert not gc.isenabled()
+            assert gc.isenabled() is before
+        gc.enable()
+        try:
+            with parallel.without_gc():
+                raise KeyError("x")
+        except KeyError:
+            pass
+        assert gc.isenabled()
+    finally:
+        (gc.enable if was else gc.disable)()

@@ -5,6 +5,8 @@ output (or return their own) run side by side; small pieces also keep their temp
 """
 from __future__ import annotations
 
+import contextlib
+import gc
 import os
 import threading
 from concurrent.futures import ThreadPoolExecutor
@@ -109,3 +111,17 @@ class Background:
         if self._error is not None:
             raise self._error
         return self._value
+
+
+@contextlib.contextmanager
+def without_gc():
+    """No cyclic garbage collection inside: `import bpy` makes some 10^5 long-lived objects (its
+    RNA types, the startup scripts' classes), and each collection on the way rescans them all:
+    ~0.04 s of a small check's 1 s, none of it garbage. Left as the caller had it afterwards."""
+    was = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if was:
+            gc.enable()
