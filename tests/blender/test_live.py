@@ -162,17 +162,21 @@ def test_animated_light_renders_right_on_every_frame():
         obj.matrix_world = Matrix(lp.matrix_world.tolist())
         obj.keyframe_insert("location", frame=frame)
         obj.keyframe_insert("rotation_euler", frame=frame)
-    scene = built.scene
+    _frames_match_their_scenes(built.scene, sa, sb)
+
+
+def _frames_match_their_scenes(scene, sa, sb):
+    """Frames 1 and 2 (which must differ) each render as the per-pixel reference of their own GL
+    scene, taken out of order too: nothing may depend on the frame history."""
     errors = []
-    for frame, s in ((2, sb), (1, sa), (2, sb)):  # out of order too: nothing depends on the history
+    for frame, s in ((2, sb), (1, sa), (2, sb)):
         scene.frame_set(frame)
         blender = exact_render.render(scene).rgba
         ref = render.render(s, "pixel")
         mask = compare.interior_mask(ref.coverage & (blender[..., 3] > 0))
         errors.append(compare.compare(blender, ref.rgba, mask).max_error_255)
         assert mask.sum() > 300
-    other = render.render(sa, "pixel").rgba
-    assert np.abs(other - render.render(sb, "pixel").rgba).max() > 0.05  # the two frames differ
+    assert np.abs(render.render(sa, "pixel").rgba - render.render(sb, "pixel").rgba).max() > 0.05
     assert max(errors) < 0.02, errors
 
 
@@ -215,16 +219,7 @@ def test_keyed_colours_and_camera_render_right_per_pixel():
         scene.keyframe_insert('["gl_ambient"]', frame=frame)
         cam.keyframe_insert("location", frame=frame)
         cam.keyframe_insert("rotation_euler", frame=frame)
-    errors = []
-    for frame, s in ((2, sb), (1, sa), (2, sb)):
-        scene.frame_set(frame)
-        blender = exact_render.render(scene).rgba
-        ref = render.render(s, "pixel")
-        mask = compare.interior_mask(ref.coverage & (blender[..., 3] > 0))
-        errors.append(compare.compare(blender, ref.rgba, mask).max_error_255)
-        assert mask.sum() > 300
-    assert np.abs(render.render(sa, "pixel").rgba - render.render(sb, "pixel").rgba).max() > 0.05
-    assert max(errors) < 0.02, errors
+    _frames_match_their_scenes(scene, sa, sb)
 
 
 @pytest.mark.parametrize("method", ["pixel", "smooth"])
