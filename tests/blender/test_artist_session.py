@@ -186,6 +186,26 @@ def test_switching_the_active_camera_and_back(factory_startup):
     check_lit_by(cube, light, mat, first)
 
 
+def test_switching_cameras_per_pixel(factory_startup):
+    """Per pixel the eye comes from the scene camera by drivers (so that Cycles folds a directional
+    light's half vector): switching the active camera, and back, must move the highlight with it
+    in the same session, as the reference of the exported scene says."""
+    scene = bpy.context.scene
+    scene.gl_state.method = "PIXEL"
+    light, cube, mat = factory_cube_lit()
+    first = bpy.data.objects["Camera"]
+    errors = []
+    looks = []
+    for camera in (new_camera("Camera.001", (-6.0, -5.0, 3.0)), first):
+        scene.camera = camera
+        bpy.context.view_layer.update()
+        assert invalid_drivers() == []
+        errors.append(render_error(scene, method="pixel"))
+        looks.append(core_render.render(sc.scene_from_dict(exporter.export_to_dict(scene)), "pixel").rgba)
+    assert max(errors) <= TOLERANCE, errors
+    assert looks[0].shape == looks[1].shape and np.abs(looks[0] - looks[1]).max() > 0.05  # the views differ
+
+
 def test_adding_a_camera_after_apply(factory_startup):
     light, cube, mat = factory_cube_lit()
     scene, first = bpy.context.scene, bpy.data.objects["Camera"]
