@@ -116,8 +116,9 @@ class Background:
 @contextlib.contextmanager
 def without_gc():
     """No cyclic garbage collection inside: `import bpy` makes some 10^5 long-lived objects (its
-    RNA types, the startup scripts' classes), and each collection on the way rescans them all:
-    ~0.04 s of a small check's 1 s, none of it garbage. Left as the caller had it afterwards."""
+    RNA types, the startup scripts' classes), and each collection on the way rescans them all,
+    none of it garbage (a 25-object check, quiet: 1.16 s -> 1.06 s). Left as the caller had it
+    afterwards."""
     was = gc.isenabled()
     gc.disable()
     try:

@@ -585,9 +585,9 @@ class Templates(dict):
         self.reads_object = {}  # shape -> does its tree read its object (a driver on it)
 
 
-def _from_template(templates, shape: str, obj):
+def _from_template(templates: Templates, shape: str, obj):
     template, template_obj = templates[shape]
-    if getattr(templates, "share", False):
+    if templates.share:
         reads = templates.reads_object.get(shape)
         if reads is None:
             ad = template.animation_data
