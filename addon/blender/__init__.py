@@ -16,6 +16,29 @@ exception: if a module fails, the ones already registered are unregistered again
 propagates.
 """
 
+# Modules renamed when the layer was grouped into sub-packages (0.1.0): scripts written against
+# the old flat names (`from gl_lighting.blender import adopt`) keep working, with a warning that
+# names the new place.
+MOVED = {
+    "adopt": "editing.apply_remove", "compiler": "nodegen.compiler", "drivers": "nodegen.drivers",
+    "equation": "nodegen.equation", "key": "nodegen.key", "live": "editing.live_updates",
+    "mapping": "scene_io.space_mapping", "nodes": "nodegen.builder", "ops": "editing.operators",
+    "props": "stored_state", "render_exact": "scene_io.exact_render", "rna": "editing.properties",
+    "scene_export": "scene_io.exporter", "scene_import": "scene_io.importer", "stash": "nodegen.user_nodes",
+    "uber": "nodegen.uber", "vertex": "nodegen.per_vertex", "ui": "editing.panels",
+}
+
+
+def __getattr__(name):
+    if name not in MOVED:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    import importlib
+    import warnings
+
+    new = f"{__name__}.{MOVED[name]}"
+    warnings.warn(f"{__name__}.{name} is now {new}", DeprecationWarning, stacklevel=2)
+    return importlib.import_module(new)
+
 
 def _modules():
     from . import cli_command, stored_state
