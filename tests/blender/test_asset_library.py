@@ -206,11 +206,16 @@ def test_a_dropped_asset_is_undone_and_redone(built, factory_startup):
     Redo gives the compiled drop again, and the add-on's handlers change nothing on either.
     One thing stays, Blender's own doing: the Library record of the .blend appended from (Append
     with Reuse Data keeps it; memory undo never takes a Library away: measured without the
-    add-on, a plain material appended and undone leaves it too). Nothing of it is in the file."""
+    add-on, a plain material appended and undone leaves it too; bpy 5.3's redo drops it again).
+    Nothing of it is in the file, so the comparisons leave Library records out."""
     from test_placement_undo import file_state
 
     def without_library(state):
-        return {k: v for k, v in state.items() if k != "libraries"}
+        libraries = set(state.get("libraries", ()))
+        out = {k: v for k, v in state.items() if k != "libraries"}
+        if "all_ids" in out:
+            out["all_ids"] = {name: v for name, v in out["all_ids"].items() if name not in libraries}
+        return out
 
     out, _ = built
     light, cube = bpy.data.objects["Light"], bpy.data.objects["Cube"]
@@ -234,5 +239,5 @@ def test_a_dropped_asset_is_undone_and_redone(built, factory_startup):
     assert not [i for c in (bpy.data.materials, bpy.data.node_groups, bpy.data.images) for i in c if i.library]
     bpy.ops.ed.redo()
     bpy.context.view_layer.update()
-    assert file_state() == dropped
+    assert without_library(file_state()) == without_library(dropped)
     assert render_error(bpy.context.scene) <= 0.5

@@ -43,7 +43,8 @@ def state():
 def test_check_keeps_the_users_open_file(tmp_path):
     user_file(tmp_path / "mine.blend")
     before = state()
-    assert before["dirty"] and before["frame"] == 7 and before["location"] == (0.5, -1.0, 2.0)
+    # (bpy 5.3 no longer marks the file dirty for a property set from Python: state() compares it)
+    assert before["frame"] == 7 and before["location"] == (0.5, -1.0, 2.0)
     result = checker.check(SPHERE, tmp_path / "o", method="smooth", size=(32, 32))
     assert result.ok and json.loads((tmp_path / "o" / "report.json").read_text())["ok"]
     assert state() == before

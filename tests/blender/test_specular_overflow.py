@@ -118,4 +118,5 @@ def test_the_bound_is_there_only_where_normals_can_exceed_length_one(factory_sta
 
 def test_the_bound_is_the_square_root_of_float32s_largest():
     assert equation.POW_BOUND == 2.0 ** 64
-    assert np.float32(equation.POW_BOUND) ** 2 < np.finfo(np.float32).max * 1.0001
+    # in float64: numpy 2 keeps float32 * a Python float in float32, where 2^128 is inf
+    assert float(np.float32(equation.POW_BOUND)) ** 2 < float(np.finfo(np.float32).max) * 1.0001
