@@ -224,7 +224,7 @@ def _reference(s, method):
     t = time.perf_counter()
     per_draw = method != "pixel" and any(s.draw_state(o) != s.base_state() for o in s.objects)
     ref_method = None if per_draw else method
-    ref = core_render.render(s, ref_method)
+    ref = core_render.render(s, ref_method).resolve()  # its masks too, here: beside Blender, not after it
     return per_draw, ref_method, ref, time.perf_counter() - t
 
 

@@ -11,6 +11,7 @@ own draw state (draw_state.py).
 """
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -18,6 +19,7 @@ import numpy as np
 from . import compare, evaluate as ev, limits, seams
 from .meshes import mesh_size
 from .parallel import map_threads
+from .lazy import Later, Lazy, pending
 from .raster import CULL_BACK, CULL_FRONT, Fragments, interpolate, provoking, rasterize
 from .scene import Scene, SceneObject
 from .state import GLStateError
@@ -39,20 +41,45 @@ class LitObject:
     provoking: np.ndarray | None = None  # (T,) Mesh.provoking: each triangle's flat vertex, else its last
 
 
-@dataclass
 class Image:
-    rgba: np.ndarray  # (H,W,4) float32, row 0 = top
-    coverage: np.ndarray  # (H,W) bool
-    object_id: np.ndarray  # (H,W) int, -1 where nothing was drawn
-    # (H,W) bool: the pixel centre lies on an edge of its triangle (a barycentric below EDGE_BARY),
-    # where the rasteriser's tie rule picks the triangle; a flat colour can jump there
-    edge: np.ndarray | None = None
-    triangle: np.ndarray | None = None  # (H,W) int: the triangle drawn, in all objects' order; -1 none
-    front: np.ndarray | None = None  # (H,W) bool: that triangle faced front
-    methods: tuple = ()  # the method of each object
-    # (H,W) bool: the pixel centre lies on an edge (as `edge`) that faces of different colours
-    # share, as at a cube's edges: which face shows there is up to each rasteriser's tie rule
-    seam: np.ndarray | None = None
+    """A reference render: its colours, and masks of what was drawn where. The masks are computed
+    on first read (a colour-only render, as `gl_lighting render`, never pays for them); resolve()
+    computes those left, on the threads, and a pickled Image carries them all.
+
+    rgba: (H,W,4) float32, row 0 = top; coverage: (H,W) bool; object_id: (H,W) int, -1 where
+    nothing was drawn; edge: (H,W) bool, the pixel centre lies on an edge of its triangle (a
+    barycentric below EDGE_BARY), where the rasteriser's tie rule picks the triangle, so a flat
+    colour can jump there; triangle: (H,W) int, the triangle drawn, in all objects' order, -1
+    none; front: (H,W) bool, that triangle faced front; methods: the method of each object;
+    seam: (H,W) bool, the pixel centre lies on an edge (as `edge`) that faces of different
+    colours share, as at a cube's edges: which face shows there is up to each rasteriser's tie
+    rule. Any mask may be given as a lazy.Later."""
+
+    MASKS = ("coverage", "object_id", "edge", "triangle", "front", "seam")
+    coverage, object_id, edge, triangle, front, seam = (Lazy() for _ in MASKS)
+
+    def __init__(self, rgba: np.ndarray, coverage, object_id, edge=None, triangle=None, front=None,
+                 methods: tuple = (), seam=None):
+        self.rgba, self.methods = rgba, methods
+        self.coverage, self.object_id, self.edge, self.triangle, self.front, self.seam = \
+            coverage, object_id, edge, triangle, front, seam
+
+    def resolve(self) -> "Image":
+        """Every mask computed now (side by side on the threads: they share nothing but inputs)."""
+        names = pending(self, self.MASKS)
+        map_threads(lambda name: getattr(self, name), names)
+        return self
+
+    def __getstate__(self):
+        self.resolve()
+        return {"rgba": self.rgba, "methods": self.methods, **{n: getattr(self, n) for n in self.MASKS}}
+
+    def __setstate__(self, state):
+        self.__init__(**state)
+
+    def __repr__(self):
+        h, w = self.rgba.shape[:2]
+        return f"Image({w}x{h}, methods={self.methods!r}, pending={pending(self, self.MASKS)!r})"
 
 
 EDGE_BARY = 1e-5
@@ -227,14 +254,15 @@ def _render(scene: Scene, method) -> Image:
     frags = rasterize(clip, tris, w, h, cw if cw is not None and cw.any() else None,
                       cull if cull is not None and cull.any() else None)
 
-    frag_obj = tri_obj[frags.tri]
+    # each fragment's object, made where it is needed (several methods, a mask, an error's message)
+    frag_obj = functools.cache(lambda: tri_obj[frags.tri])
     values = np.empty((len(frags.pixel), 4))
     for m in set(methods):
         members = np.array([mm == m for mm in methods])
-        sel = members[frag_obj] if len(frags.pixel) else np.zeros(0, bool)
+        sel = members[frag_obj()] if len(set(methods)) > 1 else np.ones(len(frags.pixel), bool)
         if m == "pixel":
             unlit = np.array([not v.lighting for v in views])
-            per_vertex = sel & unlit[frag_obj]  # lighting off: the interpolated current colour
+            per_vertex = sel & unlit[frag_obj()]  # lighting off: the interpolated current colour
             values[per_vertex] = _shade_per_vertex(lit, tris, frags.subset(per_vertex), interpolate)
             sel = sel & ~per_vertex
             values[sel] = _shade_per_pixel(scene, views, lit, tris, tri_obj, frags.subset(sel), obj_lights)
@@ -249,33 +277,32 @@ def _render(scene: Scene, method) -> Image:
         _seam_colours(lit, [m == "pixel" for m in methods]), tris, clip, frags, EDGE_BARY, SEAM_COLOUR))
 
 
-def _image(scene: Scene, frags: Fragments, values: np.ndarray, frag_obj: np.ndarray, methods: tuple,
-           seam_of) -> Image:
-    """The Image of these fragments and their (K, 4) colours; `seam_of()` gives the fragments
-    on seams. Each of its images is filled on its own (they share nothing but inputs)."""
+def _image(scene: Scene, frags: Fragments, values: np.ndarray, frag_obj, methods: tuple, seam_of) -> Image:
+    """The Image of these fragments and their (K, 4) colours; `frag_obj()` gives each fragment's
+    object, `seam_of()` the fragments on seams. The colours are made now, each mask when first
+    read."""
     w, h = scene.viewport
     pixel = frags.pixel
 
     def scatter(fill, values, dtype=None):
-        out = np.full(h * w, fill, dtype)
-        if len(pixel):
-            out[pixel] = values()
-        return out.reshape(h, w)
+        def make():
+            out = np.full(h * w, fill, dtype)
+            if len(pixel):
+                out[pixel] = values()
+            return out.reshape(h, w)
+        return Later(make)
 
-    def colours():
-        # np.tile, not a broadcast store: numpy broadcasts a (4,) row into (N, 4) several times slower
-        rgba = np.tile(np.array(scene.clear_color, dtype=np.float32), (h * w, 1))
-        # each pixel's four float32 as one 16-byte item: a 1-D scatter, ~4x faster than one of rows
-        rgba.view("V16").ravel()[pixel] = np.ascontiguousarray(values, np.float32).view("V16").ravel()
-        return rgba.reshape(h, w, 4)
+    def edge():
+        b = frags.bary
+        return np.minimum(np.minimum(b[:, 0], b[:, 1]), b[:, 2]) < EDGE_BARY
 
-    b = frags.bary
-    parts = map_threads(lambda make: make(), [
-        colours, frags.coverage, lambda: scatter(-1, lambda: frag_obj),
-        lambda: scatter(False, lambda: np.minimum(np.minimum(b[:, 0], b[:, 1]), b[:, 2]) < EDGE_BARY),
-        lambda: scatter(-1, lambda: frags.tri), lambda: scatter(False, lambda: frags.front),
-        lambda: scatter(False, seam_of)])
-    return Image(*parts[:6], methods, parts[6])
+    # np.tile, not a broadcast store: numpy broadcasts a (4,) row into (N, 4) several times slower
+    rgba = np.tile(np.array(scene.clear_color, dtype=np.float32), (h * w, 1))
+    # each pixel's four float32 as one 16-byte item: a 1-D scatter, ~4x faster than one of rows
+    rgba.view("V16").ravel()[pixel] = np.ascontiguousarray(values, np.float32).view("V16").ravel()
+    return Image(rgba.reshape(h, w, 4), Later(frags.coverage), scatter(-1, frag_obj), scatter(False, edge),
+                 scatter(-1, lambda: frags.tri), scatter(False, lambda: frags.front), methods,
+                 scatter(False, seam_of))
 
 
 OVERFLOW_RULE = ("its lighting overflows float64 (a term beyond ±1.8e308): its material, the light colours, "
@@ -290,13 +317,13 @@ def _finite_lit(index: int, obj: SceneObject, colours: tuple) -> tuple:
     return colours
 
 
-def _refuse_not_a_number(scene: Scene, values: np.ndarray, obj_of: np.ndarray) -> None:
-    """The last guard: nothing but finite colours reaches a pixel."""
+def _refuse_not_a_number(scene: Scene, values: np.ndarray, obj_of) -> None:
+    """The last guard: nothing but finite colours reaches a pixel (obj_of(): each fragment's object)."""
     if np.isfinite(values.sum()):  # one pass when all is well (a sum of finite [0, 1] values is finite)
         return
     bad = ~np.isfinite(values).all(axis=1)
     if bad.any():
-        i = int(obj_of[np.argmax(bad)])
+        i = int(obj_of()[np.argmax(bad)])
         raise GLStateError(f"objects[{i}]", scene.objects[i].name, OVERFLOW_RULE)
 
 
