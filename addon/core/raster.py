@@ -9,10 +9,11 @@ triangles crossing the near/far planes go through a Python loop (for clipping).
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+import functools
 
 import numpy as np
 
+from .lazy import Later, Lazy, pending
 from .parallel import in_chunks, map_threads
 
 # About this many samples are processed at once (a band of rows of the image, see below).
@@ -31,20 +32,33 @@ def _plane_distances(v: np.ndarray) -> np.ndarray:
     return np.stack([w + z, w - z, w - _W_EPS], axis=-1)
 
 
-@dataclass
 class Fragments:
-    """The fragments that survived the depth test, one per covered pixel, sorted by pixel."""
-    pixel: np.ndarray   # (K,) int64 flat index row * width + col, row 0 = top of the image
-    tri: np.ndarray     # (K,) int64 index into the `tris` passed to rasterize
-    bary: np.ndarray    # (K, 3) perspective-correct barycentrics w.r.t. that triangle
-    front: np.ndarray   # (K,) bool, front-facing (counter-clockwise in window space unless glFrontFace(GL_CW))
-    depth: np.ndarray   # (K,) window-space depth in [0, 1)
-    width: int
-    height: int
+    """The fragments that survived the depth test, one per covered pixel, sorted by pixel.
+
+    pixel: (K,) int64 flat index row * width + col, row 0 = top of the image; tri: (K,) int64
+    index into the `tris` passed to rasterize; bary: (K, 3) perspective-correct barycentrics
+    w.r.t. that triangle; front: (K,) bool, front-facing (counter-clockwise in window space
+    unless glFrontFace(GL_CW)); depth: (K,) window-space depth in [0, 1). From rasterize, each
+    fragment's primitive (`prim`) and the primitives' setup come along, and tri, bary, front
+    and depth are computed on first read (shading by planes needs none of them)."""
+
+    FIELDS = ("tri", "bary", "front", "depth")
+    tri, bary, front, depth = (Lazy() for _ in FIELDS)
+
+    def __init__(self, pixel, tri=None, bary=None, front=None, depth=None, width=0, height=0, prim=None,
+                 setup: "_Setup | None" = None):
+        self.pixel, self.width, self.height, self.prim, self.setup = pixel, width, height, prim, setup
+        for name, value in zip(self.FIELDS, (tri, bary, front, depth)):
+            if value is None and setup is not None:  # (pixel and prim, not self: no reference cycle)
+                value = Later(functools.partial(getattr(setup, name), pixel, prim))
+            setattr(self, name, value)
 
     def subset(self, sel: np.ndarray) -> "Fragments":
-        return Fragments(self.pixel[sel], self.tri[sel], self.bary[sel], self.front[sel], self.depth[sel],
-                         self.width, self.height)
+        later = pending(self, self.FIELDS)
+        done = [None if name in later or getattr(self, name) is None else getattr(self, name)[sel]
+                for name in self.FIELDS]
+        return Fragments(self.pixel[sel], *done, self.width, self.height,
+                         None if self.prim is None else self.prim[sel], self.setup)
 
     def coverage(self) -> np.ndarray:
         mask = np.zeros(self.width * self.height, dtype=bool)
@@ -156,7 +170,7 @@ def rasterize(clip: np.ndarray, tris: np.ndarray, width: int, height: int, front
     M = len(prims)
     m = np.arange(M)
     A, B, C, iw, SA, SB, SC, s, hP, hQ = (np.empty((3, M)) for _ in range(10))
-    Gx, Gy, G0, c0, c1, r0, clamp_lone, clamp_pair = (np.empty(M) for _ in range(8))
+    Gx, Gy, G0, c0, c1, r0, clamp_lone, clamp_pair, X0, Y0, area = (np.empty(M) for _ in range(11))
     front, nrow = np.empty(M, bool), np.empty(M, np.intp)
     front_cw = None if front_cw is None else np.asarray(front_cw, dtype=bool)
     cull = None if cull is None else np.asarray(cull)
@@ -193,6 +207,8 @@ def rasterize(clip: np.ndarray, tris: np.ndarray, width: int, height: int, front
             np.multiply(sgn, dx, out=b[i])
             np.multiply(sgn, dy * x0 - dx * y0, out=cc[i])
         ok = np.isfinite(area2) & (area2 != 0)                  # degenerate: no fragments
+        X0[lo:hi], Y0[lo:hi] = wx[0], wy[0]
+        np.abs(area2, out=area[lo:hi])
         fr = area2 > 0
         if front_cw is not None:
             fr = fr != front_cw[src[lo:hi]]
@@ -395,45 +411,126 @@ def rasterize(clip: np.ndarray, tris: np.ndarray, width: int, height: int, front
     winner_image = np.empty(height * width, np.intp)
     pix = map_threads(lambda item: band(*item), bands)
     pix = np.concatenate(pix) if pix else np.zeros(0, np.intp)
-    t, depth, tri, facing = np.empty(len(pix), np.intp), np.empty(len(pix)), np.empty(len(pix), np.intp), \
-        np.empty(len(pix), bool)
+    setup = _Setup(A, B, C, iw, src, front, piece, maps, X0, Y0, area, zbuf_image, width, height)
+    return Fragments(pix, width=width, height=height, prim=winner_image.take(pix), setup=setup)
 
-    # Edge values at the samples (as the edge test evaluates them), weighted by 1/w and
-    # renormalised: perspective correction.  Clipped pieces then map theirs (linear in clip
-    # space) onto the source triangle.
-    bary = np.empty((3, len(t)))                                # returned transposed
 
-    def weights(ka, kb):
-        pk = pix[ka:kb]
-        t[ka:kb] = tk = winner_image.take(pk)                  # (take's out= copies once more)
-        depth[ka:kb], tri[ka:kb], facing[ka:kb] = zbuf_image.take(pk), src.take(tk), front.take(tk)
-        row = np.floor(pk / width)  # exact: pk / width is at least 1/width below the next integer
-        px, y = (pk - row * width) + 0.5, (height - 0.5) - row
-        b = []
-        for i in range(3):
-            e = B[i][tk]
-            e *= y
-            e += C[i][tk]
-            a = A[i][tk]
-            e += np.multiply(a, px, out=a)
-            e *= iw[i][tk]
-            b.append(e)
-        total = b[0] + b[1]
-        total += b[2]
-        np.divide(1.0, total, out=total)
-        for i in range(3):
-            np.multiply(b[i], total, out=bary[i, ka:kb])
-    in_chunks(weights, len(t), CHUNK)
-    bary = bary.T
-    if len(maps):
-        clipped = np.flatnonzero(piece[t] >= 0)
-        bary[clipped] = np.einsum("ki,kij->kj", bary[clipped], maps[piece[t[clipped]]])
-    return Fragments(pix, tri, bary, facing, depth, width, height)
+class _Setup:
+    """What rasterize keeps of its primitives for the fragments' fields and shading: edge
+    functions E_i(p) = A_i p.x + B_i p.y + C_i (edge i opposite corner i, positive inside),
+    1/w per corner, source triangle, facing, the clipped pieces' maps, corner 0 and |2 area| in
+    window space, and the depth buffer."""
+
+    def __init__(self, A, B, C, iw, src, front, piece, maps, X0, Y0, area, zbuf, width, height):
+        self.A, self.B, self.C, self.iw, self.src, self.facing, self.piece, self.maps = A, B, C, iw, src, front, piece, maps
+        self.X0, self.Y0, self.area, self.zbuf, self.width, self.height = X0, Y0, area, zbuf, width, height
+
+    def tri(self, pixel, prim):
+        return self.src.take(prim)
+
+    def front(self, pixel, prim):
+        return self.facing.take(prim)
+
+    def depth(self, pixel, prim):
+        return self.zbuf.take(pixel)
+
+    def centres(self, pk):
+        """Window coordinates (x, y) of these pixels' centres."""
+        row = np.floor(pk / self.width)  # exact: pk / width is at least 1/width below the next integer
+        return (pk - row * self.width) + 0.5, (self.height - 0.5) - row
+
+    def bary(self, pixel, prim):
+        """Edge values at the samples (as the edge test evaluates them), weighted by 1/w and
+        renormalised: perspective correction. Clipped pieces then map theirs (linear in clip
+        space) onto the source triangle."""
+        A, B, C, iw = self.A, self.B, self.C, self.iw
+        bary = np.empty((3, len(pixel)))                        # returned transposed
+
+        def weights(ka, kb):
+            tk = prim[ka:kb]
+            px, y = self.centres(pixel[ka:kb])
+            b = []
+            for i in range(3):
+                e = B[i][tk]
+                e *= y
+                e += C[i][tk]
+                a = A[i][tk]
+                e += np.multiply(a, px, out=a)
+                e *= iw[i][tk]
+                b.append(e)
+            total = b[0] + b[1]
+            total += b[2]
+            np.divide(1.0, total, out=total)
+            for i in range(3):
+                np.multiply(b[i], total, out=bary[i, ka:kb])
+        in_chunks(weights, len(pixel), CHUNK)
+        bary = bary.T
+        if len(self.maps):
+            clipped = np.flatnonzero(self.piece[prim] >= 0)
+            bary[clipped] = np.einsum("ki,kij->kj", bary[clipped], self.maps[self.piece[prim[clipped]]])
+        return bary
+
+    def planes(self, tris: np.ndarray, values: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Per primitive, each channel's numerator of perspective-correct interpolation and, last,
+        its denominator, as planes in window space about corner 0: N(p) = N0 + Nx (p.x - x0) +
+        Ny (p.y - y0), N = sum over corners of E_i(p) c_i / w_i (with c_i = 1, the denominator).
+        E_i at corner 0 is |2 area| for i = 0, else 0, so N0 = |2 area| c_0 / w_0: about a corner
+        the planes lose nothing to the size of the edge functions' constants. (C + 1, M) each."""
+        M = len(self.src)
+        corner = tris.take(self.src, 0)                         # (M, 3) vertex indices
+        q = np.empty((3, values.shape[1] + 1, M))               # (corner, channel + 1, primitive): c_i / w_i
+        for k in range(3):
+            q[k, :-1] = values.take(corner[:, k], 0).T
+            q[k, -1] = 1.0
+        if len(self.maps):  # a clipped piece's corners: its source's values mapped (linear in clip space)
+            cut = np.flatnonzero(self.piece >= 0)
+            q[:, :-1, cut] = np.einsum("mij,jcm->icm", self.maps[self.piece[cut]], q[:, :-1, cut])
+        q *= self.iw[:, None, :]
+        n0 = q[0] * self.area
+        nx = q[0] * self.A[0] + q[1] * self.A[1] + q[2] * self.A[2]
+        ny = q[0] * self.B[0] + q[1] * self.B[1] + q[2] * self.B[2]
+        return n0, nx, ny
+
+    def shade(self, pixel, prim, tris: np.ndarray, values: np.ndarray) -> np.ndarray:
+        """(N, C) per-vertex values at these fragments, perspective-correct, by planes: (C, K)."""
+        n0, nx, ny = self.planes(tris, values)
+        out = np.empty((values.shape[1], len(pixel)))
+
+        def chunk(ka, kb):
+            tk = prim[ka:kb]
+            px, y = self.centres(pixel[ka:kb])
+            px -= self.X0.take(tk)
+            y -= self.Y0.take(tk)
+            o = out[:, ka:kb]
+            denominator = None
+            for c in range(len(n0) - 1, -1, -1):                # the denominator first
+                v = nx[c].take(tk)
+                v *= px
+                v += n0[c].take(tk)
+                term = ny[c].take(tk)
+                term *= y
+                v += term
+                if denominator is None:
+                    denominator = np.divide(1.0, v, out=v)
+                else:
+                    np.multiply(v, denominator, out=o[c])
+        in_chunks(chunk, len(pixel), CHUNK)
+        return out
 
 
 def interpolate(frags: Fragments, tris: np.ndarray, values: np.ndarray) -> np.ndarray:
     """(N, C) per-vertex values -> (K, C) per fragment, perspective-correct (a transposed view
-    of a (C, K) array)."""
+    of a (C, K) array). Fragments from rasterize are shaded by planes per primitive (_Setup.shade:
+    no barycentrics per fragment); others by their barycentrics."""
+    tris = np.asarray(tris, dtype=np.int64).reshape(-1, 3)
+    values = np.asarray(values, dtype=np.float64).reshape(len(values), -1)
+    if frags.setup is not None and frags.prim is not None:
+        return frags.setup.shade(frags.pixel, frags.prim, tris, values).T
+    return interpolate_barycentric(frags, tris, values)
+
+
+def interpolate_barycentric(frags: Fragments, tris: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """interpolate by the fragments' barycentrics: sum over corners of b_i v_i."""
     tris = np.asarray(tris, dtype=np.int64).reshape(-1, 3)
     values = np.asarray(values, dtype=np.float64)
     # Channel by channel over 1-D arrays: numpy's loops over rows of 3 or 4 are several times
