@@ -476,32 +476,45 @@ class _Setup:
         Ny (p.y - y0), N = sum over corners of E_i(p) c_i / w_i (with c_i = 1, the denominator).
         E_i at corner 0 is |2 area| for i = 0, else 0, so N0 = |2 area| c_0 / w_0: about a corner
         the planes lose nothing to the size of the edge functions' constants. (C + 1, M) each."""
-        M = len(self.src)
-        corner = tris.take(self.src, 0)                         # (M, 3) vertex indices
-        q = np.empty((3, values.shape[1] + 1, M))               # (corner, channel + 1, primitive): c_i / w_i
-        for k in range(3):
-            q[k, :-1] = values.take(corner[:, k], 0).T
-            q[k, -1] = 1.0
-        if len(self.maps):  # a clipped piece's corners: its source's values mapped (linear in clip space)
-            cut = np.flatnonzero(self.piece >= 0)
-            q[:, :-1, cut] = np.einsum("mij,jcm->icm", self.maps[self.piece[cut]], q[:, :-1, cut])
-        q *= self.iw[:, None, :]
-        n0 = q[0] * self.area
-        nx = q[0] * self.A[0] + q[1] * self.A[1] + q[2] * self.A[2]
-        ny = q[0] * self.B[0] + q[1] * self.B[1] + q[2] * self.B[2]
+        M, planes = len(self.src), values.shape[1] + 1
+        n0, nx, ny = (np.empty((planes, M)) for _ in range(3))
+
+        def chunk(lo, hi):
+            corner = tris.take(self.src[lo:hi], 0)              # (m, 3) vertex indices
+            q = np.empty((3, planes, hi - lo))                  # (corner, channel + 1, primitive): c_i / w_i
+            for k in range(3):
+                q[k, :-1] = values.take(corner[:, k], 0).T
+                q[k, -1] = 1.0
+            if len(self.maps):  # a clipped piece's corners: its source's values mapped (linear in clip space)
+                cut = np.flatnonzero(self.piece[lo:hi] >= 0)
+                q[:, :-1, cut] = np.einsum("mij,jcm->icm", self.maps[self.piece[lo + cut]], q[:, :-1, cut])
+            q *= self.iw[:, None, lo:hi]
+            np.multiply(q[0], self.area[lo:hi], out=n0[:, lo:hi])
+            for out, coef in ((nx, self.A), (ny, self.B)):
+                o = out[:, lo:hi]
+                np.multiply(q[0], coef[0, lo:hi], out=o)
+                o += q[1] * coef[1, lo:hi]
+                o += q[2] * coef[2, lo:hi]
+        in_chunks(chunk, M, SETUP_CHUNK)
         return n0, nx, ny
 
     def shade(self, pixel, prim, tris: np.ndarray, values: np.ndarray) -> np.ndarray:
-        """(N, C) per-vertex values at these fragments, perspective-correct, by planes: (C, K)."""
-        n0, nx, ny = self.planes(tris, values)
+        """(N, C) per-vertex values at these fragments, perspective-correct, by planes: (C, K).
+        A channel equal at every vertex (a material's alpha) is that value at every fragment."""
         out = np.empty((values.shape[1], len(pixel)))
+        same = (values == values[:1]).all(axis=0) if len(values) else np.ones(values.shape[1], bool)
+        for c in np.flatnonzero(same):
+            out[c] = values[0, c] if len(values) else 0.0
+        varies = np.flatnonzero(~same)
+        if not len(varies) or not len(pixel):
+            return out
+        n0, nx, ny = self.planes(tris, values[:, varies])
 
         def chunk(ka, kb):
             tk = prim[ka:kb]
             px, y = self.centres(pixel[ka:kb])
             px -= self.X0.take(tk)
             y -= self.Y0.take(tk)
-            o = out[:, ka:kb]
             denominator = None
             for c in range(len(n0) - 1, -1, -1):                # the denominator first
                 v = nx[c].take(tk)
@@ -513,7 +526,7 @@ class _Setup:
                 if denominator is None:
                     denominator = np.divide(1.0, v, out=v)
                 else:
-                    np.multiply(v, denominator, out=o[c])
+                    np.multiply(v, denominator, out=out[varies[c], ka:kb])
         in_chunks(chunk, len(pixel), CHUNK)
         return out
 

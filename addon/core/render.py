@@ -17,10 +17,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import compare, evaluate as ev, limits, seams
-from .meshes import mesh_size
-from .parallel import map_threads
 from .lazy import Later, Lazy, pending
-from .raster import CULL_BACK, CULL_FRONT, Fragments, interpolate, provoking, rasterize
+from .meshes import mesh_size
+from .parallel import in_chunks, map_threads
+from .raster import CHUNK, CULL_BACK, CULL_FRONT, Fragments, interpolate, provoking, rasterize
 from .scene import Scene, SceneObject
 from .state import GLStateError
 
@@ -298,8 +298,11 @@ def _image(scene: Scene, frags: Fragments, values: np.ndarray, frag_obj, methods
 
     # np.tile, not a broadcast store: numpy broadcasts a (4,) row into (N, 4) several times slower
     rgba = np.tile(np.array(scene.clear_color, dtype=np.float32), (h * w, 1))
-    # each pixel's four float32 as one 16-byte item: a 1-D scatter, ~4x faster than one of rows
-    rgba.view("V16").ravel()[pixel] = np.ascontiguousarray(values, np.float32).view("V16").ravel()
+    items = rgba.view("V16").ravel()
+
+    def put(lo, hi):  # each pixel's four float32 as one 16-byte item: a 1-D scatter, ~4x faster than one of rows
+        items[pixel[lo:hi]] = np.ascontiguousarray(values[lo:hi], np.float32).view("V16").ravel()
+    in_chunks(put, len(pixel), CHUNK)
     return Image(rgba.reshape(h, w, 4), Later(frags.coverage), scatter(-1, frag_obj), scatter(False, edge),
                  scatter(-1, lambda: frags.tri), scatter(False, lambda: frags.front), methods,
                  scatter(False, seam_of))
