@@ -498,10 +498,11 @@ class _Setup:
         in_chunks(chunk, M, SETUP_CHUNK)
         return n0, nx, ny
 
-    def shade(self, pixel, prim, tris: np.ndarray, values: np.ndarray) -> np.ndarray:
-        """(N, C) per-vertex values at these fragments, perspective-correct, by planes: (C, K).
-        A channel equal at every vertex (a material's alpha) is that value at every fragment."""
-        out = np.empty((values.shape[1], len(pixel)))
+    def shade(self, pixel, prim, tris: np.ndarray, values: np.ndarray, dtype=np.float64) -> np.ndarray:
+        """(N, C) per-vertex values at these fragments, perspective-correct, by planes: (C, K),
+        computed in float64 and each result rounded once to `dtype`. A channel equal at every
+        vertex (a material's alpha) is that value at every fragment."""
+        out = np.empty((values.shape[1], len(pixel)), dtype)
         same = (values == values[:1]).all(axis=0) if len(values) else np.ones(values.shape[1], bool)
         for c in np.flatnonzero(same):
             out[c] = values[0, c] if len(values) else 0.0
@@ -531,15 +532,16 @@ class _Setup:
         return out
 
 
-def interpolate(frags: Fragments, tris: np.ndarray, values: np.ndarray) -> np.ndarray:
+def interpolate(frags: Fragments, tris: np.ndarray, values: np.ndarray, dtype=np.float64) -> np.ndarray:
     """(N, C) per-vertex values -> (K, C) per fragment, perspective-correct (a transposed view
-    of a (C, K) array). Fragments from rasterize are shaded by planes per primitive (_Setup.shade:
-    no barycentrics per fragment); others by their barycentrics."""
+    of a (C, K) array), computed in float64 and given as `dtype` (float32: what an image keeps,
+    rounded once). Fragments from rasterize are shaded by planes per primitive (_Setup.shade: no
+    barycentrics per fragment); others by their barycentrics."""
     tris = np.asarray(tris, dtype=np.int64).reshape(-1, 3)
     values = np.asarray(values, dtype=np.float64).reshape(len(values), -1)
     if frags.setup is not None and frags.prim is not None:
-        return frags.setup.shade(frags.pixel, frags.prim, tris, values).T
-    return interpolate_barycentric(frags, tris, values)
+        return frags.setup.shade(frags.pixel, frags.prim, tris, values, dtype).T
+    return interpolate_barycentric(frags, tris, values).astype(dtype, copy=False)
 
 
 def interpolate_barycentric(frags: Fragments, tris: np.ndarray, values: np.ndarray) -> np.ndarray:

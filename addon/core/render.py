@@ -267,7 +267,9 @@ def _render(scene: Scene, method) -> Image:
             sel = sel & ~per_vertex
             values[sel] = _shade_per_pixel(scene, views, lit, tris, tri_obj, frags.subset(sel), obj_lights)
         else:
-            shade = (lambda f, t, v: provoking(f, t, v, flat_vertex)) if m == "flat" else interpolate
+            # smooth colours go to a float32 image: rounded once, from float64, by the shading itself
+            shade = (lambda f, t, v: provoking(f, t, v, flat_vertex)) if m == "flat" else \
+                functools.partial(interpolate, dtype=np.float32)
             if len(set(methods)) == 1:  # every fragment: no subset copies
                 values = _shade_per_vertex(lit, tris, frags, shade)
             else:
@@ -344,7 +346,8 @@ def _shade_per_vertex(lit, tris, frags: Fragments, pick) -> np.ndarray:
     if two_faces:
         values = np.where(frags.front[:, None], values[:, :4], values[:, 4:])
     # alpha too (it is a clamped vertex alpha interpolated, in [0, 1] but for rounding): the
-    # whole contiguous array goes ~10x faster than its (K, 3) view; np.clip costs more
+    # whole contiguous array goes ~10x faster than its (K, 3) view; np.clip costs more. (On
+    # float32 values the same as clamping before rounding: rounding is monotone, 0 and 1 exact.)
     return np.minimum(np.maximum(values, 0.0, out=values), 1.0, out=values)
 
 
