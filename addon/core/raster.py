@@ -301,12 +301,12 @@ def rasterize(clip: np.ndarray, tris: np.ndarray, width: int, height: int, front
         return tr, y, lo, n
 
     def samples(tr, y, lo, n, top):
-        """Band pixel index (band of rows below `top`), depth and row item of every sample in
+        """Band pixel index (band of rows below `top`), depth and primitive of every sample in
         these spans."""
         # per-span values spread over their samples with np.repeat (twice as fast as a gather)
         start = np.cumsum(n) - n
-        rowid = np.repeat(np.arange(len(n)), n)
-        k = np.arange(len(rowid))
+        prim = np.repeat(tr, n)
+        k = np.arange(len(prim))
         px = np.repeat(lo + 0.5 - start, n)                     # col + .5, exactly
         px += k
         pix = np.repeat(((top - y) * width + lo - start).astype(np.intp), n)
@@ -316,7 +316,7 @@ def rasterize(clip: np.ndarray, tris: np.ndarray, width: int, height: int, front
         depth = np.repeat(Gx[tr], n)
         depth *= px
         depth += np.repeat(z_row, n)
-        return pix, np.maximum(depth, 0.0, out=depth), rowid
+        return pix, np.maximum(depth, 0.0, out=depth), prim
 
     def hidden(ids, first, last, zbuf, b1):
         """(len(ids),) bool: primitives all of whose samples in GL rows first..last (of the
@@ -366,21 +366,21 @@ def rasterize(clip: np.ndarray, tris: np.ndarray, width: int, height: int, front
                 continue
             tr, y, lo, n = spans(some, first, (last - first + 1).astype(np.intp))
             for ra, rb in _groups(n, CHUNK):
-                pix, depth, rowid = samples(tr[ra:rb], y[ra:rb], lo[ra:rb], n[ra:rb], b1 - 0.5)
+                pix, depth, prim = samples(tr[ra:rb], y[ra:rb], lo[ra:rb], n[ra:rb], b1 - 0.5)
                 np.minimum.at(zbuf, pix, depth)
-                parts.append((pix, depth, rowid, tr[ra:rb]))
+                parts.append((pix, depth, prim))
                 kept += len(pix)
                 if kept > 64 * CHUNK:
-                    parts = [(p[k], d[k], i[k], tt) for p, d, i, tt in parts for k in [np.flatnonzero(d == zbuf[p])]]
+                    parts = [(p[k], d[k], t[k]) for p, d, t in parts for k in [np.flatnonzero(d == zbuf[p])]]
                     kept = sum(len(p[0]) for p in parts)
 
         # Of the samples at a pixel's final depth the first primitive's wins: primitives
         # are in source order, so that is the earlier triangle, as in-order drawing keeps.
         # (Plain stores do unless two samples of a pixel tie, which is rare.)
         def at_final_depth():
-            for p, d, i, tt in parts:
+            for p, d, t in parts:
                 k = np.flatnonzero(d == zbuf[p])
-                yield p[k], tt[i[k]]
+                yield p[k], t[k]
         n_final = 0
         for p, tt in at_final_depth():
             winner[p] = tt
