@@ -4,11 +4,14 @@ equals what is worked out by hand, and the planes agree with the barycentric clo
 from __future__ import annotations
 
 import pickle
+import threading
+import time
 
 import numpy as np
 import pytest
 
 from gl_lighting.core import raster, render
+from gl_lighting.core.lazy import Later, Lazy, pending
 from gl_lighting.core.scene import scene_from_dict
 
 # 8x8 viewport, glOrtho(-1, 1, -1, 1, -1, 1): window x = 4 (ndc x + 1). Object "a": window
@@ -135,3 +138,24 @@ def test_planes_agree_with_the_closed_form_and_the_barycentrics():
     assert np.abs(got - raster.interpolate_barycentric(frags, [[0, 1, 2]], eye)).max() < 1e-12
     # the eye point seen through each centre lies on the floor y = -0.5 and projects back onto it
     assert np.abs(got[:, 1] + 0.5).max() < 1e-13
+
+
+def test_a_field_read_by_two_threads_at_once_is_computed_once():
+    calls = []
+
+    class Holder:
+        field = Lazy()
+
+    def slow():
+        calls.append(1)
+        time.sleep(0.05)
+        return np.arange(3)
+
+    h = Holder()
+    h.field = Later(slow)
+    threads = [threading.Thread(target=lambda: h.field) for _ in range(2)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert len(calls) == 1 and np.array_equal(h.field, [0, 1, 2]) and not pending(h, ["field"])

@@ -3,19 +3,22 @@ render's masks: a colour-only render skips them; a fragment's barycentrics: shad
 needs none)."""
 from __future__ import annotations
 
+import threading
+
 
 class Later:
     """A field's value still to be computed: fn() on first read."""
 
-    __slots__ = ("fn",)
+    __slots__ = ("fn", "lock")
 
     def __init__(self, fn):
-        self.fn = fn
+        self.fn, self.lock = fn, threading.Lock()
 
 
 class Lazy:
     """A field that holds a value, or a Later computed on first read and then kept in its place.
-    Two threads reading it at once may both compute it: the value is the same either way."""
+    A thread reading it while another computes it waits for that value (two masks on the threads
+    share the fragments' barycentrics, computed once)."""
 
     def __set_name__(self, owner, name):
         self.name, self.slot = name, "_" + name
@@ -25,8 +28,10 @@ class Lazy:
             return self
         value = obj.__dict__[self.slot]
         if isinstance(value, Later):
-            value = value.fn()
-            obj.__dict__[self.slot] = value
+            with value.lock:
+                if obj.__dict__[self.slot] is value:
+                    obj.__dict__[self.slot] = value.fn()
+            value = obj.__dict__[self.slot]
         return value
 
     def __set__(self, obj, value):
