@@ -53,7 +53,9 @@ class Image:
     none; front: (H,W) bool, that triangle faced front; methods: the method of each object;
     seam: (H,W) bool, the pixel centre lies on an edge (as `edge`) that faces of different
     colours share, as at a cube's edges: which face shows there is up to each rasteriser's tie
-    rule. Any mask may be given as a lazy.Later."""
+    rule. Any mask may be given as a lazy.Later. Until its masks are computed an Image keeps
+    the render's fragments and their setup (for a 512² image about 10 MB beside its 4 MB of
+    colours): resolve() lets them go."""
 
     MASKS = ("coverage", "object_id", "edge", "triangle", "front", "seam")
     coverage, object_id, edge, triangle, front, seam = (Lazy() for _ in MASKS)
@@ -65,7 +67,7 @@ class Image:
             coverage, object_id, edge, triangle, front, seam
 
     def resolve(self) -> "Image":
-        """Every mask computed now (side by side on the threads: they share nothing but inputs)."""
+        """Every mask computed now, side by side on the threads."""
         names = pending(self, self.MASKS)
         map_threads(lambda name: getattr(self, name), names)
         return self
