@@ -499,16 +499,21 @@ class _Setup:
         return n0, nx, ny
 
     def shade(self, pixel, prim, tris: np.ndarray, values: np.ndarray, dtype=np.float64) -> np.ndarray:
-        """(N, C) per-vertex values at these fragments, perspective-correct, by planes: (C, K),
+        """(N, C) per-vertex values at these fragments, perspective-correct, by planes: (K, C),
         computed in float64 and each result rounded once to `dtype`. A channel equal at every
-        vertex (a material's alpha) is that value at every fragment."""
-        out = np.empty((values.shape[1], len(pixel)), dtype)
+        vertex (a material's alpha) is that value at every fragment. float32 results (an
+        image's) are rows, (K, C) contiguous: an image takes them as they are (numpy's transposing
+        copy of a (C, K) float32 array costs 4x the strided stores); others a transposed view of
+        (C, K), whose channels are contiguous."""
+        rows = np.dtype(dtype) == np.float32
+        out = np.empty((len(pixel), values.shape[1]) if rows else (values.shape[1], len(pixel)), dtype)
+        channel = out.T if rows else out                        # channel[c, ka:kb]
         same = (values == values[:1]).all(axis=0) if len(values) else np.ones(values.shape[1], bool)
         for c in np.flatnonzero(same):
-            out[c] = values[0, c] if len(values) else 0.0
+            channel[c] = values[0, c] if len(values) else 0.0
         varies = np.flatnonzero(~same)
         if not len(varies) or not len(pixel):
-            return out
+            return out if rows else out.T
         n0, nx, ny = self.planes(tris, values[:, varies])
 
         def chunk(ka, kb):
@@ -527,20 +532,20 @@ class _Setup:
                 if denominator is None:
                     denominator = np.divide(1.0, v, out=v)
                 else:
-                    np.multiply(v, denominator, out=out[varies[c], ka:kb])
+                    np.multiply(v, denominator, out=channel[varies[c], ka:kb])
         in_chunks(chunk, len(pixel), CHUNK)
-        return out
+        return out if rows else out.T
 
 
 def interpolate(frags: Fragments, tris: np.ndarray, values: np.ndarray, dtype=np.float64) -> np.ndarray:
-    """(N, C) per-vertex values -> (K, C) per fragment, perspective-correct (a transposed view
-    of a (C, K) array), computed in float64 and given as `dtype` (float32: what an image keeps,
+    """(N, C) per-vertex values -> (K, C) per fragment, perspective-correct (float64: a transposed
+    view of a (C, K) array), computed in float64 and given as `dtype` (float32: what an image keeps,
     rounded once). Fragments from rasterize are shaded by planes per primitive (_Setup.shade: no
     barycentrics per fragment); others by their barycentrics."""
     tris = np.asarray(tris, dtype=np.int64).reshape(-1, 3)
     values = np.asarray(values, dtype=np.float64).reshape(len(values), -1)
     if frags.setup is not None and frags.prim is not None:
-        return frags.setup.shade(frags.pixel, frags.prim, tris, values, dtype).T
+        return frags.setup.shade(frags.pixel, frags.prim, tris, values, dtype)
     return interpolate_barycentric(frags, tris, values).astype(dtype, copy=False)
 
 
