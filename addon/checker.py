@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import json
 import math
+import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -194,7 +195,8 @@ def check(scene_path, out_dir, engine: str = "cycles", method: str | None = None
     try:
         t = time.perf_counter()
         try:
-            with parallel.without_gc():
+            # bpy's objects, made once per process, live as long as it: frozen the first time
+            with parallel.without_gc(freeze="bpy" not in sys.modules):
                 import bpy
         except ImportError as e:
             raise CheckError(f"the check needs Blender's Python module: pip install bpy ({e})") from None

@@ -140,3 +140,23 @@ def test_without_gc_pauses_collection_and_leaves_it_as_it_was():
         assert gc.isenabled()
     finally:
         (gc.enable if was else gc.disable)()
+
+
+def test_without_gc_freeze_moves_what_was_made_inside_out_of_the_collectors_sight():
+    import gc
+    was, frozen_before = gc.isenabled(), gc.get_freeze_count()
+    try:
+        gc.enable()
+        with parallel.without_gc(freeze=True):
+            made = [[i] for i in range(5000)]  # 5000 tracked lists, plus the outer one
+            assert not gc.isenabled()
+        assert gc.isenabled()
+        assert gc.get_freeze_count() >= frozen_before + 5001
+        young = {id(o) for g in range(3) for o in gc.get_objects(g)}
+        assert not any(id(x) in young for x in made)  # in no generation the collector scans
+        with parallel.without_gc():
+            pass
+        assert gc.get_freeze_count() >= frozen_before + 5001  # no freeze unless asked
+    finally:
+        gc.unfreeze()
+        (gc.enable if was else gc.disable)()

@@ -114,15 +114,22 @@ class Background:
 
 
 @contextlib.contextmanager
-def without_gc():
+def without_gc(freeze: bool = False):
     """No cyclic garbage collection inside: `import bpy` makes some 10^5 long-lived objects (its
     RNA types, the startup scripts' classes), and each collection on the way rescans them all,
     none of it garbage (a 25-object check, quiet: 1.16 s -> 1.06 s). Left as the caller had it
-    afterwards."""
+    afterwards.
+
+    freeze: everything alive at the end is moved out of the collector's sight (gc.freeze), for
+    objects that live as long as the process, as bpy's do. Otherwise they are all still in the
+    youngest generation when collection resumes, and the next two collections scan them all once
+    more to promote them (0.02-0.03 s of a check, measured with gc.callbacks)."""
     was = gc.isenabled()
     gc.disable()
     try:
         yield
     finally:
+        if freeze:
+            gc.freeze()
         if was:
             gc.enable()
