@@ -145,7 +145,10 @@ def _fill_triangles(me, positions: np.ndarray, triangles: np.ndarray, polygons: 
     # the "position" attribute takes the array as one copy; MeshVertex.co is set one vertex at a
     # time (0.1 s for a million vertices)
     me.attributes["position"].data.foreach_set("vector", np.ascontiguousarray(positions, dtype=np.float32).ravel())
-    me.polygons.foreach_set("loop_start", (np.cumsum(sizes) - sizes).astype(np.int32))
+    # as unsigned 32-bit integers, the property's own type (UNSIGNED): foreach_set then takes the
+    # buffer whole; a signed array is read back one Python integer at a time (2M faces: 0.28 s
+    # against 0.006 s, ~1.0 G instructions of a 1M-vertex check)
+    me.polygons.foreach_set("loop_start", (np.cumsum(sizes) - sizes).astype(np.uint32))
     corners = np.ascontiguousarray(triangles if polygons is None else
                                    np.concatenate([np.asarray(f) for f in polygons]) if t else [], dtype=np.int32).ravel()
     corner_vert = me.attributes.get(".corner_vert")  # Blender 4.0+; MeshLoop.vertex_index sets one at a time
