@@ -217,3 +217,26 @@ def test_check_blend_flat_takes_quads_and_exports_a_bent_one(tmp_path, capsys):
                      "--out", str(tmp_path / "o")]) == 0
     capsys.readouterr()
     assert cli.main(["check", str(bent), "--method", "flat", "--allow-no-lights", "--out", str(tmp_path / "o")]) == 0
+
+
+def test_index_properties_read_whole_are_the_values_blender_gives_one_by_one(factory_startup):
+    """flat_faces.indices (foreach_get into uint32, the properties' own type) against each item's
+    own attribute, on the factory Cube: 6 quads of 4 loops, 12 loop triangles."""
+    import bpy
+
+    from gl_lighting.blender.scene_io import flat_faces
+
+    me = bpy.data.objects["Cube"].data
+    me.calc_loop_triangles()
+    assert len(me.polygons) == 6 and len(me.loop_triangles) == 12
+    cases = [(me.polygons, "loop_start", [p.loop_start for p in me.polygons]),
+             (me.polygons, "loop_total", [4] * 6),
+             (me.polygons, "material_index", [p.material_index for p in me.polygons]),
+             (me.loops, "vertex_index", [l.vertex_index for l in me.loops]),
+             (me.loop_triangles, "vertices", [v for t in me.loop_triangles for v in t.vertices]),
+             (me.loop_triangles, "loops", [v for t in me.loop_triangles for v in t.loops]),
+             (me.loop_triangles, "polygon_index", [t.polygon_index for t in me.loop_triangles])]
+    for collection, attr, want in cases:
+        got = flat_faces.indices(collection, attr, len(want))
+        assert got.dtype == np.int64 and got.tolist() == want, attr
+    assert [p.loop_start for p in me.polygons] == [0, 4, 8, 12, 16, 20]

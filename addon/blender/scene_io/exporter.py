@@ -170,8 +170,7 @@ def _mesh_parts(obj, depsgraph, flat: bool = False) -> list[tuple[int, dict]]:
     me = ev.to_mesh()
     try:
         pos = _vectors(me.vertices, "co", len(me.vertices), 3)
-        loop_vert = np.empty(len(me.loops), dtype=np.int64)
-        me.loops.foreach_get("vertex_index", loop_vert)
+        loop_vert = flat_faces.indices(me.loops, "vertex_index", len(me.loops))
         prov_l = None  # flat: each triangle's provoking loop (flat_faces.provoking_fans)
         unsheared = me.attributes.get(stored_state.ATTR_POSITION)  # a skewed projection's: the vertices GL was given
         if unsheared is not None and unsheared.domain == "POINT" and unsheared.data_type == "FLOAT_VECTOR":
@@ -182,12 +181,8 @@ def _mesh_parts(obj, depsgraph, flat: bool = False) -> list[tuple[int, dict]]:
         else:
             me.calc_loop_triangles()
             nt = len(me.loop_triangles)
-            tri_v = np.empty(nt * 3, dtype=np.int64)
-            me.loop_triangles.foreach_get("vertices", tri_v)
-            tri_l = np.empty(nt * 3, dtype=np.int64)
-            me.loop_triangles.foreach_get("loops", tri_l)
-            mat_index = np.empty(nt, dtype=np.int64)
-            me.loop_triangles.foreach_get("material_index", mat_index)
+            tri_v, tri_l, mat_index = (flat_faces.indices(me.loop_triangles, name, nt * k)
+                                       for name, k in (("vertices", 3), ("loops", 3), ("material_index", 1)))
             tri_v, tri_l = tri_v.reshape(-1, 3), tri_l.reshape(-1, 3)
         colour_attr = me.attributes.get(stored_state.ATTR_COLOR_GIVEN) or me.attributes.get(stored_state.ATTR_COLOR)
         colours = None

@@ -25,6 +25,17 @@ from __future__ import annotations
 
 import numpy as np
 
+
+def indices(collection, attr: str, n: int) -> np.ndarray:
+    """n values of an index property (Blender's are UNSIGNED 32-bit) as int64: read as uint32, the
+    property's own type, foreach_get fills the buffer whole; into int64 (or int32) it goes one
+    Python integer at a time (a million loops' vertex_index: 1.64 s against 0.45 s, a million
+    triangles' loops 0.98 s against 0.007 s, load ~3)."""
+    out = np.empty(n, dtype=np.uint32)
+    collection.foreach_get(attr, out)
+    return out.astype(np.int64)
+
+
 # a face is planar when every corner lies within this fraction of the face's size (its longest
 # distance from corner 0) of its plane: the two splits of a quad then differ in depth by at
 # most that, far below what separates distinct surfaces, and float32 coordinates of a planar
@@ -39,12 +50,7 @@ def provoking_fans(me, pos: np.ndarray, loop_vert: np.ndarray) -> tuple[np.ndarr
     `pos`, each loop's vertex `loop_vert`), in face order: each face as a fan ending with its provoking corner, or, where that fan
     is not the face Blender renders, Blender's own triangles of the face with its provoking corner."""
     nf = len(me.polygons)
-    start = np.empty(nf, dtype=np.int64)
-    total = np.empty(nf, dtype=np.int64)
-    mat = np.empty(nf, dtype=np.int64)
-    me.polygons.foreach_get("loop_start", start)
-    me.polygons.foreach_get("loop_total", total)
-    me.polygons.foreach_get("material_index", mat)
+    start, total, mat = (indices(me.polygons, name, nf) for name in ("loop_start", "loop_total", "material_index"))
     counts = np.maximum(total - 2, 0)
     face = np.repeat(np.arange(nf), counts)
     j = np.arange(len(face)) - np.repeat(np.cumsum(counts) - counts, counts)
@@ -72,10 +78,8 @@ def _blender_triangles(me) -> tuple[np.ndarray, np.ndarray]:
     """((T, 3) loops, (T,) polygon) of the triangles Blender renders the mesh with."""
     me.calc_loop_triangles()
     nt = len(me.loop_triangles)
-    loops = np.empty(nt * 3, dtype=np.int64)
-    me.loop_triangles.foreach_get("loops", loops)
-    poly = np.empty(nt, dtype=np.int64)
-    me.loop_triangles.foreach_get("polygon_index", poly)
+    loops = indices(me.loop_triangles, "loops", nt * 3)
+    poly = indices(me.loop_triangles, "polygon_index", nt)
     return loops.reshape(-1, 3), poly
 
 

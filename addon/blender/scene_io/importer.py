@@ -27,7 +27,7 @@ from mathutils import Matrix
 from ...core import render as core_render
 from ...core.scene import Scene
 from ..nodegen import compiler
-from . import import_plan, rollback, space_mapping
+from . import flat_faces, import_plan, rollback, space_mapping
 from .. import stored_state
 from .import_plan import ImportOptions, ImportPlan, ImportRefused  # noqa: F401 (the importer's API)
 from .space_mapping import UnsupportedError
@@ -163,8 +163,7 @@ def _fill_triangles(me, positions: np.ndarray, triangles: np.ndarray, polygons: 
 def _split_as_the_file(me, triangles: np.ndarray) -> bool:
     """Blender splits the merged faces into exactly the file's triangles (as vertex sets)."""
     me.calc_loop_triangles()
-    got = np.empty(len(me.loop_triangles) * 3, dtype=np.int64)
-    me.loop_triangles.foreach_get("vertices", got)
+    got = flat_faces.indices(me.loop_triangles, "vertices", len(me.loop_triangles) * 3)
     return len(got) == triangles.size and np.array_equal(
         np.unique(np.sort(got.reshape(-1, 3), axis=1), axis=0), np.unique(np.sort(triangles, axis=1), axis=0))
 
