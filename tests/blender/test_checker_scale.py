@@ -97,6 +97,7 @@ def test_a_mesh_written_from_arrays_holds_the_scene_files_vertices_and_triangles
     me = built.objects[0].data
     assert np.array_equal(np.array([v.co[:] for v in me.vertices]), np.array(positions, dtype=np.float32))
     assert [list(p.vertices) for p in me.polygons] == triangles
+    assert [(p.loop_start, p.loop_total) for p in me.polygons] == [(0, 3), (3, 3), (6, 3), (9, 3)]
     assert sorted(tuple(sorted(e.vertices)) for e in me.edges) == sorted(
         {tuple(sorted((t[k], t[(k + 1) % 3]))) for t in triangles for k in range(3)})
     assert all(p.use_smooth for p in me.polygons)
