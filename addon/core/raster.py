@@ -13,6 +13,7 @@ import functools
 
 import numpy as np
 
+from . import buffers
 from .lazy import Later, Lazy, pending
 from .parallel import in_chunks, map_threads
 
@@ -169,17 +170,23 @@ def rasterize(clip: np.ndarray, tris: np.ndarray, width: int, height: int, front
     # here: rows per edge (edge i is opposite vertex i) or per corner, and per span slot (below).
     M = len(prims)
     m = np.arange(M)
-    A, B, C, iw, SA, SB, SC, s, hP, hQ = (np.empty((3, M)) for _ in range(10))
-    Gx, Gy, G0, c0, c1, r0, clamp_lone, clamp_pair, X0, Y0, area = (np.empty(M) for _ in range(11))
-    front, nrow = np.empty(M, bool), np.empty(M, np.intp)
+    # (those the fragments keep are their own; the rest, used only here, reuse a kept buffer)
+    A, B, C, iw = (np.empty((3, M)) for _ in range(4))
+    X0, Y0, area = (np.empty(M) for _ in range(3))
+    front = np.empty(M, bool)
+    SA, SB, SC, s, hP, hQ, Gx, Gy, G0, c0, c1, r0, clamp_lone, clamp_pair, nrow, winner_image = buffers.arrays(
+        "rasterize", [((3, M), float)] * 6 + [((M,), float)] * 8 + [((M,), np.intp), ((height * width,), np.intp)])
     front_cw = None if front_cw is None else np.asarray(front_cw, dtype=bool)
     cull = None if cull is None else np.asarray(cull)
 
     # Window coordinates per vertex (take() copies a strided column whole, at every call)
     with np.errstate(divide="ignore", invalid="ignore"):         # unused vertices may have w = 0
-        inv_w = 1.0 / verts[:, 3]
-        per_vertex = [(verts[:, 0] * inv_w + 1.0) * 0.5 * width, (verts[:, 1] * inv_w + 1.0) * 0.5 * height,
-                      (verts[:, 2] * inv_w + 1.0) * 0.5, inv_w]
+        per_vertex = buffers.arrays("window", [((len(verts),), float)] * 4)
+        inv_w = np.divide(1.0, verts[:, 3], out=per_vertex[3])
+        for k, (v, scale) in enumerate(zip(per_vertex[:3], (0.5 * width, 0.5 * height, 0.5))):
+            np.multiply(verts[:, k], inv_w, out=v)
+            v += 1.0
+            v *= scale
 
     def setup(lo, hi):
         # Per corner.  (Everything per triangle is kept as 1-D arrays, one per corner or edge:
@@ -408,7 +415,6 @@ def rasterize(clip: np.ndarray, tris: np.ndarray, width: int, height: int, front
     # Bands write disjoint rows of one depth buffer and one buffer of winning primitives (read
     # where a fragment passed, below) and return those pixels, top band first: in pixel order.
     zbuf_image = np.empty(height * width)                       # each band clears its rows
-    winner_image = np.empty(height * width, np.intp)
     pix = map_threads(lambda item: band(*item), bands)
     pix = np.concatenate(pix) if pix else np.zeros(0, np.intp)
     setup = _Setup(A, B, C, iw, src, front, piece, maps, X0, Y0, area, zbuf_image, width, height)
@@ -475,9 +481,10 @@ class _Setup:
         its denominator, as planes in window space about corner 0: N(p) = N0 + Nx (p.x - x0) +
         Ny (p.y - y0), N = sum over corners of E_i(p) c_i / w_i (with c_i = 1, the denominator).
         E_i at corner 0 is |2 area| for i = 0, else 0, so N0 = |2 area| c_0 / w_0: about a corner
-        the planes lose nothing to the size of the edge functions' constants. (C + 1, M) each."""
+        the planes lose nothing to the size of the edge functions' constants. (C + 1, M) each,
+        in this thread's kept buffer (core/buffers.py): valid until its next planes()."""
         M, planes = len(self.src), values.shape[1] + 1
-        n0, nx, ny = (np.empty((planes, M)) for _ in range(3))
+        n0, nx, ny = buffers.arrays("planes", [((planes, M), float)] * 3)
 
         def chunk(lo, hi):
             corner = tris.take(self.src[lo:hi], 0)              # (m, 3) vertex indices
