@@ -55,6 +55,22 @@ def test_work_started_from_a_pool_thread_runs_there():
     assert inner == [6 * i for i in range(6)]
 
 
+def test_the_caller_takes_a_share_of_the_items(monkeypatch):
+    """On 2 threads the calling thread and one pool thread each take items (each sleeps, so
+    neither can take them all before the other starts), and the results keep their order."""
+    import threading
+    import time
+    monkeypatch.setenv(parallel.THREADS_ENV, "2")
+
+    def name(i):
+        time.sleep(0.02)
+        return i, threading.current_thread().name
+    out = parallel.map_threads(name, list(range(8)))
+    assert [i for i, _ in out] == list(range(8))
+    names = {n for _, n in out}
+    assert threading.current_thread().name in names and len(names) == 2
+
+
 def test_a_thread_budget_caps_the_threads_used(monkeypatch):
     """A batch worker given GL_LIGHTING_THREADS=1 runs its pieces on the calling thread only."""
     import threading

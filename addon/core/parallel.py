@@ -1,4 +1,4 @@
-"""Array work on a thread per core.
+"""Array work on a thread per core (the caller's and cores() - 1 pool threads).
 
 numpy lets go of the GIL inside its loops, so pieces of work that write disjoint parts of one
 output (or return their own) run side by side; small pieces also keep their temporaries in cache.
@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import contextlib
 import gc
+import itertools
 import os
 import threading
 from concurrent.futures import ThreadPoolExecutor
@@ -46,17 +47,49 @@ def share_of_cores(processes: int) -> int:
 
 def map_threads(fn, items: list) -> list:
     """[fn(item) for item in items], spread over the cores, each under the caller's np.errstate
-    (numpy keeps it per thread). The first error raised is raised here."""
+    (numpy keeps it per thread). An error raised is raised here (the caller's own first), once
+    the other threads have stopped taking items.
+
+    The calling thread takes items too, beside cores() - 1 pool threads, each taking the next
+    item left: the caller does not sleep on the pool and wake again at every call (a render
+    makes a dozen calls), and one thread fewer is woken."""
     global _POOL
-    workers = cores()
+    workers = min(cores(), len(items))
     # inside a pool thread already, work goes serially: waiting on the pool from it could deadlock
-    if len(items) < 2 or workers < 2 or threading.current_thread().name.startswith(_NAME):
+    if workers < 2 or threading.current_thread().name.startswith(_NAME):
         return [fn(item) for item in items]
     with _LOCK:
         if _POOL is None:
-            _POOL = ThreadPoolExecutor(workers, thread_name_prefix=_NAME)
+            _POOL = ThreadPoolExecutor(max(1, cores() - 1), thread_name_prefix=_NAME)
     err = np.geterr()
-    return list(_POOL.map(lambda item: under_errstate(err, fn, item), items))
+    out = [None] * len(items)
+    order = itertools.count()  # next() on it is atomic under the GIL
+    stop = []
+
+    def take():
+        for i in order:
+            if i >= len(items) or stop:
+                return
+            try:
+                out[i] = fn(items[i])
+            except BaseException:
+                stop.append(True)
+                raise
+
+    helpers = [_POOL.submit(under_errstate, err, take) for _ in range(workers - 1)]
+    error = None
+    try:
+        take()
+    except BaseException as e:  # the helpers are waited for before it is raised
+        error = e
+    for h in helpers:
+        try:
+            h.result()
+        except BaseException as e:
+            error = error or e
+    if error is not None:
+        raise error
+    return out
 
 
 def under_errstate(err: dict, fn, *args):
