@@ -5,7 +5,7 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 SUDO   := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: demo test bench chart stability figures extension assets osmesa tracing clean
+.PHONY: demo test bench chart stability figures extension assets osmesa tracing bytecode clean
 
 $(STAMP): pyproject.toml
 	@$(PYTHON) -c 'import sys; sys.exit(sys.version_info < (3, 11))' || \
@@ -30,15 +30,20 @@ tracing:
 	  { $(SUDO) apt-get update -qq && $(SUDO) DEBIAN_FRONTEND=noninteractive \
 	    apt-get install -y -qq apitrace xvfb xauth freeglut3-dev libglu1-mesa-dev gcc libgl1-mesa-dri; }
 
-demo: $(STAMP)
+# the package's bytecode, as an installed copy has it: where Python writes none itself
+# (PYTHONDONTWRITEBYTECODE) every process would compile its ~60 modules again
+bytecode: $(STAMP)
+	@$(PY) -m compileall -q -j 0 addon >/dev/null
+
+demo: $(STAMP) bytecode
 	$(PY) -m gl_lighting demo
 
-test: $(STAMP) osmesa tracing
+test: $(STAMP) bytecode osmesa tracing
 	GL_LIGHTING_REQUIRE_MESA=1 GL_LIGHTING_REQUIRE_EEVEE=1 $(PY) -m pytest -q
 
 # the reference against llvmpipe, trace import, batch checks, and the checker's scaling
 # (docs/chart-scaling.{csv,png}, rewritten by this full run only); best run on a quiet machine
-bench: $(STAMP) osmesa tracing
+bench: $(STAMP) bytecode osmesa tracing
 	$(PY) tests/bench/bench_reference.py
 	$(PY) tests/bench/bench_trace_import.py
 	$(PY) tests/bench/bench_batch.py
@@ -48,7 +53,7 @@ bench: $(STAMP) osmesa tracing
 # against Cycles time as lights are added, nodes and compile time of light placements:
 # docs/chart-*.png with the raw numbers beside them (docs/chart-*.csv); several minutes.
 # The checker's scaling chart (docs/chart-scaling.png) is make bench's last step.
-chart: $(STAMP) osmesa
+chart: $(STAMP) bytecode osmesa
 	$(PY) tests/bench/chart.py --out docs
 	$(PY) tests/bench/bench_per_draw_nodes.py --out docs
 

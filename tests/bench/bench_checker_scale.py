@@ -25,7 +25,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from common import count_nodes, cycles_scene_with_baseline, interleaved_times, machine_line, wear
+from common import compile_bytecode, count_nodes, cycles_scene_with_baseline, interleaved_times, machine_line, wear
 
 ROOT = Path(__file__).resolve().parents[2]
 STATES = {"flat": {"shade_model": "flat"},
@@ -237,6 +237,8 @@ def main() -> None:
     vertices = vertices if args.vertices is None else args.vertices
     repeat = 1 if args.quick else args.repeat
     print(f"{machine_line()}; repeat {repeat}", flush=True)
+    for tree in compile_bytecode(os.pathsep.join([pkgs, args.before or ""])):
+        print(f"bytecode written for {tree}", flush=True)
     rows = []
     with tempfile.TemporaryDirectory(prefix="bench_checker_scale_") as tmp:
         rows += bench_processes("objects", objects, objects_scene, Path(tmp), repeat, pkgs, args.before)

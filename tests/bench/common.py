@@ -75,6 +75,22 @@ def machine_line(when: str = "start") -> str:
             f"{'; ' + threads if threads else ''}; gl_lighting {_tree_commit()}")
 
 
+def compile_bytecode(pythonpath: str) -> list[str]:
+    """Write current bytecode for every gl_lighting tree on this PYTHONPATH, as installing a
+    package does. Where Python writes none itself (PYTHONDONTWRITEBYTECODE, as on these machines)
+    each process would otherwise compile the package's ~60 modules again (parsing is ~20 % of a
+    small check's instructions), a cost no installed copy pays. Returns the trees compiled."""
+    import compileall
+
+    done = []
+    for entry in filter(None, pythonpath.split(os.pathsep)):
+        tree = Path(entry) / "gl_lighting"
+        if tree.is_dir():
+            compileall.compile_dir(str(tree), quiet=1, workers=0)
+            done.append(str(tree))
+    return done
+
+
 def plain_emission_material():
     """The baseline: one Emission node (strength 1) into the output, nothing else; emission
     sampling off in Cycles as on the GL materials, so both cost the same outside the surface."""
