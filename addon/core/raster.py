@@ -521,7 +521,7 @@ class _Setup:
         varies = np.flatnonzero(~same)
         if not len(varies) or not len(pixel):
             return out if rows else out.T
-        n0, nx, ny = self.planes(tris, values[:, varies])
+        n0, nx, ny = self.planes(tris, np.ascontiguousarray(values[:, varies]))  # a[:, idx] is column-major: its rows would be gathered element by element
 
         def chunk(ka, kb):
             tk = prim[ka:kb]
