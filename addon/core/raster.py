@@ -485,6 +485,9 @@ class _Setup:
         in this thread's kept buffer (core/buffers.py): valid until its next planes()."""
         M, planes = len(self.src), values.shape[1] + 1
         n0, nx, ny = buffers.arrays("planes", [((planes, M), float)] * 3)
+        # its rows are gathered below: a column-major array (as a[:, idx] is) would be gathered
+        # element by element, from columns far apart (the 1M-vertex plane's render took 2x)
+        values = np.ascontiguousarray(values)
 
         def chunk(lo, hi):
             corner = tris.take(self.src[lo:hi], 0)              # (m, 3) vertex indices
@@ -521,7 +524,7 @@ class _Setup:
         varies = np.flatnonzero(~same)
         if not len(varies) or not len(pixel):
             return out if rows else out.T
-        n0, nx, ny = self.planes(tris, np.ascontiguousarray(values[:, varies]))  # a[:, idx] is column-major: its rows would be gathered element by element
+        n0, nx, ny = self.planes(tris, values[:, varies])
 
         def chunk(ka, kb):
             tk = prim[ka:kb]
