@@ -69,12 +69,46 @@ def rows_times(rows: np.ndarray, matrix: np.ndarray) -> np.ndarray:
     return np.einsum("nk,k...->n...", rows, matrix)
 
 
+def inverse_upper(m: np.ndarray) -> np.ndarray | None:
+    """The upper-left 3×3 of M⁻¹ for a 4×4 M, or None where M is singular. Plain float arithmetic,
+    not LAPACK: numpy's inv and det of a 4×4 wake OpenBLAS's threads, which then spin in
+    sched_yield for ~50 ms (a whole core, measured) after every render's first call, on the core
+    the render's second thread wanted. An affine M (last row 0 0 0 1), the usual modelview, has
+    for it the inverse of its own upper 3×3, by cofactors (as Mesa's invert_matrix_3d); any
+    other is inverted whole by Gauss-Jordan elimination with partial pivoting."""
+    a = [[float(v) for v in row] for row in np.asarray(m, dtype=float).reshape(4, 4)]
+    if a[3] == [0.0, 0.0, 0.0, 1.0]:
+        (p, q, r), (s, t, u), (v, w, x) = a[0][:3], a[1][:3], a[2][:3]
+        cof = [t * x - u * w, u * v - s * x, s * w - t * v]  # first column of the cofactors
+        det = p * cof[0] + q * cof[1] + r * cof[2]
+        if det == 0.0:
+            return None
+        adj = [[cof[0], r * w - q * x, q * u - r * t],
+               [cof[1], p * x - r * v, r * s - p * u],
+               [cof[2], q * v - p * w, p * t - q * s]]
+        return np.array(adj) / det
+    inv = [[float(i == j) for j in range(4)] for i in range(4)]
+    for col in range(4):
+        pivot = max(range(col, 4), key=lambda i: abs(a[i][col]))
+        if a[pivot][col] == 0.0:
+            return None
+        a[col], a[pivot], inv[col], inv[pivot] = a[pivot], a[col], inv[pivot], inv[col]
+        scale = 1.0 / a[col][col]
+        a[col] = [e * scale for e in a[col]]
+        inv[col] = [e * scale for e in inv[col]]
+        for i in range(4):
+            if i != col and a[i][col] != 0.0:
+                f = a[i][col]
+                a[i] = [e - f * g for e, g in zip(a[i], a[col])]
+                inv[i] = [e - f * g for e, g in zip(inv[i], inv[col])]
+    return np.array(inv)[:3, :3]
+
+
 def eye_normals(normals: np.ndarray, modelview: np.ndarray, mode: str) -> np.ndarray:
     """§2.11.3: n' = n · M⁻¹ (row vector), then GL_RESCALE_NORMAL or GL_NORMALIZE."""
-    m = np.asarray(modelview, dtype=float)
-    if np.linalg.det(m) == 0.0:
+    inv = inverse_upper(modelview)
+    if inv is None:
         return np.zeros_like(normals, dtype=float)
-    inv = np.linalg.inv(m)[:3, :3]
     n = rows_times(np.asarray(normals, dtype=float), inv)
     if mode == "rescale":
         row = np.linalg.norm(inv[2])

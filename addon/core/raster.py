@@ -15,7 +15,7 @@ import numpy as np
 
 from . import buffers
 from .lazy import Later, Lazy, pending
-from .parallel import in_chunks, map_threads
+from .parallel import in_chunks
 
 # About this many samples are processed at once (a band of rows of the image, see below).
 # Small enough for the temporaries to stay in cache: numpy is several times faster on 32k-
@@ -144,6 +144,13 @@ BLOCK = 16  # columns: the early depth test bounds a band's depth buffer over bl
 
 
 SETUP_CHUNK = 1 << 14  # primitives set up at once (the bench sphere's 20k in two chunks, one per thread)
+
+
+def owners(n: np.ndarray) -> np.ndarray:
+    """For runs of n[i] >= 0 items laid end to end, each item's run i. Per-run values are spread
+    over their items by one take each of this index: np.repeat of each (five a band) copies item
+    by item, 1.8x slower in all (measured on a band's spans)."""
+    return np.repeat(np.arange(len(n)), n)
 
 
 def _lowest(v):
@@ -278,8 +285,9 @@ def rasterize(clip: np.ndarray, tris: np.ndarray, width: int, height: int, front
     def spans(ids, first, count):
         """The (triangle, row) items for `count` rows from row `first` of primitives `ids`:
         triangle, y = row + .5, and the exact span [lo, lo + n) of columns."""
-        tr = np.repeat(ids, count)
-        y = np.repeat(first + 0.5 - (np.cumsum(count) - count), count)
+        at = owners(count)
+        tr = ids.take(at)
+        y = (first + 0.5 - (np.cumsum(count) - count)).take(at)
         y += np.arange(len(tr))
         r = hP.take(tr, 1)                                      # (3 slots, items)
         r *= y
@@ -310,19 +318,20 @@ def rasterize(clip: np.ndarray, tris: np.ndarray, width: int, height: int, front
     def samples(tr, y, lo, n, top):
         """Band pixel index (band of rows below `top`), depth and primitive of every sample in
         these spans."""
-        # per-span values spread over their samples with np.repeat (twice as fast as a gather)
         start = np.cumsum(n) - n
-        prim = np.repeat(tr, n)
+        at = owners(n)
+        prim = tr.take(at)
         k = np.arange(len(prim))
-        px = np.repeat(lo + 0.5 - start, n)                     # col + .5, exactly
+        px = (lo + 0.5 - start).take(at)                        # col + .5, exactly
         px += k
-        pix = np.repeat(((top - y) * width + lo - start).astype(np.intp), n)
+        pix = ((top - y) * width + lo - start).astype(np.intp).take(at)
         pix += k
-        z_row = Gy[tr] * y
-        z_row += G0[tr]
-        depth = np.repeat(Gx[tr], n)
+        z_row = Gy.take(tr)
+        z_row *= y
+        z_row += G0.take(tr)
+        depth = Gx.take(prim)
         depth *= px
-        depth += np.repeat(z_row, n)
+        depth += z_row.take(at)
         return pix, np.maximum(depth, 0.0, out=depth), prim
 
     def hidden(ids, first, last, zbuf, b1):
@@ -414,8 +423,11 @@ def rasterize(clip: np.ndarray, tris: np.ndarray, width: int, height: int, front
              for k, (a, b) in enumerate(zip(np.r_[0, ends[:-1]], ends)) if b > a]
     # Bands write disjoint rows of one depth buffer and one buffer of winning primitives (read
     # where a fragment passed, below) and return those pixels, top band first: in pixel order.
+    # One after another, not on the threads: a band is many numpy calls on a few thousand items
+    # each, so its threads held the GIL in turns, and each turn cost a context switch (1,400 a
+    # 512² render); serially the whole render was faster (docs/benchmarks.md).
     zbuf_image = np.empty(height * width)                       # each band clears its rows
-    pix = map_threads(lambda item: band(*item), bands)
+    pix = [band(*item) for item in bands]
     pix = np.concatenate(pix) if pix else np.zeros(0, np.intp)
     setup = _Setup(A, B, C, iw, src, front, piece, maps, X0, Y0, area, zbuf_image, width, height)
     return Fragments(pix, width=width, height=height, prim=winner_image.take(pix), setup=setup)

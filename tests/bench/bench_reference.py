@@ -13,6 +13,8 @@ llvmpipe's own threads too) much less, and is printed next to it. Aims (issue 14
    vertices drawn as GL_POINTS from a VBO, all outside the view volume, so llvmpipe lights and
    clips them and rasterises nothing; its fetch, modelview and clip test are counted in).
 Images go from a loaded Scene to a float image in memory on both sides. No time is asserted.
+The reference runs as `python -m gl_lighting` runs it (its allocator keeping freed memory,
+core/allocator.py); --library leaves the allocator as any other process has it.
 """
 from __future__ import annotations
 
@@ -29,6 +31,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # tests/, for mesa_gl
 
 from common import machine_line  # noqa: E402
+from gl_lighting.core import allocator  # noqa: E402
 from gl_lighting.core import evaluate as ev  # noqa: E402
 from gl_lighting.core import render  # noqa: E402
 from gl_lighting.core.scene import scene_from_dict  # noqa: E402
@@ -138,7 +141,12 @@ def spread(xs, scale=1.0, fmt="{:.1f}"):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--runs", type=int, default=7)
+    ap.add_argument("--library", action="store_true",
+                    help="leave the allocator as a foreign process has it (default: as python -m gl_lighting "
+                         "sets it, core/allocator.py: freed memory kept for reuse)")
     args = ap.parse_args()
+    if not args.library:
+        allocator.keep_freed_memory()
     print(machine_line(), flush=True)
     try:
         import mesa_gl

@@ -70,9 +70,12 @@ def machine_line(when: str = "start") -> str:
     now = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M:%S UTC")
     threads = " ".join(f"{k}={os.environ[k]}" for k in ("GL_LIGHTING_THREADS", "OPENBLAS_NUM_THREADS")
                        if k in os.environ)
+    kept = sys.modules.get("gl_lighting.core.allocator")
+    memory = "freed memory kept (core/allocator.py)" if kept and kept._DONE and kept._DONE[0] else \
+        "glibc's default allocator"
     return (f"[bench {when}] {now}; load {load}; {os.cpu_count()} x {_cpu_model()}, {_memory_gib()}; "
             f"Python {platform.python_version()}, numpy {_version('numpy')}, bpy {_version('bpy')}"
-            f"{'; ' + threads if threads else ''}; gl_lighting {_tree_commit()}")
+            f"{'; ' + threads if threads else ''}; {memory}; gl_lighting {_tree_commit()}")
 
 
 def compile_bytecode(pythonpath: str) -> list[str]:
