@@ -23,6 +23,7 @@ import numpy as np
 
 from . import reporting
 from .core import compare, forked, imageio, limits, parallel, render as core_render, scene as core_scene
+from .core import meshes
 from .core.meshes import mesh_size
 from .core.state import GLStateError
 
@@ -277,6 +278,8 @@ def _start_reference(s, method) -> _Reference:
     child where this process may fork (the command line's check: bpy not yet imported), else on
     a thread where it is array work (THREAD_VERTICES_PER_OBJECT). It only reads the scene, and
     its result or its error arrives where the check used to compute it, after Blender's render."""
+    # the shapes both sides build, built once here: a forked child shares them with this process
+    meshes.warm((f"objects[{o.name}].mesh", o.mesh_spec) for o in s.objects)
     ref = _Reference(s, method)
     ref.fork()
     if ref.job is None:

@@ -140,6 +140,25 @@ def test_planes_agree_with_the_closed_form_and_the_barycentrics():
     assert np.abs(got[:, 1] + 0.5).max() < 1e-13
 
 
+def test_planes_of_only_the_primitives_that_won_fragments_agree_with_the_closed_form():
+    # many more primitives than fragments (a dense mesh in a small viewport), some of them clipped
+    # pieces of triangles reaching behind the eye: planes are made for the winners alone
+    rng = np.random.default_rng(11)
+    n = 6000
+    centre = np.c_[rng.uniform(-2, 2, (n, 2)), rng.uniform(-8, -2, n)]
+    eye = np.repeat(centre, 3, axis=0) + rng.normal(scale=0.05, size=(3 * n, 3))
+    eye = np.vstack([eye, [[-1, -0.5, -3], [1, -0.5, -3], [0, -0.5, 1], [-1, 0.4, -2], [1, 0.5, -2], [0, 0.45, 2]]])
+    tris = np.vstack([np.arange(3 * n).reshape(-1, 3), [[3 * n, 3 * n + 1, 3 * n + 2], [3 * n + 3, 3 * n + 4, 3 * n + 5]]])
+    proj = np.array([[1.2, 0, 0, 0], [0, 1.6, 0, 0], [0, 0, -1.2, -2.2], [0, 0, -1, 0]])
+    clip = np.c_[eye, np.ones(len(eye))] @ proj.T
+    values = rng.uniform(0, 1, (len(eye), 3))
+    frags = raster.rasterize(clip, tris, 37, 29)
+    assert 2 * len(frags.pixel) < len(frags.setup.src) and (frags.setup.piece[frags.prim] >= 0).any()
+    got = raster.interpolate(frags, tris, values)
+    assert np.abs(got - closed_form(clip, tris, frags, values)).max() < 1e-12
+    assert np.abs(got - raster.interpolate_barycentric(frags, tris, values)).max() < 1e-12
+
+
 def test_a_field_read_by_two_threads_at_once_is_computed_once():
     calls = []
 

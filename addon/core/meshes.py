@@ -155,15 +155,40 @@ CACHE_ENTRIES, CACHE_BYTES = 4, 256 << 20
 
 def mesh_from_spec(path: str, spec) -> Mesh:
     """The mesh, after its size is held to the memory budget (docs/limits.md)."""
+    mesh, cached = _shape(path, spec)
+    return Mesh(mesh.positions.copy(), mesh.normals.copy(), mesh.triangles.copy()) if cached else mesh
+
+
+def warm(specs) -> None:
+    """Build now, into the cache, the generated shapes among these (path, spec) pairs, as many
+    distinct ones as it holds. For the checker, before it forks its reference: the child reads
+    the parent's arrays, and a shape is built once, not in both processes at the same time (a
+    1M-vertex plane: 0.45 s of each's CPU)."""
+    keys = set()
+    for path, spec in specs:
+        key = _key(spec)
+        if key is not None and key not in keys and len(keys) < CACHE_ENTRIES:
+            keys.add(key)
+            _shape(path, spec)
+
+
+def _key(spec):
+    (kind, arg), = spec.items()
+    if kind == "inline":
+        return None
+    return kind, tuple(sorted((k, tuple(v) if isinstance(v, list) else v) for k, v in arg.items()))
+
+
+def _shape(path: str, spec) -> tuple[Mesh, bool]:
+    """(the mesh, whether it is the cache's own: to be copied before it is handed out)."""
     vertices, triangles, build = _plan(path, spec)
     estimate = limits.mesh_bytes(vertices, triangles)
     limits.require(path, spec, estimate, f"a mesh of {vertices} vertices and {triangles} triangles")
-    (kind, arg), = spec.items()
+    key = _key(spec)
     # the shape's own arrays (float64 positions and normals, int64 triangles), not the estimate
     # above, which holds everything a render of it needs besides
-    if kind == "inline" or vertices * 48 + triangles * 24 > CACHE_BYTES:
-        return build()
-    key = (kind, tuple(sorted((k, tuple(v) if isinstance(v, list) else v) for k, v in arg.items())))
+    if key is None or vertices * 48 + triangles * 24 > CACHE_BYTES:
+        return build(), False
     with _CACHE_LOCK:
         mesh = _CACHE.pop(key, None)
         if mesh is None:
@@ -171,7 +196,7 @@ def mesh_from_spec(path: str, spec) -> Mesh:
         _CACHE[key] = mesh  # the most recent last
         while len(_CACHE) > CACHE_ENTRIES or sum(_nbytes(m) for m in _CACHE.values()) > CACHE_BYTES:
             del _CACHE[next(iter(_CACHE))]
-    return Mesh(mesh.positions.copy(), mesh.normals.copy(), mesh.triangles.copy())
+    return mesh, True
 
 
 def _nbytes(m: Mesh) -> int:

@@ -18,9 +18,11 @@ from .lazy import Later, Lazy, pending
 from .parallel import in_chunks
 
 # About this many samples are processed at once (a band of rows of the image, see below).
-# Small enough for the temporaries to stay in cache: numpy is several times faster on 32k-
-# element arrays than on 1M-element ones, for a little more Python overhead.
-CHUNK = 1 << 15
+# Small enough for the temporaries to stay in cache (numpy is several times faster on 64k-
+# element arrays than on 1M-element ones), large enough that the Python between numpy's calls
+# stays small: 2^16 took 8-12 % less than 2^15 once the bands ran one after another (512² and
+# 1080p, interleaved in one process).
+CHUNK = 1 << 16
 
 # Homogeneous clip planes: near (z >= -w), far (z <= w) and w > 0.  The last is implied by
 # the first two except at w = z = 0, where the perspective divide would blow up.
@@ -143,7 +145,7 @@ _SAFE = 1e8
 BLOCK = 16  # columns: the early depth test bounds a band's depth buffer over blocks this wide
 
 
-SETUP_CHUNK = 1 << 14  # primitives set up at once (the bench sphere's 20k in two chunks, one per thread)
+SETUP_CHUNK = 1 << 16  # primitives set up at once (the 1M-vertex plane: 1.24 s a render against 1.40 s with 2^14)
 
 
 def owners(n: np.ndarray) -> np.ndarray:
@@ -488,35 +490,40 @@ class _Setup:
             bary[clipped] = np.einsum("ki,kij->kj", bary[clipped], self.maps[self.piece[prim[clipped]]])
         return bary
 
-    def planes(self, tris: np.ndarray, values: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Per primitive, each channel's numerator of perspective-correct interpolation and, last,
-        its denominator, as planes in window space about corner 0: N(p) = N0 + Nx (p.x - x0) +
-        Ny (p.y - y0), N = sum over corners of E_i(p) c_i / w_i (with c_i = 1, the denominator).
-        E_i at corner 0 is |2 area| for i = 0, else 0, so N0 = |2 area| c_0 / w_0: about a corner
-        the planes lose nothing to the size of the edge functions' constants. (C + 1, M) each,
-        in this thread's kept buffer (core/buffers.py): valid until its next planes()."""
-        M, planes = len(self.src), values.shape[1] + 1
+    def planes(self, tris: np.ndarray, values: np.ndarray, used: np.ndarray | None = None
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Per primitive (or per primitive of `used`, sorted indices), each channel's numerator of
+        perspective-correct interpolation and, last, its denominator, as planes in window space
+        about corner 0: N(p) = N0 + Nx (p.x - x0) + Ny (p.y - y0), N = sum over corners of E_i(p)
+        c_i / w_i (with c_i = 1, the denominator). E_i at corner 0 is |2 area| for i = 0, else 0,
+        so N0 = |2 area| c_0 / w_0: about a corner the planes lose nothing to the size of the edge
+        functions' constants. (C + 1, M) each, in this thread's kept buffer (core/buffers.py):
+        valid until its next planes()."""
+        M, planes = len(self.src) if used is None else len(used), values.shape[1] + 1
         n0, nx, ny = buffers.arrays("planes", [((planes, M), float)] * 3)
         # its rows are gathered below: a column-major array (as a[:, idx] is) would be gathered
         # element by element, from columns far apart (the 1M-vertex plane's render took 2x)
         values = np.ascontiguousarray(values)
 
         def chunk(lo, hi):
-            corner = tris.take(self.src[lo:hi], 0)              # (m, 3) vertex indices
+            def part(a):  # these primitives' entries of a per-primitive array (last axis)
+                return a[..., lo:hi] if used is None else a.take(used[lo:hi], axis=-1)
+            piece, iw, area, A, B = part(self.piece), part(self.iw), part(self.area), part(self.A), part(self.B)
+            corner = tris.take(part(self.src), 0)               # (m, 3) vertex indices
             q = np.empty((3, planes, hi - lo))                  # (corner, channel + 1, primitive): c_i / w_i
             for k in range(3):
                 q[k, :-1] = values.take(corner[:, k], 0).T
                 q[k, -1] = 1.0
             if len(self.maps):  # a clipped piece's corners: its source's values mapped (linear in clip space)
-                cut = np.flatnonzero(self.piece[lo:hi] >= 0)
-                q[:, :-1, cut] = np.einsum("mij,jcm->icm", self.maps[self.piece[lo + cut]], q[:, :-1, cut])
-            q *= self.iw[:, None, lo:hi]
-            np.multiply(q[0], self.area[lo:hi], out=n0[:, lo:hi])
-            for out, coef in ((nx, self.A), (ny, self.B)):
+                cut = np.flatnonzero(piece >= 0)
+                q[:, :-1, cut] = np.einsum("mij,jcm->icm", self.maps[piece[cut]], q[:, :-1, cut])
+            q *= iw[:, None, :]
+            np.multiply(q[0], area, out=n0[:, lo:hi])
+            for out, coef in ((nx, A), (ny, B)):
                 o = out[:, lo:hi]
-                np.multiply(q[0], coef[0, lo:hi], out=o)
-                o += q[1] * coef[1, lo:hi]
-                o += q[2] * coef[2, lo:hi]
+                np.multiply(q[0], coef[0], out=o)
+                o += q[1] * coef[1]
+                o += q[2] * coef[2]
         in_chunks(chunk, M, SETUP_CHUNK)
         return n0, nx, ny
 
@@ -536,13 +543,20 @@ class _Setup:
         varies = np.flatnonzero(~same)
         if not len(varies) or not len(pixel):
             return out if rows else out.T
-        n0, nx, ny = self.planes(tris, values[:, varies])
+        X0, Y0, used = self.X0, self.Y0, None
+        if 2 * len(pixel) < len(self.src):  # most primitives won no fragment (many smaller than a pixel)
+            won = np.zeros(len(self.src), bool)
+            won[prim] = True
+            used = np.flatnonzero(won)
+            X0, Y0 = X0.take(used), Y0.take(used)
+            prim = np.searchsorted(used, prim)                  # its index among the primitives used
+        n0, nx, ny = self.planes(tris, values[:, varies], used)
 
         def chunk(ka, kb):
             tk = prim[ka:kb]
             px, y = self.centres(pixel[ka:kb])
-            px -= self.X0.take(tk)
-            y -= self.Y0.take(tk)
+            px -= X0.take(tk)
+            y -= Y0.take(tk)
             denominator = None
             for c in range(len(n0) - 1, -1, -1):                # the denominator first
                 v = nx[c].take(tk)

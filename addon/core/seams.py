@@ -21,6 +21,8 @@ def on_seams(colour: np.ndarray, tris: np.ndarray, clip: np.ndarray, frags: Frag
     if not len(tris) or not len(out):
         return out
     point, shared = _points(clip)
+    if not shared.any():  # every vertex a point of its own: no edge is shared
+        return out
     a = np.concatenate([tris[:, (i + 1) % 3] for i in range(3)])  # half-edge i of triangle t: row i T + t
     b = np.concatenate([tris[:, (i + 2) % 3] for i in range(3)])
     cand = np.flatnonzero(shared[a] & shared[b])
