@@ -71,8 +71,8 @@ def machine_line(when: str = "start") -> str:
     threads = " ".join(f"{k}={os.environ[k]}" for k in ("GL_LIGHTING_THREADS", "OPENBLAS_NUM_THREADS")
                        if k in os.environ)
     kept = sys.modules.get("gl_lighting.core.allocator")
-    memory = "freed memory kept (core/allocator.py)" if kept and kept._DONE and kept._DONE[0] else \
-        "glibc's default allocator"
+    memory = "this process keeps freed memory (core/allocator.py)" if kept and kept._DONE and kept._DONE[0] else \
+        "this process's allocator as glibc sets it"
     return (f"[bench {when}] {now}; load {load}; {os.cpu_count()} x {_cpu_model()}, {_memory_gib()}; "
             f"Python {platform.python_version()}, numpy {_version('numpy')}, bpy {_version('bpy')}"
             f"{'; ' + threads if threads else ''}; {memory}; gl_lighting {_tree_commit()}")
