@@ -46,8 +46,10 @@ def _grid_triangles(rows: int, cols: int, wrap_cols: bool, index) -> np.ndarray:
     i, j = np.meshgrid(np.arange(rows), np.arange(ncols), indexing="ij")
     a, b = index(i, j), index(i, (j + 1) % cols)
     c, d = index(i + 1, j), index(i + 1, (j + 1) % cols)
-    cells = np.stack([np.stack([a, c, b], -1), np.stack([b, c, d], -1)], axis=2)  # (rows, ncols, 2, 3)
-    return cells.reshape(-1, 3).astype(np.int64)
+    cells = np.empty((rows, ncols, 2, 3), np.int64)  # written in place: nested np.stack copied it all twice
+    for k, v in enumerate((a, c, b, b, c, d)):
+        cells[:, :, k // 3, k % 3] = v
+    return cells.reshape(-1, 3)
 
 
 def sphere(radius: float, slices: int, stacks: int) -> Mesh:

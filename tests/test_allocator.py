@@ -1,0 +1,59 @@
+"""core/allocator.py: the toolkit's own processes keep freed memory, so a render after the first
+touches no fresh page; importing the core changes nothing (a user's process keeps its allocator)."""
+from __future__ import annotations
+
+import os
+import platform
+import subprocess
+import sys
+
+import pytest
+
+from gl_lighting.core import allocator
+
+GLIBC = sys.platform.startswith("linux") and platform.libc_ver()[0] == "glibc"
+
+SCRIPT = """
+import resource, sys
+from gl_lighting.core import allocator, render
+from gl_lighting.core.scene import scene_from_dict
+if sys.argv[1] == "keep":
+    assert allocator.keep_freed_memory()
+s = scene_from_dict({"format": "gl-lighting-scene", "version": 1, "viewport": [512, 512],
+    "projection": {"perspective": [40.0, None, 1.0, 20.0]},
+    "view": [{"look_at": {"eye": [0, 0, 4], "center": [0, 0, 0], "up": [0, 1, 0]}}],
+    "lights": [{"position": [1, 1, 1, 0]}],
+    "materials": {"m": {"front": {"specular": [1, 1, 1, 1], "shininess": 50}}},
+    "objects": [{"name": "s", "material": "m", "mesh": {"sphere": {"radius": 1.2, "slices": 128, "stacks": 80}}}]})
+for _ in range(3):
+    render.render(s, "smooth")
+before = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+render.render(s, "smooth")
+print(resource.getrusage(resource.RUSAGE_SELF).ru_minflt - before)
+"""
+
+
+def _faults(mode: str) -> int:
+    p = subprocess.run([sys.executable, "-c", SCRIPT, mode], capture_output=True, text=True, timeout=120,
+                       env=dict(os.environ, GL_LIGHTING_THREADS="1"))
+    assert p.returncode == 0, p.stderr
+    return int(p.stdout.strip().splitlines()[-1])
+
+
+@pytest.mark.skipif(not GLIBC, reason="the allocator is tuned with glibc's mallopt only")
+def test_a_render_after_the_first_touches_no_fresh_page_once_freed_memory_is_kept():
+    kept, default = _faults("keep"), _faults("default")
+    # the 512² sphere's render makes and frees ~10 MB of working arrays: glibc's default hands
+    # much of it back and faults it in again (thousands of pages); kept, it is reused
+    assert kept < 20, kept
+    assert default > 10 * max(kept, 10), (default, kept)
+
+
+def test_keeping_freed_memory_is_done_once_and_says_whether_it_was():
+    # in a process of its own: this one (pytest's) keeps the allocator it has
+    code = ("from gl_lighting.core import allocator; a = allocator.keep_freed_memory(); "
+            "print(a, allocator.keep_freed_memory() is a)")
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert p.returncode == 0, p.stderr
+    assert p.stdout.split() == [str(GLIBC), "True"]
+    assert not allocator._DONE  # importing the module set nothing here
