@@ -44,8 +44,12 @@ def has_outputs(tree, outputs) -> bool:
 
 
 class Builder:
-    def __init__(self, tree, x_step: float = 220.0, y_gap: float = 30.0):
+    def __init__(self, tree, x_step: float = 220.0, y_gap: float = 30.0, names_looked_up: bool = True):
+        """names_looked_up=False: nothing finds this tree's nodes by name (a state key's group: no
+        drivers, no lookups), so without_layout() leaves them Blender's own names. Each name set
+        is a rename, as costly as the node's creation (0.19 ms a node in a 80-node tree)."""
         self.tree = tree
+        self.names_looked_up = names_looked_up
         self.x_step, self.y_gap = x_step, y_gap
         self._frame = None
         self._prefix = ""
@@ -57,7 +61,7 @@ class Builder:
     # --- nodes and links ------------------------------------------------------------------
     def node(self, idname: str, name: str | None = None, label: str | None = None, **props):
         node = self.tree.nodes.new(idname)
-        if name:
+        if name and (self.names_looked_up or _LAYOUT[0]):
             node.name = self._prefix + name
         if label and _LAYOUT[0]:
             node.label = label

@@ -65,7 +65,7 @@ def build_lighting_group(key: StateKey):
     tree[KEY_PROP] = key.to_json()
     stored_state.tag_own(tree, "lighting")
     tree.description = f"GL 2.1 fixed-function lighting, per pixel, for the state key {key.to_json()}"
-    b = Builder(tree)
+    b = Builder(tree, names_looked_up=False)
     extra = ([("Culled", "NodeSocketFloat")] if key.cull else []) + ([clipping.OUTPUT] if key.clip else [])
     equation.add_group_sockets(b, group_inputs(key), [("Color", "NodeSocketColor")] + extra if extra else None)
     inp = b.group_input

@@ -113,7 +113,7 @@ def build_mesh_group(key: StateKey):
     tree[KEY_PROP] = key.to_json()
     stored_state.tag_own(tree, "lighting")
     tree.description = f"GL 2.1 fixed-function lighting per vertex ({key.method}) for the state key {key.to_json()}"
-    b = Builder(tree)
+    b = Builder(tree, names_looked_up=False)
     equation.add_group_sockets(b, equation.group_inputs(key), outputs=[(o, "NodeSocketColor") for o in outputs(key)])
     inp = b.group_input
     colour = []
@@ -215,7 +215,7 @@ def build_shade_group(key: StateKey):
     tree[KEY_PROP] = key.to_json()
     stored_state.tag_own(tree, "lighting")
     tree.description = f"GL colours computed per vertex ({key.method}), for the state key {key.to_json()}"
-    b = Builder(tree)
+    b = Builder(tree, names_looked_up=False)
     b.add_output("Color", "NodeSocketColor", "the clamped GL colour (primary + secondary)")
     if key.clip:  # oblique near/far planes: clipped per pixel, from the camera (clipping.py)
         for name, kind in clipping.INPUTS:
