@@ -44,9 +44,9 @@ def _faults(mode: str) -> int:
 def test_a_render_after_the_first_touches_no_fresh_page_once_freed_memory_is_kept():
     kept, default = _faults("keep"), _faults("default")
     # the 512² sphere's render makes and frees ~10 MB of working arrays: glibc's default hands
-    # much of it back and faults it in again (thousands of pages); kept, it is reused
-    assert kept < 20, kept
-    assert default > 10 * max(kept, 10), (default, kept)
+    # much of it back and faults it in again (1,300-1,800 pages here); kept, it is reused (0-1
+    # pages alone, up to ~70 beside the rest of the suite: Python's own arenas, code paged in)
+    assert default > 300 and kept * 8 < default, (kept, default)
 
 
 def test_keeping_freed_memory_is_done_once_and_says_whether_it_was():
