@@ -7,11 +7,7 @@ import sys
 # 0.03 s with one thread). Set before the first import of numpy.
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-from .core import allocator  # noqa: E402
 from .cli import main  # noqa: E402
-
-# this process is the toolkit's own: freed memory is kept for the next render (core/allocator.py)
-allocator.keep_freed_memory()
 
 code = main()
 if "bpy" in sys.modules:

@@ -23,7 +23,7 @@ import numpy as np
 
 from . import reporting
 from .core import compare, forked, imageio, limits, parallel, render as core_render, scene as core_scene
-from .core import meshes
+from .core import allocator, meshes
 from .core.meshes import mesh_size
 from .core.state import GLStateError
 
@@ -231,6 +231,13 @@ def _reference(s, method):
     return per_draw, ref_method, ref, time.perf_counter() - t
 
 
+def _reference_in_child(s, method):
+    """_reference in the forked child, a process with no Blender in it: freed memory kept there
+    (core/allocator.py), the parent's allocator, Blender's, left as it is."""
+    allocator.keep_freed_memory()
+    return _reference(s, method)
+
+
 class _Reference:
     """_reference(s, method), started on a core of its own when there is one (fork() or start()),
     else run where its result is asked for."""
@@ -242,7 +249,7 @@ class _Reference:
         """In a child process (forked.Forked): only before bpy is imported and while no other
         thread runs (forked.can_fork)."""
         if self.job is None and parallel.cores() >= 2 and forked.can_fork():
-            self.job = forked.Forked(_reference, *self.args)
+            self.job = forked.Forked(_reference_in_child, *self.args)
 
     def start(self):
         """On a thread of its own."""

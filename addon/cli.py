@@ -117,6 +117,10 @@ def main(argv=None, prog: str = "python -m gl_lighting", in_blender: bool = Fals
         limits.set_memory_budget(None if getattr(args, "memory_budget", None) is None  # import-trace has none
                                  else limits.parse_bytes("--memory-budget", args.memory_budget))
         if args.command == "render":
+            if not in_blender:  # a process of its own, no Blender in it: freed memory kept (core/allocator.py)
+                from .core import allocator
+
+                allocator.keep_freed_memory()
             return _render(args.scene, args.method, args.out)
         if args.command == "validate":
             return _validate(args.scenes)

@@ -2,6 +2,7 @@
 touches no fresh page; importing the core changes nothing (a user's process keeps its allocator)."""
 from __future__ import annotations
 
+import json
 import os
 import platform
 import subprocess
@@ -57,3 +58,25 @@ def test_keeping_freed_memory_is_done_once_and_says_whether_it_was():
     assert p.returncode == 0, p.stderr
     assert p.stdout.split() == [str(GLIBC), "True"]
     assert not allocator._DONE  # importing the module set nothing here
+
+
+@pytest.mark.skipif(not hasattr(os, "fork"), reason="the check forks its reference only where it can")
+def test_a_check_keeps_freed_memory_in_its_forked_reference_only():
+    # the parent is where Blender will run (its large callocs are cheaper from fresh pages): its
+    # allocator is left as it was, the child's (the reference alone) keeps freed memory
+    code = """
+import json
+from gl_lighting import checker
+from gl_lighting.core import allocator, forked
+from gl_lighting.core.scene import scene_from_dict
+s = scene_from_dict({"format": "gl-lighting-scene", "version": 1, "viewport": [32, 32],
+    "lights": [{"position": [0, 0, 1, 0]}], "objects": [{"name": "c", "mesh": {"cube": {"size": 1}}}]})
+ref = checker._start_reference(s, "smooth")
+assert isinstance(ref.job, forked.Forked)
+print(json.dumps([allocator._DONE, int(ref.result()[2].coverage.sum())]))
+"""
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60,
+                       env=dict(os.environ, GL_LIGHTING_THREADS="2"))
+    assert p.returncode == 0, p.stderr
+    done, covered = json.loads(p.stdout.strip().splitlines()[-1])
+    assert done == [] and covered > 0

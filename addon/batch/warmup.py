@@ -11,9 +11,6 @@ from distributed.diagnostics.plugin import WorkerPlugin
 
 
 def _import_bpy():
-    from ..core import allocator
-
-    allocator.keep_freed_memory()  # a worker process is the toolkit's own, as the CLI's is
     try:
         import bpy  # noqa: F401
     except ImportError:  # the task says so (could not run: pip install bpy)

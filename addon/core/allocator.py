@@ -5,14 +5,16 @@ second. By default glibc maps the largest afresh every time (its mmap threshold)
 top of its heap back to the system once 2x that is free (its trim threshold), so every render
 touches fresh pages: 2,500-15,000 page faults for one 512² image of the bench sphere, and on the
 virtual machines this is measured on each fault costs the host too (a 512² render 40-80 ms with
-them, 31-36 ms without: docs/benchmarks.md). With the thresholds below the heap keeps what was
+them, 31-43 ms without: docs/benchmarks.md). With the thresholds below the heap keeps what was
 freed and the next render reuses it: after the first render, no faults at all.
 
-This tunes the whole process's allocator, so it is done only in processes that are the
-toolkit's own (`python -m gl_lighting`, its batch workers; a check's forked reference inherits
-it), never on import: a user's own Python, or Blender's, keeps its allocator as it was. The cost
-is memory not given back before the process ends: at most what a render used at its peak
-(bounded by the memory budget, docs/limits.md), below TRIM_BYTES of it at the heap's top.
+This tunes the whole process's allocator, so it is done only in the toolkit's own processes
+that hold no Blender: `python -m gl_lighting render` and a check's forked reference. Never on
+import, and never where Blender runs (a check's parent, batch workers, Blender itself): there it
+made a 1M-vertex check ~5 % slower (Blender's large callocs then come from the heap and are
+zeroed by hand, not handed fresh zero pages). The cost is memory not given back before the
+process ends: at most what a render used at its peak (bounded by the memory budget,
+docs/limits.md), below TRIM_BYTES of it at the heap's top.
 """
 from __future__ import annotations
 

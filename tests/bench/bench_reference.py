@@ -13,8 +13,9 @@ llvmpipe's own threads too) much less, and is printed next to it. Aims (issue 14
    vertices drawn as GL_POINTS from a VBO, all outside the view volume, so llvmpipe lights and
    clips them and rasterises nothing; its fetch, modelview and clip test are counted in).
 Images go from a loaded Scene to a float image in memory on both sides. No time is asserted.
-The reference runs as `python -m gl_lighting` runs it (its allocator keeping freed memory,
-core/allocator.py); --library leaves the allocator as any other process has it.
+The reference runs as `python -m gl_lighting render` and a check's forked reference run it (their
+allocator keeping freed memory, core/allocator.py); --library leaves the allocator as any other
+process has it.
 """
 from __future__ import annotations
 
@@ -142,7 +143,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--runs", type=int, default=7)
     ap.add_argument("--library", action="store_true",
-                    help="leave the allocator as a foreign process has it (default: as python -m gl_lighting "
+                    help="leave the allocator as a foreign process has it (default: as python -m gl_lighting render "
                          "sets it, core/allocator.py: freed memory kept for reuse)")
     args = ap.parse_args()
     if not args.library:
