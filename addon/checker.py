@@ -22,8 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from . import reporting
-from .core import compare, forked, imageio, limits, parallel, render as core_render, scene as core_scene
-from .core import allocator, meshes
+from .core import allocator, compare, forked, imageio, limits, meshes, parallel, render as core_render, scene as core_scene
 from .core.meshes import mesh_size
 from .core.state import GLStateError
 

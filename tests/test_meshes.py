@@ -102,6 +102,25 @@ def test_two_threads_asking_for_one_shape_at_once_get_it_built_once(monkeypatch)
     assert np.array_equal(got[0].positions, got[1].positions) and got[0].positions is not got[1].positions
 
 
+def test_warming_builds_only_what_the_cache_keeps(monkeypatch):
+    """The checker warms the cache before it forks its reference; a shape the cache would drop
+    (here: a plane of 2 x 4 x 4 triangles = 25 vertices x 48 + 32 x 24 = 1968 bytes, against a
+    cache of 2000 bytes holding one) is left to be built where it is used, not built and dropped."""
+    from gl_lighting.core import meshes as m
+
+    monkeypatch.setattr(m, "_CACHE", {})
+    monkeypatch.setattr(m, "CACHE_BYTES", 2000)
+    built = []
+    real = m.plane
+    monkeypatch.setattr(m, "plane", lambda *args: built.append(args) or real(*args))
+    a = {"plane": {"size": [1, 1], "divisions": [4, 4]}}
+    b = {"plane": {"size": [2, 2], "divisions": [4, 4]}}
+    m.warm([("objects[a].mesh", a), ("objects[a2].mesh", a), ("objects[b].mesh", b)])
+    assert built == [(1, 1, 4, 4)]  # a once; b would not fit beside it
+    m.mesh_from_spec("objects[a].mesh", a)
+    assert len(built) == 1  # from the cache
+
+
 def test_a_million_vertex_plane_is_built_once_for_blender_and_the_reference(monkeypatch):
     """A check asks for each shape twice; a 1M-vertex plane's arrays (96 MB) fit the cache although
     the memory estimate of rendering it (limits.mesh_bytes, 1.5 GB) does not."""

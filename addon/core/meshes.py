@@ -165,13 +165,19 @@ def warm(specs) -> None:
     """Build now, into the cache, the generated shapes among these (path, spec) pairs, as many
     distinct ones as it holds. For the checker, before it forks its reference: the child reads
     the parent's arrays, and a shape is built once, not in both processes at the same time (a
-    1M-vertex plane: 0.45 s of each's CPU)."""
-    keys = set()
+    1M-vertex plane: 0.45 s of each's CPU). Stops at the first the cache would not keep (too many
+    or too big): a shape built here and dropped would only be built again where it is used."""
+    keys, total = set(), 0
     for path, spec in specs:
         key = _key(spec)
-        if key is not None and key not in keys and len(keys) < CACHE_ENTRIES:
-            keys.add(key)
-            _shape(path, spec)
+        if key is None or key in keys:
+            continue
+        vertices, triangles, _ = _plan(path, spec)
+        total += _own_bytes(vertices, triangles)
+        if len(keys) == CACHE_ENTRIES or total > CACHE_BYTES:
+            return
+        keys.add(key)
+        _shape(path, spec)
 
 
 def _key(spec):
@@ -181,15 +187,19 @@ def _key(spec):
     return kind, tuple(sorted((k, tuple(v) if isinstance(v, list) else v) for k, v in arg.items()))
 
 
+def _own_bytes(vertices: int, triangles: int) -> int:
+    """A shape's own arrays (float64 positions and normals, int64 triangles), not the memory
+    estimate of rendering it (limits.mesh_bytes), which holds everything a render needs besides."""
+    return vertices * 48 + triangles * 24
+
+
 def _shape(path: str, spec) -> tuple[Mesh, bool]:
     """(the mesh, whether it is the cache's own: to be copied before it is handed out)."""
     vertices, triangles, build = _plan(path, spec)
     estimate = limits.mesh_bytes(vertices, triangles)
     limits.require(path, spec, estimate, f"a mesh of {vertices} vertices and {triangles} triangles")
     key = _key(spec)
-    # the shape's own arrays (float64 positions and normals, int64 triangles), not the estimate
-    # above, which holds everything a render of it needs besides
-    if key is None or vertices * 48 + triangles * 24 > CACHE_BYTES:
+    if key is None or _own_bytes(vertices, triangles) > CACHE_BYTES:
         return build(), False
     with _CACHE_LOCK:
         mesh = _CACHE.pop(key, None)
