@@ -9,6 +9,20 @@ import pytest
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 
+@pytest.fixture(autouse=True, scope="session")
+def group_cache(tmp_path_factory):
+    """The state-key groups' disk cache (blender/nodegen/group_cache.py) in a folder of this run's
+    own, for every check this run starts (in this process or a child): the first check of a key
+    builds its group, later ones append it, and nothing is read from or left in the user's cache."""
+    before = os.environ.get("GL_LIGHTING_CACHE")
+    os.environ["GL_LIGHTING_CACHE"] = str(tmp_path_factory.mktemp("group-cache"))
+    yield os.environ["GL_LIGHTING_CACHE"]
+    if before is None:
+        os.environ.pop("GL_LIGHTING_CACHE", None)
+    else:
+        os.environ["GL_LIGHTING_CACHE"] = before
+
+
 @pytest.fixture(scope="session")
 def gl():
     """The process-wide Mesa context; a skip naming libosmesa6 where OSMesa is missing, a failure

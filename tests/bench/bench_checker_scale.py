@@ -78,13 +78,14 @@ def vertices_scene(vertices: int) -> dict:
 
 # --- whole processes -----------------------------------------------------------------------
 
-def _env(pkgs: str) -> dict:
-    return dict(os.environ, PYTHONPATH=pkgs)
+def _env(pkgs: str, cache: str | None = None) -> dict:
+    return dict(os.environ, PYTHONPATH=pkgs, **({"GL_LIGHTING_CACHE": cache} if cache else {}))
 
 
-def timed(args: list[str], pkgs: str) -> float:
+def timed(args: list[str], pkgs: str, cache: str | None = None) -> float:
     t = time.perf_counter()
-    p = subprocess.run([sys.executable, "-m", "gl_lighting", *args], env=_env(pkgs), capture_output=True, text=True)
+    p = subprocess.run([sys.executable, "-m", "gl_lighting", *args], env=_env(pkgs, cache), capture_output=True,
+                       text=True)
     dt = time.perf_counter() - t
     if p.returncode != 0:
         raise SystemExit(f"gl_lighting {' '.join(args)} failed ({p.returncode}):\n{p.stdout}\n{p.stderr}")
@@ -92,21 +93,29 @@ def timed(args: list[str], pkgs: str) -> float:
 
 
 def bench_processes(kind: str, sizes, make, folder: Path, repeat: int, pkgs: str, before: str | None) -> list[dict]:
-    """check and render of each scene, interleaved; each check's stage seconds from its report."""
+    """check and render of each scene, interleaved; each check's stage seconds from its report.
+    "check" finds its state-key groups in the disk cache (blender/nodegen/group_cache.py: a folder
+    of this run's own, filled by one check of each scene before the timed runs), as every check
+    after a scene's first does; "check (cold cache)" builds them (GL_LIGHTING_CACHE=off), as the
+    first does."""
     files = {}
+    cache = str(folder / "group-cache")
     for x in sizes:
         files[x] = folder / f"{kind}{x}.json"
         files[x].write_text(json.dumps(make(x)))
-    series = ["check", "reference render"] + (["check (before)"] if before else [])
+        timed(["check", str(files[x]), "--out", str(folder / "fill")], pkgs, cache)
+    series = ["check", "check (cold cache)", "reference render"] + (["check (before)"] if before else [])
     times = {(x, s): [] for x in sizes for s in series}
     stages = {x: [] for x in sizes}
     for r in range(repeat):
         for x in sizes:
             out = folder / f"out-{kind}{x}"
-            times[(x, "check")].append(timed(["check", str(files[x]), "--out", str(out)], pkgs))
-            stages[x].append(json.loads((out / files[x].stem / "report.json").read_text()
-                                        if (out / files[x].stem).is_dir() else (out / "report.json").read_text())
-                             ["seconds"])
+            for series_name, where in (("check (cold cache)", "off"), ("check", cache))[::1 if r % 2 else -1]:
+                times[(x, series_name)].append(timed(["check", str(files[x]), "--out", str(out)], pkgs, where))
+                if where == cache:
+                    stages[x].append(json.loads((out / files[x].stem / "report.json").read_text()
+                                                if (out / files[x].stem).is_dir() else (out / "report.json").read_text())
+                                     ["seconds"])
             times[(x, "reference render")].append(timed(["render", str(files[x]), "--out", str(folder / "r.npy")],
                                                         pkgs))
             if before:
@@ -249,7 +258,7 @@ def main() -> None:
     for kind, sizes in (("objects", objects), ("vertices", vertices)):
         for x in sizes:
             c, r = _med(rows, kind, x, "check"), _med(rows, kind, x, "reference render")
-            extra = ""
+            extra = f"; cold cache {_spread(rows, kind, x, 'check (cold cache)')}"
             if args.before:
                 extra = f"; before {_spread(rows, kind, x, 'check (before)')}"
             print(f"{kind} {x}: check {_spread(rows, kind, x, 'check')} (compile "
@@ -262,13 +271,14 @@ def main() -> None:
         if args.before:
             b = _med(rows, "objects", 400, "check (before)") / _med(rows, "objects", 100, "check (before)")
             print(f"    before: {b:.2f}")
+    def ratios(kind, x):
+        r = _med(rows, kind, x, "reference render")
+        return (f"{_med(rows, kind, x, 'check') / r:.2f} (cold cache: "
+                f"{_med(rows, kind, x, 'check (cold cache)') / r:.2f})")
     for x in objects:
-        print(f"check / reference render at {x} objects: "
-              f"{_med(rows, 'objects', x, 'check') / _med(rows, 'objects', x, 'reference render'):.2f} (aim <= 4)")
+        print(f"check / reference render at {x} objects: {ratios('objects', x)} (aim <= 4)")
     if 1_000_000 in vertices:
-        print(f"check / reference render at 1M vertices: "
-              f"{_med(rows, 'vertices', 1_000_000, 'check') / _med(rows, 'vertices', 1_000_000, 'reference render'):.2f}"
-              " (aim <= 2)")
+        print(f"check / reference render at 1M vertices: {ratios('vertices', 1_000_000)} (aim <= 2)")
     for x in light_counts if not args.skip_lights else []:
         pp, pl = _med(rows, "lights", x, "Cycles 1080p: per pixel"), _med(rows, "lights", x, "Cycles 1080p: plain Emission")
         pv = _med(rows, "lights", x, "Cycles 1080p: per vertex")

@@ -37,6 +37,11 @@ def without_layout():
         _LAYOUT[0] = before
 
 
+def layout_enabled() -> bool:
+    """False inside without_layout()."""
+    return _LAYOUT[0]
+
+
 def has_outputs(tree, outputs) -> bool:
     """Is the tree's interface exactly these outputs ((name, socket type) pairs), and no input?"""
     items = [i for i in tree.interface.items_tree if i.item_type == "SOCKET"]

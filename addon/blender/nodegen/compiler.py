@@ -39,7 +39,7 @@ from dataclasses import dataclass, field, replace
 
 import bpy
 
-from . import clipping, colour_clamp, disposal, draw_keys, equation, per_vertex, shear, user_nodes
+from . import clipping, colour_clamp, disposal, draw_keys, equation, group_cache, per_vertex, shear, user_nodes
 from ...core.state import GLStateError
 from .. import stored_state
 from .drivers import (COS_CUTOFF, LEN_D, ROT_ROWS, drive_material_inputs, driven_nodes, eye_vars,
@@ -228,7 +228,7 @@ def ensure_group(key: StateKey, build=None, tree_type: str = "ShaderNodeTree", f
     g = found.get((text, tree_type)) if found is not None else find_group(key, tree_type)
     if g is not None:
         return g, False
-    g = (build or build_lighting_group)(key)
+    g = group_cache.build(key, build or build_lighting_group, tree_type)
     if found is not None:
         found[(text, tree_type)] = g
     return g, True

@@ -1,0 +1,119 @@
+"""State-key groups kept on disk from one check to the next, as Mesa keeps compiled shaders in its
+disk cache: a group is a function of its state key, the code that emits it and the Blender that
+runs it, so a group built once can be appended from a .blend instead of being built again.
+Building costs the square of the group's size (every node and link added is a whole update of
+its tree: 0.15-0.2 s of a 25-object check for its three key groups); appending takes ~5 ms a group.
+
+Only groups built under builder.without_layout() (headless checks, whose file nobody opens) are
+kept: a laid-out group, the artist's, is always built. The folder is $GL_LIGHTING_CACHE, else
+$XDG_CACHE_HOME/gl-lighting (~/.cache/gl-lighting); GL_LIGHTING_CACHE=off keeps nothing. Under it
+one folder per Blender version and digest of this package's source, so an edit of the code or
+another Blender never reads a group the old one built. A file that cannot be read or written is
+passed over: the group is built, as without a cache."""
+from __future__ import annotations
+
+import functools
+import hashlib
+import os
+import tempfile
+from pathlib import Path
+
+import bpy
+
+from .. import stored_state
+from . import builder
+from .key import KEY_PROP, StateKey
+
+CACHE_ENV = "GL_LIGHTING_CACHE"
+FORMAT = 1  # a new number leaves every group kept before
+
+
+@functools.cache
+def _source_digest() -> str:
+    package = Path(__file__).resolve().parents[2]  # the add-on's package: the emitters and what they read
+    h = hashlib.sha256(f"{FORMAT} {bpy.app.version_string}".encode())
+    for path in sorted(package.rglob("*.py")):
+        h.update(path.relative_to(package).as_posix().encode())
+        h.update(path.read_bytes())
+    return h.hexdigest()[:16]
+
+
+def folder() -> Path | None:
+    """Where this code's groups are kept, or None (GL_LIGHTING_CACHE=off)."""
+    value = os.environ.get(CACHE_ENV, "")
+    if value.lower() in ("off", "0", "no", "false"):
+        return None
+    base = Path(value) if value else Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "gl-lighting"
+    return base / f"blender-{bpy.app.version_string.split()[0]}-{_source_digest()}"
+
+
+def _file(where: Path, text: str, tree_type: str) -> Path:
+    return where / (hashlib.sha256(f"{tree_type} {text}".encode()).hexdigest()[:32] + ".blend")
+
+
+def build(key: StateKey, build_group, tree_type: str):
+    """build_group(key)'s group: appended from the cache where it was kept, else built (and kept
+    when built without layout)."""
+    where = folder() if not builder.layout_enabled() else None
+    if where is None:
+        return build_group(key)
+    text = key.canonical().to_json()
+    path = _file(where, text, tree_type)
+    group = _append(path, text, tree_type) if path.exists() else None
+    if group is None:
+        group = build_group(key)
+        _keep(group, path)
+    return group
+
+
+def _append(path: Path, text: str, tree_type: str):
+    """The group carrying the key from this file, appended; None (and nothing left behind) where the
+    file is not what was written."""
+    before = {g.as_pointer() for g in bpy.data.node_groups}
+    try:
+        with bpy.data.libraries.load(str(path), link=False) as (src, dst):
+            dst.node_groups = list(src.node_groups)
+    except (OSError, RuntimeError, ValueError):
+        return None
+    for lib in [lib for lib in bpy.data.libraries if Path(bpy.path.abspath(lib.filepath)) == path]:
+        bpy.data.libraries.remove(lib)  # appended: nothing of the file still points at it
+    added = [g for g in bpy.data.node_groups if g.as_pointer() not in before]
+    group = next((g for g in added if g.get(KEY_PROP) == text and g.bl_idname == tree_type), None)
+    if group is None or len(added) != 1:
+        for g in added:
+            bpy.data.node_groups.remove(g)
+        return None
+    stored_state.tag_own(group, "lighting")  # its name here (a name taken already gets a suffix)
+    return group
+
+
+def _references_other_data(group) -> bool:
+    """Does the group point at any data-block (an object, an image, another group)? Appending it
+    would bring a copy of that along."""
+    for node in group.nodes:
+        if getattr(node, "node_tree", None) is not None:
+            return True
+        for prop in node.bl_rna.properties:
+            if prop.type == "POINTER" and isinstance(getattr(node, prop.identifier, None), bpy.types.ID):
+                return True
+        for socket in node.inputs:
+            if isinstance(getattr(socket, "default_value", None), bpy.types.ID):
+                return True
+    return False
+
+
+def _keep(group, path: Path) -> None:
+    if _references_other_data(group):
+        return
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(suffix=".blend", dir=path.parent)
+        os.close(fd)
+        try:
+            bpy.data.libraries.write(tmp, {group}, fake_user=False, compress=True)
+            os.replace(tmp, path)  # whole or not at all, for a check running beside this one
+        finally:
+            if os.path.exists(tmp):
+                os.remove(tmp)
+    except (OSError, RuntimeError):
+        pass
