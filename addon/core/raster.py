@@ -205,21 +205,23 @@ def rasterize(clip: np.ndarray, tris: np.ndarray, width: int, height: int, front
         for k, c in enumerate(corners):
             per_vertex[3].take(c, out=iw[k, lo:hi])
 
-        # Its coefficients are computed from the lexicographically smaller endpoint, so an
-        # edge shared by two triangles gets bit-identical coefficients up to sign, and samples
-        # on it are classified exactly oppositely (no cracks, no double hits).
+        # Its constant is computed about the lexicographically smaller endpoint, so an edge
+        # shared by two triangles gets bit-identical coefficients up to sign, and samples on it
+        # are classified exactly oppositely (no cracks, no double hits): the neighbour's
+        # differences along the edge are these negated, exactly (x - y = -(y - x) in IEEE
+        # arithmetic, and products and differences keep that symmetry).
         # E_i(p) = A p.x + (B p.y + C), positive inside whatever the winding.
         a, b, cc = A[:, lo:hi], B[:, lo:hi], C[:, lo:hi]
         for i in range(3):
             ax, ay, bx, by = wx[(i + 1) % 3], wy[(i + 1) % 3], wx[(i + 2) % 3], wy[(i + 2) % 3]
             swap = (ax > bx) | ((ax == bx) & (ay > by))
             x0, y0 = np.where(swap, bx, ax), np.where(swap, by, ay)
-            dx, dy = np.where(swap, ax, bx) - x0, np.where(swap, ay, by) - y0
-            flip = np.where(swap, -1.0, 1.0)
+            dx, dy = bx - ax, by - ay
             if i == 0:
-                area2 = flip * (dx * (wy[0] - y0) - dy * (wx[0] - x0))
-            sgn = flip * np.sign(area2)
-            np.multiply(-sgn, dy, out=a[i])
+                area2 = dx * (wy[0] - y0) - dy * (wx[0] - x0)
+                sgn = np.sign(area2)
+                minus_sgn = -sgn
+            np.multiply(minus_sgn, dy, out=a[i])
             np.multiply(sgn, dx, out=b[i])
             np.multiply(sgn, dy * x0 - dx * y0, out=cc[i])
         ok = np.isfinite(area2) & (area2 != 0)                  # degenerate: no fragments
@@ -239,7 +241,7 @@ def rasterize(clip: np.ndarray, tris: np.ndarray, width: int, height: int, front
         # Depth is linear in window space (GL 2.1 eq. 3.7): z = Gx p.x + Gy p.y + G0.  Written
         # relative to z0 so a constant-depth triangle gives exactly z0 everywhere (exact ties).
         with np.errstate(divide="ignore", invalid="ignore"):
-            dz1, dz2 = (wz[1] - wz[0]) / np.abs(area2), (wz[2] - wz[0]) / np.abs(area2)
+            dz1, dz2 = (wz[1] - wz[0]) / area[lo:hi], (wz[2] - wz[0]) / area[lo:hi]
             Gx[lo:hi], Gy[lo:hi] = dz1 * a[1] + dz2 * a[2], dz1 * b[1] + dz2 * b[2]
             G0[lo:hi] = wz[0] + (dz1 * cc[1] + dz2 * cc[2])
 
@@ -273,12 +275,14 @@ def rasterize(clip: np.ndarray, tris: np.ndarray, width: int, height: int, front
             slot[0, lo:hi] = np.where(l0, e[0], np.where(l1, e[1], e[2]))
             slot[1, lo:hi] = np.where(l0, e[1], e[0])
             slot[2, lo:hi] = np.where(l2, e[1], e[2])
-        sa = SA[:, lo:hi]
+        minus_abs = np.abs(SA[:, lo:hi])
+        np.negative(minus_abs, out=minus_abs)
+        p, q = hP[:, lo:hi], hQ[:, lo:hi]
         with np.errstate(divide="ignore", invalid="ignore"):
-            p, q = SB[:, lo:hi] / -np.abs(sa), SC[:, lo:hi] / -np.abs(sa)
+            np.divide(SB[:, lo:hi], minus_abs, out=p)
+            np.divide(SC[:, lo:hi], minus_abs, out=q)
         unsafe = ~(np.abs(p) * (height + 1) + np.abs(q) < _SAFE)
         p[unsafe], q[unsafe] = 0.0, 2.0 ** 40 + 0.5              # a step: always settled
-        hP[:, lo:hi], hQ[:, lo:hi] = p, q
         clamp_lone[lo:hi] = np.where(s[0, lo:hi] > 0, b0, -b1)
         clamp_pair[lo:hi] = np.where(s[0, lo:hi] > 0, -b1, b0)
     in_chunks(setup, M, SETUP_CHUNK)
