@@ -14,6 +14,7 @@ import functools
 import numpy as np
 
 from . import buffers
+from .gather import gather
 from .lazy import Later, Lazy, pending
 from .parallel import in_chunks
 
@@ -110,7 +111,7 @@ def _primitives(clip: np.ndarray, tris: np.ndarray):
     dropped = (c[:, 0] & c[:, 1] & c[:, 2]) != 0                # all outside one plane
     simple = ~dropped & ((c[:, 0] | c[:, 1] | c[:, 2]) < 16)    # inside near, far and w > 0
     src = np.flatnonzero(simple)
-    prims = tris if len(src) == len(tris) else tris.take(src, 0)
+    prims = tris if len(src) == len(tris) else gather(tris, src, 0)
     verts, piece, maps = clip, np.full(len(src), -1), np.zeros((0, 3, 3))
     pieces = [(t, p) for t in np.flatnonzero(~dropped & ~simple) for p in _clip_triangle(clip[tris[t]])]
     if pieces:
@@ -201,9 +202,9 @@ def rasterize(clip: np.ndarray, tris: np.ndarray, width: int, height: int, front
         # Per corner.  (Everything per triangle is kept as 1-D arrays, one per corner or edge:
         # numpy is much slower on the columns of (M, 3).)
         corners = [prims[lo:hi, k].copy() for k in range(3)]
-        wx, wy, wz = ([v.take(c) for c in corners] for v in per_vertex[:3])
+        wx, wy, wz = ([gather(v, c) for c in corners] for v in per_vertex[:3])
         for k, c in enumerate(corners):
-            per_vertex[3].take(c, out=iw[k, lo:hi])
+            gather(per_vertex[3], c, out=iw[k, lo:hi])
 
         # Its constant is computed about the lexicographically smaller endpoint, so an edge
         # shared by two triangles gets bit-identical coefficients up to sign, and samples on it
@@ -292,12 +293,12 @@ def rasterize(clip: np.ndarray, tris: np.ndarray, width: int, height: int, front
         """The (triangle, row) items for `count` rows from row `first` of primitives `ids`:
         triangle, y = row + .5, and the exact span [lo, lo + n) of columns."""
         at = owners(count)
-        tr = ids.take(at)
-        y = (first + 0.5 - (np.cumsum(count) - count)).take(at)
+        tr = gather(ids, at)
+        y = gather(first + 0.5 - (np.cumsum(count) - count), at)
         y += np.arange(len(tr))
-        r = hP.take(tr, 1)                                      # (3 slots, items)
+        r = gather(hP, tr, 1)                                      # (3 slots, items)
         r *= y
-        r += hQ.take(tr, 1)
+        r += gather(hQ, tr, 1)
         h = np.rint(r)
         # Near a rounding step settle T with F itself.
         r -= h
@@ -313,8 +314,8 @@ def rasterize(clip: np.ndarray, tris: np.ndarray, width: int, height: int, front
                 g = g - (fa * (g - 0.5) + fbc >= 0) + (fa * (g + 0.5) + fbc < 0)
             g[fa == 0] = np.where(fbc >= 0, -np.inf, np.inf)[fa == 0]
             h.ravel()[odd] = sg * np.clip(g, c0[ti] - 1, c1[ti] + 1)
-        v_lone = np.maximum(clamp_lone[tr], h[0], out=h[0])
-        v_pair = np.maximum(clamp_pair[tr], h[1], out=h[1])
+        v_lone = np.maximum(gather(clamp_lone, tr), h[0], out=h[0])
+        v_pair = np.maximum(gather(clamp_pair, tr), h[1], out=h[1])
         np.maximum(v_pair, h[2], out=v_pair)
         lo = np.maximum(v_lone, v_pair)                         # v_right = -end < 0 <= start
         v_lone += v_pair
@@ -326,18 +327,18 @@ def rasterize(clip: np.ndarray, tris: np.ndarray, width: int, height: int, front
         these spans."""
         start = np.cumsum(n) - n
         at = owners(n)
-        prim = tr.take(at)
+        prim = gather(tr, at)
         k = np.arange(len(prim))
-        px = (lo + 0.5 - start).take(at)                        # col + .5, exactly
+        px = gather(lo + 0.5 - start, at)                        # col + .5, exactly
         px += k
-        pix = ((top - y) * width + lo - start).astype(np.intp).take(at)
+        pix = gather(((top - y) * width + lo - start).astype(np.intp), at)
         pix += k
-        z_row = Gy.take(tr)
+        z_row = gather(Gy, tr)
         z_row *= y
-        z_row += G0.take(tr)
-        depth = Gx.take(prim)
+        z_row += gather(G0, tr)
+        depth = gather(Gx, prim)
         depth *= px
-        depth += z_row.take(at)
+        depth += gather(z_row, at)
         return pix, np.maximum(depth, 0.0, out=depth), prim
 
     def hidden(ids, first, last, zbuf, b1):
@@ -350,18 +351,18 @@ def rasterize(clip: np.ndarray, tris: np.ndarray, width: int, height: int, front
         maxima over the band's rows in blocks of BLOCK columns (boxes over at most 4)."""
         depth = []
         for y in (first + 0.5, last + 0.5):
-            z_row = Gy[ids] * y
-            z_row += G0[ids]
-            for px in (c0[ids] + 0.5, c1[ids] - 0.5):
-                d = Gx[ids] * px
+            z_row = gather(Gy, ids) * y
+            z_row += gather(G0, ids)
+            for px in (gather(c0, ids) + 0.5, gather(c1, ids) - 0.5):
+                d = gather(Gx, ids) * px
                 d += z_row
                 depth.append(d)
         near = np.maximum(np.minimum(np.minimum(depth[0], depth[1]), np.minimum(depth[2], depth[3])), 0.0)
         blocks = np.maximum.reduceat(zbuf.reshape(-1, width).max(axis=0), np.arange(0, width, BLOCK))
-        b_lo, b_hi = c0[ids].astype(np.intp) // BLOCK, (c1[ids] - 1).astype(np.intp) // BLOCK
-        far = blocks.take(b_lo)
+        b_lo, b_hi = gather(c0, ids).astype(np.intp) // BLOCK, (gather(c1, ids) - 1).astype(np.intp) // BLOCK
+        far = gather(blocks, b_lo)
         for j in range(1, 4):
-            np.maximum(far, blocks.take(np.minimum(b_lo + j, b_hi)), out=far)
+            np.maximum(far, gather(blocks, np.minimum(b_lo + j, b_hi)), out=far)
         return (near > far) & (b_hi - b_lo < 4)
 
     def band(ids, b0, b1):
@@ -393,7 +394,7 @@ def rasterize(clip: np.ndarray, tris: np.ndarray, width: int, height: int, front
                 parts.append((pix, depth, prim))
                 kept += len(pix)
                 if kept > 64 * CHUNK:
-                    parts = [(p[k], d[k], t[k]) for p, d, t in parts for k in [np.flatnonzero(d == zbuf[p])]]
+                    parts = [(p[k], d[k], t[k]) for p, d, t in parts for k in [np.flatnonzero(d == gather(zbuf, p))]]
                     kept = sum(len(p[0]) for p in parts)
 
         # Of the samples at a pixel's final depth the first primitive's wins: primitives
@@ -401,7 +402,7 @@ def rasterize(clip: np.ndarray, tris: np.ndarray, width: int, height: int, front
         # (Plain stores do unless two samples of a pixel tie, which is rare.)
         def at_final_depth():
             for p, d, t in parts:
-                k = np.flatnonzero(d == zbuf[p])
+                k = np.flatnonzero(d == gather(zbuf, p))
                 yield p[k], t[k]
         n_final = 0
         for p, tt in at_final_depth():
@@ -436,7 +437,7 @@ def rasterize(clip: np.ndarray, tris: np.ndarray, width: int, height: int, front
     pix = [band(*item) for item in bands]
     pix = np.concatenate(pix) if pix else np.zeros(0, np.intp)
     setup = _Setup(A, B, C, iw, src, front, piece, maps, X0, Y0, area, zbuf_image, width, height)
-    return Fragments(pix, width=width, height=height, prim=winner_image.take(pix), setup=setup)
+    return Fragments(pix, width=width, height=height, prim=gather(winner_image, pix), setup=setup)
 
 
 class _Setup:
@@ -450,13 +451,13 @@ class _Setup:
         self.X0, self.Y0, self.area, self.zbuf, self.width, self.height = X0, Y0, area, zbuf, width, height
 
     def tri(self, pixel, prim):
-        return self.src.take(prim)
+        return gather(self.src, prim)
 
     def front(self, pixel, prim):
-        return self.facing.take(prim)
+        return gather(self.facing, prim)
 
     def depth(self, pixel, prim):
-        return self.zbuf.take(pixel)
+        return gather(self.zbuf, pixel)
 
     def centres(self, pk):
         """Window coordinates (x, y) of these pixels' centres."""
@@ -475,12 +476,12 @@ class _Setup:
             px, y = self.centres(pixel[ka:kb])
             b = []
             for i in range(3):
-                e = B[i][tk]
+                e = gather(B[i], tk)
                 e *= y
-                e += C[i][tk]
-                a = A[i][tk]
+                e += gather(C[i], tk)
+                a = gather(A[i], tk)
                 e += np.multiply(a, px, out=a)
-                e *= iw[i][tk]
+                e *= gather(iw[i], tk)
                 b.append(e)
             total = b[0] + b[1]
             total += b[2]
@@ -511,12 +512,12 @@ class _Setup:
 
         def chunk(lo, hi):
             def part(a):  # these primitives' entries of a per-primitive array (last axis)
-                return a[..., lo:hi] if used is None else a.take(used[lo:hi], axis=-1)
+                return a[..., lo:hi] if used is None else gather(a, used[lo:hi], axis=-1)
             piece, iw, area, A, B = part(self.piece), part(self.iw), part(self.area), part(self.A), part(self.B)
-            corner = tris.take(part(self.src), 0)               # (m, 3) vertex indices
+            corner = gather(tris, part(self.src), 0)               # (m, 3) vertex indices
             q = np.empty((3, planes, hi - lo))                  # (corner, channel + 1, primitive): c_i / w_i
             for k in range(3):
-                q[k, :-1] = values.take(corner[:, k], 0).T
+                q[k, :-1] = gather(values, corner[:, k], 0).T
                 q[k, -1] = 1.0
             if len(self.maps):  # a clipped piece's corners: its source's values mapped (linear in clip space)
                 cut = np.flatnonzero(piece >= 0)
@@ -552,21 +553,21 @@ class _Setup:
             won = np.zeros(len(self.src), bool)
             won[prim] = True
             used = np.flatnonzero(won)
-            X0, Y0 = X0.take(used), Y0.take(used)
+            X0, Y0 = gather(X0, used), gather(Y0, used)
             prim = np.searchsorted(used, prim)                  # its index among the primitives used
         n0, nx, ny = self.planes(tris, values[:, varies], used)
 
         def chunk(ka, kb):
             tk = prim[ka:kb]
             px, y = self.centres(pixel[ka:kb])
-            px -= X0.take(tk)
-            y -= Y0.take(tk)
+            px -= gather(X0, tk)
+            y -= gather(Y0, tk)
             denominator = None
             for c in range(len(n0) - 1, -1, -1):                # the denominator first
-                v = nx[c].take(tk)
+                v = gather(nx[c], tk)
                 v *= px
-                v += n0[c].take(tk)
-                term = ny[c].take(tk)
+                v += gather(n0[c], tk)
+                term = gather(ny[c], tk)
                 term *= y
                 v += term
                 if denominator is None:
@@ -602,12 +603,12 @@ def interpolate_barycentric(frags: Fragments, tris: np.ndarray, values: np.ndarr
 
     def chunk(lo, hi):
         tri = frags.tri[lo:hi]
-        at = [c.take(tri) for c in corner]
+        at = [gather(c, tri) for c in corner]
         b = [weight[k, lo:hi] for k in range(3)]
         for v, o in zip(channels, out[:, lo:hi]):
-            np.multiply(b[0], v.take(at[0]), out=o)
+            np.multiply(b[0], gather(v, at[0]), out=o)
             for k in (1, 2):
-                term = v.take(at[k])
+                term = gather(v, at[k])
                 term *= b[k]
                 o += term
     in_chunks(chunk, out.shape[1], CHUNK)
