@@ -52,12 +52,15 @@ def test_plane_and_cube():
     assert np.allclose(np.abs(c.positions), 1)
 
 
-def test_a_shape_built_again_from_its_parameters_is_a_fresh_copy():
-    # two objects sharing a sphere: the second mesh is not the first (a caller may change its arrays)
+def test_a_shape_built_again_from_its_parameters_is_the_same_shape_and_cannot_be_written():
+    # two objects sharing a sphere share its arrays, read-only: a write into the first is refused
+    # (it would change the second), and a Mesh of its own lets the first take other arrays
     spec = {"sphere": {"radius": 2.0, "slices": 6, "stacks": 4}}
     first = meshes.mesh_from_spec("objects[0].mesh", spec)
-    first.positions[:] = 0.0
-    first.triangles[:] = 0
+    for a in (first.positions, first.normals, first.triangles):
+        with pytest.raises(ValueError, match="read-only"):
+            a[:] = 0
+    first.positions = np.zeros_like(first.positions)
     again = meshes.mesh_from_spec("objects[1].mesh", {"sphere": {"radius": 2.0, "slices": 6, "stacks": 4}})
     assert np.allclose(np.linalg.norm(again.positions, axis=1), 2.0)  # every vertex on the radius-2 sphere
     assert len(again.positions) == 6 * 3 + 2 and len(again.triangles) == 2 * 6 * 3  # GLUT's counts
@@ -99,7 +102,8 @@ def test_two_threads_asking_for_one_shape_at_once_get_it_built_once(monkeypatch)
         t.join()
     assert len(built) == 1
     assert len(got[0].positions) == len(got[1].positions) == 2 + 12 * 5  # poles + 5 rings of 12 (glutSolidSphere)
-    assert np.array_equal(got[0].positions, got[1].positions) and got[0].positions is not got[1].positions
+    # one build, shared read-only by both meshes (each a Mesh of its own)
+    assert got[0] is not got[1] and got[0].positions is got[1].positions and not got[0].positions.flags.writeable
 
 
 def test_warming_builds_only_what_the_cache_keeps(monkeypatch):
@@ -139,4 +143,4 @@ def test_a_million_vertex_plane_is_built_once_for_blender_and_the_reference(monk
     again = m.mesh_from_spec("objects[0].mesh", spec)
     assert len(built) == 1
     assert len(again.positions) == 1000 * 1000 and len(again.triangles) == 2 * 999 * 999
-    assert np.array_equal(first.triangles, again.triangles) and first.triangles is not again.triangles
+    assert first.triangles is again.triangles and not again.triangles.flags.writeable  # shared, not copied

@@ -147,7 +147,8 @@ def _keys(path, spec, required, optional=()):
 
 # generated shapes last built, by their parameters: a scene's objects often share one shape, and a
 # check builds each object's mesh twice (for Blender and for the reference); held to a few entries
-# and CACHE_BYTES of their arrays in all (a 1M-vertex plane's are 96 MB), handed out as copies; one
+# and CACHE_BYTES of their arrays in all (a 1M-vertex plane's are 96 MB), handed out read-only
+# (a copy of the plane's took 0.18 s of a check, fresh pages); one
 # lock, held while a shape is built, so that the check's reference (on a thread of its own,
 # parallel.Background) and its Blender import, asking for the same shape at once, build it once
 _CACHE: dict = {}
@@ -156,9 +157,11 @@ CACHE_ENTRIES, CACHE_BYTES = 4, 256 << 20
 
 
 def mesh_from_spec(path: str, spec) -> Mesh:
-    """The mesh, after its size is held to the memory budget (docs/limits.md)."""
+    """The mesh, after its size is held to the memory budget (docs/limits.md). A shape from the
+    cache comes in a Mesh of its own over the cache's arrays, which are read-only: every mesh of
+    that shape shares them, so numpy refuses a write into one."""
     mesh, cached = _shape(path, spec)
-    return Mesh(mesh.positions.copy(), mesh.normals.copy(), mesh.triangles.copy()) if cached else mesh
+    return Mesh(mesh.positions, mesh.normals, mesh.triangles) if cached else mesh
 
 
 def warm(specs) -> None:
@@ -194,7 +197,7 @@ def _own_bytes(vertices: int, triangles: int) -> int:
 
 
 def _shape(path: str, spec) -> tuple[Mesh, bool]:
-    """(the mesh, whether it is the cache's own: to be copied before it is handed out)."""
+    """(the mesh, whether it is the cache's own: its arrays read-only, shared by every mesh of the shape)."""
     vertices, triangles, build = _plan(path, spec)
     estimate = limits.mesh_bytes(vertices, triangles)
     limits.require(path, spec, estimate, f"a mesh of {vertices} vertices and {triangles} triangles")
@@ -205,6 +208,8 @@ def _shape(path: str, spec) -> tuple[Mesh, bool]:
         mesh = _CACHE.pop(key, None)
         if mesh is None:
             mesh = build()
+            for a in (mesh.positions, mesh.normals, mesh.triangles):
+                a.flags.writeable = False
         _CACHE[key] = mesh  # the most recent last
         while len(_CACHE) > CACHE_ENTRIES or sum(_nbytes(m) for m in _CACHE.values()) > CACHE_BYTES:
             del _CACHE[next(iter(_CACHE))]
