@@ -168,3 +168,17 @@ def test_the_folder_names_the_blender_and_the_code(tmp_path, monkeypatch):
     monkeypatch.delenv(group_cache.CACHE_ENV)
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
     assert group_cache.folder().parent == tmp_path / "xdg" / "gl-lighting"
+
+
+def test_a_new_folder_leaves_the_two_last_used_of_older_code(tmp_path, monkeypatch):
+    import os
+
+    monkeypatch.setenv(group_cache.CACHE_ENV, str(tmp_path))
+    for age, name in enumerate(["blender-4.5.0-old1", "blender-5.0.1-old2", "blender-5.0.1-old3", "blender-5.0.1-old4"]):
+        (tmp_path / name).mkdir()
+        (tmp_path / name / "x.blend").write_bytes(b"")
+        os.utime(tmp_path / name, (1e9 + age, 1e9 + age))  # old4 used last
+    (tmp_path / "notes").mkdir()  # not a folder of this cache: never removed
+    _compile(_scene(tmp_path))
+    assert sorted(f.name for f in tmp_path.iterdir()) == sorted(
+        ["blender-5.0.1-old3", "blender-5.0.1-old4", group_cache.folder().name, "notes", "scene.json"])

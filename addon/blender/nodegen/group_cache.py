@@ -8,13 +8,14 @@ Only groups built under builder.without_layout() (headless checks, whose file no
 kept: a laid-out group, the artist's, is always built. The folder is $GL_LIGHTING_CACHE, else
 $XDG_CACHE_HOME/gl-lighting (~/.cache/gl-lighting); GL_LIGHTING_CACHE=off keeps nothing. Under it
 one folder per Blender version and digest of this package's source, so an edit of the code or
-another Blender never reads a group the old one built. A file that cannot be read or written is
-passed over: the group is built, as without a cache."""
+another Blender never reads a group the old one built (the three folders used last are kept).
+A file that cannot be read or written is passed over: the group is built, as without a cache."""
 from __future__ import annotations
 
 import functools
 import hashlib
 import os
+import shutil
 import tempfile
 from pathlib import Path
 
@@ -44,7 +45,23 @@ def folder() -> Path | None:
     if value.lower() in ("off", "0", "no", "false"):
         return None
     base = Path(value) if value else Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "gl-lighting"
-    return base / f"blender-{bpy.app.version_string.split()[0]}-{_source_digest()}"
+    return base.expanduser().absolute() / f"{_PREFIX}{bpy.app.version_string.split()[0]}-{_source_digest()}"
+
+
+_PREFIX = "blender-"
+KEEP_FOLDERS = 3  # of other code or another Blender: the most recently used kept, older ones removed
+
+
+def _prune(where: Path) -> None:
+    """When a new folder is made, the older folders of this cache (other code, another Blender)
+    beyond KEEP_FOLDERS go: each edit of the package makes a new one."""
+    try:
+        others = sorted((f for f in where.parent.iterdir() if f.is_dir() and f.name.startswith(_PREFIX)
+                         and f != where), key=lambda f: f.stat().st_mtime, reverse=True)
+    except OSError:
+        return
+    for old in others[KEEP_FOLDERS - 1:]:
+        shutil.rmtree(old, ignore_errors=True)
 
 
 def _file(where: Path, text: str, tree_type: str) -> Path:
@@ -75,7 +92,7 @@ def _append(path: Path, text: str, tree_type: str):
             dst.node_groups = list(src.node_groups)
     except (OSError, RuntimeError, ValueError):
         return None
-    for lib in [lib for lib in bpy.data.libraries if Path(bpy.path.abspath(lib.filepath)) == path]:
+    for lib in [lib for lib in bpy.data.libraries if os.path.abspath(bpy.path.abspath(lib.filepath)) == str(path)]:
         bpy.data.libraries.remove(lib)  # appended: nothing of the file still points at it
     added = [g for g in bpy.data.node_groups if g.as_pointer() not in before]
     group = next((g for g in added if g.get(KEY_PROP) == text and g.bl_idname == tree_type), None)
@@ -106,7 +123,12 @@ def _keep(group, path: Path) -> None:
     if _references_other_data(group):
         return
     try:
-        path.parent.mkdir(parents=True, exist_ok=True)
+        try:
+            path.parent.mkdir(parents=True)
+        except FileExistsError:
+            pass
+        else:
+            _prune(path.parent)
         fd, tmp = tempfile.mkstemp(suffix=".blend", dir=path.parent)
         os.close(fd)
         try:
