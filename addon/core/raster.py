@@ -296,7 +296,7 @@ def rasterize(clip: np.ndarray, tris: np.ndarray, width: int, height: int, front
         tr = gather(ids, at)
         y = gather(first + 0.5 - (np.cumsum(count) - count), at)
         y += np.arange(len(tr))
-        r = gather(hP, tr, 1)                                      # (3 slots, items)
+        r = gather(hP, tr, 1)                                   # (3 slots, items)
         r *= y
         r += gather(hQ, tr, 1)
         h = np.rint(r)
@@ -329,7 +329,7 @@ def rasterize(clip: np.ndarray, tris: np.ndarray, width: int, height: int, front
         at = owners(n)
         prim = gather(tr, at)
         k = np.arange(len(prim))
-        px = gather(lo + 0.5 - start, at)                        # col + .5, exactly
+        px = gather(lo + 0.5 - start, at)                       # col + .5, exactly
         px += k
         pix = gather(((top - y) * width + lo - start).astype(np.intp), at)
         pix += k

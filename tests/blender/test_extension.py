@@ -115,6 +115,10 @@ mat = bpy.context.object.active_material
 assert mat.node_tree.nodes["GL lighting"].node_tree.name == "GL smooth none L0d s0f shade", mat.node_tree.nodes[0].name
 bpy.context.object.active_material.gl_material.front_shininess = 20.0  # live recompile in the extension
 assert mat.node_tree.nodes["GL lighting"].node_tree.name == "GL smooth none L0d shade"
+import importlib, os
+cache = importlib.import_module(module + ".addon.blender.nodegen.group_cache")
+assert "GL_LIGHTING_CACHE" not in os.environ
+assert str(cache.folder()).startswith(bpy.utils.extension_path_user(module)), cache.folder()  # its own folder
 bpy.ops.preferences.addon_disable(module=module)
 assert not hasattr(bpy.types, "GL_LIGHTING_OT_apply") and not hasattr(bpy.types.Scene, "gl_state")
 print("INSTALLED-AND-RAN")
@@ -126,6 +130,7 @@ def test_install_enable_run_disable(built_zip, tmp_path):
     script.write_text(INSTALL)
     env = dict(os.environ, BLENDER_USER_RESOURCES=str(tmp_path / "user"))
     env.pop("PYTHONPATH", None)
+    env.pop("GL_LIGHTING_CACHE", None)  # the extension's own default
     p = subprocess.run([sys.executable, str(script), str(built_zip)], capture_output=True, text=True, env=env,
                        cwd=tmp_path, timeout=300)
     assert p.returncode == 0 and "INSTALLED-AND-RAN" in p.stdout, p.stdout[-3000:] + p.stderr[-3000:]

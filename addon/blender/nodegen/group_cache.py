@@ -6,7 +6,8 @@ its tree: 0.15-0.2 s of a 25-object check for its three key groups); appending t
 
 Only groups built under builder.without_layout() (headless checks, whose file nobody opens) are
 kept: a laid-out group, the artist's, is always built. The folder is $GL_LIGHTING_CACHE, else
-$XDG_CACHE_HOME/gl-lighting (~/.cache/gl-lighting); GL_LIGHTING_CACHE=off keeps nothing. Under it
+the installed extension's user folder (group-cache), else $XDG_CACHE_HOME/gl-lighting
+(~/.cache/gl-lighting); GL_LIGHTING_CACHE=off keeps nothing. Under it
 one folder per Blender version and digest of this package's source, so an edit of the code or
 another Blender never reads a group the old one built (the three folders used last are kept).
 A file that cannot be read or written is passed over: the group is built, as without a cache."""
@@ -44,8 +45,20 @@ def folder() -> Path | None:
     value = os.environ.get(CACHE_ENV, "")
     if value.lower() in ("off", "0", "no", "false"):
         return None
-    base = Path(value) if value else Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "gl-lighting"
+    base = Path(value) if value else _default_base()
     return base.expanduser().absolute() / f"{_PREFIX}{bpy.app.version_string.split()[0]}-{_source_digest()}"
+
+
+def _default_base() -> Path:
+    """An installed extension's own user folder (Blender gives each one for its files); the
+    toolkit's ($XDG_CACHE_HOME or ~/.cache)/gl-lighting otherwise."""
+    parts = (__package__ or "").split(".")
+    if parts[0] == "bl_ext" and len(parts) >= 3:
+        try:
+            return Path(bpy.utils.extension_path_user(".".join(parts[:3]), path="group-cache"))
+        except (ValueError, RuntimeError):
+            pass
+    return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "gl-lighting"
 
 
 _PREFIX = "blender-"
