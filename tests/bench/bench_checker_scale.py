@@ -260,7 +260,7 @@ def main() -> None:
             c, r = _med(rows, kind, x, "check"), _med(rows, kind, x, "reference render")
             extra = f"; cold cache {_spread(rows, kind, x, 'check (cold cache)')}"
             if args.before:
-                extra = f"; before {_spread(rows, kind, x, 'check (before)')}"
+                extra += f"; before {_spread(rows, kind, x, 'check (before)')}"
             print(f"{kind} {x}: check {_spread(rows, kind, x, 'check')} (compile "
                   f"{_spread(rows, kind, x, 'check: compile')}, build {_spread(rows, kind, x, 'check: build')}), "
                   f"reference render {_spread(rows, kind, x, 'reference render')}: check / reference {c / r:.2f}"
