@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 import threading
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -157,11 +157,10 @@ CACHE_ENTRIES, CACHE_BYTES = 4, 256 << 20
 
 
 def mesh_from_spec(path: str, spec) -> Mesh:
-    """The mesh, after its size is held to the memory budget (docs/limits.md). A shape from the
-    cache comes in a Mesh of its own over the cache's arrays, which are read-only: every mesh of
-    that shape shares them, so numpy refuses a write into one."""
-    mesh, cached = _shape(path, spec)
-    return Mesh(mesh.positions, mesh.normals, mesh.triangles) if cached else mesh
+    """The mesh, after its size is held to the memory budget (docs/limits.md), in a Mesh of its
+    own. A shape from the cache shares the cache's arrays, which are read-only: every mesh of that
+    shape holds them, so numpy refuses a write into one."""
+    return replace(_shape(path, spec))
 
 
 def warm(specs) -> None:
@@ -196,14 +195,14 @@ def _own_bytes(vertices: int, triangles: int) -> int:
     return vertices * 48 + triangles * 24
 
 
-def _shape(path: str, spec) -> tuple[Mesh, bool]:
-    """(the mesh, whether it is the cache's own: its arrays read-only, shared by every mesh of the shape)."""
+def _shape(path: str, spec) -> Mesh:
+    """The mesh: the cache's own (its arrays read-only) where the shape is one the cache keeps."""
     vertices, triangles, build = _plan(path, spec)
     estimate = limits.mesh_bytes(vertices, triangles)
     limits.require(path, spec, estimate, f"a mesh of {vertices} vertices and {triangles} triangles")
     key = _key(spec)
     if key is None or _own_bytes(vertices, triangles) > CACHE_BYTES:
-        return build(), False
+        return build()
     with _CACHE_LOCK:
         mesh = _CACHE.pop(key, None)
         if mesh is None:
@@ -213,7 +212,7 @@ def _shape(path: str, spec) -> tuple[Mesh, bool]:
         _CACHE[key] = mesh  # the most recent last
         while len(_CACHE) > CACHE_ENTRIES or sum(_nbytes(m) for m in _CACHE.values()) > CACHE_BYTES:
             del _CACHE[next(iter(_CACHE))]
-    return mesh, True
+    return mesh
 
 
 def _nbytes(m: Mesh) -> int:
