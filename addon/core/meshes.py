@@ -14,7 +14,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from . import limits
+from . import grid_edges, limits
 from .state import FLOAT_MAX, GLStateError, check_number, check_range, check_vector
 
 VERTEX_MATERIAL_CHANNELS = ("ambient", "diffuse", "specular", "emission", "shininess")
@@ -32,6 +32,8 @@ class Mesh:
     # (T,) the vertex each triangle shows lit flat, when not its last: a quad's or polygon's
     # provoking corner (GL 2.1 Table 2.2) for the triangles of a split GL_TRIANGLES cannot express
     provoking: np.ndarray | None = None
+    # a generated shape's edges, made on request for Blender's import (core/grid_edges.py)
+    known_edges: grid_edges.KnownEdges | None = None
 
     def provoking_vertices(self) -> np.ndarray:
         """(T,) each triangle's provoking vertex: the `provoking` field, else its last (GL_TRIANGLES)."""
@@ -71,7 +73,20 @@ def sphere(radius: float, slices: int, stacks: int) -> Mesh:
     body = _grid_triangles(stacks - 2, slices, True, at)[:, [0, 2, 1]]  # clockwise slices flip the grid
     bottom_fan = np.stack([at(stacks - 2, j), at(stacks - 2, nxt), np.full(slices, bottom)], axis=1)
     tris = np.vstack([top_fan, body, bottom_fan]).astype(np.int64)
-    return Mesh(unit * radius, unit.copy(), tris)
+
+    def edges():
+        n = sum(grid_edges.grid_counts(stacks - 2, slices, True, False))
+        edges, corners = np.empty((n + 2 * slices, 2), np.int32), np.empty((len(tris), 3), np.int32)
+        jj = j.astype(np.int32)
+        grid_edges.grid(stacks - 2, slices, True, False, at, True, edges[:n], corners[slices:-slices])
+        edges[n:n + slices, 0], edges[n:n + slices, 1] = top, at(0, jj)
+        edges[n + slices:, 0], edges[n + slices:, 1] = at(stacks - 2, jj), bottom
+        top_spoke, bottom_spoke, last_ring = n, n + slices, (stacks - 2) * slices
+        corners[:slices] = np.stack([top_spoke + nxt, j, top_spoke + j], axis=1)
+        corners[-slices:] = np.stack([last_ring + j, bottom_spoke + nxt, bottom_spoke + j], axis=1)
+        return edges, corners
+
+    return Mesh(unit * radius, unit.copy(), tris, known_edges=grid_edges.KnownEdges(tris, edges))
 
 
 def torus(inner: float, outer: float, sides: int, rings: int) -> Mesh:
@@ -83,9 +98,15 @@ def torus(inner: float, outer: float, sides: int, rings: int) -> Mesh:
     normals = np.stack([cpsi * cphi, spsi * cphi, np.broadcast_to(sphi, (rings, sides))], axis=-1)
     r = outer + inner * cphi
     positions = np.stack([cpsi * r, spsi * r, np.broadcast_to(inner * sphi, (rings, sides))], axis=-1)
-    tris = _grid_triangles(rings, sides, True, lambda i, j: (i % rings) * sides + j)
+    index = lambda i, j: (i % rings) * sides + j  # noqa: E731
+    tris = _grid_triangles(rings, sides, True, index)
     tris = tris[:, [0, 2, 1]]  # phi runs clockwise about the tube
-    return Mesh(positions.reshape(-1, 3), normals.reshape(-1, 3), tris)
+
+    def edges():
+        return grid_edges.grid(rings, sides, True, True, index, reversed_winding=True)
+
+    return Mesh(positions.reshape(-1, 3), normals.reshape(-1, 3), tris,
+                known_edges=grid_edges.KnownEdges(tris, edges))
 
 
 def cube(size: float) -> Mesh:
@@ -114,9 +135,14 @@ def plane(width: float, height: float, nx: int, ny: int) -> Mesh:
     gx, gy = np.meshgrid(xs, ys)  # row i = y index
     positions = np.stack([gx, gy, np.zeros_like(gx)], axis=-1).reshape(-1, 3)
     normals = np.tile([0.0, 0.0, 1.0], (len(positions), 1))
-    tris = _grid_triangles(ny, nx + 1, False, lambda i, j: i * (nx + 1) + j)
+    index = lambda i, j: i * (nx + 1) + j  # noqa: E731
+    tris = _grid_triangles(ny, nx + 1, False, index)
     tris = tris[:, [0, 2, 1]]  # rows run along +y: (a, b, c) must be CCW seen from +z
-    return Mesh(positions, normals, tris)
+
+    def edges():
+        return grid_edges.grid(ny, nx + 1, False, False, index, reversed_winding=True)
+
+    return Mesh(positions, normals, tris, known_edges=grid_edges.KnownEdges(tris, edges))
 
 
 # --- scene-file mesh specs ----------------------------------------------------------------------

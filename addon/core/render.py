@@ -159,10 +159,11 @@ def materials(scene: Scene, obj: SceneObject, colors, vertex: dict | None = None
             ev.face_material(pair.back, "back", cm, colors, vertex.get("back")))
 
 
-def object_colors(obj: SceneObject, mesh) -> np.ndarray:
+def object_colors(obj: SceneObject, mesh, dtype=float) -> np.ndarray:
+    """(N, 4) each vertex's current colour: the mesh's own, else the object's glColor."""
     if mesh.colors is not None:
-        return mesh.colors
-    return np.tile(np.array(obj.color, dtype=float), (len(mesh.positions), 1))
+        return np.asarray(mesh.colors, dtype=dtype)
+    return np.full((len(mesh.positions), 4), obj.color, dtype=dtype)
 
 
 def light_object(scene: Scene, obj: SceneObject, lights: list[ev.EyeLight], index: int | None = None) -> LitObject:

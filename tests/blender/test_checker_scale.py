@@ -108,6 +108,27 @@ def test_a_mesh_written_from_arrays_holds_the_scene_files_vertices_and_triangles
     assert me.validate() is False  # nothing for Blender to correct
 
 
+@pytest.mark.parametrize("spec", [{"sphere": {"radius": 0.5, "slices": 12, "stacks": 7}},
+                                  {"sphere": {"radius": 0.5, "slices": 3, "stacks": 2}},
+                                  {"torus": {"inner": 0.2, "outer": 0.6, "sides": 5, "rings": 9}},
+                                  {"plane": {"size": [1.0, 1.5], "divisions": [6, 4]}}],
+                         ids=["sphere", "sphere-2-stacks", "torus", "plane"])
+def test_a_generated_shapes_written_edges_are_those_blender_finds_for_its_faces(factory_startup, spec):
+    d = scene_dict(version=2)
+    d["objects"] = [{"name": "shape", "material": "m", "mesh": spec}]
+    me = importer.build_scene(sc.scene_from_dict(d), bpy.data.scenes.new("GL")).objects[0].data
+    faces = [list(p.vertices) for p in me.polygons]
+    found = bpy.data.meshes.new("found by Blender")
+    found.from_pydata([v.co[:] for v in me.vertices], [], faces)  # Blender's own calc_edges
+    assert len(me.edges) == len(found.edges) > 0
+    assert {tuple(sorted(e.vertices)) for e in me.edges} == {tuple(sorted(e.vertices)) for e in found.edges}
+    for p in me.polygons:  # each corner's edge runs to the next corner of its face
+        for k in range(3):
+            a, b = me.loops[p.loop_start + k], me.loops[p.loop_start + (k + 1) % 3]
+            assert set(me.edges[a.edge_index].vertices) == {a.vertex_index, b.vertex_index}
+    assert me.validate() is False  # nothing for Blender to correct
+
+
 def test_one_pass_figures_do_not_change_with_the_object_order(factory_startup):
     quads = [{"name": f"q{i}", "mesh": QUAD, "material": "m",
               "transform": [{"translate": [i * 0.5 - 0.5, 0.0, 0.0]}, {"scale": [0.2, 0.2, 0.2]}]} for i in range(3)]

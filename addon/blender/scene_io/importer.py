@@ -132,15 +132,23 @@ def _set_matrix(obj, m: np.ndarray) -> None:
         obj.matrix_parent_inverse = target
 
 
-def _fill_triangles(me, positions: np.ndarray, triangles: np.ndarray, polygons: list | None = None) -> None:
+def _fill_triangles(me, positions: np.ndarray, triangles: np.ndarray, polygons: list | None = None,
+                    edges: tuple | None = None) -> None:
     """What Mesh.from_pydata(positions, [], triangles) writes, from the arrays themselves:
     from_pydata goes through a Python tuple of every coordinate and index, most of the import
     of a big mesh. Coordinates are rounded to float32 as Blender stores them either way.
-    `polygons` (import_plan.provoking_last): the faces as vertex lists instead."""
-    sizes = np.full(len(triangles), 3) if polygons is None else np.array([len(f) for f in polygons], dtype=np.int64)
-    t = len(sizes)
+    `polygons` (import_plan.provoking_last): the faces as vertex lists instead. `edges`: the
+    triangles' (edges, corner_edges) where known (a generated shape's, core/grid_edges.py),
+    written instead of Blender finding them (calc_edges: 0.3-0.5 s of a 1M-vertex plane)."""
+    if polygons is None:
+        t, corner_count = len(triangles), 3 * len(triangles)
+        loop_start = np.arange(0, corner_count, 3, dtype=np.uint32)
+    else:
+        sizes = np.array([len(f) for f in polygons], dtype=np.int64)
+        t, corner_count = len(sizes), int(sizes.sum())
+        loop_start = (np.cumsum(sizes) - sizes).astype(np.uint32)
     me.vertices.add(len(positions))
-    me.loops.add(int(sizes.sum()))
+    me.loops.add(corner_count)
     me.polygons.add(t)
     # the "position" attribute takes the array as one copy; MeshVertex.co is set one vertex at a
     # time (0.1 s for a million vertices)
@@ -148,7 +156,7 @@ def _fill_triangles(me, positions: np.ndarray, triangles: np.ndarray, polygons: 
     # as unsigned 32-bit integers, the property's own type (UNSIGNED): foreach_set then takes the
     # buffer whole; a signed array is read back one Python integer at a time (2M faces: 0.28 s
     # against 0.006 s, ~1.0 G instructions of a 1M-vertex check)
-    me.polygons.foreach_set("loop_start", (np.cumsum(sizes) - sizes).astype(np.uint32))
+    me.polygons.foreach_set("loop_start", loop_start)
     corners = np.ascontiguousarray(triangles if polygons is None else
                                    np.concatenate([np.asarray(f) for f in polygons]) if t else [], dtype=np.int32).ravel()
     corner_vert = me.attributes.get(".corner_vert")  # Blender 4.0+; MeshLoop.vertex_index sets one at a time
@@ -156,8 +164,22 @@ def _fill_triangles(me, positions: np.ndarray, triangles: np.ndarray, polygons: 
         corner_vert.data.foreach_set("value", corners)
     else:
         me.loops.foreach_set("vertex_index", corners)
-    if t:
+    if edges is not None and polygons is None:
+        _set_edges(me, *edges)
+        me.update()
+    elif t:
         me.update(calc_edges=True)
+
+
+def _set_edges(me, edges: np.ndarray, corner_edges: np.ndarray) -> None:
+    me.edges.add(len(edges))
+    edge_verts, corner_edge = me.attributes.get(".edge_verts"), me.attributes.get(".corner_edge")
+    if edge_verts is not None and corner_edge is not None:  # Blender 4.0+: whole arrays
+        edge_verts.data.foreach_set("value", np.ascontiguousarray(edges, dtype=np.int32).ravel())
+        corner_edge.data.foreach_set("value", np.ascontiguousarray(corner_edges, dtype=np.int32).ravel())
+    else:
+        me.edges.foreach_set("vertices", np.ascontiguousarray(edges, dtype=np.int32).ravel())
+        me.loops.foreach_set("edge_index", np.ascontiguousarray(corner_edges, dtype=np.int32).ravel())
 
 
 def _split_as_the_file(me, triangles: np.ndarray) -> bool:
@@ -170,7 +192,8 @@ def _split_as_the_file(me, triangles: np.ndarray) -> bool:
 
 def make_mesh(name: str, obj, mesh, matrix_world: np.ndarray, polygons: list | None = None):
     me = bpy.data.meshes.new(name)
-    _fill_triangles(me, mesh.positions, mesh.triangles, polygons)
+    known = None if polygons is not None or mesh.known_edges is None else mesh.known_edges.of(mesh.triangles)
+    _fill_triangles(me, mesh.positions, mesh.triangles, polygons, known)
     n = len(mesh.positions)
     if polygons is not None and not _split_as_the_file(me, mesh.triangles):
         bpy.data.meshes.remove(me)
@@ -185,9 +208,8 @@ def make_mesh(name: str, obj, mesh, matrix_world: np.ndarray, polygons: list | N
                               (stored_state.ATTR_NORMAL_UNIT, space_mapping.unit_normal_weights(normals, matrix_world))):
         a = me.attributes.new(attr_name, "FLOAT_VECTOR", "POINT")
         a.data.foreach_set("vector", values.astype(np.float32).ravel())
-    colors = core_render.object_colors(obj, mesh)
     a = me.attributes.new(stored_state.ATTR_COLOR, "FLOAT_COLOR", "POINT")
-    a.data.foreach_set("color", np.asarray(colors, dtype=np.float32).ravel())
+    a.data.foreach_set("color", np.ascontiguousarray(core_render.object_colors(obj, mesh, np.float32)).ravel())
     for face, channels in (mesh.vertex_materials or {}).items():  # glMaterial per vertex
         for ch, values in channels.items():
             name = stored_state.vertex_material_attribute(face, ch)
@@ -201,7 +223,8 @@ def make_mesh(name: str, obj, mesh, matrix_world: np.ndarray, polygons: list | N
     me.shade_smooth()
     length = space_mapping.row_lengths(normals)
     if np.all(length > 0):  # custom normals, for display and other renderers
-        set_custom_normals(me, normals / length)
+        # rounded to float32 as they are divided, as Blender stores them: no float64 copy first
+        set_custom_normals(me, np.divide(normals, length, out=np.empty(normals.shape, np.float32), casting="same_kind"))
     return me
 
 

@@ -505,10 +505,12 @@ def unit_normal_weights(normals: np.ndarray, matrix_world: np.ndarray) -> np.nda
     the object leave the weights unchanged; they are baked against its scale and shear."""
     inv = np.linalg.inv(np.asarray(matrix_world, dtype=float))[:3, :3]
     n = np.asarray(normals, dtype=float)
-    length = row_lengths(n @ inv)
+    out = n @ inv  # the result is written over it: a million rows' fresh array is 24 MB of page faults
+    length = row_lengths(out)
     if np.all(length > 0):
-        return n / length
-    return np.divide(n, length, out=np.zeros_like(n), where=length > 0)
+        return np.divide(n, length, out=out)
+    out[...] = 0.0
+    return np.divide(n, length, out=out, where=length > 0)
 
 
 def row_lengths(v: np.ndarray) -> np.ndarray:
