@@ -142,7 +142,8 @@ class CheckResult:
 
     def summary(self) -> str:
         r, o = self.report, self.report["overall"]
-        groups = ", ".join(f"{name} ({g['nodes']} nodes)" for name, g in r["compile"]["groups"].items())
+        groups = ", ".join(f"{name} ({g['nodes']} nodes{', from the cache' if g.get('from_cache') else ''})"
+                           for name, g in r["compile"]["groups"].items())
         t = r["seconds"]
         blend = ""
         if "blend_file" in r:

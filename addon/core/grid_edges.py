@@ -34,40 +34,47 @@ class KnownEdges:
         return self.make() if triangles is self.triangles else None
 
 
-def grid(rows: int, cols: int, wrap_cols: bool, wrap_rows: bool, index, reversed_winding: bool = False,
-         edges_out: np.ndarray | None = None, corners_out: np.ndarray | None = None):
-    """(edges, corner_edges) of meshes._grid_triangles(rows, cols, wrap_cols, index): per cell
-    (a, c, b) then (b, c, d), a = (i, j), b = (i, j+1), c = (i+1, j), d = (i+1, j+1);
+def grid(rows: int, cols: int, wrap_cols: bool, wrap_rows: bool, first: int, row_stride: int,
+         reversed_winding: bool = False, edges_out: np.ndarray | None = None, corners_out: np.ndarray | None = None):
+    """(edges, corner_edges) of meshes._grid_triangles(rows, cols, wrap_cols, index) for the
+    vertex numbering index(i, j) = first + (i mod rows, where wrap_rows) * row_stride + j: per
+    cell (a, c, b) then (b, c, d), a = (i, j), b = (i, j+1), c = (i+1, j), d = (i+1, j+1);
     reversed_winding: of those triangles drawn (x, z, y) instead of (x, y, z), whose corners'
     edges x→z, z→y, y→x are the unreversed e2, e1, e0. wrap_rows: vertex row `rows` is row 0
-    again (a torus). `index(i, j)` must take int32 arrays and keep them int32. Written into
-    edges_out / corners_out where given (the first grid_counts(...) rows of a larger array).
+    again (a torus). Written into edges_out / corners_out where given. Every value is a row's
+    term plus a column's, added straight into the output (no array of the grid's size besides).
     Wrapped, cols and rows must be >= 3: fewer would give two edges one vertex pair."""
     cells = cols if wrap_cols else cols - 1
     vertex_rows = rows if wrap_rows else rows + 1
     n_along, n_across, n_diagonal = grid_counts(rows, cols, wrap_cols, wrap_rows)
     edges = np.empty((n_along + n_across + n_diagonal, 2), np.int32) if edges_out is None else edges_out
     corner = np.empty((rows * cells * 2, 3), np.int32) if corners_out is None else corners_out
-    i, j = np.arange(vertex_rows, dtype=np.int32)[:, None], np.arange(cells, dtype=np.int32)[None, :]
+    i = np.arange(vertex_rows + 1, dtype=np.int32)[:, None]
+    row = first + (i % rows if wrap_rows else i) * row_stride  # index(i, 0), rows 0 .. vertex_rows
+    j, jc = np.arange(cells, dtype=np.int32), np.arange(cols, dtype=np.int32)
     jn = (j + 1) % cols
     along = edges[:n_along].reshape(vertex_rows, cells, 2)
-    along[..., 0], along[..., 1] = index(i, j), index(i, jn)
-    i, jc = i[:rows], np.arange(cols, dtype=np.int32)[None, :]
+    np.add(row[:vertex_rows], j, out=along[..., 0])
+    np.add(row[:vertex_rows], jn, out=along[..., 1])
     across = edges[n_along:n_along + n_across].reshape(rows, cols, 2)
-    across[..., 0], across[..., 1] = index(i, jc), index(i + 1, jc)
+    np.add(row[:rows], jc, out=across[..., 0])
+    np.add(row[1:rows + 1], jc, out=across[..., 1])
     diagonal = edges[n_along + n_across:].reshape(rows, cells, 2)
-    diagonal[..., 0], diagonal[..., 1] = index(i, jn), index(i + 1, j)
+    np.add(row[:rows], jn, out=diagonal[..., 0])
+    np.add(row[1:rows + 1], j, out=diagonal[..., 1])
 
-    row_along = i * cells + j  # the edge along vertex row i from column j
-    next_along = ((i + 1) % vertex_rows) * cells + j
-    col_across = n_along + i * cols + j
-    next_across = n_along + i * cols + jn
-    diag = n_along + n_across + i * cells + j
+    i = i[:rows]
+    terms = (  # (the row's term, the column's) of each corner's edge: a→c, c→b, b→a, b→c, c→d, d→b
+        (n_along + i * cols, j),  # across, column j
+        (n_along + n_across + i * cells, j),  # the cell's diagonal
+        (i * cells, j),  # along row i
+        (n_along + n_across + i * cells, j),
+        (((i + 1) % vertex_rows) * cells, j),  # along row i+1
+        (n_along + i * cols, jn))  # across, column j+1
     out = corner.reshape(rows, cells, 2, 3)
     order = (2, 1, 0) if reversed_winding else (0, 1, 2)
-    for k, e in enumerate((col_across, diag, row_along,  # a→c, c→b, b→a
-                           diag, next_along, next_across)):  # b→c, c→d, d→b
-        out[:, :, k // 3, order[k % 3]] = e
+    for k, (r, c) in enumerate(terms):
+        np.add(r, c, out=out[:, :, k // 3, order[k % 3]])
     return edges, corner
 
 

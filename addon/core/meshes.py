@@ -77,10 +77,9 @@ def sphere(radius: float, slices: int, stacks: int) -> Mesh:
     def edges():
         n = sum(grid_edges.grid_counts(stacks - 2, slices, True, False))
         edges, corners = np.empty((n + 2 * slices, 2), np.int32), np.empty((len(tris), 3), np.int32)
-        jj = j.astype(np.int32)
-        grid_edges.grid(stacks - 2, slices, True, False, at, True, edges[:n], corners[slices:-slices])
-        edges[n:n + slices, 0], edges[n:n + slices, 1] = top, at(0, jj)
-        edges[n + slices:, 0], edges[n + slices:, 1] = at(stacks - 2, jj), bottom
+        grid_edges.grid(stacks - 2, slices, True, False, 1, slices, True, edges[:n], corners[slices:-slices])
+        edges[n:n + slices, 0], edges[n:n + slices, 1] = top, at(0, j)
+        edges[n + slices:, 0], edges[n + slices:, 1] = at(stacks - 2, j), bottom
         top_spoke, bottom_spoke, last_ring = n, n + slices, (stacks - 2) * slices
         corners[:slices] = np.stack([top_spoke + nxt, j, top_spoke + j], axis=1)
         corners[-slices:] = np.stack([last_ring + j, bottom_spoke + nxt, bottom_spoke + j], axis=1)
@@ -98,12 +97,11 @@ def torus(inner: float, outer: float, sides: int, rings: int) -> Mesh:
     normals = np.stack([cpsi * cphi, spsi * cphi, np.broadcast_to(sphi, (rings, sides))], axis=-1)
     r = outer + inner * cphi
     positions = np.stack([cpsi * r, spsi * r, np.broadcast_to(inner * sphi, (rings, sides))], axis=-1)
-    index = lambda i, j: (i % rings) * sides + j  # noqa: E731
-    tris = _grid_triangles(rings, sides, True, index)
+    tris = _grid_triangles(rings, sides, True, lambda i, j: (i % rings) * sides + j)
     tris = tris[:, [0, 2, 1]]  # phi runs clockwise about the tube
 
     def edges():
-        return grid_edges.grid(rings, sides, True, True, index, reversed_winding=True)
+        return grid_edges.grid(rings, sides, True, True, 0, sides, reversed_winding=True)
 
     return Mesh(positions.reshape(-1, 3), normals.reshape(-1, 3), tris,
                 known_edges=grid_edges.KnownEdges(tris, edges))
@@ -135,12 +133,11 @@ def plane(width: float, height: float, nx: int, ny: int) -> Mesh:
     gx, gy = np.meshgrid(xs, ys)  # row i = y index
     positions = np.stack([gx, gy, np.zeros_like(gx)], axis=-1).reshape(-1, 3)
     normals = np.tile([0.0, 0.0, 1.0], (len(positions), 1))
-    index = lambda i, j: i * (nx + 1) + j  # noqa: E731
-    tris = _grid_triangles(ny, nx + 1, False, index)
+    tris = _grid_triangles(ny, nx + 1, False, lambda i, j: i * (nx + 1) + j)
     tris = tris[:, [0, 2, 1]]  # rows run along +y: (a, b, c) must be CCW seen from +z
 
     def edges():
-        return grid_edges.grid(ny, nx + 1, False, False, index, reversed_winding=True)
+        return grid_edges.grid(ny, nx + 1, False, False, 0, nx + 1, reversed_winding=True)
 
     return Mesh(positions, normals, tris, known_edges=grid_edges.KnownEdges(tris, edges))
 

@@ -109,6 +109,11 @@ def test_a_check_with_appended_groups_matches_the_reference_and_the_first_check(
     second = checker.check(path, tmp_path / "second", size=(48, 48))
     for result in (first, second):
         assert result.ok and result.report["overall"]["max_error_255"] <= checker.TOLERANCE_255["cycles"]
+    # the reports say where each group came from
+    built, appended = first.report["compile"]["groups"], second.report["compile"]["groups"]
+    assert len(built) == len(appended) >= 3 and all(g["created"] for g in built.values())
+    assert not any(g["from_cache"] for g in built.values()) and all(g["from_cache"] for g in appended.values())
+    assert "from the cache" in second.summary() and "from the cache" not in first.summary()
     a = exact_render.read_exr(str(tmp_path / "first" / "blender.exr"))
     b = exact_render.read_exr(str(tmp_path / "second" / "blender.exr"))
     assert np.array_equal(np.asarray(a), np.asarray(b))

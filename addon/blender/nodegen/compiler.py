@@ -551,7 +551,8 @@ BUILDS = ("specialised", "uber")
 def _record(res: CompileResult, group, created: bool, key_text: str) -> None:
     if group.name not in res.groups:
         res.groups[group.name] = {"created": created, "nodes": len([n for n in group.nodes if n.bl_idname != "NodeFrame"]),
-                                  "key": key_text, "by_type": count_nodes(group), "tree": group.bl_idname}
+                                  "key": key_text, "by_type": count_nodes(group), "tree": group.bl_idname,
+                                  "from_cache": created and group_cache.appended(group)}
 
 
 def scene_mesh_objects(scene) -> list:

@@ -29,6 +29,9 @@ from .key import KEY_PROP, StateKey
 CACHE_ENV = "GL_LIGHTING_CACHE"
 FORMAT = 1  # a new number leaves every group kept before
 
+# the groups this process appended from the cache (their pointers), for the check's report
+_APPENDED: set[int] = set()
+
 
 @functools.cache
 def _source_digest() -> str:
@@ -93,7 +96,14 @@ def build(key: StateKey, build_group, tree_type: str):
     if group is None:
         group = build_group(key)
         _keep(group, path)
+    else:
+        _APPENDED.add(group.as_pointer())
     return group
+
+
+def appended(group) -> bool:
+    """The group was appended from the cache here, not built."""
+    return group.as_pointer() in _APPENDED
 
 
 def _append(path: Path, text: str, tree_type: str):
