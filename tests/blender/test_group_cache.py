@@ -114,6 +114,11 @@ def test_a_check_with_appended_groups_matches_the_reference_and_the_first_check(
     assert len(built) == len(appended) >= 3 and all(g["created"] for g in built.values())
     assert not any(g["from_cache"] for g in built.values()) and all(g["from_cache"] for g in appended.values())
     assert "from the cache" in second.summary() and "from the cache" not in first.summary()
+    # groups built again after the appended ones were removed (their memory free for new ones) are built
+    monkeypatch.undo()
+    monkeypatch.setenv(group_cache.CACHE_ENV, "off")
+    third = checker.check(path, tmp_path / "third", size=(48, 48))
+    assert third.ok and not any(g["from_cache"] for g in third.report["compile"]["groups"].values())
     a = exact_render.read_exr(str(tmp_path / "first" / "blender.exr"))
     b = exact_render.read_exr(str(tmp_path / "second" / "blender.exr"))
     assert np.array_equal(np.asarray(a), np.asarray(b))

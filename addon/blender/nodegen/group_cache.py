@@ -29,7 +29,8 @@ from .key import KEY_PROP, StateKey
 CACHE_ENV = "GL_LIGHTING_CACHE"
 FORMAT = 1  # a new number leaves every group kept before
 
-# the groups this process appended from the cache (their pointers), for the check's report
+# the groups this process appended from the cache, for the check's report: by session_uid, which
+# Blender never gives twice in a process (a pointer is reused once a new file frees the old groups)
 _APPENDED: set[int] = set()
 
 
@@ -97,13 +98,13 @@ def build(key: StateKey, build_group, tree_type: str):
         group = build_group(key)
         _keep(group, path)
     else:
-        _APPENDED.add(group.as_pointer())
+        _APPENDED.add(group.session_uid)
     return group
 
 
 def appended(group) -> bool:
     """The group was appended from the cache here, not built."""
-    return group.as_pointer() in _APPENDED
+    return group.session_uid in _APPENDED
 
 
 def _append(path: Path, text: str, tree_type: str):
