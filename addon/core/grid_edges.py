@@ -5,7 +5,8 @@ corner to the next one of its face. Given faces alone, Blender finds both with h
 every corner (`Mesh.update(calc_edges=True)`): 0.3-0.5 s of the import of a 1M-vertex plane
 on this project's 2-core machine, and as long again in the second core's time. The shapes of
 core/meshes.py are grids, and a grid's edges follow from its rows and columns, so they are
-written out here in a few array operations; meshes from a file (inline) are left to Blender.
+written out here in a few array operations (for shapes of 2,048 triangles and more: below,
+Blender's own search is the quicker); meshes from a file (inline) are left to Blender.
 
 Numbering, for a grid of `rows` cells by `cells` = cols (wrapped) or cols - 1 cells per row:
 the edges along each vertex row first, then those between rows (one per column), then each

@@ -113,10 +113,15 @@ def test_a_mesh_written_from_arrays_holds_the_scene_files_vertices_and_triangles
                                   {"torus": {"inner": 0.2, "outer": 0.6, "sides": 5, "rings": 9}},
                                   {"plane": {"size": [1.0, 1.5], "divisions": [6, 4]}}],
                          ids=["sphere", "sphere-2-stacks", "torus", "plane"])
-def test_a_generated_shapes_written_edges_are_those_blender_finds_for_its_faces(factory_startup, spec):
+def test_a_generated_shapes_written_edges_are_those_blender_finds_for_its_faces(factory_startup, spec, monkeypatch):
+    written = []
+    set_edges = importer._set_edges
+    monkeypatch.setattr(importer, "_set_edges", lambda me, *edges: written.append(me.name) or set_edges(me, *edges))
+    monkeypatch.setattr(importer, "KNOWN_EDGES_FROM", 0)  # these small shapes too
     d = scene_dict(version=2)
     d["objects"] = [{"name": "shape", "material": "m", "mesh": spec}]
     me = importer.build_scene(sc.scene_from_dict(d), bpy.data.scenes.new("GL")).objects[0].data
+    assert written == [me.name]
     faces = [list(p.vertices) for p in me.polygons]
     found = bpy.data.meshes.new("found by Blender")
     found.from_pydata([v.co[:] for v in me.vertices], [], faces)  # Blender's own calc_edges
@@ -127,6 +132,21 @@ def test_a_generated_shapes_written_edges_are_those_blender_finds_for_its_faces(
             a, b = me.loops[p.loop_start + k], me.loops[p.loop_start + (k + 1) % 3]
             assert set(me.edges[a.edge_index].vertices) == {a.vertex_index, b.vertex_index}
     assert me.validate() is False  # nothing for Blender to correct
+
+
+def test_big_generated_shapes_get_their_edges_written_and_small_ones_found_by_blender(factory_startup, monkeypatch):
+    written = []
+    set_edges = importer._set_edges
+    monkeypatch.setattr(importer, "_set_edges", lambda me, *edges: written.append(me.name) or set_edges(me, *edges))
+    d = scene_dict(version=2)
+    d["objects"] = [{"name": "small", "material": "m", "mesh": {"sphere": {"radius": 0.5, "slices": 10, "stacks": 8}}},
+                    {"name": "big", "material": "m", "mesh": {"plane": {"size": [1.0, 1.0], "divisions": [40, 30]}}}]
+    built = importer.build_scene(sc.scene_from_dict(d), bpy.data.scenes.new("GL"))
+    small, big = (o.data for o in built.objects)
+    assert len(big.polygons) == 2400 >= importer.KNOWN_EDGES_FROM > len(small.polygons) == 140
+    assert written == [big.name]
+    assert len(big.edges) == 40 * 31 + 30 * 41 + 40 * 30 and len(small.edges) == 3 * 10 * 7
+    assert big.validate() is False and small.validate() is False
 
 
 def test_one_pass_figures_do_not_change_with_the_object_order(factory_startup):

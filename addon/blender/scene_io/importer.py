@@ -190,9 +190,15 @@ def _split_as_the_file(me, triangles: np.ndarray) -> bool:
         np.unique(np.sort(got.reshape(-1, 3), axis=1), axis=0), np.unique(np.sort(triangles, axis=1), axis=0))
 
 
+# triangles from which a generated shape's edges are written rather than found by Blender: below,
+# calc_edges is the quicker (a 10x8 sphere's 140: 0.05 against 0.15 ms; 2,320: 0.26 against 0.20)
+KNOWN_EDGES_FROM = 2048
+
+
 def make_mesh(name: str, obj, mesh, matrix_world: np.ndarray, polygons: list | None = None):
     me = bpy.data.meshes.new(name)
-    known = None if polygons is not None or mesh.known_edges is None else mesh.known_edges.of(mesh.triangles)
+    known = None if (polygons is not None or mesh.known_edges is None or len(mesh.triangles) < KNOWN_EDGES_FROM) \
+        else mesh.known_edges.of(mesh.triangles)
     _fill_triangles(me, mesh.positions, mesh.triangles, polygons, known)
     n = len(mesh.positions)
     if polygons is not None and not _split_as_the_file(me, mesh.triangles):
