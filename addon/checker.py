@@ -323,11 +323,12 @@ def _check_in(target, scene_path, s, out, engine, method, size, tolerance, norma
     t = time.perf_counter()
     covered = ref.coverage & rendered.coverage
     mask = core_render.comparable(ref, rendered.coverage, ref_method)
+    overall, per_object, err = compare.compare_all(rendered.rgba, ref.rgba, mask, ref.object_id, len(s.objects))
     left_out = core_render.excluded(ref, rendered.coverage, ref_method)  # by rule: flat edges, face seams
     report = {
         "scene": reporting.relative(scene_path, out), "engine": engine, "method": method, "size": list(s.viewport),
         "normal_source": normal_source, "build": build, "tolerance_255": tolerance,
-        "overall": _stats(rendered.rgba, ref.rgba, mask),
+        "overall": overall.to_dict(),
         "coverage": {"blender": int(rendered.coverage.sum()), "reference": int(ref.coverage.sum()),
                      "differ": int((rendered.coverage != ref.coverage).sum()), "interior": int(mask.sum()),
                      "edge_ties_excluded": int(left_out["flat_edge"].sum()),
@@ -337,7 +338,7 @@ def _check_in(target, scene_path, s, out, engine, method, size, tolerance, norma
         "camera": {k: (list(v) if isinstance(v, tuple) else v) for k, v in vars(built.camera_params).items()},
         "view_is_rigid": built.placement.view_is_rigid,
     }
-    per_object = compare.compare_labels(rendered.rgba, ref.rgba, mask, ref.object_id, len(s.objects))
+
     of_material = {}  # name -> (state key, group): read once per material, not once per object
     for i, obj in enumerate(s.objects):
         mat = built.materials[obj.material]
@@ -355,7 +356,6 @@ def _check_in(target, scene_path, s, out, engine, method, size, tolerance, norma
                 "color_material": [d.color_material.face, d.color_material.mode] if d.color_material.enabled else None,
                 "lights": [sl.light.index for sl in d.lights if sl.light.enabled]}
     seconds["compare"] = time.perf_counter() - t
-    err = np.abs(rendered.rgba[..., :3].astype(np.float64) - ref.rgba[..., :3]).max(axis=-1) * 255.0
     t = time.perf_counter()
     imageio.write_png(out / "side_by_side.png",
                       side_by_side(rendered.rgba, ref.rgba, s.clear_color, heatmap(err, mask, covered | ref.coverage,

@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from gl_lighting.core.compare import Stats, compare, compare_labels, interior_mask
+from gl_lighting.core.compare import Stats, compare, compare_all, compare_labels, interior_mask
 
 
 def images():
@@ -73,6 +73,18 @@ def test_figures_per_label_in_one_pass():
     assert s1.pixels == 1 and s1.mean_error_255 == pytest.approx(17)
     assert s1.per_channel_max_255 == pytest.approx((0, 51, 0))
     assert s2 == Stats(0.0, 0.0, 0.0, (0.0, 0.0, 0.0), math.inf, 0)
+
+
+def test_the_whole_image_its_labels_and_the_error_map_from_one_difference():
+    labels = np.array([[0, 1], [0, -1]])
+    mask = np.array([[True, True], [True, False]])
+    overall, (s0, s1), err = compare_all(*images(), mask, labels, 2)
+    # under the mask: 255 (red at (0,0)), 51 (green at (0,1)) and seven zeros
+    assert overall.pixels == 3 and overall.max_error_255 == pytest.approx(255)
+    assert overall.mean_error_255 == pytest.approx(306 / 9)
+    assert s0.pixels == 2 and s0.max_error_255 == pytest.approx(255) and s1.mean_error_255 == pytest.approx(17)
+    # each pixel's largest RGB error, masked or not; the alpha error at (1,1) is not one
+    assert err == pytest.approx(np.array([[255.0, 51.0], [0.0, 0.0]]))
 
 
 def test_shape_mismatch_is_an_error():

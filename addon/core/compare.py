@@ -52,14 +52,24 @@ def compare_labels(a: np.ndarray, b: np.ndarray, mask: np.ndarray, labels: np.nd
     """compare(a, b, mask & (labels == i)) for i in range(count), in one pass over the image: the
     masked pixels are grouped by label (a stable sort keeps each group in the image's order, so
     every figure is the one compare() gives), not the whole image scanned once per label."""
+    return compare_all(a, b, mask, labels, count, channels)[1]
+
+
+def compare_all(a: np.ndarray, b: np.ndarray, mask: np.ndarray, labels: np.ndarray, count: int,
+                channels: int = 3) -> tuple[Stats, list[Stats], np.ndarray]:
+    """(compare(a, b, mask), compare_labels(a, b, mask, labels, count), each pixel's largest
+    |a - b| * 255 over the channels), from one difference image: the checker's report and heat
+    map, without converting and subtracting the images three times."""
     a, b = _pair(a, b)
     m = np.asarray(mask, dtype=bool)
-    diff = np.abs(a[..., :channels] - b[..., :channels])[m]
+    full = np.abs(a[..., :channels] - b[..., :channels])
+    diff = full[m]
     lab = np.asarray(labels)[m]
     order = np.argsort(lab, kind="stable")
-    diff, lab = diff[order], lab[order]
+    by_label, lab = diff[order], lab[order]
     bounds = np.searchsorted(lab, np.arange(count + 1))
-    return [_stats(diff[bounds[i]:bounds[i + 1]], channels) for i in range(count)]
+    return (_stats(diff, channels), [_stats(by_label[bounds[i]:bounds[i + 1]], channels) for i in range(count)],
+            full.max(axis=-1) * 255.0)
 
 
 def _pair(a, b):
