@@ -192,3 +192,27 @@ def test_a_new_folder_leaves_the_two_last_used_of_older_code(tmp_path, monkeypat
     _compile(_scene(tmp_path))
     assert sorted(f.name for f in tmp_path.iterdir()) == sorted(
         ["blender-5.0.1-old3", "blender-5.0.1-old4", group_cache.folder().name, "notes", "scene.json"])
+
+
+def test_the_samplers_offset_is_measured_once_per_blender_and_code(tmp_path, monkeypatch):
+    """The two calibration renders of exact_render.calibrate run in the first process; later ones
+    read the offset kept beside the groups, and a file that does not hold an offset is measured over."""
+    monkeypatch.setenv(group_cache.CACHE_ENV, str(tmp_path / "cache"))
+    monkeypatch.setattr(exact_render, "_OFFSETS", {})
+    passes = []
+    measure = exact_render._calibration_pass
+    monkeypatch.setattr(exact_render, "_calibration_pass", lambda *a: passes.append(a) or measure(*a))
+    measured = exact_render.calibrate("cycles")
+    assert len(passes) == 2 and all(abs(v) < 0.5 / 16 for v in measured)  # Cycles' sample: near the centre
+    kept = sorted((tmp_path / "cache").rglob("sample-offset-cycles-*.json"))
+    assert len(kept) == 1
+    monkeypatch.setattr(exact_render, "_OFFSETS", {})  # as a new process
+    assert exact_render.calibrate("cycles") == measured and len(passes) == 2
+    for damaged in ("[0.1]", "not json", '["x", 0]', "[0.9, 0.0]"):
+        kept[0].write_text(damaged)
+        monkeypatch.setattr(exact_render, "_OFFSETS", {})
+        assert exact_render.calibrate("cycles") == measured
+    assert len(passes) == 2 + 2 * 4
+    monkeypatch.setenv(group_cache.CACHE_ENV, "off")
+    monkeypatch.setattr(exact_render, "_OFFSETS", {})
+    assert exact_render.calibrate("cycles") == measured and len(passes) == 12

@@ -10,11 +10,13 @@ the installed extension's user folder (group-cache), else $XDG_CACHE_HOME/gl-lig
 (~/.cache/gl-lighting); GL_LIGHTING_CACHE=off keeps nothing. Under it
 one folder per Blender version and digest of this package's source, so an edit of the code or
 another Blender never reads a group the old one built (the three folders used last are kept).
-A file that cannot be read or written is passed over: the group is built, as without a cache."""
+A file that cannot be read or written is passed over: the group is built, as without a cache.
+The folder also keeps small values measured once per Blender build (kept_value, keep_value)."""
 from __future__ import annotations
 
 import functools
 import hashlib
+import json
 import os
 import shutil
 import tempfile
@@ -143,16 +145,54 @@ def _references_other_data(group) -> bool:
     return False
 
 
+def _make_folder(where: Path) -> None:
+    try:
+        where.mkdir(parents=True)
+    except FileExistsError:
+        pass
+    else:
+        _prune(where)
+
+
+def kept_value(name: str):
+    """A JSON value kept under `name` by keep_value() for this Blender build and this code, or
+    None (none kept, the cache off, or a file that does not read)."""
+    where = folder()
+    if where is None:
+        return None
+    try:
+        return json.loads((where / f"{name}-{_build()}.json").read_text())
+    except (OSError, ValueError):
+        return None
+
+
+def keep_value(name: str, value) -> None:
+    """Keep a JSON value for later processes of this Blender build and this code (the sampler's
+    measured offset, exact_render.calibrate); written whole or not at all, as the groups are."""
+    where = folder()
+    if where is None:
+        return
+    try:
+        _make_folder(where)
+        fd, tmp = tempfile.mkstemp(suffix=".json", dir=where)
+        with os.fdopen(fd, "w") as f:
+            json.dump(value, f)
+        os.replace(tmp, where / f"{name}-{_build()}.json")
+    except OSError:
+        pass
+
+
+def _build() -> str:
+    """Blender's build (its commit): one version string can name several builds."""
+    h = bpy.app.build_hash
+    return (h.decode() if isinstance(h, bytes) else str(h)) or "unknown"
+
+
 def _keep(group, path: Path) -> None:
     if _references_other_data(group):
         return
     try:
-        try:
-            path.parent.mkdir(parents=True)
-        except FileExistsError:
-            pass
-        else:
-            _prune(path.parent)
+        _make_folder(path.parent)
         fd, tmp = tempfile.mkstemp(suffix=".blend", dir=path.parent)
         os.close(fd)
         try:

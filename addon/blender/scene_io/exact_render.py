@@ -30,6 +30,7 @@ tests/blender/test_eevee.py measures it again).
 from __future__ import annotations
 
 import contextlib
+import math
 import os
 import sys
 import tempfile
@@ -41,6 +42,7 @@ import numpy as np
 
 from .. import stored_state
 from ...core import parallel
+from ..nodegen import group_cache
 from . import colour_management, settings_backup
 
 # EEVEE Next was "BLENDER_EEVEE_NEXT" from 4.2 to 4.5 and became "BLENDER_EEVEE" in 5.0
@@ -283,11 +285,26 @@ def calibrate(engine: str = "cycles") -> tuple[float, float]:
     if engine in _OFFSETS:
         return _OFFSETS[engine]
     require_engine(engine)
-    coarse = _calibration_pass(engine, (0.0, 0.0), 1.0)
-    fine = _calibration_pass(engine, coarse, FINE_GAIN)
-    ok = all(abs(f - c) < 0.5 / FINE_GAIN for f, c in zip(fine, coarse))
-    _OFFSETS[engine] = fine if ok else coarse
-    return _OFFSETS[engine]
+    kept = _kept_offset(engine)
+    if kept is None:
+        coarse = _calibration_pass(engine, (0.0, 0.0), 1.0)
+        fine = _calibration_pass(engine, coarse, FINE_GAIN)
+        ok = all(abs(f - c) < 0.5 / FINE_GAIN for f, c in zip(fine, coarse))
+        kept = fine if ok else coarse
+        group_cache.keep_value(f"sample-offset-{engine}", list(kept))
+    _OFFSETS[engine] = kept
+    return kept
+
+
+def _kept_offset(engine: str) -> tuple[float, float] | None:
+    """The offset an earlier process of this Blender build and this code measured (kept with the
+    state-key groups, blender/nodegen/group_cache.py): the two calibration renders are ~25 ms of a
+    ~0.9 s small check. None where nothing sane is kept."""
+    value = group_cache.kept_value(f"sample-offset-{engine}")
+    if (isinstance(value, list) and len(value) == 2 and all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                                                            and math.isfinite(v) and abs(v) <= 0.5 for v in value)):
+        return float(value[0]), float(value[1])
+    return None
 
 
 def sample_offset(engine: str) -> tuple[float, float]:
