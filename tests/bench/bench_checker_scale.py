@@ -107,19 +107,29 @@ def bench_processes(kind: str, sizes, make, folder: Path, repeat: int, pkgs: str
     series = ["check", "check (cold cache)", "reference render"] + (["check (before)"] if before else [])
     times = {(x, s): [] for x in sizes for s in series}
     stages = {x: [] for x in sizes}
+    def run(x, series_name):
+        out = folder / f"out-{kind}{x}"
+        if series_name == "reference render":
+            return timed(["render", str(files[x]), "--out", str(folder / "r.npy")], pkgs)
+        if series_name == "check (before)":
+            return timed(["check", str(files[x]), "--out", str(out) + "-b"], before)
+        where = cache if series_name == "check" else "off"
+        dt = timed(["check", str(files[x]), "--out", str(out)], pkgs, where)
+        if where == cache:
+            stages[x].append(json.loads((out / files[x].stem / "report.json").read_text()
+                                        if (out / files[x].stem).is_dir() else (out / "report.json").read_text())
+                                 ["seconds"])
+        return dt
+
     for r in range(repeat):
         for x in sizes:
-            out = folder / f"out-{kind}{x}"
-            for series_name, where in (("check (cold cache)", "off"), ("check", cache))[::1 if r % 2 else -1]:
-                times[(x, series_name)].append(timed(["check", str(files[x]), "--out", str(out)], pkgs, where))
-                if where == cache:
-                    stages[x].append(json.loads((out / files[x].stem / "report.json").read_text()
-                                                if (out / files[x].stem).is_dir() else (out / "report.json").read_text())
-                                     ["seconds"])
-            times[(x, "reference render")].append(timed(["render", str(files[x]), "--out", str(folder / "r.npy")],
-                                                        pkgs))
-            if before:
-                times[(x, "check (before)")].append(timed(["check", str(files[x]), "--out", str(out) + "-b"], before))
+            # one untimed render of the scene first, and the series in a new order each round: on the
+            # VM these are measured on, memory a process has just freed is cheaper to touch again than
+            # memory the host took back (a 1M-vertex check after a 100k-vertex render: median 2.26 s,
+            # after a 1M one 2.14 s, 5 pairs), so no series may always follow another of its scene
+            timed(["render", str(files[x]), "--out", str(folder / "warm.npy")], pkgs)
+            for series_name in series[r % len(series):] + series[:r % len(series)]:
+                times[(x, series_name)].append(run(x, series_name))
     rows = []
     for (x, s), v in times.items():
         rows.append({"kind": kind, "x": x, "series": s, "median_s": statistics.median(v), "min_s": min(v),
