@@ -338,7 +338,6 @@ def _check_in(target, scene_path, s, out, engine, method, size, tolerance, norma
         "camera": {k: (list(v) if isinstance(v, tuple) else v) for k, v in vars(built.camera_params).items()},
         "view_is_rigid": built.placement.view_is_rigid,
     }
-
     of_material = {}  # name -> (state key, group): read once per material, not once per object
     for i, obj in enumerate(s.objects):
         mat = built.materials[obj.material]

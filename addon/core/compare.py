@@ -52,7 +52,9 @@ def compare_labels(a: np.ndarray, b: np.ndarray, mask: np.ndarray, labels: np.nd
     """compare(a, b, mask & (labels == i)) for i in range(count), in one pass over the image: the
     masked pixels are grouped by label (a stable sort keeps each group in the image's order, so
     every figure is the one compare() gives), not the whole image scanned once per label."""
-    return compare_all(a, b, mask, labels, count, channels)[1]
+    a, b = _pair(a, b)
+    m = np.asarray(mask, dtype=bool)
+    return _by_label(np.abs(a[..., :channels] - b[..., :channels])[m], np.asarray(labels)[m], count, channels)
 
 
 def compare_all(a: np.ndarray, b: np.ndarray, mask: np.ndarray, labels: np.ndarray, count: int,
@@ -64,12 +66,16 @@ def compare_all(a: np.ndarray, b: np.ndarray, mask: np.ndarray, labels: np.ndarr
     m = np.asarray(mask, dtype=bool)
     full = np.abs(a[..., :channels] - b[..., :channels])
     diff = full[m]
-    lab = np.asarray(labels)[m]
-    order = np.argsort(lab, kind="stable")
-    by_label, lab = diff[order], lab[order]
-    bounds = np.searchsorted(lab, np.arange(count + 1))
-    return (_stats(diff, channels), [_stats(by_label[bounds[i]:bounds[i + 1]], channels) for i in range(count)],
+    return (_stats(diff, channels), _by_label(diff, np.asarray(labels)[m], count, channels),
             full.max(axis=-1) * 255.0)
+
+
+def _by_label(diff: np.ndarray, lab: np.ndarray, count: int, channels: int) -> list[Stats]:
+    """The figures of each label's rows of (P, channels) differences, labels 0 .. count - 1."""
+    order = np.argsort(lab, kind="stable")
+    diff, lab = diff[order], lab[order]
+    bounds = np.searchsorted(lab, np.arange(count + 1))
+    return [_stats(diff[bounds[i]:bounds[i + 1]], channels) for i in range(count)]
 
 
 def _pair(a, b):

@@ -514,7 +514,7 @@ class _Setup:
             def part(a):  # these primitives' entries of a per-primitive array (last axis)
                 return a[..., lo:hi] if used is None else gather(a, used[lo:hi], axis=-1)
             piece, iw, area, A, B = part(self.piece), part(self.iw), part(self.area), part(self.A), part(self.B)
-            corner = gather(tris, part(self.src), 0)               # (m, 3) vertex indices
+            corner = gather(tris, part(self.src), 0)            # (m, 3) vertex indices
             q = np.empty((3, planes, hi - lo))                  # (corner, channel + 1, primitive): c_i / w_i
             for k in range(3):
                 q[k, :-1] = gather(values, corner[:, k], 0).T

@@ -107,6 +107,7 @@ def bench_processes(kind: str, sizes, make, folder: Path, repeat: int, pkgs: str
     series = ["check", "check (cold cache)", "reference render"] + (["check (before)"] if before else [])
     times = {(x, s): [] for x in sizes for s in series}
     stages = {x: [] for x in sizes}
+
     def run(x, series_name):
         out = folder / f"out-{kind}{x}"
         if series_name == "reference render":

@@ -173,13 +173,15 @@ def _fill_triangles(me, positions: np.ndarray, triangles: np.ndarray, polygons: 
 
 def _set_edges(me, edges: np.ndarray, corner_edges: np.ndarray) -> None:
     me.edges.add(len(edges))
+    edges = np.ascontiguousarray(edges, dtype=np.int32).ravel()
+    corner_edges = np.ascontiguousarray(corner_edges, dtype=np.int32).ravel()
     edge_verts, corner_edge = me.attributes.get(".edge_verts"), me.attributes.get(".corner_edge")
     if edge_verts is not None and corner_edge is not None:  # Blender 4.0+: whole arrays
-        edge_verts.data.foreach_set("value", np.ascontiguousarray(edges, dtype=np.int32).ravel())
-        corner_edge.data.foreach_set("value", np.ascontiguousarray(corner_edges, dtype=np.int32).ravel())
+        edge_verts.data.foreach_set("value", edges)
+        corner_edge.data.foreach_set("value", corner_edges)
     else:
-        me.edges.foreach_set("vertices", np.ascontiguousarray(edges, dtype=np.int32).ravel())
-        me.loops.foreach_set("edge_index", np.ascontiguousarray(corner_edges, dtype=np.int32).ravel())
+        me.edges.foreach_set("vertices", edges)
+        me.loops.foreach_set("edge_index", corner_edges)
 
 
 def _split_as_the_file(me, triangles: np.ndarray) -> bool:
